@@ -17,12 +17,12 @@ venv: $(STAMP)
 
 ## Regenerate generated/ and derivation/out/ from derivation/models/ (and the paper audit).
 derive: $(STAMP)
-	$(PY) -m derivation.codegen
-	$(PY) -m derivation.audit
+	$(PY) -m motoride.derivation.codegen
+	$(PY) -m motoride.derivation.audit
 
 ## Audit the paper's printed formulas: derivation/out/paper_audit.{md,json}.
 audit: $(STAMP)
-	$(PY) -m derivation.audit
+	$(PY) -m motoride.derivation.audit
 
 ## Fail if `make derive` would change or add a file that git tracks.
 check-derive: derive

@@ -1,6 +1,6 @@
 """Audit of the castor-angle paper's printed formulas against the derivation.
 
-``python -m derivation.audit`` (``make audit``; ``make derive`` runs it too)
+``python -m motoride.derivation.audit`` (``make audit``; ``make derive`` runs it too)
 writes ``derivation/out/paper_audit.md`` for people and ``paper_audit.json`` for
 programs: one finding per disagreement, each with its location, what is printed,
 what is expected, its kind and its consequence.
@@ -34,8 +34,8 @@ from pathlib import Path
 
 import sympy as sp
 
-from derivation.lagrange import lagrange_equations, t
-from derivation.paper import printed as P
+from .lagrange import lagrange_equations, t
+from .paper import printed as P
 
 KINDS = ("typo", "sign", "missing", "garbled", "convention", "dimension", "units", "inconsistent")
 OUT = Path(__file__).resolve().parent / "out"
@@ -181,7 +181,7 @@ def correct_equations() -> dict[str, sp.Expr]:
     The motorcycle model (theta nose up, seat at x_v) with the seat l behind the
     centre of mass, x_v = -l, and the fork's k_sf, c_sf left as symbols.
     """
-    from derivation.models import load
+    from .models import load
 
     model = load("motorcycle")
     x_v = next(p.symbol for p in model.parameters if p.name == "x_v")
@@ -895,7 +895,9 @@ def markdown(findings: list[Finding]) -> str:
 def main(argv: list[str] | None = None) -> int:
     import argparse
 
-    parser = argparse.ArgumentParser(prog="python -m derivation.audit", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="python -m motoride.derivation.audit", description=__doc__
+    )
     parser.add_argument(
         "--out-dir", type=Path, default=OUT.parent.parent, help="root to write under"
     )

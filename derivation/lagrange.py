@@ -152,7 +152,8 @@ def derive(
     rows = []
     for q, eq in zip(coordinates, equations, strict=True):
         eq_plain = eq.subs(pairs)
-        _check_linear(eq_plain, plain, names, q)
+        _check_leftovers(eq_plain, f"equation for {q.func.__name__}")
+        _check_linear(eq_plain, plain, names, f"equation for {q.func.__name__}")
         rows.append(eq_plain)
 
     def jacobian(pairs_subset):
@@ -175,14 +176,23 @@ def derive(
     return Derivation(coordinates, inputs, equations, **matrices)
 
 
-def _check_linear(expr: sp.Expr, variables, names, coordinate) -> None:
+def _check_leftovers(expr: sp.Expr, label: str) -> None:
+    """Raise if ``expr`` still holds a function of time: a derivative it may not hold."""
+    left = expr.atoms(sp.Derivative) | {
+        f for f in expr.atoms(sp.core.function.AppliedUndef) if t in f.free_symbols
+    }
+    if left:
+        shown = ", ".join(sorted(str(f).replace("(t)", "") for f in left))
+        raise DerivationError(f"{label} holds {shown}, a derivative of higher order than allowed")
+
+
+def _check_linear(expr: sp.Expr, variables, names, label: str) -> None:
     """Raise unless ``expr`` is a homogeneous linear form in ``variables``."""
-    label = coordinate.func.__name__
     for term in sp.Add.make_args(sp.expand(expr)):
         present = term.free_symbols & set(variables)
         if not present:
             raise DerivationError(
-                f"equation for {label} has a term that depends on no coordinate or input: "
+                f"{label} has a term that depends on no coordinate or input: "
                 f"{term} (constant forces such as preload or gravity are not allowed)"
             )
         readable = term.subs({symbol: names[symbol] for symbol in present})
@@ -192,9 +202,7 @@ def _check_linear(expr: sp.Expr, variables, names, coordinate) -> None:
         except sp.PolynomialError:
             poly_ok = False
         if not poly_ok or degree != 1:
-            raise DerivationError(
-                f"equation for {label} is not linear in q, q', q'', u, u': term {readable}"
-            )
+            raise DerivationError(f"{label} is not linear in q, q', q'', u, u': term {readable}")
 
 
 def _check_symmetric(name: str, matrix: sp.Matrix, coordinates) -> None:
@@ -208,3 +216,56 @@ def _check_symmetric(name: str, matrix: sp.Matrix, coordinates) -> None:
                     f"{name} is not symmetric: {name}[{qi}, {qj}] = {matrix[i, j]} but "
                     f"{name}[{qj}, {qi}] = {matrix[j, i]}"
                 )
+
+
+def output_matrices(
+    expressions: Sequence[sp.Expr],
+    coordinates: Sequence[sp.Function],
+    inputs: Sequence[sp.Function],
+    labels: Sequence[str],
+) -> tuple[sp.Matrix, sp.Matrix]:
+    """Split linear outputs ``y = C_y x + D_y U`` with x = (q, q') and U = (u, u').
+
+    Parameters
+    ----------
+    expressions
+        One expression per output, linear in the coordinates, their first
+        derivatives, the inputs and their first derivatives, with no constant.
+    coordinates, inputs
+        As for :func:`derive`.
+    labels
+        A name per output, for error messages.
+
+    Returns
+    -------
+    C_y : sympy.Matrix, shape (p, 2n)
+    D_y : sympy.Matrix, shape (p, 2m)
+
+    Raises
+    ------
+    DerivationError
+        For an output that is not such a linear form (or uses a second derivative).
+    """
+    q_pairs = _placeholders(coordinates, (1, 0))
+    u_pairs = _placeholders(inputs, (1, 0))
+    pairs = q_pairs + u_pairs
+    names = {symbol: expr for expr, symbol in pairs}
+    plain = [symbol for _, symbol in pairs]
+    n, m = len(coordinates), len(inputs)
+    # Columns in the order of x = (q, q') and U = (u, u').
+    x_symbols = [s for _, s in q_pairs[n:]] + [s for _, s in q_pairs[:n]]
+    u_symbols = [s for _, s in u_pairs[m:]] + [s for _, s in u_pairs[:m]]
+    rows = []
+    for label, expr in zip(labels, expressions, strict=True):
+        row = sp.expand(sp.sympify(expr).subs(pairs))
+        _check_leftovers(row, f"output {label}")
+        if row != 0:
+            _check_linear(row, plain, names, f"output {label}")
+        rows.append(row)
+    p = len(rows)
+    if p == 0:
+        return sp.zeros(0, 2 * n), sp.zeros(0, 2 * m)
+    column = sp.Matrix(rows)
+    C_y = column.jacobian(x_symbols) if x_symbols else sp.zeros(p, 0)
+    D_y = column.jacobian(u_symbols) if u_symbols else sp.zeros(p, 0)
+    return C_y.applyfunc(sp.simplify), D_y.applyfunc(sp.simplify)

@@ -1,17 +1,38 @@
-"""What a model file declares: coordinates, parameters, energies, inputs.
+"""What a model file declares: coordinates, parameters, energies, and what the model *is*.
 
-A model is one file in ``derivation/models/`` that defines ``MODEL``, an
-instance of :class:`Model`.  ``make derive`` finds it, derives its equations
-with :func:`derivation.lagrange.derive` and writes ``generated/<name>.py``.
+A model is one Python file that defines ``MODEL``, an instance of :class:`Model`.
+Besides the kinetic energy T, the potential energy V and the Rayleigh
+dissipation function R, it says what the rest of motoride needs to know about
+the vehicle, so that nothing downstream names a coordinate of its own:
+
+* which coordinates are rotations (radians; every other coordinate is a
+  displacement in metres);
+* its wheels (:class:`Wheel`): the coordinate the tyre acts on, the road input
+  under it and the tyre's stiffness and damping; the tyre load of each wheel
+  becomes a named output and the tyre is what may leave the road;
+* named linear outputs (:class:`Output`): suspension deflections, relative
+  displacements, forces, as expressions in the coordinates, their rates and
+  the road inputs;
+* its occupants (:class:`Occupant`): where ISO 2631-1 comfort is evaluated,
+  by axis;
+* the names of its modes, by the coordinate that dominates them;
+* the height of its masses for gravity (:attr:`Model.gravity`), which gives
+  the static loads.
+
+``make derive`` generates code for the shipped models in ``derivation/models/``;
+``motoride derive FILE`` for any model file.
 """
 
 from __future__ import annotations
 
+import keyword
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import sympy as sp
+from sympy.physics.mechanics import dynamicsymbols
 
-from derivation.lagrange import Derivation, derive
+from .lagrange import Derivation, DerivationError, derive, t
 
 KINDS = {
     # kind: (unit, rule the runtime enforces)
@@ -24,6 +45,29 @@ KINDS = {
     "angle_deg": ("deg", "angle in [0, 90)"),
 }
 """Parameter kinds, their SI unit and the validation rule applied at run time."""
+
+AXES = ("x", "y", "z", "r_x", "r_y", "r_z")
+"""ISO 2631-1 axes of an occupant: translations and the rotations about them."""
+
+STANDARD_GRAVITY = 9.81
+"""Acceleration of gravity used for static loads unless a model says otherwise, m/s^2."""
+
+
+class ModelSpecError(DerivationError):
+    """A model file that does not describe a model: one line naming the problem."""
+
+
+def d(f: sp.Expr) -> sp.Expr:
+    """Time derivative of a coordinate or input (or of an expression in them)."""
+    return sp.diff(f, t)
+
+
+def _name(f) -> str:
+    return f.func.__name__ if isinstance(f, sp.core.function.AppliedUndef) else str(f)
+
+
+def _is_function_of_time(f) -> bool:
+    return isinstance(f, sp.core.function.AppliedUndef) and f.args == (t,)
 
 
 @dataclass(frozen=True)
@@ -51,8 +95,17 @@ class Parameter:
     latex: str | None = None
 
     def __post_init__(self):
+        if not isinstance(self.symbol, sp.Symbol):
+            raise ModelSpecError(f"parameter {self.symbol!r} is not allowed: must be a Symbol")
         if self.kind not in KINDS:
-            raise ValueError(f"parameter {self.symbol}: unknown kind {self.kind!r}")
+            raise ModelSpecError(
+                f"parameter {self.symbol}: kind {self.kind!r} is not allowed: must be one of "
+                f"{', '.join(KINDS)}"
+            )
+        if not self.name.isidentifier() or keyword.iskeyword(self.name):
+            raise ModelSpecError(
+                f"parameter name {self.name!r} is not allowed: must be a Python identifier"
+            )
 
     @property
     def name(self) -> str:
@@ -64,13 +117,116 @@ class Parameter:
 
 
 @dataclass(frozen=True)
-class Model:
-    """A linear ride model given by its energies.
+class Wheel:
+    """A wheel: a tyre between a coordinate of the model and the road under it.
+
+    The tyre is a spring of stiffness ``stiffness`` (and a damper of damping
+    ``damping``) between ``coordinate`` (the wheel centre, positive up) and the
+    road input ``input``: its load, positive in compression, is
+    ``k (u - z) + c (u' - z')`` beyond its static load.  The energies must
+    hold exactly this element, ``k (z - u)^2 / 2`` in V and ``c (z' - u')^2 / 2``
+    in R, and the road input must enter through it alone; the generator checks.
 
     Attributes
     ----------
     name
-        Module name of the generated code (``generated/<name>.py``).
+        The wheel's name in every API and table (``"front"``, ``"rear"``).
+    coordinate, input
+        The wheel centre's coordinate and the road input under the tyre.
+    stiffness, damping
+        Parameter symbols of the tyre; ``damping`` None for an undamped tyre.
+    suspension
+        Name of the ``deflection`` output of the wheel's suspension, if any.
+    meaning
+        One line for people.
+    """
+
+    name: str
+    coordinate: sp.Expr
+    input: sp.Expr
+    stiffness: sp.Symbol
+    damping: sp.Symbol | None = None
+    suspension: str | None = None
+    meaning: str = ""
+
+
+@dataclass(frozen=True)
+class Output:
+    """A named linear output: ``y = C_y x + D_y U`` with x = (q, q'), U = (u, u').
+
+    Attributes
+    ----------
+    quantity
+        What kind of output it is, e.g. ``"deflection"`` (a suspension or seat
+        travel) or ``"force"``; the output is called ``"<quantity>:<name>"``.
+    name
+        Its name within the quantity (``"front"``, ``"seat"``).
+    expression
+        A linear expression in the coordinates, their first time derivatives,
+        the road inputs and their first derivatives (no constant term).
+    unit
+        Its SI unit.
+    meaning
+        One line, with its sign convention.
+    """
+
+    quantity: str
+    name: str
+    expression: sp.Expr
+    unit: str
+    meaning: str
+
+    @property
+    def key(self) -> str:
+        return f"{self.quantity}:{self.name}"
+
+
+@dataclass(frozen=True)
+class Occupant:
+    """A place where a person sits or stands, for ISO 2631-1 comfort.
+
+    Each axis the person feels is given by the coordinate whose acceleration
+    it is: a vertical ``z`` (weighted Wk), horizontal ``x``, ``y`` (Wd) or a
+    rotation ``r_x``, ``r_y``, ``r_z`` (We) about an axis.
+
+    Attributes
+    ----------
+    name
+        ``"seat"``, ``"rider"``, ``"driver"``.
+    z, x, y, r_x, r_y, r_z
+        Coordinates (``dynamicsymbols``) for the axes the model has.
+    posture
+        ``"seated"`` or ``"standing"``: which multiplying factors apply.
+    meaning
+        One line for people.
+    """
+
+    name: str
+    z: sp.Expr | None = None
+    x: sp.Expr | None = None
+    y: sp.Expr | None = None
+    r_x: sp.Expr | None = None
+    r_y: sp.Expr | None = None
+    r_z: sp.Expr | None = None
+    posture: str = "seated"
+    meaning: str = ""
+
+    @property
+    def axes(self) -> tuple[tuple[str, sp.Expr], ...]:
+        """(axis, coordinate) for every axis given, in :data:`AXES` order."""
+        return tuple((a, getattr(self, a)) for a in AXES if getattr(self, a) is not None)
+
+
+@dataclass(frozen=True)
+class Model:
+    """A linear ride model given by its energies and what it is made of.
+
+    Attributes
+    ----------
+    name
+        Name of the model; the model file is ``<name>.py`` and its generated
+        module ``generated/<name>.py`` (``<name>_generated.py`` from
+        ``motoride derive``).
     title
         One line for people.
     conventions
@@ -81,16 +237,34 @@ class Model:
         External inputs (road displacements) and what each one is.
     parameters
         The parameters, in the order the generated functions take them.
-    definitions
-        Derived quantities written in the energies as symbols of their own (for
-        readable formulas, e.g. ``k_sf``), each with its definition in terms
-        of parameters or earlier definitions, in order.
     T, V, R
         Kinetic energy, potential energy and Rayleigh dissipation function.
     input_positions
         Signed longitudinal position (m, positive ahead of the centre of mass)
         of the road contact of each input: a road travelled at speed V reaches
         input j ``(max(x) - x_j) / V`` after the foremost one.
+    definitions
+        Derived quantities written in the energies as symbols of their own (for
+        readable formulas, e.g. ``k_sf``), each with its definition in terms
+        of parameters or earlier definitions, in order.
+    rotations
+        The coordinates that are angles (rad); the others are displacements (m).
+    wheels
+        The model's :class:`Wheel` s.
+    outputs
+        Named :class:`Output` s besides the coordinates and the tyre loads.
+    occupants
+        The model's :class:`Occupant` s.
+    comfort_point
+        The occupant whose comfort is quoted first (default: the first one).
+    mode_names
+        Name of a mode by the coordinate holding most of its kinetic energy.
+    gravity
+        The masses' moment of height, ``sum m_i z_i`` (kg m), with z_i the
+        vertical displacement of mass i's centre: gravity's potential energy is
+        ``g`` times it.  It gives the static loads; None when not modelled.
+    g
+        Acceleration of gravity, m/s^2.
     source
         Where the model comes from (paper, equations).
     """
@@ -108,15 +282,148 @@ class Model:
     R: sp.Expr
     input_positions: tuple = ()
     definitions: tuple[tuple[sp.Symbol, sp.Expr], ...] = ()
+    rotations: tuple = ()
+    wheels: tuple[Wheel, ...] = ()
+    outputs: tuple[Output, ...] = ()
+    occupants: tuple[Occupant, ...] = ()
+    comfort_point: str | None = None
+    mode_names: Mapping = field(default_factory=dict)
+    gravity: sp.Expr | None = None
+    g: float = STANDARD_GRAVITY
     source: str = ""
     extra_latex: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self):
-        if len(self.input_positions) != len(self.inputs):
-            raise ValueError(
-                f"model {self.name}: give one input position per input "
-                f"({len(self.inputs)}), not {len(self.input_positions)}"
+        object.__setattr__(self, "coordinates", tuple(self.coordinates))
+        object.__setattr__(self, "inputs", tuple(self.inputs))
+        object.__setattr__(self, "parameters", tuple(self.parameters))
+        self._check()
+
+    # ------------------------------------------------------------------ checks
+
+    def _fail(self, message: str):
+        raise ModelSpecError(f"model {self.name}: {message}")
+
+    def _check(self) -> None:
+        if not isinstance(self.name, str) or not self.name.isidentifier():
+            raise ModelSpecError(f"model name {self.name!r} is not allowed: must be an identifier")
+        for label, energy in (("T", self.T), ("V", self.V), ("R", self.R)):
+            if energy is None:
+                self._fail(f"{label} is missing: give T, V and R (R = 0 for no damping)")
+            try:
+                sp.sympify(energy)
+            except (sp.SympifyError, TypeError):
+                self._fail(f"{label} = {energy!r} is not a SymPy expression")
+        if not self.coordinates:
+            self._fail("coordinates are missing: declare at least one")
+        for group, items in (("coordinate", self.coordinates), ("input", self.inputs)):
+            for f in items:
+                if not _is_function_of_time(f):
+                    self._fail(f"{group} {f!r} is not allowed: make it with dynamicsymbols")
+            names = [_name(f) for f in items]
+            duplicated = sorted({n for n in names if names.count(n) > 1})
+            if duplicated:
+                self._fail(f"{group} names {duplicated} are declared twice")
+        if len(self.coordinate_meanings) != len(self.coordinates):
+            self._fail(
+                f"give one coordinate meaning per coordinate ({len(self.coordinates)}), "
+                f"not {len(self.coordinate_meanings)}"
             )
+        if len(self.input_meanings) != len(self.inputs):
+            self._fail(
+                f"give one input meaning per input ({len(self.inputs)}), "
+                f"not {len(self.input_meanings)}"
+            )
+        if len(self.input_positions) != len(self.inputs):
+            self._fail(
+                f"give one input position per input ({len(self.inputs)}), "
+                f"not {len(self.input_positions)}"
+            )
+        names = [p.name for p in self.parameters]
+        duplicated = sorted({n for n in names if names.count(n) > 1})
+        if duplicated:
+            self._fail(f"parameters {duplicated} are declared twice")
+        clash = set(names) & {_name(f) for f in self.coordinates + self.inputs}
+        if clash:
+            self._fail(f"names {sorted(clash)} are both parameters and coordinates or inputs")
+        coordinate_set = set(self.coordinates)
+        for f in self.rotations:
+            if f not in coordinate_set:
+                self._fail(f"rotation {_name(f)} is not one of the coordinates")
+        for f in self.mode_names:
+            if f not in coordinate_set:
+                self._fail(f"mode_names names {_name(f)}, which is not a coordinate")
+        self._check_wheels(coordinate_set)
+        keys = [o.key for o in self.all_outputs()]
+        duplicated = sorted({k for k in keys if keys.count(k) > 1})
+        if duplicated:
+            self._fail(f"outputs {duplicated} are declared twice")
+        for o in self.outputs:
+            if not (o.quantity.isidentifier() and o.name.isidentifier()):
+                self._fail(f"output {o.key!r} is not allowed: quantity and name are identifiers")
+            if o.quantity in ("displacement", "velocity", "acceleration", "tyre_load"):
+                self._fail(
+                    f"output {o.key!r} is not allowed: {o.quantity} outputs are made by "
+                    "motoride itself (coordinates and wheels)"
+                )
+        occupant_names = [o.name for o in self.occupants]
+        if len(set(occupant_names)) != len(occupant_names):
+            self._fail(f"occupant names {occupant_names} repeat")
+        for o in self.occupants:
+            if not o.axes:
+                self._fail(f"occupant {o.name} has no axis: give z=..., r_y=..., ...")
+            for axis, f in o.axes:
+                if f not in coordinate_set:
+                    self._fail(f"occupant {o.name}: {axis} = {f!r} is not a coordinate")
+            if o.posture not in ("seated", "standing"):
+                self._fail(f"occupant {o.name}: posture {o.posture!r} is not seated or standing")
+        if self.comfort_point is not None and self.comfort_point not in occupant_names:
+            self._fail(f"comfort_point {self.comfort_point!r} is not an occupant")
+
+    def _check_wheels(self, coordinate_set) -> None:
+        parameters = {p.symbol for p in self.parameters}
+        names = [w.name for w in self.wheels]
+        if len(set(names)) != len(names):
+            self._fail(f"wheel names {names} repeat")
+        inputs = [w.input for w in self.wheels]
+        if len(set(inputs)) != len(inputs):
+            self._fail("two wheels stand on the same road input")
+        deflections = {o.name for o in self.outputs if o.quantity == "deflection"}
+        for w in self.wheels:
+            if not str(w.name).isidentifier():
+                self._fail(f"wheel name {w.name!r} is not allowed: must be an identifier")
+            if w.coordinate not in coordinate_set:
+                self._fail(f"wheel {w.name}: {w.coordinate!r} is not a coordinate")
+            if w.input not in set(self.inputs):
+                self._fail(f"wheel {w.name}: {w.input!r} is not a road input")
+            for label, symbol in (("stiffness", w.stiffness), ("damping", w.damping)):
+                if symbol is not None and symbol not in parameters:
+                    self._fail(f"wheel {w.name}: {label} {symbol} is not a declared parameter")
+            if w.suspension is not None and w.suspension not in deflections:
+                self._fail(
+                    f"wheel {w.name}: suspension {w.suspension!r} is not a deflection output"
+                )
+
+    # ---------------------------------------------------------------- queries
+
+    def all_outputs(self) -> tuple[Output, ...]:
+        """The declared outputs and, first, the tyre load of every wheel."""
+        tyres = []
+        for w in self.wheels:
+            load = w.stiffness * (w.input - w.coordinate)
+            if w.damping is not None:
+                load += w.damping * (d(w.input) - d(w.coordinate))
+            tyres.append(
+                Output(
+                    "tyre_load",
+                    w.name,
+                    load,
+                    "N",
+                    f"dynamic load of the {w.name} tyre beyond its static load, N, "
+                    "positive in compression",
+                )
+            )
+        return tuple(tyres) + tuple(self.outputs)
 
     def derive(self) -> Derivation:
         """The equations of motion and matrices, in terms of the definitions."""
@@ -125,10 +432,74 @@ class Model:
     def expand_definitions(self, expr):
         """Replace every defined symbol by its definition in parameters."""
         for symbol, definition in reversed(self.definitions):
-            expr = expr.subs(symbol, definition)
+            expr = sp.sympify(expr).xreplace({symbol: definition})
         return expr
+
+    def check_symbols(self) -> None:
+        """Raise :class:`ModelSpecError` naming any symbol used but not declared."""
+        declared = {p.symbol for p in self.parameters}
+        defined = set()
+        for symbol, definition in self.definitions:
+            unknown = sp.sympify(definition).free_symbols - declared - defined - {t}
+            if unknown:
+                self._fail(
+                    f"definition of {symbol} uses {_symbols(unknown)}, "
+                    "which are not declared parameters or earlier definitions"
+                )
+            defined.add(symbol)
+        places = [("T", self.T), ("V", self.V), ("R", self.R)]
+        places += [(f"output {o.key}", o.expression) for o in self.outputs]
+        places += [
+            (f"input position of {_name(u)}", x)
+            for u, x in zip(self.inputs, self.input_positions, strict=True)
+        ]
+        if self.gravity is not None:
+            places.append(("gravity", self.gravity))
+        allowed = declared | defined | {t}
+        for label, expr in places:
+            unknown = sp.sympify(expr).free_symbols - allowed
+            if unknown:
+                self._fail(
+                    f"{_symbols(unknown)} used in {label} but not declared as a Parameter "
+                    f"(declared: {', '.join(sorted(p.name for p in self.parameters))})"
+                )
+            stray = {
+                f
+                for f in sp.sympify(expr).atoms(sp.core.function.AppliedUndef)
+                if f not in set(self.coordinates) | set(self.inputs)
+            }
+            if stray:
+                self._fail(
+                    f"{_symbols(stray)} used in {label} but neither a coordinate nor an input"
+                )
 
     @property
     def latex_names(self) -> dict[sp.Symbol, str]:
         """Symbol -> LaTeX, for symbols whose default rendering is not right."""
         return {p.symbol: p.latex for p in self.parameters if p.latex}
+
+    @property
+    def primary_occupant(self) -> str | None:
+        """:attr:`comfort_point`, or the first occupant's name."""
+        if self.comfort_point is not None:
+            return self.comfort_point
+        return self.occupants[0].name if self.occupants else None
+
+
+def _symbols(symbols) -> str:
+    return ", ".join(sorted(_name(s) for s in symbols))
+
+
+__all__ = [
+    "AXES",
+    "KINDS",
+    "STANDARD_GRAVITY",
+    "Model",
+    "ModelSpecError",
+    "Occupant",
+    "Output",
+    "Parameter",
+    "Wheel",
+    "d",
+    "dynamicsymbols",
+]

@@ -6,8 +6,8 @@ from types import SimpleNamespace
 import pytest
 import sympy as sp
 
-from derivation import audit as A
-from derivation.paper import printed as P
+from motoride.derivation import audit as A
+from motoride.derivation.paper import printed as P
 
 PAPER_TEXT = Path(__file__).resolve().parents[2] / "shared" / "paper" / "castor-angle-paper.md"
 
@@ -24,7 +24,7 @@ def transcription(**changes):
 def correct_paper():
     """The transcription with every formula replaced by the derived one (seat behind, theta
     nose up), i.e. what a correct paper in the equations' convention would print."""
-    from derivation.models import load
+    from motoride.derivation.models import load
 
     model = load("motorcycle")
     x_v = next(p.symbol for p in model.parameters if p.name == "x_v")

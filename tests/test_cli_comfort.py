@@ -44,7 +44,8 @@ def test_comfort_json_matches_the_python_api(capsys):
         assert set(entry["categories"]) <= CATEGORIES and entry["categories"]
         for key in ("vdv", "mtvv", "crest_factor", "mtvv_ratio", "vdv_ratio", "a_v"):
             assert isinstance(entry[key], float)
-    assert data["comfort"]["pitch"]["weighting"] == "We"
+    assert data["comfort"]["seat"]["axes"]["r_y"]["weighting"] == "We"
+    assert data["comfort"]["seat"]["axes"]["r_y"]["coordinate"] == "theta"
     statics = static_tyre_loads(bike)
     wheels = suspension_criteria(response, bike)
     for wheel in ("front", "rear"):

@@ -73,33 +73,33 @@ def test_random_road_json_is_the_spectral_response(capsys):
     assert data["weighted"]["weighting"] == "Wk" and data["weighted"]["comfort"]
     assert data["road"]["class"] == "D" and data["road"]["gd_n0_m3"] == 1024e-6
     assert data["road"]["rms_height_m"] == pytest.approx(road.rms_height, rel=1e-12)
-    assert set(data["rms"]) >= {"front_deflection", "rear_tyre_load"}
+    assert set(data["rms"]) >= {"deflection:front", "tyre_load:rear"}
 
 
 def test_random_road_custom_level_band_and_text(capsys):
     assert main(["random-road", "--gd", "1e-4", "--waviness", "2.5", "--band", "0.02", "2"]) == 0
     text = capsys.readouterr().out
-    assert "Wk-weighted" in text and "acceleration z_h" in text
+    assert "Wk-weighted acceleration:z_h" in text and "deflection:seat" in text
     assert main(["random-road", "--model", "quarter_car", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["weighted"]["output"] == "acceleration:z_s"
-    assert set(data["rms"]) == {"wheel_deflection", "wheel_tyre_load"}
+    assert set(data["rms"]) == {"deflection:suspension", "tyre_load:wheel"}
 
 
 def test_transmissibility_json_and_plot(capsys, tmp_path):
     import motoride
     from motoride.spectral import frequency_response
 
-    args = ["transmissibility", "--output", "front_tyre_load", "--output", "acceleration:theta"]
+    args = ["transmissibility", "--output", "tyre_load:front", "--output", "acceleration:theta"]
     args += ["--speed", "10", "--f-min", "0.5", "--f-max", "20", "--points", "5", "--json"]
     assert main(args) == 0
     data = json.loads(capsys.readouterr().out)
     f = np.geomspace(0.5, 20.0, 5)
     np.testing.assert_allclose(data["f_hz"], f, rtol=1e-14)
-    fr = frequency_response(motoride.model(), f, ["front_tyre_load", "acceleration:theta"])
+    fr = frequency_response(motoride.model(), f, ["tyre_load:front", "acceleration:theta"])
     rear = data["outputs"]["acceleration:theta"]["inputs"]["xi_r"]["magnitude"]
     np.testing.assert_allclose(rear, np.abs(fr.H[:, 1, 1]), rtol=1e-12)
-    track = data["outputs"]["front_tyre_load"]["single_track"]["magnitude"]
+    track = data["outputs"]["tyre_load:front"]["single_track"]["magnitude"]
     np.testing.assert_allclose(track, np.abs(fr.single_track(10.0)[:, 0]), rtol=1e-12)
     plot = tmp_path / "frf.png"
     assert main(["frf", "--points", "5", "--plot", str(plot)]) == 0
@@ -120,7 +120,7 @@ def test_transmissibility_json_and_plot(capsys, tmp_path):
         (["random-road", "--gd", "0"], "gd_n0 = 0.0 m^3 is not allowed"),
         (["frf", "--speed", "0"], "speed = 0.0 m/s is not allowed"),
         (["transmissibility", "--output", "bounce"], "unknown output 'bounce'"),
-        (["transmissibility", "--f-min", "5", "--f-max", "1"], "0 < f-min < f-max"),
+        (["transmissibility", "--f-min", "5", "--f-max", "1"], "must satisfy f-min < f-max"),
         (["modes", "--set", "k_t=-1", "--model", "quarter_car"], "k_t = -1.0 is not allowed"),
     ],
 )

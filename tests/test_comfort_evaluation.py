@@ -288,10 +288,13 @@ def test_evaluation_of_a_batch_equals_its_members():
                 getattr(one.points[point], key), rel=1e-9
             )
     assert both.coordinates == {"seat": "z_v", "rider": "z_h"}
-    assert both.pitch.weighting == "We" and both.pitch.unit == "rad/s^2"
+    pitch = both.occupants["seat"].axes["r_y"]
+    assert pitch.weighting == "We" and pitch.unit == "rad/s^2"
+    assert both.occupants["seat"].coordinates["r_y"] == "theta"
+    assert both.occupants["rider"].axes["r_y"] is pitch  # one pitch, evaluated once
     np.testing.assert_allclose(
         both.total["seat"],
-        np.hypot(both.points["seat"].a_w, 0.4 * both.pitch.a_w),
+        np.hypot(both.points["seat"].a_w, 0.4 * pitch.a_w),
         rtol=1e-12,
     )
 
@@ -304,22 +307,27 @@ def test_evaluate_response_defaults_and_rotational_scale():
     with pytest.raises(ComfortError, match="Annex C is in m/s\\^2"):
         _ = pitch.categories
     car = ride_comfort(motoride.simulate("quarter_car", t_end=2.0))
-    assert set(car.points) == {"body"} and car.pitch is None
+    assert set(car.points) == {"body"} and set(car.occupants["body"].axes) == {"z"}
     assert car.total["body"] == pytest.approx(car.points["body"].a_w)
 
 
 @pytest.mark.parametrize(
     ("call", "message"),
     [
-        (lambda x: running_rms(x, 1e-3, tau=0.0), "tau=0.0 s is not allowed"),
-        (lambda x: running_rms(x, 1e-3, running="peak"), "running='peak' is not known"),
-        (lambda x: evaluate(x, 1e-3, t_start=5.0), "t_start=5.0 s is not allowed"),
-        (lambda x: evaluate(x, 1e-3, t_start=-1.0), "t_start=-1.0 s is not allowed"),
+        (lambda x: running_rms(x, 1e-3, tau=0.0), "tau = 0.0 s is not allowed"),
+        (lambda x: running_rms(x, 1e-3, running="peak"), "running = 'peak' is not allowed"),
+        (lambda x: evaluate(x, 1e-3, t_start=5.0), "t_start = 5.0 s is not allowed"),
+        (lambda x: evaluate(x, 1e-3, t_start=-1.0), "t_start = -1.0 s is not allowed"),
         (lambda x: crest_factor(np.zeros(10), 1e-3), "zero throughout"),
         (lambda x: vdv(x[:1], 1e-3), "at least 2"),
-        (lambda x: multiplying_factor("r_y", "standing"), "axis='r_y' has no multiplying"),
+        (
+            lambda x: multiplying_factor("r_y", "standing"),
+            "axis = 'r_y' is not allowed for comfort/standing",
+        ),
         (lambda x: multiplying_factor("z", "lying"), "has no multiplying factors"),
-        (lambda x: vibration_total_value({"q": 1.0}), "axis='q'"),
+        (lambda x: ride_comfort(None), "must be a Response"),
+        (lambda x: evaluate_response(5, "z_h"), "must be a Response"),
+        (lambda x: vibration_total_value({"q": 1.0}), "axis = 'q'"),
         (lambda x: vibration_total_value({"z": -1.0}), "must be finite and >= 0"),
     ],
 )

@@ -483,26 +483,31 @@ def test_unknown_name(name):
     ):
         with pytest.raises(ComfortError) as excinfo:
             call()
-        _one_line_error(excinfo, f"name={name!r}", "'Wk'", "allowed")
+        _one_line_error(excinfo, f"unknown weighting {name!r}", "Wk", "allowed are")
 
 
 @pytest.mark.parametrize(
     ("f", "shown"),
-    [(-1.0, "f=-1.0"), (math.nan, "f=nan"), ([1.0, math.inf], "f=inf"), ([[0.5, -2.0]], "f=-2.0")],
+    [
+        (-1.0, "f = -1.0 Hz"),
+        (math.nan, "f = nan Hz"),
+        ([1.0, math.inf], "f[1] = inf Hz"),
+        ([[0.5, -2.0]], "f[0, 1] = -2.0 Hz"),
+    ],
 )
 def test_bad_frequency(f, shown):
     with pytest.raises(ComfortError) as excinfo:
         frequency_weighting("Wk", f)
-    _one_line_error(excinfo, shown, ">= 0")
+    _one_line_error(excinfo, shown, "is not allowed: must be finite and >= 0")
 
 
 def test_bad_frequency_type():
     with pytest.raises(ComfortError) as excinfo:
         frequency_weighting("Wk", 1.0 + 2.0j)
-    _one_line_error(excinfo, "f is complex")
+    _one_line_error(excinfo, "f = (1+2j)", "must be real numbers")
     with pytest.raises(ComfortError) as excinfo:
         frequency_weighting("Wk", "one")
-    _one_line_error(excinfo, "f='one'")
+    _one_line_error(excinfo, "f = 'one'", "must be real numbers")
 
 
 @pytest.mark.parametrize("dt", [0.0, -0.01, math.nan, math.inf, "0.01", None, True])
@@ -513,18 +518,19 @@ def test_bad_dt(dt):
     ):
         with pytest.raises(ComfortError) as excinfo:
             call()
-        _one_line_error(excinfo, f"dt={dt!r}", "> 0")
+        _one_line_error(excinfo, f"dt = {dt!r} s is not allowed: must be")
+        assert "> 0" in str(excinfo.value) or "a finite real number" in str(excinfo.value)
 
 
 @pytest.mark.parametrize(
     ("signal", "shown"),
     [
-        ([0.0, math.nan, 1.0], "signal=nan at index (1,)"),
-        ([[0.0, 1.0], [math.inf, 0.0]], "signal=inf at index (1, 0)"),
+        ([0.0, math.nan, 1.0], "signal[1] = nan is not allowed: must be finite"),
+        ([[0.0, 1.0], [math.inf, 0.0]], "signal[1, 0] = inf is not allowed"),
         ([], "shape (0,)"),
         (1.0, "shape ()"),
-        ([1j, 0.0], "signal is complex"),
-        (["a", "b"], "signal is not numeric"),
+        ([1j, 0.0], "must be real numbers"),
+        (["a", "b"], "must be real numbers"),
     ],
 )
 def test_bad_signal(signal, shown):
@@ -537,4 +543,4 @@ def test_bad_signal(signal, shown):
 def test_bad_method(method):
     with pytest.raises(ComfortError) as excinfo:
         apply_weighting("Wk", [0.0, 1.0], 0.01, method)
-    _one_line_error(excinfo, f"method={method!r}", "'cubic'", "'fft'")
+    _one_line_error(excinfo, f"method = {method!r} is not allowed", "'cubic'", "'fft'")

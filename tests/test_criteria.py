@@ -15,7 +15,6 @@ import pytest
 
 import motoride
 from motoride.criteria import (
-    GRAVITY,
     CriteriaError,
     dynamic_tyre_load,
     static_tyre_loads,
@@ -32,8 +31,12 @@ MASSES = {
 }
 
 
-def test_gravity_constant():
-    assert GRAVITY == 9.81
+GRAVITY = 9.81
+
+
+@pytest.mark.parametrize("name", motoride.MODELS)
+def test_every_shipped_model_uses_the_same_gravity(name):
+    assert motoride.model(name).gravity == GRAVITY
 
 
 @pytest.mark.parametrize(
@@ -219,7 +222,7 @@ def test_a_batch_equals_its_members():
 def test_errors():
     bike = motoride.model()
     car_response = motoride.simulate("quarter_car", t_end=1.0)
-    with pytest.raises(CriteriaError, match="not those of model motorcycle") as info:
+    with pytest.raises(CriteriaError, match="is of model quarter_car, not of motorcycle") as info:
         suspension_criteria(car_response, bike)
     assert isinstance(info.value, MotorideError) and "\n" not in str(info.value)
     batch = motoride.simulate(motoride.model(castor_deg=np.array([27.0, 30.0])), t_end=1.0)
@@ -228,8 +231,10 @@ def test_errors():
     other = motoride.simulate(motoride.model(castor_deg=31.0), t_end=1.0)
     with pytest.raises(CriteriaError, match="not simulated with these motorcycle parameters"):
         suspension_criteria(other, bike)
-    with pytest.raises(CriteriaError, match="model 'tricycle' has no suspension"):
+    with pytest.raises(CriteriaError, match="must be a LinearModel"):
         static_tyre_loads(SimpleNamespace(name="tricycle"))
+    with pytest.raises(CriteriaError, match="must be a Response"):
+        suspension_criteria(None)
     with pytest.raises(CriteriaError, match="as_dict needs a single"):
         suspension_criteria(batch, motoride.model(castor_deg=np.array([27.0, 30.0])))[
             "front"

@@ -12,7 +12,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def _derive_into(folder: Path, hash_seed: str) -> dict[str, bytes]:
     env = dict(os.environ, PYTHONHASHSEED=hash_seed)
-    for module in ("derivation.codegen", "derivation.audit"):  # what `make derive` runs
+    for module in ("motoride.derivation.codegen", "motoride.derivation.audit"):  # make derive
         subprocess.run(
             [sys.executable, "-m", module, "--out-dir", str(folder)],
             cwd=ROOT,

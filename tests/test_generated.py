@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import motoride
-from derivation.models import available, load
-from motoride.model import generated_module
+from motoride.derivation.models import available, load
+from motoride.linear_model import generated_module
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -12,9 +12,9 @@ from sympy.physics.mechanics import (
     inertia,
 )
 
-from derivation.lagrange import DerivationError, _check_symmetric, derive, t
-from derivation.models import available, load
-from derivation.models import motorcycle as mc
+from motoride.derivation.lagrange import DerivationError, _check_symmetric, derive, t
+from motoride.derivation.models import available, load
+from motoride.derivation.models import motorcycle as mc
 
 
 def _plain(expr, functions):

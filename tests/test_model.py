@@ -12,7 +12,7 @@ import motoride
 def test_import_does_not_load_sympy_or_scipy():
     code = (
         "import sys, motoride; motoride.model(); "
-        "print(sorted(m for m in ('sympy', 'scipy', 'derivation') if m in sys.modules))"
+        "print(sorted(m for m in ('sympy', 'scipy', 'motoride.derivation') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
@@ -72,7 +72,7 @@ def test_latex_comes_from_the_generated_module():
 
 
 def test_unknown_model():
-    with pytest.raises(motoride.ModelError, match="unknown model 'car': available are half_car"):
+    with pytest.raises(motoride.ModelError, match="unknown model 'car': give one of half_car"):
         motoride.model("car")
 
 

@@ -23,8 +23,11 @@ from motoride import ParameterError
             r"castor_deg = 90.0 is not allowed: angle must be finite and in \[0, 90\) deg",
         ),
         ({"castor_deg": -1}, r"castor_deg = -1.0 is not allowed"),
-        ({"a": "0.7"}, r"parameter a = '0.7' is not a number: expected finite and > 0 m"),
-        ({"a": True}, r"parameter a = True is not a number"),
+        (
+            {"a": "0.7"},
+            r"parameter a = '0.7' is not allowed: must be a number \(finite and > 0 m\)",
+        ),
+        ({"a": True}, r"parameter a = True is not allowed: must be a number"),
         ({"x_v": math.inf}, r"parameter x_v = inf is not allowed: position must be finite \(m\)"),
         ({"I_yg": [63.0, -1.0]}, r"parameter I_yg = -1.0 is not allowed"),
     ],
@@ -58,7 +61,7 @@ def test_toml_file(tmp_path):
     [
         ("k_v = -3\n", r"bike.toml: parameter k_v = -3.0 is not allowed"),
         ("spring = 3\n", r"bike.toml: unknown parameter 'spring' for model motorcycle"),
-        ("k_v = '3'\n", r"bike.toml: parameter k_v = '3' is not a number"),
+        ("k_v = '3'\n", r"bike.toml: parameter k_v = '3' is not allowed: must be a number"),
         ("k_v = = 3\n", r"bike.toml: not valid TOML"),
     ],
 )

@@ -15,11 +15,11 @@ import pytest
 
 import motoride
 from motoride import spectral
+from motoride.errors import MotorideError
 from motoride.roads import Profile
 from motoride.spectral import (
     ROAD_CLASSES,
     RoadSpectrum,
-    SpectralError,
     aligned_step,
     frequency_response,
     iso8608,
@@ -179,8 +179,8 @@ def time_domain_outputs(response, bike):
         "acceleration:z_s": a["z_s"],
         "acceleration:theta": a["theta"],
         "acceleration:z_usf": a["z_usf"],
-        "front_deflection": d["z_s"] + p["a"] * d["theta"] - d["z_usf"],
-        "rear_tyre_load": p["k_tr"] * (response.road["xi_r"] - d["z_usr"]),
+        "deflection:front": d["z_s"] + p["a"] * d["theta"] - d["z_usf"],
+        "tyre_load:rear": p["k_tr"] * (response.road["xi_r"] - d["z_usr"]),
     }
 
 
@@ -203,8 +203,8 @@ def test_spectral_rms_matches_long_exact_simulations_of_seeded_roads():
         "acceleration:z_s",
         "acceleration:theta",
         "acceleration:z_usf",
-        "front_deflection",
-        "rear_tyre_load",
+        "deflection:front",
+        "tyre_load:rear",
     ]
     predicted = spectral_response(bike, road, V, names)
     weighted = spectral_response(bike, road, V, "acceleration:z_h", weighting="Wk")
@@ -231,7 +231,7 @@ def test_spectral_rms_matches_long_exact_simulations_of_seeded_roads():
         (np.abs(response.H) ** 2).sum(axis=-1) * G[:, None], predicted.f, axis=0
     )
     z_wrong = (measured - uncorrelated) / sd
-    for name in ("acceleration:z_h", "acceleration:theta", "front_deflection"):
+    for name in ("acceleration:z_h", "acceleration:theta", "deflection:front"):
         assert abs(z_wrong[names.index(name)]) > 4.0, (name, z_wrong)
 
 
@@ -295,6 +295,6 @@ def test_one_period_of_a_fixed_amplitude_road_matches_the_frequency_response(mod
     ],
 )
 def test_bad_road_input_raises_one_line(call, message):
-    with pytest.raises(SpectralError) as info:
+    with pytest.raises(MotorideError) as info:
         call()
     assert message in str(info.value) and "\n" not in str(info.value)

@@ -38,7 +38,10 @@ def test_peak_kinds_and_refinement(steady):
     fine = response.peak("acceleration", "z_h")
     assert biggest.value == pytest.approx(fine.value, rel=1e-9)
     assert biggest.time == pytest.approx(fine.time, abs=1e-7)
-    with pytest.raises(motoride.MotorideError, match="unknown peak kind 'rms'"):
+    with pytest.raises(
+        motoride.MotorideError,
+        match="kind = 'rms' is not allowed: must be one of 'abs', 'max', 'min'",
+    ):
         late.peak("acceleration", "z_h", kind="rms")
 
 

@@ -17,16 +17,19 @@ from motoride import spectral
 from motoride.errors import MotorideError
 from motoride.roads import Sine
 from motoride.spectral import (
-    SpectralError,
     damped_modes,
     frequency_response,
     iso8608,
-    output_rows,
     response_psd,
     spectral_response,
     speed_study,
     undamped_modes,
 )
+
+
+def output_rows(model, names):
+    return model.output_matrices(names)
+
 
 QUARTER_CARS = {
     # name: parameters (SI); the first is the default, the others vary every ratio
@@ -107,8 +110,8 @@ def test_quarter_car_damped_modes_match_the_characteristic_polynomial(case):
         shapes[:, car.index("z_us")] / shapes[:, car.index("z_s")], ratio, rtol=1e-8
     )
     assert list(modes.names[modes.oscillatory]) == ["bounce", "wheel hop"]
-    # The conjugates are kept, after the oscillatory modes.
-    np.testing.assert_allclose(modes.eigenvalues[2:], np.conj(lam), rtol=1e-12)
+    # A mode is a pair: each is listed once, and only once.
+    assert modes.eigenvalues.shape == (2,) and modes.natural_frequency_hz.shape == (2,)
 
 
 def test_overdamped_quarter_car_reports_its_real_eigenvalues():
@@ -123,10 +126,9 @@ def test_overdamped_quarter_car_reports_its_real_eigenvalues():
     np.testing.assert_allclose(modes.eigenvalues[modes.overdamped].real, real, rtol=1e-9)
     np.testing.assert_array_equal(modes.eigenvalues[modes.overdamped].imag, 0.0)
     np.testing.assert_array_equal(modes.damped_frequency_hz[modes.overdamped], 0.0)
-    # Nothing dropped: all four roots are there.
-    np.testing.assert_allclose(
-        np.sort_complex(modes.eigenvalues), np.sort_complex(roots), rtol=1e-9
-    )
+    # Nothing dropped: the three modes stand for all four roots (a pair and two reals).
+    both = np.concatenate([modes.eigenvalues, np.conj(modes.eigenvalues[modes.oscillatory])])
+    np.testing.assert_allclose(np.sort_complex(both), np.sort_complex(roots), rtol=1e-9)
     summary = spectral.mode_summary(car)
     assert len(summary["modes"]) == 1 and len(summary["overdamped"]) == 2
     decay = [row["decay_rate_per_s"] for row in summary["overdamped"]]
@@ -152,7 +154,9 @@ def test_motorcycle_modes_are_named_and_the_seat_is_overdamped():
     modes = damped_modes(motoride.model())
     names = set(modes.names[modes.oscillatory])
     assert {"bounce", "pitch", "front wheel hop", "rear wheel hop", "rider"} <= names
-    assert modes.overdamped.sum() == 2
+    assert modes.overdamped.sum() == 2 and modes.oscillatory.sum() == 5
+    assert modes.eigenvalues.shape == (7,)  # 5 pairs + 2 real of the 12 eigenvalues
+    assert len(set(modes.names[modes.oscillatory])) == 5  # no name twice
     assert set(modes.names[modes.overdamped]) == {"seat"}
     # Energy shares are shares.
     np.testing.assert_allclose(modes.energy.sum(axis=-1), 1.0, rtol=1e-12)
@@ -246,10 +250,10 @@ def test_frequency_response_predicts_the_steady_state_of_the_time_simulation(rea
         for quantity in ("displacement", "acceleration")
         for q in bike.coordinates
     }
-    signals["front_deflection"] = d["z_s"] + a * d["theta"] - d["z_usf"]
-    signals["rear_deflection"] = d["z_s"] - b * d["theta"] - d["z_usr"]
-    signals["front_tyre_load"] = k_tf * (road_h["xi_f"] - d["z_usf"])
-    signals["rear_tyre_load"] = k_tr * (road_h["xi_r"] - d["z_usr"])
+    signals["deflection:front"] = d["z_s"] + a * d["theta"] - d["z_usf"]
+    signals["deflection:rear"] = d["z_s"] - b * d["theta"] - d["z_usr"]
+    signals["tyre_load:front"] = k_tf * (road_h["xi_f"] - d["z_usf"])
+    signals["tyre_load:rear"] = k_tr * (road_h["xi_r"] - d["z_usr"])
     names = list(signals)
     H = frequency_response(bike, [road.nu], names).H[:, 0]  # (batch, p, m)
     predicted = np.einsum("bpm,bm->bp", H, U)
@@ -278,7 +282,7 @@ def test_static_lift_and_single_track_delay():
 def test_output_rows_follow_the_definitions():
     bike = motoride.model(c_tf=120.0)
     n = bike.n
-    C, D = output_rows(bike, ["front_deflection", "rear_tyre_load", "front_tyre_load"])
+    C, D = output_rows(bike, ["deflection:front", "tyre_load:rear", "tyre_load:front"])
     a, b = bike.parameters["a"], bike.parameters["b"]
     expected = np.zeros((3, 2 * n))
     expected[0, bike.index("z_s")] = 1.0
@@ -291,7 +295,7 @@ def test_output_rows_follow_the_definitions():
     np.testing.assert_array_equal(D[1], [0.0, bike.parameters["k_tr"], 0.0, 0.0])
     np.testing.assert_array_equal(D[2], [bike.parameters["k_tf"], 0.0, 120.0, 0.0])
     # Rear deflection uses -b: a stored sign error would show here.
-    C_r, _ = output_rows(bike, "rear_deflection")
+    C_r, _ = output_rows(bike, "deflection:rear")
     assert C_r[0, bike.index("theta")] == -b
 
 
@@ -299,7 +303,7 @@ def test_tyre_damping_enters_through_the_road_rate():
     """Quarter car with tyre damping: H of the tyre load against its definition."""
     car = motoride.model("quarter_car", c_t=300.0)
     f = np.array([0.5, 3.0, 12.0])
-    fr = frequency_response(car, f, ["wheel_tyre_load", "displacement:z_us"])
+    fr = frequency_response(car, f, ["tyre_load:wheel", "displacement:z_us"])
     s = 2j * np.pi * f
     z_us = fr.H[:, 1, 0]
     expected = (car.parameters["k_t"] + 300.0 * s) * (1.0 - z_us)
@@ -334,8 +338,8 @@ def test_plots_draw(tmp_path):
     study = speed_study(bike, np.linspace(3.0, 30.0, 6), classes=("B", "C"), n_points=200)
     plots.save(plots.speed_study(study), tmp_path / "speed.png")
     one = motoride.model()
-    fr = frequency_response(one, np.geomspace(0.2, 40.0, 50), ["front_deflection"])
-    plots.save(plots.transmissibility(fr, "front_deflection", speed=13.88), tmp_path / "t.png")
+    fr = frequency_response(one, np.geomspace(0.2, 40.0, 50), ["deflection:front"])
+    plots.save(plots.transmissibility(fr, "deflection:front", speed=13.88), tmp_path / "t.png")
     out = spectral_response(one, iso8608("C"), 13.88, ["acceleration:z_h"], n_points=100)
     plots.save(plots.response_spectrum(out), tmp_path / "psd.png")
     assert all((tmp_path / name).stat().st_size > 1000 for name in ("speed.png", "t.png"))
@@ -372,11 +376,12 @@ def test_plots_draw(tmp_path):
         (lambda: iso8608("C").psd_time([1.0], -1.0), "speed = -1.0 m/s"),
         (lambda: frequency_response(motoride.model(), [-1.0]), "f[0] = -1.0 Hz"),
         (lambda: output_rows(motoride.model(), "acceleration:z_x"), "unknown output"),
-        (lambda: output_rows(motoride.model("quarter_car"), "front_deflection"), "unknown output"),
+        (lambda: output_rows(motoride.model("quarter_car"), "deflection:front"), "unknown output"),
+        (lambda: frequency_response(motoride.model(), [1.0], "deflection:x"), "unknown output"),
     ],
 )
 def test_bad_input_raises_one_line(call, message):
-    with pytest.raises(SpectralError) as info:
+    with pytest.raises(MotorideError) as info:
         call()
     text = str(info.value)
     assert message in text and "\n" not in text

@@ -1,4 +1,4 @@
-"""One module per model, each defining ``MODEL`` (a :class:`derivation.spec.Model`).
+"""The shipped models, one module each defining ``MODEL`` (a :class:`motoride.derivation.Model`).
 
 ``make derive`` generates code for every module listed by :func:`available`.
 """
@@ -9,17 +9,27 @@ import importlib
 import pkgutil
 from pathlib import Path
 
-from derivation.spec import Model
+from ..spec import Model
+
+FOLDER = Path(__file__).resolve().parent
+"""Where the shipped model files are."""
 
 
 def available() -> list[str]:
     """Names of the model modules in this folder, sorted."""
-    here = Path(__file__).parent
-    return sorted(m.name for m in pkgutil.iter_modules([str(here)]) if not m.name.startswith("_"))
+    return sorted(
+        m.name for m in pkgutil.iter_modules([str(FOLDER)]) if not m.name.startswith("_")
+    )
 
 
 def load(name: str) -> Model:
     """The ``MODEL`` defined by ``derivation/models/<name>.py``."""
     if name not in available():
         raise ValueError(f"unknown model {name!r}: available are {', '.join(available())}")
-    return importlib.import_module(f"derivation.models.{name}").MODEL
+    return importlib.import_module(f"{__name__}.{name}").MODEL
+
+
+def path(name: str) -> Path:
+    """The file of the shipped model ``name``."""
+    load(name)
+    return FOLDER / f"{name}.py"

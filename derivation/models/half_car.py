@@ -14,9 +14,8 @@ values k_1, c_1 taken as vertical (castor angle 0).
 """
 
 import sympy as sp
-from sympy.physics.mechanics import dynamicsymbols
 
-from derivation.spec import Model, Parameter
+from motoride.derivation import Model, Occupant, Output, Parameter, Wheel, d, dynamicsymbols
 
 z_usf, z_usr, z_s, theta = dynamicsymbols("z_usf z_usr z_s theta")
 xi_f, xi_r = dynamicsymbols("xi_f xi_r")
@@ -24,10 +23,6 @@ m_usf, m_usr, m_s, I_yg, k_sf, c_sf, k_sr, c_sr, a, b = sp.symbols(
     "m_usf m_usr m_s I_yg k_sf c_sf k_sr c_sr a b", positive=True
 )
 k_tf, k_tr, c_tf, c_tr = sp.symbols("k_tf k_tr c_tf c_tr", positive=True)
-
-
-def _d(f):
-    return f.diff(dynamicsymbols._t)
 
 
 front_mount = z_s + a * theta
@@ -64,12 +59,7 @@ MODEL = Model(
         Parameter(c_tf, "damping", 0.0, "front tyre damping (0, as the paper assumes)"),
         Parameter(c_tr, "damping", 0.0, "rear tyre damping (0, as the paper assumes)"),
     ),
-    T=(
-        m_usf * _d(z_usf) ** 2
-        + m_usr * _d(z_usr) ** 2
-        + m_s * _d(z_s) ** 2
-        + I_yg * _d(theta) ** 2
-    )
+    T=(m_usf * d(z_usf) ** 2 + m_usr * d(z_usr) ** 2 + m_s * d(z_s) ** 2 + I_yg * d(theta) ** 2)
     / 2,
     V=(
         k_tf * (z_usf - xi_f) ** 2
@@ -79,10 +69,41 @@ MODEL = Model(
     )
     / 2,
     R=(
-        c_tf * (_d(z_usf) - _d(xi_f)) ** 2
-        + c_tr * (_d(z_usr) - _d(xi_r)) ** 2
-        + c_sf * (_d(front_mount) - _d(z_usf)) ** 2
-        + c_sr * (_d(rear_mount) - _d(z_usr)) ** 2
+        c_tf * (d(z_usf) - d(xi_f)) ** 2
+        + c_tr * (d(z_usr) - d(xi_r)) ** 2
+        + c_sf * (d(front_mount) - d(z_usf)) ** 2
+        + c_sr * (d(rear_mount) - d(z_usr)) ** 2
     )
     / 2,
+    rotations=(theta,),
+    wheels=(
+        Wheel("front", z_usf, xi_f, k_tf, c_tf, suspension="front", meaning="front wheel"),
+        Wheel("rear", z_usr, xi_r, k_tr, c_tr, suspension="rear", meaning="rear wheel"),
+    ),
+    outputs=(
+        Output(
+            "deflection",
+            "front",
+            front_mount - z_usf,
+            "m",
+            "front suspension deflection (vertical), m, positive in extension",
+        ),
+        Output(
+            "deflection",
+            "rear",
+            rear_mount - z_usr,
+            "m",
+            "rear suspension deflection (vertical), m, positive in extension",
+        ),
+    ),
+    occupants=(
+        Occupant("body", z=z_s, r_y=theta, meaning="the body at its centre of mass (no seat)"),
+    ),
+    mode_names={
+        z_s: "bounce",
+        theta: "pitch",
+        z_usf: "front wheel hop",
+        z_usr: "rear wheel hop",
+    },
+    gravity=m_usf * z_usf + m_usr * z_usr + m_s * z_s,
 )

@@ -30,9 +30,8 @@ applies eq. (5) to the spring-damper's own values when they are known.
 """
 
 import sympy as sp
-from sympy.physics.mechanics import dynamicsymbols
 
-from derivation.spec import Model, Parameter
+from motoride.derivation import Model, Occupant, Output, Parameter, Wheel, d, dynamicsymbols
 
 z_usf, z_usr, z_v, z_s, theta, z_h = dynamicsymbols("z_usf z_usr z_v z_s theta z_h")
 xi_f, xi_r = dynamicsymbols("xi_f xi_r")
@@ -48,10 +47,6 @@ eps = sp.Symbol("varepsilon", positive=True)
 k_sf, c_sf = sp.symbols("k_sf c_sf", positive=True)
 
 
-def _d(f):
-    return f.diff(dynamicsymbols._t)
-
-
 # Vertical displacement of the body at the front and rear suspension mounts and
 # at the seat mount (small pitch angles).
 front_mount = z_s + a * theta
@@ -59,12 +54,12 @@ rear_mount = z_s - b * theta
 seat_mount = z_s + x_v * theta
 
 T = (
-    m_usf * _d(z_usf) ** 2
-    + m_usr * _d(z_usr) ** 2
-    + m_v * _d(z_v) ** 2
-    + m_s * _d(z_s) ** 2
-    + I_yg * _d(theta) ** 2
-    + m_h * _d(z_h) ** 2
+    m_usf * d(z_usf) ** 2
+    + m_usr * d(z_usr) ** 2
+    + m_v * d(z_v) ** 2
+    + m_s * d(z_s) ** 2
+    + I_yg * d(theta) ** 2
+    + m_h * d(z_h) ** 2
 ) / 2
 
 V = (
@@ -77,12 +72,12 @@ V = (
 ) / 2
 
 R = (
-    c_tf * (_d(z_usf) - _d(xi_f)) ** 2
-    + c_tr * (_d(z_usr) - _d(xi_r)) ** 2
-    + c_sf * (_d(front_mount) - _d(z_usf)) ** 2
-    + c_sr * (_d(rear_mount) - _d(z_usr)) ** 2
-    + c_v * (_d(z_v) - _d(seat_mount)) ** 2
-    + c_h * (_d(z_h) - _d(z_v)) ** 2
+    c_tf * (d(z_usf) - d(xi_f)) ** 2
+    + c_tr * (d(z_usr) - d(xi_r)) ** 2
+    + c_sf * (d(front_mount) - d(z_usf)) ** 2
+    + c_sr * (d(rear_mount) - d(z_usr)) ** 2
+    + c_v * (d(z_v) - d(seat_mount)) ** 2
+    + c_h * (d(z_h) - d(z_v)) ** 2
 ) / 2
 
 MODEL = Model(
@@ -149,4 +144,54 @@ MODEL = Model(
     T=T,
     V=V,
     R=R,
+    rotations=(theta,),
+    wheels=(
+        Wheel("front", z_usf, xi_f, k_tf, c_tf, suspension="front", meaning="front wheel"),
+        Wheel("rear", z_usr, xi_r, k_tr, c_tr, suspension="rear", meaning="rear wheel"),
+    ),
+    outputs=(
+        Output(
+            "deflection",
+            "front",
+            front_mount - z_usf,
+            "m",
+            "front suspension deflection, vertical (along the fork: cos(castor) times it), m, "
+            "positive in extension",
+        ),
+        Output(
+            "deflection",
+            "rear",
+            rear_mount - z_usr,
+            "m",
+            "rear suspension deflection, vertical, m, positive in extension",
+        ),
+        Output(
+            "deflection",
+            "seat",
+            z_v - seat_mount,
+            "m",
+            "seat cushion deflection, m, positive in extension",
+        ),
+        Output(
+            "deflection",
+            "rider",
+            z_h - z_v,
+            "m",
+            "rider's body on the seat (z_h - z_v), m, positive in extension",
+        ),
+    ),
+    occupants=(
+        Occupant("seat", z=z_v, r_y=theta, meaning="the seat surface, pitching with the body"),
+        Occupant("rider", z=z_h, r_y=theta, meaning="the rider"),
+    ),
+    comfort_point="rider",
+    mode_names={
+        z_s: "bounce",
+        theta: "pitch",
+        z_usf: "front wheel hop",
+        z_usr: "rear wheel hop",
+        z_v: "seat",
+        z_h: "rider",
+    },
+    gravity=m_usf * z_usf + m_usr * z_usr + m_v * z_v + m_s * z_s + m_h * z_h,
 )

@@ -12,18 +12,12 @@ a = b = 0.755 m, the rear unsprung mass, suspension and tyre.
 """
 
 import sympy as sp
-from sympy.physics.mechanics import dynamicsymbols
 
-from derivation.spec import Model, Parameter
+from motoride.derivation import Model, Occupant, Output, Parameter, Wheel, d, dynamicsymbols
 
 z_us, z_s = dynamicsymbols("z_us z_s")
 xi = dynamicsymbols("xi")
 m_s, m_u, k_s, c_s, k_t, c_t = sp.symbols("m_s m_u k_s c_s k_t c_t", positive=True)
-
-
-def _d(f):
-    return f.diff(dynamicsymbols._t)
-
 
 MODEL = Model(
     name="quarter_car",
@@ -46,7 +40,20 @@ MODEL = Model(
         Parameter(k_t, "stiffness", 141000.0, "tyre stiffness (Table 1, rear)"),
         Parameter(c_t, "damping", 0.0, "tyre damping (0, as the paper assumes)"),
     ),
-    T=(m_s * _d(z_s) ** 2 + m_u * _d(z_us) ** 2) / 2,
+    T=(m_s * d(z_s) ** 2 + m_u * d(z_us) ** 2) / 2,
     V=(k_s * (z_s - z_us) ** 2 + k_t * (z_us - xi) ** 2) / 2,
-    R=(c_s * (_d(z_s) - _d(z_us)) ** 2 + c_t * (_d(z_us) - _d(xi)) ** 2) / 2,
+    R=(c_s * (d(z_s) - d(z_us)) ** 2 + c_t * (d(z_us) - d(xi)) ** 2) / 2,
+    wheels=(Wheel("wheel", z_us, xi, k_t, c_t, suspension="suspension", meaning="the wheel"),),
+    outputs=(
+        Output(
+            "deflection",
+            "suspension",
+            z_s - z_us,
+            "m",
+            "suspension deflection, m, positive in extension",
+        ),
+    ),
+    occupants=(Occupant("body", z=z_s, meaning="the sprung mass (no seat modelled)"),),
+    mode_names={z_s: "bounce", z_us: "wheel hop"},
+    gravity=m_s * z_s + m_u * z_us,
 )

@@ -2,39 +2,59 @@
 
 >>> import motoride
 >>> bike = motoride.model(castor_deg=31)   # the paper's motorcycle, Table 1 values
->>> bike.coordinates
-('z_usf', 'z_usr', 'z_v', 'z_s', 'theta', 'z_h')
+>>> bike.n, len(bike.inputs), [w.name for w in bike.wheels]
+(6, 2, ['front', 'rear'])
 
 Importing motoride loads numpy only; SciPy is loaded when a function needs it
-and SymPy never (it is used only by ``make derive``).
+and SymPy only to derive a model (``motoride derive``, ``make derive``).
 """
 
-from motoride.errors import MotorideError
+from motoride.errors import (
+    ComfortError,
+    CriteriaError,
+    FileError,
+    ModelError,
+    MotorideError,
+    ParameterError,
+    ResponseError,
+    RoadError,
+    SimulationError,
+    SolverError,
+    SpectralError,
+    StudyError,
+)
 from motoride.generated import MODELS
-from motoride.model import LinearModel, ModelError, StateSpace, model
-from motoride.parameters import ParameterError, ParameterSpec, rear_equivalent
+from motoride.linear_model import LinearModel, StateSpace, model
+from motoride.parameters import ParameterSpec, rear_equivalent
 from motoride.response import Peak, Response
-from motoride.roads import Bump, Profile, RoadError, Sine
-from motoride.simulation import SimulationError, simulate
+from motoride.roads import Bump, Profile, Sine
+from motoride.simulation import simulate
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "MODELS",
     "Bump",
-    "Peak",
-    "Profile",
-    "Response",
-    "RoadError",
-    "SimulationError",
-    "Sine",
-    "simulate",
+    "ComfortError",
+    "CriteriaError",
+    "FileError",
     "LinearModel",
     "ModelError",
     "MotorideError",
     "ParameterError",
     "ParameterSpec",
+    "Peak",
+    "Profile",
+    "Response",
+    "ResponseError",
+    "RoadError",
+    "SimulationError",
+    "Sine",
+    "SolverError",
+    "SpectralError",
     "StateSpace",
+    "StudyError",
     "model",
     "rear_equivalent",
+    "simulate",
 ]

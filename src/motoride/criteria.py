@@ -3,24 +3,20 @@
 The castor-angle paper's introduction names three criteria of suspension
 quality: discomfort (:mod:`motoride.comfort`), suspension working space and
 dynamic tyre load.  This module computes the last two from a simulated
-:class:`~motoride.response.Response` and the model that produced it.
+:class:`~motoride.Response`, for every wheel its model declares.
 
-Sign conventions (those of the models, see their files under
-``derivation/models/``):
+Sign conventions (those of the model file):
 
-* **Suspension deflection** is positive in *extension*: the body's mount
-  point minus the wheel centre, from static equilibrium.  Front:
-  ``z_s + a theta - z_usf``; rear: ``z_s - b theta - z_usr`` (theta positive
-  nose up, the front axle at x = +a, the rear at x = -b); quarter car:
-  ``z_s - z_us``.
-* **Dynamic tyre load** is positive in *compression* (the road pushing the
-  wheel up harder than at rest): ``k_t (xi - z_us) + c_t (xi' - z_us')``,
-  with xi the road height under the tyre.
-* **Static tyre load** is what each tyre carries at rest under gravity
-  (:data:`GRAVITY`), from the statics of the whole model: the weights resting
-  on the sprung body (for the motorcycle the body at its centre of mass, the
-  seat and the rider at the seat position ``x_v``) shared between the axles
-  by the lever arms a and b, plus each unsprung weight on its own tyre.
+* **Suspension deflection** is the wheel's ``deflection:<suspension>``
+  output, positive in *extension* (body mount minus wheel centre) in the
+  shipped models.
+* **Dynamic tyre load** is the wheel's ``tyre_load:<wheel>`` output,
+  ``k_t (xi - z) + c_t (xi' - z')`` with z the wheel centre and xi the road
+  under it: positive in *compression* (the road pushing the wheel up harder
+  than at rest).
+* **Static tyre load** is what each tyre carries at rest under gravity, from
+  the statics of the whole model (``model.static_loads``: the model file's
+  masses and their heights, ``K q = F_g``).
 
 The tyre is a linear spring (and damper) that can pull as well as push.  A
 real tyre cannot pull: where the dynamic load falls below minus the static
@@ -29,34 +25,27 @@ linear model no longer describes what happens from then on.
 :func:`suspension_criteria` reports whether, when and on which wheel.
 
 Peaks and the times of contact loss are those of the continuous solution
-(refined between samples, as :meth:`Response.peak <motoride.response.Response.peak>`
+(refined between samples, as :meth:`Response.peak <motoride.Response.peak>`
 does); r.m.s. values use the trapezoidal rule on the samples.
-
-Supported models: ``motorcycle`` and ``half_car`` (wheels ``"front"`` and
-``"rear"``), ``quarter_car`` (one wheel, ``"wheel"``).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
-from types import MappingProxyType
-from typing import TYPE_CHECKING, Final
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from motoride.errors import MotorideError
+from motoride.errors import CriteriaError
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-    from motoride.model import LinearModel
+    from motoride.linear_model import LinearModel
     from motoride.response import Response
 
 __all__ = [
-    "GRAVITY",
-    "SUPPORTED_MODELS",
     "CriteriaError",
     "WheelCriteria",
     "dynamic_tyre_load",
@@ -66,158 +55,93 @@ __all__ = [
     "wheels",
 ]
 
-GRAVITY: Final[float] = 9.81
-"""Acceleration of gravity used for the static loads, m/s^2."""
 
+def _wheels(model: LinearModel):
+    from motoride.linear_model import LinearModel
 
-class CriteriaError(MotorideError):
-    """A model these criteria do not know, or a response that is not the model's.
-
-    A ``ValueError`` (through :class:`motoride.errors.MotorideError`) with a
-    one-line message.
-    """
-
-
-@dataclass(frozen=True)
-class _Wheel:
-    name: str
-    unsprung: str  # coordinate of the wheel centre
-    road: str  # road input under the tyre
-    k_t: str  # tyre stiffness parameter
-    c_t: str  # tyre damping parameter
-    unsprung_mass: str
-    lever: str | None  # parameter giving the mount's distance from the CG
-    side: float  # +1 ahead of the centre of mass, -1 behind
-
-
-@dataclass(frozen=True)
-class _Layout:
-    wheels: tuple[_Wheel, ...]
-    body: str  # body bounce coordinate
-    pitch: str | None  # body pitch coordinate
-    on_body: tuple[tuple[str, str | None], ...]  # (mass parameter, position parameter)
-
-
-_TWO_WHEELS = (
-    _Wheel("front", "z_usf", "xi_f", "k_tf", "c_tf", "m_usf", "a", +1.0),
-    _Wheel("rear", "z_usr", "xi_r", "k_tr", "c_tr", "m_usr", "b", -1.0),
-)
-
-_LAYOUTS: Final[Mapping[str, _Layout]] = MappingProxyType(
-    {
-        "motorcycle": _Layout(
-            _TWO_WHEELS, "z_s", "theta", (("m_s", None), ("m_v", "x_v"), ("m_h", "x_v"))
-        ),
-        "half_car": _Layout(_TWO_WHEELS, "z_s", "theta", (("m_s", None),)),
-        "quarter_car": _Layout(
-            (_Wheel("wheel", "z_us", "xi", "k_t", "c_t", "m_u", None, 0.0),),
-            "z_s",
-            None,
-            (("m_s", None),),
-        ),
-    }
-)
-
-SUPPORTED_MODELS: Final[tuple[str, ...]] = tuple(_LAYOUTS)
-"""Models whose suspension and tyres these criteria know."""
-
-
-def _layout(model: LinearModel) -> _Layout:
-    name = getattr(model, "name", None)
-    try:
-        return _LAYOUTS[name]
-    except (KeyError, TypeError):
-        allowed = ", ".join(SUPPORTED_MODELS)
+    if not isinstance(model, LinearModel):
         raise CriteriaError(
-            f"model {name!r} has no suspension/tyre layout here; supported: {allowed}"
-        ) from None
+            f"model = {type(model).__name__} is not allowed: must be a LinearModel"
+        )
+    if not model.wheels:
+        raise CriteriaError(
+            f"model {model.name} declares no wheels: no tyre or suspension criteria"
+        )
+    return model.wheels
 
 
 def wheels(model: LinearModel) -> tuple[str, ...]:
-    """Names of the model's wheels: ``("front", "rear")`` or ``("wheel",)``.
+    """Names of the model's wheels (``("front", "rear")`` for the motorcycle).
 
     Raises
     ------
     CriteriaError
-        A model other than those in :data:`SUPPORTED_MODELS`.
+        A model that declares no wheels.
     """
-    return tuple(w.name for w in _layout(model).wheels)
-
-
-def _param(model: LinearModel, name: str) -> np.ndarray:
-    return np.asarray(model.parameters[name], dtype=np.float64)
+    return tuple(w.name for w in _wheels(model))
 
 
 def static_tyre_loads(model: LinearModel) -> dict[str, float | NDArray[np.float64]]:
     """Static load on each tyre at rest under gravity, from the model's statics.
 
-    The weights resting on the sprung body, m_i g at signed positions x_i
-    (centre of mass at x = 0; for the motorcycle the seat and the rider at
-    ``x_v``), are carried by the suspensions at x = +a and x = -b:
-
-        F_front = g (b sum m_i + sum m_i x_i) / (a + b),
-        F_rear  = g (a sum m_i - sum m_i x_i) / (a + b),
-
-    (vertical force and moment balance of the body), and each tyre carries in
-    addition its own unsprung weight.  The quarter car's tyre carries
-    (m_s + m_u) g.
+    The coordinates at rest solve ``K q = F_g`` (F_g: the generalized weight
+    of the model file's masses); each tyre's static load is its tyre-load
+    output there.  For the motorcycle this shares the weights on the sprung
+    body (the body at its centre of mass, the seat and rider at ``x_v``)
+    between the axles by the lever arms a and b, plus each unsprung weight.
 
     Parameters
     ----------
-    model : motoride.model.LinearModel
-        ``motorcycle``, ``half_car`` or ``quarter_car``, any batch shape (...).
+    model : motoride.LinearModel
+        Any model with wheels and gravity, any batch shape (...).
 
     Returns
     -------
     dict of str to float or ndarray, shape ``model.shape``
-        Compressive load of each wheel (:func:`wheels`), N, with
-        g = :data:`GRAVITY`.  The loads sum to the model's total weight.
+        Compressive load of each wheel, N.  The loads sum to the model's weight.
 
     Raises
     ------
     CriteriaError
-        An unsupported model.
+        A model without wheels or without gravity.
     """
-    layout = _layout(model)
-    masses = [_param(model, m) for m, _ in layout.on_body]
-    weight = GRAVITY * sum(masses)
-    moment = GRAVITY * sum(
-        m * (0.0 if x is None else _param(model, x))
-        for m, (_, x) in zip(masses, layout.on_body, strict=True)
-    )
-    loads: dict[str, float | NDArray[np.float64]] = {}
-    if len(layout.wheels) == 1:
-        (wheel,) = layout.wheels
-        loads[wheel.name] = weight + GRAVITY * _param(model, wheel.unsprung_mass)
-    else:
-        a, b = _param(model, "a"), _param(model, "b")
-        share = {"front": (weight * b + moment) / (a + b), "rear": (weight * a - moment) / (a + b)}
-        for wheel in layout.wheels:
-            loads[wheel.name] = share[wheel.name] + GRAVITY * _param(model, wheel.unsprung_mass)
-    shape = tuple(model.shape)
-    return {name: _plain(np.broadcast_to(value, shape).copy()) for name, value in loads.items()}
+    from motoride.errors import ModelError
+
+    _wheels(model)
+    try:
+        return model.static_loads
+    except ModelError as error:
+        raise CriteriaError(str(error)) from None
 
 
 def _plain(value: np.ndarray) -> float | NDArray[np.float64]:
-    return float(value) if value.ndim == 0 else value
+    return float(value) if np.ndim(value) == 0 else value
 
 
-def _check_pair(response: Response, model: LinearModel) -> _Layout:
-    layout = _layout(model)
-    if tuple(response.coordinates) != tuple(model.coordinates) or tuple(response.inputs) != tuple(
-        model.inputs
-    ):
+def _check_pair(response: Response, model: LinearModel | None) -> LinearModel:
+    """The response's model, after checking ``model`` (if given) is the same."""
+    from motoride.response import Response
+
+    if not isinstance(response, Response):
         raise CriteriaError(
-            f"response has coordinates ({', '.join(response.coordinates)}), not those of "
-            f"model {model.name} ({', '.join(model.coordinates)}): give the model it came from"
+            f"response = {type(response).__name__} is not allowed: must be a Response "
+            "(from motoride.simulate)"
+        )
+    own = response.model
+    if model is None:
+        _wheels(own)
+        return own
+    _wheels(model)
+    if tuple(own.coordinates) != tuple(model.coordinates) or own.name != model.name:
+        raise CriteriaError(
+            f"response is of model {own.name}, not of {model.name}: give the model it came from "
+            "(or none: the response knows its model)"
         )
     if tuple(response.batch_shape) != tuple(model.shape):
         raise CriteriaError(
             f"response has batch shape {tuple(response.batch_shape)}, model {model.name} "
             f"{tuple(model.shape)}: give the model it came from"
         )
-    # Same structure is not enough: the tyre loads read the model's parameters, so the
-    # response must come from these parameters (its state-space matrices say so).
     simulated, ours = response.state_space, model.state_space()
     if not (
         np.allclose(simulated.A, ours.A, rtol=1e-12, atol=0.0)
@@ -227,39 +151,18 @@ def _check_pair(response: Response, model: LinearModel) -> _Layout:
             f"response was not simulated with these {model.name} parameters: "
             "give the model it came from"
         )
-    return layout
+    return model
 
 
-def _rows(
-    response: Response, model: LinearModel, layout: _Layout, what: str
-) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Output rows (c, d) of each wheel's deflection or dynamic tyre load.
-
-    y = c . x + d . U with x = (q, q') and U = (u, u'); c of shape (..., 2n),
-    d of shape (..., 2m).
-    """
-    n, m = len(model.coordinates), len(model.inputs)
-    shape = tuple(model.shape)
-    index = {q: i for i, q in enumerate(model.coordinates)}
-    inputs = {u: j for j, u in enumerate(model.inputs)}
+def _rows(model: LinearModel, what: str) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Output rows (c, d) of each wheel's deflection (``"deflection"``) or tyre load."""
     rows = {}
-    for wheel in layout.wheels:
-        c = np.zeros(shape + (2 * n,))
-        d = np.zeros(shape + (2 * m,))
-        i = index[wheel.unsprung]
-        if what == "deflection":
-            c[..., index[layout.body]] = 1.0
-            if wheel.lever is not None and layout.pitch is not None:
-                c[..., index[layout.pitch]] = wheel.side * _param(model, wheel.lever)
-            c[..., i] = -1.0
-        else:
-            k_t, c_t = _param(model, wheel.k_t), _param(model, wheel.c_t)
-            j = inputs[wheel.road]
-            c[..., i] = -k_t
-            c[..., n + i] = -c_t
-            d[..., j] = k_t
-            d[..., m + j] = c_t
-        rows[wheel.name] = (c, d)
+    for wheel in model.wheels:
+        name = wheel.tyre_load if what == "tyre" else wheel.deflection
+        if name is None:
+            continue
+        C, D = model.output_matrices([name])
+        rows[wheel.name] = (C[..., 0, :], D[..., 0, :])
     return rows
 
 
@@ -272,58 +175,50 @@ def _on_grid(response: Response, rows: dict[str, tuple[np.ndarray, np.ndarray]])
 
 
 def suspension_deflection(
-    response: Response, model: LinearModel
+    response: Response, model: LinearModel | None = None
 ) -> dict[str, NDArray[np.float64]]:
     """Suspension deflection of each wheel at the response's sample times.
 
     Parameters
     ----------
-    response : motoride.response.Response
-        A response of ``model`` (same coordinates and batch shape).
-    model : motoride.model.LinearModel
-        ``motorcycle``, ``half_car`` or ``quarter_car``.
+    response : motoride.Response
+    model : motoride.LinearModel, optional
+        The response's model (checked if given; the response knows it).
 
     Returns
     -------
     dict of str to ndarray, shape (..., T)
-        Deflection of each wheel (:func:`wheels`), m, positive in extension
-        (front ``z_s + a theta - z_usf``, rear ``z_s - b theta - z_usr``,
-        quarter car ``z_s - z_us``).
+        Deflection of each wheel with a suspension output, m, positive in extension.
 
     Raises
     ------
     CriteriaError
-        An unsupported model, or a response that is not the model's.
+        A model without wheels, or a model that is not the response's.
     """
-    layout = _check_pair(response, model)
-    return _on_grid(response, _rows(response, model, layout, "deflection"))
+    model = _check_pair(response, model)
+    return _on_grid(response, _rows(model, "deflection"))
 
 
-def dynamic_tyre_load(response: Response, model: LinearModel) -> dict[str, NDArray[np.float64]]:
+def dynamic_tyre_load(
+    response: Response, model: LinearModel | None = None
+) -> dict[str, NDArray[np.float64]]:
     """Dynamic tyre load of each wheel at the response's sample times.
 
-    F = k_t (xi - z_us) + c_t (xi' - z_us'), the tyre force beyond its
-    static load, with the road's own rate xi' (exact, from the road input).
-
-    Parameters
-    ----------
-    response : motoride.response.Response
-        A response of ``model`` (same coordinates and batch shape).
-    model : motoride.model.LinearModel
-        ``motorcycle``, ``half_car`` or ``quarter_car``.
+    F = k_t (xi - z) + c_t (xi' - z'), the tyre force beyond its static load,
+    with the road's own rate xi' (exact, from the road input).
 
     Returns
     -------
     dict of str to ndarray, shape (..., T)
-        Dynamic load of each wheel (:func:`wheels`), N, positive in compression.
+        Dynamic load of each wheel, N, positive in compression.
 
     Raises
     ------
     CriteriaError
-        An unsupported model, or a response that is not the model's.
+        A model without wheels, or a model that is not the response's.
     """
-    layout = _check_pair(response, model)
-    return _on_grid(response, _rows(response, model, layout, "tyre"))
+    model = _check_pair(response, model)
+    return _on_grid(response, _rows(model, "tyre"))
 
 
 @dataclass(frozen=True)
@@ -335,10 +230,11 @@ class WheelCriteria:
     Attributes
     ----------
     wheel : str
-        ``"front"``, ``"rear"`` or ``"wheel"``.
-    deflection_peak, deflection_peak_time : float or ndarray
-        Largest |suspension deflection|, m, and its time, s.
-    deflection_rms : float or ndarray
+        The wheel's name.
+    deflection_peak, deflection_peak_time : float or ndarray or None
+        Largest |suspension deflection|, m, and its time, s (None for a wheel
+        whose model declares no suspension output).
+    deflection_rms : float or ndarray or None
         r.m.s. suspension deflection, m.
     static_load : float or ndarray
         Static tyre load, N (:func:`static_tyre_loads`).
@@ -361,9 +257,9 @@ class WheelCriteria:
     """
 
     wheel: str
-    deflection_peak: float | NDArray[np.float64]
-    deflection_peak_time: float | NDArray[np.float64]
-    deflection_rms: float | NDArray[np.float64]
+    deflection_peak: float | NDArray[np.float64] | None
+    deflection_peak_time: float | NDArray[np.float64] | None
+    deflection_rms: float | NDArray[np.float64] | None
     static_load: float | NDArray[np.float64]
     dynamic_load_peak: float | NDArray[np.float64]
     dynamic_load_peak_time: float | NDArray[np.float64]
@@ -394,9 +290,9 @@ class WheelCriteria:
             )
         first = float(self.first_loss_time)
         return {
-            "deflection_peak": float(self.deflection_peak),
-            "deflection_peak_time": float(self.deflection_peak_time),
-            "deflection_rms": float(self.deflection_rms),
+            "deflection_peak": _optional(self.deflection_peak),
+            "deflection_peak_time": _optional(self.deflection_peak_time),
+            "deflection_rms": _optional(self.deflection_rms),
             "static_load": float(self.static_load),
             "dynamic_load_peak": float(self.dynamic_load_peak),
             "dynamic_load_peak_time": float(self.dynamic_load_peak_time),
@@ -410,6 +306,10 @@ class WheelCriteria:
             "loss_intervals": [list(pair) for pair in self.loss_intervals],
             "time_without_contact": float(self.time_without_contact),
         }
+
+
+def _optional(value) -> float | None:
+    return None if value is None else float(value)
 
 
 def _rms(values: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -470,15 +370,17 @@ def _loss_intervals(
     return tuple(intervals)
 
 
-def suspension_criteria(response: Response, model: LinearModel) -> dict[str, WheelCriteria]:
+def suspension_criteria(
+    response: Response, model: LinearModel | None = None
+) -> dict[str, WheelCriteria]:
     """Suspension working space, dynamic tyre load and loss of contact, by wheel.
 
     Parameters
     ----------
-    response : motoride.response.Response
-        A response of ``model`` (same coordinates and batch shape (...)).
-    model : motoride.model.LinearModel
-        ``motorcycle``, ``half_car`` or ``quarter_car``.
+    response : motoride.Response
+        Any batch shape (...).
+    model : motoride.LinearModel, optional
+        The response's model (checked if given; the response knows it).
 
     Returns
     -------
@@ -488,7 +390,7 @@ def suspension_criteria(response: Response, model: LinearModel) -> dict[str, Whe
     Raises
     ------
     CriteriaError
-        An unsupported model, or a response that is not the model's.
+        A model without wheels or gravity, or a model that is not the response's.
 
     Notes
     -----
@@ -498,22 +400,27 @@ def suspension_criteria(response: Response, model: LinearModel) -> dict[str, Whe
     """
     from motoride.solve import refine_peak
 
-    layout = _check_pair(response, model)
+    model = _check_pair(response, model)
     solution = response.solution
     t = np.asarray(response.t, dtype=np.float64)
-    deflection_rows = _rows(response, model, layout, "deflection")
-    load_rows = _rows(response, model, layout, "tyre")
+    deflection_rows = _rows(model, "deflection")
+    load_rows = _rows(model, "tyre")
     deflections = _on_grid(response, deflection_rows)
     loads = _on_grid(response, load_rows)
     statics = static_tyre_loads(model)
     shape = tuple(model.shape)
     nb = int(np.prod(shape, dtype=np.int64))
     out = {}
-    for wheel in layout.wheels:
+    for wheel in model.wheels:
         name = wheel.name
-        c_def, d_def = deflection_rows[name]
         c_load, d_load = load_rows[name]
-        def_peak, def_time = refine_peak(solution, c_def, d_def, kind="abs")
+        if name in deflection_rows:
+            c_def, d_def = deflection_rows[name]
+            def_peak, def_time = refine_peak(solution, c_def, d_def, kind="abs")
+            def_rms = _plain(_rms(deflections[name], t))
+            def_peak, def_time = _plain(np.asarray(def_peak)), _plain(np.asarray(def_time))
+        else:
+            def_peak = def_time = def_rms = None
         load_peak, load_time = refine_peak(solution, c_load, d_load, kind="abs")
         low, low_time = refine_peak(solution, c_load, d_load, kind="min")
         static = np.broadcast_to(np.asarray(statics[name], dtype=np.float64), shape)
@@ -549,9 +456,9 @@ def suspension_criteria(response: Response, model: LinearModel) -> dict[str, Whe
             intervals = members[0]
         out[name] = WheelCriteria(
             wheel=name,
-            deflection_peak=_plain(np.asarray(def_peak)),
-            deflection_peak_time=_plain(np.asarray(def_time)),
-            deflection_rms=_plain(_rms(deflections[name], t)),
+            deflection_peak=def_peak,
+            deflection_peak_time=def_time,
+            deflection_rms=def_rms,
             static_load=_plain(static.copy()),
             dynamic_load_peak=_plain(np.asarray(load_peak)),
             dynamic_load_peak_time=_plain(np.asarray(load_time)),

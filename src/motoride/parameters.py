@@ -16,11 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from motoride.errors import MotorideError
-
-
-class ParameterError(MotorideError):
-    """A parameter name or value that the model does not allow."""
+from motoride.errors import ParameterError, shown
 
 
 @dataclass(frozen=True)
@@ -56,8 +52,13 @@ class ParameterSpec:
         array = _as_numbers(value)
         if array is None:
             raise ParameterError(
-                f"{prefix}parameter {self.name} = {value!r} is not a number: "
-                f"expected {self.allowed}"
+                f"{prefix}parameter {self.name} = {shown(value)} is not allowed: must be a "
+                f"number ({self.allowed}) or an array of such numbers"
+            )
+        if array.size == 0:
+            raise ParameterError(
+                f"{prefix}parameter {self.name} = {shown(value)} is not allowed: an array of "
+                "values must hold at least one"
             )
         test, _ = _RULES[self.kind]
         bad = ~(np.isfinite(array) & test(array))
@@ -86,16 +87,20 @@ def _as_numbers(value: object) -> np.ndarray | None:
     if isinstance(value, bool | str | bytes):
         return None
     if isinstance(value, numbers.Real):
-        return np.asarray(float(value))
+        try:
+            return np.asarray(float(value))
+        except OverflowError:  # an int too large for a float: not finite
+            return np.asarray(math.inf)
     try:
         array = np.asarray(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError, RecursionError):
         return None
     if array.dtype == bool or not np.issubdtype(array.dtype, np.number):
         return None
     if np.iscomplexobj(array):
         return None
-    return array.astype(float)
+    with np.errstate(over="ignore"):
+        return array.astype(float)
 
 
 def _show(value: float) -> str:
@@ -150,25 +155,58 @@ def resolve(
             if name not in specs:
                 prefix = f"{where}: " if where else ""
                 raise ParameterError(
-                    f"{prefix}unknown parameter {name!r} for model {model_name}: "
+                    f"{prefix}unknown parameter {shown(name)} for model {model_name}: "
                     f"allowed are {', '.join(specs)}"
                 )
             values[name] = specs[name].check(value, where)
+    _check_broadcast(values)
     return values
 
 
+def _check_broadcast(values: Mapping[str, float | np.ndarray]) -> None:
+    """Raise naming two parameters whose array shapes do not broadcast."""
+    arrays = [(name, np.shape(value)) for name, value in values.items() if np.ndim(value)]
+    shape: tuple[int, ...] = ()
+    first = ""
+    for name, array_shape in arrays:
+        try:
+            shape = np.broadcast_shapes(shape, array_shape)
+        except ValueError:
+            raise ParameterError(
+                f"parameter {name} has shape {array_shape}, which is not allowed with "
+                f"{first} of shape {np.shape(values[first])}: array parameters must broadcast "
+                "against each other"
+            ) from None
+        first = first or name
+
+
 def load_toml(path: str | Path) -> dict[str, object]:
-    """Read ``name = value`` pairs from a TOML file (top level or ``[parameters]``)."""
-    path = Path(path)
+    """Read ``name = value`` pairs from a TOML file (top level or ``[parameters]``).
+
+    Only a regular UTF-8 file of at most :data:`motoride.files.READ_LIMIT`
+    bytes is read.
+    """
+    from motoride.errors import FileError
+    from motoride.files import read_text
+
     try:
-        with path.open("rb") as stream:
-            data = tomllib.load(stream)
-    except FileNotFoundError:
-        raise ParameterError(f"parameter file {path} does not exist") from None
+        text = read_text(path, option="parameter file")
+    except FileError as error:
+        raise ParameterError(str(error)) from None
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
-        raise ParameterError(f"{path}: not valid TOML: {error}") from None
+        raise ParameterError(f"{path}: not valid TOML: {str(error).splitlines()[0]}") from None
+    except RecursionError:
+        raise ParameterError(f"{path}: not allowed: its arrays are nested too deeply") from None
     if set(data) == {"parameters"} and isinstance(data["parameters"], dict):
         data = data["parameters"]
+    for name, value in data.items():
+        if isinstance(value, dict):
+            raise ParameterError(
+                f"{path}: [{name}] is a table, which is not allowed: write name = value lines "
+                "(at the top or under [parameters])"
+            )
     return data
 
 

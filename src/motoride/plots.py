@@ -1,36 +1,61 @@
-"""Figures, drawn with matplotlib's object interface (no pyplot, no display needed)."""
+"""Figures, drawn with matplotlib's object interface (no pyplot, no display needed).
+
+Every function returns a ``matplotlib.figure.Figure``; :func:`save` writes one
+atomically.  Labels and units come from the model (its coordinates' LaTeX,
+which of them are rotations, its named outputs).
+"""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from motoride.errors import optional_import
+from motoride.linear_model import QUANTITIES, LinearModel
 from motoride.response import Response
 
 if TYPE_CHECKING:
-    from motoride.spectral import FrequencyResponse, SpectralResponse, SpeedStudy
+    from motoride.frequency import FrequencyResponse, SpectralResponse, SpeedStudy
 
-UNITS = {
-    "displacement": ("m", "rad"),
-    "velocity": ("m/s", "rad/s"),
-    "acceleration": ("m/s$^2$", "rad/s$^2$"),
-}
-"""Axis unit of each quantity for translational and rotational coordinates."""
+FORMATS = (".png", ".pdf", ".svg")
+"""File endings :func:`save` writes (the format follows the ending)."""
+
+_DOTS = {"displacement": "", "velocity": r"\dot", "acceleration": r"\ddot"}
 
 
 def _figure_class():
     return optional_import("matplotlib.figure", "plotting").Figure
 
 
-def axis_label(quantity: str, coordinate: str) -> str:
-    linear, angular = UNITS[quantity]
-    unit = angular if coordinate == "theta" else linear
-    symbol = r"\theta" if coordinate == "theta" else coordinate.replace("z_", "z_{") + "}"
-    dots = {"displacement": "", "velocity": r"\dot", "acceleration": r"\ddot"}[quantity]
-    return f"${dots}{{{symbol}}}$, {unit}"
+def available() -> bool:
+    """Whether matplotlib can be imported (figures can be drawn)."""
+    try:
+        optional_import("matplotlib.figure", "plotting")
+    except Exception:  # noqa: BLE001 - MotorideError: not installed
+        return False
+    return True
+
+
+def _tex_unit(unit: str) -> str:
+    return unit.replace("^2", "$^2$").replace("^1.75", "$^{1.75}$")
+
+
+def output_label(model: LinearModel, output: str) -> str:
+    """Axis label of an output of ``model`` (``"acceleration:<coordinate>"``, ...)."""
+    quantity, _, name = output.partition(":")
+    unit = _tex_unit(model.output_unit(output))
+    if quantity in QUANTITIES:
+        symbol = model.coordinate_latex(name)
+        return f"${_DOTS[quantity]}{{{symbol}}}$, {unit}"
+    return f"{quantity.replace('_', ' ')} {name}, {unit}"
+
+
+def axis_label(model: LinearModel, quantity: str, coordinate: str) -> str:
+    """Axis label of ``quantity`` of ``coordinate``: its symbol with dots, and its unit."""
+    return output_label(model, f"{quantity}:{coordinate}")
 
 
 def time_history(
@@ -65,7 +90,7 @@ def time_history(
     for label, other in (others or {}).items():
         ax.plot(other.t, other.signal(quantity, coordinate)[member], "--", lw=0.8, label=label)
     ax.set_xlabel("time $t$, s")
-    ax.set_ylabel(axis_label(quantity, coordinate))
+    ax.set_ylabel(axis_label(response.model, quantity, coordinate))
     ax.set_xlim(response.t[0], response.t[-1])
     ax.grid(True, lw=0.3)
     if title:
@@ -75,21 +100,46 @@ def time_history(
     return figure
 
 
-def save(figure, path: str | Path) -> Path:
-    """Save a figure as PNG at 150 dpi."""
-    path = Path(path)
-    figure.savefig(path, dpi=150)
-    return path
+def save(
+    figure, path: str | os.PathLike, *, overwrite: bool = False, option: str = "path"
+) -> Path:
+    """Write a figure atomically at 150 dpi; the format follows the ending (:data:`FORMATS`).
+
+    The name is checked as it is written (no ending is added), an existing
+    file is replaced only with ``overwrite``, and links are not followed.
+    """
+    from motoride import files
+
+    target = files.target(path, option=option, overwrite=overwrite, suffixes=FORMATS)
+    kind = target.suffix.lower().lstrip(".")
+
+    def draw(temporary: Path) -> None:
+        figure.savefig(temporary, dpi=150, format=kind)
+
+    return files.write(target, draw, overwrite=overwrite, option=option)
 
 
-def castor_trend(castor_deg: np.ndarray, series: dict[str, np.ndarray], ylabel: str, title: str):
-    """Values against castor angle, one line per named series."""
+def trend(
+    x: np.ndarray,
+    series: dict[str, np.ndarray],
+    xlabel: str,
+    ylabel: str,
+    title: str,
+    styles: dict[str, dict] | None = None,
+):
+    """Values against a parameter, one line per named series.
+
+    ``styles`` may give matplotlib keyword arguments per series (markers,
+    line styles), so that series that coincide stay visible.
+    """
     Figure = _figure_class()
-    figure = Figure(figsize=(6.0, 3.6), layout="constrained")
+    figure = Figure(figsize=(6.4, 3.8), layout="constrained")
     ax = figure.add_subplot()
     for label, values in series.items():
-        ax.plot(castor_deg, values, "o-", ms=3, lw=1, label=label)
-    ax.set_xlabel("castor angle, deg")
+        style = {"marker": "o", "ms": 3, "lw": 1}
+        style.update((styles or {}).get(label, {}))
+        ax.plot(x, values, label=label, **style)
+    ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=10)
     ax.grid(True, lw=0.3)
@@ -97,29 +147,34 @@ def castor_trend(castor_deg: np.ndarray, series: dict[str, np.ndarray], ylabel: 
     return figure
 
 
-def all_coordinates(response: Response, quantity: str, member: tuple[int, ...] = ()):
-    """One panel per coordinate of ``quantity`` against time."""
+def all_coordinates(
+    response: Response, quantity: str, member: tuple[int, ...] = (), title: str = ""
+):
+    """One panel per coordinate of ``quantity`` against time, titled."""
     Figure = _figure_class()
     n = len(response.coordinates)
-    figure = Figure(figsize=(7.0, 1.6 * n), layout="constrained")
-    axes = figure.subplots(n, 1, sharex=True)
-    for ax, coordinate in zip(np.atleast_1d(axes), response.coordinates, strict=True):
+    figure = Figure(figsize=(7.0, 1.6 * n + 0.4), layout="constrained")
+    axes = np.atleast_1d(figure.subplots(n, 1, sharex=True))
+    for ax, coordinate in zip(axes, response.coordinates, strict=True):
         ax.plot(response.t, response.signal(quantity, coordinate)[member], lw=0.8)
-        ax.set_ylabel(axis_label(quantity, coordinate))
+        ax.set_ylabel(axis_label(response.model, quantity, coordinate), fontsize=8)
         ax.grid(True, lw=0.3)
-    np.atleast_1d(axes)[-1].set_xlabel("time $t$, s")
+    axes[-1].set_xlabel("time $t$, s")
+    axes[0].set_xlim(response.t[0], response.t[-1])
+    figure.suptitle(title or f"{response.model.name}: {quantity}", fontsize=10)
     return figure
 
 
 # ------------------------------------------------------------- frequency domain
 
 
-def output_label(output: str, unit: str) -> str:
-    """Axis label of a named output of :mod:`motoride.spectral` (``"acceleration:z_h"``, ...)."""
-    quantity, sep, coordinate = output.partition(":")
-    if sep:
-        return axis_label(quantity, coordinate)
-    return f"{output.replace('_', ' ')}, {unit}"
+def _label_log_axis(axis) -> None:
+    """Label a log axis at 1, 2 and 5 of each decade, not only at decades."""
+    from matplotlib.ticker import LogFormatter, LogLocator
+
+    axis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+    axis.set_major_formatter(LogFormatter(base=10.0, labelOnlyBase=False))
+    axis.set_minor_locator(LogLocator(base=10.0, subs=np.arange(1.0, 10.0)))
 
 
 def transmissibility(
@@ -133,7 +188,7 @@ def transmissibility(
 
     Parameters
     ----------
-    response : motoride.spectral.FrequencyResponse
+    response : motoride.frequency.FrequencyResponse
     output : str
         One of ``response.outputs``.
     speed : float, optional
@@ -164,16 +219,20 @@ def transmissibility(
         width = 1.2 if label.startswith("single") else 0.9
         top.loglog(f[shown], np.abs(h[shown]), style, lw=width, label=label)
         bottom.semilogx(f[shown], np.degrees(np.angle(h[shown])), style, lw=width)
-    unit = response.units[k]
+    unit = _tex_unit(response.units[k])
     top.set_ylabel(f"|H|, ({unit})/m")
     bottom.set_ylabel("phase, deg")
     bottom.set_ylim(-180.0, 180.0)
     bottom.set_yticks(np.arange(-180.0, 181.0, 90.0))
     bottom.set_xlabel("frequency $f$, Hz")
+    _label_log_axis(bottom.xaxis)
     for ax in (top, bottom):
         ax.grid(True, which="both", lw=0.3)
     top.legend(fontsize=8)
-    top.set_title(title or f"{output_label(output, unit)} per metre of road", fontsize=10)
+    model = response._model
+    top.set_title(
+        title or f"{model.name}: {output_label(model, output)} per metre of road", fontsize=10
+    )
     return figure
 
 
@@ -183,11 +242,11 @@ def response_spectrum(
     member: tuple[int, ...] = (),
     title: str = "",
 ):
-    """Output PSDs of a :class:`motoride.spectral.SpectralResponse` against frequency (log-log).
+    """Output PSDs of a :class:`motoride.frequency.SpectralResponse` against frequency (log-log).
 
     Parameters
     ----------
-    spectral : SpectralResponse
+    spectral : motoride.frequency.SpectralResponse
     outputs : tuple of str, optional
         One panel per output; default all of them.
     member : tuple of int
@@ -209,7 +268,7 @@ def response_spectrum(
         weighting = spectral.weighting[k]
         unit = spectral.units[k]
         label = f"{name}" + (f" ({weighting})" if weighting else "")
-        ax.set_ylabel(f"PSD, ({unit})$^2$/Hz", fontsize=8)
+        ax.set_ylabel(f"PSD, ({_tex_unit(unit)})$^2$/Hz", fontsize=8)
         ax.set_title(f"{label}: r.m.s. {spectral.rms[member][..., k]:.4g} {unit}", fontsize=9)
         ax.grid(True, which="both", lw=0.3)
     axes[-1].set_xlabel("frequency $f$, Hz")
@@ -228,7 +287,7 @@ def speed_study(
 
     Parameters
     ----------
-    study : motoride.spectral.SpeedStudy
+    study : motoride.frequency.SpeedStudy
         ``rms`` of shape (..., C, S); each member of the batch ``...`` (e.g.
         a castor angle) gets its own line style.
     member_labels : sequence of str, optional
@@ -287,7 +346,7 @@ def speed_study(
         ax.set_ylim(low, high)
     ax.set_xlabel("speed $V$, m/s")
     weighting = f" ({study.weighting}-weighted)" if study.weighting else ""
-    ax.set_ylabel(f"r.m.s. {output_label(study.output, study.unit)}{weighting}")
+    ax.set_ylabel(f"r.m.s. {study.output} ({_tex_unit(study.unit)}){weighting}")
     ax.grid(True, which="both", lw=0.3)
     handles, labels = ax.get_legend_handles_labels()
     if flat.shape[0] > 1:

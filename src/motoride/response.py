@@ -1,31 +1,30 @@
-"""``Response``: a simulated time history, by coordinate name, with exact peaks.
+"""``Response``: a simulated time history of a model, by output name, with exact peaks.
 
-Units: displacements in m (``theta`` in rad), velocities in m/s (rad/s),
-accelerations in m/s^2 (rad/s^2); times in s.
+Units: displacements in m (rotations in rad), velocities in m/s (rad/s),
+accelerations in m/s^2 (rad/s^2), the model's named outputs in theirs (a tyre
+load in N); times in s.  Outputs are computed when first asked for, from the
+continuous solution: displacements and velocities are the state itself.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from types import MappingProxyType
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from motoride.errors import MotorideError, optional_import
-from motoride.model import QUANTITIES, StateSpace
+from motoride.errors import ResponseError, check_choice, check_real, optional_import
+from motoride.linear_model import QUANTITIES, LinearModel
 
 if TYPE_CHECKING:
     from motoride.solve import Solution
 
+__all__ = ["PEAK_KINDS", "Peak", "Response"]
+
 PEAK_KINDS = ("abs", "max", "min")
 """``abs``: largest |y|; ``max``: largest y; ``min``: smallest (most negative) y."""
-
-
-class ResponseError(MotorideError):
-    """An unknown quantity, coordinate or peak kind, or a file that would be overwritten."""
 
 
 @dataclass(frozen=True)
@@ -35,20 +34,50 @@ class Peak:
     Attributes
     ----------
     value : float or ndarray, shape (...)
-        The peak (units of the signal): |y| for ``kind="abs"``, signed otherwise.
+        The peak (units of the signal): |y| for ``kind="abs"`` (the default:
+        the largest magnitude, whatever its sign), y itself for ``"max"`` and
+        ``"min"``.
     time : float or ndarray, shape (...)
         Its time, s.
+    signed : float or ndarray, shape (...)
+        y at that time, with its sign (equal to ``value`` for ``"max"`` and
+        ``"min"``; ``-value`` for an ``"abs"`` peak that is a trough).
     """
 
     value: float | np.ndarray
     time: float | np.ndarray
+    signed: float | np.ndarray
+
+
+class _Signals(Mapping):
+    """One quantity of every coordinate, computed on first use (read only)."""
+
+    def __init__(self, response: Response, quantity: str):
+        self._response = response
+        self._quantity = quantity
+
+    def __getitem__(self, coordinate: str) -> np.ndarray:
+        if coordinate not in self._response.coordinates:
+            raise KeyError(coordinate)
+        return self._response.output(f"{self._quantity}:{coordinate}")
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._response.coordinates)
+
+    def __len__(self) -> int:
+        return len(self._response.coordinates)
+
+    def __repr__(self) -> str:
+        return f"<{self._quantity} of {', '.join(self._response.coordinates)}>"
 
 
 class Response:
-    """Time history of every coordinate of a model driven by a road.
+    """Time history of a model driven by a road.
 
     Attributes
     ----------
+    model : motoride.LinearModel
+        The model (and parameter sets) that was simulated.
     t : ndarray, shape (T,)
         Sample times, s, from 0.
     coordinates, inputs : tuple of str
@@ -62,100 +91,147 @@ class Response:
         The continuous solution behind the samples: evaluate any linear output
         ``c . x + d . U`` of it, between samples too (``solution.evaluate``,
         ``solution.output``, :func:`motoride.solve.refine_peak`).
-    state_space : motoride.model.StateSpace
+    state_space : motoride.StateSpace
         The state-space form the response was solved in.
     """
 
-    def __init__(self, solution: Solution, state_space: StateSpace, coordinates, inputs):
+    def __init__(self, solution: Solution, model: LinearModel):
         self.solution = solution
-        self.state_space = state_space
+        self.model = model
+        self.state_space = model.state_space()
         self.t: np.ndarray = solution.t
-        self.coordinates: tuple[str, ...] = tuple(coordinates)
-        self.inputs: tuple[str, ...] = tuple(inputs)
+        self.coordinates: tuple[str, ...] = tuple(model.coordinates)
+        self.inputs: tuple[str, ...] = tuple(model.inputs)
         self.batch_shape: tuple[int, ...] = solution.batch_shape
-        for quantity in QUANTITIES:
-            C_y, D_y = state_space.output(quantity)
-            values = solution.output(C_y, D_y)
-            signals = {q: values[..., i] for i, q in enumerate(self.coordinates)}
-            setattr(self, quantity, MappingProxyType(signals))
-        U = solution.U.reshape(-1, self.t.size, solution.U.shape[-1])[0]
-        self.road: Mapping[str, np.ndarray] = MappingProxyType(
-            {name: U[:, j] for j, name in enumerate(self.inputs)}
-        )
-
-    displacement: Mapping[str, np.ndarray]
-    velocity: Mapping[str, np.ndarray]
-    acceleration: Mapping[str, np.ndarray]
+        self.displacement: Mapping[str, np.ndarray] = _Signals(self, "displacement")
+        self.velocity: Mapping[str, np.ndarray] = _Signals(self, "velocity")
+        self.acceleration: Mapping[str, np.ndarray] = _Signals(self, "acceleration")
+        self._outputs: dict[str, np.ndarray] = {}
+        self._road: Mapping[str, np.ndarray] | None = None
 
     def __repr__(self) -> str:
         batch = f", batch_shape={self.batch_shape}" if self.batch_shape else ""
-        return f"Response(T={self.t.size}, t_end={self.t[-1]:g} s{batch})"
+        return f"Response({self.model.name}, T={self.t.size}, t_end={self.t[-1]:g} s{batch})"
 
-    def _row(self, quantity: str, coordinate: str) -> int:
-        if quantity not in QUANTITIES:
+    @property
+    def road(self) -> Mapping[str, np.ndarray]:
+        """Road height under each input at ``t``, m."""
+        if self._road is None:
+            U = self.solution.U.reshape(-1, self.t.size, self.solution.U.shape[-1])[0]
+            self._road = {name: U[:, j] for j, name in enumerate(self.inputs)}
+        return self._road
+
+    # ---------------------------------------------------------------- outputs
+
+    def _name(self, quantity: str, name: str | None) -> str:
+        """The output name ``"<quantity>:<name>"`` of a (quantity, name) or a full name."""
+        if name is None:
+            if not isinstance(quantity, str) or ":" not in quantity:
+                raise ResponseError(
+                    f"output {quantity!r} is not allowed: give (quantity, name), e.g. "
+                    "('acceleration', coordinate), or a full name such as 'tyre_load:<wheel>'"
+                )
+            full = quantity
+        else:
+            full = f"{quantity}:{name}"
+        if full not in self.model.output_names():
+            known, _, rest = full.partition(":")
+            if known in QUANTITIES and rest not in self.coordinates:
+                raise ResponseError(
+                    f"unknown coordinate {rest!r}: allowed are {', '.join(self.coordinates)}"
+                )
+            allowed = ", ".join(QUANTITIES + tuple(o.key for o in self.model.outputs))
             raise ResponseError(
-                f"unknown quantity {quantity!r}: allowed are {', '.join(QUANTITIES)}"
+                f"unknown output {full!r} for model {self.model.name}: allowed are "
+                f"<quantity>:<coordinate> with quantity in {allowed}"
             )
-        if coordinate not in self.coordinates:
-            raise ResponseError(
-                f"unknown coordinate {coordinate!r}: allowed are {', '.join(self.coordinates)}"
-            )
-        return self.coordinates.index(coordinate)
+        return full
 
-    def signal(self, quantity: str, coordinate: str) -> np.ndarray:
-        """``quantity`` of ``coordinate`` at ``t``, shape (..., T)."""
-        self._row(quantity, coordinate)
-        return getattr(self, quantity)[coordinate]
+    def _rows(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        C, D = self.model.output_matrices([name])
+        return C[..., 0, :], D[..., 0, :]
 
-    def peak(self, quantity: str, coordinate: str, kind: str = "abs") -> Peak:
-        """Peak of a signal of the continuous solution, refined between samples.
+    def output(self, quantity: str, name: str | None = None) -> np.ndarray:
+        """Any output of the model at ``t``, shape (..., T).
+
+        ``output("acceleration", coordinate)``, ``output("tyre_load:front")``:
+        every name of ``model.output_names()``.
+        """
+        full = self._name(quantity, name)
+        if full not in self._outputs:
+            kind, _, target = full.partition(":")
+            x = self.solution.x
+            if kind == "displacement":
+                values = x[..., self.model.index(target)]
+            elif kind == "velocity":
+                values = x[..., self.model.n + self.model.index(target)]
+            else:
+                c, d = self._rows(full)
+                values = self.solution.output(c[..., None, :], d[..., None, :])[..., 0]
+            values.setflags(write=False)
+            self._outputs[full] = values
+        return self._outputs[full]
+
+    def signal(self, quantity: str, coordinate: str | None = None) -> np.ndarray:
+        """Same as :meth:`output`."""
+        return self.output(quantity, coordinate)
+
+    def peak(self, quantity: str, name: str | None = None, kind: str = "abs") -> Peak:
+        """Peak of an output of the continuous solution, refined between samples.
 
         Parameters
         ----------
-        quantity : {"displacement", "velocity", "acceleration"}
-        coordinate : str
-            One of :attr:`coordinates`.
+        quantity, name : str
+            ``("acceleration", coordinate)``, or one full output name.
         kind : {"abs", "max", "min"}
-            Largest |y| (the default), largest y, or smallest y.
+            Largest |y| (the default: the largest magnitude, reported as a
+            positive value, with the signed value in :attr:`Peak.signed`),
+            largest y, or smallest y.
         """
         from motoride.solve import refine_peak
 
-        row = self._row(quantity, coordinate)
-        if kind not in PEAK_KINDS:
-            raise ResponseError(f"unknown peak kind {kind!r}: allowed are {', '.join(PEAK_KINDS)}")
-        C_y, D_y = self.state_space.output(quantity)
-        value, time = refine_peak(self.solution, C_y[..., row, :], D_y[..., row, :], kind=kind)
-        return Peak(_scalar(value), _scalar(time))
+        full = self._name(quantity, name)
+        check_choice("kind", kind, PEAK_KINDS, ResponseError)
+        c, d = self._rows(full)
+        value, time, signed = refine_peak(self.solution, c, d, kind=kind, signed=True)
+        return Peak(_scalar(value), _scalar(time), _scalar(signed))
 
     def rms(
         self,
         quantity: str,
-        coordinate: str,
+        name: str | None = None,
         t_start: float = 0.0,
         t_end: float | None = None,
     ) -> float | np.ndarray:
-        """Root mean square over [t_start, t_end] (default: the whole record).
+        """Root mean square of an output over [t_start, t_end] (default: the whole record).
 
         ``sqrt(1/(t_end - t_start) * integral of y^2 dt)``, the integral by the
         trapezoidal rule on the samples.
         """
-        y = self.signal(quantity, coordinate)
-        t_end = float(self.t[-1]) if t_end is None else float(t_end)
-        if not 0.0 <= t_start < t_end <= self.t[-1] + 1e-12:
+        y = self.output(quantity, name)
+        start = check_real("t_start", t_start, "s", ResponseError)
+        stop = (
+            float(self.t[-1]) if t_end is None else check_real("t_end", t_end, "s", ResponseError)
+        )
+        if not 0.0 <= start < stop <= self.t[-1] + 1e-12:
             raise ResponseError(
-                f"interval [{t_start!r}, {t_end!r}] s is not allowed: must satisfy "
+                f"interval [{start!r}, {stop!r}] s is not allowed: must satisfy "
                 f"0 <= t_start < t_end <= {self.t[-1]:g}"
             )
-        inside = (self.t >= t_start - 1e-12) & (self.t <= t_end + 1e-12)
+        inside = (self.t >= start - 1e-12) & (self.t <= stop + 1e-12)
         t = self.t[inside]
+        if t.size < 2:
+            raise ResponseError(
+                f"interval [{start!r}, {stop!r}] s holds {t.size} sample: an r.m.s. needs 2"
+            )
         mean_square = np.trapezoid(y[..., inside] ** 2, t, axis=-1) / (t[-1] - t[0])
         return _scalar(np.sqrt(mean_square))
 
     def summary(self, kind: str = "abs") -> dict[str, dict[str, dict[str, float]]]:
-        """Peaks, their times and r.m.s. of every signal, as plain floats.
+        """Peaks, their times and r.m.s. of every coordinate's signals, as plain floats.
 
-        Returns ``{"max_abs": {quantity: {coordinate: peak}}, "t_peak": ..., "rms": ...}``
-        (unbatched responses only).
+        Returns ``{"max_abs": {quantity: {coordinate: peak}}, "t_peak": ...,
+        "rms": ...}`` (unbatched responses only).
         """
         self._single("summary")
         out: dict[str, dict[str, dict[str, float]]] = {"max_abs": {}, "t_peak": {}, "rms": {}}
@@ -174,13 +250,16 @@ class Response:
 
     def columns(self) -> dict[str, np.ndarray]:
         """Every signal as a named column: ``t``, the road inputs, then
-        ``<quantity>_<coordinate>`` for each quantity and coordinate."""
+        ``<quantity>_<coordinate>`` for each quantity and coordinate, then the
+        model's named outputs as ``<quantity>_<name>``."""
         self._single("columns")
         columns = {"t": self.t}
         columns.update(self.road)
         for quantity in QUANTITIES:
-            for q, values in getattr(self, quantity).items():
-                columns[f"{quantity}_{q}"] = values
+            for q in self.coordinates:
+                columns[f"{quantity}_{q}"] = self.output(quantity, q)
+        for o in self.model.outputs:
+            columns[f"{o.quantity}_{o.name}"] = self.output(o.key)
         return columns
 
     def to_dataframe(self):
@@ -189,14 +268,25 @@ class Response:
         return pandas.DataFrame(self.columns())
 
     def to_csv(self, path: str | Path, overwrite: bool = False) -> Path:
-        """Write :meth:`columns` as CSV; refuses to replace a file unless ``overwrite``."""
-        path = Path(path)
-        if path.exists() and not overwrite:
-            raise ResponseError(f"{path} exists: not overwritten (choose another name)")
+        """Write :meth:`columns` as CSV, atomically; an existing file only with ``overwrite``.
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
+        from motoride import files
+
+        target = files.target(path, option="path", overwrite=overwrite)
         columns = self.columns()
         data = np.column_stack(list(columns.values()))
-        np.savetxt(path, data, delimiter=",", header=",".join(columns), comments="", fmt="%.17g")
-        return path
+
+        def write(temporary: Path) -> None:
+            np.savetxt(
+                temporary, data, delimiter=",", header=",".join(columns), comments="", fmt="%.17g"
+            )
+
+        return files.write(target, write, overwrite=overwrite, option="path")
 
 
 def _scalar(value):

@@ -1,4 +1,4 @@
-"""``simulate``: a model driven along a road, solved exactly."""
+"""``simulate``: a model driven along a road, solved exactly; random roads in the time domain."""
 
 from __future__ import annotations
 
@@ -6,18 +6,30 @@ import math
 
 import numpy as np
 
-from motoride.errors import MotorideError
-from motoride.model import LinearModel
-from motoride.model import model as make_model
+from motoride.errors import SimulationError, check_choice, check_positive
+from motoride.linear_model import LinearModel
+from motoride.linear_model import model as make_model
 from motoride.response import Response
-from motoride.roads import Road, Sine
+from motoride.roads.basic import Sine
+from motoride.roads.iso8608 import Amplitudes, RoadSpectrum, random_profile
 
-
-class SimulationError(MotorideError):
-    """A bad time grid, method or model/road combination."""
-
+__all__ = [
+    "DT",
+    "METHODS",
+    "T_END",
+    "aligned_step",
+    "simulate",
+    "simulate_random_road",
+    "time_grid",
+]
 
 METHODS = ("exact", "ivp")
+"""``"exact"``: closed form / exact discretisation; ``"ivp"``: ``solve_ivp`` cross-check."""
+
+T_END = 10.0
+"""Default duration, s: the paper's 10 s."""
+DT = 1e-3
+"""Default sample step, s: 1 ms (the paper's 10 s in 10,001 samples)."""
 
 
 def time_grid(t_end: float, dt: float) -> np.ndarray:
@@ -26,11 +38,8 @@ def time_grid(t_end: float, dt: float) -> np.ndarray:
     The step is ``t_end / ceil(t_end / dt)``: exactly ``dt`` when ``t_end`` is a
     whole number of steps, as for the paper's 10 s at 1 ms (10,001 samples).
     """
-    for name, value in (("t_end", t_end), ("dt", dt)):
-        if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
-            raise SimulationError(f"{name} = {value!r} s is not allowed: must be a number > 0")
-        if not math.isfinite(value):
-            raise SimulationError(f"{name} = {value!r} s is not allowed: must be finite")
+    t_end = check_positive("t_end", t_end, "s", SimulationError)
+    dt = check_positive("dt", dt, "s", SimulationError)
     if dt >= t_end:
         raise SimulationError(
             f"dt = {dt!r} s is not allowed with t_end = {t_end!r} s: must be < t_end"
@@ -39,11 +48,35 @@ def time_grid(t_end: float, dt: float) -> np.ndarray:
     return np.linspace(0.0, float(t_end), steps + 1)
 
 
+def _model(model: object) -> LinearModel:
+    if model is None:
+        return make_model("motorcycle")
+    if isinstance(model, LinearModel):
+        return model
+    if isinstance(model, str):
+        return make_model(model)
+    raise SimulationError(
+        f"model = {type(model).__name__} is not allowed: must be a LinearModel "
+        "(motoride.model(...)) or a model name"
+    )
+
+
+def _road(road: object):
+    if road is None:
+        return Sine()
+    if not (hasattr(road, "excitation") and hasattr(road, "speed")):
+        raise SimulationError(
+            f"road = {road!r} is not allowed: must be a road such as motoride.Sine(), "
+            "motoride.Bump() or motoride.Profile(x, height)"
+        )
+    return road
+
+
 def simulate(
     model: LinearModel | str | None = None,
-    road: Road | None = None,
-    t_end: float = 10.0,
-    dt: float = 1e-3,
+    road=None,
+    t_end: float = T_END,
+    dt: float = DT,
     method: str = "exact",
     x0: np.ndarray | None = None,
 ) -> Response:
@@ -52,7 +85,7 @@ def simulate(
     Parameters
     ----------
     model
-        A :class:`~motoride.model.LinearModel` (a batch of parameter sets is
+        A :class:`~motoride.LinearModel` (a batch of parameter sets is
         solved in one call), a model name, or None for the paper's motorcycle
         (Table 1, castor 27 degrees).
     road
@@ -73,14 +106,9 @@ def simulate(
     """
     from motoride.solve import solve
 
-    if model is None or isinstance(model, str):
-        model = make_model(model or "motorcycle")
-    if road is None:
-        road = Sine()
-    if method not in METHODS:
-        raise SimulationError(
-            f"method = {method!r} is not allowed: must be one of {', '.join(METHODS)}"
-        )
+    model = _model(model)
+    road = _road(road)
+    check_choice("method", method, METHODS, SimulationError)
     t = time_grid(t_end, dt)
     delays = model.input_delays(road.speed).reshape(-1, len(model.inputs))
     if not np.all(delays == delays[0]):
@@ -90,4 +118,76 @@ def simulate(
         )
     ss = model.state_space()
     solution = solve(ss.A, ss.B, road.excitation(tuple(delays[0])), t, x0=x0, method=method)
-    return Response(solution, ss, model.coordinates, model.inputs)
+    return Response(solution, model)
+
+
+def aligned_step(model: LinearModel, dx: float = 0.01) -> float:
+    """The largest sample spacing <= ``dx`` (m) that divides the distances between the inputs.
+
+    With this spacing and a time step ``dx / V``, every wheel's knots fall on
+    the time grid and the exact solver takes its fast first-order-hold path
+    (see :mod:`motoride.solve`).  For one input (quarter car) it is ``dx``.
+    """
+    dx = check_positive("dx", dx, "m", SimulationError)
+    if model.shape:
+        model = model.member(0)
+    positions = np.asarray(model.input_positions, dtype=float)
+    gaps = positions.max() - positions
+    gaps = gaps[gaps > 1e-12]
+    if gaps.size == 0:
+        return dx
+    longest = float(gaps.max())
+    step = longest / math.ceil(longest / dx - 1e-9)
+    ratios = gaps / step
+    if np.any(np.abs(ratios - np.round(ratios)) > 1e-9 * ratios.max()):
+        raise SimulationError(
+            f"the inputs of {model.name} at {positions.tolist()!r} m have no common spacing "
+            f"near dx = {dx!r} m: choose the profile spacing yourself"
+        )
+    return step
+
+
+def simulate_random_road(
+    model: LinearModel,
+    road: RoadSpectrum,
+    speed: float,
+    t_end: float,
+    seed: int = 0,
+    dx: float = 0.01,
+    amplitudes: Amplitudes = "random",
+) -> Response:
+    """Drive ``model`` from rest along a seeded random profile, solved exactly.
+
+    The profile (:func:`~motoride.roads.random_profile`) has a spacing of
+    :func:`aligned_step` ``(model, dx)`` and the time step is that spacing
+    over ``speed``, so that the exact solver's first-order hold is the
+    profile itself.  The duration is ``t_end`` rounded up to a whole number
+    of steps.
+
+    Parameters
+    ----------
+    model : LinearModel
+        One parameter set, or a batch with one wheelbase.
+    road : RoadSpectrum
+    speed : float
+        m/s, > 0.
+    t_end : float
+        s, > 0.
+    seed, amplitudes
+        As for :func:`~motoride.roads.random_profile`.
+    dx : float
+        Largest profile spacing, m.
+
+    Returns
+    -------
+    Response
+        On the uniform grid ``0, dt, ..., t_end``.
+    """
+    speed = check_positive("speed", speed, "m/s", SimulationError)
+    t_end = check_positive("t_end", t_end, "s", SimulationError)
+    step = aligned_step(model, dx)
+    dt = step / speed
+    steps = math.ceil(t_end / dt - 1e-9)
+    length = steps * step + 2.0 * step
+    profile = random_profile(road, length, step, seed, speed, amplitudes)
+    return simulate(model, profile, t_end=steps * dt, dt=dt)

@@ -33,8 +33,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from motoride.model import LinearModel
-from motoride.model import model as make_model
+from motoride.linear_model import LinearModel
+from motoride.linear_model import model as make_model
 from motoride.parameters import rear_equivalent
 from motoride.response import Response
 from motoride.roads import Sine

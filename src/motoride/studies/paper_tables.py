@@ -53,3 +53,16 @@ TEXT_VALUES = {
     "time of seat and rider max": 1.65,
 }
 """Figures quoted in the text of section 5 for the 27 degree case (SI units)."""
+
+TEXT_UNITS = {
+    "front unsprung steady amplitude": "m/s^2",
+    "front unsprung max displacement": "m",
+    "rear unsprung max displacement": "m",
+    "rear minus front unsprung max acceleration": "m/s^2",
+    "sprung max vertical acceleration": "m/s^2",
+    "sprung max angular acceleration": "rad/s^2",
+    "seat max acceleration": "m/s^2",
+    "rider max acceleration": "m/s^2",
+    "time of seat and rider max": "s",
+}
+"""The unit of each of :data:`TEXT_VALUES` (the text gives none)."""

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
-from motoride.errors import MotorideError
+from motoride import files
 from motoride.simulation import simulate
 from motoride.studies import paper
-from motoride.studies.paper_tables import TABLE2, TABLE2_COLUMNS, TABLE3, TEXT_VALUES
+from motoride.studies.paper_tables import TABLE2, TABLE2_COLUMNS, TABLE3, TEXT_UNITS, TEXT_VALUES
 
 MARKER = ".motoride-reproduce"
 """File that marks a folder as written by this command (and so safe to refresh)."""
@@ -27,24 +27,10 @@ FIGURES = (
 )
 
 
-class ReproduceError(MotorideError):
-    """The output folder holds files this command did not write."""
-
-
-def prepare(out_dir: Path) -> Path:
-    """Create ``out_dir``, or check that it is one of ours; never touch a user's folder."""
-    out_dir = Path(out_dir)
-    if out_dir.exists():
-        if not out_dir.is_dir():
-            raise ReproduceError(f"--out {out_dir} is a file: give a folder")
-        if any(out_dir.iterdir()) and not (out_dir / MARKER).exists():
-            raise ReproduceError(
-                f"--out {out_dir} holds files motoride reproduce did not write: "
-                "give a new or empty folder"
-            )
-    out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / MARKER).write_text("written by motoride reproduce; its files are refreshed\n")
-    return out_dir
+def _ours(folder: Path) -> bool:
+    """A folder this command wrote (its marker file is there, a real file)."""
+    marker = folder / MARKER
+    return marker.is_file() and not marker.is_symlink()
 
 
 def _write_csv(path: Path, header: list[str], rows: list[list]) -> None:
@@ -89,18 +75,79 @@ def json_tables(result: paper.StudyResult) -> dict:
 
 
 def reproduce(out_dir: str | Path = "results") -> dict:
-    """Run the study, write every output into ``out_dir`` and return :func:`json_tables`."""
+    """Run the study and write every output into ``out_dir``, replacing it whole.
+
+    The folder is built aside and swapped in when complete, so an interrupt
+    leaves the previous one as it was.  ``out_dir`` may be new, empty, or a
+    folder this function wrote before; anything else is refused before any
+    work.  Without matplotlib the tables and the report are written, the
+    figures are not, and the report says so.
+
+    Returns
+    -------
+    dict
+        ``{"tables": json_tables(...), "figures": bool}``.
+
+    Raises
+    ------
+    motoride.FileError
+        A target that is a file, a link, someone else's folder, or unwritable.
+    """
     from motoride import plots
 
-    out = prepare(Path(out_dir))
+    draw = plots.available()
+    # Check the target first: refuse before spending any time on the study.
+    _check_target(out_dir)
     scores = paper.search()
     result = paper.run(paper.PAPER_READING)
     physical = paper.run(paper.PHYSICAL_READING)
     ode45_steps = paper.rerun_with_ode45(output="steps")
     ode45_grid = paper.rerun_with_ode45(output="grid")
+    report = _report(result, physical, scores, ode45_steps, ode45_grid, draw)
+
+    def build(out: Path) -> None:
+        _write_tables(out, result, scores)
+        if draw:
+            _draw(out, result, physical)
+        (out / "report.md").write_text(report)
+        (out / MARKER).write_text("written by motoride reproduce; its files are refreshed\n")
+
+    files.build_folder(out_dir, build, replace_if=_ours)
+    return {"tables": json_tables(result), "figures": draw}
+
+
+def _check_target(out_dir) -> None:
+    """Raise the error :func:`motoride.files.build_folder` would, before any work."""
+    import os
+    import stat
+
+    from motoride.errors import FileError
+
+    text = os.fspath(out_dir)
+    if not text.strip():
+        raise FileError("--out '' is not allowed: give a folder name")
+    folder = Path(text)
+    try:
+        info = os.lstat(folder)
+    except FileNotFoundError:
+        info = None
+    if info is not None:
+        if stat.S_ISLNK(info.st_mode):
+            raise FileError(f"--out {text} is a link: links are not written through")
+        if not stat.S_ISDIR(info.st_mode):
+            raise FileError(f"--out {text} is a file: give a folder")
+        if any(folder.iterdir()) and not _ours(folder):
+            raise FileError(
+                f"--out {text} holds files motoride reproduce did not write: give a new or "
+                "empty folder"
+            )
+    if not folder.parent.is_dir():
+        raise FileError(f"--out {text}: folder {folder.parent} does not exist")
+
+
+def _write_tables(out: Path, result, scores) -> None:
     errors = result.relative_errors()
     castor = [int(c) for c in result.castor_deg]
-
     header = ["castor_deg"]
     for column in TABLE2_COLUMNS:
         header += [f"ours_{column}", f"paper_{column}", f"rel_diff_{column}"]
@@ -130,31 +177,43 @@ def reproduce(out_dir: str | Path = "results") -> dict:
         ],
     )
 
+
+def _draw(out: Path, result, physical) -> None:
+    from motoride import plots
+
+    castor = [int(c) for c in result.castor_deg]
     first = result.response
     for name, coordinate, caption in FIGURES:
         figure = plots.time_history(
             first, "acceleration", coordinate, f"{caption}, castor 27 deg", member=(0,)
         )
         plots.save(figure, out / name)
-    trend = plots.castor_trend(
+    trend = plots.trend(
         result.castor_deg,
         {
-            "printed (Table 3)": np.array([TABLE3[c] for c in castor]),
             "paper's reading (plain r.m.s.)": result.table3,
+            "printed (Table 3)": np.array([TABLE3[c] for c in castor]),
             "Wk-weighted, paper's reading": result.wk_rms,
             "Wk-weighted, true delay": physical.wk_rms,
         },
+        "castor angle, deg",
         "rider r.m.s. acceleration, m/s$^2$",
         "Table 3 and what it becomes",
+        styles={
+            "paper's reading (plain r.m.s.)": {"lw": 2.5, "alpha": 0.5, "marker": ""},
+            "printed (Table 3)": {
+                "ls": "none",
+                "marker": "o",
+                "ms": 6,
+                "mfc": "none",
+                "zorder": 3,
+            },
+        },
     )
     plots.save(trend, out / "fig_table3_readings.png")
 
-    report = _report(result, physical, scores, ode45_steps, ode45_grid)
-    (out / "report.md").write_text(report)
-    return json_tables(result)
 
-
-def _report(result, physical, scores, ode45_steps, ode45_grid) -> str:
+def _report(result, physical, scores, ode45_steps, ode45_grid, figures: bool = True) -> str:
     castor = [int(c) for c in result.castor_deg]
     errors = result.relative_errors()
     response = result.response
@@ -188,7 +247,7 @@ def _report(result, physical, scores, ode45_steps, ode45_grid) -> str:
         r = s.reading
         lines.append(
             f"| {rank} | {r.seat} | {r.rear_input} | "
-            f"{'reduced by eq. 5' if r.rear_reduced else 'as listed'} | {r.peak} | {r.rms} | "
+            f"{'eq. 5 applied (x1.49)' if r.rear_reduced else 'as listed'} | {r.peak} | {r.rms} | "
             f"{100 * s.table2_max:.2f} % | {100 * s.table3_max:.2f} % |"
         )
     best = scores[0].reading
@@ -205,7 +264,9 @@ def _report(result, physical, scores, ode45_steps, ode45_grid) -> str:
         "starts at 2.7 mm at t = 0 (a step). The physical delay misses Table 2 by "
         f"{100 * _score_of(scores, replace(best, rear_input='delay')).table2_max:.0f} %.",
         "- **Table 1's k_sr = 30000 N/m and c_sr = 1490 N s/m are already the vertical "
-        "equivalents**; reducing them again by eq. (5) with gamma = 145 deg misses Table 2 by "
+        "equivalents**; passing them through eq. (5) again with gamma = 145 deg, k_sr = "
+        "k_2/cos^2(gamma), makes them 1.49 times larger (44709 N/m, 2221 N s/m) and misses "
+        "Table 2 by "
         f"{100 * _score_of(scores, replace(best, rear_reduced=True)).table2_max:.0f} %.",
         '- **Table 2\'s "maximum acceleration" is the largest downward acceleration**, '
         "-min a(t). For z_s at 33-35 deg the largest |a| is an upward transient at "
@@ -261,13 +322,22 @@ def _report(result, physical, scores, ode45_steps, ode45_grid) -> str:
         )
     iso = ride_comfort(result.response)
     seat, rider = iso.points["seat"], iso.points["rider"]
+    pitch = iso.occupants["seat"].axes["r_y"]
+    k_pitch = iso.occupants["seat"].factors.get("r_y", 0.0)
+    everything = [e for o in iso.occupants.values() for e in o.axes.values()]
+    advised = [
+        (name, axis)
+        for name, o in iso.occupants.items()
+        for axis, e in o.axes.items()
+        if np.any(e.additional_methods_advised)
+    ]
     plain_gap = float(np.abs(result.plain_rms / printed - 1).max())
     low, high = f"{(result.wk_rms / printed).min():.3f}", f"{(result.wk_rms / printed).max():.3f}"
     wk_labels = sorted({comfort_label(v) for v in result.wk_rms})
     printed_labels = sorted({comfort_label(v) for v in printed})
     stands = all("very uncomfortable" in label for label in wk_labels)
     seat_label, total_label = comfort_label(seat.a_w[0]), comfort_label(iso.total["seat"][0])
-    basic = not np.any(rider.additional_methods_advised)
+    basic = not advised
     lines += [
         "",
         "**Are the printed values frequency weighted?** No. The plain r.m.s. of the rider's "
@@ -286,14 +356,23 @@ def _report(result, physical, scores, ode45_steps, ode45_grid) -> str:
         f"*{' / '.join(wk_labels)}*"
         + (" at every castor angle, which is the paper's verdict." if stands else ".")
         + " The standard measures at the seat surface (z_v): Wk-weighted "
-        f"{seat.a_w[0]:.3f} m/s^2 at 27 deg, *{seat_label}*; with the seat's pitch (We, "
-        f"k = {iso.factors.get('r_y', 0.0):g} m/rad) in the vector sum (6.5) "
-        f"{iso.total['seat'][0]:.3f} m/s^2, "
+        f"{seat.a_w[0]:.4f} m/s^2 at 27 deg, *{seat_label}*; with the seat's pitch (We-weighted "
+        f"{pitch.a_w[0]:.4f} rad/s^2, k = {k_pitch:g} m/rad) in the vector sum (6.5) "
+        f"{iso.total['seat'][0]:.4f} m/s^2 (the pitch adds "
+        f"{1e3 * (iso.total['seat'][0] - seat.a_w[0]):.2f} mm/s^2), "
         + ("the same category. " if total_label == seat_label else f"*{total_label}*. ")
-        + ("The basic method is enough here" if basic else "The basic method is not enough")
-        + f": the rider's crest factor is at most {rider.crest_factor.max():.2f} (limit 9), "
-        f"MTVV/a_w {rider.mtvv_ratio.max():.2f} (limit 1.5), VDV/(a_w T^1/4) "
-        f"{rider.vdv_ratio.max():.2f} (limit 1.75) (ISO 2631-1 6.2.1, 6.3.3). From 27 to 35 "
+        + (
+            "The basic method is enough for every axis"
+            if basic
+            else "The basic method is not enough for "
+            + ", ".join(f"the {name}'s {axis}" for name, axis in advised)
+        )
+        + f": crest factors are at most {max(e.crest_factor.max() for e in everything):.2f} "
+        f"(limit 9), MTVV/a_w at most {max(e.mtvv_ratio.max() for e in everything):.2f} "
+        f"(limit 1.5), VDV/(a_w T^1/4) at most {max(e.vdv_ratio.max() for e in everything):.2f} "
+        f"(limit 1.75) (ISO 2631-1 6.2.1, 6.3.3); the rider's alone: crest factor "
+        f"{rider.crest_factor.max():.2f}, MTVV/a_w {rider.mtvv_ratio.max():.2f}, VDV ratio "
+        f"{rider.vdv_ratio.max():.2f}. From 27 to 35 "
         f"deg the Wk-weighted value falls by "
         f"{100 * (1 - result.wk_rms[-1] / result.wk_rms[0]):.1f} %"
         + (
@@ -391,8 +470,8 @@ def _report(result, physical, scores, ode45_steps, ode45_grid) -> str:
         "",
         "## Figures 2-7 and the text of section 5 (castor 27 deg)",
         "",
-        "| quantity | paper's text | ours |",
-        "|---|---|---|",
+        "| quantity | unit | paper's text | ours |",
+        "|---|---|---|---|",
     ]
     steady = response.t >= 5.0
     a_usf = response.acceleration["z_usf"][0]
@@ -413,7 +492,7 @@ def _report(result, physical, scores, ode45_steps, ode45_grid) -> str:
         "time of seat and rider max": t_h,
     }
     for key, printed in TEXT_VALUES.items():
-        lines.append(f"| {key} | {printed} | {ours[key]:.4g} |")
+        lines.append(f"| {key} | {TEXT_UNITS[key]} | {printed} | {ours[key]:.4g} |")
     period = 1.0 / paper.PAPER_READING.road().nu
     a_h = response.acceleration["z_h"][0]
     after = (response.t > t_h + period / 2) & (response.t < t_h + 3 * period / 2)
@@ -426,8 +505,13 @@ def _report(result, physical, scores, ode45_steps, ode45_grid) -> str:
         f"(t = {response.t[k_next]:.2f} s here), {100 * (1 + next_ratio):.1f} % smaller: the "
         "text quotes the largest value with the time of the next peak.",
         "",
-        "Figures: " + ", ".join(f"`{name}`" for name, _, _ in FIGURES) + ", and "
-        "`fig_table3_readings.png` (Table 3 under each reading).",
+        (
+            "Figures: " + ", ".join(f"`{name}`" for name, _, _ in FIGURES) + ", and "
+            "`fig_table3_readings.png` (Table 3 under each reading)."
+            if figures
+            else "Figures: not drawn, because matplotlib is not installed "
+            "(pip install 'motoride[plots]' and run again to draw them)."
+        ),
         "",
     ]
     return "\n".join(lines)

@@ -1,22 +1,18 @@
-"""Road inputs: the height under each wheel as an exact function of time.
+"""What the solver integrates: road inputs as exact functions of time.
 
-A road is a height profile h(x) (m) along the road position x (m) travelled at
-a constant speed V > 0 (m/s).  Wheel j reaches road position x = 0 at time
-``t_j = delay_j`` (s), so it sees ``u_j(t) = h(V (t - delay_j))``.  Delays are
-signed: the front wheel of a motorcycle has delay 0 and the rear wheel
-``(a + b) / V``; the model layer passes them.
-
-Every road has ``excitation(wheel_delays)``, which returns an *excitation*: an
-exact description of ``u_j(t)`` and ``u_j'(t)`` for ``t >= 0`` that the solver
-(:mod:`motoride.solve`) integrates exactly.  There are two kinds:
+A road (:mod:`motoride.roads`) turns into an *excitation*, an exact
+description of the wheel inputs ``u_j(t)`` and their rates ``u_j'(t)`` for
+``t >= 0`` that :mod:`motoride.solve` integrates exactly.  There are two kinds:
 
 :class:`AnalyticExcitation`
     Sums of switched-on complex exponentials times polynomials,
     ``u_j(t) = sum_k H(t - tau_k) Re(sum_p c_kp (t - tau_k)^p exp(s_k (t - tau_k)))``
     with H the unit step (H(0) = 1).  ``s = i omega`` gives sinusoids, ``s = 0``
-    steps and ramps.  Used by :class:`Sine` and :class:`Bump`.
+    steps and ramps.  Used by :class:`~motoride.roads.Sine` and
+    :class:`~motoride.roads.Bump`.
 :class:`PiecewiseLinearExcitation`
-    One piecewise-linear time signal per wheel.  Used by :class:`Profile`.
+    One piecewise-linear time signal per wheel.  Used by
+    :class:`~motoride.roads.Profile`.
 
 The input vector of the state-space model is ``U = (u_1..u_m, u_1'..u_m')``
 (size P = 2m).  Inputs are continuous for t > 0, so ``u'`` never contains a
@@ -32,55 +28,32 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from motoride.errors import MotorideError, positive_number, real_number
+from motoride.errors import RoadError, check_increasing, check_real, check_vector
 
 __all__ = [
     "AnalyticExcitation",
-    "Bump",
     "Excitation",
     "InputGroup",
     "PiecewiseLinearExcitation",
-    "Profile",
-    "Road",
-    "RoadError",
-    "Sine",
     "SwitchedTerm",
 ]
-
-RearInput = Literal["paper", "delay"]
-REAR_INPUTS: tuple[str, ...] = ("paper", "delay")
-"""Readings of the rear input of :class:`Sine`."""
 
 _JUMP_RTOL = 1e-9
 """Largest jump of an input at a switch time t > 0, relative to the jumping terms."""
 
 
-class RoadError(MotorideError):
-    """A road or excitation argument that is not allowed (a ``ValueError``)."""
-
-
-# --------------------------------------------------------------------------- checks
-
-
 def _real(name: str, value: object, unit: str) -> float:
-    """``value`` as a finite float, else :class:`RoadError` naming ``name``."""
-    return real_number(name, value, unit, RoadError)
-
-
-def _positive(name: str, value: object, unit: str) -> float:
-    """``value`` as a finite float > 0, else :class:`RoadError`."""
-    return positive_number(name, value, unit, RoadError)
+    return check_real(name, value, unit, RoadError)
 
 
 def _complex(name: str, value: object) -> complex:
     try:
         number = complex(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise RoadError(f"{name} = {value!r} is not allowed: must be a finite number") from None
     if not (math.isfinite(number.real) and math.isfinite(number.imag)):
         raise RoadError(f"{name} = {value!r} is not allowed: must be a finite number")
@@ -88,47 +61,11 @@ def _complex(name: str, value: object) -> complex:
 
 
 def _vector(name: str, value: ArrayLike, unit: str) -> NDArray[np.float64]:
-    """A read-only 1-D float copy of ``value`` with finite entries."""
-    try:
-        array = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise RoadError(
-            f"{name} = {value!r} is not allowed: must be a 1-D array of finite real numbers"
-        ) from None
-    if array.ndim != 1 or array.size == 0:
-        raise RoadError(
-            f"{name} has shape {array.shape} which is not allowed: must be a non-empty 1-D array"
-        )
-    bad = np.flatnonzero(~np.isfinite(array))
-    if bad.size:
-        raise RoadError(
-            f"{name}[{bad[0]}] = {float(array[bad[0]])!r} {unit} is not allowed: must be finite"
-        )
-    array.setflags(write=False)
-    return array
+    return check_vector(name, value, unit, RoadError)
 
 
 def _increasing(name: str, array: NDArray[np.float64], unit: str) -> None:
-    bad = np.flatnonzero(np.diff(array) <= 0.0)
-    if bad.size:
-        k = int(bad[0]) + 1
-        raise RoadError(
-            f"{name}[{k}] = {float(array[k])!r} {unit} is not allowed: {name} must be strictly "
-            f"increasing and {name}[{k - 1}] = {float(array[k - 1])!r} {unit}"
-        )
-
-
-def _delays(wheel_delays: Sequence[float] | ArrayLike) -> tuple[float, ...]:
-    """Wheel delays (s) as a non-empty tuple of finite floats."""
-    if np.ndim(wheel_delays) == 0:
-        raise RoadError(
-            f"wheel_delays = {wheel_delays!r} is not allowed: must be a sequence of delays (s), "
-            "one per wheel"
-        )
-    delays = tuple(_real(f"wheel_delays[{j}]", d, "s") for j, d in enumerate(wheel_delays))
-    if not delays:
-        raise RoadError("wheel_delays = () is not allowed: must name at least one wheel")
-    return delays
+    check_increasing(name, array, unit, RoadError)
 
 
 # ------------------------------------------------------------------ analytic inputs
@@ -560,206 +497,3 @@ class PiecewiseLinearExcitation:
 
 Excitation = AnalyticExcitation | PiecewiseLinearExcitation
 """What :func:`motoride.solve.solve` integrates."""
-
-
-class Road(Protocol):
-    """What every road offers."""
-
-    speed: float
-
-    def excitation(self, wheel_delays: Sequence[float]) -> Excitation:
-        """Inputs of wheels reaching road position 0 at ``wheel_delays`` (s)."""
-        ...
-
-
-# ------------------------------------------------------------------------------ roads
-
-
-@dataclass(frozen=True)
-class Sine:
-    """Sinusoidal road input, the paper's eq. (18).
-
-    Front: ``xi_f(t) = xi_0 sin(2 pi nu t)`` with ``nu = speed / wavelength``.
-
-    Parameters
-    ----------
-    xi_0 : float
-        Amplitude (m); any finite value.
-    wavelength : float
-        Road wavelength (m), > 0.
-    speed : float
-        Vehicle speed V (m/s), > 0.
-    rear_input : {"paper", "delay"}
-        Reading of the rear input for a wheel with delay ``t_1`` (s):
-
-        ``"paper"``
-            The printed formula literally, ``xi_r = xi_0 sin(2 pi nu t + t_1)``:
-            the delay in seconds is added to the phase in radians (dimensionally
-            wrong, but what eq. (18) says), acting from t = 0 on.
-        ``"delay"``
-            The physical delay: the road is ``h(x) = xi_0 sin(2 pi x / wavelength)``
-            for x >= 0 and 0 before, so ``xi_r(t) = xi_f(t - t_1)`` for t >= t_1
-            and 0 before; the front starts at t = 0.
-
-        With one wheel of delay 0 (quarter car) both give the front formula.
-    """
-
-    xi_0: float = 0.025
-    wavelength: float = 10.0
-    speed: float = 13.88
-    rear_input: RearInput = "paper"
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "xi_0", _real("xi_0", self.xi_0, "m"))
-        object.__setattr__(self, "wavelength", _positive("wavelength", self.wavelength, "m"))
-        object.__setattr__(self, "speed", _positive("speed", self.speed, "m/s"))
-        if self.rear_input not in REAR_INPUTS:
-            raise RoadError(
-                f"rear_input = {self.rear_input!r} is not allowed: must be one of "
-                f"{', '.join(map(repr, REAR_INPUTS))}"
-            )
-
-    @property
-    def nu(self) -> float:
-        """Excitation frequency ``speed / wavelength`` (Hz)."""
-        return self.speed / self.wavelength
-
-    @property
-    def omega(self) -> float:
-        """Angular excitation frequency ``2 pi nu`` (rad/s)."""
-        return 2.0 * math.pi * self.nu
-
-    def profile(self, x: ArrayLike) -> NDArray[np.float64]:
-        """Road height (m) at positions ``x`` (m) for the ``"delay"`` reading (0 for x < 0)."""
-        x = np.asarray(x, dtype=float)
-        return np.where(x >= 0.0, self.xi_0 * np.sin(2.0 * math.pi * x / self.wavelength), 0.0)
-
-    def excitation(self, wheel_delays: Sequence[float]) -> AnalyticExcitation:
-        """Inputs of wheels with delays ``wheel_delays`` (s), e.g. ``(0, (a + b) / V)``.
-
-        ``"paper"``: ``u_j = xi_0 sin(omega t + delay_j)`` for t >= 0;
-        ``"delay"``: ``u_j = H(t - delay_j) xi_0 sin(omega (t - delay_j))``.
-        """
-        delays = _delays(wheel_delays)
-        s = 1j * self.omega
-        c = -1j * self.xi_0  # Re(-i xi_0 e^{i phi}) = xi_0 sin(phi)
-        if self.rear_input == "paper":
-            wheels = [(SwitchedTerm(0.0, s, (c * np.exp(1j * d),)),) for d in delays]
-        else:
-            wheels = [(SwitchedTerm(d, s, (c,)),) for d in delays]
-        return AnalyticExcitation(tuple(wheels))
-
-
-@dataclass(frozen=True)
-class Bump:
-    """A single cosine bump ``h(x) = height/2 (1 - cos(2 pi (x - start)/length))``.
-
-    The height is that for ``start <= x <= start + length`` and 0 elsewhere.
-
-    Parameters
-    ----------
-    height : float
-        Bump height (m); any finite value (negative for a pothole).
-    length : float
-        Bump length along the road (m), > 0.
-    speed : float
-        Vehicle speed V (m/s), > 0.
-    start : float
-        Road position where the bump begins (m); any finite value.
-    """
-
-    height: float = 0.05
-    length: float = 0.5
-    speed: float = 13.88
-    start: float = 0.0
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "height", _real("height", self.height, "m"))
-        object.__setattr__(self, "length", _positive("length", self.length, "m"))
-        object.__setattr__(self, "speed", _positive("speed", self.speed, "m/s"))
-        object.__setattr__(self, "start", _real("start", self.start, "m"))
-
-    @property
-    def duration(self) -> float:
-        """Time a wheel spends on the bump, ``length / speed`` (s)."""
-        return self.length / self.speed
-
-    def profile(self, x: ArrayLike) -> NDArray[np.float64]:
-        """Road height (m) at positions ``x`` (m), any shape."""
-        x = np.asarray(x, dtype=float)
-        xi = x - self.start
-        on = (xi >= 0.0) & (xi <= self.length)
-        return np.where(
-            on, 0.5 * self.height * (1.0 - np.cos(2.0 * math.pi * xi / self.length)), 0.0
-        )
-
-    def excitation(self, wheel_delays: Sequence[float]) -> AnalyticExcitation:
-        """Inputs of wheels with delays ``wheel_delays`` (s).
-
-        Wheel j is on the bump from ``t_on = delay_j + start / speed`` to
-        ``t_off = t_on + length / speed``: a switched-on step plus cosine at
-        ``t_on`` and the same with opposite sign at ``t_off``.  After the bump
-        the two cancel to the rounding of their phases (about
-        ``1e-16 * height * omega * t``).
-        """
-        delays = _delays(wheel_delays)
-        omega = 2.0 * math.pi * self.speed / self.length
-        half = 0.5 * self.height
-        wheels = []
-        for d in delays:
-            t_on = d + self.start / self.speed
-            t_off = t_on + self.duration
-            wheels.append(
-                (
-                    SwitchedTerm(t_on, 0.0, (half,)),
-                    SwitchedTerm(t_on, 1j * omega, (-half,)),
-                    SwitchedTerm(t_off, 0.0, (-half,)),
-                    SwitchedTerm(t_off, 1j * omega, (half,)),
-                )
-            )
-        return AnalyticExcitation(tuple(wheels))
-
-
-@dataclass(frozen=True, eq=False)
-class Profile:
-    """A sampled road profile, linear between samples.
-
-    Parameters
-    ----------
-    x : array_like, shape (K,)
-        Strictly increasing road positions (m).
-    height : array_like, shape (K,)
-        Road heights (m) at ``x``.  Before ``x[0]`` the height is held at
-        ``height[0]``, after ``x[-1]`` at ``height[-1]``.
-    speed : float
-        Vehicle speed V (m/s), > 0.
-    """
-
-    x: NDArray[np.float64]
-    height: NDArray[np.float64]
-    speed: float = 13.88
-
-    def __post_init__(self) -> None:
-        x = _vector("x", self.x, "m")
-        height = _vector("height", self.height, "m")
-        if x.shape != height.shape:
-            raise RoadError(
-                f"height has shape {height.shape} which is not allowed: must match x of shape "
-                f"{x.shape}"
-            )
-        _increasing("x", x, "m")
-        object.__setattr__(self, "x", x)
-        object.__setattr__(self, "height", height)
-        object.__setattr__(self, "speed", _positive("speed", self.speed, "m/s"))
-
-    def profile(self, x: ArrayLike) -> NDArray[np.float64]:
-        """Road height (m) at positions ``x`` (m), any shape (held beyond the ends)."""
-        return np.interp(np.asarray(x, dtype=float), self.x, self.height)
-
-    def excitation(self, wheel_delays: Sequence[float]) -> PiecewiseLinearExcitation:
-        """Inputs of wheels with delays ``wheel_delays`` (s): knots at ``delay_j + x / speed``."""
-        delays = _delays(wheel_delays)
-        return PiecewiseLinearExcitation(
-            tuple(d + self.x / self.speed for d in delays),
-            tuple(self.height for _ in delays),
-        )

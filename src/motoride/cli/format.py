@@ -1,0 +1,72 @@
+"""Printing results: numbers that read well, aligned tables, JSON that is always JSON."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from collections.abc import Sequence
+
+import numpy as np
+
+from motoride.errors import MotorideError
+
+__all__ = ["emit_json", "number", "table"]
+
+
+def number(value: float, digits: int = 6) -> str:
+    """``value`` in ``digits`` significant digits, never ``-0``; NaN and inf refused."""
+    x = float(value)
+    if not math.isfinite(x):
+        raise MotorideError(f"a result is {x}, which motoride does not print: please report it")
+    text = f"{x:.{digits}g}"
+    if text.startswith("-") and float(text) == 0.0:
+        text = text[1:]
+    return text
+
+
+def fixed(value: float, decimals: int = 4) -> str:
+    """``value`` with ``decimals`` decimals, never ``-0.0000``; NaN and inf refused."""
+    x = float(value)
+    if not math.isfinite(x):
+        raise MotorideError(f"a result is {x}, which motoride does not print: please report it")
+    text = f"{x:.{decimals}f}"
+    if text.startswith("-") and float(text) == 0.0:
+        text = text[1:]
+    return text
+
+
+def table(header: Sequence[str], rows: Sequence[Sequence[str]], align: str = "") -> str:
+    """Columns as wide as their widest cell; ``align`` gives ``<`` or ``>`` per column
+    (default: the first left, the others right)."""
+    widths = [max(len(str(h)), *(len(str(r[k])) for r in rows)) for k, h in enumerate(header)]
+    sides = align or "<" + ">" * (len(header) - 1)
+
+    def line(cells):
+        return "  ".join(f"{str(c):{sides[k]}{widths[k]}}" for k, c in enumerate(cells)).rstrip()
+
+    return "\n".join([line(header), *(line(r) for r in rows)])
+
+
+def _plain(value):
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def emit_json(data: object) -> None:
+    """Print ``data`` as JSON; a NaN or infinity anywhere is an error, never printed."""
+    try:
+        text = json.dumps(_plain(data), indent=2, allow_nan=False)
+    except ValueError:
+        raise MotorideError(
+            "a result is not finite (NaN or infinity), which motoride does not print: "
+            "please report it"
+        ) from None
+    sys.stdout.write(text + "\n")

@@ -1,0 +1,169 @@
+"""The frequency-domain subcommands: ``modes``, ``transmissibility``, ``random-road``."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from motoride.cli.commands import checked_outputs
+from motoride.cli.format import emit_json, fixed, number, table
+from motoride.cli.options import model_from_args
+from motoride.errors import MotorideError, check_integer, check_positive
+
+__all__ = ["modes", "random_road", "transmissibility"]
+
+
+def modes(args: argparse.Namespace) -> int:
+    from motoride.modes import mode_summary
+
+    bike = model_from_args(args)
+    summary = mode_summary(bike)
+    if args.json:
+        emit_json(summary)
+        return 0
+    found, overdamped = summary["modes"], summary["overdamped"]
+    print(f"# {bike.name}: {len(found)} oscillatory modes, {len(overdamped)} overdamped")
+    rows = [
+        [
+            mode["name"],
+            fixed(mode["natural_frequency_hz"]),
+            fixed(mode["damped_frequency_hz"]),
+            fixed(mode["damping_ratio"]),
+        ]
+        for mode in found
+    ]
+    print(table(["mode", "f_n, Hz", "f_d, Hz", "zeta"], rows))
+    if overdamped:
+        print("overdamped (real eigenvalues, not oscillating):")
+        rows = [
+            [mode["name"], number(mode["eigenvalue_per_s"]), number(mode["time_constant_s"], 4)]
+            for mode in overdamped
+            if mode["time_constant_s"] is not None
+        ]
+        print(table(["mode", "lambda, 1/s", "time constant, s"], rows))
+    undamped = ", ".join(f"{m['name']} {fixed(m['frequency_hz'])}" for m in summary["undamped"])
+    print(f"undamped natural frequencies, Hz: {undamped}")
+    return 0
+
+
+def transmissibility(args: argparse.Namespace) -> int:
+    from motoride import plots
+    from motoride.frequency import frequency_response
+
+    bike = model_from_args(args)
+    f_min = check_positive("--f-min", args.f_min, "Hz")
+    f_max = check_positive("--f-max", args.f_max, "Hz")
+    if not f_min < f_max:
+        raise MotorideError(
+            f"--f-min {f_min!r} --f-max {f_max!r} Hz is not allowed: must satisfy f-min < f-max"
+        )
+    points = check_integer("--points", args.points, 2, None)
+    speed = None if args.speed is None else check_positive("--speed", args.speed, "m/s")
+    checked_outputs(args)
+    outputs = args.outputs or [bike.comfort_output]
+    f = np.geomspace(f_min, f_max, points)
+    response = frequency_response(bike, f, outputs)
+    track = None if speed is None else response.single_track(speed)
+    for values in (response.H, track):
+        if values is not None and not np.all(np.isfinite(values)):
+            raise MotorideError(
+                "the frequency response overflows at these frequencies or speed: choose a "
+                "narrower range"
+            )
+    if args.plot:
+        dense = frequency_response(bike, np.geomspace(f_min, f_max, max(points, 400)), outputs[:1])
+        figure = plots.transmissibility(dense, outputs[0], speed=speed)
+        plots.save(figure, args.plot, overwrite=args.force, option="--plot")
+
+    def curve(h: np.ndarray) -> dict[str, list[float]]:
+        return {"magnitude": np.abs(h).tolist(), "phase_deg": np.degrees(np.angle(h)).tolist()}
+
+    if args.json:
+        out = {"model": bike.name, "f_hz": f.tolist(), "speed_m_s": speed, "outputs": {}}
+        for k, name in enumerate(response.outputs):
+            entry = {
+                "unit": f"({response.units[k]})/m",
+                "inputs": {u: curve(response.H[:, k, j]) for j, u in enumerate(bike.inputs)},
+            }
+            if track is not None:
+                entry["single_track"] = curve(track[:, k])
+            out["outputs"][name] = entry
+        emit_json(out)
+        return 0
+    for k, name in enumerate(response.outputs):
+        unit = response.units[k]
+        unit = f"({unit})/m" if "/" in unit else f"{unit}/m"
+        heads = [f"|H {u}|" for u in bike.inputs] + (["|H track|"] if track is not None else [])
+        along = "" if track is None else f", single track at {number(speed)} m/s"
+        print(f"# {bike.name}: {name} per metre of road, {unit}{along}")
+        rows = []
+        for i, freq in enumerate(f):
+            values = [abs(response.H[i, k, j]) for j in range(len(bike.inputs))]
+            if track is not None:
+                values.append(abs(track[i, k]))
+            rows.append([number(freq, 4), *(number(v) for v in values)])
+        print(table(["f, Hz", *heads], rows, ">" * (len(heads) + 1)))
+    return 0
+
+
+def random_road(args: argparse.Namespace) -> int:
+    from motoride.comfort import comfort_label
+    from motoride.frequency import spectral_response
+    from motoride.roads import RoadSpectrum, iso8608
+
+    bike = model_from_args(args)
+    if args.gd is not None:
+        road = RoadSpectrum(args.gd, args.waviness, tuple(args.band))
+    else:
+        road = iso8608(args.road_class, band=args.band, waviness=args.waviness)
+    accelerations = [f"acceleration:{q}" for q in bike.coordinates]
+    named = [o.key for o in bike.outputs]
+    plain = spectral_response(bike, road, args.speed, accelerations + named)
+    rider = bike.comfort_output
+    weighted = spectral_response(bike, road, args.speed, rider, weighting="Wk")
+    a_w = weighted[rider]
+    for value in (*plain.rms.ravel(), a_w):
+        if not np.isfinite(value):
+            raise MotorideError(
+                "the spectral response is not finite for these parameters and speed: "
+                "they are too extreme for double precision"
+            )
+    summary = {
+        "model": bike.name,
+        "road": {
+            "class": road.road_class,
+            "gd_n0_m3": road.gd_n0,
+            "n0_cycles_per_m": road.n0,
+            "waviness": road.waviness,
+            "band_cycles_per_m": list(road.band),
+            "rms_height_m": road.rms_height,
+        },
+        "speed_m_s": plain.speed,
+        "rms_acceleration": {q: plain[f"acceleration:{q}"] for q in bike.coordinates},
+        "rms": {name: plain[name] for name in named},
+        "units": {name: plain.units[plain.outputs.index(name)] for name in plain.outputs},
+        "weighted": {
+            "output": rider,
+            "weighting": "Wk",
+            "rms_m_s2": a_w,
+            "comfort": comfort_label(a_w),
+        },
+    }
+    if args.json:
+        emit_json(summary)
+        return 0
+    band = f"{road.band[0]:g}-{road.band[1]:g} cycles/m"
+    print(
+        f"# {bike.name} on an ISO 8608 {road.label} road ({band}, r.m.s. height "
+        f"{road.rms_height * 1e3:.3g} mm) at {plain.speed:g} m/s: spectral r.m.s."
+    )
+    rows = [
+        [name, number(plain[name]), plain.units[plain.outputs.index(name)]]
+        for name in accelerations + named
+    ]
+    rows.append(
+        [f"Wk-weighted {rider}", number(a_w), f"m/s^2 ({comfort_label(a_w)}, ISO 2631-1 Annex C)"]
+    )
+    print(table(["output", "r.m.s.", "unit"], rows, "<><"))
+    return 0

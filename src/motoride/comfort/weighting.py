@@ -1,0 +1,634 @@
+"""Frequency weightings of ISO 2631-1:1997 for whole-body vibration.
+
+The six weightings of ISO 2631-1:1997, Annex A (the same filters, with the
+same parameters, are specified by ISO 8041 for instruments):
+
+======  ==========================================================  ==========
+name    use in ISO 2631-1                                           input
+======  ==========================================================  ==========
+``Wk``  z-axis (vertical): seat surface, standing, recumbent        m/s^2
+``Wd``  x- and y-axis (horizontal): seat surface, standing,         m/s^2
+        recumbent
+``Wf``  z-axis, motion sickness                                     m/s^2
+``Wc``  x-axis, seat back                                           m/s^2
+``We``  rotational (r_x, r_y, r_z), seat surface                    rad/s^2
+``Wj``  vertical under the head of a recumbent person               m/s^2
+======  ==========================================================  ==========
+
+Every weighting maps an acceleration to a weighted acceleration in the same
+unit: translational (m/s^2) for all but ``We``, which weights rotational
+acceleration (rad/s^2).  The axis multiplying factors k of ISO 2631-1
+(1.4 for x and y in the health evaluation, the rotational factors, ...) are
+not part of the weighting and are not applied here.
+
+Each weighting is the product of analog transfer functions in s = j 2 pi f
+(ISO 2631-1 Annex A; ISO 8041 tabulates the same parameters):
+
+* band limiting, high pass (2nd-order Butterworth, Q1 = 1/sqrt(2))::
+
+      H_h(s) = s^2 / (s^2 + w1 s / Q1 + w1^2)
+
+* band limiting, low pass (2nd-order Butterworth, Q2 = 1/sqrt(2))::
+
+      H_l(s) = w2^2 / (s^2 + w2 s / Q2 + w2^2)
+
+* acceleration-velocity transition (``f3 = inf``: no zero; ``f4 = inf``:
+  no transition at all)::
+
+      H_t(s) = (1 + s / w3) / (1 + s / (Q4 w4) + s^2 / w4^2)
+
+* upward step (``f5 = f6 = inf``: none)::
+
+      H_s(s) = (s^2 + w5 s / Q5 + w5^2) / (s^2 + w6 s / Q6 + w6^2)
+
+  (unity gain at high frequency, (f5/f6)^2 at low frequency), and
+
+* a gain K, which is 1 for all six weightings here (ISO 8041 lists
+  K = 1.024 only for ``Wb`` of ISO 2631-4, which is not provided).
+
+with w_i = 2 pi f_i.  ``Wf`` is band limited too, but between 0.08 Hz and
+0.63 Hz instead of 0.4 Hz and 100 Hz, and has an a-v transition without the
+zero (f3 = inf).  ``Wj`` has no a-v transition.
+
+The tables of ISO 2631-1 (Tables 3 and 4) give |H| rounded, as factors times
+1000, at the one-third-octave band centres.  In the public copies of those
+tables checked for the tests, the values are |H| evaluated at the *nominal*
+band-centre frequencies (0.125, 0.16, ..., 12.5, 16 Hz), not at the exact
+ones 10^(n/10) Hz; another public table, labelled VDI 2057, uses the exact
+ones.  Two misprints were found in those copies (Wd at 10 Hz, Wj at 4 Hz);
+see ``tests/test_comfort_weighting.py``.
+
+Functions
+---------
+frequency_weighting
+    Complex response H(j 2 pi f).
+weighting_tf
+    The analog transfer function as numerator/denominator coefficients.
+apply_weighting
+    Weight a uniformly sampled signal in the time domain, without the
+    frequency warping of the bilinear transform.
+weighted_rms
+    r.m.s. of the weighted signal over the whole record.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import cache, lru_cache
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Final, Literal
+
+import numpy as np
+
+from motoride.errors import ComfortError, check_array, check_choice, check_positive
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "METHODS",
+    "WEIGHTINGS",
+    "WEIGHTING_NAMES",
+    "WeightingParameters",
+    "apply_weighting",
+    "frequency_weighting",
+    "weighted_rms",
+    "weighting_parameters",
+    "weighting_tf",
+]
+
+Method = Literal["cubic", "linear", "fft"]
+METHODS: Final[tuple[str, ...]] = ("cubic", "linear", "fft")
+"""Values accepted by the ``method`` argument of :func:`apply_weighting`."""
+
+_BUTTERWORTH_Q: Final[float] = 1.0 / math.sqrt(2.0)
+
+
+@dataclass(frozen=True, slots=True)
+class WeightingParameters:
+    """Parameters of one ISO 2631-1 frequency weighting (Annex A).
+
+    Frequencies are in Hz, quality factors and the gain are dimensionless.
+    ``math.inf`` marks a corner that is absent (the standard's infinity):
+    ``f3 = inf`` removes the zero of the a-v transition, ``f4 = inf`` the
+    whole a-v transition, ``f5 = f6 = inf`` the upward step.
+
+    Attributes
+    ----------
+    name : str
+        ``"Wk"``, ``"Wd"``, ...
+    description : str
+        Where ISO 2631-1 applies the weighting.
+    unit : str
+        Unit of the input and of the weighted output: ``"m/s^2"``
+        (translational acceleration) or ``"rad/s^2"`` (rotational).
+    f1, f2 : float
+        Band-limiting high-pass and low-pass corner frequencies, Hz.
+    f3, f4 : float
+        A-v transition: zero (f3) and pole pair (f4) frequencies, Hz.
+    q4 : float
+        Quality factor of the a-v transition pole pair.
+    f5, f6 : float
+        Upward step: zero pair (f5) and pole pair (f6) frequencies, Hz.
+    q5, q6 : float
+        Quality factors of the upward-step zero and pole pairs.
+    gain : float
+        Overall gain K.
+    q1, q2 : float
+        Quality factors of the band-limiting filters (Butterworth,
+        1/sqrt(2)).
+    """
+
+    name: str
+    description: str
+    unit: str
+    f1: float
+    f2: float
+    f3: float
+    f4: float
+    q4: float
+    f5: float
+    q5: float
+    f6: float
+    q6: float
+    gain: float = 1.0
+    q1: float = _BUTTERWORTH_Q
+    q2: float = _BUTTERWORTH_Q
+
+
+_INF: Final[float] = math.inf
+
+# Parameters from ISO 2631-1:1997 Annex A, as repeated in ISO 8041 (Table of
+# parameters of the frequency weightings, quoted e.g. in the Larson Davis HVM200
+# reference manual, Table 3.1).  The gain K is 1 for all six.
+WEIGHTINGS: Final[Mapping[str, WeightingParameters]] = MappingProxyType(
+    {
+        "Wk": WeightingParameters(
+            "Wk",
+            "z-axis (vertical): seat surface, standing, recumbent (not head)",
+            "m/s^2",
+            f1=0.4, f2=100.0, f3=12.5, f4=12.5, q4=0.63,
+            f5=2.37, q5=0.91, f6=3.35, q6=0.91,
+        ),
+        "Wd": WeightingParameters(
+            "Wd",
+            "x- and y-axis (horizontal): seat surface, standing, recumbent",
+            "m/s^2",
+            f1=0.4, f2=100.0, f3=2.0, f4=2.0, q4=0.63,
+            f5=_INF, q5=1.0, f6=_INF, q6=1.0,
+        ),
+        "Wf": WeightingParameters(
+            "Wf",
+            "z-axis, motion sickness",
+            "m/s^2",
+            f1=0.08, f2=0.63, f3=_INF, f4=0.25, q4=0.86,
+            f5=0.0625, q5=0.80, f6=0.10, q6=0.80,
+        ),
+        "Wc": WeightingParameters(
+            "Wc",
+            "x-axis, seat back",
+            "m/s^2",
+            f1=0.4, f2=100.0, f3=8.0, f4=8.0, q4=0.63,
+            f5=_INF, q5=1.0, f6=_INF, q6=1.0,
+        ),
+        "We": WeightingParameters(
+            "We",
+            "rotational (r_x, r_y, r_z), seat surface",
+            "rad/s^2",
+            f1=0.4, f2=100.0, f3=1.0, f4=1.0, q4=0.63,
+            f5=_INF, q5=1.0, f6=_INF, q6=1.0,
+        ),
+        "Wj": WeightingParameters(
+            "Wj",
+            "vertical under the head of a recumbent person",
+            "m/s^2",
+            f1=0.4, f2=100.0, f3=_INF, f4=_INF, q4=1.0,
+            f5=3.75, q5=0.91, f6=5.32, q6=0.91,
+        ),
+    }
+)  # fmt: skip
+"""The six weightings of ISO 2631-1, by name."""
+
+WEIGHTING_NAMES: Final[tuple[str, ...]] = tuple(sorted(WEIGHTINGS))
+"""Names accepted wherever a weighting ``name`` is asked for."""
+
+
+# --------------------------------------------------------------------------
+# Argument checks
+# --------------------------------------------------------------------------
+
+
+def weighting_parameters(name: str) -> WeightingParameters:
+    """Return the parameters of the weighting ``name``.
+
+    Parameters
+    ----------
+    name : str
+        One of ``"Wc"``, ``"Wd"``, ``"We"``, ``"Wf"``, ``"Wj"``, ``"Wk"``
+        (case sensitive).
+
+    Returns
+    -------
+    WeightingParameters
+        The frozen parameter record.
+
+    Raises
+    ------
+    ComfortError
+        If ``name`` is not one of the six.
+    """
+    try:
+        return WEIGHTINGS[name]
+    except (KeyError, TypeError):
+        allowed = ", ".join(WEIGHTING_NAMES)
+        raise ComfortError(f"unknown weighting {name!r}: allowed are {allowed}") from None
+
+
+def _check_seconds(name: str, value: float) -> float:
+    """A duration in s: a finite number > 0, else a one-line ComfortError."""
+    return check_positive(name, value, "s", ComfortError)
+
+
+def _check_choice(name: str, value: str, allowed: tuple[str, ...]) -> str:
+    """One of ``allowed``, else a one-line ComfortError."""
+    return check_choice(name, value, allowed, ComfortError)
+
+
+def _check_dt(dt: float) -> float:
+    return _check_seconds("dt", dt)
+
+
+def _check_method(method: str) -> str:
+    return _check_choice("method", method, METHODS)
+
+
+def _check_frequencies(f: ArrayLike) -> NDArray[np.float64]:
+    return check_array("f", f, "Hz", ComfortError, minimum=0.0)
+
+
+def _check_signal(signal: ArrayLike) -> NDArray[np.float64]:
+    return check_array("signal", signal, "", ComfortError, samples=1)
+
+
+# --------------------------------------------------------------------------
+# Analog model
+# --------------------------------------------------------------------------
+
+
+def _sections(
+    p: WeightingParameters,
+) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+    """Factors num_i(s) / den_i(s) of the weighting, den_i monic quadratics.
+
+    Coefficients are in powers of s (rad/s), highest power first.
+    """
+    w = 2.0 * math.pi
+    w1, w2 = w * p.f1, w * p.f2
+    out = [
+        (np.array([1.0, 0.0, 0.0]), np.array([1.0, w1 / p.q1, w1 * w1])),
+        (np.array([w2 * w2]), np.array([1.0, w2 / p.q2, w2 * w2])),
+    ]
+    if math.isfinite(p.f4):
+        w4 = w * p.f4
+        den = np.array([1.0, w4 / p.q4, w4 * w4])
+        if math.isfinite(p.f3):
+            w3 = w * p.f3
+            # (1 + s/w3) w4^2 = (w4^2/w3) (s + w3)
+            num = np.array([w4 * w4 / w3, w4 * w4])
+        else:
+            num = np.array([w4 * w4])
+        out.append((num, den))
+    if math.isfinite(p.f5) and math.isfinite(p.f6):
+        w5, w6 = w * p.f5, w * p.f6
+        out.append((np.array([1.0, w5 / p.q5, w5 * w5]), np.array([1.0, w6 / p.q6, w6 * w6])))
+    return out
+
+
+def frequency_weighting(name: str, f: ArrayLike) -> NDArray[np.complex128]:
+    """Complex frequency response H(j 2 pi f) of an ISO 2631-1 weighting.
+
+    Parameters
+    ----------
+    name : str
+        Weighting: ``"Wk"``, ``"Wd"``, ``"Wf"``, ``"Wc"``, ``"We"`` or ``"Wj"``.
+    f : array_like of float, any shape
+        Frequencies in Hz, finite and >= 0.
+
+    Returns
+    -------
+    numpy.ndarray of complex, shape of ``f``
+        H(j 2 pi f), dimensionless (weighted acceleration per acceleration,
+        (m/s^2)/(m/s^2), or (rad/s^2)/(rad/s^2) for ``We``).  The weighting
+        factor of the standard's tables is ``abs(H)``.
+
+    Raises
+    ------
+    ComfortError
+        Unknown ``name``; a frequency that is negative, NaN or infinite.
+
+    Examples
+    --------
+    >>> round(float(abs(frequency_weighting("Wk", 1.0))), 3)
+    0.482
+    """
+    p = weighting_parameters(name)
+    freq = _check_frequencies(f)
+    s = 2j * math.pi * freq
+    h = np.full(freq.shape, p.gain, dtype=np.complex128)
+    for num, den in _sections(p):
+        h *= np.polyval(num, s) / np.polyval(den, s)
+    return h
+
+
+def weighting_tf(name: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Analog transfer function of a weighting as polynomial coefficients.
+
+    H(s) = num(s) / den(s) with s in rad/s, the product of the factors of
+    the module docstring multiplied out.
+
+    Parameters
+    ----------
+    name : str
+        Weighting: ``"Wk"``, ``"Wd"``, ``"Wf"``, ``"Wc"``, ``"We"`` or ``"Wj"``.
+
+    Returns
+    -------
+    num : numpy.ndarray of float, shape (m + 1,)
+        Numerator coefficients, highest power of s first.
+    den : numpy.ndarray of float, shape (n + 1,)
+        Denominator coefficients, highest power first, monic (``den[0] == 1``).
+        n is 8 for ``Wk`` and ``Wf``, 6 for ``Wd``, ``Wc``, ``We``, ``Wj``;
+        m < n (strictly proper: every weighting contains the low pass).
+
+    Notes
+    -----
+    The coefficients span many decades (the constant term of ``den`` is the
+    product of all squared corner frequencies in rad/s), so this form suits
+    analysis (e.g. :func:`scipy.signal.freqs`) better than filtering; for
+    filtering use :func:`apply_weighting`.
+    """
+    p = weighting_parameters(name)
+    num = np.array([p.gain])
+    den = np.array([1.0])
+    for n_i, d_i in _sections(p):
+        num = np.convolve(num, n_i)
+        den = np.convolve(den, d_i)
+    return num, den
+
+
+@cache
+def _modal_form(
+    name: str,
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128], float]:
+    """Partial fractions H(s) = direct + sum_i r_i / (s - p_i).
+
+    Poles come in closed form from each quadratic factor and residues from
+    the factored form, r_i = K prod_k num_k(p_i) / prod_{j != i} (p_i - p_j),
+    which avoids the ill-conditioned expanded polynomials.
+    """
+    p = WEIGHTINGS[name]
+    sections = _sections(p)
+    poles = []
+    for _, den in sections:
+        half_b = 0.5 * den[1]
+        root = np.sqrt(complex(half_b * half_b - den[2]))
+        poles += [-half_b + root, -half_b - root]
+    pole = np.array(poles, dtype=np.complex128)
+    diff = pole[:, None] - pole[None, :]
+    np.fill_diagonal(diff, 1.0)
+    scale = np.maximum(np.abs(pole)[:, None], np.abs(pole)[None, :])
+    if np.min(np.abs(diff) / scale) < 1e-9:  # pragma: no cover - not for these six
+        raise RuntimeError(f"weighting {name} has a repeated pole; no modal form")
+    numer = np.full(pole.shape, p.gain, dtype=np.complex128)
+    for num, _ in sections:
+        numer *= np.polyval(num, pole)
+    residue = numer / np.prod(diff, axis=1)
+    degree_num = sum(len(num) - 1 for num, _ in sections)
+    degree_den = 2 * len(sections)
+    direct = 0.0
+    if degree_num == degree_den:
+        direct = p.gain * math.prod(float(num[0]) for num, _ in sections)
+    return pole, residue, direct
+
+
+# --------------------------------------------------------------------------
+# Time-domain realisation
+# --------------------------------------------------------------------------
+
+
+@lru_cache(maxsize=128)
+def _discrete_modes(
+    name: str, dt: float, order: int
+) -> tuple[
+    NDArray[np.complex128], NDArray[np.complex128], NDArray[np.complex128], NDArray[np.float64]
+]:
+    """Exact discretisation of each mode for inputs polynomial between samples.
+
+    For a mode xi' = p xi + u driven, on [t_k, t_k + dt], by
+    u = sum_m d_m sigma^m with sigma = (t - t_k)/dt in [0, 1],
+
+        xi_{k+1} = mu xi_k + sum_m g_m d_m,   mu = exp(p dt),
+        g_m = integral_0^dt exp(p (dt - tau)) (tau/dt)^m dtau.
+
+    mu and g_m come from one matrix exponential of the augmented matrix that
+    drives the mode with a chain of ``order`` integrators (scipy.linalg.expm).
+
+    Returns
+    -------
+    mu : shape (q,)
+    g : shape (order + 1, q)
+    r : shape (q,), residues of the kept modes
+    weight : shape (q,), 2 for a mode standing for a conjugate pair, else 1
+    """
+    from scipy.linalg import expm
+
+    pole, residue, _ = _modal_form(name)
+    keep = pole.imag >= 0.0
+    pole, residue = pole[keep], residue[keep]
+    weight = np.where(pole.imag > 0.0, 2.0, 1.0)
+    size = order + 2
+    aug = np.zeros((pole.size, size, size), dtype=np.complex128)
+    aug[:, 0, 0] = pole * dt
+    aug[:, 0, 1] = dt
+    for m in range(1, size - 1):
+        aug[:, m, m + 1] = 1.0
+    e = expm(aug)
+    # The chain gives v_0(sigma) = sum_m v_m(0) sigma^m / m!, so the
+    # coefficient of sigma^m enters as m! v_m(0).
+    g = np.stack([math.factorial(m) * e[:, 0, 1 + m] for m in range(order + 1)])
+    return e[:, 0, 0], g, residue, weight
+
+
+def _hold_coefficients(x: NDArray[np.float64], order: int) -> list[NDArray[np.float64]]:
+    """Coefficients d_m, shape (..., n - 1), of the input on each interval."""
+    if order == 1:
+        return [x[..., :-1], np.diff(x, axis=-1)]
+    from scipy.interpolate import CubicSpline
+
+    n = x.shape[-1]
+    # Unit knot spacing, so the coefficients are in sigma = (t - t_k)/dt.
+    spline = CubicSpline(np.arange(n, dtype=np.float64), x, axis=-1, bc_type="not-a-knot")
+    c = spline.c  # shape (4, n - 1, *batch), c[3 - m] multiplies sigma^m
+    return [np.moveaxis(c[3 - m], 0, -1) for m in range(4)]
+
+
+def _apply_modal(name: str, x: NDArray[np.float64], dt: float, order: int) -> NDArray[np.float64]:
+    from scipy.signal import lfilter
+
+    _, _, direct = _modal_form(name)
+    y = direct * x
+    if x.shape[-1] < 2:
+        return y
+    mu, g, residue, weight = _discrete_modes(name, dt, order)
+    d = _hold_coefficients(x, order)
+    for i in range(mu.size):
+        w = g[0, i] * d[0]
+        for m in range(1, order + 1):
+            w = w + g[m, i] * d[m]
+        # xi_0 = 0 (at rest at the first sample); xi_1 ... xi_{n-1}:
+        xi = lfilter([residue[i]], [1.0, -mu[i]], w, axis=-1)
+        y[..., 1:] += weight[i] * xi.real
+    return y
+
+
+def _apply_fft(name: str, x: NDArray[np.float64], dt: float) -> NDArray[np.float64]:
+    n = x.shape[-1]
+    spectrum = np.fft.rfft(x, axis=-1)
+    h = frequency_weighting(name, np.fft.rfftfreq(n, dt))
+    return np.fft.irfft(spectrum * h, n=n, axis=-1)
+
+
+def apply_weighting(
+    name: str, signal: ArrayLike, dt: float, method: Method = "cubic"
+) -> NDArray[np.float64]:
+    """Weight a uniformly sampled acceleration signal with an ISO 2631-1 weighting.
+
+    Parameters
+    ----------
+    name : str
+        Weighting: ``"Wk"``, ``"Wd"``, ``"Wf"``, ``"Wc"``, ``"We"`` or ``"Wj"``.
+    signal : array_like of float, shape (n,) or (..., n)
+        Acceleration samples, time on the last axis: m/s^2, or rad/s^2 for
+        ``We``.  Leading axes are independent channels.
+    dt : float
+        Sampling interval, s (> 0).
+    method : {"cubic", "linear", "fft"}, optional
+        How the signal is taken to behave between samples (see Notes).
+
+    Returns
+    -------
+    numpy.ndarray of float, shape of ``signal``
+        Weighted acceleration at the sample times, same unit as ``signal``.
+
+    Raises
+    ------
+    ComfortError
+        Unknown ``name`` or ``method``; ``dt`` not finite and > 0; a signal
+        that is complex, not finite, or has no samples.
+
+    Notes
+    -----
+    ``"cubic"`` and ``"linear"`` are exact, time-domain realisations of the
+    analog weighting: the output at each sample time is the exact response
+    of H(s), at rest at the first sample time (zero initial state), to a
+    continuous input that passes through the samples and is
+
+    * ``"cubic"`` (default): the not-a-knot cubic spline interpolating the
+      samples (:class:`scipy.interpolate.CubicSpline`), i.e. a cubic
+      polynomial between samples;
+    * ``"linear"``: linear between samples (first-order hold).
+
+    No frequency warping occurs, at any sampling rate.  The only error for a
+    sampled smooth signal is that of the interpolation.  For a sampled sine
+    of frequency f, with nu = f dt, the steady-state amplitude is |H(f)|
+    times the hold's spectrum K(nu): sinc(nu)^2 for ``"linear"`` (-1.2 % at
+    nu = 0.06, e.g. 12 Hz sampled at 200 Hz) and
+    sinc(nu)^4 * 3 / (2 + cos(2 pi nu)) for ``"cubic"`` (-3e-5 at nu = 0.06,
+    -0.13 % at nu = 0.15).  To this add the images at f + k/dt (k != 0),
+    weighted by H(f + k/dt) K(nu + k) and folded back by the sampling; they
+    are small where H has rolled off, and largest for ``Wj``, which is flat
+    up to 100 Hz (about 1 % with ``"linear"``, 3e-4 with ``"cubic"``, for
+    30 Hz sampled at 200 Hz).  A bilinear transform instead maps f to
+    (1/(pi dt)) tan(pi nu): all of H's corners move, and the band-limiting
+    100 Hz pair lands at 64 Hz for 200 Hz sampling.
+
+    Realisation: H(s) is split into partial fractions
+    sum_i r_i / (s - p_i) (its poles are distinct; one mode for each
+    conjugate pair, real part doubled).  Each first-order mode is
+    discretised exactly for an input that is a polynomial in
+    sigma = (t - t_k)/dt on each interval, by the matrix exponential of an
+    augmented matrix (mode plus a chain of 1 or 3 integrators,
+    :func:`scipy.linalg.expm`), which gives
+    xi_{k+1} = exp(p_i dt) xi_k + sum_m g_m d_m(k) with d_m(k) the
+    polynomial's coefficients on [t_k, t_{k+1}].  The recursions run in
+    compiled code (:func:`scipy.signal.lfilter`, one first-order complex
+    filter per mode).  The parallel first-order form is used rather than one
+    high-order discrete transfer function because the latter's coefficients
+    determine poles clustered near z = 1 very poorly at high sampling rates.
+    The cubic spline is non-causal (each interval depends on all samples,
+    with weights decaying by about 0.27 per sample): this is an off-line
+    method.
+
+    ``"fft"``: multiplies the discrete Fourier transform of the record by
+    H(j 2 pi f_k) at its frequencies f_k = k / (n dt) and transforms back.
+    It treats the record as one period of a periodic signal (no start-up
+    transient, but the end wraps around to the start) and is exact for a
+    periodic signal band limited below the Nyquist frequency.  For even n
+    the Nyquist bin is scaled by Re H only.
+
+    The start-up transient of ``"cubic"`` and ``"linear"`` (zero initial
+    state) decays with the slowest mode, as exp(-t / 0.56 s) for the
+    weightings band limited at 0.4 Hz and exp(-t / 2.8 s) for ``Wf``.
+    """
+    p = weighting_parameters(name)
+    x = _check_signal(signal)
+    step = _check_dt(dt)
+    how = _check_method(method)
+    if how == "fft":
+        return _apply_fft(p.name, x, step)
+    return _apply_modal(p.name, x, step, 3 if how == "cubic" else 1)
+
+
+def weighted_rms(
+    name: str, signal: ArrayLike, dt: float, method: Method = "cubic"
+) -> np.float64 | NDArray[np.float64]:
+    """Frequency-weighted r.m.s. acceleration over the whole record.
+
+    The basic evaluation method of ISO 2631-1 (clause 6.1),
+    a_w = (1/T integral_0^T a_w(t)^2 dt)^(1/2), with the integral over the
+    record taken as the mean of the squared weighted samples.
+
+    Parameters
+    ----------
+    name : str
+        Weighting: ``"Wk"``, ``"Wd"``, ``"Wf"``, ``"Wc"``, ``"We"`` or ``"Wj"``.
+    signal : array_like of float, shape (n,) or (..., n)
+        Acceleration samples, time on the last axis: m/s^2, or rad/s^2 for
+        ``We``.
+    dt : float
+        Sampling interval, s (> 0).
+    method : {"cubic", "linear", "fft"}, optional
+        Passed to :func:`apply_weighting`.
+
+    Returns
+    -------
+    numpy.float64 or numpy.ndarray of float, shape ``signal.shape[:-1]``
+        Weighted r.m.s. value, same unit as ``signal``; a scalar for 1-D
+        input.
+
+    Raises
+    ------
+    ComfortError
+        As :func:`apply_weighting`.
+
+    Notes
+    -----
+    The record is used as given: with ``"cubic"`` or ``"linear"`` it
+    includes the filter's start-up transient from rest, which matters for
+    short records; discard the start of the weighted signal from
+    :func:`apply_weighting` where it does.
+    """
+    y = apply_weighting(name, signal, dt, method)
+    return np.sqrt(np.mean(y * y, axis=-1))

@@ -1,0 +1,51 @@
+"""Roads: what a vehicle drives on.
+
+Deterministic roads (:mod:`motoride.roads.basic`): :class:`Sine` (the paper's
+eq. 18), :class:`Bump` (a cosine bump) and :class:`Profile` (any sampled road,
+linear between samples).  Random roads (:mod:`motoride.roads.iso8608`): the
+ISO 8608 spectra :class:`RoadSpectrum` of the road classes A-H and seeded
+profiles drawn from them (:func:`random_profile`).
+
+Every road has ``excitation(wheel_delays)``: what :mod:`motoride.solve`
+integrates (:mod:`motoride.excitation`).
+"""
+
+from motoride.errors import RoadError
+from motoride.excitation import (
+    AnalyticExcitation,
+    Excitation,
+    InputGroup,
+    PiecewiseLinearExcitation,
+    SwitchedTerm,
+)
+from motoride.roads.basic import REAR_INPUTS, Bump, Profile, Road, Sine
+from motoride.roads.iso8608 import (
+    DEFAULT_BAND,
+    N0,
+    ROAD_CLASSES,
+    WAVINESS,
+    RoadSpectrum,
+    iso8608,
+    random_profile,
+)
+
+__all__ = [
+    "DEFAULT_BAND",
+    "N0",
+    "REAR_INPUTS",
+    "ROAD_CLASSES",
+    "WAVINESS",
+    "AnalyticExcitation",
+    "Bump",
+    "Excitation",
+    "InputGroup",
+    "PiecewiseLinearExcitation",
+    "Profile",
+    "Road",
+    "RoadError",
+    "RoadSpectrum",
+    "Sine",
+    "SwitchedTerm",
+    "iso8608",
+    "random_profile",
+]

@@ -1,0 +1,314 @@
+"""ISO 8608 random roads: displacement spectra of the road classes and seeded profiles.
+
+:class:`RoadSpectrum` is the displacement PSD of ISO 8608,
+``Gd(n) = Gd(n0) (n / n0)^-w`` on a spatial band ``n1 <= n <= n2``;
+:func:`iso8608` makes one for a road class A-H (:data:`ROAD_CLASSES`).  At
+speed V the time-frequency PSD is ``G(f) = Gd(f / V) / V``.
+:func:`random_profile` draws a seeded profile with a road spectrum, as a
+:class:`~motoride.roads.Profile` for the exact solver.
+
+Units are SI: spatial frequencies n in cycles/m, spatial PSDs in m^3 (m^2 per
+cycle/m), time PSDs in m^2/Hz (one-sided).
+
+References
+----------
+ISO 8608:2016 (first edition 1995), *Mechanical vibration -- Road surface
+profiles -- Reporting of measured data*: the displacement PSD
+``Gd(n) = Gd(n0) (n / n0)^-w`` with ``n0 = 0.1`` cycles/m, waviness
+``w = 2`` for the classification, and the classes A-H, whose geometric-mean
+``Gd(n0)`` are 16, 64, 256, ..., 262144 x 10^-6 m^3 (a factor of 4 from one
+class to the next).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from motoride.errors import RoadError, check_choice, check_integer, check_positive, check_real
+from motoride.roads.basic import Profile
+
+__all__ = [
+    "DEFAULT_BAND",
+    "N0",
+    "ROAD_CLASSES",
+    "WAVINESS",
+    "RoadSpectrum",
+    "iso8608",
+    "random_profile",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+def _real(name: str, value: object, unit: str) -> float:
+    return check_real(name, value, unit, RoadError)
+
+
+def _positive(name: str, value: object, unit: str) -> float:
+    return check_positive(name, value, unit, RoadError)
+
+
+def _speed(value: object) -> float:
+    """A vehicle speed, m/s: finite and > 0."""
+    return _positive("speed", value, "m/s")
+
+
+def _band(band: Sequence[float]) -> tuple[float, float]:
+    try:
+        n1, n2 = band
+    except (TypeError, ValueError):
+        raise RoadError(
+            f"band = {band!r} is not allowed: must be two spatial frequencies (n1, n2), cycles/m"
+        ) from None
+    n1 = _real("band n1", n1, "cycles/m")
+    n2 = _real("band n2", n2, "cycles/m")
+    if not 0.0 < n1 < n2:
+        raise RoadError(
+            f"band = ({n1!r}, {n2!r}) cycles/m is not allowed: must satisfy 0 < n1 < n2"
+        )
+    return n1, n2
+
+
+N0: float = 0.1
+"""ISO 8608 reference spatial frequency n0, cycles/m."""
+
+WAVINESS: float = 2.0
+"""ISO 8608 waviness w of the road classification (the PSD falls as n^-w)."""
+
+DEFAULT_BAND: tuple[float, float] = (0.011, 2.83)
+"""Default spatial band (n1, n2), cycles/m: wavelengths from 91 m down to 0.35 m."""
+
+ROAD_CLASSES: Mapping[str, float] = MappingProxyType(
+    {
+        "A": 16e-6,
+        "B": 64e-6,
+        "C": 256e-6,
+        "D": 1024e-6,
+        "E": 4096e-6,
+        "F": 16384e-6,
+        "G": 65536e-6,
+        "H": 262144e-6,
+    }
+)
+"""ISO 8608 road classes: geometric mean of the class's Gd(n0), m^3 (n0 = 0.1 cycles/m).
+
+Each class spans a factor of 4 (from half to twice its geometric mean);
+A is a very good road, H a very poor one.
+"""
+
+
+@dataclass(frozen=True)
+class RoadSpectrum:
+    """A road's displacement PSD in the form of ISO 8608, on a spatial band.
+
+    ``Gd(n) = gd_n0 (n / n0)^-waviness`` for ``n1 <= n <= n2`` and 0 outside
+    (ISO 8608:2016, the fitted PSD of a road profile).
+
+    Parameters
+    ----------
+    gd_n0 : float
+        ``Gd(n0)``, m^3 (m^2 per cycle/m), > 0.  :data:`ROAD_CLASSES` holds
+        the classes' geometric means.
+    waviness : float
+        ``w``, dimensionless, finite; ISO 8608 classifies with ``w = 2``.
+    band : (float, float)
+        ``(n1, n2)``, cycles/m, ``0 < n1 < n2``.
+    n0 : float
+        Reference spatial frequency, cycles/m, > 0 (ISO 8608: 0.1).
+    road_class : str or None
+        The ISO 8608 class the level came from, if any (for labels).
+
+    Raises
+    ------
+    RoadError
+        For a non-positive or non-finite ``gd_n0`` or ``n0``, a non-finite
+        ``waviness`` or a band without ``0 < n1 < n2``.
+    """
+
+    gd_n0: float
+    waviness: float = WAVINESS
+    band: tuple[float, float] = DEFAULT_BAND
+    n0: float = N0
+    road_class: str | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "gd_n0", _positive("gd_n0", self.gd_n0, "m^3"))
+        object.__setattr__(self, "waviness", _real("waviness", self.waviness, ""))
+        object.__setattr__(self, "band", _band(self.band))
+        object.__setattr__(self, "n0", _positive("n0", self.n0, "cycles/m"))
+
+    @property
+    def label(self) -> str:
+        """``"class C"`` or ``"Gd(n0) = ... m^3, w = ..."``."""
+        if self.road_class is not None:
+            return f"class {self.road_class}"
+        return f"Gd(n0) = {self.gd_n0:.4g} m^3, w = {self.waviness:g}"
+
+    def psd(self, n: ArrayLike) -> FloatArray:
+        """``Gd(n)``, m^3, at spatial frequencies ``n`` (cycles/m, any shape); 0 off the band."""
+        n = np.asarray(n, dtype=float)
+        n1, n2 = self.band
+        inside = (n >= n1) & (n <= n2)
+        safe = np.where(inside, n, self.n0)
+        return np.where(inside, self.gd_n0 * (safe / self.n0) ** (-self.waviness), 0.0)
+
+    def psd_time(self, f: ArrayLike, speed: float) -> FloatArray:
+        """Time PSD ``G(f) = Gd(f / V) / V``, m^2/Hz, at ``f`` (Hz, any shape) for speed V, m/s."""
+        speed = _speed(speed)
+        return self.psd(np.asarray(f, dtype=float) / speed) / speed
+
+    def band_hz(self, speed: float) -> tuple[float, float]:
+        """The band in time frequency at ``speed``: ``(V n1, V n2)``, Hz."""
+        speed = _speed(speed)
+        return self.band[0] * speed, self.band[1] * speed
+
+    @property
+    def mean_square(self) -> float:
+        """Mean square height over the band, m^2: the integral of Gd(n) from n1 to n2."""
+        n1, n2 = self.band
+        w = self.waviness
+        scale = self.gd_n0 * self.n0**w
+        if w == 1.0:
+            return scale * math.log(n2 / n1)
+        return scale * (n2 ** (1.0 - w) - n1 ** (1.0 - w)) / (1.0 - w)
+
+    @property
+    def rms_height(self) -> float:
+        """r.m.s. height over the band, m."""
+        return math.sqrt(self.mean_square)
+
+    def scaled(self, gd_n0: float, road_class: str | None = None) -> RoadSpectrum:
+        """The same waviness and band at another level ``gd_n0`` (m^3)."""
+        return RoadSpectrum(gd_n0, self.waviness, self.band, self.n0, road_class)
+
+
+def iso8608(
+    road_class: str = "C",
+    *,
+    band: Sequence[float] = DEFAULT_BAND,
+    waviness: float = WAVINESS,
+) -> RoadSpectrum:
+    """The ISO 8608 spectrum of a road class at its geometric-mean level.
+
+    Parameters
+    ----------
+    road_class : {"A", "B", "C", "D", "E", "F", "G", "H"}
+        ISO 8608 class (case-insensitive); ``Gd(n0)`` from :data:`ROAD_CLASSES`.
+    band : (float, float)
+        Spatial band ``(n1, n2)``, cycles/m; default :data:`DEFAULT_BAND`.
+    waviness : float
+        ``w``; 2 for the classification.
+
+    Returns
+    -------
+    RoadSpectrum
+
+    Raises
+    ------
+    RoadError
+        For an unknown class or a bad band or waviness.
+
+    Examples
+    --------
+    >>> from motoride.roads import iso8608
+    >>> round(iso8608("A").rms_height * 1e3, 2)     # mm over 0.011-2.83 cycles/m
+    3.81
+    """
+    key = road_class.strip().upper() if isinstance(road_class, str) else road_class
+    if not isinstance(key, str) or key not in ROAD_CLASSES:
+        raise RoadError(
+            f"unknown road class {road_class!r}: ISO 8608 classes are {', '.join(ROAD_CLASSES)}"
+        )
+    return RoadSpectrum(ROAD_CLASSES[key], waviness, tuple(band), N0, key)  # type: ignore[arg-type]
+
+
+Amplitudes = Literal["random", "fixed"]
+
+
+def random_profile(
+    road: RoadSpectrum,
+    length: float,
+    dx: float = 0.01,
+    seed: int = 0,
+    speed: float = 13.88,
+    amplitudes: Amplitudes = "random",
+) -> Profile:
+    """A seeded road profile whose spectrum is ``road``, as a :class:`~motoride.roads.Profile`.
+
+    The profile is a sum of harmonics at the spatial frequencies
+    ``n_k = k / L`` (``L = N dx`` the period, N samples) inside the band,
+    evaluated by one inverse FFT:
+    ``h(x) = sum_k a_k cos(2 pi n_k x) + b_k sin(2 pi n_k x)``.
+
+    * ``"random"``: ``a_k, b_k`` independent normal with variance
+      ``Gd(n_k) / L``: a sample of a stationary Gaussian process with
+      one-sided PSD Gd(n) (periodic with period L).
+    * ``"fixed"``: amplitude ``sqrt(2 Gd(n_k) / L)`` with a uniformly random
+      phase per harmonic (the sum-of-sinusoids method); its mean square is
+      exactly ``sum_k Gd(n_k) / L``.
+
+    The profile is linear between samples, which filters its spectrum by
+    about ``sinc^2(n dx)`` (0.26 % at n = 2.83 cycles/m with dx = 0.01 m).
+
+    Parameters
+    ----------
+    road : RoadSpectrum
+    length : float
+        Least profile length, m, > 0; the period L is ``ceil(length / dx) dx``.
+    dx : float
+        Sample spacing, m; must resolve the band: ``dx < 1 / (2 n2)``.
+    seed : int
+        Seed of :func:`numpy.random.default_rng`: the same seed, the same profile.
+    speed : float
+        Speed stored in the Profile, m/s, > 0.
+    amplitudes : {"random", "fixed"}
+
+    Returns
+    -------
+    Profile
+        ``x = 0, dx, ..., L`` with ``height[-1] = height[0]`` (one period).
+
+    Raises
+    ------
+    RoadError
+        For a bad length, dx, seed, speed or amplitudes, or a dx too coarse for the band.
+    """
+
+    if not isinstance(road, RoadSpectrum):
+        raise RoadError(f"road = {road!r} is not allowed: must be a RoadSpectrum")
+    length = _positive("length", length, "m")
+    dx = _positive("dx", dx, "m")
+    speed = _speed(speed)
+    seed = check_integer("seed", seed, 0, None, RoadError)
+    check_choice("amplitudes", amplitudes, ("random", "fixed"), RoadError)
+    n2 = road.band[1]
+    if not dx * 2.0 * n2 < 1.0:
+        raise RoadError(
+            f"dx = {dx!r} m is not allowed for a band up to n2 = {n2!r} cycles/m: "
+            f"must be < 1 / (2 n2) = {0.5 / n2:.6g} m"
+        )
+    samples = max(2, math.ceil(length / dx - 1e-9))
+    period = samples * dx
+    k = np.arange(samples // 2 + 1)
+    n = k / period
+    inside = (n >= road.band[0]) & (n <= road.band[1]) & (k > 0) & (2 * k < samples)
+    variance = np.where(inside, road.psd(n) / period, 0.0)
+    rng = np.random.default_rng(int(seed))
+    if amplitudes == "random":
+        a, b = rng.standard_normal((2, k.size)) * np.sqrt(variance)
+    else:
+        phase = rng.uniform(0.0, 2.0 * math.pi, k.size)
+        amplitude = np.sqrt(2.0 * variance)
+        a, b = amplitude * np.cos(phase), -amplitude * np.sin(phase)
+    # irfft(X)[j] = (1/N) (X_0 + 2 sum_k Re(X_k e^{2 pi i k j / N})) for 0 < k < N/2
+    spectrum = 0.5 * samples * (a - 1j * b)
+    height = np.fft.irfft(spectrum, n=samples)
+    x = dx * np.arange(samples + 1)
+    return Profile(x, np.concatenate([height, height[:1]]), speed)

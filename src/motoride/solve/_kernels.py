@@ -1,0 +1,270 @@
+"""Numerical kernels of the exact solver: exponential tables, modal recursions, thin products.
+
+Nothing here knows about models or roads: arrays in, arrays out.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+_EPS = float(np.finfo(float).eps)
+_CHUNK = 2_000_000
+"""Rough number of complex elements a temporary array may hold."""
+_SMALL_GEMM = 150_000
+"""Largest M K N of one matrix product (OpenBLAS threads above about 262144)."""
+
+FloatArray = NDArray[np.float64]
+ComplexArray = NDArray[np.complex128]
+
+
+def _uniform_step(tt: FloatArray, scale: float = 0.0) -> float | None:
+    """The step h if ``tt[k] = tt[0] + k h`` to rounding (relative to |tt| + scale), else None."""
+    k = tt.size
+    if k < 3:
+        return None
+    h = (tt[-1] - tt[0]) / (k - 1)
+    if h <= 0.0:
+        return None
+    tol = 64.0 * _EPS * (max(abs(tt[0]), abs(tt[-1])) + scale)
+    if np.max(np.abs(tt - (tt[0] + h * np.arange(k)))) > tol:
+        return None
+    return float(h)
+
+
+def _exp_grid(
+    lam: ComplexArray, tt: FloatArray, scale: float = 0.0, step: float | None = -1.0
+) -> ComplexArray:
+    """``exp(lam[b, n] tt[k])`` as shape (nb, k, n) for sorted ``tt``.
+
+    On a uniform grid the exponentials are products of two exponentials over
+    blocks of about sqrt(k) samples (two roundings, far fewer calls to exp).
+    ``step``: the grid step if known (None: not uniform; negative: find out).
+    """
+    nb, n = lam.shape
+    k = tt.size
+    if k < 256:
+        h = None
+    elif step is not None and step < 0.0:
+        h = _uniform_step(tt, scale)
+    else:
+        h = step
+    if h is None:
+        return np.exp(lam[:, None, :] * tt[None, :, None])
+    width = math.isqrt(k - 1) + 1
+    blocks = -(-k // width)
+    inner = np.exp(lam[:, None, :] * (tt[0] + h * np.arange(width))[None, :, None])
+    outer = np.exp(lam[:, None, :] * (h * width * np.arange(blocks))[None, :, None])
+    full = outer[:, :, None, :] * inner[:, None, :, :]
+    return full.reshape(nb, blocks * width, n)[:, :k]
+
+
+def _expm_apply(M: NDArray[Any], tt: FloatArray, z0: NDArray[Any], scale: float) -> NDArray[Any]:
+    """``expm(M tt[k]) @ z0`` as shape (k, n) for sorted ``tt >= 0``.
+
+    On a uniform grid: ``expm(M h)`` powers applied by doubling (log2(k) block
+    products); otherwise stacked matrix exponentials.
+    """
+    from scipy.linalg import expm
+
+    k = tt.size
+    n = M.shape[0]
+    out = np.empty((k, n), dtype=np.result_type(M, z0))
+    if k == 0:
+        return out
+    h = _uniform_step(tt, scale)
+    if h is not None:
+        out[0] = expm(M * tt[0]) @ z0
+        power = expm(M * h)
+        done = 1
+        while done < k:
+            step = min(done, k - done)
+            out[done : done + step] = _matmul(out[:step], power.T)
+            done += step
+            if done < k:
+                power = power @ power
+        return out
+    chunk = 1024
+    for lo in range(0, k, chunk):
+        exps = expm(tt[lo : lo + chunk, None, None] * M)
+        out[lo : lo + chunk] = exps @ z0
+    return out
+
+
+def _eig(A: FloatArray) -> tuple[ComplexArray, ComplexArray, FloatArray]:
+    """Eigenvalues (nb, N), unit eigenvectors (nb, N, N) and their condition numbers (nb,)."""
+    lam, V = np.linalg.eig(A)
+    lam = lam.astype(complex, copy=False)
+    V = V.astype(complex, copy=False)
+    sv = np.linalg.svd(V, compute_uv=False)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cond = np.where(sv[:, -1] > 0.0, sv[:, 0] / sv[:, -1], np.inf)
+    return lam, V, cond
+
+
+def _half_modes(
+    lam: ComplexArray, V: ComplexArray, Vinv: ComplexArray
+) -> tuple[ComplexArray, ComplexArray, ComplexArray, FloatArray]:
+    """Keep one mode of each complex-conjugate pair (weight 2) and the real modes (weight 1).
+
+    Valid for real modal forcing: ``Re(V z)`` over all modes equals
+    ``Re(V_kept (weight * z_kept))``.  Done only when every batch member has
+    the same numbers of complex and real modes; else all modes, weight 1.
+    """
+    nb, n = lam.shape
+    upper = lam.imag > 0.0
+    real = lam.imag == 0.0
+    n_up, n_real = upper.sum(axis=1), real.sum(axis=1)
+    if nb == 0 or np.any(n_up != n_up[0]) or np.any(n_real != n_real[0]):
+        return lam, V, Vinv, np.ones(n)
+    key = np.where(upper, 0, np.where(real, 1, 2))
+    order = np.argsort(key, axis=1, kind="stable")[:, : n_up[0] + n_real[0]]
+    lam = np.take_along_axis(lam, order, axis=1)
+    V = np.take_along_axis(V, order[:, None, :], axis=2)
+    Vinv = np.take_along_axis(Vinv, order[:, :, None], axis=1)
+    weight = np.concatenate([np.full(n_up[0], 2.0), np.ones(n_real[0])])
+    return lam, V, Vinv, weight
+
+
+def _solve_vec(M: NDArray[Any], b: NDArray[Any]) -> NDArray[Any]:
+    """Batched ``M^-1 b`` for M (nb, N, N) and b (nb, N)."""
+    return np.linalg.solve(M, b[..., None])[..., 0]
+
+
+def _modal_recursion(
+    lam: ComplexArray, dt: float, xi0: ComplexArray, forcing: ComplexArray
+) -> ComplexArray:
+    """Run ``xi_{k+1} = mu xi_k + forcing_k`` with ``mu = e^{lam dt}`` for every mode at once.
+
+    Within a block of L steps ``xi_{k0+j} = mu^j (xi_{k0} + sum_{i<j} mu^{-(i+1)} g_{k0+i})``:
+    a cumulative sum.  L keeps ``|mu|^(-L)`` below e^300 (one block unless a
+    mode is stiff on the grid); blocks are chained in a short loop.
+
+    Parameters
+    ----------
+    lam : ndarray, shape (nb, n)
+        Eigenvalues (1/s).
+    dt : float
+        Step (s).
+    xi0 : ndarray, shape (nb, n)
+        Modal state at step 0.
+    forcing : ndarray, shape (nb, K, n)
+        ``g_k``, k = 0..K-1.
+
+    Returns
+    -------
+    ndarray, shape (nb, K + 1, n)
+    """
+    nb, steps, n = forcing.shape
+    out = np.empty((nb, steps + 1, n), dtype=complex)
+    out[:, 0] = xi0
+    stiff = float(np.max(np.abs(lam.real), initial=0.0)) * dt
+    block = int(min(steps, max(1, 300.0 // stiff))) if stiff > 0.0 else steps
+    if block == 0:
+        return out
+    j = dt * np.arange(1, block + 1)
+    grow = _exp_grid(lam, j)  # mu^j
+    shrink = _exp_grid(-lam, j)  # mu^-j
+    state = out[:, 0]
+    for start in range(0, steps, block):
+        size = min(block, steps - start)
+        piece = np.multiply(forcing[:, start : start + size], shrink[:, :size])
+        np.cumsum(piece, axis=1, out=piece)
+        piece += state[:, None, :]
+        np.multiply(piece, grow[:, :size], out=out[:, start + 1 : start + size + 1])
+        state = out[:, start + size]
+    return out
+
+
+def _sorted_call(
+    times: FloatArray, func: Callable[[FloatArray], NDArray[Any]], axis: int
+) -> NDArray[Any]:
+    """``func`` on the sorted times, results put back in the order of ``times`` along ``axis``."""
+    if times.size < 2 or np.all(np.diff(times) >= 0.0):
+        return func(times)
+    order = np.argsort(times, kind="stable")
+    out = func(times[order])
+    result = np.empty_like(out)
+    index = [slice(None)] * out.ndim
+    index[axis] = order
+    result[tuple(index)] = out
+    return result
+
+
+def _matmul(a: NDArray[Any], b: NDArray[Any]) -> NDArray[Any]:
+    """``a @ b`` for a (..., M, K), b (..., K, N), in row blocks small enough for one thread.
+
+    OpenBLAS spreads larger products over threads, which for these thin
+    matrices costs far more than it gains (badly so on a busy machine).
+    """
+    m, kk, n = a.shape[-2], a.shape[-1], b.shape[-1]
+    rows = max(1, _SMALL_GEMM // max(1, kk * n))
+    if m <= rows:
+        return np.matmul(a, b)
+    shape = np.broadcast_shapes(a.shape[:-2], b.shape[:-2]) + (m, n)
+    out = np.empty(shape, dtype=np.result_type(a, b))
+    for lo in range(0, m, rows):
+        out[..., lo : lo + rows, :] = np.matmul(a[..., lo : lo + rows, :], b)
+    return out
+
+
+def _real_matmul(a: ComplexArray, b: ComplexArray) -> FloatArray:
+    """``Re(a @ b)`` with one real matrix product (complex entries as float pairs)."""
+    a_r = a.view(float) if a.flags.c_contiguous else np.ascontiguousarray(a).view(float)
+    b_r = np.empty(b.shape[:-2] + (2 * b.shape[-2], b.shape[-1]))
+    b_r[..., 0::2, :] = b.real
+    b_r[..., 1::2, :] = -b.imag
+    return _matmul(a_r, b_r)
+
+
+def _exp_sum(
+    lam: ComplexArray,
+    coeffs: ComplexArray,
+    tt: FloatArray,
+    step: float | None,
+    out: FloatArray | None = None,
+) -> FloatArray:
+    """``Re(sum_c e^{lam[b, c] tt[k]} coeffs[b, c, :])`` as shape (nb, k, N) for sorted tt.
+
+    Written into ``out`` (shape (nb, k, N)) if given.  On a uniform grid
+    ``tt = tt_0 + h (W i + j)`` the exponential factorises into
+    ``e^{lam (tt_0 + h j)} e^{lam h W i}``: about 2 sqrt(k) exponentials and
+    one small matrix product per block of W samples, instead of k
+    exponentials per column.
+    """
+    nb, c = lam.shape
+    k = tt.size
+    h = step if k >= 256 else None
+    if h is None:
+        result = _real_matmul(np.exp(lam[:, None, :] * tt[None, :, None]), coeffs)
+    else:
+        n_out = coeffs.shape[-1]
+        width = math.isqrt(k - 1) + 1
+        blocks = -(-k // width)
+        inner = np.exp(lam[:, None, :] * (tt[0] + h * np.arange(width))[None, :, None])
+        outer = np.exp(lam[:, None, :] * (h * width * np.arange(blocks))[None, :, None])
+        # d[b, i] = diag(outer[b, i]) coeffs[b]; block i of the result is inner[b] @ d[b, i].
+        d = outer[:, :, :, None] * coeffs[:, None, :, :]  # (nb, blocks, c, N)
+        y = _real_matmul(inner[:, None], d)  # (nb, blocks, width, N)
+        result = y.reshape(nb, blocks * width, n_out)[:, :k]
+    if out is None:
+        return result
+    out[...] = result
+    return out
+
+
+def _rebase(q: ComplexArray, rate: complex, delta: float) -> ComplexArray:
+    """Coefficients of ``sum_p q_p (t' + delta)^p e^{s (t' + delta)}`` in powers of t'.
+
+    ``q`` has shape (nb, d+1, N); so has the result.
+    """
+    out = np.zeros_like(q)
+    scale = np.exp(rate * delta)
+    for p in range(q.shape[1]):
+        for r in range(p + 1):
+            out[:, r] += q[:, p] * (math.comb(p, r) * delta ** (p - r) * scale)
+    return out

@@ -1,0 +1,528 @@
+"""Exact time response of ``x' = A x + B U(t)`` to the road excitations of :mod:`motoride.roads`.
+
+The state-space matrices come from the model layer: ``A`` of shape (..., N, N)
+and ``B`` of shape (..., N, P) with ``U = (u, u')``, P = 2m for m wheel inputs.
+A leading batch shape ``...`` (parameter sets) is solved in one call.
+
+Methods
+-------
+``"exact"``, :class:`~motoride.roads.AnalyticExcitation` (Sine, Bump)
+    Closed form.  Each input group ``H(t - tau) Re(sum_p c_p (t - tau)^p e^{s (t - tau)})``
+    has the particular solution ``Re(sum_p q_p (t - tau)^p e^{s (t - tau)})`` with
+    ``(s I - A) q_p = B c_p - (p + 1) q_{p+1}``; the homogeneous part that makes
+    the state start from zero at ``tau`` (and from ``x0`` at t = 0) runs in the
+    modal coordinates of A (``A = V diag(lambda) V^-1``, complex pairs counted
+    once).  Members whose eigenvector matrix is ill-conditioned (defective A,
+    condition number above ``cond_limit``) or whose ``s I - A`` is singular
+    (s an eigenvalue of A: resonance, or s = 0 with singular A) are solved with
+    matrix exponentials of an augmented generator instead: also exact.
+``"exact"``, :class:`~motoride.roads.PiecewiseLinearExcitation` (Profile)
+    Exact discretisation with a first-order hold on the (uniform) output grid:
+    the input is the linear interpolant of its values at the grid times (if
+    road knots fall between grid times, that interpolant, not the road, is
+    what is solved; ``excitation.to_analytic()`` solves the road itself in
+    closed form, at a cost growing with the number of knots) and u' is its
+    slope on each step.  ``x_{k+1} = Phi x_k +
+    G0 u_k + G1 u_{k+1}``, with ``Phi = e^{A dt}`` and the hold matrices from one
+    matrix exponential of a block matrix, runs as first-order recursions of
+    the modes of A, all at once (a scaled cumulative sum per block of steps),
+    or as a plain loop for a defective A.
+``"ivp"``
+    :func:`scipy.integrate.solve_ivp` (Radau by default, rtol 1e-12, atol
+    1e-14), piece by piece between the switch times or knots of the input,
+    which it evaluates exactly (for a Profile: the road's own knots).  The
+    cross-check.  Radau, being implicit, keeps its accuracy on stiff modes
+    (the motorcycle's seat between its two springs has a real mode near
+    -840 1/s, on which DOP853 at rtol 1e-12 errs by 3e-6 of the seat's peak
+    acceleration).
+
+SciPy is imported only inside the functions that need it.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from motoride.errors import SolverError
+from motoride.excitation import AnalyticExcitation, PiecewiseLinearExcitation
+from motoride.solve._kernels import _EPS, FloatArray, _matmul, _uniform_step
+from motoride.solve.analytic import _AnalyticPlan
+from motoride.solve.hold import _HoldPlan
+from motoride.solve.ivp import _IvpPlan
+
+__all__ = ["METHODS", "Solution", "SolverError", "refine_peak", "solve"]
+
+Method = Literal["exact", "ivp"]
+METHODS: tuple[str, ...] = ("exact", "ivp")
+"""Values of the ``method`` argument of :func:`solve`."""
+
+
+# ------------------------------------------------------------------------ validation
+
+
+def _time_grid(t: ArrayLike) -> FloatArray:
+    try:
+        grid = np.array(t, dtype=float)
+    except (TypeError, ValueError):
+        raise SolverError(f"t = {t!r} is not allowed: must be a 1-D array of times (s)") from None
+    if grid.ndim != 1 or grid.size < 2:
+        raise SolverError(
+            f"t has shape {grid.shape} which is not allowed: must be 1-D with at least 2 times"
+        )
+    if not np.all(np.isfinite(grid)):
+        raise SolverError("t holds non-finite times which is not allowed: all must be finite")
+    if grid[0] != 0.0:
+        raise SolverError(f"t[0] = {float(grid[0])!r} s is not allowed: t must start at 0")
+    bad = np.flatnonzero(np.diff(grid) <= 0.0)
+    if bad.size:
+        k = int(bad[0]) + 1
+        raise SolverError(
+            f"t[{k}] = {float(grid[k])!r} s is not allowed: t must be strictly increasing and "
+            f"t[{k - 1}] = {float(grid[k - 1])!r} s"
+        )
+    grid.setflags(write=False)
+    return grid
+
+
+def _real_array(name: str, value: ArrayLike, min_ndim: int) -> FloatArray:
+    try:
+        array = np.asarray(value)
+    except (TypeError, ValueError):
+        raise SolverError(f"{name} = {value!r} is not allowed: must be a real array") from None
+    if array.dtype.kind not in "biuf":
+        raise SolverError(f"{name} has dtype {array.dtype} which is not allowed: must be real")
+    if array.ndim < min_ndim:
+        raise SolverError(
+            f"{name} has shape {array.shape} which is not allowed: needs at least "
+            f"{min_ndim} dimensions"
+        )
+    array = array.astype(float, copy=False)
+    if not np.all(np.isfinite(array)):
+        raise SolverError(f"{name} holds non-finite entries which is not allowed: must be finite")
+    return array
+
+
+def _excitation(excitation: object) -> AnalyticExcitation | PiecewiseLinearExcitation:
+    if isinstance(excitation, AnalyticExcitation | PiecewiseLinearExcitation):
+        return excitation
+    if hasattr(excitation, "excitation"):
+        raise SolverError(
+            f"excitation = {excitation!r} is a road, which is not allowed: pass "
+            "road.excitation(wheel_delays)"
+        )
+    raise SolverError(
+        f"excitation = {excitation!r} is not allowed: must be an AnalyticExcitation or a "
+        "PiecewiseLinearExcitation (see motoride.roads)"
+    )
+
+
+def _system(
+    A: ArrayLike, B: ArrayLike, x0: ArrayLike | None, n_inputs: int
+) -> tuple[FloatArray, FloatArray, FloatArray, tuple[int, ...]]:
+    """Flattened (nb, N, N), (nb, N, P), (nb, N) copies and the batch shape."""
+    a = _real_array("A", A, 2)
+    b = _real_array("B", B, 2)
+    if a.shape[-1] != a.shape[-2]:
+        raise SolverError(
+            f"A has shape {a.shape} which is not allowed: must be square (..., N, N)"
+        )
+    n = a.shape[-1]
+    if b.shape[-2] != n:
+        raise SolverError(
+            f"B has shape {b.shape} which is not allowed: must have N = {n} rows like A"
+        )
+    if b.shape[-1] != n_inputs:
+        raise SolverError(
+            f"B has {b.shape[-1]} columns which is not allowed: the excitation has "
+            f"{n_inputs // 2} wheels, so U = (u, u') has P = {n_inputs}"
+        )
+    x = np.zeros(n) if x0 is None else _real_array("x0", x0, 1)
+    if x.shape[-1] != n:
+        raise SolverError(f"x0 has shape {x.shape} which is not allowed: must be (..., {n})")
+    try:
+        batch = np.broadcast_shapes(a.shape[:-2], b.shape[:-2], x.shape[:-1])
+    except ValueError:
+        raise SolverError(
+            f"A {a.shape}, B {b.shape} and x0 {x.shape} are not allowed: their batch shapes "
+            "must broadcast"
+        ) from None
+    nb = math.prod(batch)
+    a = np.broadcast_to(a, batch + a.shape[-2:]).reshape(nb, n, n)
+    b = np.broadcast_to(b, batch + b.shape[-2:]).reshape(nb, n, n_inputs)
+    x = np.broadcast_to(x, batch + (n,)).reshape(nb, n)
+    return np.ascontiguousarray(a), np.ascontiguousarray(b), np.array(x), batch
+
+
+# ------------------------------------------------------------------------- solution
+
+_Plan = _AnalyticPlan | _HoldPlan | _IvpPlan
+
+
+class Solution:
+    """The time response of ``x' = A x + B U(t)`` on a grid, and between its samples.
+
+    Attributes
+    ----------
+    t : ndarray, shape (T,)
+        Output times (s), ``t[0] = 0``.
+    x : ndarray, shape (..., T, N)
+        State at ``t`` (units of the model's states).
+    U : ndarray, shape (..., T, P)
+        Inputs ``(u, u')`` at ``t`` (m, m/s), the same for every batch member
+        (a read-only broadcast view).  At a switch time or knot u' is the right
+        limit.  For the hold solution of a piecewise-linear input it is the
+        held input (u' = slope of the step starting at t; the last step's
+        slope at the last time).
+    method : str
+        ``"exact"`` or ``"ivp"``.
+    batch_shape : tuple of int
+        The leading shape ``...``.
+    """
+
+    def __init__(
+        self, t: FloatArray, x: FloatArray, plan: _Plan, batch_shape: tuple[int, ...], method: str
+    ):
+        self.t = t
+        self.x = x
+        self.method = method
+        self.batch_shape = batch_shape
+        self._plan = plan
+        self._U: FloatArray | None = None
+
+    def __repr__(self) -> str:
+        return (
+            f"Solution(method={self.method!r}, batch_shape={self.batch_shape}, "
+            f"T={self.t.size}, N={self.x.shape[-1]}, t_end={self.t[-1]:g} s)"
+        )
+
+    @property
+    def U(self) -> FloatArray:  # noqa: N802 - the model's name
+        """Inputs ``(u, u')`` at ``t``, shape (..., T, P) (m, m/s); computed on first use."""
+        if self._U is None:
+            inputs = self._plan.inputs(self.t)
+            self._U = np.broadcast_to(inputs, self.batch_shape + inputs.shape)
+        return self._U
+
+    def _times(self, times: ArrayLike) -> FloatArray:
+        try:
+            ts = np.asarray(times, dtype=float)
+        except (TypeError, ValueError):
+            raise SolverError(f"times = {times!r} is not allowed: must be times (s)") from None
+        flat = ts.reshape(-1)
+        t_end = float(self.t[-1])
+        tol = 1e-12 * t_end
+        bad = np.flatnonzero(~((flat >= -tol) & (flat <= t_end + tol)))
+        if bad.size:
+            raise SolverError(
+                f"times[{bad[0]}] = {float(flat[bad[0]])!r} s is not allowed: must be in "
+                f"[0, {t_end!r}] s"
+            )
+        return np.clip(flat, 0.0, t_end)
+
+    def _member_shape(self, times: ArrayLike, tail: int) -> tuple[int, ...]:
+        return self.batch_shape + np.shape(times) + (tail,)
+
+    def evaluate(self, times: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """State and inputs of the continuous solution at any times in [0, t_end].
+
+        Parameters
+        ----------
+        times : array_like, shape S (scalar or 1-D typically)
+            Times (s).
+
+        Returns
+        -------
+        x : ndarray, shape (...,) + S + (N,)
+            State, exact (closed form, or a partial-step matrix exponential from
+            the previous grid sample for a piecewise-linear input; the
+            integrator's dense output for method ``"ivp"``).
+        U : ndarray, shape (...,) + S + (P,)
+            Inputs ``(u, u')`` (m, m/s), broadcast over the batch.
+        """
+        flat = self._times(times)
+        x = self._plan.state(flat).reshape(self._member_shape(times, self.x.shape[-1]))
+        inputs = self._plan.inputs(flat).reshape(np.shape(times) + (self.U.shape[-1],))
+        return x, np.broadcast_to(inputs, self.batch_shape + inputs.shape)
+
+    def rates(self, times: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Time derivatives ``x' = A x + B U`` and ``U' = (u', u'')`` at ``times`` (s).
+
+        Shapes as for :meth:`evaluate`.  Impulses of u'' at switch times are left out.
+        """
+        flat = self._times(times)
+        return self._rates(flat, None, times)
+
+    def _rates(
+        self, flat: FloatArray, members: NDArray[np.intp] | None, times: ArrayLike
+    ) -> tuple[FloatArray, FloatArray]:
+        plan = self._plan
+        x = plan.state(flat, members)
+        inputs = plan.inputs(flat)
+        idx = slice(None) if members is None else members
+        xdot = _matmul(x, plan.A[idx].transpose(0, 2, 1)) + _matmul(
+            inputs, plan.B[idx].transpose(0, 2, 1)
+        )
+        udot = plan.input_rates(flat)
+        if members is not None:
+            return xdot, udot
+        xdot = xdot.reshape(self._member_shape(times, self.x.shape[-1]))
+        udot = udot.reshape(np.shape(times) + (udot.shape[-1],))
+        return xdot, np.broadcast_to(udot, self.batch_shape + udot.shape)
+
+    def output(self, Cy: ArrayLike, Dy: ArrayLike | None = None) -> FloatArray:  # noqa: N803
+        """Outputs ``y = Cy x + Dy U`` on the grid.
+
+        Parameters
+        ----------
+        Cy : array_like, shape (R, N) or (..., R, N)
+        Dy : array_like, shape (R, P) or (..., R, P), optional
+            Zero if omitted.
+
+        Returns
+        -------
+        ndarray, shape (..., T, R)
+        """
+        c = _real_array("Cy", Cy, 2)
+        if c.shape[-1] != self.x.shape[-1]:
+            raise SolverError(
+                f"Cy has shape {c.shape} which is not allowed: must be "
+                f"(..., R, {self.x.shape[-1]})"
+            )
+        y = _matmul(self.x, np.swapaxes(c, -1, -2))
+        if Dy is not None:
+            d = _real_array("Dy", Dy, 2)
+            if d.shape[-1] != self.U.shape[-1] or d.shape[-2] != c.shape[-2]:
+                raise SolverError(
+                    f"Dy has shape {d.shape} which is not allowed: must be "
+                    f"(..., {c.shape[-2]}, {self.U.shape[-1]})"
+                )
+            y = y + _matmul(self.U, np.swapaxes(d, -1, -2))
+        return y
+
+
+# ---------------------------------------------------------------------------- solve
+
+
+def _knots_on_grid(excitation: PiecewiseLinearExcitation, grid: FloatArray) -> bool:
+    """True when the grid is uniform and every knot inside it falls on a grid time.
+
+    Then the first-order hold on the grid is the road itself, exactly; otherwise
+    the road is solved in closed form as switched ramps.
+    """
+    step = _uniform_step(grid)
+    if step is None:
+        return False
+    t_end = float(grid[-1])
+    for knots in excitation.knot_times:
+        inside = knots[(knots > 0.0) & (knots < t_end)]
+        ratio = inside / step
+        if np.any(np.abs(ratio - np.round(ratio)) > 1e-9 * max(1.0, t_end / step)):
+            return False
+    return True
+
+
+def solve(
+    A: ArrayLike,  # noqa: N803 - the model's names
+    B: ArrayLike,  # noqa: N803
+    excitation: AnalyticExcitation | PiecewiseLinearExcitation,
+    t: ArrayLike,
+    x0: ArrayLike | None = None,
+    method: Method = "exact",
+    *,
+    cond_limit: float = 1e7,
+    ivp_method: str = "Radau",
+    rtol: float = 1e-12,
+    atol: float = 1e-14,
+    **ivp_options: Any,
+) -> Solution:
+    """Solve ``x' = A x + B U(t)``, ``x(0) = x0`` on the time grid ``t``.
+
+    Parameters
+    ----------
+    A : array_like, shape (..., N, N)
+        State matrix (1/s units of the model).
+    B : array_like, shape (..., N, P)
+        Input matrix; P = 2m columns for ``U = (u_1..u_m, u_1'..u_m')``.
+    excitation : AnalyticExcitation or PiecewiseLinearExcitation
+        ``road.excitation(wheel_delays)`` of a road of :mod:`motoride.roads`.
+    t : array_like, shape (T,)
+        Output times (s): strictly increasing from ``t[0] = 0``, T >= 2.  Any
+        spacing for analytic inputs; uniform for a piecewise-linear input with
+        method ``"exact"``.
+    x0 : array_like, shape (..., N), optional
+        Initial state; zero by default.
+    method : {"exact", "ivp"}
+        Closed form / exact hold discretisation, or :func:`scipy.integrate.solve_ivp`.
+    cond_limit : float
+        Largest condition number of the eigenvector matrix of A for the modal
+        path; members above it (defective or nearly defective A) use matrix
+        exponentials.
+    ivp_method, rtol, atol, **ivp_options
+        Passed to :func:`scipy.integrate.solve_ivp` for method ``"ivp"``.
+
+    Returns
+    -------
+    Solution
+        ``x`` of shape (..., T, N); the batch shape ``...`` is the broadcast of
+        those of A, B and x0.
+
+    Raises
+    ------
+    SolverError
+        For a non-square A, inconsistent shapes, a bad time grid, an unknown
+        method or a non-excitation.
+    """
+    if method not in METHODS:
+        raise SolverError(
+            f"method = {method!r} is not allowed: must be one of {', '.join(map(repr, METHODS))}"
+        )
+    exc = _excitation(excitation)
+    grid = _time_grid(t)
+    a, b, x_init, batch = _system(A, B, x0, exc.n_inputs)
+    if not cond_limit > 1.0:
+        raise SolverError(f"cond_limit = {cond_limit!r} is not allowed: must be > 1")
+    plan: _Plan
+    if method == "ivp":
+        plan = _IvpPlan(a, b, x_init, exc, grid, ivp_method, rtol, atol, ivp_options)
+        x = plan.x
+    elif isinstance(exc, AnalyticExcitation):
+        plan = _AnalyticPlan(a, b, x_init, exc, float(grid[-1]), cond_limit)
+        x = plan.state(grid)
+    elif _knots_on_grid(exc, grid):
+        plan = _HoldPlan(a, b, x_init, exc, grid, cond_limit)
+        x = plan.x
+    else:
+        plan = _AnalyticPlan(a, b, x_init, exc.to_analytic(), float(grid[-1]), cond_limit)
+        x = plan.state(grid)
+    n = a.shape[1]
+    return Solution(grid, x.reshape(batch + (grid.size, n)), plan, batch, method)
+
+
+# ---------------------------------------------------------------------------- peaks
+
+
+def refine_peak(
+    solution: Solution,
+    c: ArrayLike,
+    d: ArrayLike | None = None,
+    *,
+    kind: Literal["abs", "max", "min"] = "abs",
+    xatol: float = 1e-12,
+    signed: bool = False,
+) -> tuple[NDArray[np.float64], ...]:
+    """Peak of ``|y(t)|`` (or the largest or smallest y), ``y = c . x + d . U``, of the
+    continuous solution.
+
+    The largest grid sample is located, then the maximum of |y| between its
+    neighbours: the root of y' by Brent's method (``y' = c . (A x + B U) +
+    d . U'``) when y' changes sign there, else bounded scalar maximisation.
+
+    Parameters
+    ----------
+    solution : Solution
+    c : array_like, shape (N,) or (..., N)
+        Output row on the state (e.g. a row of ``C_y``).
+    d : array_like, shape (P,) or (..., P), optional
+        Output row on the inputs (e.g. a row of ``D_y``); zero if omitted.
+    kind : {"abs", "max", "min"}
+        The largest |y|, the largest y, or the smallest (most negative) y.
+    xatol : float
+        Tolerance on the peak time (s).
+    signed : bool
+        Also return y at the peak, with its sign.
+
+    Returns
+    -------
+    peak : ndarray, shape (...)
+        Largest |y|, or the signed extreme for ``"max"`` and ``"min"`` (units of
+        y); a numpy scalar without batch.
+    time : ndarray, shape (...)
+        Its time (s).
+    value : ndarray, shape (...)
+        With ``signed``: y at that time (units of y).
+    """
+    if kind not in ("abs", "max", "min"):
+        raise SolverError(f"kind = {kind!r} is not allowed: must be 'abs', 'max' or 'min'")
+    batch = solution.batch_shape
+    nb = math.prod(batch)
+    n, p = solution.x.shape[-1], solution.U.shape[-1]
+    c_arr = _real_array("c", c, 1)
+    if c_arr.shape[-1] != n:
+        raise SolverError(f"c has shape {c_arr.shape} which is not allowed: must be (..., {n})")
+    d_arr = np.zeros(p) if d is None else _real_array("d", d, 1)
+    if d_arr.shape[-1] != p:
+        raise SolverError(f"d has shape {d_arr.shape} which is not allowed: must be (..., {p})")
+    try:
+        c_all = np.broadcast_to(c_arr, batch + (n,)).reshape(nb, n)
+        d_all = np.broadcast_to(d_arr, batch + (p,)).reshape(nb, p)
+    except ValueError:
+        raise SolverError(
+            f"c {c_arr.shape} and d {d_arr.shape} are not allowed: must broadcast to the batch "
+            f"shape {batch}"
+        ) from None
+    t = solution.t
+    x = solution.x.reshape(nb, t.size, n)
+    U = solution.U.reshape(-1, t.size, p)[0]
+    peaks = np.empty(nb)
+    times = np.empty(nb)
+    values = np.empty(nb)
+    for b in range(nb):
+        y_grid = x[b] @ c_all[b] + U @ d_all[b]
+        peaks[b], times[b], values[b] = _refine_member(
+            solution, b, c_all[b], d_all[b], y_grid, kind, xatol
+        )
+    out = (peaks.reshape(batch)[()], times.reshape(batch)[()])
+    return out + (values.reshape(batch)[()],) if signed else out
+
+
+def _refine_member(
+    solution: Solution,
+    b: int,
+    c: FloatArray,
+    d: FloatArray,
+    y_grid: FloatArray,
+    kind: str,
+    xatol: float,
+) -> tuple[float, float, float]:
+    """Peak (as :func:`refine_peak`'s ``kind``), its time and signed value for member ``b``."""
+    from scipy.optimize import brentq, minimize_scalar
+
+    plan = solution._plan
+    member = np.array([b])
+    t = solution.t
+    if kind == "abs":
+        k = int(np.argmax(np.abs(y_grid)))
+        sign = 1.0 if y_grid[k] >= 0.0 else -1.0
+    else:
+        sign = 1.0 if kind == "max" else -1.0
+        k = int(np.argmax(sign * y_grid))
+
+    def value(s: float) -> float:
+        ts = np.array([s])
+        return float(plan.state(ts, member)[0, 0] @ c + plan.inputs(ts)[0] @ d)
+
+    def slope(s: float) -> float:
+        ts = np.array([s])
+        xdot, udot = solution._rates(ts, member, ts)
+        return float(sign * (xdot[0, 0] @ c + udot[0] @ d))
+
+    best_t, best = float(t[k]), sign * float(y_grid[k])
+    lo, hi = float(t[max(k - 1, 0)]), float(t[min(k + 1, t.size - 1)])
+    left, right = (float(t[k]), hi) if slope(float(t[k])) > 0.0 else (lo, float(t[k]))
+    found = None
+    if right > left and slope(left) > 0.0 > slope(right):
+        found = float(brentq(slope, left, right, xtol=xatol, rtol=4 * _EPS))
+    elif hi > lo:
+        res = minimize_scalar(
+            lambda s: -sign * value(s), bounds=(lo, hi), method="bounded", options={"xatol": xatol}
+        )
+        found = float(res.x)
+    if found is not None:
+        candidate = sign * value(found)
+        if candidate > best:
+            best_t, best = found, candidate
+    return (best if kind == "abs" else sign * best), best_t, sign * best
