@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: venv derive check-derive audit test lint format bench reproduce clean
+.PHONY: venv derive check-derive audit test test-fast lint format bench reproduce clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -35,6 +35,10 @@ check-derive: derive
 ## Run the test suite (includes the notebooks and a fresh non-editable install).
 test: $(STAMP)
 	$(PY) -m pytest
+
+## The quick loop: everything but the tests marked slow.
+test-fast: $(STAMP)
+	$(PY) -m pytest -m "not slow"
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -77,7 +77,9 @@ def coefficients(expr, coordinates=P.COORDINATES, inputs=P.INPUTS) -> dict[str, 
     """Coefficient of each variable in a linear expression; ``"1"`` for what is left."""
     variables = _variables(coordinates, inputs)
     placeholders = [(v, sp.Dummy(label)) for v, label in variables]
-    plain = sp.expand(sp.sympify(expr).subs(placeholders))
+    # xreplace is one top-down pass (a derivative is replaced before the function
+    # inside it is seen): the same as subs in order, many times faster.
+    plain = sp.expand(sp.sympify(expr).xreplace(dict(placeholders)))
     out = {}
     for (_, label), (_, dummy) in zip(variables, placeholders, strict=True):
         coefficient = sp.expand(plain.diff(dummy))

@@ -151,7 +151,7 @@ def derive(
 
     rows = []
     for q, eq in zip(coordinates, equations, strict=True):
-        eq_plain = eq.subs(pairs)
+        eq_plain = eq.xreplace(dict(pairs))
         _check_leftovers(eq_plain, f"equation for {q.func.__name__}")
         _check_linear(eq_plain, plain, names, f"equation for {q.func.__name__}")
         rows.append(eq_plain)
@@ -257,7 +257,7 @@ def output_matrices(
     u_symbols = [s for _, s in u_pairs[m:]] + [s for _, s in u_pairs[:m]]
     rows = []
     for label, expr in zip(labels, expressions, strict=True):
-        row = sp.expand(sp.sympify(expr).subs(pairs))
+        row = sp.expand(sp.sympify(expr).xreplace(dict(pairs)))
         _check_leftovers(row, f"output {label}")
         if row != 0:
             _check_linear(row, plain, names, f"output {label}")

@@ -1,15 +1,13 @@
 """The paper audit: silent on a correct paper, finds planted errors, pins the real ones."""
 
-from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
 import sympy as sp
+from conftest import paper_text
 
 from motoride.derivation import audit as A
 from motoride.derivation.paper import printed as P
-
-PAPER_TEXT = Path(__file__).resolve().parents[2] / "shared" / "paper" / "castor-angle-paper.md"
 
 
 def transcription(**changes):
@@ -155,9 +153,8 @@ def test_pinned_findings_on_the_paper(real_findings):
     assert found == sorted((location, kind) for location, kind, _ in PINNED)
 
 
-@pytest.mark.skipif(not PAPER_TEXT.exists(), reason="the paper's text is not beside the clone")
 def test_pinned_texts_stand_in_the_paper():
-    text = PAPER_TEXT.read_text()
+    text = paper_text()  # skipped, saying where it looked, when the paper is not beside us
     for location, _, printed in PINNED:
         assert printed in text, location
     for sentence in P.SENTENCES.values():

@@ -6,13 +6,8 @@ import sys
 
 import pytest
 
+from conftest import run_cli as run
 from motoride.cli import main
-
-
-def run(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "motoride.cli", *args], capture_output=True, text=True
-    )
 
 
 def test_help():
@@ -32,24 +27,6 @@ def test_matrices_json(capsys):
     assert main(["matrices", "--model", "quarter_car", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["K"] == [[30000.0 + 141000.0, -30000.0], [-30000.0, 30000.0]]
-
-
-@pytest.mark.parametrize(
-    ("args", "message"),
-    [
-        (["matrices", "--set", "k_v=-1"], "parameter k_v = -1.0 is not allowed"),
-        (["matrices", "--set", "k_v"], "write NAME=VALUE"),
-        (["matrices", "--set", "k_v=abc"], "is not a number"),
-        (["matrices", "--model", "car"], "unknown model 'car'"),
-        (["params", "--params", "missing.toml"], "does not exist"),
-    ],
-)
-def test_user_errors_exit_2_with_one_line(args, message):
-    out = run(*args)
-    assert out.returncode == 2
-    assert out.stdout == ""
-    lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0] and "Traceback" not in out.stderr
 
 
 def test_simulate_json_shape(capsys):
@@ -74,28 +51,12 @@ def test_simulate_writes_csv_and_plot_but_never_overwrites(tmp_path):
     assert csv_path.read_text() == "mine"
 
 
-@pytest.mark.parametrize(
-    ("args", "message"),
-    [
-        (["simulate", "--t-end", "0"], "t_end = 0.0 s is not allowed"),
-        (["simulate", "--t-end", "1", "--dt", "2"], "dt = 2.0 s is not allowed"),
-        (["simulate", "--speed", "0"], "speed = 0.0 m/s is not allowed"),
-        (["simulate", "--castor", "95"], "castor_deg = 95.0 is not allowed"),
-        (["simulate", "--model", "quarter_car", "--castor", "30"], "unknown parameter"),
-    ],
-)
-def test_simulate_user_errors(args, message):
-    out = run(*args)
-    assert out.returncode == 2
-    lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0]
-
-
 def test_unknown_road_is_an_argparse_error():
     out = run("simulate", "--road", "cobbles")
     assert out.returncode == 2 and "invalid choice: 'cobbles'" in out.stderr
 
 
+@pytest.mark.slow
 def test_reproduce_writes_everything_and_protects_user_folders(tmp_path):
     target = tmp_path / "results"
     out = run("reproduce", "--out", str(target), "--json")

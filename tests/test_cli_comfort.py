@@ -7,17 +7,12 @@ import sys
 import pytest
 
 import motoride
+from conftest import run_cli as run
 from motoride.cli import main
 from motoride.comfort import COMFORT_SCALE, ride_comfort
 from motoride.criteria import static_tyre_loads, suspension_criteria
 
 CATEGORIES = {band.name for band in COMFORT_SCALE}
-
-
-def run(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "motoride.cli", *args], capture_output=True, text=True
-    )
 
 
 def test_help_lists_comfort_with_the_simulate_options():
@@ -85,20 +80,3 @@ def test_comfort_writes_csv_and_protects_files(tmp_path):
     assert target.read_text().startswith("t,")
     again = run("comfort", "--t-end", "1", "--out", str(target))
     assert again.returncode == 2 and "exists" in again.stderr
-
-
-@pytest.mark.parametrize(
-    ("args", "message"),
-    [
-        (["comfort", "--dt", "-1"], "dt = -1.0 s is not allowed"),
-        (["comfort", "--set", "k_v=-1"], "parameter k_v = -1.0 is not allowed"),
-        (["comfort", "--castor", "95"], "castor_deg"),
-        (["comfort", "--model", "quarter_car", "--castor", "30"], "castor_deg"),
-    ],
-)
-def test_user_errors_exit_2_with_one_line(args, message):
-    out = run(*args)
-    assert out.returncode == 2
-    assert out.stdout == ""
-    lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0] and "Traceback" not in out.stderr

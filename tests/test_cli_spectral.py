@@ -10,13 +10,8 @@ import sys
 import numpy as np
 import pytest
 
+from conftest import run_cli as run
 from motoride.cli import main
-
-
-def run(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "motoride.cli", *args], capture_output=True, text=True
-    )
 
 
 def test_modes_json_quarter_car_matches_the_closed_form(capsys):
@@ -107,26 +102,3 @@ def test_transmissibility_json_and_plot(capsys, tmp_path):
     capsys.readouterr()
     out = run("frf", "--plot", str(plot))
     assert out.returncode == 2 and "exists" in out.stderr
-
-
-@pytest.mark.parametrize(
-    ("args", "message"),
-    [
-        (["random-road", "--class", "Z"], "unknown road class 'Z'"),
-        (["random-road", "--band", "2.83", "0.011"], "must satisfy 0 < n1 < n2"),
-        (["random-road", "--band", "1", "1"], "must satisfy 0 < n1 < n2"),
-        (["random-road", "--speed", "0"], "speed = 0.0 m/s is not allowed"),
-        (["random-road", "--speed", "-2"], "speed = -2.0 m/s is not allowed"),
-        (["random-road", "--gd", "0"], "gd_n0 = 0.0 m^3 is not allowed"),
-        (["frf", "--speed", "0"], "speed = 0.0 m/s is not allowed"),
-        (["transmissibility", "--output", "bounce"], "unknown output 'bounce'"),
-        (["transmissibility", "--f-min", "5", "--f-max", "1"], "must satisfy f-min < f-max"),
-        (["modes", "--set", "k_t=-1", "--model", "quarter_car"], "k_t = -1.0 is not allowed"),
-    ],
-)
-def test_user_errors_exit_2_with_one_line(args, message):
-    out = run(*args)
-    assert out.returncode == 2
-    assert out.stdout == ""
-    lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0] and "Traceback" not in out.stderr

@@ -1,48 +1,179 @@
-"""A non-editable install into a fresh virtual environment works on its own."""
+"""What a user installs: the wheel in a fresh virtual environment, used from elsewhere.
 
+One wheel is built; it is installed into a new venv without extras and every
+subcommand runs once from a folder outside the checkout; then the ``plots``
+extra is added (``reproduce`` draws everything) and the ``derive`` extra
+(``motoride derive`` on a model file in that folder, and the analyses on it by
+path).  The venv never sees the working tree.
+"""
+
+from __future__ import annotations
+
+import json
 import os
 import subprocess
 import sys
 import venv
+import zipfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+import pytest
+
+from conftest import ROOT
+
+pytestmark = pytest.mark.slow
+
+ENV = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
 
 
-def test_fresh_non_editable_install(tmp_path):
-    env_dir = tmp_path / "env"
-    venv.create(env_dir, with_pip=True)
-    python = env_dir / "bin" / "python"
-    environ = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
-    subprocess.run(
-        [str(python), "-m", "pip", "install", "--quiet", str(ROOT)],
-        check=True,
-        env=environ,
-        capture_output=True,
-    )
-    elsewhere = tmp_path / "elsewhere"
-    elsewhere.mkdir()
-    help_text = subprocess.run(
-        [str(env_dir / "bin" / "motoride"), "--help"],
-        check=True,
+def _run(command, cwd, check=True, timeout=900):
+    result = subprocess.run(
+        [str(c) for c in command],
         capture_output=True,
         text=True,
-        cwd=elsewhere,
-        env=environ,
-    ).stdout
-    assert "usage: motoride" in help_text
+        cwd=cwd,
+        env=ENV,
+        timeout=timeout,
+        check=False,
+    )
+    if check and result.returncode != 0:
+        raise AssertionError(f"{command}: {result.returncode}\n{result.stdout}\n{result.stderr}")
+    return result
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("wheel")
+    _run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", out, ROOT], out)
+    (found,) = out.glob("motoride-*.whl")
+    return found
+
+
+@pytest.fixture(scope="module")
+def env(tmp_path_factory, wheel):
+    """A fresh venv with the bare wheel, and a folder outside the checkout to work in."""
+    base = tmp_path_factory.mktemp("env")
+    venv.create(base / "venv", with_pip=True)
+    python = base / "venv" / "bin" / "python"
+    _run([python, "-m", "pip", "install", "--quiet", wheel], base)
+    work = base / "work"
+    work.mkdir()
+    return {"python": python, "motoride": base / "venv" / "bin" / "motoride", "work": work}
+
+
+def test_the_wheel_holds_every_package():
+    packages = sorted(
+        str(p.parent.relative_to(ROOT / "src").as_posix()).replace("/", ".")
+        for p in (ROOT / "src" / "motoride").rglob("__init__.py")
+    )
+    packages += ["motoride.generated", "motoride.derivation", "motoride.derivation.models"]
+    packages += ["motoride.derivation.paper"]
+    from tomllib import loads
+
+    listed = loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
+    assert sorted(set(packages)) == sorted(listed)
+
+
+def test_wheel_contents(wheel):
+    names = zipfile.ZipFile(wheel).namelist()
+    for required in (
+        "motoride/cli/__init__.py",
+        "motoride/comfort/ride.py",
+        "motoride/solve/solution.py",
+        "motoride/roads/iso8608.py",
+        "motoride/studies/reproduce.py",
+        "motoride/generated/motorcycle.py",
+        "motoride/derivation/codegen.py",
+        "motoride/derivation/templates/model.py.j2",
+        "motoride/derivation/models/quarter_car.py",
+    ):
+        assert required in names, required
+
+
+SUBCOMMANDS = [
+    ["params"],
+    ["matrices", "--model", "half_car"],
+    ["simulate", "--t-end", "1"],
+    ["comfort", "--t-end", "1", "--model", "quarter_car"],
+    ["modes", "--model", "seated_quarter_car"],
+    ["transmissibility", "--points", "4"],
+    ["frf", "--points", "4", "--speed", "10"],
+    ["random-road", "--class", "B"],
+]
+
+
+def test_every_subcommand_without_extras(env):
+    work = env["work"]
+    for args in SUBCOMMANDS:
+        result = _run([env["motoride"], *args, "--json"], work)
+        assert json.loads(result.stdout), args
+    code = "import sys, motoride; print(motoride.__file__, 'sympy' in sys.modules)"
+    where = _run([env["python"], "-c", code], work).stdout.split()
+    assert str(env["python"].parent.parent) in where[0], "imported the working tree"
+    assert where[1] == "False"
+    assert list(work.iterdir()) == []
+
+
+def test_what_needs_an_extra_says_so_and_writes_nothing(env):
+    work = env["work"]
+    plotted = _run([env["motoride"], "simulate", "--plot", "run.png"], work, check=False)
+    assert plotted.returncode == 2 and "pip install 'motoride[plots]'" in plotted.stderr
+    assert len(plotted.stderr.strip().splitlines()) == 1
+    model = work / "mine.py"
+    model.write_text("MODEL = None\n")
+    derived = _run([env["motoride"], "derive", model], work, check=False)
+    assert derived.returncode == 2 and "pip install 'motoride[derive]'" in derived.stderr
+    assert sorted(p.name for p in work.iterdir()) == ["mine.py"]
+    model.unlink()
+
+
+def test_reproduce_without_matplotlib_writes_tables_and_report(env):
+    work = env["work"]
+    result = _run([env["motoride"], "reproduce", "--out", "results"], work)
+    assert "no figures: matplotlib is missing" in result.stdout
+    names = {p.name for p in (work / "results").iterdir()}
+    assert {"table2.csv", "table3.csv", "readings.csv", "report.md"} <= names
+    assert not any(name.endswith(".png") for name in names)
+    assert (
+        "not drawn, because matplotlib is not installed"
+        in (work / "results" / "report.md").read_text()
+    )
+
+
+def test_with_plots_reproduce_writes_everything(env, wheel):
+    work = env["work"]
+    _run([env["python"], "-m", "pip", "install", "--quiet", f"{wheel}[plots]"], work)
+    _run([env["motoride"], "reproduce", "--out", "results"], work)
+    names = {p.name for p in (work / "results").iterdir()}
+    assert sum(name.startswith(tuple(f"fig{k}_" for k in range(2, 8))) for name in names) == 6
+    assert "fig_table3_readings.png" in names
+    _run([env["motoride"], "simulate", "--t-end", "1", "--plot", "run.png"], work)
+    assert (work / "run.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_with_derive_a_users_model_gets_every_analysis(env, wheel):
+    work = env["work"] / "derived"
+    work.mkdir()
+    _run([env["python"], "-m", "pip", "install", "--quiet", f"{wheel}[derive]"], work)
+    source = (ROOT / "derivation" / "models" / "quarter_car.py").read_text()
+    (work / "bicycle_car.py").write_text(source.replace('"quarter_car"', '"bicycle_car"'))
+    _run([env["motoride"], "derive", "bicycle_car.py"], work)
+    assert (work / "bicycle_car_generated.py").exists() and (work / "bicycle_car.tex").exists()
+    module = str(work / "bicycle_car_generated.py")
+    for args in (["modes"], ["simulate", "--t-end", "1"], ["comfort", "--t-end", "1"]):
+        _run([env["motoride"], *args, "--model", module, "--json"], work)
+    comfort = json.loads(
+        _run(
+            [env["motoride"], "comfort", "--t-end", "1", "--model", module, "--json"], work
+        ).stdout
+    )
+    assert comfort["suspension"]["wheel"]["static_load"] > 0.0
+    road = json.loads(
+        _run([env["motoride"], "random-road", "--model", "bicycle_car.py", "--json"], work).stdout
+    )
+    assert road["model"] == "bicycle_car"
     code = (
-        "import sys, motoride; m = motoride.model(castor_deg=31); "
-        "assert m.M.shape == (6, 6); assert 'sympy' not in sys.modules; "
-        "print(motoride.__file__)"
+        "import motoride, numpy; a = motoride.model('bicycle_car_generated.py'); "
+        "b = motoride.model('quarter_car'); print(numpy.array_equal(a.K, b.K))"
     )
-    where = subprocess.run(
-        [str(python), "-c", code],
-        check=True,
-        capture_output=True,
-        text=True,
-        cwd=elsewhere,
-        env=environ,
-    ).stdout
-    assert str(env_dir) in where, "imported the working tree instead of the install"
-    assert sys.prefix != str(env_dir)
+    assert _run([env["python"], "-c", code], work).stdout.strip() == "True"

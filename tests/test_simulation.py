@@ -26,6 +26,7 @@ def _max_rel(a, b):
     ],
     ids=["paper", "delay", "bump", "profile"],
 )
+@pytest.mark.slow
 def test_exact_agrees_with_solve_ivp(road):
     bike = motoride.model(c_tf=150.0, c_tr=150.0)
     t_end = 1.5 if isinstance(road, Profile) else 3.0  # Radau restarts at every knot

@@ -229,7 +229,7 @@ class Occupant:
     name : str
     posture : {"seated", "standing"}
     axes : tuple of (str, str)
-        (axis, coordinate) pairs: ``("z", "z_v")``, ``("r_y", "theta")``.
+        (axis, coordinate) pairs: ``("z", <seat coordinate>)``, ``("r_y", <pitch>)``.
     meaning : str
     """
 
@@ -384,7 +384,7 @@ class LinearModel:
         return angular if coordinate in self.rotations else linear
 
     def coordinate_latex(self, coordinate: str) -> str:
-        """LaTeX of a coordinate's symbol (``\\theta``, ``z_{usf}``)."""
+        """LaTeX of a coordinate's symbol, as the model file's SymPy symbol renders."""
         self.index(coordinate)
         return getattr(self._module, "COORDINATE_LATEX", {}).get(coordinate, coordinate)
 
@@ -501,7 +501,7 @@ class LinearModel:
         Parameters
         ----------
         names : str or sequence of str, p names
-            From :meth:`output_names`: ``"acceleration:z_h"``,
+            From :meth:`output_names`: ``"acceleration:<coordinate>"``,
             ``"deflection:front"``, ``"tyre_load:rear"``, ...
 
         Returns

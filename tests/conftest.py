@@ -1,0 +1,74 @@
+"""What the tests share: the project root, one CLI runner, one check of a user error.
+
+Markers: ``slow`` marks the reproduction, derive-twice, install, notebook and
+long ``solve_ivp`` cross-check tests; ``make test-fast`` leaves them out and
+``make test`` (what CI runs) runs everything.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+"""The checkout's root."""
+
+PAPER = ROOT.parent / "shared" / "paper" / "castor-angle-paper.md"
+"""The paper's text, beside the checkout (``../shared/paper/``) when it is there."""
+
+
+def run_cli(*args: str, cwd: str | os.PathLike | None = None, timeout: float = 600, **kwargs):
+    """Run ``python -m motoride ARGS`` in a fresh interpreter; the CompletedProcess."""
+    return subprocess.run(
+        [sys.executable, "-m", "motoride", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=timeout,
+        check=False,
+        **kwargs,
+    )
+
+
+def assert_user_error(result, *fragments: str, status: int = 2) -> str:
+    """A user error: the exit status, nothing on stdout, one line on stderr holding every
+    fragment, no traceback.  Returns the line."""
+    assert result.returncode == status, (result.returncode, result.stdout, result.stderr)
+    assert result.stdout == "", result.stdout
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    for fragment in fragments:
+        assert fragment in lines[0], (fragment, lines[0])
+    return lines[0]
+
+
+def paper_text() -> str:
+    """The paper's text, or a loud skip saying where it was looked for."""
+    if not PAPER.exists():
+        pytest.skip(f"the paper's text is not at {PAPER} (../shared/paper/ beside the checkout)")
+    return PAPER.read_text()
+
+
+def main_error(capsys, *args: str, status: int = 2) -> str:
+    """Run ``motoride ARGS`` in this process (fast) and check it is one user error line."""
+    from motoride.cli import main
+
+    capsys.readouterr()
+    try:
+        code = main(list(map(str, args)))
+    except SystemExit as exit_:  # argparse's own errors
+        code = exit_.code
+    out = capsys.readouterr()
+    assert code == status, (code, out.out, out.err)
+    assert out.out == "", out.out
+    if status == 2 and "usage:" in out.err:  # an argparse error: usage, then one line
+        lines = [line for line in out.err.strip().splitlines() if "error:" in line]
+    else:
+        lines = out.err.strip().splitlines()
+    assert len(lines) == 1, out.err
+    return lines[0]
