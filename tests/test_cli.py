@@ -1,12 +1,10 @@
 """The motoride command: output, JSON and one-line errors with exit status 2."""
 
 import json
-import subprocess
-import sys
 
 import pytest
-
 from conftest import run_cli as run
+
 from motoride.cli import main
 
 

@@ -1,13 +1,11 @@
 """``motoride comfort``: text, JSON, shared simulate options and one-line errors."""
 
 import json
-import subprocess
-import sys
 
 import pytest
+from conftest import run_cli as run
 
 import motoride
-from conftest import run_cli as run
 from motoride.cli import main
 from motoride.comfort import COMFORT_SCALE, ride_comfort
 from motoride.criteria import static_tyre_loads, suspension_criteria

@@ -7,7 +7,6 @@ so that what a user sees at the shell is checked as well.
 from __future__ import annotations
 
 import pytest
-
 from conftest import assert_user_error, main_error, run_cli
 
 ERRORS = [

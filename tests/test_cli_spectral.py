@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
-
 from conftest import run_cli as run
+
 from motoride.cli import main
 
 

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT, assert_user_error, run_cli
 
 import motoride
-from conftest import ROOT, assert_user_error, run_cli
 
 HEADER = """\
 import sympy as sp

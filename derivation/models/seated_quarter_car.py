@@ -61,9 +61,7 @@ MODEL = Model(
     ),
     T=(m_w * d(z_w) ** 2 + m_b * d(z_b) ** 2 + m_o * d(z_o) ** 2) / 2,
     V=(k_t * (z_w - xi) ** 2 + k_s * (z_b - z_w) ** 2 + k_o * (z_o - z_b) ** 2) / 2,
-    R=(
-        c_t * (d(z_w) - d(xi)) ** 2 + c_s * (d(z_b) - d(z_w)) ** 2 + c_o * (d(z_o) - d(z_b)) ** 2
-    )
+    R=(c_t * (d(z_w) - d(xi)) ** 2 + c_s * (d(z_b) - d(z_w)) ** 2 + c_o * (d(z_o) - d(z_b)) ** 2)
     / 2,
     wheels=(Wheel("wheel", z_w, xi, k_t, c_t, suspension="suspension", meaning="the wheel"),),
     outputs=(

@@ -170,11 +170,12 @@ def all_coordinates(
 
 def _label_log_axis(axis) -> None:
     """Label a log axis at 1, 2 and 5 of each decade, not only at decades."""
-    from matplotlib.ticker import LogFormatter, LogLocator
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
     axis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
-    axis.set_major_formatter(LogFormatter(base=10.0, labelOnlyBase=False))
+    axis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
     axis.set_minor_locator(LogLocator(base=10.0, subs=np.arange(1.0, 10.0)))
+    axis.set_minor_formatter(NullFormatter())
 
 
 def transmissibility(

@@ -21,7 +21,12 @@ __all__ = [
 
 
 class Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """Help pages that show every default and keep the description's lines."""
+    """Help pages that show every real default and keep the description's lines."""
+
+    def _get_help_string(self, action):
+        if action.default in (None, False, [], argparse.SUPPRESS):
+            return action.help
+        return super()._get_help_string(action)
 
 
 def _default(cls, name: str):

@@ -321,23 +321,55 @@ def _report(result, physical, scores, ode45_steps, ode45_grid, figures: bool = T
             f"{_fmt(physical.wk_rms[k])} | {comfort_label(physical.wk_rms[k])} |"
         )
     iso = ride_comfort(result.response)
-    seat, rider = iso.points["seat"], iso.points["rider"]
+    seat = iso.points["seat"]
     pitch = iso.occupants["seat"].axes["r_y"]
     k_pitch = iso.occupants["seat"].factors.get("r_y", 0.0)
-    everything = [e for o in iso.occupants.values() for e in o.axes.values()]
-    advised = [
-        (name, axis)
-        for name, o in iso.occupants.items()
-        for axis, e in o.axes.items()
-        if np.any(e.additional_methods_advised)
-    ]
+    # Each evaluated signal once: the seat and the rider share the body's pitch.
+    signals = {}
+    for o in iso.occupants.values():
+        for axis, e in o.axes.items():
+            signals.setdefault(o.coordinates[axis], (axis, e))
+    vertical = [e for axis, e in signals.values() if not axis.startswith("r_")]
+    rotation = [(q, e) for q, (axis, e) in signals.items() if axis.startswith("r_")]
+    basic = not any(np.any(e.additional_methods_advised) for _, e in signals.values())
+
+    def ratios(e) -> str:
+        return (
+            f"crest factor {e.crest_factor.max():.2f}, MTVV/a_w {e.mtvv_ratio.max():.2f}, "
+            f"VDV/(a_w T^1/4) {e.vdv_ratio.max():.2f}"
+        )
+
+    if basic:
+        verdict = (
+            "The basic method is enough for every axis (at most: "
+            + "; ".join(ratios(e) for _, e in signals.values())
+            + ")"
+        )
+    else:
+        upright = (
+            "not enough"
+            if any(np.any(e.additional_methods_advised) for e in vertical)
+            else "enough"
+        )
+        verdict = (
+            f"The basic method is {upright} for the seat's and the rider's vertical "
+            f"accelerations (at most {max(e.crest_factor.max() for e in vertical):.2f}, "
+            f"{max(e.mtvv_ratio.max() for e in vertical):.2f} and "
+            f"{max(e.vdv_ratio.max() for e in vertical):.2f} for the crest factor, MTVV/a_w "
+            "and VDV/(a_w T^1/4), against limits 9, 1.5 and 1.75)"
+            + "".join(
+                f"; for the pitch {q} (We) it is "
+                + ("not " if np.any(e.additional_methods_advised) else "")
+                + f"enough ({ratios(e)}), as motoride comfort says too"
+                for q, e in rotation
+            )
+        )
     plain_gap = float(np.abs(result.plain_rms / printed - 1).max())
     low, high = f"{(result.wk_rms / printed).min():.3f}", f"{(result.wk_rms / printed).max():.3f}"
     wk_labels = sorted({comfort_label(v) for v in result.wk_rms})
     printed_labels = sorted({comfort_label(v) for v in printed})
     stands = all("very uncomfortable" in label for label in wk_labels)
     seat_label, total_label = comfort_label(seat.a_w[0]), comfort_label(iso.total["seat"][0])
-    basic = not advised
     lines += [
         "",
         "**Are the printed values frequency weighted?** No. The plain r.m.s. of the rider's "
@@ -361,18 +393,8 @@ def _report(result, physical, scores, ode45_steps, ode45_grid, figures: bool = T
         f"{iso.total['seat'][0]:.4f} m/s^2 (the pitch adds "
         f"{1e3 * (iso.total['seat'][0] - seat.a_w[0]):.2f} mm/s^2), "
         + ("the same category. " if total_label == seat_label else f"*{total_label}*. ")
-        + (
-            "The basic method is enough for every axis"
-            if basic
-            else "The basic method is not enough for "
-            + ", ".join(f"the {name}'s {axis}" for name, axis in advised)
-        )
-        + f": crest factors are at most {max(e.crest_factor.max() for e in everything):.2f} "
-        f"(limit 9), MTVV/a_w at most {max(e.mtvv_ratio.max() for e in everything):.2f} "
-        f"(limit 1.5), VDV/(a_w T^1/4) at most {max(e.vdv_ratio.max() for e in everything):.2f} "
-        f"(limit 1.75) (ISO 2631-1 6.2.1, 6.3.3); the rider's alone: crest factor "
-        f"{rider.crest_factor.max():.2f}, MTVV/a_w {rider.mtvv_ratio.max():.2f}, VDV ratio "
-        f"{rider.vdv_ratio.max():.2f}. From 27 to 35 "
+        + verdict
+        + " (ISO 2631-1 6.2.1, 6.3.3). From 27 to 35 "
         f"deg the Wk-weighted value falls by "
         f"{100 * (1 - result.wk_rms[-1] / result.wk_rms[0]):.1f} %"
         + (
