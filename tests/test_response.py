@@ -28,13 +28,13 @@ def test_rms_of_the_steady_state_is_amplitude_over_root_two(steady):
 
 def test_peak_kinds_and_refinement(steady):
     bike, road, response, amplitude = steady
-    late = motoride.simulate(bike, road, t_end=30.0, dt=0.01)
+    late = motoride.simulate(bike, road, t_end=30.0, dt=0.0075)
     top = late.peak("acceleration", "z_h", kind="max")
     low = late.peak("acceleration", "z_h", kind="min")
     biggest = late.peak("acceleration", "z_h")
     assert biggest.value == max(top.value, -low.value)
     assert low.value < 0 < top.value
-    # Refined peaks of a 10 ms grid equal those of a 1 ms grid.
+    # Refined peaks of a 7.5 ms grid (the coarsest allowed) equal those of a 1 ms grid.
     fine = response.peak("acceleration", "z_h")
     assert biggest.value == pytest.approx(fine.value, rel=1e-9)
     assert biggest.time == pytest.approx(fine.time, abs=1e-7)
@@ -43,6 +43,9 @@ def test_peak_kinds_and_refinement(steady):
         match="kind = 'rms' is not allowed: must be one of 'abs', 'max', 'min'",
     ):
         late.peak("acceleration", "z_h", kind="rms")
+    # Coarser than 10 samples a period of the fastest oscillating mode is refused.
+    with pytest.raises(motoride.SimulationError, match="dt <= 0.007505 s"):
+        motoride.simulate(bike, road, t_end=30.0, dt=0.01)
 
 
 def test_dataframe_and_csv(tmp_path):

@@ -29,6 +29,7 @@ __all__ = [
     "SolverError",
     "SpectralError",
     "StudyError",
+    "UntrustedResultError",
     "check_choice",
     "check_integer",
     "check_non_negative",
@@ -62,6 +63,20 @@ class SimulationError(MotorideError):
 
 SolverError = SimulationError
 """The solver's errors are simulation errors (one class, two names)."""
+
+
+class UntrustedResultError(SimulationError):
+    """A result the exact solver cannot vouch for in double precision.
+
+    Attributes
+    ----------
+    member : int
+        The (flat) batch member that failed.
+    """
+
+    def __init__(self, message: str, member: int = 0):
+        super().__init__(message)
+        self.member = member
 
 
 class ResponseError(MotorideError):

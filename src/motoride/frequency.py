@@ -33,6 +33,7 @@ from types import MappingProxyType
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from motoride import budget
 from motoride.errors import SpectralError, check_integer, check_positive
 from motoride.linear_model import LinearModel
 from motoride.roads.iso8608 import DEFAULT_BAND, WAVINESS, RoadSpectrum, iso8608
@@ -250,7 +251,19 @@ def frequency_response(
         else ([outputs] if isinstance(outputs, str) else list(outputs))
     )
     C_y, D_y = _output_matrices(model, names)
-    H = _response_matrix(model, freq, C_y, D_y)
+    budget.check(
+        f"a frequency response at {freq.size} frequencies",
+        model.size * freq.size * (len(names) + model.n) * len(model.inputs) * 16.0 * 2,
+        "ask for fewer frequencies or outputs",
+        SpectralError,
+    )
+    with np.errstate(all="ignore"):
+        H = _response_matrix(model, freq, C_y, D_y)
+    if not np.all(np.isfinite(H)):
+        raise SpectralError(
+            f"the frequency response overflows in double precision up to f = {freq.max():g} Hz: "
+            "choose lower frequencies"
+        )
     return FrequencyResponse(
         f=freq,
         H=H,

@@ -6,7 +6,13 @@ import math
 
 import numpy as np
 
-from motoride.errors import SimulationError, check_choice, check_positive
+from motoride import budget
+from motoride.errors import (
+    SimulationError,
+    UntrustedResultError,
+    check_choice,
+    check_positive,
+)
 from motoride.linear_model import LinearModel
 from motoride.linear_model import model as make_model
 from motoride.response import Response
@@ -16,8 +22,10 @@ from motoride.roads.iso8608 import Amplitudes, RoadSpectrum, random_profile
 __all__ = [
     "DT",
     "METHODS",
+    "SAMPLES_PER_PERIOD",
     "T_END",
     "aligned_step",
+    "largest_step",
     "simulate",
     "simulate_random_road",
     "time_grid",
@@ -44,8 +52,16 @@ def time_grid(t_end: float, dt: float) -> np.ndarray:
         raise SimulationError(
             f"dt = {dt!r} s is not allowed with t_end = {t_end!r} s: must be < t_end"
         )
-    steps = math.ceil(t_end / dt - 1e-9)
-    return np.linspace(0.0, float(t_end), steps + 1)
+    with np.errstate(all="ignore"):
+        steps = t_end / dt
+    samples = steps + 1 if math.isfinite(steps) else math.inf
+    budget.check(
+        f"a time grid of {samples:.3g} samples",
+        16.0 * samples,
+        "shorten t_end or raise dt",
+        SimulationError,
+    )
+    return np.linspace(0.0, float(t_end), math.ceil(steps - 1e-9) + 1)
 
 
 def _model(model: object) -> LinearModel:
@@ -110,6 +126,14 @@ def simulate(
     road = _road(road)
     check_choice("method", method, METHODS, SimulationError)
     t = time_grid(t_end, dt)
+    budget.check(
+        f"a response of {model.size} parameter set(s) x {t.size} samples",
+        # the state, and about as much again for the outputs and the solver's work
+        model.size * t.size * 2 * model.n * 8.0 * 3,
+        "shorten t_end, raise dt or simulate fewer parameter sets at a time",
+        SimulationError,
+    )
+    _check_step(model, road, float(dt))
     delays = model.input_delays(road.speed).reshape(-1, len(model.inputs))
     if not np.all(delays == delays[0]):
         raise SimulationError(
@@ -117,8 +141,54 @@ def simulate(
             "simulate them separately"
         )
     ss = model.state_space()
-    solution = solve(ss.A, ss.B, road.excitation(tuple(delays[0])), t, x0=x0, method=method)
+    try:
+        with np.errstate(all="ignore"):  # overflow in a result the check then refuses
+            solution = solve(
+                ss.A, ss.B, road.excitation(tuple(delays[0])), t, x0=x0, method=method
+            )
+    except UntrustedResultError as error:
+        where = f" (batch member {error.member})" if model.shape else ""
+        raise UntrustedResultError(
+            f"{error}{where}; the most extreme parameter: "
+            f"{model.extreme_parameters(error.member)}",
+            error.member,
+        ) from None
     return Response(solution, model)
+
+
+SAMPLES_PER_PERIOD = 10
+"""Fewest samples per period of the road's frequency and of the fastest oscillating mode."""
+
+
+def largest_step(model: LinearModel, road) -> tuple[float, str]:
+    """The largest sample step that resolves ``road`` and ``model``, s, and what sets it.
+
+    :data:`SAMPLES_PER_PERIOD` samples per period of the road's highest
+    frequency (``road.frequency``) and of the highest damped frequency of the
+    model's oscillating modes: coarser samples would misstate peaks, r.m.s.
+    values and weighted accelerations, however exact each sample is.
+    """
+    limits = []
+    frequency = getattr(road, "frequency", None)
+    if frequency:
+        limits.append((float(frequency), f"the road's {float(frequency):.4g} Hz"))
+    with np.errstate(all="ignore"):
+        damped = np.abs(np.linalg.eigvals(model.state_space().A).imag).max() / (2 * math.pi)
+    if np.isfinite(damped) and damped > 0.0:
+        limits.append((float(damped), f"the model's fastest oscillating mode ({damped:.4g} Hz)"))
+    if not limits:
+        return math.inf, ""
+    fastest, reason = max(limits)
+    return 1.0 / (SAMPLES_PER_PERIOD * fastest), reason
+
+
+def _check_step(model: LinearModel, road, step: float) -> None:
+    allowed, reason = largest_step(model, road)
+    if step > allowed * (1.0 + 1e-9):
+        raise SimulationError(
+            f"dt = {step:.6g} s is not allowed: {reason} needs at least {SAMPLES_PER_PERIOD} "
+            f"samples a period, so dt <= {allowed:.4g} s"
+        )
 
 
 def aligned_step(model: LinearModel, dx: float = 0.01) -> float:

@@ -11,7 +11,10 @@ from motoride.cli.format import emit_json, fixed, number, table
 from motoride.cli.options import model_from_args
 from motoride.errors import MotorideError, check_integer, check_positive
 
-__all__ = ["modes", "random_road", "transmissibility"]
+__all__ = ["MAX_POINTS", "modes", "random_road", "transmissibility"]
+
+MAX_POINTS = 100_000
+"""Most frequencies ``transmissibility`` prints (the Python API takes any number)."""
 
 
 def modes(args: argparse.Namespace) -> int:
@@ -58,7 +61,7 @@ def transmissibility(args: argparse.Namespace) -> int:
         raise MotorideError(
             f"--f-min {f_min!r} --f-max {f_max!r} Hz is not allowed: must satisfy f-min < f-max"
         )
-    points = check_integer("--points", args.points, 2, None)
+    points = check_integer("--points", args.points, 2, MAX_POINTS)
     speed = None if args.speed is None else check_positive("--speed", args.speed, "m/s")
     checked_outputs(args)
     outputs = args.outputs or [bike.comfort_output]

@@ -300,9 +300,16 @@ def evaluate_response(
     signal = response.signal("acceleration", coordinate)
     if weighting is None:
         weighting = "We" if coordinate in response.model.rotations else "Wk"
+    step = _response_dt(response)
+    band = weighting_parameters(weighting).f2
+    if step > 0.5 / band * (1.0 + 1e-9):
+        raise ComfortError(
+            f"dt = {step:.6g} s is not allowed for {weighting}: its band reaches {band:g} Hz, "
+            f"so the samples must be at most {0.5 / band:.4g} s apart"
+        )
     return evaluate(
         signal,
-        _response_dt(response),
+        step,
         weighting,
         method=method,
         running=running,

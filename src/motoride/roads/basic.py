@@ -124,6 +124,11 @@ class Sine:
         return self.speed / self.wavelength
 
     @property
+    def frequency(self) -> float:
+        """The highest frequency of the road's input, Hz: ``nu``."""
+        return self.nu
+
+    @property
     def omega(self) -> float:
         """Angular excitation frequency ``2 pi nu`` (rad/s)."""
         return 2.0 * math.pi * self.nu
@@ -177,6 +182,11 @@ class Bump:
         object.__setattr__(self, "length", _positive("length", self.length, "m"))
         object.__setattr__(self, "speed", _positive("speed", self.speed, "m/s"))
         object.__setattr__(self, "start", _real("start", self.start, "m"))
+
+    @property
+    def frequency(self) -> float:
+        """The highest frequency of the road's input, Hz: its cosine's, ``speed / length``."""
+        return self.speed / self.length
 
     @property
     def duration(self) -> float:
@@ -250,6 +260,11 @@ class Profile:
         object.__setattr__(self, "x", x)
         object.__setattr__(self, "height", height)
         object.__setattr__(self, "speed", _positive("speed", self.speed, "m/s"))
+
+    @property
+    def frequency(self) -> None:
+        """None: a sampled road is solved exactly whatever the sample step."""
+        return None
 
     def profile(self, x: ArrayLike) -> NDArray[np.float64]:
         """Road height (m) at positions ``x`` (m), any shape (held beyond the ends)."""

@@ -31,6 +31,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from motoride import budget
 from motoride.errors import RoadError, check_choice, check_integer, check_positive, check_real
 from motoride.roads.basic import Profile
 
@@ -143,6 +144,18 @@ class RoadSpectrum:
         object.__setattr__(self, "waviness", _real("waviness", self.waviness, ""))
         object.__setattr__(self, "band", _band(self.band))
         object.__setattr__(self, "n0", _positive("n0", self.n0, "cycles/m"))
+        with np.errstate(all="ignore"):
+            ends = self.gd_n0 * (np.array(self.band) / self.n0) ** (-self.waviness)
+        try:
+            total = self.mean_square
+        except OverflowError:
+            total = math.inf
+        if not (np.all(np.isfinite(ends)) and np.all(ends > 0.0) and math.isfinite(total)):
+            raise RoadError(
+                f"waviness = {self.waviness!r} is not allowed with gd_n0 = {self.gd_n0!r} m^3 on "
+                f"the band {self.band!r} cycles/m: Gd(n) leaves double precision there (ISO 8608 "
+                "roads have w near 2)"
+            )
 
     @property
     def label(self) -> str:
@@ -294,7 +307,15 @@ def random_profile(
             f"dx = {dx!r} m is not allowed for a band up to n2 = {n2!r} cycles/m: "
             f"must be < 1 / (2 n2) = {0.5 / n2:.6g} m"
         )
-    samples = max(2, math.ceil(length / dx - 1e-9))
+    with np.errstate(all="ignore"):
+        count = length / dx
+    budget.check(
+        f"a profile of {count:.3g} samples",
+        48.0 * count if math.isfinite(count) else math.inf,
+        "shorten the profile or raise dx",
+        RoadError,
+    )
+    samples = max(2, math.ceil(count - 1e-9))
     period = samples * dx
     k = np.arange(samples // 2 + 1)
     n = k / period

@@ -234,10 +234,12 @@ class _AnalyticPlan:
         groups = excitation.groups
         lam, V, cond = _eig(A)
         good = cond <= cond_limit
-        size = np.max(np.abs(lam), axis=1)
         for g in groups:
-            gap = np.min(np.abs(g.rate - lam), axis=1)
-            good &= gap > _RESONANCE_RTOL * (abs(g.rate) + size)
+            # Mode by mode: s I - A is singular in mode n when s is (nearly) lambda_n,
+            # relative to their own sizes (not to the largest eigenvalue: a stiff
+            # mode elsewhere does not make a slow one resonant).
+            near = np.abs(g.rate - lam) <= _RESONANCE_RTOL * (abs(g.rate) + np.abs(lam))
+            good &= ~np.any(near, axis=1)
         self.good = good
         self.position = np.cumsum(good) - 1  # index among the good members
         self.modal: _ModalAnalytic | None = None

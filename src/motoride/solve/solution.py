@@ -4,6 +4,14 @@ The state-space matrices come from the model layer: ``A`` of shape (..., N, N)
 and ``B`` of shape (..., N, P) with ``U = (u, u')``, P = 2m for m wheel inputs.
 A leading batch shape ``...`` (parameter sets) is solved in one call.
 
+Every exact result is checked: the state at a few times is computed again
+from A and B perturbed by 1e-12 (relative, entry by entry), and the change,
+scaled down to double-precision rounding, estimates the result's own error; a
+result whose estimate exceeds 5e-6 of its scale is not trusted.  The member is
+solved again the other exact way (matrix exponentials for the modal closed
+form and back), and if that is not trustworthy either, :class:`SimulationError`
+says so in one line: the model is too stiff for double precision.
+
 Methods
 -------
 ``"exact"``, :class:`~motoride.roads.AnalyticExcitation` (Sine, Bump)
@@ -17,16 +25,11 @@ Methods
     (s an eigenvalue of A: resonance, or s = 0 with singular A) are solved with
     matrix exponentials of an augmented generator instead: also exact.
 ``"exact"``, :class:`~motoride.roads.PiecewiseLinearExcitation` (Profile)
-    Exact discretisation with a first-order hold on the (uniform) output grid:
-    the input is the linear interpolant of its values at the grid times (if
-    road knots fall between grid times, that interpolant, not the road, is
-    what is solved; ``excitation.to_analytic()`` solves the road itself in
-    closed form, at a cost growing with the number of knots) and u' is its
-    slope on each step.  ``x_{k+1} = Phi x_k +
-    G0 u_k + G1 u_{k+1}``, with ``Phi = e^{A dt}`` and the hold matrices from one
-    matrix exponential of a block matrix, runs as first-order recursions of
-    the modes of A, all at once (a scaled cumulative sum per block of steps),
-    or as a plain loop for a defective A.
+    The road itself, exactly, whatever its knots and the output grid: one
+    modal recursion over the union of the wheels' knots, then a closed-form
+    step from the knot before each output time (:mod:`motoride.solve.piecewise`;
+    cost linear in knots plus samples).  A defective A is stepped knot to knot
+    with matrix exponentials.
 ``"ivp"``
     :func:`scipy.integrate.solve_ivp` (Radau by default, rtol 1e-12, atol
     1e-14), piece by piece between the switch times or knots of the input,
@@ -47,12 +50,12 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from motoride.errors import SolverError
+from motoride.errors import SolverError, UntrustedResultError
 from motoride.excitation import AnalyticExcitation, PiecewiseLinearExcitation
-from motoride.solve._kernels import _EPS, FloatArray, _matmul, _uniform_step
+from motoride.solve._kernels import _EPS, FloatArray, _matmul
 from motoride.solve.analytic import _AnalyticPlan
-from motoride.solve.hold import _HoldPlan
 from motoride.solve.ivp import _IvpPlan
+from motoride.solve.piecewise import _PiecewisePlan
 
 __all__ = ["METHODS", "Solution", "SolverError", "refine_peak", "solve"]
 
@@ -159,7 +162,7 @@ def _system(
 
 # ------------------------------------------------------------------------- solution
 
-_Plan = _AnalyticPlan | _HoldPlan | _IvpPlan
+_Plan = _AnalyticPlan | _PiecewisePlan | _IvpPlan
 
 
 class Solution:
@@ -307,22 +310,70 @@ class Solution:
 # ---------------------------------------------------------------------------- solve
 
 
-def _knots_on_grid(excitation: PiecewiseLinearExcitation, grid: FloatArray) -> bool:
-    """True when the grid is uniform and every knot inside it falls on a grid time.
+_PERTURBATION = 1e-12
+"""Relative size of the perturbation of A and B by which a result is checked."""
+_TRUSTED = 5e-6
+"""Largest change under rounding, estimated from the perturbed result, a result may carry.
 
-    Then the first-order hold on the grid is the road itself, exactly; otherwise
-    the road is solved in closed form as switched ramps.
+The estimate is about ten times the error seen against 40-digit references (the
+motorcycle with its fork near 90 degrees of castor), so what is trusted is
+right to about 5e-7 of its scale: the six digits motoride prints."""
+_CHECKPOINTS = 9
+
+
+def _perturbed(matrix: FloatArray, seed: int) -> FloatArray:
+    """``matrix`` with each entry scaled by 1 +- :data:`_PERTURBATION` (deterministic signs)."""
+    signs = np.random.default_rng(seed).choice((-1.0, 1.0), size=matrix.shape[1:])
+    return matrix * (1.0 + _PERTURBATION * signs)
+
+
+def _untrusted(x: FloatArray, x_check: FloatArray, picks: NDArray[np.intp]) -> NDArray[np.bool_]:
+    """Members whose state at ``picks`` moved more than rounding explains.
+
+    ``x`` (nb, T, N) is the result, ``x_check`` (nb, len(picks), N) the state at
+    those samples with perturbed A and B.  Each state's change is measured
+    against its own largest value over the record (floored at 1e-9 of the
+    largest of all); the rounding error is that change scaled from the
+    perturbation down to double precision.
     """
-    step = _uniform_step(grid)
-    if step is None:
-        return False
-    t_end = float(grid[-1])
-    for knots in excitation.knot_times:
-        inside = knots[(knots > 0.0) & (knots < t_end)]
-        ratio = inside / step
-        if np.any(np.abs(ratio - np.round(ratio)) > 1e-9 * max(1.0, t_end / step)):
-            return False
-    return True
+    reference = x[:, picks]
+    scale = np.max(np.abs(x), axis=1)  # (nb, N)
+    scale = np.maximum(scale, 1e-9 * np.max(scale, axis=1, keepdims=True) + 1e-300)
+    change = np.max(np.abs(x_check - reference) / scale[:, None, :], axis=(1, 2))
+    estimate = change * _EPS / _PERTURBATION
+    return ~(estimate <= _TRUSTED)
+
+
+def _checked(make, plan, a, b, x_init, grid, x, cond_limit):
+    """Verify ``x``; re-solve untrusted members the other exact way; raise if still untrusted.
+
+    ``make(a, b, x0, cond_limit)`` builds a plan; a plan has ``state(times, members)``.
+    Returns the plan to keep and the (possibly repaired) state.
+    """
+    picks = np.unique(np.linspace(0, grid.size - 1, _CHECKPOINTS).astype(np.intp))
+    times = grid[picks]
+    check = make(_perturbed(a, 1), _perturbed(b, 2), x_init, cond_limit, times)
+    bad = np.flatnonzero(_untrusted(x, check.state(times), picks))
+    if bad.size == 0:
+        return None
+    # The other exact way: matrix exponentials for a modal member and back.
+    repaired = {}
+    for member in bad:
+        # A modal member again by matrix exponentials; an exponential one modally.
+        limit = 1.0 + 1e-15 if plan.good[member] else 1e300
+        one = (a[member : member + 1], b[member : member + 1], x_init[member : member + 1])
+        plan = make(*one, limit, grid)
+        x_one = plan.state(grid)
+        again = make(_perturbed(one[0], 1), _perturbed(one[1], 2), one[2], limit, times)
+        if _untrusted(x_one, again.state(times), picks)[0]:
+            raise UntrustedResultError(
+                "the response cannot be computed reliably in double precision: the model is too "
+                "stiff or too ill-conditioned (its result would move by more than 5e-6 under "
+                "rounding of its matrices); make its parameters less extreme",
+                int(member),
+            )
+        repaired[int(member)] = (plan, x_one[0])
+    return repaired
 
 
 def solve(
@@ -334,6 +385,7 @@ def solve(
     method: Method = "exact",
     *,
     cond_limit: float = 1e7,
+    verify: bool = True,
     ivp_method: str = "Radau",
     rtol: float = 1e-12,
     atol: float = 1e-14,
@@ -350,9 +402,7 @@ def solve(
     excitation : AnalyticExcitation or PiecewiseLinearExcitation
         ``road.excitation(wheel_delays)`` of a road of :mod:`motoride.roads`.
     t : array_like, shape (T,)
-        Output times (s): strictly increasing from ``t[0] = 0``, T >= 2.  Any
-        spacing for analytic inputs; uniform for a piecewise-linear input with
-        method ``"exact"``.
+        Output times (s): strictly increasing from ``t[0] = 0``, T >= 2, any spacing.
     x0 : array_like, shape (..., N), optional
         Initial state; zero by default.
     method : {"exact", "ivp"}
@@ -361,6 +411,8 @@ def solve(
         Largest condition number of the eigenvector matrix of A for the modal
         path; members above it (defective or nearly defective A) use matrix
         exponentials.
+    verify : bool
+        Check the result against rounding (see the module docstring); on by default.
     ivp_method, rtol, atol, **ivp_options
         Passed to :func:`scipy.integrate.solve_ivp` for method ``"ivp"``.
 
@@ -374,7 +426,7 @@ def solve(
     ------
     SolverError
         For a non-square A, inconsistent shapes, a bad time grid, an unknown
-        method or a non-excitation.
+        method or a non-excitation, or a result that rounding would make wrong.
     """
     if method not in METHODS:
         raise SolverError(
@@ -389,17 +441,50 @@ def solve(
     if method == "ivp":
         plan = _IvpPlan(a, b, x_init, exc, grid, ivp_method, rtol, atol, ivp_options)
         x = plan.x
-    elif isinstance(exc, AnalyticExcitation):
-        plan = _AnalyticPlan(a, b, x_init, exc, float(grid[-1]), cond_limit)
-        x = plan.state(grid)
-    elif _knots_on_grid(exc, grid):
-        plan = _HoldPlan(a, b, x_init, exc, grid, cond_limit)
-        x = plan.x
     else:
-        plan = _AnalyticPlan(a, b, x_init, exc.to_analytic(), float(grid[-1]), cond_limit)
-        x = plan.state(grid)
+        if isinstance(exc, AnalyticExcitation):
+
+            def make(a_, b_, x_, limit, times):
+                return _AnalyticPlan(a_, b_, x_, exc, float(grid[-1]), limit)
+
+        else:
+
+            def make(a_, b_, x_, limit, times):
+                return _PiecewisePlan(a_, b_, x_, exc, times, limit)
+
+        plan = make(a, b, x_init, cond_limit, grid)
+        x = plan.x if isinstance(plan, _PiecewisePlan) else plan.state(grid)
+        repaired = _checked(make, plan, a, b, x_init, grid, x, cond_limit) if verify else None
+        if repaired:
+            plan = _Repaired(plan, repaired)
+            for member, (_, x_member) in repaired.items():
+                x[member] = x_member
     n = a.shape[1]
     return Solution(grid, x.reshape(batch + (grid.size, n)), plan, batch, method)
+
+
+class _Repaired:
+    """A plan with some members replaced by plans of their own (solved the other way)."""
+
+    def __init__(self, plan, repaired: dict):
+        self.plan = plan
+        self.repaired = {member: p for member, (p, _) in repaired.items()}
+        self.A, self.B = plan.A, plan.B
+
+    def state(self, times: FloatArray, members: NDArray[np.intp] | None = None) -> FloatArray:
+        if members is None:
+            members = np.arange(self.A.shape[0])
+        out = self.plan.state(times, members)
+        for i, member in enumerate(members):
+            if int(member) in self.repaired:
+                out[i] = self.repaired[int(member)].state(times)[0]
+        return out
+
+    def inputs(self, times: FloatArray) -> FloatArray:
+        return self.plan.inputs(times)
+
+    def input_rates(self, times: FloatArray) -> FloatArray:
+        return self.plan.input_rates(times)
 
 
 # ---------------------------------------------------------------------------- peaks

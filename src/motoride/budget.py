@@ -1,0 +1,81 @@
+"""Work is sized before memory is allocated: one memory budget for everything.
+
+The budget is a quarter of the machine's physical memory unless the
+environment variable ``MOTORIDE_MEMORY`` says otherwise (bytes, or a number
+with ``K``, ``M``, ``G`` or ``T``: ``MOTORIDE_MEMORY=2G``).  A request beyond it
+is refused at once, in one line saying how much it would take and what to do
+instead, before anything is allocated.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+from motoride.errors import MotorideError
+
+__all__ = ["ENVIRONMENT", "check", "limit", "size"]
+
+ENVIRONMENT = "MOTORIDE_MEMORY"
+"""The environment variable that sets the budget."""
+
+_FRACTION = 0.25
+_UNITS = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
+
+
+def _physical() -> int:
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
+        return 8 * 2**30
+
+
+def limit() -> int:
+    """The memory budget, bytes."""
+    text = os.environ.get(ENVIRONMENT, "").strip().upper().removesuffix("B")
+    if not text:
+        return int(_FRACTION * _physical())
+    unit = text[-1] if text[-1] in _UNITS and not text[-1].isdigit() else ""
+    number = text[:-1] if unit else text
+    try:
+        value = float(number) * _UNITS[unit]
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise MotorideError(
+            f"{ENVIRONMENT} = {os.environ[ENVIRONMENT]!r} is not allowed: must be a number of "
+            "bytes, optionally with K, M, G or T (e.g. 2G)"
+        )
+    return int(value)
+
+
+def size(nbytes: float) -> str:
+    """``nbytes`` for people: ``"3.1 GiB"``."""
+    if not math.isfinite(nbytes):
+        return "without bound"
+    for unit, scale in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+        if nbytes >= scale:
+            return f"{nbytes / scale:.3g} {unit}"
+    return f"{nbytes:.0f} bytes"
+
+
+def check(what: str, nbytes: float, advice: str, error: type = MotorideError) -> None:
+    """Refuse ``what`` if it would take more than the budget.
+
+    Parameters
+    ----------
+    what
+        The request, for the message (``"a record of 1e9 samples"``).
+    nbytes
+        Its estimated peak memory, bytes (inf or NaN for a request without bound).
+    advice
+        What to do instead (``"shorten t_end or raise dt"``).
+    """
+    budget = limit()
+    if not math.isfinite(nbytes):
+        raise error(f"{what} is not allowed: it has no bound; {advice}")
+    if not (nbytes <= budget):
+        raise error(
+            f"{what} would take {size(nbytes)}, more than the memory budget of "
+            f"{size(budget)} ({ENVIRONMENT} sets it): {advice}"
+        )

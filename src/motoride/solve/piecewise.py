@@ -1,0 +1,326 @@
+"""Exact response to a :class:`~motoride.excitation.PiecewiseLinearExcitation`, any knots.
+
+The wheel inputs are linear between knots (each wheel's own, at any times; the
+output grid need not meet them).  On the union of all knots
+``0 = tau_0 < tau_1 < ... < tau_K`` every input is ``u_k + r_k s`` on
+``[tau_k, tau_{k+1})`` with ``s = t - tau_k``, so in the modal coordinates
+``xi = W^-1 x`` of ``A = W diag(lambda) W^-1`` each mode obeys
+
+    xi' = lambda xi + beta_k + gamma_k s,   beta_k = W^-1 (B_u u_k + B_d r_k),
+                                            gamma_k = W^-1 B_u r_k,
+
+whose exact solution is
+
+    xi(tau_k + s) = e^{lambda s} xi_k + beta_k s phi1(lambda s) + gamma_k s^2 phi2(lambda s),
+
+``phi1(z) = (e^z - 1)/z``, ``phi2(z) = (e^z - 1 - z)/z^2``.  One recursion over
+the knots gives ``xi_k``; every output time is then one closed-form step from
+the knot before it.  The cost is linear in knots plus output times, whatever
+the spacing of either.  Modes whose memory outlasts a step are run as scaled
+cumulative sums; modes that forget within a few steps (stiff ones) as short
+sums over the last steps.  Members whose ``W`` is ill-conditioned are stepped
+with matrix exponentials instead (also exact, slower).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from motoride.excitation import PiecewiseLinearExcitation
+from motoride.solve._kernels import (
+    _CHUNK,
+    ComplexArray,
+    FloatArray,
+    _eig,
+    _half_modes,
+    _real_matmul,
+)
+
+_FORGET = 40.0
+"""A mode has forgotten its past once it has decayed by e^-40 (4e-18)."""
+_WINDOW = 64
+"""Longest memory, in steps, run as a short sum; longer memories use cumulative sums."""
+_GROWTH = 300.0
+"""Largest exponent a scaled cumulative sum may reach (e^300 is far from overflow)."""
+
+
+def phi1(z: ComplexArray) -> ComplexArray:
+    """``(e^z - 1) / z``, 1 at z = 0, accurate for every z."""
+    z = np.asarray(z, dtype=complex)
+    out = np.ones_like(z)
+    nonzero = z != 0
+    out[nonzero] = np.expm1(z[nonzero]) / z[nonzero]
+    return out
+
+
+_PHI2_SERIES = np.array([1.0 / math.factorial(j + 2) for j in range(17)])
+
+
+def phi2(z: ComplexArray) -> ComplexArray:
+    """``(e^z - 1 - z) / z^2``, 1/2 at z = 0, accurate for every z (a series below |z| = 1/2)."""
+    z = np.asarray(z, dtype=complex)
+    out = np.empty_like(z)
+    small = np.abs(z) < 0.5
+    zs = z[small]
+    series = np.zeros_like(zs)
+    for c in _PHI2_SERIES[::-1]:
+        series = series * zs + c
+    out[small] = series
+    zl = z[~small]
+    out[~small] = (np.expm1(zl) - zl) / (zl * zl)
+    return out
+
+
+def modal_recursion(
+    lam: ComplexArray, tau: FloatArray, xi0: ComplexArray, g: ComplexArray
+) -> ComplexArray:
+    """``xi_{k+1} = e^{lam (tau_{k+1} - tau_k)} xi_k + g_k`` for every member and mode.
+
+    Parameters
+    ----------
+    lam : ndarray, shape (nb, n)
+        Eigenvalues, 1/s.
+    tau : ndarray, shape (K + 1,)
+        Increasing times, s.
+    xi0 : ndarray, shape (nb, n)
+        Modal state at ``tau[0]``.
+    g : ndarray, shape (nb, K, n)
+        The forcing of each step.
+
+    Returns
+    -------
+    ndarray, shape (nb, K + 1, n)
+        ``xi`` at every ``tau``.
+    """
+    nb, steps, n = g.shape
+    out = np.empty((nb, steps + 1, n), dtype=complex)
+    out[:, 0] = xi0
+    if steps == 0:
+        return out
+    h = np.diff(tau)
+    decay = np.max(-lam.real, axis=0, initial=0.0)  # (n,): the fastest member per mode
+    # Memory in steps: how many of the shortest steps until e^-40.
+    with np.errstate(divide="ignore"):
+        memory = np.where(decay > 0.0, _FORGET / (decay * h.min()), np.inf)
+    short = memory <= _WINDOW
+    if np.any(short):
+        out[:, :, short] = _short_memory(lam[:, short], tau, xi0[:, short], g[:, :, short])
+    if np.any(~short):
+        out[:, :, ~short] = _cumulative(lam[:, ~short], tau, xi0[:, ~short], g[:, :, ~short])
+    return out
+
+
+def _short_memory(lam, tau, xi0, g):
+    """Modes that forget within a few steps: each state is a short sum of recent forcing."""
+    nb, steps, n = g.shape
+    h = np.diff(tau)
+    decay = float(np.min(-lam.real))
+    window = int(min(steps, math.ceil(_FORGET / (decay * h.min())) + 1))
+    out = np.zeros((nb, steps + 1, n), dtype=complex)
+    out[:, 0] = xi0
+    later = tau[1:]  # tau_{k+1}
+    for j in range(window):
+        # term j of xi_{k+1}: e^{lam (tau_{k+1} - tau_{k+1-j})} g_{k-j}, for k >= j
+        span = later[j:] - tau[1 : steps + 1 - j]
+        factor = np.exp(lam[:, None, :] * span[None, :, None])
+        out[:, j + 1 :] += factor * g[:, : steps - j]
+    # The initial state, while it is still remembered.
+    reach = np.searchsorted(tau, tau[0] + _FORGET / decay, side="right")
+    out[:, 1:reach] += (
+        np.exp(lam[:, None, :] * (tau[1:reach] - tau[0])[None, :, None]) * xi0[:, None, :]
+    )
+    return out
+
+
+def _cumulative(lam, tau, xi0, g):
+    """Modes with long memory: scaled cumulative sums over blocks of time."""
+    nb, steps, n = g.shape
+    out = np.empty((nb, steps + 1, n), dtype=complex)
+    out[:, 0] = xi0
+    decay = float(np.max(np.abs(lam.real), initial=0.0))
+    span = _GROWTH / decay if decay > 0.0 else math.inf
+    state = xi0
+    start = 0
+    while start < steps:
+        stop = int(np.searchsorted(tau, tau[start] + span, side="right")) - 1
+        stop = min(max(stop, start + 1), steps)
+        offset = tau[start + 1 : stop + 1] - tau[start]  # (L,)
+        grow = np.exp(lam[:, None, :] * offset[None, :, None])
+        piece = g[:, start:stop] / grow
+        np.cumsum(piece, axis=1, out=piece)
+        piece += state[:, None, :]
+        np.multiply(piece, grow, out=out[:, start + 1 : stop + 1])
+        state = out[:, stop]
+        start = stop
+    return out
+
+
+class _PiecewisePlan:
+    """Exact solution for a piecewise-linear excitation, any knots, any output times."""
+
+    def __init__(
+        self,
+        A: FloatArray,
+        B: FloatArray,
+        x0: FloatArray,
+        excitation: PiecewiseLinearExcitation,
+        t: FloatArray,
+        cond_limit: float,
+    ):
+        nb, N = x0.shape
+        m = excitation.n_wheels
+        self.A, self.B, self.excitation, self.m = A, B, excitation, m
+        t_end = float(t[-1])
+        knots = np.concatenate(excitation.knot_times)
+        inside = knots[(knots > 0.0) & (knots < t_end)]
+        self.tau = np.unique(np.concatenate([[0.0], inside]))
+        self.u = excitation.u(self.tau)  # (K+1, m): inputs at the knots
+        self.r = excitation.du(self.tau)  # (K+1, m): slopes right of each knot
+        lam, V, cond = _eig(A)
+        self.good = cond <= cond_limit
+        self.position = np.cumsum(self.good) - 1
+        self.modal: dict[str, Any] | None = None
+        if np.any(self.good):
+            good = np.flatnonzero(self.good)
+            lam_k, V_k, Vinv_k, weight = _half_modes(lam[good], V[good], np.linalg.inv(V[good]))
+            P = Vinv_k @ B[good][:, :, :m]  # (ng, n, m)
+            Q = Vinv_k @ B[good][:, :, m:]
+            xi0 = np.einsum("bkn,bn->bk", Vinv_k, x0[good])
+            xi = self._knot_states(lam_k, P, Q, xi0)
+            self.modal = {
+                "lam": lam_k,
+                "modes": (V_k * weight[None, None, :]).transpose(0, 2, 1),
+                "P": P,
+                "Q": Q,
+                "xi": xi,
+            }
+        self.fallback = {
+            int(b): _ExpmStepper(A[b], B[b], x0[b], self.tau, self.u, self.r, m)
+            for b in np.flatnonzero(~self.good)
+        }
+        self.n_members = nb
+        self.n = N
+        self.x = self.state(t)
+
+    def _forcing(self, lam, P, Q, k0: int, k1: int) -> ComplexArray:
+        """``g_k`` for knots k0 <= k < k1: the exact step from tau_k to tau_{k+1}."""
+        h = self.tau[k0 + 1 : k1 + 1] - self.tau[k0:k1]  # (L,)
+        u, r = self.u[k0:k1], self.r[k0:k1]
+        beta = np.einsum("bnm,km->bkn", P, u) + np.einsum("bnm,km->bkn", Q, r)
+        gamma = np.einsum("bnm,km->bkn", P, r)
+        z = lam[:, None, :] * h[None, :, None]
+        hh = h[None, :, None]
+        return beta * hh * phi1(z) + gamma * hh * hh * phi2(z)
+
+    def _knot_states(self, lam, P, Q, xi0) -> ComplexArray:
+        steps = self.tau.size - 1
+        ng, n = lam.shape
+        xi = np.empty((ng, steps + 1, n), dtype=complex)
+        xi[:, 0] = xi0
+        chunk = max(1024, _CHUNK // max(1, ng * n))
+        for k0 in range(0, steps, chunk):
+            k1 = min(steps, k0 + chunk)
+            g = self._forcing(lam, P, Q, k0, k1)
+            xi[:, k0 : k1 + 1] = modal_recursion(lam, self.tau[k0 : k1 + 1], xi[:, k0], g)
+        return xi
+
+    def _interval(self, times: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
+        k = np.clip(np.searchsorted(self.tau, times, side="right") - 1, 0, self.tau.size - 1)
+        return k, times - self.tau[k]
+
+    def state(self, times: FloatArray, members: NDArray[np.intp] | None = None) -> FloatArray:
+        """State (len(members), T, N) at any times in [0, t_end]."""
+        if members is None:
+            members = np.arange(self.n_members)
+        out = np.empty((members.size, times.size, self.n))
+        good = self.good[members]
+        if np.any(good):
+            assert self.modal is not None
+            sel = self.position[members[good]]
+            out[good] = self._modal_state(times, sel)
+        for i in np.flatnonzero(~good):
+            out[i] = self.fallback[int(members[i])].state(times)
+        return out
+
+    def _modal_state(self, times: FloatArray, sel: NDArray[np.intp]) -> FloatArray:
+        modal = self.modal
+        assert modal is not None
+        lam, modes = modal["lam"][sel], modal["modes"][sel]
+        P, Q, xi = modal["P"][sel], modal["Q"][sel], modal["xi"][sel]
+        out = np.empty((sel.size, times.size, self.n))
+        chunk = max(1024, _CHUNK // max(1, sel.size * lam.shape[1]))
+        for lo in range(0, times.size, chunk):
+            tt = times[lo : lo + chunk]
+            k, s = self._interval(tt)
+            state = xi[:, k]  # (nb, L, n)
+            between = s > 0.0
+            if np.any(between):
+                kb, sb = k[between], s[between]
+                u, r = self.u[kb], self.r[kb]
+                beta = np.einsum("bnm,km->bkn", P, u) + np.einsum("bnm,km->bkn", Q, r)
+                gamma = np.einsum("bnm,km->bkn", P, r)
+                z = lam[:, None, :] * sb[None, :, None]
+                ss = sb[None, :, None]
+                step = beta * ss * phi1(z) + gamma * ss * ss * phi2(z)
+                state[:, between] = np.exp(z) * state[:, between] + step
+            out[:, lo : lo + tt.size] = _real_matmul(np.ascontiguousarray(state), modes)
+        return out
+
+    def inputs(self, times: FloatArray) -> FloatArray:
+        return self.excitation.U(times)
+
+    def input_rates(self, times: FloatArray) -> FloatArray:
+        return self.excitation.dU(times)
+
+
+class _ExpmStepper:
+    """One member by matrix exponentials, knot to knot (for a defective or near-defective A)."""
+
+    def __init__(self, A, B, x0, tau, u, r, m):
+        self.A, self.B, self.tau, self.u, self.r, self.m = A, B, tau, u, r, m
+        self._cache: dict[float, tuple] = {}
+        x = np.empty((tau.size, A.shape[0]))
+        x[0] = x0
+        for k in range(tau.size - 1):
+            x[k + 1] = self._step(x[k], k, float(tau[k + 1] - tau[k]))
+        self.knots = x
+
+    def _matrices(self, h: float):
+        from scipy.linalg import expm
+
+        key = float(h)
+        if key not in self._cache:
+            n, m = self.A.shape[0], self.m
+            # expm([[A h, I h, 0], [0, 0, I], [0, 0, 0]]): Phi, int e^{A s} ds and
+            # int e^{A (h - s)} s ds, from one exponential
+            gen = np.zeros((3 * n, 3 * n))
+            gen[:n, :n] = self.A * h
+            gen[:n, n : 2 * n] = np.eye(n) * h
+            gen[n : 2 * n, 2 * n :] = np.eye(n)
+            blocks = expm(gen)
+            phi = blocks[:n, :n]
+            g1 = blocks[:n, n : 2 * n]
+            g2 = blocks[:n, 2 * n :] * h
+            b_u, b_d = self.B[:, :m], self.B[:, m:]
+            self._cache[key] = (phi, g1 @ b_u, g1 @ b_d, g2 @ b_u)
+            if len(self._cache) > 4096:
+                self._cache.pop(next(iter(self._cache)))
+        return self._cache[key]
+
+    def _step(self, x, k, h):
+        if h == 0.0:
+            return x
+        phi, gu, gd, g2 = self._matrices(h)
+        u, r = self.u[k], self.r[k]
+        return phi @ x + gu @ u + gd @ r + g2 @ r
+
+    def state(self, times: FloatArray) -> FloatArray:
+        k = np.clip(np.searchsorted(self.tau, times, side="right") - 1, 0, self.tau.size - 1)
+        s = times - self.tau[k]
+        return np.array(
+            [self._step(self.knots[kk], kk, float(ss)) for kk, ss in zip(k, s, strict=True)]
+        )
