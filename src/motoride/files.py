@@ -28,7 +28,7 @@ from pathlib import Path
 
 from motoride.errors import FileError
 
-__all__ = ["build_folder", "read_text", "target", "write"]
+__all__ = ["build_folder", "folder_target", "read_text", "target", "write"]
 
 READ_LIMIT = 1 << 20
 """Largest input file motoride reads (parameter, study files), bytes."""
@@ -80,6 +80,10 @@ def target(
         raise FileError(
             f"{option} {text[:40]}... is not allowed: a file name has at most {_NAME_MAX} bytes"
         )
+    folder = file.parent
+    if not folder.is_dir():
+        what = "is not a folder" if folder.exists() else "does not exist"
+        raise FileError(f"{option} {text}: folder {folder} {what}")
     try:
         info = os.lstat(file)
     except FileNotFoundError:
@@ -95,9 +99,6 @@ def target(
             raise FileError(f"{option} {text} is not a regular file: not written")
         if not overwrite:
             raise FileError(f"{option} {text} exists: not overwritten (use --force to replace it)")
-    folder = file.parent
-    if not folder.is_dir():
-        raise FileError(f"{option} {text}: folder {folder} does not exist")
     if not os.access(folder, os.W_OK | os.X_OK):
         raise FileError(f"{option} {text}: cannot write in folder {folder}")
     return file
@@ -198,32 +199,32 @@ def write(
     return file
 
 
-def build_folder(
+def folder_target(
     path: str | os.PathLike,
-    build: Callable[[Path], None],
     *,
     option: str = "--out",
     replace_if: Callable[[Path], bool] = lambda folder: False,
-) -> Path:
-    """Build a folder aside and swap it in whole.
+) -> tuple[Path, bool]:
+    """Check that a folder may be built at ``path``, before any work.
 
-    ``build`` fills a new temporary folder next to ``path``; only when it
-    returns is that folder renamed to ``path``.  An existing ``path`` is
-    replaced only if it is a real folder (not a link) for which ``replace_if``
-    is true, or an empty folder; anything else is refused before ``build``
-    runs.  An interrupt leaves ``path`` as it was.
+    Returns the folder and whether it exists now.  An existing folder may be
+    replaced only if it is a real folder (not a link) that is empty or for
+    which ``replace_if`` is true.
 
     Raises
     ------
     FileError
         For a target that is a file, a link, a folder of someone else's, or
-        whose parent is missing or unwritable.
+        whose parent is missing, not a folder or unwritable.
     """
     text = os.fspath(path)
     if not isinstance(text, str) or not text.strip():
         raise FileError(f"{option} {_shown(str(text))} is not allowed: give a folder name")
     folder = Path(text)
     parent = folder.parent
+    if not parent.is_dir():
+        what = "is not a folder" if parent.exists() else "does not exist"
+        raise FileError(f"{option} {text}: {parent} {what}")
     try:
         info = os.lstat(folder)
     except FileNotFoundError:
@@ -239,17 +240,38 @@ def build_folder(
             raise FileError(
                 f"{option} {text} holds files motoride did not write: give a new or empty folder"
             )
-    if not parent.is_dir():
-        raise FileError(f"{option} {text}: folder {parent} does not exist")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise FileError(f"{option} {text}: cannot write in folder {parent}")
+    return folder, info is not None
+
+
+def build_folder(
+    path: str | os.PathLike,
+    build: Callable[[Path], None],
+    *,
+    option: str = "--out",
+    replace_if: Callable[[Path], bool] = lambda folder: False,
+) -> Path:
+    """Build a folder aside and swap it in whole.
+
+    ``build`` fills a new temporary folder next to ``path``; only when it
+    returns is that folder renamed to ``path``.  The target is checked first
+    (:func:`folder_target`).  An interrupt leaves ``path`` as it was.
+
+    Raises
+    ------
+    FileError
+        As :func:`folder_target`, or when the disk refuses the folder.
+    """
+    folder, exists = folder_target(path, option=option, replace_if=replace_if)
+    parent = folder.parent
     fresh = Path(tempfile.mkdtemp(dir=parent, prefix=f".{folder.name[:200]}.", suffix=".part"))
     old = None
     try:
         build(fresh)
         os.chmod(fresh, _mode_dir())
         with _signals_blocked():
-            if info is not None:
+            if exists:
                 old = Path(
                     tempfile.mkdtemp(dir=parent, prefix=f".{folder.name[:200]}.", suffix=".old")
                 )
@@ -261,7 +283,7 @@ def build_folder(
         if old is not None and old.exists() and not folder.exists():
             os.rename(old, folder)
         reason = error.strerror or str(error)
-        raise FileError(f"{option} {text}: could not be written ({reason})") from None
+        raise FileError(f"{option} {folder}: could not be written ({reason})") from None
     except BaseException:
         shutil.rmtree(fresh, ignore_errors=True)
         if old is not None and old.exists() and not folder.exists():

@@ -54,6 +54,8 @@ _UNITS = {
 
 _M_CONDITION = 1e-12
 """Smallest ratio of M's smallest to largest eigenvalue motoride computes with."""
+_K_CONDITION = 1e-14
+"""Smallest ratio of K's smallest to largest eigenvalue for a static state."""
 _LONGEST_DELAY = 1e9
 """Longest time, s, between two wheels meeting the same road point (a speed floor)."""
 
@@ -366,6 +368,7 @@ class LinearModel:
         self.C_u: np.ndarray = full["C_u"]
         self.input_positions: np.ndarray = full["x_u"][..., 0, :]
         self._state_space: StateSpace | None = None
+        self._eigenvalues: np.ndarray | None = None
         self._check_numbers()
 
     # ------------------------------------------------------------ number checks
@@ -389,7 +392,7 @@ class LinearModel:
             if value_ == 0.0 or default_ == 0.0:
                 distance = 0.0 if value_ == default_ else (300.0 if value_ == 0.0 else 0.5)
             else:
-                distance = abs(math.log10(abs(value_) / abs(default_)))
+                distance = abs(math.log10(abs(value_)) - math.log10(abs(default_)))
             rows.append((distance, name, value, spec))
         rows.sort(key=lambda row: -row[0])
         return ", ".join(
@@ -536,6 +539,30 @@ class LinearModel:
             )
         return delays
 
+    def eigenvalues(self) -> np.ndarray:
+        """Eigenvalues of the state matrix A, shape (..., 2n), 1/s; checked to be stable.
+
+        Raises
+        ------
+        ParameterError
+            When a member has an eigenvalue with a positive real part: a passive
+            model cannot, so its numbers have left double precision; the most
+            extreme parameter is named.
+        """
+        if self._eigenvalues is None:
+            with np.errstate(all="ignore"):
+                lam = np.linalg.eigvals(self.state_space().A)
+            size = np.abs(lam)
+            unstable = np.any(~np.isfinite(lam) | (lam.real > 1e-9 * size + 1e-12), axis=-1)
+            if np.any(unstable):
+                self._refuse(
+                    "its state matrix has an unstable eigenvalue, which a passive model cannot "
+                    "have: the parameters are too extreme for double precision",
+                    unstable,
+                )
+            self._eigenvalues = lam
+        return self._eigenvalues
+
     # ----------------------------------------------------------------- outputs
 
     def output_names(self) -> tuple[str, ...]:
@@ -639,6 +666,15 @@ class LinearModel:
     def static_state(self) -> np.ndarray:
         """The coordinates at rest under gravity, ``K q = F_g``, shape (..., n) (m, rad)."""
         self._needs_gravity("the static state")
+        with np.errstate(all="ignore"):
+            stiffness = np.linalg.eigvalsh(self.K)
+        held = stiffness[..., 0] > _K_CONDITION * stiffness[..., -1]
+        if not np.all(held):
+            self._refuse(
+                "K is singular in double precision, so the model has no static state under "
+                f"gravity (its stiffnesses span more than {1 / _K_CONDITION:.0e})",
+                ~held,
+            )
         force = self._matrices["F_g"][..., 0]
         return np.linalg.solve(self.K, force[..., None])[..., 0]
 

@@ -211,6 +211,7 @@ def damped_modes(model: LinearModel) -> DampedModes:
     (5, 2)
     """
     n = model.n
+    model.eigenvalues()  # refuses an unstable (numerically broken) model
     A = model.state_space().A
     lam, vectors = np.linalg.eig(A)
     size = np.abs(lam)

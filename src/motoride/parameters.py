@@ -49,6 +49,12 @@ class ParameterSpec:
     def check(self, value: object, where: str = "") -> float | np.ndarray:
         """Return ``value`` as a float (or float array) or raise ``ParameterError``."""
         prefix = f"{where}: " if where else ""
+        if isinstance(value, numbers.Integral) and abs(int(value)) > _LARGEST:
+            raise ParameterError(
+                f"{prefix}parameter {self.name} = {shown(value)} ({len(str(abs(int(value))))} "
+                f"digits) is not allowed: must be a number double precision holds "
+                f"({self.allowed})"
+            )
         array = _as_numbers(value)
         if array is None:
             raise ParameterError(
@@ -80,6 +86,9 @@ _RULES = {
     "position": (lambda x: np.ones_like(x, dtype=bool), ""),
     "angle_deg": (lambda x: (x >= 0) & (x < 90), "in [0, 90)"),
 }
+
+
+_LARGEST = float(np.finfo(float).max)
 
 
 def _as_numbers(value: object) -> np.ndarray | None:

@@ -167,7 +167,13 @@ class Response:
                 values = x[..., self.model.n + self.model.index(target)]
             else:
                 c, d = self._rows(full)
-                values = self.solution.output(c[..., None, :], d[..., None, :])[..., 0]
+                with np.errstate(all="ignore"):
+                    values = self.solution.output(c[..., None, :], d[..., None, :])[..., 0]
+            if not np.all(np.isfinite(values)):
+                raise ResponseError(
+                    f"output {full} is not finite in double precision: the model's parameters "
+                    "are too extreme"
+                )
             values.setflags(write=False)
             self._outputs[full] = values
         return self._outputs[full]

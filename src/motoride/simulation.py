@@ -172,8 +172,7 @@ def largest_step(model: LinearModel, road) -> tuple[float, str]:
     frequency = getattr(road, "frequency", None)
     if frequency:
         limits.append((float(frequency), f"the road's {float(frequency):.4g} Hz"))
-    with np.errstate(all="ignore"):
-        damped = np.abs(np.linalg.eigvals(model.state_space().A).imag).max() / (2 * math.pi)
+    damped = np.abs(model.eigenvalues().imag).max() / (2 * math.pi)
     if np.isfinite(damped) and damped > 0.0:
         limits.append((float(damped), f"the model's fastest oscillating mode ({damped:.4g} Hz)"))
     if not limits:

@@ -45,6 +45,18 @@ def _positive(name: str, value: object, unit: str) -> float:
     return check_positive(name, value, unit, RoadError)
 
 
+def _rates_finite(speed: float, length: float, amplitude: float, name: str) -> None:
+    """Refuse a speed and length whose input frequency or rates leave double precision."""
+    with np.errstate(all="ignore"):
+        omega = 2.0 * math.pi * speed / length
+        rates = (omega, omega * abs(amplitude), omega * omega * abs(amplitude))
+    if not all(math.isfinite(r) for r in rates) or not omega > 0.0:
+        raise RoadError(
+            f"speed = {speed!r} m/s is not allowed with {name} = {length!r} m: the road's "
+            f"frequency speed / {name} (or its rates) leaves double precision"
+        )
+
+
 def _delays(wheel_delays: Sequence[float] | ArrayLike) -> tuple[float, ...]:
     """Wheel delays (s) as a non-empty tuple of finite floats."""
     if np.ndim(wheel_delays) == 0:
@@ -112,6 +124,7 @@ class Sine:
         object.__setattr__(self, "xi_0", _real("xi_0", self.xi_0, "m"))
         object.__setattr__(self, "wavelength", _positive("wavelength", self.wavelength, "m"))
         object.__setattr__(self, "speed", _positive("speed", self.speed, "m/s"))
+        _rates_finite(self.speed, self.wavelength, self.xi_0, "wavelength")
         if self.rear_input not in REAR_INPUTS:
             raise RoadError(
                 f"rear_input = {self.rear_input!r} is not allowed: must be one of "
@@ -182,6 +195,12 @@ class Bump:
         object.__setattr__(self, "length", _positive("length", self.length, "m"))
         object.__setattr__(self, "speed", _positive("speed", self.speed, "m/s"))
         object.__setattr__(self, "start", _real("start", self.start, "m"))
+        _rates_finite(self.speed, self.length, self.height, "length")
+        if not math.isfinite(self.start / self.speed):
+            raise RoadError(
+                f"start = {self.start!r} m is not allowed with speed = {self.speed!r} m/s: "
+                "the bump's time start / speed overflows"
+            )
 
     @property
     def frequency(self) -> float:

@@ -180,7 +180,13 @@ class RoadSpectrum:
     def band_hz(self, speed: float) -> tuple[float, float]:
         """The band in time frequency at ``speed``: ``(V n1, V n2)``, Hz."""
         speed = _speed(speed)
-        return self.band[0] * speed, self.band[1] * speed
+        low, high = self.band[0] * speed, self.band[1] * speed
+        if not (low > 0.0 and math.isfinite(high) and high > low):
+            raise RoadError(
+                f"speed = {speed!r} m/s is not allowed: the road's band {self.band!r} cycles/m "
+                "leaves double precision in time frequency"
+            )
+        return low, high
 
     @property
     def mean_square(self) -> float:

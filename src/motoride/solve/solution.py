@@ -452,9 +452,15 @@ def solve(
             def make(a_, b_, x_, limit, times):
                 return _PiecewisePlan(a_, b_, x_, exc, times, limit)
 
-        plan = make(a, b, x_init, cond_limit, grid)
-        x = plan.x if isinstance(plan, _PiecewisePlan) else plan.state(grid)
-        repaired = _checked(make, plan, a, b, x_init, grid, x, cond_limit) if verify else None
+        try:
+            plan = make(a, b, x_init, cond_limit, grid)
+            x = plan.x if isinstance(plan, _PiecewisePlan) else plan.state(grid)
+            repaired = _checked(make, plan, a, b, x_init, grid, x, cond_limit) if verify else None
+        except np.linalg.LinAlgError:
+            raise UntrustedResultError(
+                "the response cannot be computed in double precision: a matrix of the solution "
+                "is singular; make the model's parameters less extreme"
+            ) from None
         if repaired:
             plan = _Repaired(plan, repaired)
             for member, (_, x_member) in repaired.items():
@@ -555,10 +561,18 @@ def refine_peak(
     peaks = np.empty(nb)
     times = np.empty(nb)
     values = np.empty(nb)
-    for b in range(nb):
-        y_grid = x[b] @ c_all[b] + U @ d_all[b]
-        peaks[b], times[b], values[b] = _refine_member(
-            solution, b, c_all[b], d_all[b], y_grid, kind, xatol
+    with np.errstate(all="ignore"):
+        for b in range(nb):
+            y_grid = x[b] @ c_all[b] + U @ d_all[b]
+            if not np.all(np.isfinite(y_grid)):
+                peaks[b] = times[b] = values[b] = np.nan
+                continue
+            peaks[b], times[b], values[b] = _refine_member(
+                solution, b, c_all[b], d_all[b], y_grid, kind, xatol
+            )
+    if not np.all(np.isfinite(peaks)):
+        raise SolverError(
+            "a peak is not finite in double precision: the model's parameters are too extreme"
         )
     out = (peaks.reshape(batch)[()], times.reshape(batch)[()])
     return out + (values.reshape(batch)[()],) if signed else out

@@ -97,7 +97,7 @@ def reproduce(out_dir: str | Path = "results") -> dict:
 
     draw = plots.available()
     # Check the target first: refuse before spending any time on the study.
-    _check_target(out_dir)
+    files.folder_target(out_dir, replace_if=_ours)
     scores = paper.search()
     result = paper.run(paper.PAPER_READING)
     physical = paper.run(paper.PHYSICAL_READING)
@@ -114,35 +114,6 @@ def reproduce(out_dir: str | Path = "results") -> dict:
 
     files.build_folder(out_dir, build, replace_if=_ours)
     return {"tables": json_tables(result), "figures": draw}
-
-
-def _check_target(out_dir) -> None:
-    """Raise the error :func:`motoride.files.build_folder` would, before any work."""
-    import os
-    import stat
-
-    from motoride.errors import FileError
-
-    text = os.fspath(out_dir)
-    if not text.strip():
-        raise FileError("--out '' is not allowed: give a folder name")
-    folder = Path(text)
-    try:
-        info = os.lstat(folder)
-    except FileNotFoundError:
-        info = None
-    if info is not None:
-        if stat.S_ISLNK(info.st_mode):
-            raise FileError(f"--out {text} is a link: links are not written through")
-        if not stat.S_ISDIR(info.st_mode):
-            raise FileError(f"--out {text} is a file: give a folder")
-        if any(folder.iterdir()) and not _ours(folder):
-            raise FileError(
-                f"--out {text} holds files motoride reproduce did not write: give a new or "
-                "empty folder"
-            )
-    if not folder.parent.is_dir():
-        raise FileError(f"--out {text}: folder {folder.parent} does not exist")
 
 
 def _write_tables(out: Path, result, scores) -> None:
