@@ -294,8 +294,13 @@ class AnalyticExcitation:
             [tuple(t.derivative() for t in w) for w in self.terms]
             + [tuple(t.derivative().derivative() for t in w) for w in self.terms]
         )
+        curvature_groups = _group(
+            [tuple(t.derivative().derivative() for t in w) for w in self.terms]
+            + [tuple(t.derivative().derivative().derivative() for t in w) for w in self.terms]
+        )
         object.__setattr__(self, "_table", _TermTable(groups, 2 * m))
         object.__setattr__(self, "_rate_table", _TermTable(rate_groups, 2 * m))
+        object.__setattr__(self, "_curvature_table", _TermTable(curvature_groups, 2 * m))
 
     @property
     def n_wheels(self) -> int:
@@ -331,6 +336,10 @@ class AnalyticExcitation:
     def dU(self, t: ArrayLike) -> NDArray[np.float64]:  # noqa: N802
         """Time derivative ``(u', u'')`` of U at times ``t`` (s); shape S + (2m,) (m/s, m/s^2)."""
         return self._rate_table(t)  # type: ignore[attr-defined]
+
+    def d2U(self, t: ArrayLike) -> NDArray[np.float64]:  # noqa: N802
+        """Second time derivative of U at times ``t`` (s); shape S + (2m,)."""
+        return self._curvature_table(t)  # type: ignore[attr-defined]
 
     def U_piece(self, t: ArrayLike, start: float) -> NDArray[np.float64]:  # noqa: N802
         """U of the smooth piece that begins at ``start`` (s), continued to times ``t``.
@@ -459,6 +468,10 @@ class PiecewiseLinearExcitation:
         """``(u', u'')`` at times ``t``: u'' is 0 between knots (impulses at knots left out)."""
         rates = self.du(t)
         return np.concatenate([rates, np.zeros_like(rates)], axis=-1)
+
+    def d2U(self, t: ArrayLike) -> NDArray[np.float64]:  # noqa: N802
+        """Second time derivative of U at times ``t``: zero between knots."""
+        return np.zeros(np.shape(t) + (self.n_inputs,))
 
     def U_piece(self, t: ArrayLike, start: float) -> NDArray[np.float64]:  # noqa: N802
         """U of the linear piece that begins at ``start`` (s), continued to times ``t``.

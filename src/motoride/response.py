@@ -178,6 +178,28 @@ class Response:
             self._outputs[full] = values
         return self._outputs[full]
 
+    def weighted(self, output: str, weighting: str) -> np.ndarray:
+        """``output`` weighted by an ISO 2631-1 weighting (``"Wk"``, ``"We"``, ...), exact.
+
+        The weighting filter, at rest at t = 0, is solved with the model as one
+        linear system driven by the same road: the samples are those of the
+        exact weighted signal, shape (..., T), not a filtering of samples.
+        """
+        from motoride.comfort.weighting import weighting_parameters
+        from motoride.metrics import weighted_signal
+
+        full = self._name(output, None)
+        weighting_parameters(weighting)
+        key = f"{full}@{weighting}"
+        if key not in self._outputs:
+            x0 = self.solution.x[..., 0, :]
+            values = weighted_signal(
+                self.model, self.solution._plan.excitation, self.t, full, weighting, x0
+            )
+            values.setflags(write=False)
+            self._outputs[key] = values
+        return self._outputs[key]
+
     def signal(self, quantity: str, coordinate: str | None = None) -> np.ndarray:
         """Same as :meth:`output`."""
         return self.output(quantity, coordinate)

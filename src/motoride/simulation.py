@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -18,6 +20,9 @@ from motoride.linear_model import model as make_model
 from motoride.response import Response
 from motoride.roads.basic import Sine
 from motoride.roads.iso8608 import Amplitudes, RoadSpectrum, random_profile
+
+if TYPE_CHECKING:
+    from motoride.metrics import Metrics
 
 __all__ = [
     "DT",
@@ -95,8 +100,9 @@ def simulate(
     dt: float = DT,
     method: str = "exact",
     x0: np.ndarray | None = None,
-) -> Response:
-    """Drive ``model`` along ``road`` from rest and return its response.
+    metrics: Sequence[str] | None = None,
+) -> Response | Metrics:
+    """Drive ``model`` along ``road`` from rest and return its response, or only metrics.
 
     Parameters
     ----------
@@ -115,10 +121,15 @@ def simulate(
     x0
         Initial state ``(q, q')``, shape (..., 2n); zero (the paper's assumption)
         by default.
+    metrics
+        Metric names (:mod:`motoride.metrics`: ``"peak:acceleration:<q>"``,
+        ``"a_w:rider"``, ``"contact_lost:front"``, ...).  With them no history
+        is kept: the metrics are accumulated block by block over time and
+        parameter sets, in memory that does not grow with either.
 
     Returns
     -------
-    Response
+    Response, or Metrics with ``metrics``
     """
     from motoride.solve import solve
 
@@ -126,11 +137,14 @@ def simulate(
     road = _road(road)
     check_choice("method", method, METHODS, SimulationError)
     t = time_grid(t_end, dt)
+    # The state, and about as much again for the outputs and the solver's work; metrics
+    # keep no history (only their blocks count, checked where they are made).
+    history = model.size * t.size * 2 * model.n * 8.0 * 3
     budget.check(
         f"a response of {model.size} parameter set(s) x {t.size} samples",
-        # the state, and about as much again for the outputs and the solver's work
-        model.size * t.size * 2 * model.n * 8.0 * 3,
-        "shorten t_end, raise dt or simulate fewer parameter sets at a time",
+        0.0 if metrics is not None else history,
+        "shorten t_end, raise dt, ask for metrics instead of histories, or simulate fewer "
+        "parameter sets at a time",
         SimulationError,
     )
     _check_step(model, road, float(dt))
@@ -140,6 +154,21 @@ def simulate(
             "parameter sets with different wheelbases cannot share one road excitation: "
             "simulate them separately"
         )
+    if metrics is not None:
+        if method != "exact":
+            raise SimulationError("metrics are computed by the exact solver: use method 'exact'")
+        from motoride.metrics import stream_metrics
+
+        excitation = road.excitation(tuple(delays[0]))
+        try:
+            with np.errstate(all="ignore"):
+                return stream_metrics(model, excitation, t, metrics, x0)
+        except UntrustedResultError as error:
+            raise UntrustedResultError(
+                f"{error}; the most extreme parameter: "
+                f"{model.extreme_parameters(error.member)}",
+                error.member,
+            ) from None
     ss = model.state_space()
     try:
         with np.errstate(all="ignore"):  # overflow in a result the check then refuses

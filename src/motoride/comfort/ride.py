@@ -209,8 +209,14 @@ def evaluate(
         Bad weighting, method, ``dt``, ``tau``, ``running``; a ``t_start``
         that leaves fewer than 2 samples; a bad or all-zero signal.
     """
+    return _evaluate_weighted(
+        apply_weighting(weighting, signal, dt, method), dt, weighting, running, tau, t_start
+    )
+
+
+def _evaluate_weighted(y, dt, weighting, running, tau, t_start) -> ComfortEvaluation:
+    """:func:`evaluate` of an acceleration already weighted by ``weighting``."""
     p = weighting_parameters(weighting)
-    y = apply_weighting(weighting, signal, dt, method)
     step = _check_dt(dt)
     n = y.shape[-1]
     try:
@@ -265,7 +271,7 @@ def evaluate_response(
     coordinate: str,
     weighting: str | None = None,
     *,
-    method: Method = "cubic",
+    method: str = "exact",
     running: str = "linear",
     tau: float = INTEGRATION_TIME,
     t_start: float = 0.0,
@@ -281,7 +287,11 @@ def evaluate_response(
     weighting : str, optional
         Default ``"We"`` for a rotation of the model (rotational, ISO 2631-1
         Annex A), ``"Wk"`` (vertical) for every other coordinate.
-    method, running, tau, t_start
+    method : {"exact", "cubic", "linear", "fft"}
+        ``"exact"`` (the default) solves the weighting filter with the model as
+        one linear system, so the weighted acceleration at the samples is the
+        exact response; the others weight the samples (:func:`apply_weighting`).
+    running, tau, t_start
         As :func:`evaluate`.
 
     Returns
@@ -307,6 +317,9 @@ def evaluate_response(
             f"dt = {step:.6g} s is not allowed for {weighting}: its band reaches {band:g} Hz, "
             f"so the samples must be at most {0.5 / band:.4g} s apart"
         )
+    if method == "exact":
+        weighted = response.weighted(f"acceleration:{coordinate}", weighting)
+        return _evaluate_weighted(weighted, step, weighting, running, tau, t_start)
     return evaluate(
         signal,
         step,
@@ -430,7 +443,7 @@ def ride_comfort(
     response: Response,
     occupants: Sequence[str] | None = None,
     *,
-    method: Method = "cubic",
+    method: str = "exact",
     running: str = "linear",
     tau: float = INTEGRATION_TIME,
     t_start: float = 0.0,

@@ -379,6 +379,59 @@ def weighting_tf(name: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
 
 
 @cache
+def weighting_state_space(
+    name: str,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], float]:
+    """A real state-space realisation of a weighting: ``z' = A z + B a``, ``a_w = C z + D a``.
+
+    The weighting's factors of the module docstring in series, each a
+    second-order section in controllable form, states scaled by their corner
+    frequencies so that no entry spans the decades the expanded polynomials do.
+    Used to weight a simulated acceleration exactly: the model and the
+    weighting solved as one linear system.
+
+    Returns
+    -------
+    A : ndarray, shape (k, k)
+    B : ndarray, shape (k,)
+    C : ndarray, shape (k,)
+    D : float
+        ``C (s I - A)^-1 B + D`` is :func:`frequency_weighting` at ``s = j 2 pi f``;
+        D = 0 for all six (each holds the low pass).
+    """
+    p = weighting_parameters(name)
+    sections = _sections(p)
+    k = 2 * len(sections)
+    A = np.zeros((k, k))
+    B = np.zeros(k)
+    # The input to section i is the output of section i-1: y_i = c_i z_i + d_i y_{i-1}.
+    gain_c = np.zeros(k)  # output of the chain so far, on the states
+    gain_d = 1.0  # and on the input
+    for i, (num, den) in enumerate(sections):
+        b = np.zeros(3)
+        b[3 - num.size :] = num  # num = b2 s^2 + b1 s + b0
+        b2, b1, b0 = b
+        a1, a0 = den[1], den[2]
+        w = math.sqrt(a0)  # scale: z = (x1 w, x2)
+        j = 2 * i
+        # x1' = x2, x2' = -a0 x1 - a1 x2 + input; with z1 = w x1: z1' = w z2,
+        # z2' = -(a0 / w) z1 - a1 z2 + input.
+        A[j, j + 1] = w
+        A[j + 1, j] = -a0 / w
+        A[j + 1, j + 1] = -a1
+        # The section's input is the chain's output so far.
+        A[j + 1, :j] += gain_c[:j]
+        B[j + 1] = gain_d
+        # Its output: (b0 - a0 b2) x1 + (b1 - a1 b2) x2 + b2 input.
+        c = np.zeros(k)
+        c[j] = (b0 - a0 * b2) / w
+        c[j + 1] = b1 - a1 * b2
+        gain_c = c + b2 * gain_c
+        gain_d = b2 * gain_d
+    return A, B, p.gain * gain_c, p.gain * gain_d
+
+
+@cache
 def _modal_form(
     name: str,
 ) -> tuple[NDArray[np.complex128], NDArray[np.complex128], float]:

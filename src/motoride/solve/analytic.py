@@ -1,14 +1,22 @@
 """Closed-form response to an :class:`~motoride.excitation.AnalyticExcitation`.
 
-Modal for diagonalisable, non-resonant members; matrix exponentials of an
-augmented generator for the others.  Both exact.
+Between consecutive switch times ``tau_i <= t < tau_{i+1}`` the state, the
+input and so every linear output ``y = C x + D U`` are sums of basis functions
+``f_c(s) = s^p_c e^{e_c s}`` of ``s = t - tau_i``: one for each mode of A
+(``e = lambda``, p = 0) and one for each rate and power of the excitation.
+``y(t) = Re(sum_c f_c(s) Y_c)``; its time derivatives are those of the f_c,
+in closed form.  A plan holds the coefficients; ``project(C, D)`` turns them
+into output coefficients, so an output is evaluated without the state.
+
+Members whose eigenvector matrix is ill-conditioned (defective A) or that are
+resonant (an excitation rate at an eigenvalue) are solved with matrix
+exponentials of an augmented generator instead: also exact.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,31 +27,95 @@ from motoride.solve._kernels import (
     ComplexArray,
     FloatArray,
     _eig,
-    _exp_sum,
     _expm_apply,
     _half_modes,
-    _real_matmul,
     _rebase,
     _solve_vec,
-    _sorted_call,
     _uniform_step,
 )
 
 _RESONANCE_RTOL = 1e-8
-"""``s I - A`` counts as singular when an eigenvalue is this close to s (relative)."""
+"""``s I - A`` counts as singular in mode n when ``|s - lambda_n| <= 1e-8 (|s| + |lambda_n|)``."""
+
+
+# ----------------------------------------------------------------- basis functions
+
+
+def _powers_of(sigma: FloatArray, powers: NDArray[np.intp]) -> FloatArray | None:
+    """``sigma^p`` for each column's power, shape sigma.shape + (c,); None when all p = 0."""
+    if not np.any(powers):
+        return None
+    return sigma[..., None] ** powers
+
+
+def basis_table(
+    exps: ComplexArray, powers: NDArray[np.intp], sigma: FloatArray, step: float | None
+) -> ComplexArray:
+    """``f_c(sigma) = sigma^p_c e^{exps_c sigma}`` as (nb, L, c) for sorted ``sigma`` (L,).
+
+    On a uniform grid (``step`` given, L >= 256) each exponential is the
+    product of two from tables of about sqrt(L) entries: far fewer calls to exp.
+    """
+    nb, c = exps.shape
+    count = sigma.size
+    if step is None or count < 256:
+        table = np.exp(exps[:, None, :] * sigma[None, :, None])
+    else:
+        width = math.isqrt(count - 1) + 1
+        blocks = -(-count // width)
+        inner = np.exp(exps[:, None, :] * (sigma[0] + step * np.arange(width))[None, :, None])
+        outer = np.exp(exps[:, None, :] * (step * width * np.arange(blocks))[None, :, None])
+        table = (outer[:, :, None, :] * inner[:, None, :, :]).reshape(nb, blocks * width, c)
+        table = table[:, :count]
+    scale = _powers_of(sigma, powers)
+    if scale is not None:
+        table = table * scale[None]
+    return table
+
+
+def basis_derivatives(
+    exps: ComplexArray, powers: NDArray[np.intp], sigma: FloatArray
+) -> tuple[ComplexArray, ComplexArray, ComplexArray]:
+    """f, f' and f'' of every basis function at per-member times.
+
+    ``exps`` (nb, c), ``sigma`` (nb, q): returns three arrays (nb, q, c).
+    ``d/ds s^p e^{e s} = (p s^(p-1) + e s^p) e^{e s}`` and once more.
+    """
+    e = exps[:, None, :]
+    s = sigma[..., None]
+    base = np.exp(e * s)
+    if not np.any(powers):
+        return base, e * base, e * e * base
+    p = powers[None, None, :].astype(float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s0 = s**p
+        s1 = np.where(p >= 1, p * s ** np.maximum(p - 1, 0), 0.0)
+        s2 = np.where(p >= 2, p * (p - 1) * s ** np.maximum(p - 2, 0), 0.0)
+    f = s0 * base
+    f1 = (s1 + e * s0) * base
+    f2 = (s2 + 2 * e * s1 + e * e * s0) * base
+    return f, f1, f2
+
+
+# ------------------------------------------------------------------- modal members
+
+
+class _Segment:
+    """The basis and the coefficients of one interval between switch times.
+
+    ``exps`` (ng, c) and ``powers`` (c,) fix the basis; ``rows`` (ng, c, N) are
+    the state's coefficients and ``inputs`` (c, P) the input's (the same for
+    every member).
+    """
+
+    __slots__ = ("exps", "inputs", "powers", "rows", "tau")
+
+    def __init__(self, tau, exps, powers, rows, inputs):
+        self.tau, self.exps, self.powers, self.rows, self.inputs = tau, exps, powers, rows, inputs
 
 
 class _ModalAnalytic:
-    """Closed-form response of members whose A is diagonalisable and non-resonant.
-
-    Between consecutive switch times ``tau_i <= t < tau_{i+1}`` the state is
-    ``Re(sum_n V_n a_n e^{lambda_n (t - tau_i)} + sum_s Q_s(t - tau_i) e^{s (t - tau_i)})``
-    with modal amplitudes ``a`` (the homogeneous solution carried over the
-    earlier switch times) and, for every distinct rate s, the sum of the
-    particular solutions of the groups already on, rewritten as a polynomial
-    in ``t - tau_i``.  Evaluation is one exponential table and one matrix
-    product per segment.
-    """
+    """Closed-form response of the members whose A is diagonalisable and non-resonant."""
 
     def __init__(
         self,
@@ -59,11 +131,12 @@ class _ModalAnalytic:
         nb, n = x0.shape
         self.n = n
         self.scale = scale
+        P = B.shape[2]
         taus = sorted({0.0} | {g.tau for g in groups})
         kick = {tau: np.zeros((nb, n)) for tau in taus}
         kick[0.0] += x0
         eye = np.eye(n)
-        particular: list[tuple[float, complex, ComplexArray]] = []
+        particular: list[tuple[float, complex, ComplexArray, ComplexArray]] = []
         for g in groups:
             forcing = np.einsum("bnp,kp->bkn", B, g.coeffs)  # (nb, d+1, N)
             if g.rate.imag == 0.0:
@@ -78,91 +151,126 @@ class _ModalAnalytic:
                 q[:, p] = _solve_vec(shifted, forcing[:, p] - (p + 1) * q[:, p + 1])
             # The particular solution starts at Re(q_0); the state must start at 0.
             kick[g.tau] -= q[:, 0].real
-            particular.append((g.tau, g.rate, q.astype(complex)))
+            particular.append((g.tau, g.rate, q.astype(complex), g.coeffs.astype(complex)))
         lam, V, Vinv, weight = _half_modes(lam, V, Vinv)
         self.lam = lam
         modes = V * weight[None, None, :]  # (nb, N, n_kept)
-        self.taus = np.array(taus)
-        # Per segment: the rates on, their polynomial degrees, and the coefficient rows
-        # (modes, then p = 0 of each rate, then the higher powers rate by rate).
-        self.segments: list[tuple[ComplexArray, list[int], ComplexArray]] = []
+        n_kept = lam.shape[1]
+        self.segments: list[_Segment] = []
         amplitude = np.zeros(lam.shape, dtype=complex)
-        merged: dict[complex, ComplexArray] = {}
+        merged: dict[complex, tuple[ComplexArray, ComplexArray]] = {}
         previous = 0.0
         for tau in taus:
             amplitude = amplitude * np.exp(lam * (tau - previous)) + np.einsum(
                 "bkn,bn->bk", Vinv, kick[tau]
             )
-            # Carry the particular solutions already on to the new origin, add the new ones.
-            merged = {rate: _rebase(q, rate, tau - previous) for rate, q in merged.items()}
+            # Carry the particular solutions (and the inputs) already on to the new origin.
+            delta = tau - previous
+            merged = {
+                rate: (_rebase(q, rate, delta), _rebase(u[None], rate, delta)[0])
+                for rate, (q, u) in merged.items()
+            }
             previous = tau
-            for tau_g, rate, q in particular:
+            for tau_g, rate, q, u in particular:
                 if tau_g != tau:
                     continue
                 old = merged.get(rate)
                 if old is None:
-                    merged[rate] = q.copy()
-                elif old.shape[1] >= q.shape[1]:
-                    old[:, : q.shape[1]] += q
+                    merged[rate] = (q.copy(), u.copy())
                 else:
-                    merged[rate] = q.copy()
-                    merged[rate][:, : old.shape[1]] += old
-            rates = np.array(list(merged), dtype=complex)
-            degrees = [c.shape[1] - 1 for c in merged.values()]
+                    depth = max(old[0].shape[1], q.shape[1])
+                    q_new = np.zeros((nb, depth, n), dtype=complex)
+                    u_new = np.zeros((depth, P), dtype=complex)
+                    q_new[:, : old[0].shape[1]] += old[0]
+                    q_new[:, : q.shape[1]] += q
+                    u_new[: old[1].shape[0]] += old[1]
+                    u_new[: u.shape[0]] += u
+                    merged[rate] = (q_new, u_new)
+            exps = [lam]
+            powers = [np.zeros(n_kept, dtype=np.intp)]
             rows = [(modes * amplitude[:, None, :]).transpose(0, 2, 1)]
-            rows += [c[:, :1] for c in merged.values()]
-            rows += [c[:, 1:] for c in merged.values() if c.shape[1] > 1]
-            self.segments.append((rates, degrees, np.concatenate(rows, axis=1)))
+            inputs = [np.zeros((n_kept, P), dtype=complex)]
+            for rate, (q, u) in merged.items():
+                depth = q.shape[1]
+                exps.append(np.full((nb, depth), rate, dtype=complex))
+                powers.append(np.arange(depth))
+                rows.append(q)
+                inputs.append(u)
+            self.segments.append(
+                _Segment(
+                    tau,
+                    np.concatenate(exps, axis=1),
+                    np.concatenate(powers),
+                    np.concatenate(rows, axis=1),
+                    np.concatenate(inputs, axis=0),
+                )
+            )
+        self.taus = np.array(taus)
 
-    def state(self, times: FloatArray, members: NDArray[np.intp]) -> FloatArray:
-        """State (len(members), k, N) at sorted times >= 0."""
-        nsel = members.size
-        k = times.size
-        per_member = max(1, _CHUNK // max(1, k * self.lam.shape[1]))
-        if nsel <= per_member:
-            return self._state(times, members)
-        out = np.empty((nsel, k, self.n))
-        for lo in range(0, nsel, per_member):
-            sel = members[lo : lo + per_member]
-            out[lo : lo + sel.size] = self._state(times, sel)
-        return out
 
-    def _state(self, times: FloatArray, sel: NDArray[np.intp]) -> FloatArray:
-        nsel, n_kept = sel.size, self.lam.shape[1]
-        k = times.size
-        x = np.empty((nsel, k, self.n))
-        step = _uniform_step(times, self.scale)
-        bounds = np.append(np.searchsorted(times, self.taus, side="left"), k)
-        lam = self.lam[sel]
-        for i, (tau, (rates, degrees, coeffs)) in enumerate(
-            zip(self.taus, self.segments, strict=True)
-        ):
+class _ModalProjection:
+    """Outputs ``y = C x + D U`` of the modal members, as basis coefficients per segment."""
+
+    def __init__(self, modal: _ModalAnalytic, C: FloatArray, D: FloatArray):
+        self.modal = modal
+        # Y_i = rows_i C^T + inputs_i D^T: (ng, c, p)
+        self.coeffs = [
+            np.einsum("bcn,bpn->bcp", seg.rows, C) + np.einsum("cq,bpq->bcp", seg.inputs, D)
+            for seg in modal.segments
+        ]
+
+    def block(self, times: FloatArray, sel: NDArray[np.intp]) -> FloatArray:
+        """y at sorted ``times`` (L,) for the modal members ``sel``: (len(sel), L, p)."""
+        modal = self.modal
+        p = self.coeffs[0].shape[2]
+        out = np.empty((sel.size, times.size, p))
+        step = _uniform_step(times, modal.scale)
+        bounds = np.append(np.searchsorted(times, modal.taus, side="left"), times.size)
+        for i, seg in enumerate(modal.segments):
             lo, hi = bounds[i], bounds[i + 1]
             if hi <= lo:
                 continue
-            tt = times[lo:hi] - tau
-            n_exp = n_kept + rates.size
-            rows = coeffs[sel]
-            _exp_sum(
-                np.concatenate([lam, np.broadcast_to(rates, (nsel, rates.size))], axis=1),
-                rows[:, :n_exp],
-                tt,
-                step,
-                out=x[:, lo:hi],
-            )
-            if any(degrees):
-                # Polynomial factors (ramps): t^p e^{s t} columns, evaluated directly.
-                exps = np.exp(rates[None, :] * tt[:, None])
-                extra = np.concatenate(
-                    [
-                        exps[:, j, None] * tt[:, None] ** np.arange(1, d + 1)
-                        for j, d in enumerate(degrees)
-                        if d > 0
-                    ],
-                    axis=1,
-                )
-                x[:, lo:hi] += _real_matmul(extra, rows[:, n_exp:])
-        return x
+            sigma = times[lo:hi] - seg.tau
+            exps = seg.exps[sel]
+            coeffs = self.coeffs[i][sel]
+            width = max(1, _CHUNK // max(1, sel.size * exps.shape[1]))
+            for a in range(0, hi - lo, width):
+                part = sigma[a : a + width]
+                table = basis_table(exps, seg.powers, part, step)
+                out[:, lo + a : lo + a + part.size] = _real_product(table, coeffs)
+        return out
+
+    def pointwise(self, times: FloatArray, sel: NDArray[np.intp], columns: NDArray[np.intp]):
+        """y, y', y'' at per-member times: ``times`` (len(sel), q), one per ``columns[q]``."""
+        modal = self.modal
+        shape = times.shape
+        y = np.zeros(shape)
+        dy = np.zeros(shape)
+        ddy = np.zeros(shape)
+        segment = np.clip(np.searchsorted(modal.taus, times, side="right") - 1, 0, None)
+        for i, seg in enumerate(modal.segments):
+            mask = segment == i
+            if not np.any(mask):
+                continue
+            sigma = np.where(mask, times - seg.tau, 0.0)
+            f, f1, f2 = basis_derivatives(seg.exps[sel], seg.powers, sigma)
+            coeffs = self.coeffs[i][sel][:, :, columns]  # (nb, c, q)
+            for target, basis in ((y, f), (dy, f1), (ddy, f2)):
+                value = np.einsum("bqc,bcq->bq", basis, coeffs).real
+                target[mask] = value[mask]
+        return y, dy, ddy
+
+
+def _real_product(table: ComplexArray, coeffs: ComplexArray) -> FloatArray:
+    """``Re(table @ coeffs)`` for (nb, L, c) @ (nb, c, p) with one real product."""
+    real = np.ascontiguousarray(table).view(float)
+    stacked = np.empty(coeffs.shape[:-2] + (2 * coeffs.shape[-2], coeffs.shape[-1]))
+    stacked[..., 0::2, :] = coeffs.real
+    stacked[..., 1::2, :] = -coeffs.imag
+    return np.matmul(real, stacked)
+
+
+# -------------------------------------------------------------- exponential members
 
 
 class _ExpmAnalytic:
@@ -184,7 +292,7 @@ class _ExpmAnalytic:
         n = A.shape[0]
         self.n = n
         self.scale = scale
-        self.items: list[tuple[float, NDArray[Any], NDArray[Any]]] = [(0.0, A, x0)]
+        self.items: list[tuple[float, NDArray, NDArray]] = [(0.0, A, x0)]
         norm_a = max(float(np.linalg.norm(A, 1)), 1e-300)
         for g in groups:
             d = g.degree
@@ -217,8 +325,11 @@ class _ExpmAnalytic:
         return x
 
 
+# ------------------------------------------------------------------------ the plan
+
+
 class _AnalyticPlan:
-    """Closed-form solution for an :class:`AnalyticExcitation`."""
+    """Closed-form solution for an :class:`AnalyticExcitation`, every member."""
 
     def __init__(
         self,
@@ -228,8 +339,10 @@ class _AnalyticPlan:
         excitation: AnalyticExcitation,
         t_end: float,
         cond_limit: float,
+        prefer: NDArray[np.int_] | None = None,
     ):
         self.A, self.B, self.excitation = A, B, excitation
+        self.t_end = t_end
         nb = A.shape[0]
         groups = excitation.groups
         lam, V, cond = _eig(A)
@@ -240,6 +353,8 @@ class _AnalyticPlan:
             # mode elsewhere does not make a slow one resonant).
             near = np.abs(g.rate - lam) <= _RESONANCE_RTOL * (abs(g.rate) + np.abs(lam))
             good &= ~np.any(near, axis=1)
+        if prefer is not None:  # +1: modal if at all possible, -1: matrix exponentials
+            good = np.where(prefer > 0, np.isfinite(cond), np.where(prefer < 0, False, good))
         self.good = good
         self.position = np.cumsum(good) - 1  # index among the good members
         self.modal: _ModalAnalytic | None = None
@@ -252,26 +367,90 @@ class _AnalyticPlan:
             int(b): _ExpmAnalytic(A[b], B[b], x0[b], groups, t_end) for b in np.flatnonzero(~good)
         }
         self.n_members = nb
+        self.N = A.shape[1]
+        self.switch_times = excitation.switch_times
 
     def state(self, times: FloatArray, members: NDArray[np.intp] | None = None) -> FloatArray:
-        if members is None:
-            members = np.arange(self.n_members)
-        return _sorted_call(times, lambda ts: self._state(ts, members), axis=1)
+        """State (len(members), T, N) at sorted times in [0, t_end]."""
+        eye = np.broadcast_to(np.eye(self.N), (self.n_members, self.N, self.N))
+        zero = np.zeros((self.n_members, self.N, self.B.shape[2]))
+        return self.project(eye, zero).block(times, members)
 
-    def _state(self, times: FloatArray, members: NDArray[np.intp]) -> FloatArray:
-        good = self.good[members]
-        if self.modal is not None and np.all(good):
-            return self.modal.state(times, self.position[members])
-        out = np.empty((members.size, times.size, self.A.shape[1]))
-        if np.any(good):
-            assert self.modal is not None
-            out[good] = self.modal.state(times, self.position[members[good]])
-        for i in np.flatnonzero(~good):
-            out[i] = self.fallback[int(members[i])].state(times)
-        return out
+    def project(self, C: FloatArray, D: FloatArray) -> _Projection:
+        """Outputs ``y = C x + D U``: C (nb, p, N), D (nb, p, P)."""
+        return _Projection(self, C, D)
 
     def inputs(self, times: FloatArray) -> FloatArray:
         return self.excitation.U(times)
 
     def input_rates(self, times: FloatArray) -> FloatArray:
         return self.excitation.dU(times)
+
+    def input_curvatures(self, times: FloatArray) -> FloatArray:
+        return self.excitation.d2U(times)
+
+
+class _Projection:
+    """The outputs of every member of an analytic plan: modal in closed form, others by state."""
+
+    def __init__(self, plan: _AnalyticPlan, C: FloatArray, D: FloatArray):
+        self.plan, self.C, self.D = plan, C, D
+        self.p = C.shape[1]
+        good = plan.good
+        self.modal = (
+            _ModalProjection(plan.modal, C[good], D[good]) if plan.modal is not None else None
+        )
+
+    def block(self, times: FloatArray, members: NDArray[np.intp] | None = None) -> FloatArray:
+        """y (len(members), L, p) at sorted ``times`` (L,)."""
+        plan = self.plan
+        if members is None:
+            members = np.arange(plan.n_members)
+        good = plan.good[members]
+        if self.modal is not None and np.all(good):
+            return self.modal.block(times, plan.position[members])
+        out = np.empty((members.size, times.size, self.p))
+        if np.any(good):
+            assert self.modal is not None
+            out[good] = self.modal.block(times, plan.position[members[good]])
+        if np.any(~good):
+            U = plan.inputs(times)
+            for i in np.flatnonzero(~good):
+                b = int(members[i])
+                x = plan.fallback[b].state(times)
+                out[i] = x @ self.C[b].T + U @ self.D[b].T
+        return out
+
+    def pointwise(
+        self,
+        times: FloatArray,
+        members: NDArray[np.intp],
+        columns: NDArray[np.intp] | None = None,
+    ):
+        """y, y', y'' (each (len(members), q)) at per-member times, ``times[:, q]`` for
+        output ``columns[q]`` (default: one time per output)."""
+        plan = self.plan
+        if columns is None:
+            columns = np.arange(self.p)
+        good = plan.good[members]
+        y, dy, ddy = (np.empty(times.shape) for _ in range(3))
+        if np.any(good):
+            assert self.modal is not None
+            parts = self.modal.pointwise(times[good], plan.position[members[good]], columns)
+            for target, part in zip((y, dy, ddy), parts, strict=True):
+                target[good] = part
+        for i in np.flatnonzero(~good):
+            b = int(members[i])
+            for j, t in enumerate(times[i]):
+                ts = np.array([t])
+                x = plan.fallback[b].state(ts)[0]
+                U, dU = plan.inputs(ts)[0], plan.input_rates(ts)[0]
+                d2U = plan.input_curvatures(ts)[0]
+                A, B = plan.A[b], plan.B[b]
+                c, d = self.C[b, columns[j]], self.D[b, columns[j]]
+                xd = A @ x + B @ U
+                xdd = A @ xd + B @ dU
+                y[i, j] = c @ x + d @ U
+                dy[i, j] = c @ xd + d @ dU
+                ddy[i, j] = c @ xdd + d @ d2U
+        return y, dy, ddy

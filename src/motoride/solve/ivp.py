@@ -105,3 +105,52 @@ class _IvpPlan:
 
     def input_rates(self, times: FloatArray) -> FloatArray:
         return self.excitation.dU(times)
+
+    def input_curvatures(self, times: FloatArray) -> FloatArray:
+        return self.excitation.d2U(times)
+
+    def project(self, C: FloatArray, D: FloatArray) -> _StateProjection:
+        """Outputs ``y = C x + D U`` from the integrator's dense output."""
+        return _StateProjection(self, C, D)
+
+
+class _StateProjection:
+    """Outputs of any plan through its state: y = C x + D U, y' and y'' from x' = A x + B U."""
+
+    def __init__(self, plan, C: FloatArray, D: FloatArray):
+        self.plan, self.C, self.D = plan, C, D
+        self.p = C.shape[1]
+
+    def block(self, times: FloatArray, members: NDArray[np.intp] | None = None) -> FloatArray:
+        plan = self.plan
+        if members is None:
+            members = np.arange(plan.A.shape[0])
+        x = plan.state(times, members)
+        U = plan.inputs(times)
+        return np.einsum("bln,bpn->blp", x, self.C[members]) + np.einsum(
+            "lq,bpq->blp", U, self.D[members]
+        )
+
+    def pointwise(
+        self,
+        times: FloatArray,
+        members: NDArray[np.intp],
+        columns: NDArray[np.intp] | None = None,
+    ):
+        plan = self.plan
+        if columns is None:
+            columns = np.arange(self.p)
+        y, dy, ddy = (np.empty(times.shape) for _ in range(3))
+        for i, b in enumerate(members):
+            order = np.argsort(times[i])
+            ts = times[i][order]
+            x = plan.state(ts, np.array([b]))[0]
+            U, dU, d2U = plan.inputs(ts), plan.input_rates(ts), plan.input_curvatures(ts)
+            A, B = plan.A[b], plan.B[b]
+            xd = x @ A.T + U @ B.T
+            xdd = xd @ A.T + dU @ B.T
+            c, d = self.C[b][columns][order], self.D[b][columns][order]
+            y[i, order] = np.einsum("pn,pn->p", x, c) + np.einsum("pq,pq->p", U, d)
+            dy[i, order] = np.einsum("pn,pn->p", xd, c) + np.einsum("pq,pq->p", dU, d)
+            ddy[i, order] = np.einsum("pn,pn->p", xdd, c) + np.einsum("pq,pq->p", d2U, d)
+        return y, dy, ddy

@@ -170,18 +170,24 @@ class _PiecewisePlan:
         excitation: PiecewiseLinearExcitation,
         t: FloatArray,
         cond_limit: float,
+        prefer: NDArray[np.int_] | None = None,
     ):
         nb, N = x0.shape
         m = excitation.n_wheels
         self.A, self.B, self.excitation, self.m = A, B, excitation, m
         t_end = float(t[-1])
+        self.t_end = t_end
         knots = np.concatenate(excitation.knot_times)
         inside = knots[(knots > 0.0) & (knots < t_end)]
         self.tau = np.unique(np.concatenate([[0.0], inside]))
+        self.switch_times = self.tau[1:]
         self.u = excitation.u(self.tau)  # (K+1, m): inputs at the knots
         self.r = excitation.du(self.tau)  # (K+1, m): slopes right of each knot
         lam, V, cond = _eig(A)
-        self.good = cond <= cond_limit
+        good = cond <= cond_limit
+        if prefer is not None:  # +1: modal if at all possible, -1: matrix exponentials
+            good = np.where(prefer > 0, np.isfinite(cond), np.where(prefer < 0, False, good))
+        self.good = good
         self.position = np.cumsum(self.good) - 1
         self.modal: dict[str, Any] | None = None
         if np.any(self.good):
@@ -193,7 +199,7 @@ class _PiecewisePlan:
             xi = self._knot_states(lam_k, P, Q, xi0)
             self.modal = {
                 "lam": lam_k,
-                "modes": (V_k * weight[None, None, :]).transpose(0, 2, 1),
+                "modes": (V_k * weight[None, None, :]).transpose(0, 2, 1),  # (ng, n, N)
                 "P": P,
                 "Q": Q,
                 "xi": xi,
@@ -203,8 +209,7 @@ class _PiecewisePlan:
             for b in np.flatnonzero(~self.good)
         }
         self.n_members = nb
-        self.n = N
-        self.x = self.state(t)
+        self.N = N
 
     def _forcing(self, lam, P, Q, k0: int, k1: int) -> ComplexArray:
         """``g_k`` for knots k0 <= k < k1: the exact step from tau_k to tau_{k+1}."""
@@ -233,48 +238,128 @@ class _PiecewisePlan:
         return k, times - self.tau[k]
 
     def state(self, times: FloatArray, members: NDArray[np.intp] | None = None) -> FloatArray:
-        """State (len(members), T, N) at any times in [0, t_end]."""
-        if members is None:
-            members = np.arange(self.n_members)
-        out = np.empty((members.size, times.size, self.n))
-        good = self.good[members]
-        if np.any(good):
-            assert self.modal is not None
-            sel = self.position[members[good]]
-            out[good] = self._modal_state(times, sel)
-        for i in np.flatnonzero(~good):
-            out[i] = self.fallback[int(members[i])].state(times)
-        return out
+        """State (len(members), T, N) at any sorted times in [0, t_end]."""
+        eye = np.broadcast_to(np.eye(self.N), (self.n_members, self.N, self.N))
+        zero = np.zeros((self.n_members, self.N, self.B.shape[2]))
+        return self.project(eye, zero).block(times, members)
 
-    def _modal_state(self, times: FloatArray, sel: NDArray[np.intp]) -> FloatArray:
+    def project(self, C: FloatArray, D: FloatArray) -> _PiecewiseProjection:
+        """Outputs ``y = C x + D U``: C (nb, p, N), D (nb, p, P)."""
+        return _PiecewiseProjection(self, C, D)
+
+    def modal_at(self, times: FloatArray, sel: NDArray[np.intp]):
+        """Modal states and the step data at ``times`` (any shape S) of modal members ``sel``.
+
+        Returns xi (len(sel),) + S + (n,), and for xi' = lam xi + beta + gamma s the
+        ``beta``, ``gamma`` of the same shape, and the knot interval's inputs (S + (m,)).
+        """
         modal = self.modal
         assert modal is not None
-        lam, modes = modal["lam"][sel], modal["modes"][sel]
-        P, Q, xi = modal["P"][sel], modal["Q"][sel], modal["xi"][sel]
-        out = np.empty((sel.size, times.size, self.n))
-        chunk = max(1024, _CHUNK // max(1, sel.size * lam.shape[1]))
-        for lo in range(0, times.size, chunk):
-            tt = times[lo : lo + chunk]
-            k, s = self._interval(tt)
-            state = xi[:, k]  # (nb, L, n)
-            between = s > 0.0
-            if np.any(between):
-                kb, sb = k[between], s[between]
-                u, r = self.u[kb], self.r[kb]
-                beta = np.einsum("bnm,km->bkn", P, u) + np.einsum("bnm,km->bkn", Q, r)
-                gamma = np.einsum("bnm,km->bkn", P, r)
-                z = lam[:, None, :] * sb[None, :, None]
-                ss = sb[None, :, None]
-                step = beta * ss * phi1(z) + gamma * ss * ss * phi2(z)
-                state[:, between] = np.exp(z) * state[:, between] + step
-            out[:, lo : lo + tt.size] = _real_matmul(np.ascontiguousarray(state), modes)
-        return out
+        lam, P, Q = modal["lam"][sel], modal["P"][sel], modal["Q"][sel]
+        k, s = self._interval(times)
+        index = (np.arange(sel.size).reshape((-1,) + (1,) * times.ndim), k)
+        state = modal["xi"][sel][index]  # (ns,) + S + (n,)
+        u, r = self.u[k], self.r[k]
+        beta = np.einsum("bnm,...m->b...n", P, u) + np.einsum("bnm,...m->b...n", Q, r)
+        gamma = np.einsum("bnm,...m->b...n", P, r)
+        lam_b = lam.reshape((sel.size,) + (1,) * times.ndim + (lam.shape[1],))
+        z = lam_b * s[None, ..., None]
+        ss = s[None, ..., None]
+        moved = np.exp(z) * state + beta * ss * phi1(z) + gamma * ss * ss * phi2(z)
+        xi = np.where(ss > 0.0, moved, state)
+        return xi, beta, gamma, lam_b, s, u, r
 
     def inputs(self, times: FloatArray) -> FloatArray:
         return self.excitation.U(times)
 
     def input_rates(self, times: FloatArray) -> FloatArray:
         return self.excitation.dU(times)
+
+    def input_curvatures(self, times: FloatArray) -> FloatArray:
+        return self.excitation.d2U(times)
+
+
+class _PiecewiseProjection:
+    """Outputs ``y = C x + D U`` of a piecewise plan, from its modal states."""
+
+    def __init__(self, plan: _PiecewisePlan, C: FloatArray, D: FloatArray):
+        self.plan, self.C, self.D = plan, C, D
+        self.p = C.shape[1]
+        if plan.modal is not None:
+            good = plan.good
+            # y = Re(xi @ (modes C^T)) + U D^T
+            self.modal_coeffs = np.einsum("bkn,bpn->bkp", plan.modal["modes"], C[good])
+
+    def block(self, times: FloatArray, members: NDArray[np.intp] | None = None) -> FloatArray:
+        """y (len(members), L, p) at sorted ``times`` (L,)."""
+        plan = self.plan
+        if members is None:
+            members = np.arange(plan.n_members)
+        out = np.empty((members.size, times.size, self.p))
+        good = plan.good[members]
+        U = plan.inputs(times)  # (L, P)
+        if np.any(good):
+            sel = plan.position[members[good]]
+            coeffs = self.modal_coeffs[sel]  # (ns, n, p)
+            n = coeffs.shape[1]
+            chunk = max(1024, _CHUNK // max(1, sel.size * n))
+            part = np.empty((sel.size, times.size, self.p))
+            for lo in range(0, times.size, chunk):
+                tt = times[lo : lo + chunk]
+                xi = plan.modal_at(tt, sel)[0]  # (ns, L, n)
+                part[:, lo : lo + tt.size] = _real_matmul(np.ascontiguousarray(xi), coeffs)
+            part += np.einsum("lq,bpq->blp", U, self.D[members[good]])
+            out[good] = part
+        for i in np.flatnonzero(~good):
+            b = int(members[i])
+            x = plan.fallback[b].state(times)
+            out[i] = x @ self.C[b].T + U @ self.D[b].T
+        return out
+
+    def pointwise(
+        self,
+        times: FloatArray,
+        members: NDArray[np.intp],
+        columns: NDArray[np.intp] | None = None,
+    ):
+        """y, y', y'' (each (len(members), q)) at per-member times, ``times[:, q]`` for
+        output ``columns[q]`` (default: one time per output)."""
+        plan = self.plan
+        if columns is None:
+            columns = np.arange(self.p)
+        y, dy, ddy = (np.empty(times.shape) for _ in range(3))
+        good = plan.good[members]
+        if np.any(good):
+            sel = plan.position[members[good]]
+            tt = times[good]  # (ns, p)
+            coeffs = self.modal_coeffs[sel][:, :, columns]  # (ns, n, q)
+            D = self.D[members[good]][:, columns]  # (ns, q, P)
+            # Each member at its own times: evaluate member by member (few per call).
+            for row, b in enumerate(sel):
+                xi, beta, gamma, lam, s, u, r = plan.modal_at(tt[row], np.array([b]))
+                xi, beta, gamma, lam = xi[0], beta[0], gamma[0], lam[0]  # (p, n)
+                d1 = lam * xi + beta + gamma * s[:, None]
+                d2 = lam * d1 + gamma
+                c = coeffs[row].T  # (p, n)
+                U = np.concatenate([u + r * s[:, None], r], axis=-1)  # (p, P)
+                dU = np.concatenate([r, np.zeros_like(r)], axis=-1)
+                index = np.flatnonzero(good)[row]
+                y[index] = np.einsum("pn,pn->p", xi, c).real + np.einsum("pq,pq->p", U, D[row])
+                dy[index] = np.einsum("pn,pn->p", d1, c).real + np.einsum("pq,pq->p", dU, D[row])
+                ddy[index] = np.einsum("pn,pn->p", d2, c).real
+        for i in np.flatnonzero(~good):
+            b = int(members[i])
+            for j, t in enumerate(times[i]):
+                ts = np.array([t])
+                x = plan.fallback[b].state(ts)[0]
+                U, dU = plan.inputs(ts)[0], plan.input_rates(ts)[0]
+                A, B = plan.A[b], plan.B[b]
+                c, d = self.C[b, columns[j]], self.D[b, columns[j]]
+                xd = A @ x + B @ U
+                y[i, j] = c @ x + d @ U
+                dy[i, j] = c @ xd + d @ dU
+                ddy[i, j] = c @ (A @ xd + B @ dU)
+        return y, dy, ddy
 
 
 class _ExpmStepper:

@@ -52,12 +52,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from motoride.errors import SolverError, UntrustedResultError
 from motoride.excitation import AnalyticExcitation, PiecewiseLinearExcitation
-from motoride.solve._kernels import _EPS, FloatArray, _matmul
+from motoride.solve._kernels import _EPS, FloatArray, _matmul, _sorted_call
 from motoride.solve.analytic import _AnalyticPlan
 from motoride.solve.ivp import _IvpPlan
 from motoride.solve.piecewise import _PiecewisePlan
 
-__all__ = ["METHODS", "Solution", "SolverError", "refine_peak", "solve"]
+__all__ = ["METHODS", "Solution", "SolverError", "plan", "refine_peak", "solve"]
 
 Method = Literal["exact", "ivp"]
 METHODS: tuple[str, ...] = ("exact", "ivp")
@@ -247,7 +247,8 @@ class Solution:
             Inputs ``(u, u')`` (m, m/s), broadcast over the batch.
         """
         flat = self._times(times)
-        x = self._plan.state(flat).reshape(self._member_shape(times, self.x.shape[-1]))
+        x = _sorted_call(flat, self._plan.state, axis=1)
+        x = x.reshape(self._member_shape(times, self.x.shape[-1]))
         inputs = self._plan.inputs(flat).reshape(np.shape(times) + (self.U.shape[-1],))
         return x, np.broadcast_to(inputs, self.batch_shape + inputs.shape)
 
@@ -263,7 +264,7 @@ class Solution:
         self, flat: FloatArray, members: NDArray[np.intp] | None, times: ArrayLike
     ) -> tuple[FloatArray, FloatArray]:
         plan = self._plan
-        x = plan.state(flat, members)
+        x = _sorted_call(flat, lambda ts: plan.state(ts, members), axis=1)
         inputs = plan.inputs(flat)
         idx = slice(None) if members is None else members
         xdot = _matmul(x, plan.A[idx].transpose(0, 2, 1)) + _matmul(
@@ -318,7 +319,7 @@ _TRUSTED = 5e-6
 The estimate is about ten times the error seen against 40-digit references (the
 motorcycle with its fork near 90 degrees of castor), so what is trusted is
 right to about 5e-7 of its scale: the six digits motoride prints."""
-_CHECKPOINTS = 9
+_CHECKPOINTS = 257
 
 
 def _perturbed(matrix: FloatArray, seed: int) -> FloatArray:
@@ -327,53 +328,80 @@ def _perturbed(matrix: FloatArray, seed: int) -> FloatArray:
     return matrix * (1.0 + _PERTURBATION * signs)
 
 
-def _untrusted(x: FloatArray, x_check: FloatArray, picks: NDArray[np.intp]) -> NDArray[np.bool_]:
-    """Members whose state at ``picks`` moved more than rounding explains.
+def _untrusted(x: FloatArray, x_check: FloatArray) -> NDArray[np.bool_]:
+    """Members whose state at the checkpoints moved more than rounding explains.
 
-    ``x`` (nb, T, N) is the result, ``x_check`` (nb, len(picks), N) the state at
-    those samples with perturbed A and B.  Each state's change is measured
-    against its own largest value over the record (floored at 1e-9 of the
-    largest of all); the rounding error is that change scaled from the
-    perturbation down to double precision.
+    ``x`` (nb, k, N) is the result at the checkpoints, ``x_check`` the same with
+    perturbed A and B.  Each state's change is measured against its own largest
+    value at the checkpoints (floored at 1e-9 of the largest of all); the
+    rounding error is that change scaled from the perturbation down to double
+    precision.
     """
-    reference = x[:, picks]
     scale = np.max(np.abs(x), axis=1)  # (nb, N)
     scale = np.maximum(scale, 1e-9 * np.max(scale, axis=1, keepdims=True) + 1e-300)
-    change = np.max(np.abs(x_check - reference) / scale[:, None, :], axis=(1, 2))
+    with np.errstate(all="ignore"):
+        change = np.max(np.abs(x_check - x) / scale[:, None, :], axis=(1, 2))
     estimate = change * _EPS / _PERTURBATION
     return ~(estimate <= _TRUSTED)
 
 
-def _checked(make, plan, a, b, x_init, grid, x, cond_limit):
-    """Verify ``x``; re-solve untrusted members the other exact way; raise if still untrusted.
+def plan(
+    A: FloatArray,  # noqa: N803
+    B: FloatArray,  # noqa: N803
+    excitation: AnalyticExcitation | PiecewiseLinearExcitation,
+    grid: FloatArray,
+    x0: FloatArray,
+    cond_limit: float = 1e7,
+    verify: bool = True,
+):
+    """The exact solution's plan for (nb, N, N) A, (nb, N, P) B and (nb, N) x0, checked.
 
-    ``make(a, b, x0, cond_limit)`` builds a plan; a plan has ``state(times, members)``.
-    Returns the plan to keep and the (possibly repaired) state.
+    The plan evaluates the state and any outputs at any times in
+    ``[0, grid[-1]]``.  With ``verify`` the state at :data:`_CHECKPOINTS` times
+    of ``grid`` is computed again from perturbed A and B; an untrusted member
+    is solved the other exact way, and :class:`UntrustedResultError` raised if
+    that is untrusted too (see the module docstring).
     """
-    picks = np.unique(np.linspace(0, grid.size - 1, _CHECKPOINTS).astype(np.intp))
-    times = grid[picks]
-    check = make(_perturbed(a, 1), _perturbed(b, 2), x_init, cond_limit, times)
-    bad = np.flatnonzero(_untrusted(x, check.state(times), picks))
-    if bad.size == 0:
-        return None
-    # The other exact way: matrix exponentials for a modal member and back.
-    repaired = {}
-    for member in bad:
-        # A modal member again by matrix exponentials; an exponential one modally.
-        limit = 1.0 + 1e-15 if plan.good[member] else 1e300
-        one = (a[member : member + 1], b[member : member + 1], x_init[member : member + 1])
-        plan = make(*one, limit, grid)
-        x_one = plan.state(grid)
-        again = make(_perturbed(one[0], 1), _perturbed(one[1], 2), one[2], limit, times)
-        if _untrusted(x_one, again.state(times), picks)[0]:
-            raise UntrustedResultError(
-                "the response cannot be computed reliably in double precision: the model is too "
-                "stiff or too ill-conditioned (its result would move by more than 5e-6 under "
-                "rounding of its matrices); make its parameters less extreme",
-                int(member),
-            )
-        repaired[int(member)] = (plan, x_one[0])
-    return repaired
+    if isinstance(excitation, AnalyticExcitation):
+
+        def make(a_, b_, x_, times, prefer):
+            return _AnalyticPlan(a_, b_, x_, excitation, float(grid[-1]), cond_limit, prefer)
+
+    else:
+
+        def make(a_, b_, x_, times, prefer):
+            return _PiecewisePlan(a_, b_, x_, excitation, times, cond_limit, prefer)
+
+    try:
+        result = make(A, B, x0, grid, None)
+        if not verify:
+            return result
+        picks = np.unique(np.linspace(0, grid.size - 1, _CHECKPOINTS).astype(np.intp))
+        times = grid[picks]
+        perturbed = (_perturbed(A, 1), _perturbed(B, 2))
+        check = make(*perturbed, x0, times, None)
+        bad = np.flatnonzero(_untrusted(result.state(times), check.state(times)))
+        if bad.size == 0:
+            return result
+        # The other exact way: matrix exponentials for a modal member and back.
+        prefer = np.zeros(A.shape[0], dtype=int)
+        prefer[bad] = np.where(result.good[bad], -1, 1)
+        again = make(A, B, x0, grid, prefer)
+        check = make(*perturbed, x0, times, prefer)
+        still = np.flatnonzero(_untrusted(again.state(times), check.state(times)))
+    except np.linalg.LinAlgError:
+        raise UntrustedResultError(
+            "the response cannot be computed in double precision: a matrix of the solution "
+            "is singular; make the model's parameters less extreme"
+        ) from None
+    if still.size:
+        raise UntrustedResultError(
+            "the response cannot be computed reliably in double precision: the model is too "
+            "stiff or too ill-conditioned (its result would move by more than 5e-6 under "
+            "rounding of its matrices); make its parameters less extreme",
+            int(still[0]),
+        )
+    return again
 
 
 def solve(
@@ -437,60 +465,15 @@ def solve(
     a, b, x_init, batch = _system(A, B, x0, exc.n_inputs)
     if not cond_limit > 1.0:
         raise SolverError(f"cond_limit = {cond_limit!r} is not allowed: must be > 1")
-    plan: _Plan
+    chosen: _Plan
     if method == "ivp":
-        plan = _IvpPlan(a, b, x_init, exc, grid, ivp_method, rtol, atol, ivp_options)
-        x = plan.x
+        chosen = _IvpPlan(a, b, x_init, exc, grid, ivp_method, rtol, atol, ivp_options)
+        x = chosen.x
     else:
-        if isinstance(exc, AnalyticExcitation):
-
-            def make(a_, b_, x_, limit, times):
-                return _AnalyticPlan(a_, b_, x_, exc, float(grid[-1]), limit)
-
-        else:
-
-            def make(a_, b_, x_, limit, times):
-                return _PiecewisePlan(a_, b_, x_, exc, times, limit)
-
-        try:
-            plan = make(a, b, x_init, cond_limit, grid)
-            x = plan.x if isinstance(plan, _PiecewisePlan) else plan.state(grid)
-            repaired = _checked(make, plan, a, b, x_init, grid, x, cond_limit) if verify else None
-        except np.linalg.LinAlgError:
-            raise UntrustedResultError(
-                "the response cannot be computed in double precision: a matrix of the solution "
-                "is singular; make the model's parameters less extreme"
-            ) from None
-        if repaired:
-            plan = _Repaired(plan, repaired)
-            for member, (_, x_member) in repaired.items():
-                x[member] = x_member
+        chosen = plan(a, b, exc, grid, x_init, cond_limit, verify)
+        x = chosen.state(grid)
     n = a.shape[1]
-    return Solution(grid, x.reshape(batch + (grid.size, n)), plan, batch, method)
-
-
-class _Repaired:
-    """A plan with some members replaced by plans of their own (solved the other way)."""
-
-    def __init__(self, plan, repaired: dict):
-        self.plan = plan
-        self.repaired = {member: p for member, (p, _) in repaired.items()}
-        self.A, self.B = plan.A, plan.B
-
-    def state(self, times: FloatArray, members: NDArray[np.intp] | None = None) -> FloatArray:
-        if members is None:
-            members = np.arange(self.A.shape[0])
-        out = self.plan.state(times, members)
-        for i, member in enumerate(members):
-            if int(member) in self.repaired:
-                out[i] = self.repaired[int(member)].state(times)[0]
-        return out
-
-    def inputs(self, times: FloatArray) -> FloatArray:
-        return self.plan.inputs(times)
-
-    def input_rates(self, times: FloatArray) -> FloatArray:
-        return self.plan.input_rates(times)
+    return Solution(grid, x.reshape(batch + (grid.size, n)), chosen, batch, method)
 
 
 # ---------------------------------------------------------------------------- peaks
@@ -508,9 +491,9 @@ def refine_peak(
     """Peak of ``|y(t)|`` (or the largest or smallest y), ``y = c . x + d . U``, of the
     continuous solution.
 
-    The largest grid sample is located, then the maximum of |y| between its
-    neighbours: the root of y' by Brent's method (``y' = c . (A x + B U) +
-    d . U'``) when y' changes sign there, else bounded scalar maximisation.
+    The extreme grid sample is located, then the extreme between its
+    neighbours, where ``y'`` changes sign (:func:`motoride.solve.peaks.refine`:
+    a bracketed Newton iteration on the closed form, every member at once).
 
     Parameters
     ----------
@@ -536,8 +519,10 @@ def refine_peak(
     value : ndarray, shape (...)
         With ``signed``: y at that time (units of y).
     """
+    from motoride.solve.peaks import refine
+
     if kind not in ("abs", "max", "min"):
-        raise SolverError(f"kind = {kind!r} is not allowed: must be 'abs', 'max' or 'min'")
+        raise SolverError(f"kind = {kind!r} is not allowed: must be one of 'abs', 'max', 'min'")
     batch = solution.batch_shape
     nb = math.prod(batch)
     n, p = solution.x.shape[-1], solution.U.shape[-1]
@@ -558,70 +543,14 @@ def refine_peak(
     t = solution.t
     x = solution.x.reshape(nb, t.size, n)
     U = solution.U.reshape(-1, t.size, p)[0]
-    peaks = np.empty(nb)
-    times = np.empty(nb)
-    values = np.empty(nb)
     with np.errstate(all="ignore"):
-        for b in range(nb):
-            y_grid = x[b] @ c_all[b] + U @ d_all[b]
-            if not np.all(np.isfinite(y_grid)):
-                peaks[b] = times[b] = values[b] = np.nan
-                continue
-            peaks[b], times[b], values[b] = _refine_member(
-                solution, b, c_all[b], d_all[b], y_grid, kind, xatol
+        y = (_matmul(x, c_all[:, :, None]) + (U @ d_all.T).T[:, :, None])  # (nb, T, 1)
+        if not np.all(np.isfinite(y)):
+            raise SolverError(
+                "a peak is not finite in double precision: the model's parameters are too "
+                "extreme"
             )
-    if not np.all(np.isfinite(peaks)):
-        raise SolverError(
-            "a peak is not finite in double precision: the model's parameters are too extreme"
-        )
-    out = (peaks.reshape(batch)[()], times.reshape(batch)[()])
-    return out + (values.reshape(batch)[()],) if signed else out
-
-
-def _refine_member(
-    solution: Solution,
-    b: int,
-    c: FloatArray,
-    d: FloatArray,
-    y_grid: FloatArray,
-    kind: str,
-    xatol: float,
-) -> tuple[float, float, float]:
-    """Peak (as :func:`refine_peak`'s ``kind``), its time and signed value for member ``b``."""
-    from scipy.optimize import brentq, minimize_scalar
-
-    plan = solution._plan
-    member = np.array([b])
-    t = solution.t
-    if kind == "abs":
-        k = int(np.argmax(np.abs(y_grid)))
-        sign = 1.0 if y_grid[k] >= 0.0 else -1.0
-    else:
-        sign = 1.0 if kind == "max" else -1.0
-        k = int(np.argmax(sign * y_grid))
-
-    def value(s: float) -> float:
-        ts = np.array([s])
-        return float(plan.state(ts, member)[0, 0] @ c + plan.inputs(ts)[0] @ d)
-
-    def slope(s: float) -> float:
-        ts = np.array([s])
-        xdot, udot = solution._rates(ts, member, ts)
-        return float(sign * (xdot[0, 0] @ c + udot[0] @ d))
-
-    best_t, best = float(t[k]), sign * float(y_grid[k])
-    lo, hi = float(t[max(k - 1, 0)]), float(t[min(k + 1, t.size - 1)])
-    left, right = (float(t[k]), hi) if slope(float(t[k])) > 0.0 else (lo, float(t[k]))
-    found = None
-    if right > left and slope(left) > 0.0 > slope(right):
-        found = float(brentq(slope, left, right, xtol=xatol, rtol=4 * _EPS))
-    elif hi > lo:
-        res = minimize_scalar(
-            lambda s: -sign * value(s), bounds=(lo, hi), method="bounded", options={"xatol": xatol}
-        )
-        found = float(res.x)
-    if found is not None:
-        candidate = sign * value(found)
-        if candidate > best:
-            best_t, best = found, candidate
-    return (best if kind == "abs" else sign * best), best_t, sign * best
+        projection = solution._plan.project(c_all[:, None, :], d_all[:, None, :])
+        peaks, times, values = refine(projection, t, y, [kind], xatol=xatol)
+    out = (peaks[:, 0].reshape(batch)[()], times[:, 0].reshape(batch)[()])
+    return out + (values[:, 0].reshape(batch)[()],) if signed else out

@@ -1,0 +1,453 @@
+"""Metrics of a ride, named by what the model owns, computed without keeping histories.
+
+A metric is ``"<kind>:<target>"``:
+
+==================  ==========================  ===============================================
+kind                target                      value
+==================  ==========================  ===============================================
+``peak``            an output of the model      largest |y| of the continuous solution (and its
+                    (``acceleration:<q>``,      time, ``Metrics.time``)
+                    ``deflection:rear``,
+                    ``tyre_load:front``)
+``max``, ``min``    an output                   largest / smallest y, refined, with its time
+``rms``             an output                   r.m.s. over the record (trapezoidal)
+``a_w``             an occupant, or             ISO 2631-1 frequency-weighted r.m.s. of its
+                    ``<occupant>:<axis>``       main (vertical) axis, or of that axis
+``vdv``, ``mtvv``,  the same                    vibration dose value, maximum transient
+``crest``                                       vibration value (1 s), crest factor
+``a_v``             an occupant                 the vibration total value over its axes
+``min_load``        a wheel                     smallest total tyre load (static + dynamic), N
+``contact_lost``    a wheel                     1 where that load falls below zero, else 0
+``rms``, ``peak``   ``tyre_load_ratio:<wheel>`` the dynamic tyre load over the static one
+==================  ==========================  ===============================================
+
+The frequency weighting is exact: the weighting filter (ISO 2631-1 Annex A) is
+solved with the model as one linear system, so a weighted acceleration is as
+exact as the unweighted one.  Every metric is accumulated block by block over
+time and members (:mod:`motoride.solve.stream`): memory does not grow with the
+record or the batch.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from motoride import budget
+from motoride.errors import MotorideError, shown
+from motoride.linear_model import QUANTITIES, LinearModel
+
+__all__ = [
+    "KINDS",
+    "Metric",
+    "MetricError",
+    "Metrics",
+    "parse",
+    "stream_metrics",
+    "weighted_signal",
+]
+
+OUTPUT_KINDS = ("peak", "max", "min", "rms")
+COMFORT_KINDS = ("a_w", "vdv", "mtvv", "crest", "a_v")
+WHEEL_KINDS = ("min_load", "contact_lost")
+KINDS = OUTPUT_KINDS + COMFORT_KINDS + WHEEL_KINDS
+"""Every metric kind."""
+
+_MEMBERS_BYTES = 64 * 2**20
+"""About how much memory the solution of one chunk of members may take."""
+
+
+class MetricError(MotorideError):
+    """A metric name the model does not have."""
+
+
+@dataclass(frozen=True)
+class Metric:
+    """One metric: its name, kind, target and unit, and how it is computed.
+
+    Attributes
+    ----------
+    name : str
+        ``"<kind>:<target>"``.
+    kind, target : str
+    unit : str
+    channels : tuple of (str, str or None, str)
+        The linear outputs it reduces: (output name, weighting or None, reduction).
+    """
+
+    name: str
+    kind: str
+    target: str
+    unit: str
+    channels: tuple[tuple[str, str | None, str], ...]
+
+
+def _occupant_axes(model: LinearModel, target: str) -> tuple[object, list[tuple[str, str]]]:
+    name, _, axis = target.partition(":")
+    try:
+        occupant = model.occupant(name)
+    except MotorideError:
+        allowed = ", ".join(o.name for o in model.occupants) or "none"
+        raise MetricError(
+            f"unknown occupant {name!r} for model {model.name}: allowed are {allowed}"
+        ) from None
+    axes = list(occupant.axes)
+    if axis:
+        chosen = [(a, q) for a, q in axes if a == axis]
+        if not chosen:
+            raise MetricError(
+                f"occupant {name} has no axis {axis!r}: allowed are "
+                f"{', '.join(a for a, _ in axes)}"
+            )
+        return occupant, chosen
+    return occupant, axes
+
+
+def _main_axis(axes: list[tuple[str, str]]) -> tuple[str, str]:
+    for wanted in ("z", "x", "y"):
+        for axis, q in axes:
+            if axis == wanted:
+                return axis, q
+    return axes[0]
+
+
+def parse(model: LinearModel, names: Sequence[str]) -> list[Metric]:
+    """Check metric names against ``model`` and say how each is computed.
+
+    Raises
+    ------
+    MetricError
+        For a name that is not ``"<kind>:<target>"`` with a kind of :data:`KINDS`
+        and a target the model has.
+    """
+    from motoride.comfort.scale import AXIS_WEIGHTINGS, _factors
+
+    if isinstance(names, str) or not isinstance(names, Sequence) or not names:
+        raise MetricError(f"metrics = {shown(names)} is not allowed: give a list of metric names")
+    metrics = []
+    for name in names:
+        if not isinstance(name, str) or ":" not in name:
+            raise MetricError(
+                f"metric {shown(name)} is not allowed: write <kind>:<target>, kind one of "
+                f"{', '.join(KINDS)}"
+            )
+        kind, _, target = name.partition(":")
+        if kind not in KINDS:
+            raise MetricError(
+                f"unknown metric kind {kind!r} in {name!r}: allowed are {', '.join(KINDS)}"
+            )
+        if kind in OUTPUT_KINDS and target.startswith("tyre_load_ratio:"):
+            wheel = target.partition(":")[2]
+            _wheel(model, wheel)
+            reduction = "peak" if kind == "peak" else kind
+            channels = ((f"tyre_load:{wheel}", None, reduction),)
+            metrics.append(Metric(name, kind, target, "", channels))
+        elif kind in OUTPUT_KINDS:
+            if target not in model.output_names():
+                raise MetricError(
+                    f"unknown output {target!r} in metric {name!r} for model {model.name}: "
+                    f"allowed are <quantity>:<coordinate> ({', '.join(QUANTITIES)}) and "
+                    f"{', '.join(o.key for o in model.outputs)}"
+                )
+            channels = ((target, None, kind),)
+            metrics.append(Metric(name, kind, target, model.output_unit(target), channels))
+        elif kind in COMFORT_KINDS:
+            occupant, axes = _occupant_axes(model, target)
+            if kind == "a_v":
+                factors = _factors("comfort", occupant.posture)
+                used = [(a, q) for a, q in axes if a in factors]
+                channels = tuple(
+                    (f"acceleration:{q}", AXIS_WEIGHTINGS[a], "rms") for a, q in used
+                )
+                metrics.append(Metric(name, kind, target, "m/s^2", channels))
+                continue
+            axis, q = axes[0] if ":" in target else _main_axis(axes)
+            weighting = AXIS_WEIGHTINGS[axis]
+            unit = model.unit("acceleration", q)
+            reduction = {"a_w": "rms", "vdv": "vdv", "mtvv": "mtvv", "crest": "sample_peak"}[kind]
+            channels = ((f"acceleration:{q}", weighting, reduction),)
+            if kind == "crest":
+                channels += ((f"acceleration:{q}", weighting, "rms"),)
+                unit = ""
+            if kind == "vdv":
+                unit = unit.replace("^2", "^1.75")
+            metrics.append(Metric(name, kind, target, unit, channels))
+        else:
+            _wheel(model, target)
+            if not model.has_gravity:
+                raise MetricError(
+                    f"metric {name!r} needs static tyre loads: model {model.name} declares no "
+                    "gravity"
+                )
+            channels = ((f"tyre_load:{target}", None, "min"),)
+            unit = "N" if kind == "min_load" else ""
+            metrics.append(Metric(name, kind, target, unit, channels))
+    return metrics
+
+
+def _wheel(model: LinearModel, wheel: str):
+    try:
+        return model.wheel(wheel)
+    except MotorideError:
+        allowed = ", ".join(w.name for w in model.wheels) or "none"
+        raise MetricError(
+            f"unknown wheel {wheel!r} for model {model.name}: allowed are {allowed}"
+        ) from None
+
+
+class Metrics(Mapping):
+    """Metric values by name, each a float or an array of the model's batch shape.
+
+    ``metrics[name]`` is the value; :meth:`time` the time of a peak, max or min;
+    :attr:`units` the unit of each.
+    """
+
+    def __init__(self, values: dict, times: dict, units: dict, shape: tuple[int, ...]):
+        self._values, self._times, self.units, self.shape = values, times, units, shape
+
+    def __getitem__(self, name: str):
+        try:
+            return _plain(self._values[name].reshape(self.shape))
+        except KeyError:
+            raise MetricError(
+                f"metric {name!r} was not computed: computed are {', '.join(self._values)}"
+            ) from None
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._values)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def time(self, name: str):
+        """The time (s) of a ``peak``, ``max`` or ``min`` metric."""
+        if name not in self._times:
+            raise MetricError(f"metric {name!r} has no time: only peak, max and min have one")
+        return _plain(self._times[name].reshape(self.shape))
+
+    def as_dict(self) -> dict[str, object]:
+        """Plain values for JSON (unbatched only)."""
+        if self.shape:
+            raise MetricError(f"as_dict needs one parameter set, not a batch of {self.shape}")
+        out: dict[str, object] = {name: float(v[0]) for name, v in self._values.items()}
+        for name, t in self._times.items():
+            out[f"{name}@time"] = float(t[0])
+        return out
+
+    def __repr__(self) -> str:
+        return f"Metrics({', '.join(self._values)}; shape {self.shape})"
+
+
+def _plain(array: np.ndarray):
+    return float(array) if array.ndim == 0 else array
+
+
+# ------------------------------------------------------------------ the computation
+
+
+def _augmented(model: LinearModel, outputs: list[str], weighted: list[tuple[str, str]]):
+    """A and B of the model with one weighting filter per weighted channel, and output rows.
+
+    Returns A (nb, N', N'), B (nb, N', P), C (nb, p, N'), D (nb, p, P) with
+    the plain outputs first, then the weighted ones, in the given order.
+    """
+    from motoride.comfort.weighting import weighting_state_space
+
+    ss = model.state_space()
+    nb = model.size
+    A = ss.A.reshape(nb, *ss.A.shape[-2:])
+    B = ss.B.reshape(nb, *ss.B.shape[-2:])
+    N, P = A.shape[1], B.shape[2]
+    C_plain, D_plain = model.output_matrices(outputs) if outputs else (None, None)
+    filters = [weighting_state_space(w) for _, w in weighted]
+    extra = sum(f[0].shape[0] for f in filters)
+    size = N + extra
+    A2 = np.zeros((nb, size, size))
+    B2 = np.zeros((nb, size, P))
+    A2[:, :N, :N] = A
+    B2[:, :N] = B
+    rows_C, rows_D = [], []
+    if outputs:
+        C_plain = C_plain.reshape(nb, len(outputs), N)
+        D_plain = D_plain.reshape(nb, len(outputs), P)
+        pad = np.zeros((nb, len(outputs), extra))
+        rows_C.append(np.concatenate([C_plain, pad], axis=2))
+        rows_D.append(D_plain)
+    offset = N
+    for (output, _), (Aw, Bw, Cw, Dw) in zip(weighted, filters, strict=True):
+        C_in, D_in = model.output_matrices([output])
+        C_in = C_in.reshape(nb, N)
+        D_in = D_in.reshape(nb, P)
+        k = Aw.shape[0]
+        block = slice(offset, offset + k)
+        A2[:, block, block] = Aw
+        A2[:, block, :N] = Bw[None, :, None] * C_in[:, None, :]
+        B2[:, block] = Bw[None, :, None] * D_in[:, None, :]
+        row = np.zeros((nb, 1, size))
+        row[:, 0, :N] = Dw * C_in
+        row[:, 0, block] = Cw
+        rows_C.append(row)
+        rows_D.append((Dw * D_in)[:, None, :])
+        offset += k
+    return A2, B2, np.concatenate(rows_C, axis=1), np.concatenate(rows_D, axis=1)
+
+
+def stream_metrics(
+    model: LinearModel,
+    excitation,
+    t: np.ndarray,
+    names: Sequence[str],
+    x0: np.ndarray | None = None,
+    *,
+    verify: bool = True,
+    block: int | None = None,
+) -> Metrics:
+    """Metrics of ``model`` driven by ``excitation`` over the grid ``t``, streamed.
+
+    Members are solved in chunks, each chunk's outputs reduced block by block
+    over time: no history is kept.
+
+    Parameters
+    ----------
+    model : LinearModel
+        Any batch shape.
+    excitation
+        ``road.excitation(delays)``, the same for every member.
+    t : ndarray, shape (T,)
+        Uniform time grid, s, from 0.
+    names : sequence of str
+        Metric names (:func:`parse`).
+    x0 : ndarray, shape (..., 2n), optional
+        Initial state of the model (the weighting filters start at rest).
+    verify : bool
+        Check each chunk's solution against rounding (as :func:`motoride.solve.solve`).
+    block : int, optional
+        Samples per time block.
+
+    Returns
+    -------
+    Metrics
+    """
+    from motoride.solve.solution import plan
+    from motoride.solve.stream import reduce
+
+    metrics = parse(model, names)
+    # The distinct linear outputs: plain (output, None) and weighted (output, weighting).
+    channels: list[tuple[str, str | None]] = []
+    wants: dict[tuple[str, str | None], set[str]] = {}
+    for metric in metrics:
+        for output, weighting, reduction in metric.channels:
+            key = (output, weighting)
+            if key not in wants:
+                channels.append(key)
+                wants[key] = set()
+            wants[key].add(reduction)
+    plain = [c for c in channels if c[1] is None]
+    weighted = [c for c in channels if c[1] is not None]
+    order = plain + weighted
+    A, B, C, D = _augmented(model, [o for o, _ in plain], [(o, w) for o, w in weighted])
+    nb, size = A.shape[0], A.shape[1]
+    start = np.zeros((nb, size))
+    if x0 is not None:
+        start[:, : 2 * model.n] = np.broadcast_to(x0, model.shape + (2 * model.n,)).reshape(nb, -1)
+    per_member = 16.0 * size * size * 8  # the plan: a few matrices of the state's size
+    if hasattr(excitation, "knot_times"):
+        knots = sum(k.size for k in excitation.knot_times)
+        per_member += 16.0 * knots * size  # the modal states at the knots
+    chunk = int(max(1, min(nb, _MEMBERS_BYTES // max(1.0, per_member))))
+    budget.check(
+        f"the solution of {chunk} parameter set(s) at a time",
+        chunk * per_member * 2,
+        "simulate fewer parameter sets or a shorter record",
+    )
+    values = {c: {} for c in order}
+    for lo in range(0, nb, chunk):
+        hi = min(nb, lo + chunk)
+        part = plan(A[lo:hi], B[lo:hi], excitation, t, start[lo:hi], verify=verify)
+        projection = part.project(C[lo:hi], D[lo:hi])
+        result = reduce(projection, t, [wants[c] for c in order], block=block)
+        for j, c in enumerate(order):
+            for reduction, by_column in result.items():
+                if j in by_column:
+                    values[c].setdefault(reduction, []).append(by_column[j])
+    merged = {
+        c: {reduction: np.concatenate(parts) for reduction, parts in by.items()}
+        for c, by in values.items()
+    }
+    return _combine(model, metrics, merged)
+
+
+def _combine(model: LinearModel, metrics: list[Metric], merged: dict) -> Metrics:
+    from motoride.comfort.scale import _factors
+
+    out, times, units = {}, {}, {}
+    statics = {}
+    for metric in metrics:
+        output, weighting, reduction = metric.channels[0]
+        values = merged[(output, weighting)]
+        if metric.kind in OUTPUT_KINDS and metric.target.startswith("tyre_load_ratio:"):
+            wheel = metric.target.partition(":")[2]
+            static = statics.setdefault(wheel, _static(model, wheel))
+            value = values[reduction] / static
+            if metric.kind in ("max", "min", "peak"):
+                times[metric.name] = values[f"{reduction}_time"]
+        elif metric.kind in OUTPUT_KINDS:
+            value = values[reduction]
+            if metric.kind in ("peak", "max", "min"):
+                times[metric.name] = values[f"{reduction}_time"]
+        elif metric.kind == "crest":
+            value = values["sample_peak"] / values["rms"]
+        elif metric.kind == "a_v":
+            occupant = model.occupant(metric.target.partition(":")[0])
+            factors = _factors("comfort", occupant.posture)
+            axis_of = {f"acceleration:{q}": a for a, q in occupant.axes}
+            total = 0.0
+            for output_c, weighting_c, _ in metric.channels:
+                k = factors[axis_of[output_c]]
+                total = total + (k * merged[(output_c, weighting_c)]["rms"]) ** 2
+            value = np.sqrt(total)
+        elif metric.kind in COMFORT_KINDS:
+            value = values[reduction]
+        else:
+            static = statics.setdefault(metric.target, _static(model, metric.target))
+            low = values["min"] + static
+            if metric.kind == "min_load":
+                value = low
+                times[metric.name] = values["min_time"]
+            else:
+                value = (low < 0.0).astype(float)
+        out[metric.name] = np.asarray(value, dtype=float)
+        units[metric.name] = metric.unit
+    for name, value in out.items():
+        if not np.all(np.isfinite(value)):
+            raise MetricError(
+                f"metric {name} is not finite in double precision: the model's parameters "
+                "are too extreme"
+            )
+    return Metrics(out, times, units, model.shape)
+
+
+def _static(model: LinearModel, wheel: str) -> np.ndarray:
+    return np.reshape(model.static_loads[wheel], -1)
+
+
+def weighted_signal(
+    model: LinearModel, excitation, t: np.ndarray, output: str, weighting: str, x0=None
+) -> np.ndarray:
+    """The ISO 2631-1 weighted ``output`` on the grid ``t``, exact: shape (..., T).
+
+    The weighting filter is solved with the model as one linear system, at rest
+    at t = 0.
+    """
+    from motoride.solve.solution import plan
+
+    A, B, C, D = _augmented(model, [], [(output, weighting)])
+    nb, size = A.shape[0], A.shape[1]
+    start = np.zeros((nb, size))
+    if x0 is not None:
+        start[:, : 2 * model.n] = np.broadcast_to(x0, model.shape + (2 * model.n,)).reshape(nb, -1)
+    solved = plan(A, B, excitation, t, start)
+    y = solved.project(C, D).block(t)
+    return y[:, :, 0].reshape(model.shape + (t.size,))

@@ -1,0 +1,120 @@
+"""Peaks of outputs of the continuous solution, refined between samples, all at once.
+
+Around the grid's extreme sample ``t_k`` of each (member, output), the peak of
+``g = s y`` (s = +1 for a maximum, -1 for a minimum, the sample's sign for the
+largest magnitude) is where ``g'`` changes sign in ``[t_{k-1}, t_{k+1}]``.  A
+bracketed Newton iteration on ``g'``, with the exact ``g''`` of the closed form
+and bisection whenever a step leaves the bracket, finds it for every member and
+output in the same array operations: no Python loop per member, no SciPy.  A
+kink of ``g'`` (an input switched on, a profile's knot) is a sign change too,
+and the bracket closes on it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["KINDS", "refine"]
+
+KINDS = ("abs", "max", "min")
+"""``abs``: largest |y|; ``max``: largest y; ``min``: smallest (most negative) y."""
+
+_ITERATIONS = 40
+
+
+def refine(
+    projection,
+    t: NDArray[np.float64],
+    y: NDArray[np.float64],
+    kinds,
+    members: NDArray[np.intp] | None = None,
+    *,
+    index: NDArray[np.intp] | None = None,
+    xatol: float = 1e-12,
+):
+    """Refined peaks of the outputs of ``projection`` near their grid extremes.
+
+    Parameters
+    ----------
+    projection
+        Has ``pointwise(times (nb, p), members) -> (y, y', y'')``.
+    t : ndarray, shape (T,)
+        The grid, s (increasing).
+    y : ndarray, shape (nb, T, p)
+        The outputs on the grid (or, with ``index``, the grid values around it).
+    kinds : sequence of str, length p
+        ``"abs"``, ``"max"`` or ``"min"`` per output.
+    members : ndarray of int, shape (nb,), optional
+        The plan's members the rows of ``y`` are; all by default.
+    index : ndarray of int, shape (nb, p), optional
+        The grid index of each extreme if already known (streamed metrics);
+        ``y`` then need only hold ``y[:, index]`` in ``y[:, 0]``.
+    xatol : float
+        Tolerance on the peak time, s.
+
+    Returns
+    -------
+    value, time, signed : ndarrays, shape (nb, p)
+        The peak (|y| for ``"abs"``, signed otherwise), its time, and y there.
+    """
+    nb, _, p = y.shape
+    T = t.size
+    if members is None:
+        members = np.arange(nb)
+    kinds = list(kinds)
+    rows = np.arange(nb)[:, None]
+    cols = np.arange(p)[None, :]
+    abs_kind = np.array([k == "abs" for k in kinds])
+    sign_kind = np.array([{"abs": 1.0, "max": 1.0, "min": -1.0}[k] for k in kinds])
+    if index is None:
+        score = np.where(abs_kind[None, None, :], np.abs(y), y * sign_kind[None, None, :])
+        index = np.argmax(score, axis=1)  # (nb, p)
+        at = y[rows, index, cols]
+    else:
+        at = y[:, 0, :]
+    sign = np.where(abs_kind[None, :], np.where(at >= 0.0, 1.0, -1.0), sign_kind[None, :])
+    t_k = t[index]
+    lo = t[np.maximum(index - 1, 0)]
+    hi = t[np.minimum(index + 1, T - 1)]
+    _, d_k, dd_k = projection.pointwise(t_k, members)
+    g_k, gg_k = sign * d_k, sign * dd_k
+    rising = g_k > 0.0
+    other = np.where(rising, hi, lo)  # the neighbour g rises towards
+    best_t, best = t_k.copy(), sign * at
+    open_ = (other != t_k) & (g_k != 0.0)
+    if np.any(open_):
+        _, d_o, _ = projection.pointwise(other, members)
+        g_o = sign * d_o
+        # g' changes sign between t_k and the neighbour: a peak (or a kink) between them.
+        bracket = open_ & np.where(rising, g_o <= 0.0, g_o >= 0.0)
+        a = np.where(rising, t_k, other)
+        b = np.where(rising, other, t_k)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            first = t_k - g_k / gg_k
+        x = np.where((gg_k < 0.0) & (first >= a) & (first <= b), first, 0.5 * (a + b))
+        x = np.where(bracket, x, t_k)
+        done = ~bracket
+        for _ in range(_ITERATIONS):
+            if np.all(done):
+                break
+            _, d, dd = projection.pointwise(x, members)
+            g1, g2 = sign * d, sign * dd
+            # Keep the bracket: g' > 0 left of the peak, < 0 right of it.
+            a = np.where(~done & (g1 > 0.0), x, a)
+            b = np.where(~done & (g1 < 0.0), x, b)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                newton = x - g1 / g2
+            inside = (g2 < 0.0) & (newton >= a) & (newton <= b) & np.isfinite(newton)
+            step = np.where(inside, newton, 0.5 * (a + b))
+            converged = (np.abs(step - x) <= xatol) | (b - a <= xatol) | (g1 == 0.0)
+            x = np.where(done, x, step)
+            done |= converged
+        value, _, _ = projection.pointwise(x, members)
+        candidate = sign * value
+        better = bracket & (candidate > best)
+        best_t = np.where(better, x, best_t)
+        best = np.where(better, candidate, best)
+    signed = sign * best
+    value = np.where(abs_kind[None, :], best, signed)
+    return value, best_t, signed
