@@ -184,6 +184,7 @@ def time_domain_outputs(response, bike):
     }
 
 
+@pytest.mark.slow
 def test_spectral_rms_matches_long_exact_simulations_of_seeded_roads():
     """Motorcycle, class C, 13.88 m/s: six seeded Gaussian profiles of 250 s each.
 

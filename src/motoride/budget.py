@@ -14,10 +14,13 @@ import os
 
 from motoride.errors import MotorideError
 
-__all__ = ["ENVIRONMENT", "check", "limit", "size"]
+__all__ = ["ENVIRONMENT", "THREADS", "check", "limit", "size", "threads"]
 
 ENVIRONMENT = "MOTORIDE_MEMORY"
 """The environment variable that sets the budget."""
+
+THREADS = "MOTORIDE_THREADS"
+"""The environment variable that sets how many threads a batch may use."""
 
 _FRACTION = 0.25
 _UNITS = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
@@ -79,3 +82,18 @@ def check(what: str, nbytes: float, advice: str, error: type = MotorideError) ->
             f"{what} would take {size(nbytes)}, more than the memory budget of "
             f"{size(budget)} ({ENVIRONMENT} sets it): {advice}"
         )
+
+
+def threads() -> int:
+    """Threads a batch of parameter sets may use: ``MOTORIDE_THREADS``, else the cores."""
+    text = os.environ.get(THREADS, "").strip()
+    if text:
+        if not (text.isdigit() and int(text) >= 1):
+            raise MotorideError(
+                f"{THREADS} = {text!r} is not allowed: must be a whole number of threads >= 1"
+            )
+        return int(text)
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)

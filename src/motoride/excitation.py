@@ -289,18 +289,22 @@ class AnalyticExcitation:
         channels = list(self.terms) + [tuple(t.derivative() for t in w) for w in self.terms]
         groups = _group(channels)
         object.__setattr__(self, "groups", groups)
-        m = len(wheels)
-        rate_groups = _group(
-            [tuple(t.derivative() for t in w) for w in self.terms]
-            + [tuple(t.derivative().derivative() for t in w) for w in self.terms]
-        )
-        curvature_groups = _group(
-            [tuple(t.derivative().derivative() for t in w) for w in self.terms]
-            + [tuple(t.derivative().derivative().derivative() for t in w) for w in self.terms]
-        )
-        object.__setattr__(self, "_table", _TermTable(groups, 2 * m))
-        object.__setattr__(self, "_rate_table", _TermTable(rate_groups, 2 * m))
-        object.__setattr__(self, "_curvature_table", _TermTable(curvature_groups, 2 * m))
+        object.__setattr__(self, "_table", _TermTable(groups, 2 * len(wheels)))
+
+    def _derived_table(self, order: int) -> _TermTable:
+        """The table of ``d^order U / dt^order`` (made when first asked: peaks need it)."""
+        name = f"_table_{order}"
+        if name not in self.__dict__:
+
+            def derived(term: SwitchedTerm, times: int) -> SwitchedTerm:
+                for _ in range(times):
+                    term = term.derivative()
+                return term
+
+            channels = [tuple(derived(t, order) for t in w) for w in self.terms]
+            channels += [tuple(derived(t, order + 1) for t in w) for w in self.terms]
+            object.__setattr__(self, name, _TermTable(_group(channels), 2 * len(self.terms)))
+        return self.__dict__[name]
 
     @property
     def n_wheels(self) -> int:
@@ -335,11 +339,45 @@ class AnalyticExcitation:
 
     def dU(self, t: ArrayLike) -> NDArray[np.float64]:  # noqa: N802
         """Time derivative ``(u', u'')`` of U at times ``t`` (s); shape S + (2m,) (m/s, m/s^2)."""
-        return self._rate_table(t)  # type: ignore[attr-defined]
+        return self._derived_table(1)(t)
+
+    def forcing(self, B: ArrayLike):  # noqa: N803 - the model's name
+        """``f(t) = B @ U(t)`` for one time t (s) at a time, as fast as Python allows.
+
+        For integrators that ask for one time per call (``solve_ivp``, ode45):
+        the terms are folded into B once, so a call costs a few complex
+        exponentials.  B has shape (N, 2m); f returns shape (N,).
+        """
+        import cmath
+
+        B = np.asarray(B, dtype=float)
+        folded = [
+            (g.tau, g.rate, np.ascontiguousarray((B @ g.coeffs.T).T), g.degree)
+            for g in self.groups
+        ]  # each (degree + 1, N), complex
+        size = B.shape[0]
+
+        def f(t: float) -> NDArray[np.float64]:
+            total = np.zeros(size, dtype=complex)
+            for tau, rate, rows, degree in folded:
+                if t < tau:
+                    continue
+                sigma = t - tau
+                e = cmath.exp(rate * sigma)
+                if degree == 0:
+                    total += rows[0] * e
+                else:
+                    power = e
+                    for row in rows:
+                        total += row * power
+                        power *= sigma
+            return total.real
+
+        return f
 
     def d2U(self, t: ArrayLike) -> NDArray[np.float64]:  # noqa: N802
         """Second time derivative of U at times ``t`` (s); shape S + (2m,)."""
-        return self._curvature_table(t)  # type: ignore[attr-defined]
+        return self._derived_table(2)(t)
 
     def U_piece(self, t: ArrayLike, start: float) -> NDArray[np.float64]:  # noqa: N802
         """U of the smooth piece that begins at ``start`` (s), continued to times ``t``.

@@ -14,11 +14,9 @@ the path of a model file, which is then derived on the fly.
 
 from __future__ import annotations
 
-import hashlib
 import importlib
 import math
 import os
-import subprocess
 import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -81,6 +79,12 @@ _LOADED: dict[tuple, ModuleType] = {}
 # ---------------------------------------------------------------------- loading
 
 
+def _sha256(data: bytes) -> str:
+    import hashlib  # only for model files: not on the import path
+
+    return hashlib.sha256(data).hexdigest()
+
+
 def _looks_like_path(source: str) -> bool:
     return source.endswith(".py") or os.sep in source or "/" in source
 
@@ -132,9 +136,7 @@ def generated_module(source: str | os.PathLike) -> ModuleType:
 
 
 def _exec_module(text: str, path: Path) -> ModuleType:
-    name = (
-        f"motoride.generated._from_{hashlib.sha256(str(path.resolve()).encode()).hexdigest()[:12]}"
-    )
+    name = f"motoride.generated._from_{_sha256(str(path.resolve()).encode())[:12]}"
     module = ModuleType(name)
     module.__file__ = str(path)
     try:
@@ -156,7 +158,7 @@ def _from_model_file(path: Path) -> ModuleType:
     beside = path.with_name(f"{path.stem}_generated.py")
     if beside.is_file():
         text = beside.read_text(encoding="utf-8")
-        if text.startswith(GENERATED_HEADER) and hashlib.sha256(source).hexdigest() in text[:400]:
+        if text.startswith(GENERATED_HEADER) and _sha256(source) in text[:400]:
             return _exec_module(text, beside)
     try:
         import motoride.derivation  # noqa: F401
@@ -167,6 +169,8 @@ def _from_model_file(path: Path) -> ModuleType:
         ) from None
     env = dict(os.environ, PYTHONHASHSEED="0")
     command = [sys.executable, "-m", "motoride.derivation.codegen", "--file", str(path)]
+    import subprocess
+
     result = subprocess.run(
         [*command, "--print-module"], capture_output=True, text=True, env=env, check=False
     )

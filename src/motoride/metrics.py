@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from motoride import budget
-from motoride.errors import MotorideError, shown
+from motoride.errors import MotorideError, UntrustedResultError, shown
 from motoride.linear_model import QUANTITIES, LinearModel
 
 __all__ = [
@@ -55,8 +55,9 @@ WHEEL_KINDS = ("min_load", "contact_lost")
 KINDS = OUTPUT_KINDS + COMFORT_KINDS + WHEEL_KINDS
 """Every metric kind."""
 
-_MEMBERS_BYTES = 64 * 2**20
-"""About how much memory the solution of one chunk of members may take."""
+_MEMBERS_BYTES = 2 * 2**20
+"""About how much memory the solution of one chunk of members may take (a chunk's
+work stays in the processor's caches; chunks are spread over threads)."""
 
 
 class MetricError(MotorideError):
@@ -158,9 +159,7 @@ def parse(model: LinearModel, names: Sequence[str]) -> list[Metric]:
             if kind == "a_v":
                 factors = _factors("comfort", occupant.posture)
                 used = [(a, q) for a, q in axes if a in factors]
-                channels = tuple(
-                    (f"acceleration:{q}", AXIS_WEIGHTINGS[a], "rms") for a, q in used
-                )
+                channels = tuple((f"acceleration:{q}", AXIS_WEIGHTINGS[a], "rms") for a, q in used)
                 metrics.append(Metric(name, kind, target, "m/s^2", channels))
                 continue
             axis, q = axes[0] if ":" in target else _main_axis(axes)
@@ -247,51 +246,61 @@ def _plain(array: np.ndarray):
 # ------------------------------------------------------------------ the computation
 
 
-def _augmented(model: LinearModel, outputs: list[str], weighted: list[tuple[str, str]]):
-    """A and B of the model with one weighting filter per weighted channel, and output rows.
+class _Augmented:
+    """The model with one ISO 2631-1 weighting filter per weighted channel, chunk by chunk.
 
-    Returns A (nb, N', N'), B (nb, N', P), C (nb, p, N'), D (nb, p, P) with
-    the plain outputs first, then the weighted ones, in the given order.
+    ``chunk(lo, hi)`` gives A (k, N', N'), B (k, N', P), C (k, p, N'), D (k, p, P)
+    of members lo..hi-1 with the plain outputs first, then the weighted ones, in
+    the given order: only a chunk's augmented matrices exist at a time.
     """
-    from motoride.comfort.weighting import weighting_state_space
 
-    ss = model.state_space()
-    nb = model.size
-    A = ss.A.reshape(nb, *ss.A.shape[-2:])
-    B = ss.B.reshape(nb, *ss.B.shape[-2:])
-    N, P = A.shape[1], B.shape[2]
-    C_plain, D_plain = model.output_matrices(outputs) if outputs else (None, None)
-    filters = [weighting_state_space(w) for _, w in weighted]
-    extra = sum(f[0].shape[0] for f in filters)
-    size = N + extra
-    A2 = np.zeros((nb, size, size))
-    B2 = np.zeros((nb, size, P))
-    A2[:, :N, :N] = A
-    B2[:, :N] = B
-    rows_C, rows_D = [], []
-    if outputs:
-        C_plain = C_plain.reshape(nb, len(outputs), N)
-        D_plain = D_plain.reshape(nb, len(outputs), P)
-        pad = np.zeros((nb, len(outputs), extra))
-        rows_C.append(np.concatenate([C_plain, pad], axis=2))
-        rows_D.append(D_plain)
-    offset = N
-    for (output, _), (Aw, Bw, Cw, Dw) in zip(weighted, filters, strict=True):
-        C_in, D_in = model.output_matrices([output])
-        C_in = C_in.reshape(nb, N)
-        D_in = D_in.reshape(nb, P)
-        k = Aw.shape[0]
-        block = slice(offset, offset + k)
-        A2[:, block, block] = Aw
-        A2[:, block, :N] = Bw[None, :, None] * C_in[:, None, :]
-        B2[:, block] = Bw[None, :, None] * D_in[:, None, :]
-        row = np.zeros((nb, 1, size))
-        row[:, 0, :N] = Dw * C_in
-        row[:, 0, block] = Cw
-        rows_C.append(row)
-        rows_D.append((Dw * D_in)[:, None, :])
-        offset += k
-    return A2, B2, np.concatenate(rows_C, axis=1), np.concatenate(rows_D, axis=1)
+    def __init__(self, model: LinearModel, outputs: list[str], weighted: list[tuple[str, str]]):
+        from motoride.comfort.weighting import weighting_state_space
+
+        ss = model.state_space()
+        nb = self.nb = model.size
+        self.A = ss.A.reshape(nb, *ss.A.shape[-2:])
+        self.B = ss.B.reshape(nb, *ss.B.shape[-2:])
+        N, P = self.A.shape[1], self.B.shape[2]
+        self.N, self.P = N, P
+        self.plain = None
+        if outputs:
+            C, D = model.output_matrices(outputs)
+            self.plain = (C.reshape(nb, len(outputs), N), D.reshape(nb, len(outputs), P))
+        self.filters = []
+        for output, weighting in weighted:
+            C_in, D_in = model.output_matrices([output])
+            rows = (C_in.reshape(nb, N), D_in.reshape(nb, P))
+            self.filters.append((weighting_state_space(weighting), rows))
+        self.size = N + sum(f[0][0].shape[0] for f in self.filters)
+
+    def chunk(self, lo: int, hi: int):
+        N, P, size = self.N, self.P, self.size
+        k = hi - lo
+        A2 = np.zeros((k, size, size))
+        B2 = np.zeros((k, size, P))
+        A2[:, :N, :N] = self.A[lo:hi]
+        B2[:, :N] = self.B[lo:hi]
+        rows_C, rows_D = [], []
+        if self.plain is not None:
+            C, D = self.plain[0][lo:hi], self.plain[1][lo:hi]
+            rows_C.append(np.concatenate([C, np.zeros((k, C.shape[1], size - N))], axis=2))
+            rows_D.append(D)
+        offset = N
+        for (Aw, Bw, Cw, Dw), (C_all, D_all) in self.filters:
+            C_in, D_in = C_all[lo:hi], D_all[lo:hi]
+            width = Aw.shape[0]
+            block = slice(offset, offset + width)
+            A2[:, block, block] = Aw
+            A2[:, block, :N] = Bw[None, :, None] * C_in[:, None, :]
+            B2[:, block] = Bw[None, :, None] * D_in[:, None, :]
+            row = np.zeros((k, 1, size))
+            row[:, 0, :N] = Dw * C_in
+            row[:, 0, block] = Cw
+            rows_C.append(row)
+            rows_D.append((Dw * D_in)[:, None, :])
+            offset += width
+        return A2, B2, np.concatenate(rows_C, axis=1), np.concatenate(rows_D, axis=1)
 
 
 def stream_metrics(
@@ -347,27 +356,47 @@ def stream_metrics(
     plain = [c for c in channels if c[1] is None]
     weighted = [c for c in channels if c[1] is not None]
     order = plain + weighted
-    A, B, C, D = _augmented(model, [o for o, _ in plain], [(o, w) for o, w in weighted])
-    nb, size = A.shape[0], A.shape[1]
-    start = np.zeros((nb, size))
+    augmented = _Augmented(model, [o for o, _ in plain], [(o, w) for o, w in weighted])
+    nb, size = augmented.nb, augmented.size
+    initial = None
     if x0 is not None:
-        start[:, : 2 * model.n] = np.broadcast_to(x0, model.shape + (2 * model.n,)).reshape(nb, -1)
+        initial = np.broadcast_to(x0, model.shape + (2 * model.n,)).reshape(nb, -1)
     per_member = 16.0 * size * size * 8  # the plan: a few matrices of the state's size
     if hasattr(excitation, "knot_times"):
         knots = sum(k.size for k in excitation.knot_times)
         per_member += 16.0 * knots * size  # the modal states at the knots
-    chunk = int(max(1, min(nb, _MEMBERS_BYTES // max(1.0, per_member))))
+    workers = budget.threads()
+    chunk = int(max(1, min(-(-nb // workers), _MEMBERS_BYTES // max(1.0, per_member))))
     budget.check(
         f"the solution of {chunk} parameter set(s) at a time",
-        chunk * per_member * 2,
+        chunk * per_member * 2 * min(workers, -(-nb // chunk)),
         "simulate fewer parameter sets or a shorter record",
     )
-    values = {c: {} for c in order}
-    for lo in range(0, nb, chunk):
+    wanted = [wants[c] for c in order]
+
+    def solve_chunk(lo: int) -> dict:
         hi = min(nb, lo + chunk)
-        part = plan(A[lo:hi], B[lo:hi], excitation, t, start[lo:hi], verify=verify)
-        projection = part.project(C[lo:hi], D[lo:hi])
-        result = reduce(projection, t, [wants[c] for c in order], block=block)
+        A, B, C, D = augmented.chunk(lo, hi)
+        start = np.zeros((hi - lo, size))
+        if initial is not None:
+            start[:, : 2 * model.n] = initial[lo:hi]
+        with np.errstate(all="ignore"):
+            try:
+                part = plan(A, B, excitation, t, start, verify=verify)
+            except UntrustedResultError as error:
+                raise UntrustedResultError(str(error), lo + error.member) from None
+            return reduce(part.project(C, D), t, wanted, block=block)
+
+    starts = range(0, nb, chunk)
+    if workers > 1 and len(starts) > 1:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(min(workers, len(starts))) as pool:
+            results = list(pool.map(solve_chunk, starts))
+    else:
+        results = [solve_chunk(lo) for lo in starts]
+    values = {c: {} for c in order}
+    for result in results:
         for j, c in enumerate(order):
             for reduction, by_column in result.items():
                 if j in by_column:
@@ -443,11 +472,11 @@ def weighted_signal(
     """
     from motoride.solve.solution import plan
 
-    A, B, C, D = _augmented(model, [], [(output, weighting)])
+    A, B, C, D = _Augmented(model, [], [(output, weighting)]).chunk(0, model.size)
     nb, size = A.shape[0], A.shape[1]
     start = np.zeros((nb, size))
     if x0 is not None:
         start[:, : 2 * model.n] = np.broadcast_to(x0, model.shape + (2 * model.n,)).reshape(nb, -1)
     solved = plan(A, B, excitation, t, start)
     y = solved.project(C, D).block(t)
-    return y[:, :, 0].reshape(model.shape + (t.size,))
+    return y[:, 0].reshape(model.shape + (t.size,))

@@ -262,13 +262,26 @@ class Response:
         "rms": ...}`` (unbatched responses only).
         """
         self._single("summary")
+        from motoride.solve import refine_peaks
+
+        check_choice("kind", kind, PEAK_KINDS, ResponseError)
+        names = [f"{quantity}:{q}" for quantity in QUANTITIES for q in self.coordinates]
+        C, D = self.model.output_matrices(names)
+        y = self._outputs_on_grid(C, D)  # (q, T)
+        values, times, _ = refine_peaks(self.solution, C, D, [kind], y=y)
+        rms = np.sqrt(_trapezoid_squares(y, self.t) / (self.t[-1] - self.t[0]))
         out: dict[str, dict[str, dict[str, float]]] = {"max_abs": {}, "t_peak": {}, "rms": {}}
-        for quantity in QUANTITIES:
-            peaks = {q: self.peak(quantity, q, kind) for q in self.coordinates}
-            out["max_abs"][quantity] = {q: float(p.value) for q, p in peaks.items()}
-            out["t_peak"][quantity] = {q: float(p.time) for q, p in peaks.items()}
-            out["rms"][quantity] = {q: float(self.rms(quantity, q)) for q in self.coordinates}
+        for i, name in enumerate(names):
+            quantity, _, q = name.partition(":")
+            out["max_abs"].setdefault(quantity, {})[q] = float(values[i])
+            out["t_peak"].setdefault(quantity, {})[q] = float(times[i])
+            out["rms"].setdefault(quantity, {})[q] = float(rms[i])
         return out
+
+    def _outputs_on_grid(self, C: np.ndarray, D: np.ndarray) -> np.ndarray:
+        """``C x + D U`` on the grid, (q, T), for an unbatched response."""
+        with np.errstate(all="ignore"):
+            return C @ self.solution.x.T + D @ self.solution.U.T
 
     def _single(self, what: str) -> None:
         if self.batch_shape:
@@ -315,6 +328,14 @@ class Response:
             )
 
         return files.write(target, write, overwrite=overwrite, option="path")
+
+
+def _trapezoid_squares(y: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``integral of y^2 dt`` by the trapezoidal rule, for rows y (q, T) on the grid t (T,)."""
+    weights = np.empty(t.size)
+    weights[1:-1] = 0.5 * (t[2:] - t[:-2])
+    weights[0], weights[-1] = 0.5 * (t[1] - t[0]), 0.5 * (t[-1] - t[-2])
+    return np.einsum("qt,qt,t->q", y, y, weights)
 
 
 def _scalar(value):

@@ -165,8 +165,7 @@ def simulate(
                 return stream_metrics(model, excitation, t, metrics, x0)
         except UntrustedResultError as error:
             raise UntrustedResultError(
-                f"{error}; the most extreme parameter: "
-                f"{model.extreme_parameters(error.member)}",
+                f"{error}; the most extreme parameter: {model.extreme_parameters(error.member)}",
                 error.member,
             ) from None
     ss = model.state_space()

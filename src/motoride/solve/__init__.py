@@ -6,6 +6,6 @@ any linear output of it.  See :mod:`motoride.solve.solution` for the methods.
 """
 
 from motoride.errors import SolverError
-from motoride.solve.solution import METHODS, Solution, refine_peak, solve
+from motoride.solve.solution import METHODS, Solution, refine_peak, refine_peaks, solve
 
-__all__ = ["METHODS", "Solution", "SolverError", "refine_peak", "solve"]
+__all__ = ["METHODS", "Solution", "SolverError", "refine_peak", "refine_peaks", "solve"]

@@ -220,12 +220,16 @@ class _ModalProjection:
         ]
 
     def block(self, times: FloatArray, sel: NDArray[np.intp]) -> FloatArray:
-        """y at sorted ``times`` (L,) for the modal members ``sel``: (len(sel), L, p)."""
+        """y at sorted ``times`` (L,) for the modal members ``sel``: (len(sel), p, L)."""
         modal = self.modal
         p = self.coeffs[0].shape[2]
-        out = np.empty((sel.size, times.size, p))
         step = _uniform_step(times, modal.scale)
         bounds = np.append(np.searchsorted(times, modal.taus, side="left"), times.size)
+        if step is not None and times.size >= 256 and bounds[1] == times.size:
+            seg = modal.segments[0]  # one segment holds every time: no copy
+            if not np.any(seg.powers):
+                return _factored_outputs(seg.exps[sel], self.coeffs[0][sel], times - seg.tau, step)
+        out = np.empty((sel.size, p, times.size))
         for i, seg in enumerate(modal.segments):
             lo, hi = bounds[i], bounds[i + 1]
             if hi <= lo:
@@ -233,11 +237,15 @@ class _ModalProjection:
             sigma = times[lo:hi] - seg.tau
             exps = seg.exps[sel]
             coeffs = self.coeffs[i][sel]
+            if step is not None and hi - lo >= 256 and not np.any(seg.powers):
+                out[:, :, lo:hi] = _factored_outputs(exps, coeffs, sigma, step)
+                continue
             width = max(1, _CHUNK // max(1, sel.size * exps.shape[1]))
             for a in range(0, hi - lo, width):
                 part = sigma[a : a + width]
                 table = basis_table(exps, seg.powers, part, step)
-                out[:, lo + a : lo + a + part.size] = _real_product(table, coeffs)
+                y = _real_product(table, coeffs)  # (nb, l, p)
+                out[:, :, lo + a : lo + a + part.size] = y.transpose(0, 2, 1)
         return out
 
     def pointwise(self, times: FloatArray, sel: NDArray[np.intp], columns: NDArray[np.intp]):
@@ -259,6 +267,35 @@ class _ModalProjection:
                 value = np.einsum("bqc,bcq->bq", basis, coeffs).real
                 target[mask] = value[mask]
         return y, dy, ddy
+
+
+def _factored_outputs(
+    exps: ComplexArray, coeffs: ComplexArray, sigma: FloatArray, step: float
+) -> FloatArray:
+    """``Re(sum_c e^{exps_c sigma} coeffs_c)`` on a uniform ``sigma`` (L,), as (nb, p, L).
+
+    ``sigma = sigma_0 + step (W i + j)``: each exponential is
+    ``e^{e (sigma_0 + step j)} e^{e step W i}``, so block i of output k is
+    ``(outer_i * coeffs_k) @ inner``: one small product per block and output and
+    no table of all L x c exponentials.
+    """
+    nb, c = exps.shape
+    p = coeffs.shape[2]
+    count = sigma.size
+    width = math.isqrt(count - 1) + 1
+    blocks = -(-count // width)
+    inner = np.exp(exps[:, :, None] * (sigma[0] + step * np.arange(width))[None, None, :])
+    outer = np.exp(exps[:, None, :] * (step * width * np.arange(blocks))[None, :, None])
+    # scaled[b, k, i, c] = outer[b, i, c] coeffs[b, c, k]: (nb, p, blocks, c)
+    scaled = outer[:, None, :, :] * coeffs.transpose(0, 2, 1)[:, :, None, :]
+    stacked = np.empty((nb, p, blocks, 2 * c))
+    stacked[..., 0::2] = scaled.real
+    stacked[..., 1::2] = -scaled.imag
+    real = np.empty((nb, 1, 2 * c, width))  # Re and Im of inner, interleaved as stacked
+    real[:, 0, 0::2] = inner.real
+    real[:, 0, 1::2] = inner.imag
+    y = np.matmul(stacked, real)  # (nb, p, blocks, width)
+    return y.reshape(nb, p, blocks * width)[:, :, :count]
 
 
 def _real_product(table: ComplexArray, coeffs: ComplexArray) -> FloatArray:
@@ -371,10 +408,10 @@ class _AnalyticPlan:
         self.switch_times = excitation.switch_times
 
     def state(self, times: FloatArray, members: NDArray[np.intp] | None = None) -> FloatArray:
-        """State (len(members), T, N) at sorted times in [0, t_end]."""
+        """State (len(members), T, N) at sorted times in [0, t_end] (a transposed view)."""
         eye = np.broadcast_to(np.eye(self.N), (self.n_members, self.N, self.N))
         zero = np.zeros((self.n_members, self.N, self.B.shape[2]))
-        return self.project(eye, zero).block(times, members)
+        return self.project(eye, zero).block(times, members).transpose(0, 2, 1)
 
     def project(self, C: FloatArray, D: FloatArray) -> _Projection:
         """Outputs ``y = C x + D U``: C (nb, p, N), D (nb, p, P)."""
@@ -402,14 +439,14 @@ class _Projection:
         )
 
     def block(self, times: FloatArray, members: NDArray[np.intp] | None = None) -> FloatArray:
-        """y (len(members), L, p) at sorted ``times`` (L,)."""
+        """y (len(members), p, L) at sorted ``times`` (L,)."""
         plan = self.plan
         if members is None:
             members = np.arange(plan.n_members)
         good = plan.good[members]
         if self.modal is not None and np.all(good):
             return self.modal.block(times, plan.position[members])
-        out = np.empty((members.size, times.size, self.p))
+        out = np.empty((members.size, self.p, times.size))
         if np.any(good):
             assert self.modal is not None
             out[good] = self.modal.block(times, plan.position[members[good]])
@@ -418,7 +455,7 @@ class _Projection:
             for i in np.flatnonzero(~good):
                 b = int(members[i])
                 x = plan.fallback[b].state(times)
-                out[i] = x @ self.C[b].T + U @ self.D[b].T
+                out[i] = self.C[b] @ x.T + self.D[b] @ U.T
         return out
 
     def pointwise(

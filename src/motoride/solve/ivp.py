@@ -125,10 +125,11 @@ class _StateProjection:
         plan = self.plan
         if members is None:
             members = np.arange(plan.A.shape[0])
+        """y (len(members), p, L) at sorted ``times`` (L,)."""
         x = plan.state(times, members)
         U = plan.inputs(times)
-        return np.einsum("bln,bpn->blp", x, self.C[members]) + np.einsum(
-            "lq,bpq->blp", U, self.D[members]
+        return np.einsum("bln,bpn->bpl", x, self.C[members]) + np.einsum(
+            "lq,bpq->bpl", U, self.D[members]
         )
 
     def pointwise(

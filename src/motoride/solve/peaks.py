@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["KINDS", "refine"]
+__all__ = ["KINDS", "grid_extremes", "refine"]
 
 KINDS = ("abs", "max", "min")
 """``abs``: largest |y|; ``max``: largest y; ``min``: smallest (most negative) y."""
@@ -23,14 +23,44 @@ KINDS = ("abs", "max", "min")
 _ITERATIONS = 40
 
 
+def grid_extremes(y: NDArray[np.float64], kinds) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
+    """The grid index of each output's extreme sample and y there.
+
+    Parameters
+    ----------
+    y : ndarray, shape (nb, q, T)
+        Outputs on the grid, time along the last axis.
+    kinds : sequence of str, length q
+
+    Returns
+    -------
+    index : ndarray of int, shape (nb, q)
+    at : ndarray, shape (nb, q)
+    """
+    nb, q, _ = y.shape
+    index = np.empty((nb, q), dtype=np.intp)
+    for kind in set(kinds):
+        cols = np.array([j for j, k in enumerate(kinds) if k == kind], dtype=np.intp)
+        sub = y if cols.size == q else y[:, cols]
+        if kind == "abs":
+            high, low = np.argmax(sub, axis=2), np.argmin(sub, axis=2)
+            top = np.take_along_axis(sub, high[..., None], axis=2)[..., 0]
+            bottom = np.take_along_axis(sub, low[..., None], axis=2)[..., 0]
+            index[:, cols] = np.where(np.abs(bottom) > np.abs(top), low, high)
+        else:
+            index[:, cols] = np.argmax(sub, axis=2) if kind == "max" else np.argmin(sub, axis=2)
+    at = np.take_along_axis(y, index[..., None], axis=2)[..., 0]
+    return index, at
+
+
 def refine(
     projection,
     t: NDArray[np.float64],
-    y: NDArray[np.float64],
+    at: NDArray[np.float64],
     kinds,
-    members: NDArray[np.intp] | None = None,
+    members: NDArray[np.intp] | None,
+    index: NDArray[np.intp],
     *,
-    index: NDArray[np.intp] | None = None,
     xatol: float = 1e-12,
 ):
     """Refined peaks of the outputs of ``projection`` near their grid extremes.
@@ -38,41 +68,32 @@ def refine(
     Parameters
     ----------
     projection
-        Has ``pointwise(times (nb, p), members) -> (y, y', y'')``.
+        Has ``pointwise(times (nb, q), members) -> (y, y', y'')``.
     t : ndarray, shape (T,)
         The grid, s (increasing).
-    y : ndarray, shape (nb, T, p)
-        The outputs on the grid (or, with ``index``, the grid values around it).
-    kinds : sequence of str, length p
+    at : ndarray, shape (nb, q)
+        y at each output's extreme grid sample.
+    kinds : sequence of str, length q
         ``"abs"``, ``"max"`` or ``"min"`` per output.
-    members : ndarray of int, shape (nb,), optional
-        The plan's members the rows of ``y`` are; all by default.
-    index : ndarray of int, shape (nb, p), optional
-        The grid index of each extreme if already known (streamed metrics);
-        ``y`` then need only hold ``y[:, index]`` in ``y[:, 0]``.
+    members : ndarray of int, shape (nb,), or None
+        The plan's members the rows are; all if None.
+    index : ndarray of int, shape (nb, q)
+        The grid index of each extreme (:func:`grid_extremes`).
     xatol : float
         Tolerance on the peak time, s.
 
     Returns
     -------
-    value, time, signed : ndarrays, shape (nb, p)
+    value, time, signed : ndarrays, shape (nb, q)
         The peak (|y| for ``"abs"``, signed otherwise), its time, and y there.
     """
-    nb, _, p = y.shape
+    nb, _ = at.shape
     T = t.size
     if members is None:
         members = np.arange(nb)
     kinds = list(kinds)
-    rows = np.arange(nb)[:, None]
-    cols = np.arange(p)[None, :]
     abs_kind = np.array([k == "abs" for k in kinds])
     sign_kind = np.array([{"abs": 1.0, "max": 1.0, "min": -1.0}[k] for k in kinds])
-    if index is None:
-        score = np.where(abs_kind[None, None, :], np.abs(y), y * sign_kind[None, None, :])
-        index = np.argmax(score, axis=1)  # (nb, p)
-        at = y[rows, index, cols]
-    else:
-        at = y[:, 0, :]
     sign = np.where(abs_kind[None, :], np.where(at >= 0.0, 1.0, -1.0), sign_kind[None, :])
     t_k = t[index]
     lo = t[np.maximum(index - 1, 0)]

@@ -48,31 +48,42 @@ _GROWTH = 300.0
 """Largest exponent a scaled cumulative sum may reach (e^300 is far from overflow)."""
 
 
+_PHI2_SERIES = np.array([1.0 / math.factorial(j + 2) for j in range(15)])
+"""Taylor coefficients of phi2: the series to z^14 is exact to rounding for |z| < 1/2."""
+
+
+def phis(z: ComplexArray) -> tuple[ComplexArray, ComplexArray, ComplexArray]:
+    """``e^z``, ``phi1(z) = (e^z - 1) / z`` and ``phi2(z) = (e^z - 1 - z) / z^2`` from one
+    ``expm1``.
+
+    phi1 and phi2 are accurate to rounding for every z (phi1(0) = 1, phi2(0) = 1/2;
+    phi2 by its series below |z| = 1/2); ``e^z = 1 + expm1(z)`` to rounding of 1,
+    which is all a step ``e^z xi + ...`` needs where e^z is small.
+    """
+    z = np.asarray(z, dtype=complex)
+    e1 = np.expm1(z)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        p1 = e1 / z
+        p2 = (e1 - z) / (z * z)
+    p1[z == 0] = 1.0
+    small = np.abs(z) < 0.5
+    if np.any(small):
+        zs = z[small]
+        series = np.full_like(zs, _PHI2_SERIES[-1])
+        for c in _PHI2_SERIES[-2::-1]:
+            series = series * zs + c
+        p2[small] = series
+    return e1 + 1.0, p1, p2
+
+
 def phi1(z: ComplexArray) -> ComplexArray:
     """``(e^z - 1) / z``, 1 at z = 0, accurate for every z."""
-    z = np.asarray(z, dtype=complex)
-    out = np.ones_like(z)
-    nonzero = z != 0
-    out[nonzero] = np.expm1(z[nonzero]) / z[nonzero]
-    return out
-
-
-_PHI2_SERIES = np.array([1.0 / math.factorial(j + 2) for j in range(17)])
+    return phis(z)[1]
 
 
 def phi2(z: ComplexArray) -> ComplexArray:
     """``(e^z - 1 - z) / z^2``, 1/2 at z = 0, accurate for every z (a series below |z| = 1/2)."""
-    z = np.asarray(z, dtype=complex)
-    out = np.empty_like(z)
-    small = np.abs(z) < 0.5
-    zs = z[small]
-    series = np.zeros_like(zs)
-    for c in _PHI2_SERIES[::-1]:
-        series = series * zs + c
-    out[small] = series
-    zl = z[~small]
-    out[~small] = (np.expm1(zl) - zl) / (zl * zl)
-    return out
+    return phis(z)[2]
 
 
 def modal_recursion(
@@ -219,7 +230,8 @@ class _PiecewisePlan:
         gamma = np.einsum("bnm,km->bkn", P, r)
         z = lam[:, None, :] * h[None, :, None]
         hh = h[None, :, None]
-        return beta * hh * phi1(z) + gamma * hh * hh * phi2(z)
+        _, p1, p2 = phis(z)
+        return hh * (beta * p1 + gamma * hh * p2)
 
     def _knot_states(self, lam, P, Q, xi0) -> ComplexArray:
         steps = self.tau.size - 1
@@ -238,10 +250,10 @@ class _PiecewisePlan:
         return k, times - self.tau[k]
 
     def state(self, times: FloatArray, members: NDArray[np.intp] | None = None) -> FloatArray:
-        """State (len(members), T, N) at any sorted times in [0, t_end]."""
+        """State (len(members), T, N) at any sorted times in [0, t_end] (a transposed view)."""
         eye = np.broadcast_to(np.eye(self.N), (self.n_members, self.N, self.N))
         zero = np.zeros((self.n_members, self.N, self.B.shape[2]))
-        return self.project(eye, zero).block(times, members)
+        return self.project(eye, zero).block(times, members).transpose(0, 2, 1)
 
     def project(self, C: FloatArray, D: FloatArray) -> _PiecewiseProjection:
         """Outputs ``y = C x + D U``: C (nb, p, N), D (nb, p, P)."""
@@ -265,7 +277,8 @@ class _PiecewisePlan:
         lam_b = lam.reshape((sel.size,) + (1,) * times.ndim + (lam.shape[1],))
         z = lam_b * s[None, ..., None]
         ss = s[None, ..., None]
-        moved = np.exp(z) * state + beta * ss * phi1(z) + gamma * ss * ss * phi2(z)
+        e, p1, p2 = phis(z)
+        moved = e * state + ss * (beta * p1 + gamma * ss * p2)
         xi = np.where(ss > 0.0, moved, state)
         return xi, beta, gamma, lam_b, s, u, r
 
@@ -291,11 +304,11 @@ class _PiecewiseProjection:
             self.modal_coeffs = np.einsum("bkn,bpn->bkp", plan.modal["modes"], C[good])
 
     def block(self, times: FloatArray, members: NDArray[np.intp] | None = None) -> FloatArray:
-        """y (len(members), L, p) at sorted ``times`` (L,)."""
+        """y (len(members), p, L) at sorted ``times`` (L,)."""
         plan = self.plan
         if members is None:
             members = np.arange(plan.n_members)
-        out = np.empty((members.size, times.size, self.p))
+        out = np.empty((members.size, self.p, times.size))
         good = plan.good[members]
         U = plan.inputs(times)  # (L, P)
         if np.any(good):
@@ -303,17 +316,18 @@ class _PiecewiseProjection:
             coeffs = self.modal_coeffs[sel]  # (ns, n, p)
             n = coeffs.shape[1]
             chunk = max(1024, _CHUNK // max(1, sel.size * n))
-            part = np.empty((sel.size, times.size, self.p))
+            part = np.empty((sel.size, self.p, times.size))
             for lo in range(0, times.size, chunk):
                 tt = times[lo : lo + chunk]
                 xi = plan.modal_at(tt, sel)[0]  # (ns, L, n)
-                part[:, lo : lo + tt.size] = _real_matmul(np.ascontiguousarray(xi), coeffs)
-            part += np.einsum("lq,bpq->blp", U, self.D[members[good]])
+                y = _real_matmul(np.ascontiguousarray(xi), coeffs)  # (ns, L, p)
+                part[:, :, lo : lo + tt.size] = y.transpose(0, 2, 1)
+            part += np.einsum("lq,bpq->bpl", U, self.D[members[good]])
             out[good] = part
         for i in np.flatnonzero(~good):
             b = int(members[i])
             x = plan.fallback[b].state(times)
-            out[i] = x @ self.C[b].T + U @ self.D[b].T
+            out[i] = self.C[b] @ x.T + self.D[b] @ U.T
         return out
 
     def pointwise(

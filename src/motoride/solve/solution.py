@@ -57,7 +57,7 @@ from motoride.solve.analytic import _AnalyticPlan
 from motoride.solve.ivp import _IvpPlan
 from motoride.solve.piecewise import _PiecewisePlan
 
-__all__ = ["METHODS", "Solution", "SolverError", "plan", "refine_peak", "solve"]
+__all__ = ["METHODS", "Solution", "SolverError", "plan", "refine_peak", "refine_peaks", "solve"]
 
 Method = Literal["exact", "ivp"]
 METHODS: tuple[str, ...] = ("exact", "ivp")
@@ -519,22 +519,61 @@ def refine_peak(
     value : ndarray, shape (...)
         With ``signed``: y at that time (units of y).
     """
-    from motoride.solve.peaks import refine
+    c_arr = _real_array("c", c, 1)
+    d_arr = None if d is None else _real_array("d", d, 1)[..., None, :]
+    out = refine_peaks(solution, c_arr[..., None, :], d_arr, [kind], xatol=xatol)
+    out = tuple(value[..., 0][()] for value in out)
+    return out if signed else out[:2]
 
-    if kind not in ("abs", "max", "min"):
-        raise SolverError(f"kind = {kind!r} is not allowed: must be one of 'abs', 'max', 'min'")
+
+def refine_peaks(
+    solution: Solution,
+    C: ArrayLike,  # noqa: N803 - output matrices
+    D: ArrayLike | None = None,  # noqa: N803
+    kinds=("abs",),
+    *,
+    xatol: float = 1e-12,
+    y: ArrayLike | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Peaks of q outputs ``y = C x + D U`` at once (see :func:`refine_peak`).
+
+    Parameters
+    ----------
+    C : array_like, shape (q, N) or (..., q, N)
+    D : array_like, shape (q, P) or (..., q, P), optional
+    kinds : sequence of str
+        One of ``"abs"``, ``"max"``, ``"min"`` for every output, or one for all.
+    y : array_like, shape (..., q, T), optional
+        The outputs on the grid, if already computed.
+
+    Returns
+    -------
+    peak, time, signed : ndarrays, shape (..., q)
+        The peak (|y| for ``"abs"``), its time (s) and y there.
+    """
+    from motoride.solve.peaks import KINDS, grid_extremes, refine
+
     batch = solution.batch_shape
     nb = math.prod(batch)
     n, p = solution.x.shape[-1], solution.U.shape[-1]
-    c_arr = _real_array("c", c, 1)
+    c_arr = _real_array("C", C, 2)
+    q = c_arr.shape[-2]
+    kinds = list(kinds) * q if len(kinds) == 1 else list(kinds)
+    for kind in kinds:
+        if kind not in KINDS:
+            raise SolverError(
+                f"kind = {kind!r} is not allowed: must be one of 'abs', 'max', 'min'"
+            )
+    if len(kinds) != q:
+        raise SolverError(f"{len(kinds)} kinds are not allowed for {q} outputs: give 1 or {q}")
     if c_arr.shape[-1] != n:
         raise SolverError(f"c has shape {c_arr.shape} which is not allowed: must be (..., {n})")
-    d_arr = np.zeros(p) if d is None else _real_array("d", d, 1)
-    if d_arr.shape[-1] != p:
+    d_arr = np.zeros((q, p)) if D is None else _real_array("d", D, 2)
+    if d_arr.shape[-1] != p or d_arr.shape[-2] != q:
         raise SolverError(f"d has shape {d_arr.shape} which is not allowed: must be (..., {p})")
     try:
-        c_all = np.broadcast_to(c_arr, batch + (n,)).reshape(nb, n)
-        d_all = np.broadcast_to(d_arr, batch + (p,)).reshape(nb, p)
+        c_all = np.broadcast_to(c_arr, batch + (q, n)).reshape(nb, q, n)
+        d_all = np.broadcast_to(d_arr, batch + (q, p)).reshape(nb, q, p)
     except ValueError:
         raise SolverError(
             f"c {c_arr.shape} and d {d_arr.shape} are not allowed: must broadcast to the batch "
@@ -544,13 +583,16 @@ def refine_peak(
     x = solution.x.reshape(nb, t.size, n)
     U = solution.U.reshape(-1, t.size, p)[0]
     with np.errstate(all="ignore"):
-        y = (_matmul(x, c_all[:, :, None]) + (U @ d_all.T).T[:, :, None])  # (nb, T, 1)
+        if y is None:
+            y = np.matmul(c_all, x.transpose(0, 2, 1)) + np.matmul(d_all, U.T)  # (nb, q, T)
+        else:
+            y = np.asarray(y, dtype=float).reshape(nb, q, t.size)
         if not np.all(np.isfinite(y)):
             raise SolverError(
-                "a peak is not finite in double precision: the model's parameters are too "
-                "extreme"
+                "a peak is not finite in double precision: the model's parameters are too extreme"
             )
-        projection = solution._plan.project(c_all[:, None, :], d_all[:, None, :])
-        peaks, times, values = refine(projection, t, y, [kind], xatol=xatol)
-    out = (peaks[:, 0].reshape(batch)[()], times[:, 0].reshape(batch)[()])
-    return out + (values[:, 0].reshape(batch)[()],) if signed else out
+        projection = solution._plan.project(c_all, d_all)
+        index, at = grid_extremes(y, kinds)
+        peaks, times, values = refine(projection, t, at, kinds, None, index, xatol=xatol)
+    shape = batch + (q,)
+    return peaks.reshape(shape), times.reshape(shape), values.reshape(shape)

@@ -35,7 +35,7 @@ __all__ = ["REDUCTIONS", "reduce"]
 
 REDUCTIONS = ("peak", "max", "min", "rms", "vdv", "mtvv", "sample_peak")
 
-_BLOCK_BYTES = 32 * 2**20
+_BLOCK_BYTES = 8 * 2**20
 """About how much memory one block of outputs and basis functions may take."""
 
 
@@ -49,35 +49,35 @@ class _Running:
         self.m, self.step, self.tau = m, step, tau
         keep = math.ceil(m) + 2
         self.keep = keep
-        self.p_tail = np.zeros((nb, 0, p))  # squared samples before the block
-        self.cum_tail = np.zeros((nb, 0, p))  # their cumulative integrals
+        self.p_tail = np.zeros((nb, p, 0))  # squared samples before the block
+        self.cum_tail = np.zeros((nb, p, 0))  # their cumulative integrals
         self.total = np.zeros((nb, p))  # integral up to the last sample seen
         self.count = 0  # samples seen
         self.best = np.zeros((nb, p))
 
     def add(self, squares: NDArray[np.float64], first: bool) -> None:
-        """Take the squared samples of one block (nb, L, p); ``first``: the record's start."""
+        """Take the squared samples of one block (nb, p, L); ``first``: the record's start."""
         step, m = self.step, self.m
-        tail = self.p_tail.shape[1]
+        tail = self.p_tail.shape[2]
         if first:
             cum = np.zeros_like(squares)
-            cum[:, 1:] = np.cumsum(0.5 * step * (squares[:, :-1] + squares[:, 1:]), axis=1)
+            cum[..., 1:] = np.cumsum(0.5 * step * (squares[..., :-1] + squares[..., 1:]), axis=2)
         else:
-            previous = self.p_tail[:, -1:] if tail else np.zeros_like(squares[:, :1])
-            joined = np.concatenate([previous, squares], axis=1)
-            steps = 0.5 * step * (joined[:, :-1] + joined[:, 1:])
-            cum = self.total[:, None, :] + np.cumsum(steps, axis=1)
-        p = np.concatenate([self.p_tail, squares], axis=1)
-        c = np.concatenate([self.cum_tail, cum], axis=1)
-        offset = self.count - tail  # global index of p[:, 0]
-        L = squares.shape[1]
+            previous = self.p_tail[..., -1:] if tail else np.zeros_like(squares[..., :1])
+            joined = np.concatenate([previous, squares], axis=2)
+            steps = 0.5 * step * (joined[..., :-1] + joined[..., 1:])
+            cum = self.total[..., None] + np.cumsum(steps, axis=2)
+        p = np.concatenate([self.p_tail, squares], axis=2)
+        c = np.concatenate([self.cum_tail, cum], axis=2)
+        offset = self.count - tail  # global index of p[..., 0]
+        L = squares.shape[2]
         start = np.zeros(squares.shape)
         if m == int(m):
             # The window starts on a sample: start[k] = cum[k - m] (0 before the record).
             first = max(0, int(m) - self.count)  # block samples whose window starts before 0
             if first < L:
                 lo = self.count + first - int(m) - offset
-                start[:, first:] = c[:, lo : lo + L - first]
+                start[..., first:] = c[..., lo : lo + L - first]
         else:
             k = self.count + np.arange(L)  # global indices of the block
             position = k - m
@@ -86,16 +86,30 @@ class _Running:
             inside = j >= 0
             if np.any(inside):
                 jl = j[inside] - offset
-                jn = np.minimum(jl + 1, p.shape[1] - 1)
-                sv = s[inside][None, :, None]
-                p0, p1 = p[:, jl], p[:, jn]
-                start[:, inside] = c[:, jl] + step * (p0 * sv + 0.5 * (p1 - p0) * sv * sv)
+                jn = np.minimum(jl + 1, p.shape[2] - 1)
+                sv = s[inside]
+                p0, p1 = p[..., jl], p[..., jn]
+                start[..., inside] = c[..., jl] + step * (p0 * sv + 0.5 * (p1 - p0) * sv * sv)
         mean_square = (cum - start) / self.tau
-        self.best = np.maximum(self.best, np.sqrt(np.maximum(mean_square, 0.0)).max(axis=1))
-        self.total = cum[:, -1]
-        self.count += squares.shape[1]
-        self.p_tail = p[:, -self.keep :]
-        self.cum_tail = c[:, -self.keep :]
+        self.best = np.maximum(self.best, np.sqrt(np.maximum(mean_square, 0.0)).max(axis=2))
+        self.total = cum[..., -1]
+        self.count += L
+        self.p_tail = p[..., -self.keep :]
+        self.cum_tail = c[..., -self.keep :]
+
+
+def _trapezoid_weights(t: NDArray[np.float64], lo: int, hi: int) -> NDArray[np.float64]:
+    """Weights w of samples lo..hi-1 in the trapezoidal rule over all of ``t``:
+    ``integral of f = sum_i w_i f_i`` (``w_i = (t_{i+1} - t_{i-1}) / 2``, halved ends)."""
+    last = t.size - 1
+    index = np.arange(lo, hi)
+    return 0.5 * (t[np.minimum(index + 1, last)] - t[np.maximum(index - 1, 0)])
+
+
+def _block_size(nb: int, p: int, T: int) -> int:
+    """Samples per block: a block's outputs and work arrays in about ``_BLOCK_BYTES``."""
+    per_sample = nb * p * 8 * 6 + 64 * 16
+    return int(max(256, min(T, _BLOCK_BYTES // max(1, per_sample))))
 
 
 def reduce(
@@ -112,7 +126,7 @@ def reduce(
     Parameters
     ----------
     projection
-        Has ``block(times, members) -> (nb, L, p)`` and ``pointwise``.
+        Has ``block(times, members) -> (nb, p, L)`` and ``pointwise``.
     t : ndarray, shape (T,)
         The grid, s, uniform for ``"mtvv"``.
     wants : sequence of set of str, length p
@@ -122,7 +136,7 @@ def reduce(
     tau : float
         The running r.m.s.'s integration time for ``"mtvv"``, s.
     block : int, optional
-        Samples per block (default: as many as about 32 MiB allow).
+        Samples per block (default: as many as about 8 MiB allow).
 
     Returns
     -------
@@ -136,66 +150,64 @@ def reduce(
     if members is None:
         members = np.arange(projection.plan.n_members)
     nb, p, T = members.size, len(wants), t.size
-    needed = {
-        kind
-        for kind, reduction in (("abs", "peak"), ("max", "max"), ("min", "min"))
-        if any(reduction in w for w in wants)
-    }
     if block is None:
-        per_sample = nb * (p * 8 + 64 * 16)
-        block = int(max(512, min(T, _BLOCK_BYTES // max(1, per_sample))))
-    squares = np.zeros((nb, p))
-    fourth = np.zeros((nb, p))
-    sample_peak = np.zeros((nb, p))
+        block = _block_size(nb, p, T)
+
+    def columns(reduction: str) -> NDArray[np.intp]:
+        return np.array([j for j in range(p) if reduction in wants[j]], dtype=np.intp)
+
+    def pick(y: NDArray[np.float64], cols: NDArray[np.intp]) -> NDArray[np.float64]:
+        return y if cols.size == p else y[:, cols]
+
+    kinds = [
+        (kind, columns(reduction))
+        for kind, reduction in (("abs", "peak"), ("max", "max"), ("min", "min"))
+        if columns(reduction).size
+    ]
     extreme = {
-        kind: (np.full((nb, p), -np.inf), np.zeros((nb, p), dtype=np.intp), np.zeros((nb, p)))
-        for kind in needed
+        kind: (
+            np.full((nb, c.size), -np.inf),
+            np.zeros((nb, c.size), np.intp),
+            np.zeros((nb, c.size)),
+        )
+        for kind, c in kinds
     }
+    rms_cols, vdv_cols, mtvv_cols, sample_cols = (
+        columns(name) for name in ("rms", "vdv", "mtvv", "sample_peak")
+    )
+    squares = np.zeros((nb, rms_cols.size))
+    fourth = np.zeros((nb, vdv_cols.size))
+    sample_peak = np.zeros((nb, sample_cols.size))
     running = None
-    mtvv_columns = [j for j in range(p) if "mtvv" in wants[j]]
-    if mtvv_columns:
-        running = _Running(nb, len(mtvv_columns), float(t[1] - t[0]), tau)
-    previous = None  # the last sample of the block before, (nb, p)
-    widths = np.diff(t)
-    step = float(widths.mean()) if T > 1 else 0.0
-    uniform = T > 1 and bool(np.all(np.abs(widths - step) <= 1e-9 * step))
-    want_fourth = any("vdv" in w for w in wants)
-    want_sample_peak = any("sample_peak" in w for w in wants)
+    if mtvv_cols.size:
+        running = _Running(nb, mtvv_cols.size, float(t[1] - t[0]), tau)
     for lo in range(0, T, block):
         hi = min(T, lo + block)
-        times = t[lo:hi]
-        y = projection.block(times, members)  # (nb, L, p)
-        for kind, (best, where, value) in extreme.items():
-            score = np.abs(y) if kind == "abs" else (y if kind == "max" else -y)
-            k = np.argmax(score, axis=1)
-            top = np.take_along_axis(score, k[:, None, :], axis=1)[:, 0]
+        y = projection.block(t[lo:hi], members)  # (nb, p, L)
+        for kind, cols in kinds:
+            best, where, value = extreme[kind]
+            sub = pick(y, cols)
+            score = np.abs(sub) if kind == "abs" else (sub if kind == "max" else -sub)
+            k = np.argmax(score, axis=2)
+            top = np.take_along_axis(score, k[..., None], axis=2)[..., 0]
             better = top > best
             best[better] = top[better]
             where[better] = (lo + k)[better]
-            value[better] = np.take_along_axis(y, k[:, None, :], axis=1)[:, 0][better]
-        y2 = y * y
-        if uniform:
-            # Trapezoids on a uniform grid: dt (sum - (first + last) / 2), joined to the
-            # block before by its last sample.
-            total2 = y2.sum(axis=1) - 0.5 * y2[:, -1]
-            total2 += 0.5 * previous**2 if previous is not None else -0.5 * y2[:, 0]
-            squares += step * total2
-            if want_fourth:
-                y4 = y2 * y2
-                total4 = y4.sum(axis=1) - 0.5 * y4[:, -1]
-                total4 += 0.5 * previous**4 if previous is not None else -0.5 * y4[:, 0]
-                fourth += step * total4
-        else:
-            joined = y2 if previous is None else np.concatenate([previous[:, None] ** 2, y2], 1)
-            widths = np.diff(t[lo - 1 : hi] if previous is not None else times)
-            squares += np.einsum("blp,l->bp", 0.5 * (joined[:, :-1] + joined[:, 1:]), widths)
-            j4 = joined * joined
-            fourth += np.einsum("blp,l->bp", 0.5 * (j4[:, :-1] + j4[:, 1:]), widths)
-        if want_sample_peak:
-            sample_peak = np.maximum(sample_peak, np.abs(y).max(axis=1))
+            value[better] = np.take_along_axis(sub, k[..., None], axis=2)[..., 0][better]
+        if rms_cols.size or vdv_cols.size:
+            weights = _trapezoid_weights(t, lo, hi)
+        if rms_cols.size:
+            sub = pick(y, rms_cols)
+            squares += np.einsum("bpl,bpl,l->bp", sub, sub, weights)
+        if vdv_cols.size:
+            sub = pick(y, vdv_cols)
+            sub2 = sub * sub
+            fourth += np.einsum("bpl,bpl,l->bp", sub2, sub2, weights)
+        if sample_cols.size:
+            sample_peak = np.maximum(sample_peak, np.abs(pick(y, sample_cols)).max(axis=2))
         if running is not None:
-            running.add(y2[:, :, mtvv_columns], first=lo == 0)
-        previous = y[:, -1]
+            sub = pick(y, mtvv_cols)
+            running.add(sub * sub, first=lo == 0)
     duration = float(t[-1] - t[0])
     result: dict[str, dict[int, NDArray[np.float64]]] = {}
 
@@ -203,33 +215,27 @@ def reduce(
         result.setdefault(name, {})[j] = values
 
     # Refine every asked extreme in one call: a column per (output, kind).
-    pairs = [
-        (j, reduction, kind)
-        for kind, reduction in (("abs", "peak"), ("max", "max"), ("min", "min"))
-        if kind in needed
-        for j in range(p)
-        if reduction in wants[j]
-    ]
+    pairs = [(kind, i, int(j)) for kind, cols in kinds for i, j in enumerate(cols)]
     if pairs:
-        columns = [j for j, _, _ in pairs]
-        index = np.stack([extreme[kind][1][:, j] for j, _, kind in pairs], axis=1)
-        grid = np.stack([extreme[kind][2][:, j] for j, _, kind in pairs], axis=1)[:, None, :]
+        index = np.stack([extreme[kind][1][:, i] for kind, i, _ in pairs], axis=1)
+        grid = np.stack([extreme[kind][2][:, i] for kind, i, _ in pairs], axis=1)
+        column_of = [j for _, _, j in pairs]
         value, time, _ = refine(
-            _Columns(projection, columns), t, grid, [k for _, _, k in pairs], members, index=index
+            _Columns(projection, column_of), t, grid, [k for k, _, _ in pairs], members, index
         )
-        for i, (j, reduction, _) in enumerate(pairs):
-            put(reduction, j, value[:, i])
-            put(f"{reduction}_time", j, time[:, i])
-    for j, want in enumerate(wants):
-        if "rms" in want:
-            put("rms", j, np.sqrt(squares[:, j] / duration))
-        if "vdv" in want:
-            put("vdv", j, fourth[:, j] ** 0.25)
-        if "sample_peak" in want:
-            put("sample_peak", j, sample_peak[:, j])
-        if "mtvv" in want:
-            assert running is not None
-            put("mtvv", j, running.best[:, mtvv_columns.index(j)])
+        names = {"abs": "peak", "max": "max", "min": "min"}
+        for q, (kind, _, j) in enumerate(pairs):
+            put(names[kind], j, value[:, q])
+            put(f"{names[kind]}_time", j, time[:, q])
+    for i, j in enumerate(rms_cols):
+        put("rms", int(j), np.sqrt(squares[:, i] / duration))
+    for i, j in enumerate(vdv_cols):
+        put("vdv", int(j), fourth[:, i] ** 0.25)
+    for i, j in enumerate(sample_cols):
+        put("sample_peak", int(j), sample_peak[:, i])
+    if running is not None:
+        for i, j in enumerate(mtvv_cols):
+            put("mtvv", int(j), running.best[:, i])
     return result
 
 

@@ -38,6 +38,7 @@ _A = [
     [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
     [35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84],
 ]
+_A = [np.array(row) for row in _A]
 _B5 = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0.0])
 _E = np.array([71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
 # Continuous extension: y(t + s h) = y + h * K @ (BI @ [s, s^2, s^3, s^4]).
@@ -111,7 +112,7 @@ def ode45(
         while True:
             K[0] = k1
             for stage in range(1, 7):
-                y_stage = y + h * (np.asarray(_A[stage]) @ K[:stage])
+                y_stage = y + h * (_A[stage] @ K[:stage])
                 K[stage] = f(t + _C[stage] * h, y_stage)
             t_new = t + h if not done else tf
             y_new = y + h * (_B5 @ K)

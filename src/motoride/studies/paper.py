@@ -242,8 +242,10 @@ def rerun_with_ode45(
         excitation = reading.road().excitation(tuple(bike.input_delays(reading.road().speed)))
         A, B = ss.A, ss.B
 
-        def rhs(t, x, A=A, B=B, excitation=excitation):
-            return A @ x + B @ excitation.U(np.array([t]))[0]
+        forcing = excitation.forcing(B)
+
+        def rhs(t, x, A=A, forcing=forcing):
+            return A @ x + forcing(t)
 
         t, x = ode45(rhs, tspan, np.zeros(A.shape[0]))
         C_y, D_y = ss.output("acceleration")
