@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: venv derive check-derive audit test test-fast lint format bench reproduce clean
+.PHONY: venv derive check-derive audit test test-fast lint format bench bench-smoke reproduce clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -47,9 +47,13 @@ lint: $(STAMP)
 format: $(STAMP)
 	$(VENV)/bin/ruff format .
 
-## Speed benchmarks against peers; writes benchmarks/results.md.
+## Speed benchmarks against peers and baselines; writes benchmarks/results.md.
 bench: $(STAMP)
 	$(PY) benchmarks/run.py
+
+## Every benchmark at a small size, nothing written (CI: the benchmarks keep working).
+bench-smoke: $(STAMP)
+	$(PY) benchmarks/run.py --smoke > /dev/null
 
 ## The paper's castor-angle study: tables, figures and report in results/.
 reproduce: $(STAMP)

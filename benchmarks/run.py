@@ -2,11 +2,15 @@
 
 Every figure is measured in one run beside a baseline measured in the same run
 (this machine is shared and noisy), and reported as a ratio too.  Each timing
-is the best of several repeats.
+is the best of several repeats.  ``python benchmarks/run.py --smoke`` runs every
+section at a small size, without writing the results (CI's smoke test: the
+benchmarks keep working; the targets are checked by ``make bench``).
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 import os
 import platform
 import subprocess
@@ -17,79 +21,143 @@ from collections.abc import Callable
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
+SMOKE = False
+"""Small sizes and single repeats (``--smoke``)."""
+
+SEVEN = [
+    "peak:acceleration:z_h",
+    "rms:acceleration:z_h",
+    "a_w:rider",
+    "vdv:rider",
+    "peak:deflection:rear",
+    "peak:tyre_load:front",
+    "contact_lost:front",
+]
+"""The seven metrics of a design study (the study issue's example)."""
 
 
 def best_of(function: Callable[[], object], repeats: int = 5) -> float:
     """Shortest wall time of ``repeats`` calls, in seconds."""
     times = []
-    for _ in range(repeats):
+    for _ in range(1 if SMOKE else repeats):
         start = time.perf_counter()
         function()
         times.append(time.perf_counter() - start)
     return min(times)
 
 
+def child(code: str) -> dict:
+    """Run ``code`` in a fresh interpreter; it prints one JSON object, returned here.
+
+    ``peak_mb`` (the child's peak resident memory) is added.
+    """
+    wrapper = (
+        "import json, resource, sys\n"
+        f"{code}\n"
+        "result['peak_mb'] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024\n"
+        "print(json.dumps(result))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", wrapper], check=True, cwd=ROOT, capture_output=True, text=True
+    )
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def run_python(code: str) -> None:
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
 
 
-def bench_startup() -> list[str]:
-    """`import motoride` against `import numpy` (each in a fresh interpreter)."""
-    numpy_time = best_of(lambda: run_python("import numpy"), 7)
-    motoride_time = best_of(lambda: run_python("import motoride; motoride.model()"), 7)
-    bare = best_of(lambda: run_python("pass"), 7)
-    return [
-        "## Start-up",
-        "",
-        "Fresh interpreter each time, best of 7; target: `import motoride` under 0.3 s.",
-        "",
-        "| command | wall time (s) | ratio to `import numpy` |",
-        "|---|---|---|",
-        f"| `python -c pass` | {bare:.3f} | {bare / numpy_time:.2f} |",
-        f"| `python -c 'import numpy'` | {numpy_time:.3f} | 1.00 |",
-        f"| `python -c 'import motoride; motoride.model()'` | {motoride_time:.3f} | "
-        f"{motoride_time / numpy_time:.2f} |",
-        "",
-    ]
+def run_command(*args: str) -> None:
+    subprocess.run(args, check=True, cwd=ROOT, capture_output=True)
 
 
-def bench_derive() -> list[str]:
-    """`make derive` for every model against `import sympy`."""
-    sympy_time = best_of(lambda: run_python("import sympy"), 3)
-    with tempfile.TemporaryDirectory() as folder:
-        command = [sys.executable, "-m", "derivation.codegen", "--out-dir", folder]
-        derive_time = best_of(
-            lambda: subprocess.run(command, check=True, cwd=ROOT, capture_output=True), 3
-        )
-    return [
-        "## Derivation",
-        "",
-        "`python -m derivation.codegen` (what `make derive` runs) for all three models, "
-        "best of 3; target: under 20 s.",
-        "",
-        "| step | wall time (s) | ratio to `import sympy` |",
-        "|---|---|---|",
-        f"| `python -c 'import sympy'` | {sympy_time:.2f} | 1.00 |",
-        f"| derive all models | {derive_time:.2f} | {derive_time / sympy_time:.1f} |",
-        "",
-    ]
+def verdict(ok: bool) -> str:
+    return "met" if ok else "**not met**"
+
+
+def fitted_exponent(sizes, seconds) -> float:
+    """Slope of log(time) against log(size) over the larger half of the sizes."""
+    import numpy as np
+
+    sizes, seconds = np.asarray(sizes, float), np.asarray(seconds, float)
+    keep = sizes >= np.sqrt(sizes.min() * sizes.max())
+    return float(np.polyfit(np.log(sizes[keep]), np.log(seconds[keep]), 1)[0])
+
+
+# ----------------------------------------------------------------------- sections
 
 
 def machine() -> list[str]:
     import numpy
     import scipy
-    import sympy
 
     return [
         "# Benchmark results",
         "",
-        f"Written by `make bench` ({Path(__file__).name}); rerun to refresh.",
+        f"Written by `make bench` ({Path(__file__).name}); rerun to refresh. Timings are best "
+        "of several repeats; read the ratios to the baselines measured in the same run, not "
+        "the times: the machine is shared.",
         "",
         f"- machine: {platform.machine()}, {os.cpu_count()} cores, {platform.system()} "
         f"{platform.release()}",
         f"- Python {platform.python_version()}, numpy {numpy.__version__}, "
-        f"scipy {scipy.__version__}, sympy {sympy.__version__}",
+        f"scipy {scipy.__version__}",
+        "",
+    ]
+
+
+def bench_startup() -> list[str]:
+    """`import motoride` and the CLI against `import numpy`, fresh interpreters."""
+    motoride_cli = str(Path(sys.executable).with_name("motoride"))
+    bare = best_of(lambda: run_python("pass"), 7)
+    numpy_time = best_of(lambda: run_python("import numpy"), 7)
+    motoride_time = best_of(lambda: run_python("import motoride"), 7)
+    model_time = best_of(lambda: run_python("import motoride; motoride.model()"), 7)
+    help_time = best_of(lambda: run_command(motoride_cli, "--help"), 5)
+    simulate_time = best_of(lambda: run_command(motoride_cli, "simulate", "--json"), 5)
+    rows = [
+        ("`python -c pass`", bare),
+        ("`python -c 'import numpy'`", numpy_time),
+        ("`python -c 'import motoride'`", motoride_time),
+        ("`python -c 'import motoride; motoride.model()'`", model_time),
+        ("`motoride --help`", help_time),
+        ("`motoride simulate --json` (the paper case, 18 refined peaks)", simulate_time),
+    ]
+    lines = [
+        "## Start-up",
+        "",
+        "Fresh interpreter each time. Targets: `import motoride` under 0.2 s "
+        f"({verdict(motoride_time < 0.2)}), the CLI's start-up under 0.5 s "
+        f"({verdict(help_time < 0.5)}).",
+        "",
+        "| command | wall time (s) | ratio to `import numpy` |",
+        "|---|---|---|",
+    ]
+    lines += [f"| {label} | {t:.3f} | {t / numpy_time:.2f} |" for label, t in rows]
+    return lines + [""]
+
+
+def bench_derive() -> list[str]:
+    """`make derive` (every shipped model and the paper audit) against `import sympy`."""
+    sympy_time = best_of(lambda: run_python("import sympy"), 3)
+    with tempfile.TemporaryDirectory() as folder:
+        codegen = [sys.executable, "-m", "motoride.derivation.codegen", "--out-dir", folder]
+        audit = [sys.executable, "-m", "motoride.derivation.audit", "--out-dir", folder]
+        derive_time = best_of(lambda: run_command(*codegen), 3)
+        audit_time = best_of(lambda: run_command(*audit), 3)
+    total = derive_time + audit_time
+    return [
+        "## Derivation",
+        "",
+        "What `make derive` runs: the code generation of every shipped model, then the "
+        f"paper audit. Target: under 8 s ({verdict(total < 8.0)}).",
+        "",
+        "| step | wall time (s) | ratio to `import sympy` |",
+        "|---|---|---|",
+        f"| `python -c 'import sympy'` | {sympy_time:.2f} | 1.0 |",
+        f"| derive every model | {derive_time:.2f} | {derive_time / sympy_time:.1f} |",
+        f"| the paper audit | {audit_time:.2f} | {audit_time / sympy_time:.1f} |",
+        f"| `make derive` in all | {total:.2f} | {total / sympy_time:.1f} |",
         "",
     ]
 
@@ -122,8 +190,9 @@ def bench_solvers() -> list[str]:
     bike, road, t, ss, excitation, C_y, D_y = _paper_case()
     A, B = ss.A, ss.B
     U = excitation.U(t)
+    tight = (1e-8, 1e-11) if SMOKE else (1e-13, 1e-16)
     reference = solve(
-        A, B, excitation, t, method="ivp", ivp_method="Radau", rtol=1e-13, atol=1e-16
+        A, B, excitation, t, method="ivp", ivp_method="Radau", rtol=tight[0], atol=tight[1]
     )
     y_ref = reference.output(C_y, D_y)
     peak = np.abs(y_ref).max(axis=0)
@@ -134,8 +203,10 @@ def bench_solvers() -> list[str]:
     def ours():
         return solve(A, B, excitation, t).output(C_y, D_y)
 
+    forcing = excitation.forcing(B)
+
     def rhs(time, x):
-        return A @ x + B @ excitation.U(np.array([time]))[0]
+        return A @ x + forcing(time)
 
     def ivp(method, rtol):
         def run():
@@ -165,8 +236,9 @@ def bench_solvers() -> list[str]:
     contenders = [("motoride exact", ours, 20)]
     contenders += [("scipy.signal.lsim (first-order hold)", lsim, 5)]
     contenders += [("python-control forced_response", forced, 5)]
+    tolerances = (1e-6,) if SMOKE else (1e-6, 1e-8, 1e-10)
     for method in ("RK45", "LSODA"):
-        for rtol in (1e-6, 1e-8, 1e-10):
+        for rtol in tolerances:
             contenders.append((f"solve_ivp {method}, rtol {rtol:g}", ivp(method, rtol), 2))
     rows = []
     for label, function, repeats in contenders:
@@ -179,9 +251,7 @@ def bench_solvers() -> list[str]:
         "Table 1, castor 27 deg, the paper's sinusoid; 0-10 s, 10,001 samples, all six "
         "accelerations. Error: largest |a - a_ref| over the grid, relative to each "
         "coordinate's peak, worst coordinate; the reference is solve_ivp Radau at rtol 1e-13, "
-        "atol 1e-16 (which agrees with the exact solution's matrix-exponential path to "
-        "1e-12). Targets: at least 300 x faster than RK45 at rtol 1e-10, at least 20 x faster "
-        "than lsim, error at most 1e-9.",
+        "atol 1e-16.",
         "",
         "| solver | wall time (ms) | time / motoride | max error / peak |",
         "|---|---|---|---|",
@@ -191,15 +261,321 @@ def bench_solvers() -> list[str]:
     return lines + [""]
 
 
-def bench_study() -> list[str]:
-    """The nine-angle study end to end, against nine single simulations."""
+def bench_end_to_end() -> list[str]:
+    """`simulate()` and `summary()` (18 refined peaks and r.m.s.) against `lsim` alone."""
+    from scipy import signal
+
+    import motoride
+
+    bike, road, t, ss, excitation, C_y, D_y = _paper_case()
+    U = excitation.U(t)
+    lti = signal.StateSpace(ss.A, ss.B, C_y, D_y)
+    lsim = best_of(lambda: signal.lsim(lti, U, t, interp=True), 5)
+    simulate = best_of(lambda: motoride.simulate(), 30)
+    end_to_end = best_of(lambda: motoride.simulate().summary(), 30)
+    response = motoride.simulate()
+    summary = best_of(lambda: response.summary(), 30)
+    t_end = 1.0 if SMOKE else 10.0
+    ours = motoride.simulate(t_end=t_end).summary()["max_abs"]
+    reference = motoride.simulate(method="ivp", t_end=t_end).summary()["max_abs"]
+    error = max(
+        abs(ours[k][q] - reference[k][q]) / abs(reference[k][q])
+        for k in ours
+        for q in ours[k]
+        if reference[k][q] != 0.0
+    )
+    ratio = lsim / end_to_end
+    return [
+        "## The paper case end to end",
+        "",
+        "`motoride.simulate()` (model, road, exact solution checked against rounding) and "
+        "`Response.summary()` (the 18 peaks of displacement, velocity and acceleration refined "
+        "on the continuous solution, with their times, and 18 r.m.s. values), against "
+        "`scipy.signal.lsim` alone on the same 10,001 samples (six accelerations, no peaks). "
+        "Peak error: largest relative difference of the 18 refined peaks from those of the "
+        "`solve_ivp` Radau (rtol 1e-12) solution refined the same way. Targets: at least 30 x "
+        f"faster than lsim ({verdict(ratio >= 30)}: {ratio:.1f} x), peak error at most 1e-9 "
+        f"({verdict(error <= 1e-9)}), refined peaks costing at most the simulation "
+        f"({verdict(summary <= simulate)}).",
+        "",
+        "| task | wall time (ms) | ratio to lsim |",
+        "|---|---|---|",
+        f"| `scipy.signal.lsim`, six accelerations | {1000 * lsim:.2f} | 1.00 |",
+        f"| `motoride.simulate()` | {1000 * simulate:.2f} | {simulate / lsim:.3f} |",
+        f"| `Response.summary()` (18 peaks refined, 18 r.m.s.) | {1000 * summary:.2f} | "
+        f"{summary / lsim:.3f} |",
+        f"| `motoride.simulate().summary()` | {1000 * end_to_end:.2f} | {end_to_end / lsim:.3f} |",
+        "",
+        f"Largest relative difference of the 18 peaks from the Radau reference: {error:.1e}.",
+        "",
+    ]
+
+
+def bench_batch() -> list[str]:
+    """Designs per second: 1,000 castor angles, seven metrics, against a loop of singles."""
+    designs = 50 if SMOKE else 1000
+    code_batch = (
+        "import time, numpy as np, motoride\n"
+        f"names = {SEVEN!r}\n"
+        f"bike = motoride.model(castor_deg=np.linspace(27, 35, {designs}))\n"
+        "motoride.simulate(bike, metrics=names)\n"
+        "times = []\n"
+        "for _ in range(3):\n"
+        "    start = time.perf_counter(); motoride.simulate(bike, metrics=names)\n"
+        "    times.append(time.perf_counter() - start)\n"
+        "result = {'seconds': min(times)}\n"
+    )
+    threaded = child(code_batch)
+    single = child("import os\nos.environ['MOTORIDE_THREADS'] = '1'\n" + code_batch)
+    loop_designs = 20 if SMOKE else 100
+    loop = child(
+        "import time, numpy as np, motoride\n"
+        f"names = {SEVEN!r}\n"
+        f"angles = np.linspace(27, 35, {loop_designs})\n"
+        "start = time.perf_counter()\n"
+        "for a in angles:\n"
+        "    r = motoride.simulate(motoride.model(castor_deg=a))\n"
+        "    r.peak('acceleration', 'z_h'); r.rms('acceleration', 'z_h')\n"
+        "    r.weighted('acceleration:z_h', 'Wk'); r.peak('deflection:rear')\n"
+        "    r.peak('tyre_load:front'); r.peak('tyre_load:front', kind='min')\n"
+        "result = {'seconds': (time.perf_counter() - start)}\n"
+    )
+    rate = designs / threaded["seconds"]
+    rate_1 = designs / single["seconds"]
+    rate_loop = loop_designs / loop["seconds"]
+    return [
+        "## Batches of designs",
+        "",
+        f"{designs:,} castor angles (27-35 deg) of the paper case, 10 s at 1 ms, the seven "
+        "metrics of a design study (`peak:acceleration:z_h`, `rms:acceleration:z_h`, "
+        "`a_w:rider`, `vdv:rider`, `peak:deflection:rear`, `peak:tyre_load:front`, "
+        "`contact_lost:front`) by `simulate(model, metrics=...)`: streamed, no history kept, "
+        "chunks of designs spread over the cores. Baseline: a loop of single `simulate()` "
+        "calls with histories, reading the same quantities. Each in a fresh process (peak "
+        f"memory of the process). Target: at least 1,000 designs/s ({verdict(rate >= 1000)}).",
+        "",
+        "| run | designs/s | ratio to the loop | peak memory (MB) |",
+        "|---|---|---|---|",
+        f"| loop of single `simulate()` calls | {rate_loop:.0f} | 1.0 | {loop['peak_mb']:.0f} |",
+        f"| batch, one thread (`MOTORIDE_THREADS=1`) | {rate_1:.0f} | {rate_1 / rate_loop:.1f} "
+        f"| {single['peak_mb']:.0f} |",
+        f"| batch, every core | {rate:.0f} | {rate / rate_loop:.1f} | {threaded['peak_mb']:.0f} |",
+        "",
+    ]
+
+
+_MODAL_BASELINE = '''
+import numpy as np
+def modal_baseline(A, B, C, D, group, T, h, block=100_000):
+    """Peak and r.m.s. of y = C x + D U for U = Re(c e^{s t}) from rest, in plain numpy.
+
+    The closed form x = Re(q e^{s t}) + V e^{Lambda t} V^-1 (-Re q), (s I - A) q = B c,
+    on blocks of the uniform grid; the exponentials of each block are a product of
+    two small tables (a factored exponential table).
+    """
+    s, c = group.rate, group.coeffs[0]
+    q = np.linalg.solve(s * np.eye(A.shape[0]) - A, B @ c)
+    lam, V = np.linalg.eig(A)
+    amp = np.linalg.solve(V, -q.real)
+    modal = (C @ V) * amp  # (p, n): y_hom = Re(sum_n modal[:, n] e^{lam_n t})
+    forced = C @ q + D @ c  # y_part = Re(forced e^{s t})
+    rates = np.append(lam, s)
+    coeffs = np.concatenate([modal, forced[:, None]], axis=1).T  # (n + 1, p)
+    width = int(np.sqrt(block))
+    inner = np.exp(np.outer(h * np.arange(width), rates))  # (width, n + 1)
+    peak = np.zeros(C.shape[0]); squares = np.zeros(C.shape[0])
+    for lo in range(0, T, block):
+        n = min(block, T - lo)
+        rows = -(-n // width)
+        outer = np.exp(np.outer(h * (lo + width * np.arange(rows)), rates))
+        y = np.einsum("wn,rn,np->rwp", inner, outer, coeffs, optimize=True).real
+        y = y.reshape(-1, C.shape[0])[:n]
+        peak = np.maximum(peak, np.abs(y).max(axis=0))
+        squares += (y * y).sum(axis=0)
+    return peak, np.sqrt(squares / T)
+'''
+
+
+def bench_long_record() -> list[str]:
+    """A 10,000,001-sample record, metrics only, against a plain modal baseline."""
+    t_end = 100.0 if SMOKE else 10000.0
+    samples = int(round(t_end / 1e-3)) + 1
+    names = [
+        f"{k}:acceleration:{q}" for q in ("z_s", "z_v", "z_h", "theta") for k in ("peak", "rms")
+    ]
+    setup = (
+        "import time, numpy as np, motoride\n"
+        "bike = motoride.model(); road = motoride.Sine()\n"
+        "ss = bike.state_space(); C, D = bike.output_matrices("
+        "['acceleration:z_s', 'acceleration:z_v', 'acceleration:z_h', 'acceleration:theta'])\n"
+        "group = road.excitation(tuple(bike.input_delays(road.speed))).groups[0]\n"
+    )
+    baseline = child(
+        setup
+        + _MODAL_BASELINE
+        + "start = time.perf_counter()\n"
+        + f"modal_baseline(ss.A, ss.B, C, D, group, {samples}, 1e-3)\n"
+        + "result = {'seconds': time.perf_counter() - start}\n"
+    )
+    ours = child(
+        setup
+        + "start = time.perf_counter()\n"
+        + f"motoride.simulate(bike, t_end={t_end}, metrics={names!r})\n"
+        + "result = {'seconds': time.perf_counter() - start}\n"
+    )
+    ratio = ours["seconds"] / baseline["seconds"]
+    return [
+        "## A long record",
+        "",
+        f"The paper case over {t_end:g} s at 1 ms ({samples:,} samples): peaks (refined) and "
+        "r.m.s. of four accelerations, `simulate(t_end=..., metrics=...)`, streamed in "
+        "blocks and checked against rounding. Baseline: the modal closed form of the same "
+        "four accelerations in plain numpy with a factored exponential table, grid peaks and "
+        "sums of squares (no refinement, no check). Each in a fresh process. Targets: within "
+        f"3 x the baseline ({verdict(ratio <= 3)}), memory under 500 MB "
+        f"({verdict(ours['peak_mb'] < 500)}).",
+        "",
+        "| run | wall time (s) | ratio to the baseline | peak memory (MB) |",
+        "|---|---|---|---|",
+        f"| plain modal baseline | {baseline['seconds']:.2f} | 1.00 | {baseline['peak_mb']:.0f} |",
+        f"| motoride, metrics only | {ours['seconds']:.2f} | {ratio:.2f} | "
+        f"{ours['peak_mb']:.0f} |",
+        "",
+    ]
+
+
+def bench_sampled_roads() -> list[str]:
+    """Sampled roads whose knots miss the output grid, against an exact FOH on the grid."""
+    import numpy as np
+    from scipy import signal
+
+    import motoride
+    from motoride import spectral
+    from motoride.roads import Profile
+
+    bike = motoride.model()
+    ss = bike.state_space()
+    C, D = ss.output("acceleration")
+    lti = signal.StateSpace(ss.A, ss.B, C, D)
+    t = np.linspace(0.0, 10.0, 10001)
+    speed = 13.88
+
+    def profile(spacing):
+        x = np.arange(0.0, 160.0, spacing)
+        return Profile(x, 0.01 * np.sin(1.3 * x) + 0.004 * np.sin(7.1 * x), speed)
+
+    # Baseline: the road sampled on the output grid (every knot on it), exact FOH by lsim.
+    on_grid = profile(speed * 1e-3)
+    U = on_grid.excitation(tuple(bike.input_delays(speed))).U(t)
+    baseline = best_of(lambda: signal.lsim(lti, U, t, interp=True), 3)
+    rows = []
+    for spacing in (0.1, 0.02, 0.005):
+        road = profile(spacing)
+        knots = sum(k.size for k in road.excitation(tuple(bike.input_delays(speed))).knot_times)
+        seconds = best_of(lambda road=road: motoride.simulate(bike, road), 3)
+        rows.append((spacing, knots, seconds))
+    road_c = spectral.iso8608("C")
+    readme = best_of(
+        lambda: motoride.simulate(bike, spectral.random_profile(road_c, length=200.0, seed=1)),
+        3,
+    )
+    worst = max(seconds for _, _, seconds in rows) / baseline
+    lines = [
+        "## Sampled roads off the grid",
+        "",
+        "The paper's motorcycle over 10 s (10,001 samples) of a sampled road, linear between "
+        "knots that miss the 1 ms grid (the rear wheel's knots, a wheelbase later, miss the "
+        "front's too), solved exactly on the union of both wheels' knots with closed-form "
+        "steps to each sample. Baseline: `scipy.signal.lsim` (an exact first-order hold) on "
+        "the 1 ms grid, the road sampled on it. Targets: within 3 x the baseline "
+        f"({verdict(worst <= 3)}), the README's `random_profile(length=200)` example under "
+        f"0.5 s ({verdict(readme < 0.5)}).",
+        "",
+        "| road | knots (both wheels) | wall time (ms) | ratio to the baseline |",
+        "|---|---|---|---|",
+        f"| baseline: lsim, knots on the 1 ms grid | 10,001 | {1000 * baseline:.1f} | 1.00 |",
+    ]
+    for spacing, knots, seconds in rows:
+        lines.append(
+            f"| knots every {spacing:g} m | {knots:,} | {1000 * seconds:.1f} | "
+            f"{seconds / baseline:.2f} |"
+        )
+    lines.append(
+        f"| README: `random_profile(iso8608('C'), length=200, seed=1)` + `simulate` | "
+        f"40,002 | {1000 * readme:.1f} | {readme / baseline:.2f} |"
+    )
+    return lines + [""]
+
+
+def bench_scaling() -> list[str]:
+    """Cost against samples, knots and designs, with the fitted exponent of each."""
     import numpy as np
 
     import motoride
-    from motoride.studies import paper
+    from motoride.roads import Profile
 
-    def study():
-        paper.run()
+    bike = motoride.model()
+    top = 4 if SMOKE else 6
+    names = ["peak:acceleration:z_h", "rms:acceleration:z_h"]
+    samples, sample_times = [], []
+    for k in range(1, top + 1):
+        n = 10**k
+        t_end = (n - 1) * 1e-3
+        seconds = best_of(
+            lambda t_end=t_end: motoride.simulate(bike, t_end=t_end, metrics=names), 3
+        )
+        samples.append(n)
+        sample_times.append(seconds)
+    knots, knot_times = [], []
+    for k in range(1, top + 1):
+        n = 10**k
+        x = np.linspace(0.0, 13.88, n)
+        road = Profile(x, 0.01 * np.sin(7.0 * x))
+        seconds = best_of(
+            lambda road=road: motoride.simulate(bike, road, t_end=0.999, metrics=names), 3
+        )
+        knots.append(2 * n)
+        knot_times.append(seconds)
+    designs, design_times = [], []
+    for k in range(1, (3 if SMOKE else 5) + 1):
+        n = 10**k
+        sweep = motoride.model(castor_deg=np.linspace(27.0, 35.0, n))
+        seconds = best_of(
+            lambda sweep=sweep: motoride.simulate(sweep, t_end=0.999, metrics=names), 2
+        )
+        designs.append(n)
+        design_times.append(seconds)
+    lines = [
+        "## Cost against size",
+        "",
+        "`simulate(..., metrics=[peak and r.m.s. of the rider's acceleration])` on the paper "
+        "case: samples (1 ms steps, the paper's road), knots of a sampled road (both wheels, "
+        "1,000 output samples), designs (castor angles, 1,000 samples each). The exponent is "
+        "the slope of log(time) against log(size) over the larger half of the sizes (fixed "
+        "costs dominate the small ones); 1 is linear.",
+        "",
+        "| size | samples: time (ms) | knots: time (ms) | designs: time (ms) |",
+        "|---|---|---|---|",
+    ]
+    for k in range(top):
+        design = f"{1000 * design_times[k]:.1f}" if k < len(designs) else "-"
+        lines.append(
+            f"| 10^{k + 1} | {1000 * sample_times[k]:.1f} | {1000 * knot_times[k]:.1f} "
+            f"(2 x 10^{k + 1} knots) | {design} |"
+        )
+    lines += [
+        f"| **fitted exponent** | **{fitted_exponent(samples, sample_times):.2f}** | "
+        f"**{fitted_exponent(knots, knot_times):.2f}** | "
+        f"**{fitted_exponent(designs, design_times):.2f}** |",
+        "",
+    ]
+    return lines
+
+
+def bench_study() -> list[str]:
+    """The nine-angle study end to end, against nine single simulations."""
+    import motoride
+    from motoride.studies import paper
 
     def singles():
         for angle in range(27, 36):
@@ -207,10 +583,9 @@ def bench_study() -> list[str]:
             for q in ("z_s", "z_v", "z_h", "theta"):
                 response.peak("acceleration", q, kind="min")
 
-    study_time = best_of(study, 5)
+    study_time = best_of(paper.run, 5)
     singles_time = best_of(singles, 5)
     single = best_of(lambda: motoride.simulate(), 10)
-    del np
     return [
         "## The nine-angle study",
         "",
@@ -228,16 +603,123 @@ def bench_study() -> list[str]:
     ]
 
 
-SECTIONS = [bench_startup, bench_derive, bench_solvers, bench_study]
+def bench_reproduce() -> list[str]:
+    """`motoride reproduce` end to end (tables, ode45 rerun, figures, report)."""
+    motoride_cli = str(Path(sys.executable).with_name("motoride"))
+    bare = best_of(lambda: run_python("import motoride, matplotlib.pyplot"), 3)
+    with tempfile.TemporaryDirectory() as folder:
+        out = Path(folder) / "results"
+        seconds = best_of(
+            lambda: (
+                subprocess.run(["rm", "-rf", str(out)], check=True),
+                run_command(motoride_cli, "reproduce", "--out", str(out)),
+            ),
+            2,
+        )
+    return [
+        "## The paper's study, reproduced",
+        "",
+        "`motoride reproduce` in a fresh process: the nine-angle study, the search over the "
+        "paper's readings, the rerun with MATLAB's ode45 algorithm, Figures 2-7 and the "
+        f"report. Target: under 8 s ({verdict(seconds < 8.0)}).",
+        "",
+        "| task | wall time (s) | ratio to importing motoride and matplotlib |",
+        "|---|---|---|",
+        f"| `python -c 'import motoride, matplotlib.pyplot'` | {bare:.2f} | 1.0 |",
+        f"| `motoride reproduce` | {seconds:.2f} | {seconds / bare:.1f} |",
+        "",
+    ]
 
 
-def main() -> int:
+def _readme_statements() -> list[str]:
+    """The top-level statements of the README's Python example, in order."""
+    import ast
+
+    text = (ROOT / "README.md").read_text()
+    start = text.index("```python\n") + len("```python\n")
+    code = text[start : text.index("```", start)]
+    tree = ast.parse(code)
+    lines = code.splitlines()
+    return ["\n".join(lines[n.lineno - 1 : n.end_lineno]) for n in tree.body]
+
+
+def bench_readme() -> list[str]:
+    """Each statement of the README's Python example, timed in order."""
+    import shutil
+
+    statements = _readme_statements()
+    timings = []
+    with tempfile.TemporaryDirectory() as folder:
+        here = os.getcwd()
+        os.chdir(folder)
+        try:
+            Path("car.toml").write_text("m_s = 300.0\n")
+            Path("models").mkdir()
+            shutil.copy(
+                ROOT / "derivation" / "models" / "quarter_car.py",
+                Path("models") / "quarter_car.py",
+            )
+            text = Path("models/quarter_car.py").read_text()
+            Path("models/bicycle_car.py").write_text(
+                text.replace('"quarter_car"', '"bicycle_car"')
+            )
+            namespace: dict = {}
+            for statement in statements:
+                start = time.perf_counter()
+                exec(compile(statement, "README.md", "exec"), namespace)  # noqa: S102
+                timings.append((statement.splitlines()[0], time.perf_counter() - start))
+        finally:
+            os.chdir(here)
+    slowest = sorted(timings, key=lambda row: -row[1])[:5]
+    worst = slowest[0][1]
+    lines = [
+        "## The README's examples",
+        "",
+        f"Each of the {len(timings)} statements of the README's Python example, run in "
+        "order in one interpreter (the first one to need SciPy or SymPy pays its import; "
+        "`models/bicycle_car.py` is derived on the fly from a copy of the quarter car). "
+        f"Target: each under 1 s ({verdict(worst < 1.0)}). The slowest five:",
+        "",
+        "| statement | wall time (s) |",
+        "|---|---|",
+    ]
+    for label, seconds in slowest:
+        lines.append(f"| `{label.strip()[:70]}` | {seconds:.3f} |")
+    return lines + [""]
+
+
+SECTIONS = [
+    bench_startup,
+    bench_derive,
+    bench_solvers,
+    bench_end_to_end,
+    bench_batch,
+    bench_long_record,
+    bench_sampled_roads,
+    bench_scaling,
+    bench_study,
+    bench_reproduce,
+    bench_readme,
+]
+
+
+def main(argv: list[str] | None = None) -> int:
+    global SMOKE
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--smoke", action="store_true", help="small sizes, nothing written")
+    parser.add_argument("sections", nargs="*", help="run only these sections (bench_... names)")
+    args = parser.parse_args(argv)
+    SMOKE = args.smoke
+    chosen = [s for s in SECTIONS if not args.sections or s.__name__ in args.sections]
     lines = machine()
-    for section in SECTIONS:
+    for section in chosen:
         print(f"running {section.__name__} ...", flush=True)
+        started = time.perf_counter()
         lines += section()
+        print(f"  {time.perf_counter() - started:.1f} s", flush=True)
     text = "\n".join(lines)
-    (ROOT / "benchmarks" / "results.md").write_text(text)
+    if not SMOKE and not args.sections:
+        (ROOT / "benchmarks" / "results.md").write_text(text)
     print(text)
     return 0
 

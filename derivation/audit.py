@@ -75,6 +75,11 @@ def _variables(coordinates, inputs):
 
 def coefficients(expr, coordinates=P.COORDINATES, inputs=P.INPUTS) -> dict[str, sp.Expr]:
     """Coefficient of each variable in a linear expression; ``"1"`` for what is left."""
+    return dict(_coefficients(sp.sympify(expr), tuple(coordinates), tuple(inputs)))
+
+
+@cache
+def _coefficients(expr, coordinates, inputs) -> dict[str, sp.Expr]:
     variables = _variables(coordinates, inputs)
     placeholders = [(v, sp.Dummy(label)) for v, label in variables]
     # xreplace is one top-down pass (a derivative is replaced before the function
@@ -747,7 +752,7 @@ def _numeric(equations: dict[str, sp.Expr]):
     U = sp.Matrix(rows_u)
 
     def num(m):
-        return np.array(m.subs(values).evalf(20).tolist(), dtype=float)
+        return np.array(m.xreplace(values).evalf(20).tolist(), dtype=float)
 
     u = num(U)
     return num(mats["M"]), num(mats["C"]), num(mats["K"]), u[:, :2], u[:, 2:]

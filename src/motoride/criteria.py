@@ -327,8 +327,6 @@ def _loss_intervals(
     minimum: float,
 ) -> tuple[tuple[float, float], ...]:
     """Intervals with static + c.x + d.U < 0 for one batch member, ends refined."""
-    from scipy.optimize import brentq
-
     t = solution.t
     nb = int(np.prod(solution.batch_shape, dtype=np.int64))
 
@@ -344,6 +342,8 @@ def _loss_intervals(
             return lo
         if f_hi == 0.0 or f_lo * f_hi > 0.0:
             return hi
+        from scipy.optimize import brentq  # only when contact is lost
+
         return float(brentq(total, lo, hi, xtol=1e-12, rtol=1e-12))
 
     below = grid < 0.0

@@ -528,21 +528,24 @@ def _hold_coefficients(x: NDArray[np.float64], order: int) -> list[NDArray[np.fl
 
 
 def _apply_modal(name: str, x: NDArray[np.float64], dt: float, order: int) -> NDArray[np.float64]:
-    from scipy.signal import lfilter
+    from motoride.solve.piecewise import modal_recursion
 
-    _, _, direct = _modal_form(name)
+    pole, _, direct = _modal_form(name)
     y = direct * x
-    if x.shape[-1] < 2:
+    n = x.shape[-1]
+    if n < 2:
         return y
     mu, g, residue, weight = _discrete_modes(name, dt, order)
+    keep = pole.imag >= 0.0
     d = _hold_coefficients(x, order)
-    for i in range(mu.size):
-        w = g[0, i] * d[0]
-        for m in range(1, order + 1):
-            w = w + g[m, i] * d[m]
-        # xi_0 = 0 (at rest at the first sample); xi_1 ... xi_{n-1}:
-        xi = lfilter([residue[i]], [1.0, -mu[i]], w, axis=-1)
-        y[..., 1:] += weight[i] * xi.real
+    batch = x.shape[:-1]
+    # xi_{k+1} = mu xi_k + r (sum_m g_m d_m), every mode at once, at rest at the first
+    # sample: mu = e^{p dt} is the recursion's step over a uniform grid.
+    forcing = sum(g[m][:, None] * d[m].reshape(-1, 1, n - 1) for m in range(order + 1))
+    forcing = np.moveaxis(forcing * residue[:, None], 1, 2)  # (nb, n - 1, modes)
+    lam = np.broadcast_to(pole[keep], (forcing.shape[0], mu.size))
+    xi = modal_recursion(lam, dt * np.arange(n), np.zeros(lam.shape, complex), forcing)
+    y[..., 1:] += (xi[:, 1:].real @ weight).reshape(batch + (n - 1,))
     return y
 
 

@@ -353,6 +353,7 @@ def plan(
     x0: FloatArray,
     cond_limit: float = 1e7,
     verify: bool = True,
+    on_grid: bool = False,
 ):
     """The exact solution's plan for (nb, N, N) A, (nb, N, P) B and (nb, N) x0, checked.
 
@@ -360,7 +361,9 @@ def plan(
     ``[0, grid[-1]]``.  With ``verify`` the state at :data:`_CHECKPOINTS` times
     of ``grid`` is computed again from perturbed A and B; an untrusted member
     is solved the other exact way, and :class:`UntrustedResultError` raised if
-    that is untrusted too (see the module docstring).
+    that is untrusted too (see the module docstring).  With ``on_grid`` the
+    state on the whole grid (nb, T, N) is returned too, as ``(plan, state)``:
+    the check then reads its checkpoints from it.
     """
     if isinstance(excitation, AnalyticExcitation):
 
@@ -374,15 +377,17 @@ def plan(
 
     try:
         result = make(A, B, x0, grid, None)
+        state = result.state(grid) if on_grid else None
         if not verify:
-            return result
+            return (result, state) if on_grid else result
         picks = np.unique(np.linspace(0, grid.size - 1, _CHECKPOINTS).astype(np.intp))
         times = grid[picks]
         perturbed = (_perturbed(A, 1), _perturbed(B, 2))
         check = make(*perturbed, x0, times, None)
-        bad = np.flatnonzero(_untrusted(result.state(times), check.state(times)))
+        at_picks = state[:, picks] if state is not None else result.state(times)
+        bad = np.flatnonzero(_untrusted(at_picks, check.state(times)))
         if bad.size == 0:
-            return result
+            return (result, state) if on_grid else result
         # The other exact way: matrix exponentials for a modal member and back.
         prefer = np.zeros(A.shape[0], dtype=int)
         prefer[bad] = np.where(result.good[bad], -1, 1)
@@ -401,7 +406,7 @@ def plan(
             "rounding of its matrices); make its parameters less extreme",
             int(still[0]),
         )
-    return again
+    return (again, again.state(grid)) if on_grid else again
 
 
 def solve(
@@ -470,8 +475,7 @@ def solve(
         chosen = _IvpPlan(a, b, x_init, exc, grid, ivp_method, rtol, atol, ivp_options)
         x = chosen.x
     else:
-        chosen = plan(a, b, exc, grid, x_init, cond_limit, verify)
-        x = chosen.state(grid)
+        chosen, x = plan(a, b, exc, grid, x_init, cond_limit, verify, on_grid=True)
     n = a.shape[1]
     return Solution(grid, x.reshape(batch + (grid.size, n)), chosen, batch, method)
 
