@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import subprocess
@@ -49,12 +50,15 @@ def best_of(function: Callable[[], object], repeats: int = 5) -> float:
 def child(code: str) -> dict:
     """Run ``code`` in a fresh interpreter; it prints one JSON object, returned here.
 
-    ``peak_mb`` (the child's peak resident memory) is added.
+    ``peak_mb`` (the child's peak resident memory, VmHWM: ru_maxrss would carry the
+    parent's over the exec) is added.
     """
     wrapper = (
-        "import json, resource, sys\n"
+        "import json\n"
         f"{code}\n"
-        "result['peak_mb'] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024\n"
+        "for line in open('/proc/self/status'):\n"
+        "    if line.startswith('VmHWM:'):\n"
+        "        result['peak_mb'] = int(line.split()[1]) / 1024\n"
         "print(json.dumps(result))\n"
     )
     out = subprocess.run(
@@ -76,12 +80,9 @@ def verdict(ok: bool) -> str:
 
 
 def fitted_exponent(sizes, seconds) -> float:
-    """Slope of log(time) against log(size) over the larger half of the sizes."""
-    import numpy as np
-
-    sizes, seconds = np.asarray(sizes, float), np.asarray(seconds, float)
-    keep = sizes >= np.sqrt(sizes.min() * sizes.max())
-    return float(np.polyfit(np.log(sizes[keep]), np.log(seconds[keep]), 1)[0])
+    """Slope of log(time) against log(size) over the largest decade: the growth of the
+    cost once fixed costs no longer count."""
+    return math.log(seconds[-1] / seconds[-2]) / math.log(sizes[-1] / sizes[-2])
 
 
 # ----------------------------------------------------------------------- sections
@@ -517,8 +518,9 @@ def bench_scaling() -> list[str]:
     bike = motoride.model()
     top = 4 if SMOKE else 6
     names = ["peak:acceleration:z_h", "rms:acceleration:z_h"]
+    motoride.simulate(bike, t_end=0.1, metrics=names)  # imports and caches, not timed
     samples, sample_times = [], []
-    for k in range(1, top + 1):
+    for k in range(1, top + 2):
         n = 10**k
         t_end = (n - 1) * 1e-3
         seconds = best_of(
@@ -551,18 +553,16 @@ def bench_scaling() -> list[str]:
         "`simulate(..., metrics=[peak and r.m.s. of the rider's acceleration])` on the paper "
         "case: samples (1 ms steps, the paper's road), knots of a sampled road (both wheels, "
         "1,000 output samples), designs (castor angles, 1,000 samples each). The exponent is "
-        "the slope of log(time) against log(size) over the larger half of the sizes (fixed "
-        "costs dominate the small ones); 1 is linear.",
+        "the slope of log(time) against log(size) over the largest decade (fixed costs "
+        "dominate the small sizes); 1 is linear.",
         "",
         "| size | samples: time (ms) | knots: time (ms) | designs: time (ms) |",
         "|---|---|---|---|",
     ]
-    for k in range(top):
+    for k in range(top + 1):
+        knot = f"{1000 * knot_times[k]:.1f} (2 x 10^{k + 1} knots)" if k < len(knots) else "-"
         design = f"{1000 * design_times[k]:.1f}" if k < len(designs) else "-"
-        lines.append(
-            f"| 10^{k + 1} | {1000 * sample_times[k]:.1f} | {1000 * knot_times[k]:.1f} "
-            f"(2 x 10^{k + 1} knots) | {design} |"
-        )
+        lines.append(f"| 10^{k + 1} | {1000 * sample_times[k]:.1f} | {knot} | {design} |")
     lines += [
         f"| **fitted exponent** | **{fitted_exponent(samples, sample_times):.2f}** | "
         f"**{fitted_exponent(knots, knot_times):.2f}** | "

@@ -579,3 +579,24 @@ def test_evaluate_and_output_validation():
     with pytest.raises(SolverError) as excinfo:
         refine_peak(sol, [1.0, 0.0])
     _one_line_error(excinfo, "c")
+
+
+def test_phis_match_50_digit_values_everywhere():
+    """e^z, phi1 and phi2 of the exact hold, on rays from 1e-14 to 100 in every direction."""
+    mpmath = pytest.importorskip("mpmath")
+    from motoride.solve.piecewise import phis
+
+    mpmath.mp.dps = 50
+    z = np.concatenate(
+        [np.logspace(-14, 2, 120) * np.exp(1j * a) for a in np.linspace(0, 2 * np.pi, 13)]
+    )
+    e, p1, p2 = phis(z)
+    for zi, ei, a, b in zip(z, e, p1, p2, strict=True):
+        w = mpmath.mpc(zi.real, zi.imag)
+        exact_e = complex(mpmath.exp(w))
+        exact_1 = complex(mpmath.expm1(w) / w)
+        exact_2 = complex((mpmath.expm1(w) - w) / w**2)
+        # e^z to rounding of 1 (it multiplies a state beside terms of its size)
+        assert abs(ei - exact_e) <= 4e-16 * max(1.0, abs(exact_e))
+        assert abs(a - exact_1) <= 1e-15 * abs(exact_1)
+        assert abs(b - exact_2) <= 1e-14 * abs(exact_2)

@@ -48,8 +48,11 @@ _GROWTH = 300.0
 """Largest exponent a scaled cumulative sum may reach (e^300 is far from overflow)."""
 
 
-_PHI2_SERIES = np.array([1.0 / math.factorial(j + 2) for j in range(15)])
-"""Taylor coefficients of phi2: the series to z^14 is exact to rounding for |z| < 1/2."""
+_PHI2_SERIES = np.array([1.0 / math.factorial(j + 2) for j in range(10)])
+"""Taylor coefficients of phi2: the series to z^9 is exact to rounding for |z| < 1/10."""
+_SERIES_BELOW = 0.1
+"""Below this |z| phi2 is summed as its series; above, (expm1(z) - z) / z^2 loses at most
+a decimal digit."""
 
 
 def phis(z: ComplexArray) -> tuple[ComplexArray, ComplexArray, ComplexArray]:
@@ -57,7 +60,7 @@ def phis(z: ComplexArray) -> tuple[ComplexArray, ComplexArray, ComplexArray]:
     ``expm1``.
 
     phi1 and phi2 are accurate to rounding for every z (phi1(0) = 1, phi2(0) = 1/2;
-    phi2 by its series below |z| = 1/2); ``e^z = 1 + expm1(z)`` to rounding of 1,
+    phi2 by its series below |z| = 1/10); ``e^z = 1 + expm1(z)`` to rounding of 1,
     which is all a step ``e^z xi + ...`` needs where e^z is small.
     """
     z = np.asarray(z, dtype=complex)
@@ -66,7 +69,7 @@ def phis(z: ComplexArray) -> tuple[ComplexArray, ComplexArray, ComplexArray]:
         p1 = e1 / z
         p2 = (e1 - z) / (z * z)
     p1[z == 0] = 1.0
-    small = np.abs(z) < 0.5
+    small = np.abs(z) < _SERIES_BELOW
     if np.any(small):
         zs = z[small]
         series = np.full_like(zs, _PHI2_SERIES[-1])
@@ -226,11 +229,18 @@ class _PiecewisePlan:
         """``g_k`` for knots k0 <= k < k1: the exact step from tau_k to tau_{k+1}."""
         h = self.tau[k0 + 1 : k1 + 1] - self.tau[k0:k1]  # (L,)
         u, r = self.u[k0:k1], self.r[k0:k1]
-        beta = np.einsum("bnm,km->bkn", P, u) + np.einsum("bnm,km->bkn", Q, r)
-        gamma = np.einsum("bnm,km->bkn", P, r)
-        z = lam[:, None, :] * h[None, :, None]
+        Pt, Qt = P.transpose(0, 2, 1), Q.transpose(0, 2, 1)
+        beta = np.matmul(u.astype(complex), Pt) + np.matmul(r.astype(complex), Qt)
+        gamma = np.matmul(r.astype(complex), Pt)  # (nb, L, n)
+        # Roads sampled at a constant spacing have a few distinct steps (two per pair of
+        # wheels, and their roundings): phi1 and phi2 once per distinct step.
+        steps, which = np.unique(h, return_inverse=True)
+        if steps.size <= h.size // 4:
+            _, p1, p2 = phis(lam[:, None, :] * steps[None, :, None])
+            p1, p2 = p1[:, which], p2[:, which]
+        else:
+            _, p1, p2 = phis(lam[:, None, :] * h[None, :, None])
         hh = h[None, :, None]
-        _, p1, p2 = phis(z)
         return hh * (beta * p1 + gamma * hh * p2)
 
     def _knot_states(self, lam, P, Q, xi0) -> ComplexArray:
