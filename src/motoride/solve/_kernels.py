@@ -95,11 +95,14 @@ def _expm_apply(M: NDArray[Any], tt: FloatArray, z0: NDArray[Any], scale: float)
     return out
 
 
-def _eig(A: FloatArray) -> tuple[ComplexArray, ComplexArray, FloatArray]:
-    """Eigenvalues (nb, N), unit eigenvectors (nb, N, N) and their condition numbers (nb,)."""
+def _eig(A: FloatArray, cond: bool = True) -> tuple[ComplexArray, ComplexArray, FloatArray]:
+    """Eigenvalues (nb, N), unit eigenvectors (nb, N, N) and their condition numbers (nb,)
+    (zeros unless ``cond``)."""
     lam, V = np.linalg.eig(A)
     lam = lam.astype(complex, copy=False)
     V = V.astype(complex, copy=False)
+    if not cond:
+        return lam, V, np.zeros(A.shape[0])
     sv = np.linalg.svd(V, compute_uv=False)
     with np.errstate(divide="ignore", invalid="ignore"):
         cond = np.where(sv[:, -1] > 0.0, sv[:, 0] / sv[:, -1], np.inf)
@@ -268,3 +271,20 @@ def _rebase(q: ComplexArray, rate: complex, delta: float) -> ComplexArray:
         for r in range(p + 1):
             out[:, r] += q[:, p] * (math.comb(p, r) * delta ** (p - r) * scale)
     return out
+
+
+FOLLOW = 2
+"""``prefer`` entry: take the path given (``+FOLLOW`` modal, ``-FOLLOW`` matrix
+exponentials) without judging it again: a check mirrors the plan it checks."""
+
+
+def _paths(
+    A: FloatArray, cond_limit: float, prefer: NDArray[np.int_] | None
+) -> tuple[ComplexArray, ComplexArray, FloatArray, NDArray[np.bool_] | None]:
+    """Eigen-decomposition of each member and, when ``prefer`` settles every member's
+    path (entries +-FOLLOW), that path (True: modal); else None: the caller decides."""
+    if prefer is not None and np.all(np.abs(prefer) == FOLLOW):
+        lam, V, cond = _eig(A, cond=False)
+        return lam, V, cond, prefer > 0
+    lam, V, cond = _eig(A)
+    return lam, V, cond, None

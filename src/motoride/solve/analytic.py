@@ -26,9 +26,9 @@ from motoride.solve._kernels import (
     _CHUNK,
     ComplexArray,
     FloatArray,
-    _eig,
     _expm_apply,
     _half_modes,
+    _paths,
     _rebase,
     _solve_vec,
     _uniform_step,
@@ -382,7 +382,7 @@ class _AnalyticPlan:
         self.t_end = t_end
         nb = A.shape[0]
         groups = excitation.groups
-        lam, V, cond = _eig(A)
+        lam, V, cond, given = _paths(A, cond_limit, prefer)
         good = cond <= cond_limit
         for g in groups:
             # Mode by mode: s I - A is singular in mode n when s is (nearly) lambda_n,
@@ -390,7 +390,9 @@ class _AnalyticPlan:
             # mode elsewhere does not make a slow one resonant).
             near = np.abs(g.rate - lam) <= _RESONANCE_RTOL * (abs(g.rate) + np.abs(lam))
             good &= ~np.any(near, axis=1)
-        if prefer is not None:  # +1: modal if at all possible, -1: matrix exponentials
+        if given is not None:
+            good = given
+        elif prefer is not None:  # +1: modal if at all possible, -1: matrix exponentials
             good = np.where(prefer > 0, np.isfinite(cond), np.where(prefer < 0, False, good))
         self.good = good
         self.position = np.cumsum(good) - 1  # index among the good members

@@ -35,8 +35,8 @@ from motoride.solve._kernels import (
     _CHUNK,
     ComplexArray,
     FloatArray,
-    _eig,
     _half_modes,
+    _paths,
     _real_matmul,
 )
 
@@ -197,9 +197,11 @@ class _PiecewisePlan:
         self.switch_times = self.tau[1:]
         self.u = excitation.u(self.tau)  # (K+1, m): inputs at the knots
         self.r = excitation.du(self.tau)  # (K+1, m): slopes right of each knot
-        lam, V, cond = _eig(A)
+        lam, V, cond, given = _paths(A, cond_limit, prefer)
         good = cond <= cond_limit
-        if prefer is not None:  # +1: modal if at all possible, -1: matrix exponentials
+        if given is not None:
+            good = given
+        elif prefer is not None:  # +1: modal if at all possible, -1: matrix exponentials
             good = np.where(prefer > 0, np.isfinite(cond), np.where(prefer < 0, False, good))
         self.good = good
         self.position = np.cumsum(self.good) - 1

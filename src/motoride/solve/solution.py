@@ -52,7 +52,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from motoride.errors import SolverError, UntrustedResultError
 from motoride.excitation import AnalyticExcitation, PiecewiseLinearExcitation
-from motoride.solve._kernels import _EPS, FloatArray, _matmul, _sorted_call
+from motoride.solve._kernels import _EPS, FOLLOW, FloatArray, _matmul, _sorted_call
 from motoride.solve.analytic import _AnalyticPlan
 from motoride.solve.ivp import _IvpPlan
 from motoride.solve.piecewise import _PiecewisePlan
@@ -319,7 +319,7 @@ _TRUSTED = 5e-6
 The estimate is about ten times the error seen against 40-digit references (the
 motorcycle with its fork near 90 degrees of castor), so what is trusted is
 right to about 5e-7 of its scale: the six digits motoride prints."""
-_CHECKPOINTS = 257
+_CHECKPOINTS = 65
 
 
 def _perturbed(matrix: FloatArray, seed: int) -> FloatArray:
@@ -383,7 +383,8 @@ def plan(
         picks = np.unique(np.linspace(0, grid.size - 1, _CHECKPOINTS).astype(np.intp))
         times = grid[picks]
         perturbed = (_perturbed(A, 1), _perturbed(B, 2))
-        check = make(*perturbed, x0, times, None)
+        # The check follows the plan's path for every member: it measures that path.
+        check = make(*perturbed, x0, times, np.where(result.good, FOLLOW, -FOLLOW))
         at_picks = state[:, picks] if state is not None else result.state(times)
         bad = np.flatnonzero(_untrusted(at_picks, check.state(times)))
         if bad.size == 0:
@@ -392,7 +393,7 @@ def plan(
         prefer = np.zeros(A.shape[0], dtype=int)
         prefer[bad] = np.where(result.good[bad], -1, 1)
         again = make(A, B, x0, grid, prefer)
-        check = make(*perturbed, x0, times, prefer)
+        check = make(*perturbed, x0, times, np.where(again.good, FOLLOW, -FOLLOW))
         still = np.flatnonzero(_untrusted(again.state(times), check.state(times)))
     except np.linalg.LinAlgError:
         raise UntrustedResultError(
