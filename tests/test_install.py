@@ -126,6 +126,32 @@ def test_what_needs_an_extra_says_so_and_writes_nothing(env):
     model.unlink()
 
 
+def test_sweep_without_the_study_extra_says_so_then_runs_with_it(env, wheel):
+    work = env["work"] / "study"
+    work.mkdir()
+    study_file = work / "castor.toml"
+    study_file.write_text((ROOT / "examples" / "castor_study.toml").read_text())
+    bare = _run([env["motoride"], "sweep", study_file, "--out", "c.zarr"], work, check=False)
+    assert bare.returncode == 2 and "pip install 'motoride[study]'" in bare.stderr
+    assert len(bare.stderr.strip().splitlines()) == 1
+    assert sorted(p.name for p in work.iterdir()) == ["castor.toml"]
+    _run([env["python"], "-m", "pip", "install", "--quiet", f"{wheel}[study]"], work)
+    result = _run([env["motoride"], "sweep", study_file, "--out", "c.zarr", "--json"], work)
+    assert json.loads(result.stdout)["designs"] == 9
+    code = (
+        "import xarray, motoride.study as s; ds = xarray.open_zarr('c.zarr'); "
+        "print(dict(ds.sizes), s.load('c.zarr').attrs['complete'])"
+    )
+    out = _run([env["python"], "-c", code], work).stdout.split("}")
+    assert "'castor_deg': 9" in out[0] and out[1].strip() == "True"
+    plotted = _run(
+        [env["motoride"], "plot-study", "c.zarr", "--metric", "a_w:rider", "--out", "f.png"],
+        work,
+        check=False,
+    )
+    assert plotted.returncode == 2 and "pip install 'motoride[plots]'" in plotted.stderr
+
+
 def test_reproduce_without_matplotlib_writes_tables_and_report(env):
     work = env["work"]
     result = _run([env["motoride"], "reproduce", "--out", "results"], work)

@@ -523,6 +523,17 @@ class LinearModel:
         }
         return LinearModel(self.source, values)
 
+    def subset(self, members) -> LinearModel:
+        """The parameter sets at flat indices ``members`` of a batch, as a 1-D batch."""
+        index = np.asarray(members, dtype=np.intp)
+        values = {
+            key: (
+                np.broadcast_to(value, self.shape).reshape(-1)[index] if np.ndim(value) else value
+            )
+            for key, value in self.parameters.items()
+        }
+        return LinearModel(self.source, values)
+
     def input_delays(self, speed: float) -> np.ndarray:
         """Time (s) after the foremost input at which each input meets the same road point.
 

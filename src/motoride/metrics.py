@@ -45,6 +45,8 @@ __all__ = [
     "MetricError",
     "Metrics",
     "parse",
+    "parse_spectral",
+    "spectral_metrics",
     "stream_metrics",
     "weighted_signal",
 ]
@@ -186,6 +188,55 @@ def parse(model: LinearModel, names: Sequence[str]) -> list[Metric]:
     return metrics
 
 
+SPECTRAL_KINDS = ("spectral_rms", "spectral_a_w")
+"""Metrics on an ISO 8608 road from the frequency response, without a time simulation:
+``spectral_rms:<output>`` (also ``tyre_load_ratio:<wheel>``) and
+``spectral_a_w:<occupant>[:axis]`` (the weighted r.m.s. of an axis, as ``a_w``)."""
+
+
+def parse_spectral(model: LinearModel, names: Sequence[str]) -> list[Metric]:
+    """Check spectral metric names against ``model`` (:data:`SPECTRAL_KINDS`).
+
+    Each Metric's channels are ``(output, weighting, "rms")``.
+    """
+    from motoride.comfort.scale import AXIS_WEIGHTINGS
+
+    out = []
+    for name in names:
+        kind, _, target = name.partition(":")
+        if kind not in SPECTRAL_KINDS or not target:
+            raise MetricError(
+                f"unknown spectral metric {name!r}: write spectral_rms:<output> or "
+                "spectral_a_w:<occupant>"
+            )
+        if kind == "spectral_rms":
+            if target.startswith("tyre_load_ratio:"):
+                wheel = target.partition(":")[2]
+                _wheel(model, wheel)
+                if not model.has_gravity:
+                    raise MetricError(
+                        f"metric {name!r} needs static tyre loads: model {model.name} declares "
+                        "no gravity"
+                    )
+                out.append(Metric(name, kind, target, "", ((f"tyre_load:{wheel}", None, "rms"),)))
+                continue
+            if target not in model.output_names():
+                raise MetricError(
+                    f"unknown output {target!r} in metric {name!r} for model {model.name}: "
+                    f"allowed are <quantity>:<coordinate> ({', '.join(QUANTITIES)}) and "
+                    f"{', '.join(o.key for o in model.outputs)}"
+                )
+            out.append(
+                Metric(name, kind, target, model.output_unit(target), ((target, None, "rms"),))
+            )
+            continue
+        _, axes = _occupant_axes(model, target)
+        axis, q = axes[0] if ":" in target else _main_axis(axes)
+        channels = ((f"acceleration:{q}", AXIS_WEIGHTINGS[axis], "rms"),)
+        out.append(Metric(name, kind, target, model.unit("acceleration", q), channels))
+    return out
+
+
 def _wheel(model: LinearModel, wheel: str):
     try:
         return model.wheel(wheel)
@@ -312,6 +363,8 @@ def stream_metrics(
     *,
     verify: bool = True,
     block: int | None = None,
+    members_per_chunk: int | None = None,
+    threads: int | None = None,
 ) -> Metrics:
     """Metrics of ``model`` driven by ``excitation`` over the grid ``t``, streamed.
 
@@ -334,6 +387,12 @@ def stream_metrics(
         Check each chunk's solution against rounding (as :func:`motoride.solve.solve`).
     block : int, optional
         Samples per time block.
+    members_per_chunk : int, optional
+        Parameter sets solved together (default: as many as fit the processor's
+        caches, and at least one chunk per thread).  Fixed, the results do not
+        depend on the number of threads: studies fix it.
+    threads : int, optional
+        Threads to spread the chunks over (default :func:`motoride.budget.threads`).
 
     Returns
     -------
@@ -365,8 +424,11 @@ def stream_metrics(
     if hasattr(excitation, "knot_times"):
         knots = sum(k.size for k in excitation.knot_times)
         per_member += 16.0 * knots * size  # the modal states at the knots
-    workers = budget.threads()
-    chunk = int(max(1, min(-(-nb // workers), _MEMBERS_BYTES // max(1.0, per_member))))
+    workers = budget.threads() if threads is None else max(1, int(threads))
+    if members_per_chunk is None:
+        chunk = int(max(1, min(-(-nb // workers), _MEMBERS_BYTES // max(1.0, per_member))))
+    else:
+        chunk = max(1, min(nb, int(members_per_chunk)))
     budget.check(
         f"the solution of {chunk} parameter set(s) at a time",
         chunk * per_member * 2 * min(workers, -(-nb // chunk)),
@@ -382,7 +444,7 @@ def stream_metrics(
             start[:, : 2 * model.n] = initial[lo:hi]
         with np.errstate(all="ignore"):
             try:
-                part = plan(A, B, excitation, t, start, verify=verify)
+                part = plan(A, B, excitation, t, start, verify=verify, split=augmented.N)
             except UntrustedResultError as error:
                 raise UntrustedResultError(str(error), lo + error.member) from None
             return reduce(part.project(C, D), t, wanted, block=block)
@@ -477,6 +539,40 @@ def weighted_signal(
     start = np.zeros((nb, size))
     if x0 is not None:
         start[:, : 2 * model.n] = np.broadcast_to(x0, model.shape + (2 * model.n,)).reshape(nb, -1)
-    solved = plan(A, B, excitation, t, start)
+    solved = plan(A, B, excitation, t, start, split=2 * model.n)
     y = solved.project(C, D).block(t)
     return y[:, 0].reshape(model.shape + (t.size,))
+
+
+def spectral_metrics(model: LinearModel, spectrum, speed: float, names: Sequence[str]) -> Metrics:
+    """Spectral metrics (:data:`SPECTRAL_KINDS`) of every member on an ISO 8608 road.
+
+    Parameters
+    ----------
+    model : LinearModel
+        Any batch shape.
+    spectrum : motoride.roads.RoadSpectrum
+    speed : float
+        m/s.
+    names : sequence of str
+
+    Returns
+    -------
+    Metrics
+    """
+    from motoride.mean_square import band_mean_square
+
+    metrics = parse_spectral(model, names)
+    channels = list(dict.fromkeys((o, w) for m in metrics for o, w, _ in m.channels))
+    square = band_mean_square(
+        model, spectrum, speed, [o for o, _ in channels], [w for _, w in channels]
+    ).reshape(model.size, len(channels))
+    values, units = {}, {}
+    for metric in metrics:
+        output, weighting, _ = metric.channels[0]
+        value = np.sqrt(square[:, channels.index((output, weighting))])
+        if metric.target.startswith("tyre_load_ratio:"):
+            value = value / _static(model, metric.target.partition(":")[2])
+        values[metric.name] = value
+        units[metric.name] = metric.unit
+    return Metrics(values, {}, units, model.shape)

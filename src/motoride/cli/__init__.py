@@ -74,7 +74,7 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from motoride.cli import commands, spectral
+    from motoride.cli import commands, spectral, study
     from motoride.cli.options import (
         Formatter,
         json_options,
@@ -156,6 +156,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("reproduce", "the paper's castor-angle study (Tables 2, 3, Figures 2-7)", [as_json],
             _reproduce)  # fmt: skip
     p.add_argument("--out", default="results", metavar="DIR", help="output folder")
+    study.add_commands(add, as_json)
     return parser
 
 

@@ -95,10 +95,50 @@ def _expm_apply(M: NDArray[Any], tt: FloatArray, z0: NDArray[Any], scale: float)
     return out
 
 
-def _eig(A: FloatArray, cond: bool = True) -> tuple[ComplexArray, ComplexArray, FloatArray]:
+def _eig_cascade(A: FloatArray, split: int) -> tuple[ComplexArray, ComplexArray] | None:
+    """Eigen-decomposition of a cascade ``A = [[A11, 0], [A21, A22]]`` from its blocks.
+
+    A model followed by filters driven by its outputs (the ISO 2631-1
+    weightings of :mod:`motoride.metrics`): the eigenvalues are those of A11 and
+    A22; an eigenvector of A11 (lambda, v) continues as ``[v; (lambda I -
+    A22)^-1 A21 v]``, one of A22 (mu, w) is ``[0; w]``.  Two small eigenproblems
+    instead of one large.  None when A12 is not zero or a lambda meets a mu
+    (the cascade is then defective): the caller decomposes A whole.
+    """
+    nb, n, _ = A.shape
+    if not 0 < split < n or np.any(A[:, :split, split:]):
+        return None
+    lam1, V1 = np.linalg.eig(A[:, :split, :split])
+    filters = A[:, split:, split:]
+    if np.all(filters == filters[:1]):  # the same filters for every member: decomposed once
+        lam2, W = np.linalg.eig(filters[:1])
+        lam2, W = np.repeat(lam2, nb, axis=0), np.repeat(W, nb, axis=0)
+    else:
+        lam2, W = np.linalg.eig(filters)
+    lam1, lam2 = lam1.astype(complex), lam2.astype(complex)
+    gap = lam1[:, None, :] - lam2[:, :, None]  # (nb, k, split): lambda_j - mu_i
+    if np.any(np.abs(gap) <= 1e-8 * (np.abs(lam1)[:, None, :] + np.abs(lam2)[:, :, None])):
+        return None
+    W = W.astype(complex)
+    lower = W @ ((np.linalg.inv(W) @ A[:, split:, :split] @ V1) / gap)
+    V = np.zeros((nb, n, n), dtype=complex)
+    V[:, :split, :split] = V1
+    V[:, split:, :split] = lower
+    V[:, split:, split:] = W
+    V /= np.linalg.norm(V, axis=1, keepdims=True)
+    return np.concatenate([lam1, lam2], axis=1), V
+
+
+def _eig(
+    A: FloatArray, cond: bool = True, split: int | None = None
+) -> tuple[ComplexArray, ComplexArray, FloatArray]:
     """Eigenvalues (nb, N), unit eigenvectors (nb, N, N) and their condition numbers (nb,)
-    (zeros unless ``cond``)."""
-    lam, V = np.linalg.eig(A)
+    (zeros unless ``cond``); ``split``: A is a cascade there (:func:`_eig_cascade`)."""
+    blocks = _eig_cascade(A, split) if split is not None else None
+    if blocks is None:
+        lam, V = np.linalg.eig(A)
+    else:
+        lam, V = blocks
     lam = lam.astype(complex, copy=False)
     V = V.astype(complex, copy=False)
     if not cond:
@@ -279,12 +319,12 @@ exponentials) without judging it again: a check mirrors the plan it checks."""
 
 
 def _paths(
-    A: FloatArray, cond_limit: float, prefer: NDArray[np.int_] | None
+    A: FloatArray, cond_limit: float, prefer: NDArray[np.int_] | None, split: int | None = None
 ) -> tuple[ComplexArray, ComplexArray, FloatArray, NDArray[np.bool_] | None]:
     """Eigen-decomposition of each member and, when ``prefer`` settles every member's
     path (entries +-FOLLOW), that path (True: modal); else None: the caller decides."""
     if prefer is not None and np.all(np.abs(prefer) == FOLLOW):
-        lam, V, cond = _eig(A, cond=False)
+        lam, V, cond = _eig(A, cond=False, split=split)
         return lam, V, cond, prefer > 0
-    lam, V, cond = _eig(A)
+    lam, V, cond = _eig(A, split=split)
     return lam, V, cond, None

@@ -291,10 +291,11 @@ def _factored_outputs(
     stacked = np.empty((nb, p, blocks, 2 * c))
     stacked[..., 0::2] = scaled.real
     stacked[..., 1::2] = -scaled.imag
-    real = np.empty((nb, 1, 2 * c, width))  # Re and Im of inner, interleaved as stacked
-    real[:, 0, 0::2] = inner.real
-    real[:, 0, 1::2] = inner.imag
-    y = np.matmul(stacked, real)  # (nb, p, blocks, width)
+    real = np.empty((nb, 2 * c, width))  # Re and Im of inner, interleaved as stacked
+    real[:, 0::2] = inner.real
+    real[:, 1::2] = inner.imag
+    # One product per member for all its outputs and blocks: (p blocks, 2c) @ (2c, width).
+    y = np.matmul(stacked.reshape(nb, p * blocks, 2 * c), real)
     return y.reshape(nb, p, blocks * width)[:, :, :count]
 
 
@@ -377,12 +378,13 @@ class _AnalyticPlan:
         t_end: float,
         cond_limit: float,
         prefer: NDArray[np.int_] | None = None,
+        split: int | None = None,
     ):
         self.A, self.B, self.excitation = A, B, excitation
         self.t_end = t_end
         nb = A.shape[0]
         groups = excitation.groups
-        lam, V, cond, given = _paths(A, cond_limit, prefer)
+        lam, V, cond, given = _paths(A, cond_limit, prefer, split)
         good = cond <= cond_limit
         for g in groups:
             # Mode by mode: s I - A is singular in mode n when s is (nearly) lambda_n,

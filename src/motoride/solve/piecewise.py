@@ -185,6 +185,7 @@ class _PiecewisePlan:
         t: FloatArray,
         cond_limit: float,
         prefer: NDArray[np.int_] | None = None,
+        split: int | None = None,
     ):
         nb, N = x0.shape
         m = excitation.n_wheels
@@ -197,7 +198,7 @@ class _PiecewisePlan:
         self.switch_times = self.tau[1:]
         self.u = excitation.u(self.tau)  # (K+1, m): inputs at the knots
         self.r = excitation.du(self.tau)  # (K+1, m): slopes right of each knot
-        lam, V, cond, given = _paths(A, cond_limit, prefer)
+        lam, V, cond, given = _paths(A, cond_limit, prefer, split)
         good = cond <= cond_limit
         if given is not None:
             good = given

@@ -354,6 +354,7 @@ def plan(
     cond_limit: float = 1e7,
     verify: bool = True,
     on_grid: bool = False,
+    split: int | None = None,
 ):
     """The exact solution's plan for (nb, N, N) A, (nb, N, P) B and (nb, N) x0, checked.
 
@@ -363,17 +364,20 @@ def plan(
     is solved the other exact way, and :class:`UntrustedResultError` raised if
     that is untrusted too (see the module docstring).  With ``on_grid`` the
     state on the whole grid (nb, T, N) is returned too, as ``(plan, state)``:
-    the check then reads its checkpoints from it.
+    the check then reads its checkpoints from it.  ``split``: A is a cascade of a
+    model (the first ``split`` states) and filters driven by it, decomposed by blocks.
     """
     if isinstance(excitation, AnalyticExcitation):
 
         def make(a_, b_, x_, times, prefer):
-            return _AnalyticPlan(a_, b_, x_, excitation, float(grid[-1]), cond_limit, prefer)
+            return _AnalyticPlan(
+                a_, b_, x_, excitation, float(grid[-1]), cond_limit, prefer, split
+            )
 
     else:
 
         def make(a_, b_, x_, times, prefer):
-            return _PiecewisePlan(a_, b_, x_, excitation, times, cond_limit, prefer)
+            return _PiecewisePlan(a_, b_, x_, excitation, times, cond_limit, prefer, split)
 
     try:
         result = make(A, B, x0, grid, None)

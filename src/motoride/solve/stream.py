@@ -198,11 +198,12 @@ def reduce(
             weights = _trapezoid_weights(t, lo, hi)
         if rms_cols.size:
             sub = pick(y, rms_cols)
-            squares += np.einsum("bpl,bpl,l->bp", sub, sub, weights)
+            squares += np.matmul(sub * sub, weights)
         if vdv_cols.size:
             sub = pick(y, vdv_cols)
             sub2 = sub * sub
-            fourth += np.einsum("bpl,bpl,l->bp", sub2, sub2, weights)
+            np.multiply(sub2, sub2, out=sub2)
+            fourth += np.matmul(sub2, weights)
         if sample_cols.size:
             sample_peak = np.maximum(sample_peak, np.abs(pick(y, sample_cols)).max(axis=2))
         if running is not None:

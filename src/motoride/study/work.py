@@ -1,0 +1,207 @@
+"""Units of work of a study and their evaluation: the part that runs anywhere.
+
+The designs are split into units, each one chunk of the store's arrays: on a
+grid a block ``(1, ..., 1, c_j, n_{j+1}, ..., n_d)`` of about ``study.chunk``
+designs (whole trailing axes, part of one), for a random or Latin design a
+run of ``study.chunk`` consecutive designs.  A unit is written whole or not at
+all, so units can be computed in any order, anywhere, and again.
+
+:func:`evaluate` computes one unit: it groups the unit's designs by road (and
+by wheel delays, which one excitation must share) and runs each group as one
+batch of parameter sets, in fixed chunks of :data:`MEMBERS` sets, so the
+numbers do not depend on where or with how many threads it runs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from motoride.study.spec import Study, make_road
+
+__all__ = ["MEMBERS", "Unit", "evaluate", "units"]
+
+MEMBERS = 32
+"""Parameter sets per solver chunk inside a unit: fixed, for reproducible bits."""
+
+
+@dataclass(frozen=True)
+class Unit:
+    """One unit of work: its index and its block of the store's arrays."""
+
+    index: int
+    region: tuple[slice, ...]
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(s.stop - s.start for s in self.region)
+
+    @property
+    def size(self) -> int:
+        return math.prod(self.shape)
+
+
+def chunk_shape(study: Study) -> tuple[int, ...]:
+    """The store's chunk shape: whole trailing axes, part of one, about ``study.chunk``."""
+    shape = study.shape
+    out = [1] * len(shape)
+    remaining = study.chunk
+    for j in range(len(shape) - 1, -1, -1):
+        take = max(1, min(shape[j], remaining))
+        out[j] = take
+        if take < shape[j]:
+            break
+        remaining //= shape[j]
+        if remaining < 1:
+            break
+    return tuple(out)
+
+
+def units(study: Study) -> list[Unit]:
+    """Every unit of ``study`` in order."""
+    shape, chunks = study.shape, chunk_shape(study)
+    counts = [math.ceil(n / c) for n, c in zip(shape, chunks, strict=True)]
+    out = []
+    for index, position in enumerate(np.ndindex(*counts)):
+        region = tuple(
+            slice(p * c, min(n, (p + 1) * c))
+            for p, c, n in zip(position, chunks, shape, strict=True)
+        )
+        out.append(Unit(index, region))
+    return out
+
+
+def design_values(study: Study, unit: Unit, samples: dict | None = None) -> dict[str, np.ndarray]:
+    """Each axis's value for every design of ``unit``, flattened in C order."""
+    if study.design == "grid":
+        grids = np.meshgrid(
+            *[np.arange(s.start, s.stop) for s in unit.region], indexing="ij", sparse=False
+        )
+        return {
+            axis.name: np.asarray(
+                axis.values, dtype=object if isinstance(axis.values[0], str) else float
+            )[g.ravel()]
+            for axis, g in zip(study.axes, grids, strict=True)
+        }
+    if samples is None:
+        samples = _samples(study)
+    part = unit.region[0]
+    return {name: values[part] for name, values in samples.items()}
+
+
+_DRAWN: dict[str, dict[str, np.ndarray]] = {}
+
+
+def _samples(study: Study) -> dict[str, np.ndarray]:
+    """The drawn designs of a random or Latin study, drawn once per process."""
+    key = study.canonical()
+    if key not in _DRAWN:
+        if len(_DRAWN) >= 4:
+            _DRAWN.pop(next(iter(_DRAWN)))
+        _DRAWN[key] = study.samples()
+    return _DRAWN[key]
+
+
+def evaluate(study: Study, unit: Unit, samples: dict | None = None) -> dict[str, np.ndarray]:
+    """The metrics of every design of ``unit``: ``{metric: array of unit.shape}``.
+
+    Raises
+    ------
+    StudyError
+        When a design cannot be computed (the message names the design).
+    """
+    import motoride
+    from motoride.errors import MotorideError
+
+    values = design_values(study, unit, samples)
+    size = unit.size
+    out = {name: np.full(size, np.nan) for name in study.metrics}
+    road_axes = [a.name for a in study.axes if a.section == "road"]
+    parameter_axes = [a.name for a in study.axes if a.section == "parameters"]
+    keys = list(zip(*[values[name] for name in road_axes], strict=True)) if road_axes else None
+    groups: dict[tuple, list[int]] = {}
+    for i in range(size):
+        groups.setdefault(keys[i] if keys else (), []).append(i)
+    for key, members in groups.items():
+        index = np.array(members)
+        overrides = dict(zip(road_axes, key, strict=True))
+        params = dict(study.parameters)
+        params.update({name: values[name][index].astype(float) for name in parameter_axes})
+        try:
+            model = motoride.model(study.model, params=params)
+            for name, result in _group(study, model, overrides).items():
+                out[name][index] = result
+        except MotorideError as error:
+            raise _culprit(study, values, index, overrides, params, error) from None
+    return {name: v.reshape(unit.shape) for name, v in out.items()}
+
+
+def _culprit(study, values, index, overrides, params, error) -> Exception:
+    """The error of the first design of a failed group that fails alone, naming it."""
+    import motoride
+    from motoride.errors import MotorideError, StudyError
+
+    for i, design_index in enumerate(index):
+        single = {k: (v[i] if np.ndim(v) else v) for k, v in params.items()}
+        try:
+            _group(study, motoride.model(study.model, params=single), overrides)
+        except MotorideError as alone:
+            design = {n: _plain(values[n][design_index]) for n in values}
+            return StudyError(f"design {design}: {alone}")
+    design = {n: _plain(values[n][index[0]]) for n in values}
+    return StudyError(f"designs from {design}: {error}")
+
+
+def _plain(value):
+    return value if isinstance(value, str) else float(value)
+
+
+def _group(study: Study, model, overrides: dict) -> dict[str, np.ndarray]:
+    """The metrics of a batch model on one road (split further by wheel delays)."""
+    from motoride.metrics import spectral_metrics, stream_metrics
+    from motoride.simulation import _check_step, time_grid
+
+    road = make_road(study, overrides)
+    spectral = study.road_kind == "iso8608"
+    speed = road[1] if spectral else road.speed
+    delays = model.input_delays(speed).reshape(model.size, -1)
+    out: dict[str, np.ndarray] = {}
+    if study.spectral_metrics:
+        metrics = spectral_metrics(model, road[0], speed, study.spectral_metrics)
+        out.update({name: np.reshape(metrics[name], -1) for name in study.spectral_metrics})
+    if not study.time_metrics:
+        return out
+    t = time_grid(study.t_end, study.dt)
+    results = {name: np.empty(model.size) for name in study.time_metrics}
+    _, which = np.unique(delays, axis=0, return_inverse=True)
+    for group in np.unique(which):
+        members = np.flatnonzero(which.ravel() == group)
+        part = model.subset(members)
+        if spectral:
+            from motoride.roads import random_profile
+
+            spectrum, _, options = road
+            length = speed * study.t_end + float(delays[members[0]].max()) * speed + 1.0
+            profile = random_profile(
+                spectrum,
+                length=length,
+                dx=float(options["dx"]),
+                seed=int(options["seed"]),
+                speed=speed,
+                amplitudes=options["amplitudes"],
+            )
+            this_road = profile
+        else:
+            this_road = road
+        _check_step(part, this_road, study.dt)
+        excitation = this_road.excitation(tuple(delays[members[0]]))
+        with np.errstate(all="ignore"):
+            metrics = stream_metrics(
+                part, excitation, t, study.time_metrics, members_per_chunk=MEMBERS, threads=1
+            )
+        for name in study.time_metrics:
+            results[name][members] = np.reshape(metrics[name], -1)
+    out.update(results)
+    return out
