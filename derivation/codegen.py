@@ -208,6 +208,35 @@ def _matrix_function(model, key, name, doc, matrix) -> GeneratedFunction:
     )
 
 
+def _derivative_functions(model, matrices: dict) -> list[tuple[str, list[GeneratedFunction]]]:
+    """For each parameter, the functions of the matrices' derivatives with respect to it.
+
+    ``d(matrix)/d(parameter)`` entry by entry (SymPy's ``diff`` of the expanded
+    entries, definitions such as ``k_sf = k_1 / cos^2(castor)`` substituted);
+    matrices that do not depend on a parameter have no function for it.
+    """
+    out = []
+    for parameter in model.parameters:
+        functions = []
+        for key, name, _ in MATRIX_FUNCTIONS:
+            expanded = matrices[key].applyfunc(model.expand_definitions)
+            derivative = expanded.diff(parameter.symbol)
+            if derivative.is_zero_matrix:
+                continue
+            functions.append(
+                _matrix_function(
+                    model,
+                    key,
+                    f"d_{name}_d_{parameter.name}",
+                    f"Derivative of {key} with respect to {parameter.name} (per "
+                    f"{parameter.unit or 'unit'}).",
+                    derivative,
+                )
+            )
+        out.append((parameter.name, functions))
+    return out
+
+
 @dataclass(frozen=True)
 class _Parts:
     """Everything derived from a model that the templates print."""
@@ -405,6 +434,7 @@ def generate(model: Model, source_name: str, source: bytes) -> Generated:
         _matrix_function(model, key, name, doc, parts.matrices[key])
         for key, name, doc in MATRIX_FUNCTIONS
     ]
+    derivatives = _derivative_functions(model, parts.matrices)
 
     def name_of(f):
         return None if f is None else (f.func.__name__ if hasattr(f, "func") else str(f))
@@ -452,6 +482,7 @@ def generate(model: Model, source_name: str, source: bytes) -> Generated:
         gravity=None if model.gravity is None else float(model.g),
         latex=sorted(latex.items()),
         functions=functions,
+        derivatives=derivatives,
     )
     module = _ruff_format(text, f"{model.name}.py")
     tex, markdown = _documents(model, derivation, latex, parts.outputs, source_name)

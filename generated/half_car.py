@@ -437,6 +437,530 @@ def gravity_force(*, m_usf, m_usr, m_s):
     return out
 
 
+def d_mass_matrix_d_m_usf():
+    """Derivative of M with respect to m_usf (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 4))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_gravity_force_d_m_usf():
+    """Derivative of F_g with respect to m_usf (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 1)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 1))
+    out[..., 0, 0] = -9.81000000000000
+    return out
+
+
+def d_mass_matrix_d_m_usr():
+    """Derivative of M with respect to m_usr (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 4))
+    out[..., 1, 1] = 1
+    return out
+
+
+def d_gravity_force_d_m_usr():
+    """Derivative of F_g with respect to m_usr (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 1)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 1))
+    out[..., 1, 0] = -9.81000000000000
+    return out
+
+
+def d_mass_matrix_d_m_s():
+    """Derivative of M with respect to m_s (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 4))
+    out[..., 2, 2] = 1
+    return out
+
+
+def d_gravity_force_d_m_s():
+    """Derivative of F_g with respect to m_s (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 1)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 1))
+    out[..., 2, 0] = -9.81000000000000
+    return out
+
+
+def d_mass_matrix_d_I_yg():
+    """Derivative of M with respect to I_yg (per kg m^2).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 4))
+    out[..., 3, 3] = 1
+    return out
+
+
+def d_stiffness_matrix_d_k_sf(*, a):
+    """Derivative of K with respect to k_sf (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    a = numpy.asarray(a, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            a.shape,
+        )
+        + (4, 4)
+    )
+    out[..., 0, 0] = 1
+    out[..., 0, 2] = -1
+    out[..., 0, 3] = -a
+    out[..., 2, 0] = -1
+    out[..., 2, 2] = 1
+    out[..., 2, 3] = a
+    out[..., 3, 0] = -a
+    out[..., 3, 2] = a
+    out[..., 3, 3] = a**2
+    return out
+
+
+def d_damping_matrix_d_c_sf(*, a):
+    """Derivative of C with respect to c_sf (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    a = numpy.asarray(a, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            a.shape,
+        )
+        + (4, 4)
+    )
+    out[..., 0, 0] = 1
+    out[..., 0, 2] = -1
+    out[..., 0, 3] = -a
+    out[..., 2, 0] = -1
+    out[..., 2, 2] = 1
+    out[..., 2, 3] = a
+    out[..., 3, 0] = -a
+    out[..., 3, 2] = a
+    out[..., 3, 3] = a**2
+    return out
+
+
+def d_stiffness_matrix_d_k_sr(*, b):
+    """Derivative of K with respect to k_sr (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    b = numpy.asarray(b, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            b.shape,
+        )
+        + (4, 4)
+    )
+    out[..., 1, 1] = 1
+    out[..., 1, 2] = -1
+    out[..., 1, 3] = b
+    out[..., 2, 1] = -1
+    out[..., 2, 2] = 1
+    out[..., 2, 3] = -b
+    out[..., 3, 1] = b
+    out[..., 3, 2] = -b
+    out[..., 3, 3] = b**2
+    return out
+
+
+def d_damping_matrix_d_c_sr(*, b):
+    """Derivative of C with respect to c_sr (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    b = numpy.asarray(b, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            b.shape,
+        )
+        + (4, 4)
+    )
+    out[..., 1, 1] = 1
+    out[..., 1, 2] = -1
+    out[..., 1, 3] = b
+    out[..., 2, 1] = -1
+    out[..., 2, 2] = 1
+    out[..., 2, 3] = -b
+    out[..., 3, 1] = b
+    out[..., 3, 2] = -b
+    out[..., 3, 3] = b**2
+    return out
+
+
+def d_damping_matrix_d_a(*, c_sf, a):
+    """Derivative of C with respect to a (per m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    c_sf = numpy.asarray(c_sf, dtype=float)
+    a = numpy.asarray(a, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            c_sf.shape,
+            a.shape,
+        )
+        + (4, 4)
+    )
+    out[..., 0, 3] = -c_sf
+    out[..., 2, 3] = c_sf
+    out[..., 3, 0] = -c_sf
+    out[..., 3, 2] = c_sf
+    out[..., 3, 3] = 2 * a * c_sf
+    return out
+
+
+def d_stiffness_matrix_d_a(*, k_sf, a):
+    """Derivative of K with respect to a (per m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    k_sf = numpy.asarray(k_sf, dtype=float)
+    a = numpy.asarray(a, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            k_sf.shape,
+            a.shape,
+        )
+        + (4, 4)
+    )
+    out[..., 0, 3] = -k_sf
+    out[..., 2, 3] = k_sf
+    out[..., 3, 0] = -k_sf
+    out[..., 3, 2] = k_sf
+    out[..., 3, 3] = 2 * a * k_sf
+    return out
+
+
+def d_input_positions_d_a():
+    """Derivative of x_u with respect to a (per m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 1, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (1, 2))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_output_state_matrix_d_a():
+    """Derivative of C_y with respect to a (per m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 8)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 8))
+    out[..., 2, 3] = 1
+    return out
+
+
+def d_damping_matrix_d_b(*, c_sr, b):
+    """Derivative of C with respect to b (per m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    c_sr = numpy.asarray(c_sr, dtype=float)
+    b = numpy.asarray(b, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            c_sr.shape,
+            b.shape,
+        )
+        + (4, 4)
+    )
+    out[..., 1, 3] = c_sr
+    out[..., 2, 3] = -c_sr
+    out[..., 3, 1] = c_sr
+    out[..., 3, 2] = -c_sr
+    out[..., 3, 3] = 2 * b * c_sr
+    return out
+
+
+def d_stiffness_matrix_d_b(*, k_sr, b):
+    """Derivative of K with respect to b (per m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    k_sr = numpy.asarray(k_sr, dtype=float)
+    b = numpy.asarray(b, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            k_sr.shape,
+            b.shape,
+        )
+        + (4, 4)
+    )
+    out[..., 1, 3] = k_sr
+    out[..., 2, 3] = -k_sr
+    out[..., 3, 1] = k_sr
+    out[..., 3, 2] = -k_sr
+    out[..., 3, 3] = 2 * b * k_sr
+    return out
+
+
+def d_input_positions_d_b():
+    """Derivative of x_u with respect to b (per m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 1, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (1, 2))
+    out[..., 0, 1] = -1
+    return out
+
+
+def d_output_state_matrix_d_b():
+    """Derivative of C_y with respect to b (per m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 8)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 8))
+    out[..., 3, 3] = -1
+    return out
+
+
+def d_stiffness_matrix_d_k_tf():
+    """Derivative of K with respect to k_tf (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 4))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_input_stiffness_matrix_d_k_tf():
+    """Derivative of K_u with respect to k_tf (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 2))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_output_state_matrix_d_k_tf():
+    """Derivative of C_y with respect to k_tf (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 8)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 8))
+    out[..., 0, 0] = -1
+    return out
+
+
+def d_output_input_matrix_d_k_tf():
+    """Derivative of D_y with respect to k_tf (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 4))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_stiffness_matrix_d_k_tr():
+    """Derivative of K with respect to k_tr (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 4))
+    out[..., 1, 1] = 1
+    return out
+
+
+def d_input_stiffness_matrix_d_k_tr():
+    """Derivative of K_u with respect to k_tr (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 2))
+    out[..., 1, 1] = 1
+    return out
+
+
+def d_output_state_matrix_d_k_tr():
+    """Derivative of C_y with respect to k_tr (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 8)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 8))
+    out[..., 1, 1] = -1
+    return out
+
+
+def d_output_input_matrix_d_k_tr():
+    """Derivative of D_y with respect to k_tr (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 4))
+    out[..., 1, 1] = 1
+    return out
+
+
+def d_damping_matrix_d_c_tf():
+    """Derivative of C with respect to c_tf (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 4))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_input_damping_matrix_d_c_tf():
+    """Derivative of C_u with respect to c_tf (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 2))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_output_state_matrix_d_c_tf():
+    """Derivative of C_y with respect to c_tf (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 8)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 8))
+    out[..., 0, 4] = -1
+    return out
+
+
+def d_output_input_matrix_d_c_tf():
+    """Derivative of D_y with respect to c_tf (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 4))
+    out[..., 0, 2] = 1
+    return out
+
+
+def d_damping_matrix_d_c_tr():
+    """Derivative of C with respect to c_tr (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 4))
+    out[..., 1, 1] = 1
+    return out
+
+
+def d_input_damping_matrix_d_c_tr():
+    """Derivative of C_u with respect to c_tr (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 2))
+    out[..., 1, 1] = 1
+    return out
+
+
+def d_output_state_matrix_d_c_tr():
+    """Derivative of C_y with respect to c_tr (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 8)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 8))
+    out[..., 1, 5] = -1
+    return out
+
+
+def d_output_input_matrix_d_c_tr():
+    """Derivative of D_y with respect to c_tr (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 4)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 4))
+    out[..., 1, 3] = 1
+    return out
+
+
 ARGUMENTS = {
     "mass_matrix": (
         "m_usf",
@@ -491,6 +1015,53 @@ ARGUMENTS = {
         "m_usr",
         "m_s",
     ),
+    "d_mass_matrix_d_m_usf": (),
+    "d_gravity_force_d_m_usf": (),
+    "d_mass_matrix_d_m_usr": (),
+    "d_gravity_force_d_m_usr": (),
+    "d_mass_matrix_d_m_s": (),
+    "d_gravity_force_d_m_s": (),
+    "d_mass_matrix_d_I_yg": (),
+    "d_stiffness_matrix_d_k_sf": ("a",),
+    "d_damping_matrix_d_c_sf": ("a",),
+    "d_stiffness_matrix_d_k_sr": ("b",),
+    "d_damping_matrix_d_c_sr": ("b",),
+    "d_damping_matrix_d_a": (
+        "c_sf",
+        "a",
+    ),
+    "d_stiffness_matrix_d_a": (
+        "k_sf",
+        "a",
+    ),
+    "d_input_positions_d_a": (),
+    "d_output_state_matrix_d_a": (),
+    "d_damping_matrix_d_b": (
+        "c_sr",
+        "b",
+    ),
+    "d_stiffness_matrix_d_b": (
+        "k_sr",
+        "b",
+    ),
+    "d_input_positions_d_b": (),
+    "d_output_state_matrix_d_b": (),
+    "d_stiffness_matrix_d_k_tf": (),
+    "d_input_stiffness_matrix_d_k_tf": (),
+    "d_output_state_matrix_d_k_tf": (),
+    "d_output_input_matrix_d_k_tf": (),
+    "d_stiffness_matrix_d_k_tr": (),
+    "d_input_stiffness_matrix_d_k_tr": (),
+    "d_output_state_matrix_d_k_tr": (),
+    "d_output_input_matrix_d_k_tr": (),
+    "d_damping_matrix_d_c_tf": (),
+    "d_input_damping_matrix_d_c_tf": (),
+    "d_output_state_matrix_d_c_tf": (),
+    "d_output_input_matrix_d_c_tf": (),
+    "d_damping_matrix_d_c_tr": (),
+    "d_input_damping_matrix_d_c_tr": (),
+    "d_output_state_matrix_d_c_tr": (),
+    "d_output_input_matrix_d_c_tr": (),
 }
 """The parameters each matrix function takes."""
 
@@ -507,6 +1078,74 @@ FUNCTIONS = {
 }
 """Each matrix's function, by key."""
 
+DERIVATIVES = {
+    "m_usf": {
+        "M": d_mass_matrix_d_m_usf,
+        "F_g": d_gravity_force_d_m_usf,
+    },
+    "m_usr": {
+        "M": d_mass_matrix_d_m_usr,
+        "F_g": d_gravity_force_d_m_usr,
+    },
+    "m_s": {
+        "M": d_mass_matrix_d_m_s,
+        "F_g": d_gravity_force_d_m_s,
+    },
+    "I_yg": {
+        "M": d_mass_matrix_d_I_yg,
+    },
+    "k_sf": {
+        "K": d_stiffness_matrix_d_k_sf,
+    },
+    "c_sf": {
+        "C": d_damping_matrix_d_c_sf,
+    },
+    "k_sr": {
+        "K": d_stiffness_matrix_d_k_sr,
+    },
+    "c_sr": {
+        "C": d_damping_matrix_d_c_sr,
+    },
+    "a": {
+        "C": d_damping_matrix_d_a,
+        "K": d_stiffness_matrix_d_a,
+        "x_u": d_input_positions_d_a,
+        "C_y": d_output_state_matrix_d_a,
+    },
+    "b": {
+        "C": d_damping_matrix_d_b,
+        "K": d_stiffness_matrix_d_b,
+        "x_u": d_input_positions_d_b,
+        "C_y": d_output_state_matrix_d_b,
+    },
+    "k_tf": {
+        "K": d_stiffness_matrix_d_k_tf,
+        "K_u": d_input_stiffness_matrix_d_k_tf,
+        "C_y": d_output_state_matrix_d_k_tf,
+        "D_y": d_output_input_matrix_d_k_tf,
+    },
+    "k_tr": {
+        "K": d_stiffness_matrix_d_k_tr,
+        "K_u": d_input_stiffness_matrix_d_k_tr,
+        "C_y": d_output_state_matrix_d_k_tr,
+        "D_y": d_output_input_matrix_d_k_tr,
+    },
+    "c_tf": {
+        "C": d_damping_matrix_d_c_tf,
+        "C_u": d_input_damping_matrix_d_c_tf,
+        "C_y": d_output_state_matrix_d_c_tf,
+        "D_y": d_output_input_matrix_d_c_tf,
+    },
+    "c_tr": {
+        "C": d_damping_matrix_d_c_tr,
+        "C_u": d_input_damping_matrix_d_c_tr,
+        "C_y": d_output_state_matrix_d_c_tr,
+        "D_y": d_output_input_matrix_d_c_tr,
+    },
+}
+"""For each parameter, the functions of the derivatives of the matrices that depend on it
+(by key, as in FUNCTIONS); a matrix not listed does not depend on it."""
+
 
 def matrices(**parameters):
     """Every matrix for one parameter set: a dict with keys M, C, K, K_u, C_u, x_u, C_y, D_y, F_g.
@@ -517,4 +1156,15 @@ def matrices(**parameters):
     return {
         key: function(**{name: parameters[name] for name in ARGUMENTS[function.__name__]})
         for key, function in FUNCTIONS.items()
+    }
+
+
+def derivatives(parameter, **parameters):
+    """d(matrix)/d(parameter) of every matrix that depends on ``parameter``, by key.
+
+    ``parameters`` must hold every name in ``PARAMETERS``.
+    """
+    return {
+        key: function(**{name: parameters[name] for name in ARGUMENTS[function.__name__]})
+        for key, function in DERIVATIVES[parameter].items()
     }

@@ -548,6 +548,800 @@ def gravity_force(*, m_usf, m_usr, m_s, m_v, m_h):
     return out
 
 
+def d_mass_matrix_d_m_usf():
+    """Derivative of M with respect to m_usf (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 6))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_gravity_force_d_m_usf():
+    """Derivative of F_g with respect to m_usf (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 1)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 1))
+    out[..., 0, 0] = -9.81000000000000
+    return out
+
+
+def d_mass_matrix_d_m_usr():
+    """Derivative of M with respect to m_usr (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 6))
+    out[..., 1, 1] = 1
+    return out
+
+
+def d_gravity_force_d_m_usr():
+    """Derivative of F_g with respect to m_usr (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 1)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 1))
+    out[..., 1, 0] = -9.81000000000000
+    return out
+
+
+def d_mass_matrix_d_m_s():
+    """Derivative of M with respect to m_s (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 6))
+    out[..., 3, 3] = 1
+    return out
+
+
+def d_gravity_force_d_m_s():
+    """Derivative of F_g with respect to m_s (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 1)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 1))
+    out[..., 3, 0] = -9.81000000000000
+    return out
+
+
+def d_mass_matrix_d_m_v():
+    """Derivative of M with respect to m_v (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 6))
+    out[..., 2, 2] = 1
+    return out
+
+
+def d_gravity_force_d_m_v():
+    """Derivative of F_g with respect to m_v (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 1)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 1))
+    out[..., 2, 0] = -9.81000000000000
+    return out
+
+
+def d_mass_matrix_d_I_yg():
+    """Derivative of M with respect to I_yg (per kg m^2).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 6))
+    out[..., 4, 4] = 1
+    return out
+
+
+def d_stiffness_matrix_d_k_1(*, castor_deg, a):
+    """Derivative of K with respect to k_1 (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    castor_deg = numpy.asarray(castor_deg, dtype=float)
+    a = numpy.asarray(a, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            castor_deg.shape,
+            a.shape,
+        )
+        + (6, 6)
+    )
+    _x0 = numpy.cos((1 / 180) * numpy.pi * castor_deg) ** (-2.0)
+    _x1 = -_x0 * a
+    out[..., 0, 0] = _x0
+    out[..., 0, 3] = -_x0
+    out[..., 0, 4] = _x1
+    out[..., 3, 0] = -_x0
+    out[..., 3, 3] = _x0
+    out[..., 3, 4] = _x0 * a
+    out[..., 4, 0] = _x1
+    out[..., 4, 3] = _x0 * a
+    out[..., 4, 4] = _x0 * a**2
+    return out
+
+
+def d_damping_matrix_d_c_1(*, castor_deg, a):
+    """Derivative of C with respect to c_1 (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    castor_deg = numpy.asarray(castor_deg, dtype=float)
+    a = numpy.asarray(a, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            castor_deg.shape,
+            a.shape,
+        )
+        + (6, 6)
+    )
+    _x0 = numpy.cos((1 / 180) * numpy.pi * castor_deg) ** (-2.0)
+    _x1 = -_x0 * a
+    out[..., 0, 0] = _x0
+    out[..., 0, 3] = -_x0
+    out[..., 0, 4] = _x1
+    out[..., 3, 0] = -_x0
+    out[..., 3, 3] = _x0
+    out[..., 3, 4] = _x0 * a
+    out[..., 4, 0] = _x1
+    out[..., 4, 3] = _x0 * a
+    out[..., 4, 4] = _x0 * a**2
+    return out
+
+
+def d_damping_matrix_d_castor_deg(*, c_1, castor_deg, a):
+    """Derivative of C with respect to castor_deg (per deg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    c_1 = numpy.asarray(c_1, dtype=float)
+    castor_deg = numpy.asarray(castor_deg, dtype=float)
+    a = numpy.asarray(a, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            c_1.shape,
+            castor_deg.shape,
+            a.shape,
+        )
+        + (6, 6)
+    )
+    _x0 = (1 / 180) * numpy.pi * castor_deg
+    _x1 = (1 / 90) * numpy.pi * c_1 * numpy.sin(_x0) / numpy.cos(_x0) ** 3
+    _x2 = -_x1 * a
+    out[..., 0, 0] = _x1
+    out[..., 0, 3] = -_x1
+    out[..., 0, 4] = _x2
+    out[..., 3, 0] = -_x1
+    out[..., 3, 3] = _x1
+    out[..., 3, 4] = _x1 * a
+    out[..., 4, 0] = _x2
+    out[..., 4, 3] = _x1 * a
+    out[..., 4, 4] = _x1 * a**2
+    return out
+
+
+def d_stiffness_matrix_d_castor_deg(*, k_1, castor_deg, a):
+    """Derivative of K with respect to castor_deg (per deg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    k_1 = numpy.asarray(k_1, dtype=float)
+    castor_deg = numpy.asarray(castor_deg, dtype=float)
+    a = numpy.asarray(a, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            k_1.shape,
+            castor_deg.shape,
+            a.shape,
+        )
+        + (6, 6)
+    )
+    _x0 = (1 / 180) * numpy.pi * castor_deg
+    _x1 = (1 / 90) * numpy.pi * k_1 * numpy.sin(_x0) / numpy.cos(_x0) ** 3
+    _x2 = -_x1 * a
+    out[..., 0, 0] = _x1
+    out[..., 0, 3] = -_x1
+    out[..., 0, 4] = _x2
+    out[..., 3, 0] = -_x1
+    out[..., 3, 3] = _x1
+    out[..., 3, 4] = _x1 * a
+    out[..., 4, 0] = _x2
+    out[..., 4, 3] = _x1 * a
+    out[..., 4, 4] = _x1 * a**2
+    return out
+
+
+def d_stiffness_matrix_d_k_sr(*, b):
+    """Derivative of K with respect to k_sr (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    b = numpy.asarray(b, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            b.shape,
+        )
+        + (6, 6)
+    )
+    out[..., 1, 1] = 1
+    out[..., 1, 3] = -1
+    out[..., 1, 4] = b
+    out[..., 3, 1] = -1
+    out[..., 3, 3] = 1
+    out[..., 3, 4] = -b
+    out[..., 4, 1] = b
+    out[..., 4, 3] = -b
+    out[..., 4, 4] = b**2
+    return out
+
+
+def d_damping_matrix_d_c_sr(*, b):
+    """Derivative of C with respect to c_sr (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    b = numpy.asarray(b, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            b.shape,
+        )
+        + (6, 6)
+    )
+    out[..., 1, 1] = 1
+    out[..., 1, 3] = -1
+    out[..., 1, 4] = b
+    out[..., 3, 1] = -1
+    out[..., 3, 3] = 1
+    out[..., 3, 4] = -b
+    out[..., 4, 1] = b
+    out[..., 4, 3] = -b
+    out[..., 4, 4] = b**2
+    return out
+
+
+def d_damping_matrix_d_a(*, c_1, castor_deg, a):
+    """Derivative of C with respect to a (per m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    c_1 = numpy.asarray(c_1, dtype=float)
+    castor_deg = numpy.asarray(castor_deg, dtype=float)
+    a = numpy.asarray(a, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            c_1.shape,
+            castor_deg.shape,
+            a.shape,
+        )
+        + (6, 6)
+    )
+    _x0 = c_1 / numpy.cos((1 / 180) * numpy.pi * castor_deg) ** 2
+    out[..., 0, 4] = -_x0
+    out[..., 3, 4] = _x0
+    out[..., 4, 0] = -_x0
+    out[..., 4, 3] = _x0
+    out[..., 4, 4] = 2 * _x0 * a
+    return out
+
+
+def d_stiffness_matrix_d_a(*, k_1, castor_deg, a):
+    """Derivative of K with respect to a (per m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    k_1 = numpy.asarray(k_1, dtype=float)
+    castor_deg = numpy.asarray(castor_deg, dtype=float)
+    a = numpy.asarray(a, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            k_1.shape,
+            castor_deg.shape,
+            a.shape,
+        )
+        + (6, 6)
+    )
+    _x0 = k_1 / numpy.cos((1 / 180) * numpy.pi * castor_deg) ** 2
+    out[..., 0, 4] = -_x0
+    out[..., 3, 4] = _x0
+    out[..., 4, 0] = -_x0
+    out[..., 4, 3] = _x0
+    out[..., 4, 4] = 2 * _x0 * a
+    return out
+
+
+def d_input_positions_d_a():
+    """Derivative of x_u with respect to a (per m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 1, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (1, 2))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_output_state_matrix_d_a():
+    """Derivative of C_y with respect to a (per m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 12)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 12))
+    out[..., 2, 4] = 1
+    return out
+
+
+def d_damping_matrix_d_b(*, c_sr, b):
+    """Derivative of C with respect to b (per m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    c_sr = numpy.asarray(c_sr, dtype=float)
+    b = numpy.asarray(b, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            c_sr.shape,
+            b.shape,
+        )
+        + (6, 6)
+    )
+    out[..., 1, 4] = c_sr
+    out[..., 3, 4] = -c_sr
+    out[..., 4, 1] = c_sr
+    out[..., 4, 3] = -c_sr
+    out[..., 4, 4] = 2 * b * c_sr
+    return out
+
+
+def d_stiffness_matrix_d_b(*, k_sr, b):
+    """Derivative of K with respect to b (per m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    k_sr = numpy.asarray(k_sr, dtype=float)
+    b = numpy.asarray(b, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            k_sr.shape,
+            b.shape,
+        )
+        + (6, 6)
+    )
+    out[..., 1, 4] = k_sr
+    out[..., 3, 4] = -k_sr
+    out[..., 4, 1] = k_sr
+    out[..., 4, 3] = -k_sr
+    out[..., 4, 4] = 2 * b * k_sr
+    return out
+
+
+def d_input_positions_d_b():
+    """Derivative of x_u with respect to b (per m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 1, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (1, 2))
+    out[..., 0, 1] = -1
+    return out
+
+
+def d_output_state_matrix_d_b():
+    """Derivative of C_y with respect to b (per m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 12)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 12))
+    out[..., 3, 4] = -1
+    return out
+
+
+def d_stiffness_matrix_d_k_tf():
+    """Derivative of K with respect to k_tf (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 6))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_input_stiffness_matrix_d_k_tf():
+    """Derivative of K_u with respect to k_tf (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 2))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_output_state_matrix_d_k_tf():
+    """Derivative of C_y with respect to k_tf (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 12)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 12))
+    out[..., 0, 0] = -1
+    return out
+
+
+def d_output_input_matrix_d_k_tf():
+    """Derivative of D_y with respect to k_tf (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 4)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 4))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_stiffness_matrix_d_k_tr():
+    """Derivative of K with respect to k_tr (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 6))
+    out[..., 1, 1] = 1
+    return out
+
+
+def d_input_stiffness_matrix_d_k_tr():
+    """Derivative of K_u with respect to k_tr (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 2))
+    out[..., 1, 1] = 1
+    return out
+
+
+def d_output_state_matrix_d_k_tr():
+    """Derivative of C_y with respect to k_tr (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 12)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 12))
+    out[..., 1, 1] = -1
+    return out
+
+
+def d_output_input_matrix_d_k_tr():
+    """Derivative of D_y with respect to k_tr (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 4)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 4))
+    out[..., 1, 1] = 1
+    return out
+
+
+def d_damping_matrix_d_c_tf():
+    """Derivative of C with respect to c_tf (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 6))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_input_damping_matrix_d_c_tf():
+    """Derivative of C_u with respect to c_tf (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 2))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_output_state_matrix_d_c_tf():
+    """Derivative of C_y with respect to c_tf (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 12)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 12))
+    out[..., 0, 6] = -1
+    return out
+
+
+def d_output_input_matrix_d_c_tf():
+    """Derivative of D_y with respect to c_tf (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 4)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 4))
+    out[..., 0, 2] = 1
+    return out
+
+
+def d_damping_matrix_d_c_tr():
+    """Derivative of C with respect to c_tr (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 6))
+    out[..., 1, 1] = 1
+    return out
+
+
+def d_input_damping_matrix_d_c_tr():
+    """Derivative of C_u with respect to c_tr (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 2))
+    out[..., 1, 1] = 1
+    return out
+
+
+def d_output_state_matrix_d_c_tr():
+    """Derivative of C_y with respect to c_tr (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 12)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 12))
+    out[..., 1, 7] = -1
+    return out
+
+
+def d_output_input_matrix_d_c_tr():
+    """Derivative of D_y with respect to c_tr (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 4)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 4))
+    out[..., 1, 3] = 1
+    return out
+
+
+def d_stiffness_matrix_d_k_v(*, x_v):
+    """Derivative of K with respect to k_v (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    x_v = numpy.asarray(x_v, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            x_v.shape,
+        )
+        + (6, 6)
+    )
+    out[..., 2, 2] = 1
+    out[..., 2, 3] = -1
+    out[..., 2, 4] = -x_v
+    out[..., 3, 2] = -1
+    out[..., 3, 3] = 1
+    out[..., 3, 4] = x_v
+    out[..., 4, 2] = -x_v
+    out[..., 4, 3] = x_v
+    out[..., 4, 4] = x_v**2
+    return out
+
+
+def d_damping_matrix_d_c_v(*, x_v):
+    """Derivative of C with respect to c_v (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    x_v = numpy.asarray(x_v, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            x_v.shape,
+        )
+        + (6, 6)
+    )
+    out[..., 2, 2] = 1
+    out[..., 2, 3] = -1
+    out[..., 2, 4] = -x_v
+    out[..., 3, 2] = -1
+    out[..., 3, 3] = 1
+    out[..., 3, 4] = x_v
+    out[..., 4, 2] = -x_v
+    out[..., 4, 3] = x_v
+    out[..., 4, 4] = x_v**2
+    return out
+
+
+def d_mass_matrix_d_m_h():
+    """Derivative of M with respect to m_h (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 6))
+    out[..., 5, 5] = 1
+    return out
+
+
+def d_gravity_force_d_m_h():
+    """Derivative of F_g with respect to m_h (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 1)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 1))
+    out[..., 5, 0] = -9.81000000000000
+    return out
+
+
+def d_stiffness_matrix_d_k_h():
+    """Derivative of K with respect to k_h (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 6))
+    out[..., 2, 2] = 1
+    out[..., 2, 5] = -1
+    out[..., 5, 2] = -1
+    out[..., 5, 5] = 1
+    return out
+
+
+def d_damping_matrix_d_c_h():
+    """Derivative of C with respect to c_h (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 6))
+    out[..., 2, 2] = 1
+    out[..., 2, 5] = -1
+    out[..., 5, 2] = -1
+    out[..., 5, 5] = 1
+    return out
+
+
+def d_damping_matrix_d_x_v(*, c_v, x_v):
+    """Derivative of C with respect to x_v (per m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    c_v = numpy.asarray(c_v, dtype=float)
+    x_v = numpy.asarray(x_v, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            c_v.shape,
+            x_v.shape,
+        )
+        + (6, 6)
+    )
+    out[..., 2, 4] = -c_v
+    out[..., 3, 4] = c_v
+    out[..., 4, 2] = -c_v
+    out[..., 4, 3] = c_v
+    out[..., 4, 4] = 2 * c_v * x_v
+    return out
+
+
+def d_stiffness_matrix_d_x_v(*, k_v, x_v):
+    """Derivative of K with respect to x_v (per m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 6)``
+    """
+    k_v = numpy.asarray(k_v, dtype=float)
+    x_v = numpy.asarray(x_v, dtype=float)
+    out = numpy.zeros(
+        numpy.broadcast_shapes(
+            k_v.shape,
+            x_v.shape,
+        )
+        + (6, 6)
+    )
+    out[..., 2, 4] = -k_v
+    out[..., 3, 4] = k_v
+    out[..., 4, 2] = -k_v
+    out[..., 4, 3] = k_v
+    out[..., 4, 4] = 2 * k_v * x_v
+    return out
+
+
+def d_output_state_matrix_d_x_v():
+    """Derivative of C_y with respect to x_v (per m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 6, 12)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (6, 12))
+    out[..., 4, 4] = -1
+    return out
+
+
 ARGUMENTS = {
     "mass_matrix": (
         "m_usf",
@@ -615,6 +1409,88 @@ ARGUMENTS = {
         "m_v",
         "m_h",
     ),
+    "d_mass_matrix_d_m_usf": (),
+    "d_gravity_force_d_m_usf": (),
+    "d_mass_matrix_d_m_usr": (),
+    "d_gravity_force_d_m_usr": (),
+    "d_mass_matrix_d_m_s": (),
+    "d_gravity_force_d_m_s": (),
+    "d_mass_matrix_d_m_v": (),
+    "d_gravity_force_d_m_v": (),
+    "d_mass_matrix_d_I_yg": (),
+    "d_stiffness_matrix_d_k_1": (
+        "castor_deg",
+        "a",
+    ),
+    "d_damping_matrix_d_c_1": (
+        "castor_deg",
+        "a",
+    ),
+    "d_damping_matrix_d_castor_deg": (
+        "c_1",
+        "castor_deg",
+        "a",
+    ),
+    "d_stiffness_matrix_d_castor_deg": (
+        "k_1",
+        "castor_deg",
+        "a",
+    ),
+    "d_stiffness_matrix_d_k_sr": ("b",),
+    "d_damping_matrix_d_c_sr": ("b",),
+    "d_damping_matrix_d_a": (
+        "c_1",
+        "castor_deg",
+        "a",
+    ),
+    "d_stiffness_matrix_d_a": (
+        "k_1",
+        "castor_deg",
+        "a",
+    ),
+    "d_input_positions_d_a": (),
+    "d_output_state_matrix_d_a": (),
+    "d_damping_matrix_d_b": (
+        "c_sr",
+        "b",
+    ),
+    "d_stiffness_matrix_d_b": (
+        "k_sr",
+        "b",
+    ),
+    "d_input_positions_d_b": (),
+    "d_output_state_matrix_d_b": (),
+    "d_stiffness_matrix_d_k_tf": (),
+    "d_input_stiffness_matrix_d_k_tf": (),
+    "d_output_state_matrix_d_k_tf": (),
+    "d_output_input_matrix_d_k_tf": (),
+    "d_stiffness_matrix_d_k_tr": (),
+    "d_input_stiffness_matrix_d_k_tr": (),
+    "d_output_state_matrix_d_k_tr": (),
+    "d_output_input_matrix_d_k_tr": (),
+    "d_damping_matrix_d_c_tf": (),
+    "d_input_damping_matrix_d_c_tf": (),
+    "d_output_state_matrix_d_c_tf": (),
+    "d_output_input_matrix_d_c_tf": (),
+    "d_damping_matrix_d_c_tr": (),
+    "d_input_damping_matrix_d_c_tr": (),
+    "d_output_state_matrix_d_c_tr": (),
+    "d_output_input_matrix_d_c_tr": (),
+    "d_stiffness_matrix_d_k_v": ("x_v",),
+    "d_damping_matrix_d_c_v": ("x_v",),
+    "d_mass_matrix_d_m_h": (),
+    "d_gravity_force_d_m_h": (),
+    "d_stiffness_matrix_d_k_h": (),
+    "d_damping_matrix_d_c_h": (),
+    "d_damping_matrix_d_x_v": (
+        "c_v",
+        "x_v",
+    ),
+    "d_stiffness_matrix_d_x_v": (
+        "k_v",
+        "x_v",
+    ),
+    "d_output_state_matrix_d_x_v": (),
 }
 """The parameters each matrix function takes."""
 
@@ -631,6 +1507,103 @@ FUNCTIONS = {
 }
 """Each matrix's function, by key."""
 
+DERIVATIVES = {
+    "m_usf": {
+        "M": d_mass_matrix_d_m_usf,
+        "F_g": d_gravity_force_d_m_usf,
+    },
+    "m_usr": {
+        "M": d_mass_matrix_d_m_usr,
+        "F_g": d_gravity_force_d_m_usr,
+    },
+    "m_s": {
+        "M": d_mass_matrix_d_m_s,
+        "F_g": d_gravity_force_d_m_s,
+    },
+    "m_v": {
+        "M": d_mass_matrix_d_m_v,
+        "F_g": d_gravity_force_d_m_v,
+    },
+    "I_yg": {
+        "M": d_mass_matrix_d_I_yg,
+    },
+    "k_1": {
+        "K": d_stiffness_matrix_d_k_1,
+    },
+    "c_1": {
+        "C": d_damping_matrix_d_c_1,
+    },
+    "castor_deg": {
+        "C": d_damping_matrix_d_castor_deg,
+        "K": d_stiffness_matrix_d_castor_deg,
+    },
+    "k_sr": {
+        "K": d_stiffness_matrix_d_k_sr,
+    },
+    "c_sr": {
+        "C": d_damping_matrix_d_c_sr,
+    },
+    "a": {
+        "C": d_damping_matrix_d_a,
+        "K": d_stiffness_matrix_d_a,
+        "x_u": d_input_positions_d_a,
+        "C_y": d_output_state_matrix_d_a,
+    },
+    "b": {
+        "C": d_damping_matrix_d_b,
+        "K": d_stiffness_matrix_d_b,
+        "x_u": d_input_positions_d_b,
+        "C_y": d_output_state_matrix_d_b,
+    },
+    "k_tf": {
+        "K": d_stiffness_matrix_d_k_tf,
+        "K_u": d_input_stiffness_matrix_d_k_tf,
+        "C_y": d_output_state_matrix_d_k_tf,
+        "D_y": d_output_input_matrix_d_k_tf,
+    },
+    "k_tr": {
+        "K": d_stiffness_matrix_d_k_tr,
+        "K_u": d_input_stiffness_matrix_d_k_tr,
+        "C_y": d_output_state_matrix_d_k_tr,
+        "D_y": d_output_input_matrix_d_k_tr,
+    },
+    "c_tf": {
+        "C": d_damping_matrix_d_c_tf,
+        "C_u": d_input_damping_matrix_d_c_tf,
+        "C_y": d_output_state_matrix_d_c_tf,
+        "D_y": d_output_input_matrix_d_c_tf,
+    },
+    "c_tr": {
+        "C": d_damping_matrix_d_c_tr,
+        "C_u": d_input_damping_matrix_d_c_tr,
+        "C_y": d_output_state_matrix_d_c_tr,
+        "D_y": d_output_input_matrix_d_c_tr,
+    },
+    "k_v": {
+        "K": d_stiffness_matrix_d_k_v,
+    },
+    "c_v": {
+        "C": d_damping_matrix_d_c_v,
+    },
+    "m_h": {
+        "M": d_mass_matrix_d_m_h,
+        "F_g": d_gravity_force_d_m_h,
+    },
+    "k_h": {
+        "K": d_stiffness_matrix_d_k_h,
+    },
+    "c_h": {
+        "C": d_damping_matrix_d_c_h,
+    },
+    "x_v": {
+        "C": d_damping_matrix_d_x_v,
+        "K": d_stiffness_matrix_d_x_v,
+        "C_y": d_output_state_matrix_d_x_v,
+    },
+}
+"""For each parameter, the functions of the derivatives of the matrices that depend on it
+(by key, as in FUNCTIONS); a matrix not listed does not depend on it."""
+
 
 def matrices(**parameters):
     """Every matrix for one parameter set: a dict with keys M, C, K, K_u, C_u, x_u, C_y, D_y, F_g.
@@ -641,4 +1614,15 @@ def matrices(**parameters):
     return {
         key: function(**{name: parameters[name] for name in ARGUMENTS[function.__name__]})
         for key, function in FUNCTIONS.items()
+    }
+
+
+def derivatives(parameter, **parameters):
+    """d(matrix)/d(parameter) of every matrix that depends on ``parameter``, by key.
+
+    ``parameters`` must hold every name in ``PARAMETERS``.
+    """
+    return {
+        key: function(**{name: parameters[name] for name in ARGUMENTS[function.__name__]})
+        for key, function in DERIVATIVES[parameter].items()
     }

@@ -301,6 +301,180 @@ def gravity_force(*, m_s, m_u):
     return out
 
 
+def d_mass_matrix_d_m_s():
+    """Derivative of M with respect to m_s (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 2, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (2, 2))
+    out[..., 1, 1] = 1
+    return out
+
+
+def d_gravity_force_d_m_s():
+    """Derivative of F_g with respect to m_s (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 2, 1)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (2, 1))
+    out[..., 1, 0] = -9.81000000000000
+    return out
+
+
+def d_mass_matrix_d_m_u():
+    """Derivative of M with respect to m_u (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 2, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (2, 2))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_gravity_force_d_m_u():
+    """Derivative of F_g with respect to m_u (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 2, 1)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (2, 1))
+    out[..., 0, 0] = -9.81000000000000
+    return out
+
+
+def d_stiffness_matrix_d_k_s():
+    """Derivative of K with respect to k_s (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 2, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (2, 2))
+    out[..., 0, 0] = 1
+    out[..., 0, 1] = -1
+    out[..., 1, 0] = -1
+    out[..., 1, 1] = 1
+    return out
+
+
+def d_damping_matrix_d_c_s():
+    """Derivative of C with respect to c_s (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 2, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (2, 2))
+    out[..., 0, 0] = 1
+    out[..., 0, 1] = -1
+    out[..., 1, 0] = -1
+    out[..., 1, 1] = 1
+    return out
+
+
+def d_stiffness_matrix_d_k_t():
+    """Derivative of K with respect to k_t (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 2, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (2, 2))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_input_stiffness_matrix_d_k_t():
+    """Derivative of K_u with respect to k_t (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 2, 1)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (2, 1))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_output_state_matrix_d_k_t():
+    """Derivative of C_y with respect to k_t (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 2, 4)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (2, 4))
+    out[..., 0, 0] = -1
+    return out
+
+
+def d_output_input_matrix_d_k_t():
+    """Derivative of D_y with respect to k_t (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 2, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (2, 2))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_damping_matrix_d_c_t():
+    """Derivative of C with respect to c_t (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 2, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (2, 2))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_input_damping_matrix_d_c_t():
+    """Derivative of C_u with respect to c_t (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 2, 1)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (2, 1))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_output_state_matrix_d_c_t():
+    """Derivative of C_y with respect to c_t (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 2, 4)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (2, 4))
+    out[..., 0, 2] = -1
+    return out
+
+
+def d_output_input_matrix_d_c_t():
+    """Derivative of D_y with respect to c_t (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 2, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (2, 2))
+    out[..., 0, 1] = 1
+    return out
+
+
 ARGUMENTS = {
     "mass_matrix": (
         "m_s",
@@ -329,6 +503,20 @@ ARGUMENTS = {
         "m_s",
         "m_u",
     ),
+    "d_mass_matrix_d_m_s": (),
+    "d_gravity_force_d_m_s": (),
+    "d_mass_matrix_d_m_u": (),
+    "d_gravity_force_d_m_u": (),
+    "d_stiffness_matrix_d_k_s": (),
+    "d_damping_matrix_d_c_s": (),
+    "d_stiffness_matrix_d_k_t": (),
+    "d_input_stiffness_matrix_d_k_t": (),
+    "d_output_state_matrix_d_k_t": (),
+    "d_output_input_matrix_d_k_t": (),
+    "d_damping_matrix_d_c_t": (),
+    "d_input_damping_matrix_d_c_t": (),
+    "d_output_state_matrix_d_c_t": (),
+    "d_output_input_matrix_d_c_t": (),
 }
 """The parameters each matrix function takes."""
 
@@ -345,6 +533,37 @@ FUNCTIONS = {
 }
 """Each matrix's function, by key."""
 
+DERIVATIVES = {
+    "m_s": {
+        "M": d_mass_matrix_d_m_s,
+        "F_g": d_gravity_force_d_m_s,
+    },
+    "m_u": {
+        "M": d_mass_matrix_d_m_u,
+        "F_g": d_gravity_force_d_m_u,
+    },
+    "k_s": {
+        "K": d_stiffness_matrix_d_k_s,
+    },
+    "c_s": {
+        "C": d_damping_matrix_d_c_s,
+    },
+    "k_t": {
+        "K": d_stiffness_matrix_d_k_t,
+        "K_u": d_input_stiffness_matrix_d_k_t,
+        "C_y": d_output_state_matrix_d_k_t,
+        "D_y": d_output_input_matrix_d_k_t,
+    },
+    "c_t": {
+        "C": d_damping_matrix_d_c_t,
+        "C_u": d_input_damping_matrix_d_c_t,
+        "C_y": d_output_state_matrix_d_c_t,
+        "D_y": d_output_input_matrix_d_c_t,
+    },
+}
+"""For each parameter, the functions of the derivatives of the matrices that depend on it
+(by key, as in FUNCTIONS); a matrix not listed does not depend on it."""
+
 
 def matrices(**parameters):
     """Every matrix for one parameter set: a dict with keys M, C, K, K_u, C_u, x_u, C_y, D_y, F_g.
@@ -355,4 +574,15 @@ def matrices(**parameters):
     return {
         key: function(**{name: parameters[name] for name in ARGUMENTS[function.__name__]})
         for key, function in FUNCTIONS.items()
+    }
+
+
+def derivatives(parameter, **parameters):
+    """d(matrix)/d(parameter) of every matrix that depends on ``parameter``, by key.
+
+    ``parameters`` must hold every name in ``PARAMETERS``.
+    """
+    return {
+        key: function(**{name: parameters[name] for name in ARGUMENTS[function.__name__]})
+        for key, function in DERIVATIVES[parameter].items()
     }

@@ -359,6 +359,260 @@ def gravity_force(*, m_w, m_b, m_o):
     return out
 
 
+def d_mass_matrix_d_m_w():
+    """Derivative of M with respect to m_w (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 3, 3)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (3, 3))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_gravity_force_d_m_w():
+    """Derivative of F_g with respect to m_w (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 3, 1)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (3, 1))
+    out[..., 0, 0] = -9.81000000000000
+    return out
+
+
+def d_mass_matrix_d_m_b():
+    """Derivative of M with respect to m_b (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 3, 3)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (3, 3))
+    out[..., 1, 1] = 1
+    return out
+
+
+def d_gravity_force_d_m_b():
+    """Derivative of F_g with respect to m_b (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 3, 1)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (3, 1))
+    out[..., 1, 0] = -9.81000000000000
+    return out
+
+
+def d_mass_matrix_d_m_o():
+    """Derivative of M with respect to m_o (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 3, 3)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (3, 3))
+    out[..., 2, 2] = 1
+    return out
+
+
+def d_gravity_force_d_m_o():
+    """Derivative of F_g with respect to m_o (per kg).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 3, 1)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (3, 1))
+    out[..., 2, 0] = -9.81000000000000
+    return out
+
+
+def d_stiffness_matrix_d_k_t():
+    """Derivative of K with respect to k_t (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 3, 3)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (3, 3))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_input_stiffness_matrix_d_k_t():
+    """Derivative of K_u with respect to k_t (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 3, 1)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (3, 1))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_output_state_matrix_d_k_t():
+    """Derivative of C_y with respect to k_t (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 6)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 6))
+    out[..., 0, 0] = -1
+    return out
+
+
+def d_output_input_matrix_d_k_t():
+    """Derivative of D_y with respect to k_t (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 2))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_damping_matrix_d_c_t():
+    """Derivative of C with respect to c_t (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 3, 3)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (3, 3))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_input_damping_matrix_d_c_t():
+    """Derivative of C_u with respect to c_t (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 3, 1)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (3, 1))
+    out[..., 0, 0] = 1
+    return out
+
+
+def d_output_state_matrix_d_c_t():
+    """Derivative of C_y with respect to c_t (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 6)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 6))
+    out[..., 0, 3] = -1
+    return out
+
+
+def d_output_input_matrix_d_c_t():
+    """Derivative of D_y with respect to c_t (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 2)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 2))
+    out[..., 0, 1] = 1
+    return out
+
+
+def d_stiffness_matrix_d_k_s():
+    """Derivative of K with respect to k_s (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 3, 3)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (3, 3))
+    out[..., 0, 0] = 1
+    out[..., 0, 1] = -1
+    out[..., 1, 0] = -1
+    out[..., 1, 1] = 1
+    return out
+
+
+def d_damping_matrix_d_c_s():
+    """Derivative of C with respect to c_s (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 3, 3)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (3, 3))
+    out[..., 0, 0] = 1
+    out[..., 0, 1] = -1
+    out[..., 1, 0] = -1
+    out[..., 1, 1] = 1
+    return out
+
+
+def d_stiffness_matrix_d_k_o():
+    """Derivative of K with respect to k_o (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 3, 3)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (3, 3))
+    out[..., 1, 1] = 1
+    out[..., 1, 2] = -1
+    out[..., 2, 1] = -1
+    out[..., 2, 2] = 1
+    return out
+
+
+def d_output_state_matrix_d_k_o():
+    """Derivative of C_y with respect to k_o (per N/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 6)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 6))
+    out[..., 3, 1] = 1
+    out[..., 3, 2] = -1
+    return out
+
+
+def d_damping_matrix_d_c_o():
+    """Derivative of C with respect to c_o (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 3, 3)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (3, 3))
+    out[..., 1, 1] = 1
+    out[..., 1, 2] = -1
+    out[..., 2, 1] = -1
+    out[..., 2, 2] = 1
+    return out
+
+
+def d_output_state_matrix_d_c_o():
+    """Derivative of C_y with respect to c_o (per N s/m).
+
+    Returns
+    -------
+    numpy.ndarray, shape ``(..., 4, 6)``
+    """
+    out = numpy.zeros(numpy.broadcast_shapes() + (4, 6))
+    out[..., 3, 4] = 1
+    out[..., 3, 5] = -1
+    return out
+
+
 ARGUMENTS = {
     "mass_matrix": (
         "m_w",
@@ -393,6 +647,26 @@ ARGUMENTS = {
         "m_b",
         "m_o",
     ),
+    "d_mass_matrix_d_m_w": (),
+    "d_gravity_force_d_m_w": (),
+    "d_mass_matrix_d_m_b": (),
+    "d_gravity_force_d_m_b": (),
+    "d_mass_matrix_d_m_o": (),
+    "d_gravity_force_d_m_o": (),
+    "d_stiffness_matrix_d_k_t": (),
+    "d_input_stiffness_matrix_d_k_t": (),
+    "d_output_state_matrix_d_k_t": (),
+    "d_output_input_matrix_d_k_t": (),
+    "d_damping_matrix_d_c_t": (),
+    "d_input_damping_matrix_d_c_t": (),
+    "d_output_state_matrix_d_c_t": (),
+    "d_output_input_matrix_d_c_t": (),
+    "d_stiffness_matrix_d_k_s": (),
+    "d_damping_matrix_d_c_s": (),
+    "d_stiffness_matrix_d_k_o": (),
+    "d_output_state_matrix_d_k_o": (),
+    "d_damping_matrix_d_c_o": (),
+    "d_output_state_matrix_d_c_o": (),
 }
 """The parameters each matrix function takes."""
 
@@ -409,6 +683,49 @@ FUNCTIONS = {
 }
 """Each matrix's function, by key."""
 
+DERIVATIVES = {
+    "m_w": {
+        "M": d_mass_matrix_d_m_w,
+        "F_g": d_gravity_force_d_m_w,
+    },
+    "m_b": {
+        "M": d_mass_matrix_d_m_b,
+        "F_g": d_gravity_force_d_m_b,
+    },
+    "m_o": {
+        "M": d_mass_matrix_d_m_o,
+        "F_g": d_gravity_force_d_m_o,
+    },
+    "k_t": {
+        "K": d_stiffness_matrix_d_k_t,
+        "K_u": d_input_stiffness_matrix_d_k_t,
+        "C_y": d_output_state_matrix_d_k_t,
+        "D_y": d_output_input_matrix_d_k_t,
+    },
+    "c_t": {
+        "C": d_damping_matrix_d_c_t,
+        "C_u": d_input_damping_matrix_d_c_t,
+        "C_y": d_output_state_matrix_d_c_t,
+        "D_y": d_output_input_matrix_d_c_t,
+    },
+    "k_s": {
+        "K": d_stiffness_matrix_d_k_s,
+    },
+    "c_s": {
+        "C": d_damping_matrix_d_c_s,
+    },
+    "k_o": {
+        "K": d_stiffness_matrix_d_k_o,
+        "C_y": d_output_state_matrix_d_k_o,
+    },
+    "c_o": {
+        "C": d_damping_matrix_d_c_o,
+        "C_y": d_output_state_matrix_d_c_o,
+    },
+}
+"""For each parameter, the functions of the derivatives of the matrices that depend on it
+(by key, as in FUNCTIONS); a matrix not listed does not depend on it."""
+
 
 def matrices(**parameters):
     """Every matrix for one parameter set: a dict with keys M, C, K, K_u, C_u, x_u, C_y, D_y, F_g.
@@ -419,4 +736,15 @@ def matrices(**parameters):
     return {
         key: function(**{name: parameters[name] for name in ARGUMENTS[function.__name__]})
         for key, function in FUNCTIONS.items()
+    }
+
+
+def derivatives(parameter, **parameters):
+    """d(matrix)/d(parameter) of every matrix that depends on ``parameter``, by key.
+
+    ``parameters`` must hold every name in ``PARAMETERS``.
+    """
+    return {
+        key: function(**{name: parameters[name] for name in ARGUMENTS[function.__name__]})
+        for key, function in DERIVATIVES[parameter].items()
     }

@@ -59,6 +59,45 @@ def test_generated_functions_equal_sympy_evaluation(symbolic, data):
         np.testing.assert_allclose(generated[key], expected, rtol=1e-12, atol=1e-9, err_msg=key)
 
 
+@settings(max_examples=15, deadline=None)
+@given(data=st.data())
+def test_generated_derivatives_equal_sympy_diff(symbolic, data):
+    """d(M, C, K, K_u, C_u)/dp of every parameter against SymPy's diff at 30 digits."""
+    model, matrices = symbolic
+    values = data.draw(parameter_sets(model))
+    module = generated_module(model.name)
+    substitution = {p.symbol: sp.Float(values[p.name], 30) for p in model.parameters}
+    for parameter in model.parameters:
+        generated = module.derivatives(parameter.name, **values)
+        for key, matrix in matrices.items():
+            expected = np.array(
+                matrix.diff(parameter.symbol).evalf(30, subs=substitution).tolist(), dtype=float
+            )
+            got = generated.get(key, np.zeros(expected.shape))
+            np.testing.assert_allclose(
+                got, expected, rtol=1e-12, atol=1e-9, err_msg=f"d{key}/d{parameter.name}"
+            )
+
+
+def test_state_space_derivatives_against_central_differences():
+    """dA, dB of the state space and d(static loads) from the symbolic derivatives."""
+    bike = motoride.model()
+    for name, value in bike.parameters.items():
+        d = bike.derivative(name)
+        h = 1e-6 * max(abs(value), 1.0)
+        # At a bound (a damping of 0) a forward difference; damping enters linearly.
+        low = value if value == 0.0 else value - h
+        up, down = bike.with_parameters(**{name: value + h}), bike.with_parameters(**{name: low})
+        h = 0.5 * (value + h - low)
+        for key in ("A", "B"):
+            fd = (getattr(up.state_space(), key) - getattr(down.state_space(), key)) / (2 * h)
+            scale = max(np.abs(fd).max(), np.abs(getattr(d, key)).max(), 1e-300)
+            assert np.abs(getattr(d, key) - fd).max() <= 1e-6 * scale, (name, key)
+        for wheel, d_load in d.static_loads().items():
+            fd = (up.static_loads[wheel] - down.static_loads[wheel]) / (2 * h)
+            assert d_load == pytest.approx(fd, rel=1e-6, abs=1e-6), (name, wheel)
+
+
 @pytest.mark.parametrize("name", motoride.MODELS)
 def test_table1_matrices_symmetric_and_definite(name):
     bike = motoride.model(name)

@@ -91,6 +91,7 @@ def test_wheel_contents(wheel):
 
 SUBCOMMANDS = [
     ["params"],
+    ["sensitivity", "--road", "iso8608", "--param", "k_v"],
     ["matrices", "--model", "half_car"],
     ["simulate", "--t-end", "1"],
     ["comfort", "--t-end", "1", "--model", "quarter_car"],
@@ -185,7 +186,13 @@ def test_with_derive_a_users_model_gets_every_analysis(env, wheel):
     _run([env["motoride"], "derive", "bicycle_car.py"], work)
     assert (work / "bicycle_car_generated.py").exists() and (work / "bicycle_car.tex").exists()
     module = str(work / "bicycle_car_generated.py")
-    for args in (["modes"], ["simulate", "--t-end", "1"], ["comfort", "--t-end", "1"]):
+    for args in (
+        ["modes"],
+        ["simulate", "--t-end", "1"],
+        ["comfort", "--t-end", "1"],
+        ["sensitivity", "--t-end", "1"],
+        ["sensitivity", "--road", "iso8608"],
+    ):
         _run([env["motoride"], *args, "--model", module, "--json"], work)
     comfort = json.loads(
         _run(

@@ -129,7 +129,13 @@ BAD = {
 }
 
 
-@pytest.mark.parametrize("case", list(BAD))
+FAST_CASES = ("undeclared symbol", "non-linear term", "syntax error")
+
+
+@pytest.mark.parametrize(
+    "case",
+    [c if c in FAST_CASES else pytest.param(c, marks=pytest.mark.slow) for c in BAD],
+)
 def test_a_bad_model_file_is_one_line_naming_the_file(tmp_path, case):
     energies, header, message = BAD[case]
     path = model_file(tmp_path, header=header, **energies)

@@ -268,6 +268,7 @@ metrics = ["spectral_a_w:rider", "spectral_rms:deflection:front",
     assert ds["spectral_rms:tyre_load_ratio:rear"].sel(at).item() == pytest.approx(ratio, rel=1e-7)
 
 
+@pytest.mark.slow
 def test_band_mean_square_is_exact_on_lightly_damped_models():
     """Gauss-Legendre with panels at the modes, against a 2-million-point trapezoid."""
     from motoride import spectral
@@ -341,6 +342,7 @@ metrics = ["peak:acceleration:z_s"]
     )
 
 
+@pytest.mark.slow
 def test_cli_sweep_json_and_plot_study(tmp_path):
     pytest.importorskip("matplotlib")
     store = tmp_path / "ride.zarr"

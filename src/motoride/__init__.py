@@ -32,6 +32,14 @@ from motoride.simulation import simulate
 
 __version__ = "0.2.0"
 
+
+def optimize(study):
+    """Solve the ``[optimize]`` problem of a study file (see :mod:`motoride.optimization`)."""
+    from motoride.optimization import optimize as solve
+
+    return solve(study)
+
+
 __all__ = [
     "MODELS",
     "Bump",
@@ -55,6 +63,7 @@ __all__ = [
     "StateSpace",
     "StudyError",
     "model",
+    "optimize",
     "rear_equivalent",
     "simulate",
 ]

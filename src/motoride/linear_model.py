@@ -523,6 +523,14 @@ class LinearModel:
         }
         return LinearModel(self.source, values)
 
+    def derivative(self, parameter: str):
+        """Exact derivatives of every matrix with respect to ``parameter``
+        (:class:`motoride.derivatives.Derivative`: M, C, K, K_u, C_u, the state space,
+        output matrices and static loads, per unit of the parameter)."""
+        from motoride.derivatives import derivative
+
+        return derivative(self, parameter)
+
     def subset(self, members) -> LinearModel:
         """The parameter sets at flat indices ``members`` of a batch, as a 1-D batch."""
         index = np.asarray(members, dtype=np.intp)

@@ -129,12 +129,7 @@ def band_mean_square(
     except Exception as error:  # a ModelError names the output
         raise SpectralError(str(error)) from None
     nb, n, m, p = model.size, model.n, len(model.inputs), len(outputs)
-    ss = model.state_space()
-    A = ss.A.reshape(nb, 2 * n, 2 * n)
-    B = ss.B.reshape(nb, 2 * n, 2 * m)
-    C = np.broadcast_to(C_y, model.shape + C_y.shape[-2:]).reshape(nb, p, 2 * n)
-    D = np.broadcast_to(D_y, model.shape + D_y.shape[-2:]).reshape(nb, p, 2 * m)
-    tau = model.input_delays(speed).reshape(nb, m)
+    A, B, C, D, tau = _flat_system(model, C_y, D_y, speed)
     chunk = max(1, _MEMBERS_BYTES // (16 * 900 * (2 * n + p + m)))
     out = np.empty((nb, p))
     with np.errstate(all="ignore"):
@@ -198,3 +193,90 @@ def _direct(model: LinearModel, member: int, s, C, D, U):
     q = np.linalg.solve(Z, rhs[:, :, None])[:, :, 0]
     x = np.concatenate([q, s[:, None] * q], axis=1)  # (F, 2n)
     return x @ C[:, : 2 * n].T.astype(complex) + U @ D.T.astype(complex)
+
+
+def band_mean_square_gradient(
+    model: LinearModel,
+    road: RoadSpectrum,
+    speed: float,
+    outputs: Sequence[str],
+    weightings: Sequence[str | None] | None,
+    derivatives: Sequence,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Mean squares (nb, p) of :func:`band_mean_square` and their derivatives (nb, p, k)
+    with respect to the parameters of ``derivatives`` (:func:`motoride.derivatives.derivative`
+    of the same model), at the same quadrature nodes.
+
+    ``dy = dC x + C (sI - A)^-1 (dA x + dB U + B dU) + dD U + D dU`` at each node,
+    with ``dU = -s dtau U`` from the wheels' delays.
+    """
+    from motoride.comfort import frequency_weighting
+
+    outputs = list(outputs)
+    weightings = [None] * len(outputs) if weightings is None else list(weightings)
+    band = road.band_hz(speed)
+    C_y, D_y = model.output_matrices(outputs)
+    nb, n, m, p = model.size, model.n, len(model.inputs), len(outputs)
+    A, B, C, D, tau = _flat_system(model, C_y, D_y, speed)
+    parts = []
+    for d in derivatives:
+        dC, dD = d.output_matrices(outputs)
+        parts.append(
+            (
+                np.broadcast_to(d.A, A.shape[:0] + model.shape + A.shape[1:]).reshape(A.shape),
+                np.broadcast_to(d.B, model.shape + B.shape[1:]).reshape(B.shape),
+                np.broadcast_to(dC, model.shape + C.shape[1:]).reshape(C.shape),
+                np.broadcast_to(dD, model.shape + D.shape[1:]).reshape(D.shape),
+                np.broadcast_to(d.input_delays(speed), model.shape + (m,)).reshape(nb, m),
+            )
+        )
+    lam, V = np.linalg.eig(A)
+    lam, V = lam.astype(complex), V.astype(complex)
+    f, weights = quadrature(band, lam)
+    s = 2j * math.pi * f  # (nb, F)
+    phase = np.exp(-s[:, :, None] * tau[:, None, :])
+    U = np.concatenate([phase, s[:, :, None] * phase], axis=2)  # (nb, F, 2m)
+    factor = road.psd_time(f, speed)[:, :, None] * np.ones(p)
+    for j, name in enumerate(weightings):
+        if name is not None:
+            factor[:, :, j] *= np.abs(frequency_weighting(name, f)) ** 2
+    factor = factor * weights[:, :, None]
+    with np.errstate(all="ignore"):
+        resolvent = np.linalg.inv(s[:, :, None, None] * np.eye(2 * n) - A[:, None])  # (nb,F,N,N)
+        x = np.einsum("bfij,bjk,bfk->bfi", resolvent, B, U)
+        y = np.einsum("bpi,bfi->bfp", C, x) + np.einsum("bpk,bfk->bfp", D, U)
+        square = np.einsum("bfp,bfp->bp", factor, y.real**2 + y.imag**2)
+        d_square = np.empty((nb, p, len(parts)))
+        for k, (dA, dB, dC, dD, dtau) in enumerate(parts):
+            dU = U * np.concatenate([-s[:, :, None] * dtau[:, None, :]] * 2, axis=2)
+            rhs = (
+                np.einsum("bij,bfj->bfi", dA, x)
+                + np.einsum("bij,bfj->bfi", dB, U)
+                + np.einsum("bij,bfj->bfi", B, dU)
+            )
+            dx = np.einsum("bfij,bfj->bfi", resolvent, rhs)
+            dy = (
+                np.einsum("bpi,bfi->bfp", dC, x)
+                + np.einsum("bpi,bfi->bfp", C, dx)
+                + np.einsum("bpk,bfk->bfp", dD, U)
+                + np.einsum("bpk,bfk->bfp", D, dU)
+            )
+            d_square[:, :, k] = np.einsum("bfp,bfp->bp", factor, 2.0 * (y.conj() * dy).real)
+    if not (np.all(np.isfinite(square)) and np.all(np.isfinite(d_square))):
+        raise SpectralError(
+            "a mean square or its derivative is not finite in double precision: the model's "
+            "parameters are too extreme"
+        )
+    return square, d_square
+
+
+def _flat_system(model, C_y: np.ndarray, D_y: np.ndarray, speed: float):
+    """``A, B, C, D`` with the batch flattened, shapes (nb, 2n, 2n), (nb, 2n, 2m),
+    (nb, p, 2n), (nb, p, 2m), and the wheels' delays (nb, m), s."""
+    nb, n, m, p = model.size, model.n, len(model.inputs), C_y.shape[-2]
+    ss = model.state_space()
+    A = ss.A.reshape(nb, 2 * n, 2 * n)
+    B = ss.B.reshape(nb, 2 * n, 2 * m)
+    C = np.broadcast_to(C_y, model.shape + C_y.shape[-2:]).reshape(nb, p, 2 * n)
+    D = np.broadcast_to(D_y, model.shape + D_y.shape[-2:]).reshape(nb, p, 2 * m)
+    return A, B, C, D, model.input_delays(speed).reshape(nb, m)

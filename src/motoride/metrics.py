@@ -324,6 +324,30 @@ class _Augmented:
             rows = (C_in.reshape(nb, N), D_in.reshape(nb, P))
             self.filters.append((weighting_state_space(weighting), rows))
         self.size = N + sum(f[0][0].shape[0] for f in self.filters)
+        self._outputs, self._weighted = list(outputs), list(weighted)
+
+    def derivative(self, d) -> _Augmented:
+        """The same cascade differentiated with respect to one parameter: every matrix is
+        linear in the model's (A, B, output rows), and the filters do not depend on it.
+
+        ``d`` is the model's :class:`motoride.derivatives.Derivative`.
+        """
+        out = object.__new__(_Augmented)
+        nb, N, P = self.nb, self.N, self.P
+        out.nb, out.N, out.P, out.size = nb, N, P, self.size
+        out.A = np.broadcast_to(d.A, d.model.shape + (N, N)).reshape(nb, N, N)
+        out.B = np.broadcast_to(d.B, d.model.shape + (N, P)).reshape(nb, N, P)
+        out.plain = None
+        if self.plain is not None:
+            dC, dD = d.output_matrices(self._outputs)
+            out.plain = (dC.reshape(nb, -1, N), dD.reshape(nb, -1, P))
+        out.filters = []
+        for (output, _), ((Aw, Bw, Cw, Dw), _) in zip(self._weighted, self.filters, strict=True):
+            dC_in, dD_in = d.output_matrices([output])
+            zero = (np.zeros_like(Aw), Bw, np.zeros_like(Cw), Dw)
+            out.filters.append((zero, (dC_in.reshape(nb, N), dD_in.reshape(nb, P))))
+        out._outputs, out._weighted = self._outputs, self._weighted
+        return out
 
     def chunk(self, lo: int, hi: int):
         N, P, size = self.N, self.P, self.size
@@ -539,8 +563,9 @@ def weighted_signal(
     start = np.zeros((nb, size))
     if x0 is not None:
         start[:, : 2 * model.n] = np.broadcast_to(x0, model.shape + (2 * model.n,)).reshape(nb, -1)
-    solved = plan(A, B, excitation, t, start, split=2 * model.n)
-    y = solved.project(C, D).block(t)
+    with np.errstate(all="ignore"):  # overflow in a result the check then refuses
+        solved = plan(A, B, excitation, t, start, split=2 * model.n)
+        y = solved.project(C, D).block(t)
     return y[:, 0].reshape(model.shape + (t.size,))
 
 

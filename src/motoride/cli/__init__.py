@@ -74,7 +74,7 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from motoride.cli import commands, spectral, study
+    from motoride.cli import commands, design, spectral, study
     from motoride.cli.options import (
         Formatter,
         json_options,
@@ -157,6 +157,7 @@ def build_parser() -> argparse.ArgumentParser:
             _reproduce)  # fmt: skip
     p.add_argument("--out", default="results", metavar="DIR", help="output folder")
     study.add_commands(add, as_json)
+    design.add_commands(add, model, run, as_json)
     return parser
 
 

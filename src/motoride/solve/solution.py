@@ -355,6 +355,7 @@ def plan(
     verify: bool = True,
     on_grid: bool = False,
     split: int | None = None,
+    exponentials: bool = False,
 ):
     """The exact solution's plan for (nb, N, N) A, (nb, N, P) B and (nb, N) x0, checked.
 
@@ -366,6 +367,8 @@ def plan(
     state on the whole grid (nb, T, N) is returned too, as ``(plan, state)``:
     the check then reads its checkpoints from it.  ``split``: A is a cascade of a
     model (the first ``split`` states) and filters driven by it, decomposed by blocks.
+    ``exponentials``: every member by matrix exponentials (for systems known to be
+    defective, such as sensitivity equations, whose A repeats the model's).
     """
     if isinstance(excitation, AnalyticExcitation):
 
@@ -380,11 +383,13 @@ def plan(
             return _PiecewisePlan(a_, b_, x_, excitation, times, cond_limit, prefer, split)
 
     try:
-        result = make(A, B, x0, grid, None)
+        first = np.full(A.shape[0], -1) if exponentials else None
+        result = make(A, B, x0, grid, first)
         state = result.state(grid) if on_grid else None
         if not verify:
             return (result, state) if on_grid else result
-        picks = np.unique(np.linspace(0, grid.size - 1, _CHECKPOINTS).astype(np.intp))
+        # Every k-th sample: a uniform subgrid, which each path evaluates fastest.
+        picks = np.arange(0, grid.size, max(1, -(-(grid.size - 1) // (_CHECKPOINTS - 1))))
         times = grid[picks]
         perturbed = (_perturbed(A, 1), _perturbed(B, 2))
         # The check follows the plan's path for every member: it measures that path.

@@ -36,6 +36,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -69,7 +70,7 @@ ROAD_OPTIONS: dict[str, dict[str, object]] = {
 _FIXED_ONLY = {"file", "band"}
 """Road options that cannot be axes."""
 
-_SECTIONS = {"model", "title", "parameters", "design", "road", "run"}
+_SECTIONS = {"model", "title", "parameters", "design", "road", "run", "optimize"}
 _RUN_KEYS = {"t_end", "dt", "metrics", "chunk"}
 _DESIGN_KEYS = {"kind", "n", "seed"}
 DESIGNS = ("grid", "random", "latin")
@@ -150,6 +151,8 @@ class Study:
     chunk: int
     units: dict = field(default_factory=dict)
     """Unit of each metric."""
+    optimize: dict = field(default_factory=dict)
+    """The [optimize] section as written (read by :mod:`motoride.optimization`)."""
 
     @property
     def time_metrics(self) -> tuple[str, ...]:
@@ -262,6 +265,8 @@ def parse(text: str, source: str = "") -> Study:
             f"[run] has unknown key {unknown[0]!r}: allowed are {', '.join(sorted(_RUN_KEYS))}",
         )
     metrics = run.get("metrics")
+    if metrics is None and isinstance(data.get("optimize"), dict):
+        metrics = _optimize_metrics(data["optimize"], where)
     if (
         not isinstance(metrics, list)
         or not metrics
@@ -311,12 +316,28 @@ def parse(text: str, source: str = "") -> Study:
         metrics=tuple(metrics),
         chunk=chunk,
         units=units,
+        optimize=_table(data, "optimize", where),
     )
     _check_values(study, model, where)
     return study
 
 
 # ------------------------------------------------------------------------ sections
+
+
+def _optimize_metrics(table: dict, where: str) -> list[str]:
+    """The metrics an [optimize] section names (objectives, then constraints' metrics)."""
+    objective = table.get("objective")
+    names = [objective] if isinstance(objective, str) else list(objective or [])
+    for constraint in table.get("constraints", []) or []:
+        match = (
+            re.match(r"^\s*([^<>=\s]+)\s*(<=|>=)", constraint)
+            if isinstance(constraint, str)
+            else None
+        )
+        if match:  # a malformed one is reported by the optimisation, with its syntax
+            names.append(match[1])
+    return list(dict.fromkeys(n for n in names if isinstance(n, str)))
 
 
 def _table(data: dict, name: str, where: str) -> dict:

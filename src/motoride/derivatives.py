@@ -1,0 +1,157 @@
+"""Exact derivatives of a model's matrices with respect to one parameter.
+
+The generator differentiates every matrix of a model file symbolically (SymPy's
+``diff`` of the expanded entries) and emits the derivatives as numpy functions
+beside the matrices themselves (``DERIVATIVES`` in the generated module).  From
+them :func:`derivative` assembles, for a :class:`~motoride.LinearModel` and one
+parameter p, everything the sensitivities need, each with the model's batch
+shape in front:
+
+* ``M, C, K, K_u, C_u, x_u, C_y, D_y, F_g``: d(matrix)/dp (zero where a matrix
+  does not depend on p);
+* ``A, B``: of the state space, ``d(M^-1 X) = M^-1 (dX - dM M^-1 X)``;
+* :meth:`Derivative.output_matrices`: of any outputs' ``C_y``, ``D_y``;
+* :meth:`Derivative.static_outputs`: of the outputs at rest under gravity,
+  ``dq_s = K^-1 (dF_g - dK q_s)``.
+
+Units: per unit of the parameter (per degree for ``castor_deg``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from motoride.errors import ParameterError
+from motoride.linear_model import QUANTITIES, LinearModel
+
+__all__ = ["Derivative", "derivative"]
+
+_KEYS = ("M", "C", "K", "K_u", "C_u", "x_u", "C_y", "D_y", "F_g")
+
+
+@dataclass(frozen=True, eq=False)
+class Derivative:
+    """d(everything)/dp of one model for one parameter (see the module docstring)."""
+
+    model: LinearModel
+    parameter: str
+    M: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    K_u: np.ndarray
+    C_u: np.ndarray
+    x_u: np.ndarray
+    C_y: np.ndarray
+    D_y: np.ndarray
+    F_g: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+
+    @property
+    def input_positions(self) -> np.ndarray:
+        """d(input positions)/dp, shape (..., m)."""
+        return self.x_u[..., 0, :]
+
+    def input_delays(self, speed: float) -> np.ndarray:
+        """d(wheel delays)/dp at ``speed`` (the delays of :meth:`LinearModel.input_delays`)."""
+        positions = np.asarray(self.model.input_positions)
+        front = np.argmax(positions, axis=-1)
+        d = self.input_positions
+        d_front = np.take_along_axis(d, front[..., None], axis=-1)
+        return (d_front - d) / speed
+
+    def output_matrices(self, names: Sequence[str] | str) -> tuple[np.ndarray, np.ndarray]:
+        """d(C_y)/dp (..., q, 2n) and d(D_y)/dp (..., q, 2m) of the outputs ``names``."""
+        model = self.model
+        wanted = [names] if isinstance(names, str) else list(names)
+        model.output_matrices(wanted)  # checks the names
+        n, m = model.n, len(model.inputs)
+        dC = np.zeros(model.shape + (len(wanted), 2 * n))
+        dD = np.zeros(model.shape + (len(wanted), 2 * m))
+        named = {o.key: k for k, o in enumerate(model.outputs)}
+        for row, name in enumerate(wanted):
+            quantity, _, target = name.partition(":")
+            if quantity in QUANTITIES:
+                if quantity == "acceleration":
+                    i = model.index(target)
+                    dC[..., row, :] = self.A[..., n + i, :]
+                    dD[..., row, :] = self.B[..., n + i, :]
+            else:
+                k = named[name]
+                dC[..., row, :] = self.C_y[..., k, :]
+                dD[..., row, :] = self.D_y[..., k, :]
+        return dC, dD
+
+    def static_state(self) -> np.ndarray:
+        """d(static state)/dp, shape (..., n)."""
+        model = self.model
+        q = model.static_state
+        force = self.F_g[..., 0] - np.einsum("...ij,...j->...i", self.K, q)
+        return np.linalg.solve(model.K, force[..., None])[..., 0]
+
+    def static_outputs(self, names: Sequence[str] | str) -> np.ndarray:
+        """d(outputs at rest under gravity)/dp, shape (..., p) (e.g. of static tyre loads)."""
+        model = self.model
+        n = model.n
+        C, _ = model.output_matrices(names)
+        dC, _ = self.output_matrices(names)
+        q = model.static_state
+        return np.einsum("...pi,...i->...p", dC[..., :n], q) + np.einsum(
+            "...pi,...i->...p", C[..., :n], self.static_state()
+        )
+
+    def static_loads(self) -> dict[str, np.ndarray]:
+        """d(static tyre load)/dp by wheel, N per unit of the parameter."""
+        model = self.model
+        values = self.static_outputs([w.tyre_load for w in model.wheels])
+        return {w.name: values[..., k] for k, w in enumerate(model.wheels)}
+
+
+def derivative(model: LinearModel, parameter: str) -> Derivative:
+    """The derivatives of ``model``'s matrices with respect to ``parameter``.
+
+    Raises
+    ------
+    ParameterError
+        For a name that is not a parameter of the model, or a generated module
+        made before derivatives were generated (derive it again).
+    """
+    if parameter not in model.parameter_specs:
+        raise ParameterError(
+            f"unknown parameter {parameter!r} for model {model.name}: allowed are "
+            f"{', '.join(model.parameter_specs)}"
+        )
+    module = model._module
+    table = getattr(module, "DERIVATIVES", None)
+    if table is None:
+        raise ParameterError(
+            f"the generated module of model {model.name} has no derivatives: derive it "
+            "again (motoride derive or make derive)"
+        )
+    values = dict(model.parameters)
+    shapes = {key: model._matrices[key].shape for key in _KEYS}
+    out = {}
+    with np.errstate(all="ignore"):
+        for key in _KEYS:
+            function = table[parameter].get(key)
+            if function is None:
+                out[key] = np.zeros(shapes[key])
+            else:
+                args = {name: values[name] for name in module.ARGUMENTS[function.__name__]}
+                out[key] = np.broadcast_to(function(**args), shapes[key]).copy()
+    n, m = model.n, len(model.inputs)
+    stacked = np.concatenate([model.K, model.C, model.K_u, model.C_u], axis=-1)
+    d_stacked = np.concatenate([out["K"], out["C"], out["K_u"], out["C_u"]], axis=-1)
+    with np.errstate(all="ignore"):
+        solved = np.linalg.solve(model.M, stacked)  # M^-1 [K C K_u C_u]
+        d_solved = np.linalg.solve(model.M, d_stacked - out["M"] @ solved)
+    A = np.zeros(model.shape + (2 * n, 2 * n))
+    A[..., n:, :n] = -d_solved[..., :n]
+    A[..., n:, n:] = -d_solved[..., n : 2 * n]
+    B = np.zeros(model.shape + (2 * n, 2 * m))
+    B[..., n:, :m] = d_solved[..., 2 * n : 2 * n + m]
+    B[..., n:, m:] = d_solved[..., 2 * n + m :]
+    return Derivative(model, parameter, A=A, B=B, **out)
