@@ -841,6 +841,46 @@ def bench_readme() -> list[str]:
     return lines + [""]
 
 
+def bench_contact() -> list[str]:
+    """Unilateral tyres: a 10 s run over five hard bumps (ten lift-offs) against the linear run."""
+    import numpy as np
+
+    import motoride
+    from motoride.roads import Profile
+
+    bike = motoride.model("motorcycle")
+    bumps = 2 if SMOKE else 5
+    x, h = [0.0], [0.0]
+    for k in range(bumps):
+        start = 10.0 + 25.0 * k
+        xb = start + np.linspace(0.0, 0.3, 16)
+        x += xb.tolist()
+        h += (0.04 * (1.0 - np.cos(2.0 * np.pi * (xb - start) / 0.3))).tolist()
+    x.append(200.0)
+    h.append(0.0)
+    road = Profile(np.array(x), np.array(h), 13.88)
+    t_end = 4.0 if SMOKE else 10.0
+    lifted = motoride.simulate(bike, road, t_end=t_end, contact="unilateral")
+    flights = sum(len(f) for f in lifted.contact.flights.values())
+    linear = best_of(lambda: motoride.simulate(bike, road, t_end=t_end))
+    unilateral = best_of(lambda: motoride.simulate(bike, road, t_end=t_end, contact="unilateral"))
+    ratio = unilateral / linear
+    return [
+        "## Wheels that leave the road",
+        "",
+        f"The motorcycle over {bumps} cosine bumps 80 mm high and 0.3 m long (a sampled "
+        f"profile, 13.88 m/s), {t_end:g} s at 1 ms: {flights} flights "
+        f"({len(lifted.solution.events)} events), each found on the closed form. Target: "
+        f"within 10 times the linear run ({verdict(ratio < 10.0)}).",
+        "",
+        "| run | wall time (ms) | ratio to the linear run |",
+        "|---|---|---|",
+        f"| `simulate(...)`, tyres glued to the road | {linear * 1e3:.1f} | 1.0 |",
+        f"| `simulate(..., contact='unilateral')` | {unilateral * 1e3:.1f} | {ratio:.1f} |",
+        "",
+    ]
+
+
 SECTIONS = [
     bench_startup,
     bench_derive,
@@ -850,6 +890,7 @@ SECTIONS = [
     bench_long_record,
     bench_sampled_roads,
     bench_scaling,
+    bench_contact,
     bench_study,
     bench_sweeps,
     bench_reproduce,

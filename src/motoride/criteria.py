@@ -401,6 +401,8 @@ def suspension_criteria(
     from motoride.solve import refine_peak
 
     model = _check_pair(response, model)
+    if getattr(response, "contact", None) is not None:
+        return _unilateral_criteria(response, model)
     solution = response.solution
     t = np.asarray(response.t, dtype=np.float64)
     deflection_rows = _rows(model, "deflection")
@@ -469,5 +471,41 @@ def suspension_criteria(
             first_loss_time=_plain(first),
             loss_intervals=intervals,
             time_without_contact=_plain(without),
+        )
+    return out
+
+
+def _unilateral_criteria(response, model: LinearModel) -> dict[str, WheelCriteria]:
+    """The criteria of a run with unilateral tyres: contact from its recorded flights."""
+    t = np.asarray(response.t, dtype=np.float64)
+    statics = static_tyre_loads(model)
+    flights = response.contact.flights
+    out = {}
+    for wheel in model.wheels:
+        name = wheel.name
+        if wheel.deflection is not None:
+            p = response.peak(wheel.deflection)
+            def_peak, def_time = p.value, p.time
+            def_rms = float(_rms(response.output(wheel.deflection), t))
+        else:
+            def_peak = def_time = def_rms = None
+        load = response.peak(wheel.tyre_load)
+        low = response.peak(wheel.tyre_load, kind="min")
+        intervals = tuple((f.start, f.end) for f in flights.get(name, ()))
+        out[name] = WheelCriteria(
+            wheel=name,
+            deflection_peak=def_peak,
+            deflection_peak_time=def_time,
+            deflection_rms=def_rms,
+            static_load=float(statics[name]),
+            dynamic_load_peak=float(load.value),
+            dynamic_load_peak_time=float(load.time),
+            dynamic_load_rms=float(_rms(response.output(wheel.tyre_load), t)),
+            minimum_load=float(statics[name]) + float(low.value),
+            minimum_load_time=float(low.time),
+            contact_lost=bool(intervals),
+            first_loss_time=intervals[0][0] if intervals else math.nan,
+            loss_intervals=intervals,
+            time_without_contact=float(sum(b - a for a, b in intervals)),
         )
     return out

@@ -165,6 +165,59 @@ def all_coordinates(
     return figure
 
 
+def contact(response, title: str = "", margin: float = 0.05):
+    """Tyre load and the tyre's gap to the road of each wheel over its flights, events marked.
+
+    ``response`` is a :class:`~motoride.contact.ContactResponse`.  The window
+    spans the first lift-off to the last landing (or the stops' engagements),
+    ``margin`` s either side; without any event, the whole record.
+    """
+    Figure = _figure_class()
+    report = response.contact
+    times = [f.start for fs in report.flights.values() for f in fs]
+    times += [f.end for fs in report.flights.values() for f in fs]
+    times += [s.start for s in report.stops] + [s.end for s in report.stops]
+    t = response.t
+    lo, hi = (min(times) - margin, max(times) + margin) if times else (t[0], t[-1])
+    lo, hi = max(lo, t[0]), min(hi, t[-1])
+    inside = (t >= lo) & (t <= hi)
+    wheels = list(report.flights)
+    figure = Figure(figsize=(7.0, 2.4 * len(wheels) + 0.5), layout="constrained")
+    axes = np.atleast_2d(figure.subplots(len(wheels), 2, sharex=True, squeeze=False))
+    for row, wheel in zip(axes, wheels, strict=True):
+        gap_ax, load_ax = row
+        gap_ax.plot(t[inside], 1e3 * response.tyre_gap(wheel)[inside], lw=0.9, label="tyre gap")
+        gap_ax.axhline(0.0, color="k", lw=0.6, label="road surface")
+        gap_ax.set_ylabel(f"{wheel}: tyre gap to road, mm", fontsize=8)
+        load_ax.plot(t[inside], response.tyre_force(wheel)[inside], lw=0.9, color="C1")
+        load_ax.axhline(0.0, color="k", lw=0.6)
+        load_ax.set_ylabel(f"{wheel}: tyre load, N", fontsize=8)
+        for f in report.flights[wheel]:
+            for ax in row:
+                ax.axvline(f.start, color="C3", lw=0.7, ls="--")
+                if f.landed:
+                    ax.axvline(f.end, color="C2", lw=0.7, ls="--")
+            gap_ax.plot([f.max_height_time], [1e3 * f.max_height], "v", color="C3", ms=4)
+            if f.landed:
+                load_ax.plot([f.landing_load_time], [f.landing_load], "^", color="C2", ms=4)
+        for s in report.stops:
+            if s.stop.startswith(f"{wheel} "):
+                for ax in row:
+                    ax.axvspan(s.start, s.end, color="0.85", lw=0)
+        for ax in row:
+            ax.grid(True, lw=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("time $t$, s")
+    axes[0][0].set_xlim(lo, hi)
+    axes[0][0].legend(fontsize=7, loc="upper right")
+    figure.suptitle(
+        (title or response.model.name)
+        + ": lift-off (red dashes), landing (green), highest point, landing load peak",
+        fontsize=9,
+    )
+    return figure
+
+
 # ------------------------------------------------------------- frequency domain
 
 

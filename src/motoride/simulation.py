@@ -101,6 +101,9 @@ def simulate(
     method: str = "exact",
     x0: np.ndarray | None = None,
     metrics: Sequence[str] | None = None,
+    contact: str = "linear",
+    stops: Sequence[object] = (),
+    min_flight: float | None = None,
 ) -> Response | Metrics:
     """Drive ``model`` along ``road`` from rest and return its response, or only metrics.
 
@@ -126,16 +129,39 @@ def simulate(
         ``"a_w:rider"``, ``"contact_lost:front"``, ...).  With them no history
         is kept: the metrics are accumulated block by block over time and
         parameter sets, in memory that does not grow with either.
+    contact : {"linear", "unilateral"}
+        ``"linear"`` (the default, the paper's model): tyres glued to the road,
+        able to pull.  ``"unilateral"``: a tyre's load is
+        ``max(0, static + dynamic)``; wheels leave the road and land again,
+        every event found on the exact solution (:mod:`motoride.contact`).
+    stops : sequence of Stop or str
+        Bump and top-out stops (:class:`motoride.contact.Stop` or
+        ``"SUSPENSION:SIDE:GAP:STIFFNESS"``), solved by the same event-driven
+        exact scheme.
+    min_flight : float, optional
+        Flights shorter than this (s) hold the wheel in contact (default
+        :data:`motoride.contact.MIN_FLIGHT`): bounces cannot accumulate.
 
     Returns
     -------
-    Response, or Metrics with ``metrics``
+    Response, or Metrics with ``metrics``; a
+    :class:`~motoride.contact.ContactResponse` (with ``.contact``, the flights,
+    stop engagements and events) for ``contact="unilateral"`` or ``stops``.
     """
     from motoride.solve import solve
 
     model = _model(model)
     road = _road(road)
     check_choice("method", method, METHODS, SimulationError)
+    from motoride.contact import CONTACTS, MIN_FLIGHT, simulate_contact
+
+    check_choice("contact", contact, CONTACTS, SimulationError)
+    switched = contact == "unilateral" or bool(stops)
+    if switched and (metrics is not None or method != "exact"):
+        raise SimulationError(
+            "contact = 'unilateral' and stops are solved by the exact event-driven solver, "
+            "with histories: use method 'exact' and no metrics"
+        )
     t = time_grid(t_end, dt)
     # The state, and about as much again for the outputs and the solver's work; metrics
     # keep no history (only their blocks count, checked where they are made).
@@ -153,6 +179,16 @@ def simulate(
         raise SimulationError(
             "parameter sets with different wheelbases cannot share one road excitation: "
             "simulate them separately"
+        )
+    if switched:
+        return simulate_contact(
+            model,
+            road.excitation(tuple(delays[0])),
+            t,
+            x0,
+            stops,
+            MIN_FLIGHT if min_flight is None else min_flight,
+            contact,
         )
     if metrics is not None:
         if method != "exact":

@@ -77,6 +77,7 @@ def build_parser() -> argparse.ArgumentParser:
     from motoride.cli import commands, design, spectral, study
     from motoride.cli.options import (
         Formatter,
+        contact_options,
         json_options,
         model_options,
         output_options,
@@ -95,6 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     model, as_json = model_options(), json_options()
     road, run, files = road_options(), run_options(), output_options()
+    contact = contact_options()
 
     def add(name, help, parents, run, **extra):
         p = sub.add_parser(name, help=help, parents=parents, formatter_class=Formatter, **extra)
@@ -106,9 +108,9 @@ def build_parser() -> argparse.ArgumentParser:
     add("matrices", "print M, C, K, K_u, C_u for a parameter set", [model, as_json],
         commands.matrices)  # fmt: skip
     add("simulate", "drive a model along a road; peaks and r.m.s.",
-        [model, road, run, files, as_json], commands.simulate)  # fmt: skip
+        [model, road, run, contact, files, as_json], commands.simulate)  # fmt: skip
     add("comfort", "ISO 2631-1 comfort of the occupants; suspension travel and tyre loads",
-        [model, road, run, files, as_json], commands.comfort)  # fmt: skip
+        [model, road, run, contact, files, as_json], commands.comfort)  # fmt: skip
     add("modes", "natural frequencies, damping ratios and mode shapes", [model, as_json],
         spectral.modes)  # fmt: skip
     p = add("transmissibility", "frequency responses from the road inputs to outputs",

@@ -91,8 +91,31 @@ def _simulation(args: argparse.Namespace):
     bike = model_from_args(args)
     checked_outputs(args)
     road = road_from_args(args)
-    response = simulate(bike, road, t_end=args.t_end, dt=args.dt)
+    response = simulate(
+        bike,
+        road,
+        t_end=args.t_end,
+        dt=args.dt,
+        contact=args.contact,
+        stops=args.stops,
+        min_flight=args.min_flight,
+    )
     return bike, road, response
+
+
+def _contact(response) -> dict | None:
+    """The contact report of a unilateral run, for JSON; None for a linear one."""
+    report = getattr(response, "contact", None)
+    return None if report is None else report.as_dict()
+
+
+def _print_contact(response) -> None:
+    report = getattr(response, "contact", None)
+    if report is not None:
+        print()
+        print("contact (unilateral tyres and stops; times in s):")
+        for line in report.lines():
+            print(line)
 
 
 def _write_files(args: argparse.Namespace, response, title: str) -> None:
@@ -101,7 +124,10 @@ def _write_files(args: argparse.Namespace, response, title: str) -> None:
     if args.out is not None:
         response.to_csv(args.out, overwrite=args.force)
     if args.plot is not None:
-        figure = plots.all_coordinates(response, "acceleration", title=title)
+        if getattr(response, "contact", None) is not None:
+            figure = plots.contact(response, title=title)
+        else:
+            figure = plots.all_coordinates(response, "acceleration", title=title)
         plots.save(figure, args.plot, overwrite=args.force, option="--plot")
 
 
@@ -110,7 +136,8 @@ def simulate(args: argparse.Namespace) -> int:
     summary = response.summary()
     _write_files(args, response, _title(bike, road))
     if args.json:
-        emit_json(summary)
+        contact = _contact(response)
+        emit_json(summary if contact is None else {**summary, "contact": contact})
         return 0
     print(f"# {_title(bike, road)}: {response.t.size} samples over {number(response.t[-1])} s")
     rows = []
@@ -136,6 +163,7 @@ def simulate(args: argparse.Namespace) -> int:
     ]
     print(table([*header, "unit of q"], rows, "<>>>>><"))
     print("peaks are the largest magnitude (either sign); times in s")
+    _print_contact(response)
     return 0
 
 
@@ -161,6 +189,7 @@ def comfort(args: argparse.Namespace) -> int:
                 "comfort": None if iso is None else iso.as_dict(),
                 "suspension": {name: c.as_dict() for name, c in wheels.items()},
                 "gravity": bike.gravity if bike.has_gravity else None,
+                "contact": _contact(response),
             }
         )
         return 0
@@ -277,6 +306,9 @@ def comfort(args: argparse.Namespace) -> int:
         "deflection: positive in extension; tyre load: positive in compression; "
         f"static loads with g = {bike.gravity:g} m/s^2"
     )
+    if getattr(response, "contact", None) is not None:
+        _print_contact(response)
+        return 0
     lost = [(name, c) for name, c in wheels.items() if c.contact_lost]
     if not lost:
         print("contact: every tyre stays on the road (total load > 0 throughout)")

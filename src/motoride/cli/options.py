@@ -143,6 +143,38 @@ def run_options() -> argparse.ArgumentParser:
     return parser
 
 
+def contact_options() -> argparse.ArgumentParser:
+    """``--contact``, ``--stop``, ``--min-flight``: tyres that lift, suspensions that bottom."""
+    from motoride.contact import CONTACTS, MIN_FLIGHT
+
+    parser = argparse.ArgumentParser(add_help=False)
+    group = parser.add_argument_group("contact and travel limits")
+    group.add_argument(
+        "--contact",
+        choices=CONTACTS,
+        default="linear",
+        help="linear: tyres glued to the road (the paper); unilateral: they push but never "
+        "pull, and wheels leave the road",
+    )
+    group.add_argument(
+        "--stop",
+        dest="stops",
+        action="append",
+        default=[],
+        metavar="SUSP:SIDE:GAP:K",
+        help="a bump (SIDE bump) or top-out (SIDE rebound) stop: GAP m from the static "
+        "position, stiffness K N/m, e.g. rear:bump:0.04:2e5 (repeatable)",
+    )
+    group.add_argument(
+        "--min-flight",
+        type=float,
+        default=MIN_FLIGHT,
+        metavar="S",
+        help="flights shorter than this hold the wheel on the road (bounces died out)",
+    )
+    return parser
+
+
 def output_options(csv: bool = True) -> argparse.ArgumentParser:
     """``--out``, ``--plot``, ``--force``: files to write."""
     from motoride.plots import FORMATS

@@ -1,0 +1,506 @@
+"""Exact, event-driven solution of a system that is affine between events.
+
+A model with unilateral elements (a tyre that can push but not pull, a bump
+stop that engages beyond a gap) is linear while no element changes its state:
+
+    x' = A_s x + B_s U(t) + g_s        (s: the state of every element)
+
+and the road inputs are themselves the solution of a linear *exosystem*
+between their own breakpoints (:func:`exosystem`): ``w' = F w``, ``U = E w``.
+On each piece the joint state ``z = (x, w, 1)`` therefore obeys ``z' = G_s z``
+and ``z(t0 + tau) = expm(G_s tau) z(t0)`` exactly.  :func:`run` steps the grid
+with one ``expm(G_s dt)`` per element state (powers by doubling, a window of
+samples at a time), finds the first sample at which an element's event
+function has left its side, and the crossing itself by Brent's method on the
+closed form.  A crossing and recrossing between two samples (a brief flight)
+is caught by the sign of the event function's rate at the samples.  At an
+event the caller's ``transition`` gives the new element state, and the
+solution goes on from the event's exact state.
+
+Importing this module loads numpy only (scipy when a system is first solved).
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from collections.abc import Callable, Hashable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from motoride.errors import SimulationError
+from motoride.excitation import AnalyticExcitation, PiecewiseLinearExcitation
+
+__all__ = ["Event", "Exosystem", "Piece", "Switching", "SwitchedSolution", "exosystem", "run"]
+
+FloatArray = NDArray[np.float64]
+
+_WINDOW = 512
+"""Samples propagated at a time before looking for an event."""
+
+
+# ---------------------------------------------------------------- road inputs
+
+
+@dataclass(frozen=True)
+class Exosystem:
+    """The road inputs as a linear system between breakpoints.
+
+    ``w' = F w`` and ``U = E w`` on each interval between consecutive
+    ``breakpoints``; at a breakpoint ``reset(t, w)`` gives the state the next
+    interval starts from (``U`` is continuous, its representation is not).
+
+    Attributes
+    ----------
+    F : ndarray, shape (r, r)
+    E : ndarray, shape (P, r)
+        ``U = (u, u')`` (m, m/s) from w.
+    breakpoints : ndarray, shape (K,)
+        Sorted times > 0, s.
+    """
+
+    F: FloatArray
+    E: FloatArray
+    breakpoints: FloatArray
+    initial: Callable[[], FloatArray]
+    reset: Callable[[float, FloatArray], FloatArray]
+    exact: Callable[[float], FloatArray]
+    """w at a time inside an interval (or at its start), from the closed form: the
+    stepping restarts from it so that rounding does not accumulate in the inputs."""
+
+
+def _analytic(excitation: AnalyticExcitation) -> Exosystem:
+    """Each group ``Re(sum_p c_p s^p e^{rate s})`` as the chain ``y_p = s^p/p! e^{rate s}``."""
+    blocks, columns, starts = [], [], []
+    size = 0
+    for group in excitation.groups:
+        rate = complex(group.rate)
+        degree = group.degree
+        real = rate.imag == 0.0
+        width = (degree + 1) * (1 if real else 2)
+        block = np.zeros((width, width))
+        column = np.zeros((group.coeffs.shape[1], width))
+        for p in range(degree + 1):
+            c = group.coeffs[p] * math.factorial(p)
+            if real:
+                block[p, p] = rate.real
+                if p:
+                    block[p, p - 1] = 1.0
+                column[:, p] = c.real
+            else:
+                a, b = 2 * p, 2 * p + 1
+                block[a, a] = block[b, b] = rate.real
+                block[a, b], block[b, a] = -rate.imag, rate.imag
+                if p:
+                    block[a, a - 2] = block[b, b - 2] = 1.0
+                column[:, a], column[:, b] = c.real, -c.imag
+        blocks.append(block)
+        columns.append(column)
+        starts.append((float(group.tau), size))
+        size += width
+    F = np.zeros((size, size))
+    at = 0
+    for block in blocks:
+        F[at : at + block.shape[0], at : at + block.shape[0]] = block
+        at += block.shape[0]
+    E = np.concatenate(columns, axis=1)
+    taus = np.unique([tau for tau, _ in starts if tau > 0.0])
+
+    def switch_on(t: float, w: FloatArray) -> FloatArray:
+        w = w.copy()
+        for tau, index in starts:
+            if tau == t:
+                w[index] = 1.0
+        return w
+
+    def exact(t: float) -> FloatArray:
+        w = np.zeros(size)
+        for group, (tau, index) in zip(excitation.groups, starts, strict=True):
+            if tau > t:
+                continue
+            sigma = t - tau
+            rate = complex(group.rate)
+            e = complex(np.exp(rate * sigma))
+            for p in range(group.degree + 1):
+                y = sigma**p / math.factorial(p) * e
+                if rate.imag == 0.0:
+                    w[index + p] = y.real
+                else:
+                    w[index + 2 * p], w[index + 2 * p + 1] = y.real, y.imag
+        return w
+
+    return Exosystem(F, E, taus, lambda: switch_on(0.0, np.zeros(size)), switch_on, exact)
+
+
+def _piecewise_linear(excitation: PiecewiseLinearExcitation) -> Exosystem:
+    """``w = (u, u')``: the heights grow at the held slopes, reset at every knot."""
+    m = excitation.n_wheels
+    F = np.zeros((2 * m, 2 * m))
+    F[:m, m:] = np.eye(m)
+
+    def at(t: float, w: FloatArray | None = None) -> FloatArray:
+        return excitation.U(np.array([t]))[0]
+
+    return Exosystem(F, np.eye(2 * m), excitation.switch_times, lambda: at(0.0), at, at)
+
+
+def exosystem(excitation: AnalyticExcitation | PiecewiseLinearExcitation) -> Exosystem:
+    """The :class:`Exosystem` of a road excitation (exact: the same U(t))."""
+    if isinstance(excitation, PiecewiseLinearExcitation):
+        return _piecewise_linear(excitation)
+    if isinstance(excitation, AnalyticExcitation):
+        return _analytic(excitation)
+    raise SimulationError(f"excitation = {excitation!r} is not allowed: must be a road excitation")
+
+
+# ------------------------------------------------------------------ elements
+
+
+@dataclass
+class Switching:
+    """What the solver asks of the elements; ``state`` is any hashable.
+
+    Attributes
+    ----------
+    system : callable state -> (A (N, N), B (N, P), g (N,))
+        ``x' = A x + B U + g`` in that state.
+    rows : callable state -> list of (element, ndarray (k, N + P + 1))
+        For each element whose change is watched, rows on ``(x, U, 1)``; its
+        event function is the largest of them, positive while the element
+        keeps its state, and the event is where it reaches zero.
+    transition : callable (state, element, t, x, U) -> state
+        The state after ``element``'s event at time ``t``.
+    """
+
+    system: Callable[[Hashable], tuple[FloatArray, FloatArray, FloatArray]]
+    rows: Callable[[Hashable], list[tuple[int, FloatArray]]]
+    transition: Callable[[Hashable, int, float, FloatArray, FloatArray], Hashable]
+
+
+@dataclass(frozen=True)
+class Event:
+    """An element's change of state at time ``t`` (s)."""
+
+    t: float
+    element: int
+    before: Hashable
+    after: Hashable
+
+
+@dataclass(frozen=True)
+class Piece:
+    """A stretch of time from ``t`` (s) on in one element ``state``, from joint state ``z``."""
+
+    t: float
+    z: FloatArray
+    state: Hashable
+
+
+class _Mode:
+    """One element state's joint matrix G, its step exponential and its event rows."""
+
+    def __init__(self, G: FloatArray, dt: float, rows, to_z: FloatArray):
+        from scipy.linalg import expm
+
+        self.G = G
+        self.dt = dt
+        self.step = expm(G * dt)
+        self.powers = [self.step]
+        self.events = [(element, r @ to_z) for element, r in rows]
+        self.rates = [(element, r @ G) for element, r in self.events]
+
+    def propagate(self, tau: float, z: FloatArray) -> FloatArray:
+        from scipy.linalg import expm
+
+        if tau == 0.0:
+            return z.copy()
+        return expm(self.G * tau) @ z
+
+    def run(self, z: FloatArray, count: int) -> FloatArray:
+        """``z, step z, ..., step^(count-1) z``, shape (count, Na), by doubling."""
+        out = z[None, :]
+        level = 0
+        while out.shape[0] < count:
+            if level == len(self.powers):  # its own exponential: squaring would add rounding
+                from scipy.linalg import expm
+
+                self.powers.append(expm(self.G * (self.dt * 2**level)))
+            out = np.concatenate([out, out @ self.powers[level].T])
+            level += 1
+        return out[:count]
+
+
+class SwitchedSolution:
+    """The exact solution of a switched system on a grid, and between its samples.
+
+    Attributes
+    ----------
+    t : ndarray, shape (T,)
+    z : ndarray, shape (T, Na)
+        Joint state ``(x, w, 1)`` at ``t`` (right limits at breakpoints).
+    state_index : ndarray of int, shape (T,)
+        Index into ``states`` of each sample's element state.
+    states : list
+    pieces : list of Piece
+    events : list of Event
+    x : ndarray, shape (T, N)
+    U : ndarray, shape (T, P)
+    batch_shape : tuple
+        Always ``()``: one parameter set.
+    method : str
+        ``"exact"``.
+    """
+
+    method = "exact"
+    batch_shape: tuple[int, ...] = ()
+
+    def __init__(self, t, z, state_index, states, pieces, events, modes, exo, n_state):
+        self.t = t
+        self.z = z
+        self.state_index = state_index
+        self.states = states
+        self.pieces = pieces
+        self.events = events
+        self._modes = modes
+        self._exo = exo
+        self._n = n_state
+        self._starts = [p.t for p in pieces]
+        self.x = z[:, :n_state]
+        self.U = z[:, n_state:-1] @ exo.E.T
+
+    def __repr__(self) -> str:
+        return f"SwitchedSolution(T={self.t.size}, events={len(self.events)})"
+
+    def piece_at(self, time: float) -> int:
+        """Index of the piece holding ``time`` (s): the last one starting at or before it."""
+        return max(bisect.bisect_right(self._starts, time) - 1, 0)
+
+    def joint(self, time: float) -> tuple[FloatArray, Hashable]:
+        """Joint state z and element state at one time (s), exact."""
+        time = min(max(float(time), 0.0), float(self.t[-1]))
+        piece = self.pieces[self.piece_at(time)]
+        k = int(np.searchsorted(self.t, time, side="right")) - 1
+        if k >= 0 and self.t[k] >= piece.t:
+            base_t, base_z = float(self.t[k]), self.z[k]
+        else:
+            base_t, base_z = piece.t, piece.z
+        return self._modes[piece.state].propagate(time - base_t, base_z), piece.state
+
+    def evaluate(self, times) -> tuple[FloatArray, FloatArray]:
+        """State x (..., N) and inputs U (..., P) at any times in [0, t_end] (s)."""
+        flat = np.asarray(times, dtype=float).reshape(-1)
+        z = np.array([self.joint(s)[0] for s in flat]).reshape(flat.size, -1)
+        shape = np.shape(times)
+        x = z[:, : self._n].reshape(shape + (self._n,))
+        U = (z[:, self._n : -1] @ self._exo.E.T).reshape(shape + (self._exo.E.shape[0],))
+        return x, U
+
+
+# -------------------------------------------------------------------- solver
+
+
+def _event_values(rows: FloatArray, z: FloatArray) -> FloatArray:
+    """``max_k rows_k . z`` along the samples: rows (k, Na), z (L, Na) -> (L,)."""
+    return (z @ rows.T).max(axis=1)
+
+
+def _first_crossing(mode: _Mode, element_rows, rate_rows, times, zs):
+    """Earliest (interval index, element) whose event function leaves its side.
+
+    The function is taken as on its side at the window's first time (it has
+    just been switched there, or was checked).  Besides a sample past zero, an
+    interval whose rate turns from falling to rising while both ends are on the
+    side may hide a dip through zero: its minimum is found and checked.
+    """
+    best = None
+    for (element, rows), (_, rates) in zip(element_rows, rate_rows, strict=True):
+        values = zs @ rows.T  # (L, k)
+        e = values.max(axis=1)
+        out = np.flatnonzero(e[1:] <= 0.0)
+        first = int(out[0]) if out.size else None
+        limit = first if first is not None else e.size - 1
+        active = values.argmax(axis=1)
+        slope = np.take_along_axis(zs @ rates.T, active[:, None], axis=1)[:, 0]
+        dips = np.flatnonzero((slope[:limit] < 0.0) & (slope[1 : limit + 1] > 0.0))
+        for j in dips:
+            lo, hi = float(times[j]), float(times[j + 1])
+            low = _minimum(mode, rows, rates, lo, zs[j], hi - lo)
+            if low is not None:
+                first = int(j)
+                break
+        if first is not None and (best is None or first < best[0]):
+            best = (first, element, rows)
+    return best
+
+
+def _minimum(mode: _Mode, rows, rates, lo: float, z_lo: FloatArray, width: float):
+    """Time offset in (0, width) where the event function dips to <= 0, else None."""
+    from scipy.optimize import brentq
+
+    def rate(tau: float) -> float:
+        z = mode.propagate(tau, z_lo)
+        k = int(np.argmax(rows @ z))
+        return float(rates[k] @ z)
+
+    r0, r1 = rate(0.0), rate(width)
+    if not (r0 < 0.0 < r1):
+        return None
+    tau = brentq(rate, 0.0, width, xtol=1e-15, rtol=1e-15)
+    z = mode.propagate(tau, z_lo)
+    return tau if float((rows @ z).max()) <= 0.0 else None
+
+
+def _crossing(mode: _Mode, rows: FloatArray, rates: FloatArray, z_lo, width: float) -> float:
+    """Offset in [0, width] of the first zero of the event function (positive at 0)."""
+    from scipy.optimize import brentq
+
+    def value(tau: float) -> float:
+        return float((rows @ mode.propagate(tau, z_lo)).max())
+
+    if value(0.0) <= 0.0:
+        return 0.0
+    end = width
+    if value(end) > 0.0:  # a dip between the ends: stop at its bottom
+        end = _minimum(mode, rows, rates, 0.0, z_lo, width)
+        if end is None:
+            return width
+    return float(brentq(value, 0.0, end, xtol=1e-15, rtol=4 * np.finfo(float).eps))
+
+
+def run(
+    switching: Switching,
+    exo: Exosystem,
+    t: FloatArray,
+    x0: FloatArray,
+    state0: Hashable,
+    max_events: int = 100_000,
+) -> SwitchedSolution:
+    """Solve the switched system on the uniform grid ``t`` from ``x0`` in ``state0``.
+
+    Parameters
+    ----------
+    switching : Switching
+    exo : Exosystem
+    t : ndarray, shape (T,)
+        Uniform sample times from 0, s.
+    x0 : ndarray, shape (N,)
+    state0 : hashable
+        The elements' state at t = 0.
+    max_events : int
+        More events than this are refused (an accumulation the elements'
+        ``transition`` did not stop).
+
+    Returns
+    -------
+    SwitchedSolution
+    """
+    n_state = x0.size
+    r = exo.F.shape[0]
+    P = exo.E.shape[0]
+    size = n_state + r + 1
+    dt = float(t[1] - t[0])
+    t_end = float(t[-1])
+    to_z = np.zeros((n_state + P + 1, size))
+    to_z[:n_state, :n_state] = np.eye(n_state)
+    to_z[n_state : n_state + P, n_state:-1] = exo.E
+    to_z[-1, -1] = 1.0
+    modes: dict[Hashable, _Mode] = {}
+
+    def mode_of(state: Hashable) -> _Mode:
+        if state not in modes:
+            A, B, g = switching.system(state)
+            G = np.zeros((size, size))
+            G[:n_state, :n_state] = A
+            G[:n_state, n_state:-1] = B @ exo.E
+            G[:n_state, -1] = g
+            G[n_state:-1, n_state:-1] = exo.F
+            modes[state] = _Mode(G, dt, switching.rows(state), to_z)
+        return modes[state]
+
+    Z = np.empty((t.size, size))
+    index = np.empty(t.size, dtype=np.intp)
+    states: list[Hashable] = []
+    numbers: dict[Hashable, int] = {}
+
+    def number(state: Hashable) -> int:
+        if state not in numbers:
+            numbers[state] = len(states)
+            states.append(state)
+        return numbers[state]
+
+    z = np.concatenate([np.asarray(x0, dtype=float), exo.initial(), [1.0]])
+    state = state0
+    Z[0], index[0] = z, number(state)
+    filled = 0  # samples 0..filled are done
+    t_now = 0.0
+    breaks = [float(b) for b in exo.breakpoints if 0.0 < b < t_end] + [t_end]
+    b = 0
+    pieces = [Piece(0.0, z.copy(), state)]
+    events: list[Event] = []
+
+    def switch(element: int, at: float, z_at: FloatArray) -> None:
+        nonlocal state
+        x_at, U_at = z_at[:n_state], exo.E @ z_at[n_state:-1]
+        new = switching.transition(state, element, at, x_at, U_at)
+        events.append(Event(at, element, state, new))
+        if len(events) > max_events:
+            raise SimulationError(
+                f"more than {max_events} contact events by t = {at:.6g} s: the events "
+                "accumulate; raise min_flight or shorten the run"
+            )
+        state = new
+        pieces.append(Piece(at, z_at.copy(), state))
+
+    while True:
+        mode = mode_of(state)
+        z[n_state:-1] = exo.exact(t_now)
+        next_break = breaks[b]
+        last = int(np.searchsorted(t, next_break, side="right")) - 1  # sample <= break
+        stop = min(last, filled + _WINDOW)
+        sample_times = t[filled + 1 : stop + 1]
+        seq = [z[None, :]]
+        times = [t_now]
+        if sample_times.size:
+            first = mode.propagate(float(sample_times[0]) - t_now, z)
+            seq.append(mode.run(first, sample_times.size))
+            times.extend(sample_times.tolist())
+        reaches_break = stop == last
+        if reaches_break and times[-1] < next_break:
+            seq.append(mode.propagate(next_break - times[-1], seq[-1][-1])[None, :])
+            times.append(next_break)
+        zs = np.concatenate(seq)
+        found = _first_crossing(mode, mode.events, mode.rates, times, zs)
+        if found is not None:
+            j, element, rows = found
+            rates = dict(mode.rates)[element]
+            tau = _crossing(mode, rows, rates, zs[j], times[j + 1] - times[j])
+            at = times[j] + tau
+            z_at = mode.propagate(tau, zs[j])
+            # Samples before the event belong to this piece.
+            done = int(np.searchsorted(t, at, side="left")) - 1
+            if done > filled:
+                count = done - filled
+                Z[filled + 1 : done + 1] = zs[1 : 1 + count]
+                index[filled + 1 : done + 1] = number(state)
+                filled = done
+            t_now, z = at, z_at
+            switch(element, at, z_at)
+            continue
+        count = stop - filled
+        if count:
+            Z[filled + 1 : stop + 1] = zs[1 : 1 + count]
+            index[filled + 1 : stop + 1] = number(state)
+            filled = stop
+        t_now, z = times[-1], zs[-1].copy()
+        if not reaches_break:
+            continue
+        if next_break >= t_end:
+            break
+        z[n_state:-1] = exo.reset(next_break, z[n_state:-1])
+        if t[filled] == next_break:
+            Z[filled] = z
+        pieces.append(Piece(next_break, z.copy(), state))
+        b += 1
+    return SwitchedSolution(t, Z, index, states, pieces, events, modes, exo, n_state)
