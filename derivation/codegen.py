@@ -469,6 +469,9 @@ def generate(model: Model, source_name: str, source: bytes) -> Generated:
             for w in model.wheels
         ],
         outputs=[(o.quantity, o.name, o.unit, o.meaning) for o in parts.outputs],
+        stops=[
+            (s.suspension, s.side, s.gap.name, s.stiffness.name, s.meaning) for s in model.stops
+        ],
         occupants=[
             (o.name, o.posture, tuple((axis, name_of(f)) for axis, f in o.axes), o.meaning)
             for o in model.occupants

@@ -151,6 +151,38 @@ class Wheel:
 
 
 @dataclass(frozen=True)
+class Stop:
+    """A travel limit of a suspension: a spring that engages beyond a gap.
+
+    A bump stop (``side="bump"``) acts once the deflection output
+    ``deflection:<suspension>`` falls below ``-gap`` (compression, in models
+    whose deflections are positive in extension); a top-out stop
+    (``side="rebound"``) once it rises above ``+gap``.  Beyond the gap its
+    force is ``stiffness`` times the excess.  The model stays linear: the
+    stop is solved by motoride's event-driven exact solver whenever the model
+    is simulated.
+
+    Attributes
+    ----------
+    suspension
+        Name of a declared ``deflection`` output (a displacement of the coordinates).
+    side
+        ``"bump"`` or ``"rebound"``.
+    gap, stiffness
+        Parameter symbols (kinds ``length`` and ``stiffness``): the travel from
+        the static position, m, and the stop's stiffness, N/m.
+    meaning
+        One line for people.
+    """
+
+    suspension: str
+    side: str
+    gap: sp.Symbol
+    stiffness: sp.Symbol
+    meaning: str = ""
+
+
+@dataclass(frozen=True)
 class Output:
     """A named linear output: ``y = C_y x + D_y U`` with x = (q, q'), U = (u, u').
 
@@ -251,6 +283,8 @@ class Model:
         The coordinates that are angles (rad); the others are displacements (m).
     wheels
         The model's :class:`Wheel` s.
+    stops
+        Its :class:`Stop` s (bump and top-out), if any.
     outputs
         Named :class:`Output` s besides the coordinates and the tyre loads.
     occupants
@@ -285,6 +319,7 @@ class Model:
     rotations: tuple = ()
     wheels: tuple[Wheel, ...] = ()
     outputs: tuple[Output, ...] = ()
+    stops: tuple[Stop, ...] = ()
     occupants: tuple[Occupant, ...] = ()
     comfort_point: str | None = None
     mode_names: Mapping = field(default_factory=dict)
@@ -366,6 +401,7 @@ class Model:
                     f"output {o.key!r} is not allowed: {o.quantity} outputs are made by "
                     "motoride itself (coordinates and wheels)"
                 )
+        self._check_stops()
         occupant_names = [o.name for o in self.occupants]
         if len(set(occupant_names)) != len(occupant_names):
             self._fail(f"occupant names {occupant_names} repeat")
@@ -403,6 +439,31 @@ class Model:
                 self._fail(
                     f"wheel {w.name}: suspension {w.suspension!r} is not a deflection output"
                 )
+
+    def _check_stops(self) -> None:
+        kinds = {p.symbol: p.kind for p in self.parameters}
+        deflections = {o.name: o for o in self.outputs if o.quantity == "deflection"}
+        seen = set()
+        for stop in self.stops:
+            label = f"stop {stop.suspension} {stop.side}"
+            if stop.side not in ("bump", "rebound"):
+                self._fail(f"{label}: side must be 'bump' or 'rebound'")
+            if (stop.suspension, stop.side) in seen:
+                self._fail(f"{label} is declared twice")
+            seen.add((stop.suspension, stop.side))
+            if stop.suspension not in deflections:
+                self._fail(f"{label}: {stop.suspension!r} is not a deflection output")
+            expression = sp.sympify(deflections[stop.suspension].expression)
+            if any(expression.has(d(f)) or expression.has(f) for f in self.inputs) or any(
+                expression.has(d(q)) for q in self.coordinates
+            ):
+                self._fail(f"{label}: its deflection must be a displacement of the coordinates")
+            for what, symbol, kind in (
+                ("gap", stop.gap, "length"),
+                ("stiffness", stop.stiffness, "stiffness"),
+            ):
+                if kinds.get(symbol) != kind:
+                    self._fail(f"{label}: {what} {symbol} is not a declared {kind} parameter")
 
     # ---------------------------------------------------------------- queries
 

@@ -343,3 +343,44 @@ def test_cli_prints_the_flights_and_draws_them(tmp_path):
     )
     assert result.returncode == 0, result.stderr
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_stops_declared_in_a_model_file(tmp_path):
+    """A quarter car whose file declares a bump stop: simulated with it, by default."""
+    from tests.conftest import ROOT
+
+    source = (ROOT / "derivation" / "models" / "quarter_car.py").read_text()
+    source = source.replace('name="quarter_car"', 'name="stopped_car"')
+    source = source.replace(
+        "from motoride.derivation import Model,", "from motoride.derivation import Stop, Model,"
+    )
+    source = source.replace(
+        'm_s, m_u, k_s, c_s, k_t, c_t = sp.symbols("m_s m_u k_s c_s k_t c_t", positive=True)',
+        'm_s, m_u, k_s, c_s, k_t, c_t, g_b, k_b = sp.symbols("m_s m_u k_s c_s k_t c_t g_b k_b",'
+        " positive=True)",
+    )
+    source = source.replace(
+        "    parameters=(",
+        '    stops=(Stop("suspension", "bump", g_b, k_b, "rubber bump stop"),),\n'
+        "    parameters=(\n"
+        '        Parameter(g_b, "length", 0.02, "bump stop gap"),\n'
+        '        Parameter(k_b, "stiffness", 2e5, "bump stop stiffness"),',
+    )
+    path = tmp_path / "stopped_car.py"
+    path.write_text(source)
+    car = motoride.model(str(path))
+    assert [s.side for s in car.stops] == ["bump"]
+    declared = motoride.simulate(car, Bump(**HARD_BUMP), t_end=0.6)
+    given = motoride.simulate(
+        motoride.model("quarter_car"),
+        Bump(**HARD_BUMP),
+        t_end=0.6,
+        stops=[Stop("suspension", "bump", 0.02, 2e5)],
+    )
+    assert len(declared.contact.stops) == 1
+    np.testing.assert_allclose(declared.solution.x, given.solution.x, rtol=0, atol=1e-15)
+    wide = motoride.simulate(motoride.model(str(path), g_b=0.5), Bump(**HARD_BUMP), t_end=0.6)
+    assert wide.contact.stops == ()
+    bad = source.replace('Parameter(g_b, "length"', 'Parameter(g_b, "stiffness"')
+    path.write_text(bad)
+    assert_user_error(run_cli("derive", path), "gap g_b is not a declared length parameter")

@@ -47,6 +47,7 @@ __all__ = [
     "Flight",
     "Stop",
     "StopEngagement",
+    "declared_stops",
     "parse_stop",
     "simulate_contact",
 ]
@@ -98,6 +99,19 @@ class Stop:
     @property
     def name(self) -> str:
         return f"{self.suspension} {self.side} stop"
+
+
+def declared_stops(model: LinearModel) -> tuple[Stop, ...]:
+    """The stops ``model``'s file declares, at its parameter values (one parameter set)."""
+    return tuple(
+        Stop(
+            spec.suspension,
+            spec.side,
+            float(model.parameters[spec.gap]),
+            float(model.parameters[spec.stiffness]),
+        )
+        for spec in model.stops
+    )
 
 
 def parse_stop(text: str) -> Stop:

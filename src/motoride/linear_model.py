@@ -220,6 +220,19 @@ class Wheel:
 
 
 @dataclass(frozen=True)
+class StopSpec:
+    """A travel stop a model file declares: on ``deflection:<suspension>``, beyond the
+    parameter ``gap`` (m) on ``side`` ("bump" or "rebound"), of stiffness ``stiffness``
+    (a parameter name, N/m).  See :mod:`motoride.contact`."""
+
+    suspension: str
+    side: str
+    gap: str
+    stiffness: str
+    meaning: str
+
+
+@dataclass(frozen=True)
 class Output:
     """A named linear output of a model (``"<quantity>:<name>"``)."""
 
@@ -311,6 +324,8 @@ class LinearModel:
     rotations : tuple of str
         The coordinates that are angles (rad).
     wheels : tuple of Wheel
+    stops : tuple of StopSpec
+        Bump and top-out stops the model file declares (none in the shipped models).
     outputs : tuple of Output
         The named outputs (tyre loads first, then the model's own).
     occupants : tuple of Occupant
@@ -340,6 +355,9 @@ class LinearModel:
         self.rotations: tuple[str, ...] = tuple(module.ROTATIONS)
         self.wheels: tuple[Wheel, ...] = tuple(Wheel(*row) for row in module.WHEELS)
         self.outputs: tuple[Output, ...] = tuple(Output(*row) for row in module.OUTPUTS)
+        self.stops: tuple[StopSpec, ...] = tuple(
+            StopSpec(*row) for row in getattr(module, "STOPS", ())
+        )
         self.occupants: tuple[Occupant, ...] = tuple(Occupant(*row) for row in module.OCCUPANTS)
         self.comfort_point: str | None = module.COMFORT_POINT
         self.mode_names: Mapping[str, str] = MappingProxyType(dict(module.MODE_NAMES))

@@ -102,7 +102,7 @@ def simulate(
     x0: np.ndarray | None = None,
     metrics: Sequence[str] | None = None,
     contact: str = "linear",
-    stops: Sequence[object] = (),
+    stops: Sequence[object] | None = None,
     min_flight: float | None = None,
 ) -> Response | Metrics:
     """Drive ``model`` along ``road`` from rest and return its response, or only metrics.
@@ -134,10 +134,11 @@ def simulate(
         able to pull.  ``"unilateral"``: a tyre's load is
         ``max(0, static + dynamic)``; wheels leave the road and land again,
         every event found on the exact solution (:mod:`motoride.contact`).
-    stops : sequence of Stop or str
+    stops : sequence of Stop or str, optional
         Bump and top-out stops (:class:`motoride.contact.Stop` or
         ``"SUSPENSION:SIDE:GAP:STIFFNESS"``), solved by the same event-driven
-        exact scheme.
+        exact scheme.  None (the default): the stops the model file declares
+        (``model.stops``, at its parameter values); ``()`` for none.
     min_flight : float, optional
         Flights shorter than this (s) hold the wheel in contact (default
         :data:`motoride.contact.MIN_FLIGHT`): bounces cannot accumulate.
@@ -148,14 +149,20 @@ def simulate(
     :class:`~motoride.contact.ContactResponse` (with ``.contact``, the flights,
     stop engagements and events) for ``contact="unilateral"`` or ``stops``.
     """
+    from motoride.contact import CONTACTS, MIN_FLIGHT, declared_stops, simulate_contact
     from motoride.solve import solve
 
     model = _model(model)
     road = _road(road)
     check_choice("method", method, METHODS, SimulationError)
-    from motoride.contact import CONTACTS, MIN_FLIGHT, simulate_contact
-
     check_choice("contact", contact, CONTACTS, SimulationError)
+    if stops is None:
+        stops = declared_stops(model) if model.stops and not model.shape else ()
+        if model.stops and model.shape:
+            raise SimulationError(
+                f"model {model.name} declares stops, solved one parameter set at a time: "
+                "simulate model.member(i), or pass stops=() to leave them out"
+            )
     switched = contact == "unilateral" or bool(stops)
     if switched and (metrics is not None or method != "exact"):
         raise SimulationError(
