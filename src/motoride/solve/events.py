@@ -39,6 +39,10 @@ FloatArray = NDArray[np.float64]
 
 _WINDOW = 512
 """Samples propagated at a time before looking for an event."""
+_STEPPED = 64
+"""Samples a window holds when it also holds many breakpoints (a sampled profile)."""
+_JUMPS = 4096
+"""Most step exponentials kept per element state."""
 
 
 # ---------------------------------------------------------------- road inputs
@@ -69,6 +73,14 @@ class Exosystem:
     exact: Callable[[float], FloatArray]
     """w at a time inside an interval (or at its start), from the closed form: the
     stepping restarts from it so that rounding does not accumulate in the inputs."""
+    exact_many: Callable[[FloatArray], FloatArray] | None = None
+    """``exact`` at many times at once, shape (k, r); None: one at a time."""
+
+    def at_times(self, times: FloatArray) -> FloatArray:
+        """``exact`` at each of ``times``, shape (k, r)."""
+        if self.exact_many is not None:
+            return self.exact_many(times)
+        return np.array([self.exact(float(s)) for s in times]).reshape(len(times), -1)
 
 
 def _analytic(excitation: AnalyticExcitation) -> Exosystem:
@@ -143,7 +155,9 @@ def _piecewise_linear(excitation: PiecewiseLinearExcitation) -> Exosystem:
     def at(t: float, w: FloatArray | None = None) -> FloatArray:
         return excitation.U(np.array([t]))[0]
 
-    return Exosystem(F, np.eye(2 * m), excitation.switch_times, lambda: at(0.0), at, at)
+    return Exosystem(
+        F, np.eye(2 * m), excitation.switch_times, lambda: at(0.0), at, at, excitation.U
+    )
 
 
 def exosystem(excitation: AnalyticExcitation | PiecewiseLinearExcitation) -> Exosystem:
@@ -206,6 +220,7 @@ class _Mode:
 
         self.G = G
         self.dt = dt
+        self.jumps: dict[int, FloatArray] = {}
         self.step = expm(G * dt)
         self.powers = [self.step]
         self.events = [(element, r @ to_z) for element, r in rows]
@@ -217,6 +232,19 @@ class _Mode:
         if tau == 0.0:
             return z.copy()
         return expm(self.G * tau) @ z
+
+    def jump(self, tau: float, z: FloatArray) -> FloatArray:
+        """``propagate`` with the exponential kept by step length (to 1e-15 s): the steps
+        between a profile's knots and the samples take few distinct lengths."""
+        key = round(tau * 1e15)
+        matrix = self.jumps.get(key)
+        if matrix is None:
+            from scipy.linalg import expm
+
+            matrix = expm(self.G * tau)
+            if len(self.jumps) < _JUMPS:
+                self.jumps[key] = matrix
+        return matrix @ z
 
     def run(self, z: FloatArray, count: int) -> FloatArray:
         """``z, step z, ..., step^(count-1) z``, shape (count, Na), by doubling."""
@@ -435,8 +463,8 @@ def run(
     Z[0], index[0] = z, number(state)
     filled = 0  # samples 0..filled are done
     t_now = 0.0
-    breaks = [float(b) for b in exo.breakpoints if 0.0 < b < t_end] + [t_end]
-    b = 0
+    breaks = np.asarray([b for b in exo.breakpoints if 0.0 < b <= t_end], dtype=float)
+    w_breaks = exo.at_times(breaks) if breaks.size else np.zeros((0, r))
     pieces = [Piece(0.0, z.copy(), state)]
     events: list[Event] = []
 
@@ -453,54 +481,69 @@ def run(
         state = new
         pieces.append(Piece(at, z_at.copy(), state))
 
-    while True:
+    while filled < t.size - 1 or t_now < t_end:
         mode = mode_of(state)
         z[n_state:-1] = exo.exact(t_now)
-        next_break = breaks[b]
-        last = int(np.searchsorted(t, next_break, side="right")) - 1  # sample <= break
-        stop = min(last, filled + _WINDOW)
+        stop = min(t.size - 1, filled + _WINDOW)
         sample_times = t[filled + 1 : stop + 1]
-        seq = [z[None, :]]
-        times = [t_now]
-        if sample_times.size:
+        lo = int(np.searchsorted(breaks, t_now, side="right"))
+        hi = int(np.searchsorted(breaks, float(t[stop]), side="right"))
+        if hi - lo > _STEPPED:  # stepped one by one: a shorter window wastes less at an event
+            stop = min(stop, filled + _STEPPED)
+            sample_times = t[filled + 1 : stop + 1]
+            hi = int(np.searchsorted(breaks, float(t[stop]), side="right"))
+        if hi == lo:  # no breakpoint: uniform steps by doubling
             first = mode.propagate(float(sample_times[0]) - t_now, z)
-            seq.append(mode.run(first, sample_times.size))
-            times.extend(sample_times.tolist())
-        reaches_break = stop == last
-        if reaches_break and times[-1] < next_break:
-            seq.append(mode.propagate(next_break - times[-1], seq[-1][-1])[None, :])
-            times.append(next_break)
-        zs = np.concatenate(seq)
+            zs = np.concatenate([z[None, :], mode.run(first, sample_times.size)])
+            times = [t_now, *sample_times.tolist()]
+            rows = np.arange(1, sample_times.size + 1)  # row of each sample
+            break_rows = np.zeros(0, dtype=np.intp)
+        else:  # samples and breakpoints merged, stepped one by one
+            merged = np.concatenate([sample_times, breaks[lo:hi]])
+            kind = np.concatenate(
+                [np.zeros(sample_times.size, np.intp), np.arange(lo, hi) + 1]
+            )  # 0: sample, k + 1: breakpoint k
+            order = np.lexsort((kind == 0, merged))  # a breakpoint before a sample at one time
+            merged, kind = merged[order], kind[order]
+            zs = np.empty((merged.size + 1, size))
+            zs[0] = z
+            previous, current = t_now, z
+            for i, (time, k) in enumerate(zip(merged.tolist(), kind.tolist(), strict=True)):
+                if time != previous:
+                    current = mode.jump(time - previous, current)
+                if k:
+                    current = current.copy()
+                    current[n_state:-1] = w_breaks[k - 1]
+                zs[i + 1] = current
+                previous = time
+            times = [t_now, *merged.tolist()]
+            # A sample at a breakpoint takes the state after the reset (the next row).
+            is_sample = kind == 0
+            rows = np.flatnonzero(is_sample) + 1
+            break_rows = np.flatnonzero(~is_sample) + 1
         found = _first_crossing(mode, mode.events, mode.rates, times, zs)
+        limit = math.inf
         if found is not None:
-            j, element, rows = found
+            j, element, event_rows = found
             rates = dict(mode.rates)[element]
-            tau = _crossing(mode, rows, rates, zs[j], times[j + 1] - times[j])
-            at = times[j] + tau
+            tau = _crossing(mode, event_rows, rates, zs[j], times[j + 1] - times[j])
+            limit = times[j] + tau
             z_at = mode.propagate(tau, zs[j])
-            # Samples before the event belong to this piece.
-            done = int(np.searchsorted(t, at, side="left")) - 1
-            if done > filled:
-                count = done - filled
-                Z[filled + 1 : done + 1] = zs[1 : 1 + count]
-                index[filled + 1 : done + 1] = number(state)
-                filled = done
-            t_now, z = at, z_at
-            switch(element, at, z_at)
+        for row in break_rows:
+            if times[row] < limit and times[row] < t_end:
+                pieces.append(Piece(times[row], zs[row].copy(), state))
+        sample_index = filled + 1 + np.arange(rows.size)
+        keep = np.array([times[row] < limit for row in rows], dtype=bool)
+        if keep.any():
+            done = sample_index[keep]
+            Z[done] = zs[rows[keep]]
+            index[done] = number(state)
+            filled = int(done[-1])
+        if found is not None:
+            t_now, z = limit, z_at
+            switch(element, limit, z_at)
             continue
-        count = stop - filled
-        if count:
-            Z[filled + 1 : stop + 1] = zs[1 : 1 + count]
-            index[filled + 1 : stop + 1] = number(state)
-            filled = stop
         t_now, z = times[-1], zs[-1].copy()
-        if not reaches_break:
-            continue
-        if next_break >= t_end:
+        if filled == t.size - 1:
             break
-        z[n_state:-1] = exo.reset(next_break, z[n_state:-1])
-        if t[filled] == next_break:
-            Z[filled] = z
-        pieces.append(Piece(next_break, z.copy(), state))
-        b += 1
     return SwitchedSolution(t, Z, index, states, pieces, events, modes, exo, n_state)
