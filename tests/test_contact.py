@@ -311,8 +311,15 @@ def test_bad_contact_input_is_one_line():
         motoride.simulate(stops=["fork:bump:0.02:1e5"])
     with pytest.raises(motoride.SimulationError, match="gap = -0.02 m is not allowed"):
         motoride.simulate(stops=["rear:bump:-0.02:1e5"])
+    with pytest.raises(motoride.SimulationError, match="x0 = .* is not allowed: must be 12"):
+        motoride.simulate(contact="unilateral", x0=[0.0, np.nan])
     assert_user_error(
         run_cli("simulate", "--stop", "rear:bump:0.02"), "write SUSPENSION:SIDE:GAP:STIFFNESS"
+    )
+    assert_user_error(run_cli("simulate", "--min-flight", "nan"), "min_flight = nan")
+    assert_user_error(
+        run_cli("comfort", "--contact", "unilateral", "--stop", "rear:sideways:0.02:1e5"),
+        "side = 'sideways' is not allowed",
     )
 
 

@@ -823,7 +823,18 @@ def simulate_contact(
     min_flight = check_positive("min_flight", min_flight, "s", SimulationError)
     elements = _Elements(model, stops, min_flight, contact == "unilateral")
     n = model.n
-    x_start = np.zeros(2 * n) if x0 is None else np.asarray(x0, dtype=float).reshape(2 * n)
+    if x0 is None:
+        x_start = np.zeros(2 * n)
+    else:
+        try:
+            x_start = np.asarray(x0, dtype=float)
+        except (TypeError, ValueError):
+            x_start = np.full(1, np.nan)
+        if x_start.shape != (2 * n,) or not np.all(np.isfinite(x_start)):
+            raise SimulationError(
+                f"x0 = {x0!r} is not allowed: must be {2 * n} finite numbers, (q, q') of "
+                f"{', '.join(model.coordinates)}"
+            )
     exo = exosystem(excitation)
     U0 = exo.E @ exo.initial()
     state0 = elements.initial_state(x_start, U0)

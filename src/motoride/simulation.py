@@ -156,6 +156,8 @@ def simulate(
     road = _road(road)
     check_choice("method", method, METHODS, SimulationError)
     check_choice("contact", contact, CONTACTS, SimulationError)
+    if min_flight is not None:
+        min_flight = check_positive("min_flight", min_flight, "s", SimulationError)
     if stops is None:
         stops = declared_stops(model) if model.stops and not model.shape else ()
         if model.stops and model.shape:
