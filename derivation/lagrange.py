@@ -24,10 +24,19 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import sympy as sp
-from sympy.physics.mechanics import dynamicsymbols
 
-t = dynamicsymbols._t
-"""The time symbol that ``dynamicsymbols`` functions depend on."""
+t = sp.Symbol("t")
+"""The time symbol coordinates and inputs depend on: the same as SymPy mechanics'
+``dynamicsymbols._t``, so that models work with its ``LagrangesMethod`` too."""
+
+
+def dynamicsymbols(names: str, level: int = 0):
+    """Functions of time ``f(t)`` named by ``names`` (``"z_s z_u"``), as SymPy
+    mechanics' ``dynamicsymbols`` makes them, without importing ``sympy.physics``
+    (a tenth of a second on every derivation).  ``level`` differentiates them."""
+    functions = sp.symbols(names, cls=sp.Function, seq=True)
+    made = [sp.diff(f(t), t, level) if level else f(t) for f in functions]
+    return made[0] if len(made) == 1 and "," not in names and " " not in names.strip() else made
 
 
 class DerivationError(ValueError):

@@ -30,9 +30,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import sympy as sp
-from sympy.physics.mechanics import dynamicsymbols
 
-from .lagrange import Derivation, DerivationError, derive, t
+from .lagrange import Derivation, DerivationError, derive, dynamicsymbols, t
 
 KINDS = {
     # kind: (unit, rule the runtime enforces)

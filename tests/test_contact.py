@@ -311,6 +311,11 @@ def test_bad_contact_input_is_one_line():
         motoride.simulate(stops=["fork:bump:0.02:1e5"])
     with pytest.raises(motoride.SimulationError, match="gap = -0.02 m is not allowed"):
         motoride.simulate(stops=["rear:bump:-0.02:1e5"])
+    with pytest.raises(
+        motoride.SimulationError,
+        match="with the rear bump stop engaged has a mode of .* Hz, which needs dt <=",
+    ):
+        motoride.simulate(road=Bump(**HARD_BUMP), t_end=1.0, stops=["rear:bump:0.01:1e9"])
     with pytest.raises(motoride.SimulationError, match="x0 = .* is not allowed: must be 12"):
         motoride.simulate(contact="unilateral", x0=[0.0, np.nan])
     assert_user_error(

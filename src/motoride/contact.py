@@ -341,7 +341,29 @@ def simulate_contact(
     exo = exosystem(excitation)
     U0 = exo.E @ exo.initial()
     state0 = elements.initial_state(x_start, U0)
-    switching = Switching(elements.system, elements.rows, elements.transition)
+    step = float(t[1] - t[0])
+
+    def system(state):
+        """The state's matrices, once its modes are known to be resolved by the step."""
+        from motoride.simulation import SAMPLES_PER_PERIOD
+
+        A, B, g = elements.system(state)
+        fastest = float(np.abs(np.linalg.eigvals(A).imag).max()) / (2.0 * math.pi)
+        if fastest * SAMPLES_PER_PERIOD * step > 1.0 + 1e-9:
+            phrases = [
+                f"{elements.element_name(k)} {'off the road' if s == 'air' else 'engaged'}"
+                for k, s in enumerate(state)
+                if s in ("air", "engaged")
+            ]
+            where = f" with the {' and the '.join(phrases)}" if phrases else ""
+            allowed = 1.0 / (SAMPLES_PER_PERIOD * fastest)
+            raise SimulationError(
+                f"dt = {step:.6g} s is not allowed: the model{where} has a mode of "
+                f"{fastest:.4g} Hz, which needs dt <= {allowed:.4g} s"
+            )
+        return A, B, g
+
+    switching = Switching(system, elements.rows, elements.transition)
     with np.errstate(all="ignore"):
         solution = run(switching, exo, t, x_start, state0)
     if not np.all(np.isfinite(solution.z)):
