@@ -270,9 +270,8 @@ class ContactResponse(Response):
     def weighted(self, output: str, weighting: str) -> np.ndarray:
         """``output`` weighted by an ISO 2631-1 weighting, exact: the filter's states are
         solved with each piece's closed form."""
-        from scipy.linalg import expm
-
         from motoride.comfort.weighting import weighting_state_space
+        from motoride.solve.events import _Mode
 
         full = self._name(output, None)
         key = f"{full}@{weighting}"
@@ -292,28 +291,25 @@ class ContactResponse(Response):
         filtered = np.zeros((t.size, k))
         zf = np.zeros(k)
         ends = [p.t for p in sol.pieces[1:]] + [float(t[-1])]
+        joint_modes: dict = {}
         for piece, end in zip(sol.pieces, ends, strict=True):
-            G = sol._modes[piece.state].G
-            r = self._row(full, piece.state) @ to_z
-            H = np.zeros((size + k, size + k))
-            H[:size, :size] = G
-            H[size:, :size] = np.outer(Bf, r)
-            H[size:, size:] = Af
-            inside = np.flatnonzero((t >= piece.t) & (t < end))
-            if end == t[-1]:
-                inside = np.flatnonzero((t >= piece.t) & (t <= end))
+            mode = joint_modes.get(piece.state)
+            if mode is None:  # the piece's system and the filter driven by its output
+                r = self._row(full, piece.state) @ to_z
+                H = np.zeros((size + k, size + k))
+                H[:size, :size] = sol._modes[piece.state].G
+                H[size:, :size] = np.outer(Bf, r)
+                H[size:, size:] = Af
+                mode = joint_modes[piece.state] = _Mode(H, dt, [], np.eye(size + k))
+            last = end == t[-1]
+            inside = np.flatnonzero((t >= piece.t) & ((t <= end) if last else (t < end)))
             joint = np.concatenate([piece.z, zf])
             at = piece.t
             if inside.size:
-                first = expm(H * (t[inside[0]] - at)) @ joint
-                step = expm(H * dt)
-                block = [first]
-                for _ in range(inside.size - 1):
-                    block.append(step @ block[-1])
-                block = np.array(block)
+                block = mode.run(mode.jump(float(t[inside[0]]) - at, joint), inside.size)
                 filtered[inside] = block[:, size:]
                 joint, at = block[-1], float(t[inside[-1]])
-            zf = (expm(H * (end - at)) @ joint)[size:]
+            zf = mode.jump(end - at, joint)[size:]
         y = self.output(full)
         values = filtered @ Cf + Df * y
         values.setflags(write=False)
