@@ -94,6 +94,7 @@ SUBCOMMANDS = [
     ["sensitivity", "--road", "iso8608", "--param", "k_v"],
     ["matrices", "--model", "half_car"],
     ["simulate", "--t-end", "1"],
+    ["simulate", "--t-end", "1", "--road", "bump", "--contact", "unilateral"],
     ["comfort", "--t-end", "1", "--model", "quarter_car"],
     ["modes", "--model", "seated_quarter_car"],
     ["transmissibility", "--points", "4"],
@@ -175,6 +176,9 @@ def test_with_plots_reproduce_writes_everything(env, wheel):
     assert "fig_table3_readings.png" in names
     _run([env["motoride"], "simulate", "--t-end", "1", "--plot", "run.png"], work)
     assert (work / "run.png").read_bytes()[:4] == b"\x89PNG"
+    lifted = ["simulate", "--road", "bump", "--contact", "unilateral", "--plot", "lift.png"]
+    _run([env["motoride"], *lifted, "--t-end", "1"], work)
+    assert (work / "lift.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_with_derive_a_users_model_gets_every_analysis(env, wheel):
@@ -190,6 +194,7 @@ def test_with_derive_a_users_model_gets_every_analysis(env, wheel):
         ["modes"],
         ["simulate", "--t-end", "1"],
         ["comfort", "--t-end", "1"],
+        ["comfort", "--t-end", "1", "--road", "bump", "--contact", "unilateral"],
         ["sensitivity", "--t-end", "1"],
         ["sensitivity", "--road", "iso8608"],
     ):
