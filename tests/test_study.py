@@ -158,6 +158,21 @@ def test_another_study_or_a_foreign_folder_is_refused(tmp_path):
     with pytest.raises(StudyError, match="not a motoride study store"):
         study.run(spec, tmp_path / "plain", quiet=True)
     assert (tmp_path / "plain" / "keep.txt").read_text() == "mine"
+    import zarr
+
+    zarr.open_group(str(store), mode="r+").attrs["motoride_study"] = 1  # an older layout
+    with pytest.raises(StudyError, match="made in study store format 1, this motoride writes"):
+        study.run(spec, store, quiet=True)
+
+
+def test_a_unit_holds_its_designs_on_every_road():
+    """Chunks take the road's axes whole, so each design's model serves every speed."""
+    from motoride.study.work import chunk_shape, units
+
+    spec = study.read(EXAMPLES / "ride_study.toml")
+    assert spec.dims == ("speed", "castor_deg", "k_v")
+    assert chunk_shape(spec) == (20, 4, 25)
+    assert sum(u.size for u in units(spec)) == 20 * 21 * 25
 
 
 @pytest.mark.parametrize(

@@ -29,6 +29,7 @@ solving ``(K + s C + s^2 M) Q = K_u + s C_u`` at the same nodes instead.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 
@@ -49,7 +50,12 @@ MODE_OFFSETS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
 LIGHT = 0.1
 """Modes with a damping ratio below this get panel edges of their own."""
 _COND_LIMIT = 1e7
-_MEMBERS_BYTES = 8 * 2**20
+_MEMBERS_BYTES = 32 * 2**20
+
+
+@functools.cache
+def _gauss_legendre(count: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    return np.polynomial.legendre.leggauss(count)
 
 
 def quadrature(
@@ -82,7 +88,7 @@ def quadrature(
     edges = np.sort(np.concatenate([uniform, extra], axis=1), axis=1)
     width = count + 1 + int(inside.sum(axis=1).max(initial=0))
     edges = np.minimum(edges[:, :width], high)  # the members' padding: edges at f2
-    x, w = np.polynomial.legendre.leggauss(NODES_PER_PANEL)
+    x, w = _gauss_legendre(NODES_PER_PANEL)
     middle = 0.5 * (edges[:, 1:] + edges[:, :-1])
     half = 0.5 * (edges[:, 1:] - edges[:, :-1])
     log_f = (middle[:, :, None] + half[:, :, None] * x).reshape(nb, -1)
@@ -136,9 +142,20 @@ def band_mean_square(
         for lo in range(0, nb, chunk):
             hi = min(nb, lo + chunk)
             out[lo:hi] = _chunk(
-                A[lo:hi], B[lo:hi], C[lo:hi], D[lo:hi], tau[lo:hi], road, speed, band,
-                weightings, frequency_weighting, model, lo,
-            )  # fmt: skip
+                A[lo:hi],
+                B[lo:hi],
+                C[lo:hi],
+                D[lo:hi],
+                tau[lo:hi],
+                road,
+                speed,
+                band,
+                weightings,
+                frequency_weighting,
+                model,
+                lo,
+                _modes(model, A, lo, hi),
+            )
     if not np.all(np.isfinite(out)):
         raise SpectralError(
             "a mean square is not finite in double precision: the model's parameters are too "
@@ -147,15 +164,36 @@ def band_mean_square(
     return out.reshape(model.shape + (p,))
 
 
-def _chunk(A, B, C, D, tau, road, speed, band, weightings, frequency_weighting, model, lo):
-    """Mean squares (k, p) of members lo..lo+k-1 (A (k, N, N), ...)."""
-    lam, V = np.linalg.eig(A)
-    lam = lam.astype(complex)
-    V = V.astype(complex)
-    Vinv = np.linalg.inv(V)
-    # The 1-norm condition number of the eigenvectors: ill-conditioned members go direct.
-    cond = np.abs(V).sum(axis=1).max(axis=1) * np.abs(Vinv).sum(axis=1).max(axis=1)
-    good = np.isfinite(cond) & (cond <= _COND_LIMIT)
+_KEPT_MEMBERS = 20_000
+"""Models of at most this many members keep their eigen-decompositions between calls (a
+study evaluates the same designs at every road speed)."""
+
+
+def _modes(model: LinearModel, A: NDArray[np.float64], lo: int, hi: int):
+    """``lam, V, V^-1`` and the members whose V is well conditioned, for members lo..hi-1.
+
+    Kept on ``model`` (small models only), so that every speed and road of the same
+    designs shares one decomposition.
+    """
+    kept = model.__dict__.setdefault("_spectral_modes", {}) if model.size <= _KEPT_MEMBERS else {}
+    if (lo, hi) not in kept:
+        with np.errstate(all="ignore"):
+            lam, V = np.linalg.eig(A[lo:hi])
+            lam = lam.astype(complex)
+            V = V.astype(complex)
+            Vinv = np.linalg.inv(V)
+            # The 1-norm condition number of the eigenvectors: ill-conditioned members go
+            # direct.
+            cond = np.abs(V).sum(axis=1).max(axis=1) * np.abs(Vinv).sum(axis=1).max(axis=1)
+        good = np.isfinite(cond) & (cond <= _COND_LIMIT)
+        kept[(lo, hi)] = (lam, V, Vinv, good)
+    return kept[(lo, hi)]
+
+
+def _chunk(A, B, C, D, tau, road, speed, band, weightings, frequency_weighting, model, lo, modes):
+    """Mean squares (k, p) of members lo..lo+k-1 (A (k, N, N), ...); ``modes`` from
+    :func:`_modes`."""
+    lam, V, Vinv, good = modes
     f, weights = quadrature(band, lam)  # (k, F)
     shared = bool(np.all(f == f[:1]))  # the same nodes for every member: one table
     nodes = f[:1] if shared else f
@@ -165,19 +203,23 @@ def _chunk(A, B, C, D, tau, road, speed, band, weightings, frequency_weighting, 
             factor[:, :, j] *= np.abs(frequency_weighting(name, nodes)) ** 2
     factor = factor * weights[:1, :, None] if shared else factor * weights[:, :, None]
     s = 2j * math.pi * f
-    phase = np.exp(-s[:, :, None] * tau[:, None, :])  # (k, F, m)
-    U = np.concatenate([phase, s[:, :, None] * phase], axis=2)  # (k, F, 2m)
+    # One input table for all members when they share the nodes and the wheels' delays.
+    one = shared and bool(np.all(tau == tau[:1]))
+    s_u, tau_u = (s[:1], tau[:1]) if one else (s, tau)
+    phase = np.exp(-s_u[:, :, None] * tau_u[:, None, :])  # (k or 1, F, m)
+    U = np.concatenate([phase, s_u[:, :, None] * phase], axis=2)  # (k or 1, F, 2m)
     y = np.empty(f.shape + (C.shape[1],), dtype=complex)  # (k, F, p)
     if np.any(good):
+        U_good = U if one else U[good]
         P = np.matmul(Vinv[good], B[good])  # V^-1 B: (g, N, 2m)
-        modal = np.matmul(U[good], P.transpose(0, 2, 1))  # (g, F, N)
+        modal = np.matmul(U_good, P.transpose(0, 2, 1))  # (g, F, N)
         np.divide(modal, s[good][:, :, None] - lam[good][:, None, :], out=modal)
         CV = np.matmul(C[good], V[good])  # (g, p, N)
         y[good] = np.matmul(modal, CV.transpose(0, 2, 1)) + np.matmul(
-            U[good], D[good].transpose(0, 2, 1)
+            U_good, D[good].transpose(0, 2, 1)
         )
     for i in np.flatnonzero(~good):
-        y[i] = _direct(model, lo + i, s[i], C[i], D[i], U[i])
+        y[i] = _direct(model, lo + i, s[i], C[i], D[i], U[0 if one else i])
     power = y.real**2 + y.imag**2
     return np.einsum("kfp,kfp->kp", power, np.broadcast_to(factor, power.shape))
 

@@ -47,8 +47,8 @@ from motoride.errors import MotorideError, StudyError, shown
 
 __all__ = ["ROAD_OPTIONS", "Axis", "Study", "parse", "read"]
 
-FORMAT = 1
-"""The study format version, kept in the store."""
+FORMAT = 2
+"""The study format version, kept in the store (2: chunks hold whole road axes)."""
 
 ROAD_OPTIONS: dict[str, dict[str, object]] = {
     "sine": {"xi_0": 0.025, "wavelength": 10.0, "speed": 13.88, "rear_input": "paper"},

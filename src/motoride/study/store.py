@@ -75,10 +75,16 @@ class Store:
                 f"store {target} exists and is not a motoride study store: not touched "
                 "(give a new path)"
             ) from None
-        if group.attrs.get(MARK) != FORMAT:
+        made = group.attrs.get(MARK)
+        if made is None:
             raise StudyError(
                 f"store {target} exists and is not a motoride study store: not touched "
                 "(give a new path)"
+            )
+        if made != FORMAT:
+            raise StudyError(
+                f"store {target} was made in study store format {made}, this motoride writes "
+                f"format {FORMAT}: not touched (give a new path)"
             )
         if group.attrs.get("canonical") != study.canonical():
             raise StudyError(

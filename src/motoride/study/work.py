@@ -44,11 +44,23 @@ class Unit:
 
 
 def chunk_shape(study: Study) -> tuple[int, ...]:
-    """The store's chunk shape: whole trailing axes, part of one, about ``study.chunk``."""
+    """The store's chunk shape, about ``study.chunk`` designs: whole axes, part of one.
+
+    The road's axes are taken whole first (last to first), then the parameters'
+    (last to first): a unit then holds each of its designs on every road, and
+    evaluates each design's model once for all of them (a spectral study shares
+    one eigen-decomposition per design across its speeds).
+    """
     shape = study.shape
     out = [1] * len(shape)
+    road = (
+        [j for j, a in enumerate(study.axes) if a.section == "road"]
+        if study.design == "grid"
+        else []
+    )
+    order = road[::-1] + [j for j in range(len(shape) - 1, -1, -1) if j not in road]
     remaining = study.chunk
-    for j in range(len(shape) - 1, -1, -1):
+    for j in order:
         take = max(1, min(shape[j], remaining))
         out[j] = take
         if take < shape[j]:
@@ -124,13 +136,17 @@ def evaluate(study: Study, unit: Unit, samples: dict | None = None) -> dict[str,
     groups: dict[tuple, list[int]] = {}
     for i in range(size):
         groups.setdefault(keys[i] if keys else (), []).append(i)
+    models: dict[tuple, object] = {}  # the same designs on every road share one model
     for key, members in groups.items():
         index = np.array(members)
         overrides = dict(zip(road_axes, key, strict=True))
         params = dict(study.parameters)
         params.update({name: values[name][index].astype(float) for name in parameter_axes})
+        same = tuple(params[name].tobytes() for name in parameter_axes)
         try:
-            model = motoride.model(study.model, params=params)
+            model = models.get(same)
+            if model is None:
+                model = models[same] = motoride.model(study.model, params=params)
             for name, result in _group(study, model, overrides).items():
                 out[name][index] = result
         except MotorideError as error:
