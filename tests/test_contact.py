@@ -396,3 +396,84 @@ def test_stops_declared_in_a_model_file(tmp_path):
     bad = source.replace('Parameter(g_b, "length"', 'Parameter(g_b, "stiffness"')
     path.write_text(bad)
     assert_user_error(run_cli("derive", path), "gap g_b is not a declared length parameter")
+
+
+METRICS = [
+    "peak:acceleration:z_h",
+    "rms:acceleration:z_h",
+    "a_w:rider",
+    "vdv:rider",
+    "mtvv:rider",
+    "peak:deflection:rear",
+    "peak:tyre_load:front",
+    "min_load:front",
+    "contact_lost:front",
+]
+
+
+def test_unilateral_metrics_equal_the_streamed_ones_when_no_wheel_lifts():
+    """The paper case: the linear engine's streamed metrics are a second method."""
+    linear = motoride.simulate(metrics=METRICS)
+    unilateral = motoride.simulate(metrics=METRICS, contact="unilateral")
+    for name in METRICS:
+        assert unilateral[name] == pytest.approx(linear[name], rel=1e-10, abs=1e-12), name
+    assert unilateral.time("peak:acceleration:z_h") == pytest.approx(
+        linear.time("peak:acceleration:z_h"), abs=1e-6
+    )
+
+
+def test_unilateral_metrics_of_a_batch_over_a_hard_bump():
+    """Each set's metrics against its own response: peaks, r.m.s., ISO 2631-1 comfort."""
+    from motoride.comfort import ride_comfort
+
+    bike = motoride.model(castor_deg=[22.0, 33.0])
+    road = Bump(**HARD_BUMP)
+    batch = motoride.simulate(bike, road, t_end=1.5, metrics=METRICS, contact="unilateral")
+    for i in range(2):
+        one = motoride.simulate(bike.member(i), road, t_end=1.5, contact="unilateral")
+        assert batch["peak:acceleration:z_h"][i] == pytest.approx(
+            one.peak("acceleration", "z_h").value, rel=1e-12
+        )
+        assert batch["rms:acceleration:z_h"][i] == pytest.approx(
+            one.rms("acceleration", "z_h"), rel=1e-12
+        )
+        rider = ride_comfort(one).occupants["rider"].axes["z"]
+        assert batch["a_w:rider"][i] == pytest.approx(rider.a_w, rel=1e-9)
+        assert batch["vdv:rider"][i] == pytest.approx(rider.vdv, rel=1e-9)
+        assert batch["contact_lost:front"][i] == 1.0
+        assert batch["min_load:front"][i] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_study_with_unilateral_contact(tmp_path):
+    from motoride import study
+
+    text = """
+model = "motorcycle"
+[parameters]
+castor_deg = [22.0, 33.0]
+[road]
+kind = "bump"
+height = 0.08
+length = 0.3
+[run]
+t_end = 1.5
+contact = "unilateral"
+metrics = ["peak:acceleration:z_h", "a_w:rider", "contact_lost:front"]
+"""
+    path = tmp_path / "lift.toml"
+    path.write_text(text)
+    study.run(study.read(path), tmp_path / "lift.zarr", quiet=True)
+    ds = study.load(tmp_path / "lift.zarr")
+    direct = motoride.simulate(
+        motoride.model(castor_deg=[22.0, 33.0]),
+        Bump(height=0.08, length=0.3),
+        t_end=1.5,
+        metrics=["peak:acceleration:z_h", "a_w:rider"],
+        contact="unilateral",
+    )
+    np.testing.assert_allclose(ds["peak:acceleration:z_h"].values, direct["peak:acceleration:z_h"])
+    np.testing.assert_allclose(ds["a_w:rider"].values, direct["a_w:rider"])
+    assert ds["contact_lost:front"].values.tolist() == [1.0, 1.0]
+    path.write_text(text.replace('"unilateral"', '"sticky"'))
+    with pytest.raises(motoride.MotorideError, match="contact = 'sticky' is not allowed"):
+        study.read(path)

@@ -36,7 +36,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from motoride.contact_response import ContactReport, ContactResponse, Flight, StopEngagement
+from motoride.contact_response import (
+    ContactReport,
+    ContactResponse,
+    Flight,
+    StopEngagement,
+    contact_metrics,
+)
 from motoride.errors import SimulationError, check_choice, check_positive
 from motoride.linear_model import LinearModel
 
@@ -52,6 +58,7 @@ __all__ = [
     "declared_stops",
     "parse_stop",
     "simulate_contact",
+    "simulate_contact_metrics",
 ]
 
 CONTACTS = ("linear", "unilateral")
@@ -293,6 +300,58 @@ class _Elements:
 
 
 # ------------------------------------------------------------------ simulate
+
+
+def simulate_contact_metrics(
+    model: LinearModel,
+    excitation,
+    t: np.ndarray,
+    names: Sequence[str],
+    x0: np.ndarray | None = None,
+    stops: Sequence[Stop | str] | None = (),
+    min_flight: float = MIN_FLIGHT,
+    contact: str = "unilateral",
+):
+    """Metrics of every parameter set of ``model`` with unilateral tyres and/or stops
+    (None: the stops the model file declares, at each set's parameters).
+
+    Each set is solved by :func:`simulate_contact` in turn (the events of each
+    are its own) and reduced by :func:`~motoride.contact_response.contact_metrics`;
+    only one set's history is held at a time.
+
+    Returns
+    -------
+    Metrics
+        Of the model's batch shape.
+    """
+    from motoride.metrics import Metrics, parse
+
+    parse(model, names)  # every name checked before any work
+    n = model.n
+    starts = None
+    if x0 is not None:
+        starts = np.broadcast_to(np.asarray(x0, dtype=float), model.shape + (2 * n,))
+        starts = starts.reshape(-1, 2 * n)
+    values: dict[str, list] = {}
+    times: dict[str, list] = {}
+    units: dict[str, str] = {}
+    for b in range(model.size):
+        member = model.member(np.unravel_index(b, model.shape)) if model.shape else model
+        start = None if starts is None else starts[b]
+        own = declared_stops(member) if stops is None else stops
+        response = simulate_contact(member, excitation, t, start, own, min_flight, contact)
+        one = contact_metrics(response, names)
+        for name in one:
+            values.setdefault(name, []).append(one._values[name].reshape(-1))
+            if name in one._times:
+                times.setdefault(name, []).append(one._times[name].reshape(-1))
+        units.update(one.units)
+    return Metrics(
+        {k: np.concatenate(v) for k, v in values.items()},
+        {k: np.concatenate(v) for k, v in times.items()},
+        units,
+        model.shape,
+    )
 
 
 def simulate_contact(

@@ -22,7 +22,7 @@ from motoride.response import Response
 if TYPE_CHECKING:
     from motoride.contact import Stop, _Elements
 
-__all__ = ["ContactReport", "ContactResponse", "Flight", "StopEngagement"]
+__all__ = ["ContactReport", "ContactResponse", "Flight", "StopEngagement", "contact_metrics"]
 
 
 # ------------------------------------------------------------------- reports
@@ -518,3 +518,91 @@ class ContactResponse(Response):
         time, d = self._extreme(full, start, end, sign)
         force = stop.stiffness * max(sign * d - stop.gap, 0.0)
         return StopEngagement(stop.name, start, end, force, time)
+
+
+# ------------------------------------------------------------------ metrics
+
+
+class _SwitchedProjection:
+    """A unilateral run's outputs as :func:`motoride.solve.stream.reduce` reads a plan's:
+    ``block`` the samples, ``pointwise`` y, y', y'' of the piece's closed form."""
+
+    class _Plan:
+        n_members = 1
+
+    plan = _Plan()
+
+    def __init__(self, response: ContactResponse, channels: list[tuple[str, str | None]]):
+        self.response = response
+        self.channels = channels
+        self.grid = np.stack(
+            [response.output(o) if w is None else response.weighted(o, w) for o, w in channels]
+        )  # (p, T)
+
+    def block(self, times: np.ndarray, members: np.ndarray) -> np.ndarray:
+        lo = int(np.searchsorted(self.response.t, times[0]))
+        return self.grid[None, :, lo : lo + times.size]
+
+    def pointwise(self, times: np.ndarray, members: np.ndarray, columns: np.ndarray):
+        sol = self.response.solution
+        n = sol._n
+        E = sol._exo.E
+        to_z = np.zeros((n + E.shape[0] + 1, sol.z.shape[1]))
+        to_z[:n, :n] = np.eye(n)
+        to_z[n:-1, n:-1] = E
+        to_z[-1, -1] = 1.0
+        out = [np.zeros(times.shape) for _ in range(3)]
+        for q, column in enumerate(np.asarray(columns).tolist()):
+            output, weighting = self.channels[column]
+            if weighting is not None:
+                raise SimulationError(f"{output} weighted by {weighting} has no closed form")
+            for b in range(times.shape[0]):
+                z, state = sol.joint(float(times[b, q]))
+                G = sol._modes[state].G
+                r = self.response._row(output, state) @ to_z
+                rate = G @ z
+                out[0][b, q] = r @ z
+                out[1][b, q] = r @ rate
+                out[2][b, q] = r @ (G @ rate)
+        return tuple(out)
+
+
+def contact_metrics(response: ContactResponse, names) -> dict[str, float]:
+    """Metrics (:mod:`motoride.metrics` names) of one unilateral run, from its samples and
+    the closed form of its pieces, reduced as streamed metrics are.
+
+    ``contact_lost:<wheel>`` is 1 where the run recorded a flight of that wheel;
+    ``min_load:<wheel>`` is the smallest load the tyre carried (0 in the air).
+
+    Returns
+    -------
+    Metrics
+        Of shape ``()``.
+    """
+    from motoride.metrics import _combine, parse
+    from motoride.solve.stream import reduce
+
+    model = response.model
+    metrics = parse(model, names)
+    channels: list[tuple[str, str | None]] = []
+    wants: dict[tuple[str, str | None], set[str]] = {}
+    for metric in metrics:
+        for output, weighting, reduction in metric.channels:
+            key = (output, weighting)
+            if key not in wants:
+                channels.append(key)
+                wants[key] = set()
+            wants[key].add(reduction)
+    projection = _SwitchedProjection(response, channels)
+    result = reduce(projection, response.t, [wants[c] for c in channels], np.arange(1))
+    merged: dict = {c: {} for c in channels}
+    for j, c in enumerate(channels):
+        for reduction, by_column in result.items():
+            if j in by_column:
+                merged[c][reduction] = by_column[j]
+    out = _combine(model, metrics, merged)
+    for metric in metrics:
+        if metric.kind == "contact_lost":
+            flown = bool(response.contact.flights[metric.target])
+            out._values[metric.name] = np.array([1.0 if flown else 0.0])
+    return out

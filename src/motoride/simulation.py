@@ -149,7 +149,13 @@ def simulate(
     :class:`~motoride.contact.ContactResponse` (with ``.contact``, the flights,
     stop engagements and events) for ``contact="unilateral"`` or ``stops``.
     """
-    from motoride.contact import CONTACTS, MIN_FLIGHT, declared_stops, simulate_contact
+    from motoride.contact import (
+        CONTACTS,
+        MIN_FLIGHT,
+        declared_stops,
+        simulate_contact,
+        simulate_contact_metrics,
+    )
     from motoride.solve import solve
 
     model = _model(model)
@@ -158,18 +164,19 @@ def simulate(
     check_choice("contact", contact, CONTACTS, SimulationError)
     if min_flight is not None:
         min_flight = check_positive("min_flight", min_flight, "s", SimulationError)
-    if stops is None:
-        stops = declared_stops(model) if model.stops and not model.shape else ()
-        if model.stops and model.shape:
+    declared = stops is None  # the model file's own stops, at each set's parameters
+    if declared:
+        if model.stops and model.shape and metrics is None:
             raise SimulationError(
-                f"model {model.name} declares stops, solved one parameter set at a time: "
-                "simulate model.member(i), or pass stops=() to leave them out"
+                f"model {model.name} declares stops: its histories are solved one parameter "
+                "set at a time: simulate model.member(i), ask for metrics, or pass stops=()"
             )
-    switched = contact == "unilateral" or bool(stops)
-    if switched and (metrics is not None or method != "exact"):
+        stops = declared_stops(model) if model.stops and not model.shape else ()
+    switched = contact == "unilateral" or bool(stops) or (declared and bool(model.stops))
+    if switched and method != "exact":
         raise SimulationError(
-            "contact = 'unilateral' and stops are solved by the exact event-driven solver, "
-            "with histories: use method 'exact' and no metrics"
+            "contact = 'unilateral' and stops are solved by the exact event-driven solver: "
+            "use method 'exact'"
         )
     t = time_grid(t_end, dt)
     # The state, and about as much again for the outputs and the solver's work; metrics
@@ -188,6 +195,17 @@ def simulate(
         raise SimulationError(
             "parameter sets with different wheelbases cannot share one road excitation: "
             "simulate them separately"
+        )
+    if switched and metrics is not None:
+        return simulate_contact_metrics(
+            model,
+            road.excitation(tuple(delays[0])),
+            t,
+            metrics,
+            x0,
+            None if declared else stops,
+            MIN_FLIGHT if min_flight is None else min_flight,
+            contact,
         )
     if switched:
         return simulate_contact(

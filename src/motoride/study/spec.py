@@ -71,7 +71,7 @@ _FIXED_ONLY = {"file", "band"}
 """Road options that cannot be axes."""
 
 _SECTIONS = {"model", "title", "parameters", "design", "road", "run", "optimize"}
-_RUN_KEYS = {"t_end", "dt", "metrics", "chunk"}
+_RUN_KEYS = {"t_end", "dt", "metrics", "chunk", "contact"}
 _DESIGN_KEYS = {"kind", "n", "seed"}
 DESIGNS = ("grid", "random", "latin")
 SPECTRAL_PREFIX = "spectral_"
@@ -153,6 +153,8 @@ class Study:
     """Unit of each metric."""
     optimize: dict = field(default_factory=dict)
     """The [optimize] section as written (read by :mod:`motoride.optimization`)."""
+    contact: str = "linear"
+    """``[run] contact``: ``"linear"`` tyres, or ``"unilateral"`` (wheels may leave the road)."""
 
     @property
     def time_metrics(self) -> tuple[str, ...]:
@@ -185,7 +187,7 @@ class Study:
             "axes": [[a.name, a.section, list(a.values), a.bounds] for a in self.axes],
             "design": [self.design, self.n, self.seed],
             "road": [self.road_kind, self.road],
-            "run": [self.t_end, self.dt, list(self.metrics), self.chunk],
+            "run": [self.t_end, self.dt, list(self.metrics), self.chunk, self.contact],
         }
         return json.dumps(data, sort_keys=True, default=str)
 
@@ -299,6 +301,18 @@ def parse(text: str, source: str = "") -> Study:
             f"[run] chunk = {shown(chunk)} is not allowed: must be a whole "
             "number of designs from 1 to 1000000",
         )
+    contact = run.get("contact", "linear")
+    if contact not in ("linear", "unilateral"):
+        raise _fail(
+            where,
+            f'[run] contact = {shown(contact)} is not allowed: must be "linear" or "unilateral"',
+        )
+    if contact == "unilateral" and spectral:
+        raise _fail(
+            where,
+            f'metric {spectral[0]!r} is of the linear model: [run] contact = "unilateral" '
+            "needs time-domain metrics",
+        )
     study = Study(
         source=os.fspath(source),
         text=text,
@@ -317,6 +331,7 @@ def parse(text: str, source: str = "") -> Study:
         chunk=chunk,
         units=units,
         optimize=_table(data, "optimize", where),
+        contact=contact,
     )
     _check_values(study, model, where)
     return study

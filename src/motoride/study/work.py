@@ -214,9 +214,16 @@ def _group(study: Study, model, overrides: dict) -> dict[str, np.ndarray]:
         _check_step(part, this_road, study.dt)
         excitation = this_road.excitation(tuple(delays[members[0]]))
         with np.errstate(all="ignore"):
-            metrics = stream_metrics(
-                part, excitation, t, study.time_metrics, members_per_chunk=MEMBERS, threads=1
-            )
+            if study.contact == "unilateral" or part.stops:  # switched: set by set, exact
+                from motoride.contact import simulate_contact_metrics
+
+                metrics = simulate_contact_metrics(
+                    part, excitation, t, study.time_metrics, stops=None, contact=study.contact
+                )
+            else:
+                metrics = stream_metrics(
+                    part, excitation, t, study.time_metrics, members_per_chunk=MEMBERS, threads=1
+                )
         for name in study.time_metrics:
             results[name][members] = np.reshape(metrics[name], -1)
     out.update(results)
