@@ -157,7 +157,11 @@ def reduce(
         return np.array([j for j in range(p) if reduction in wants[j]], dtype=np.intp)
 
     def pick(y: NDArray[np.float64], cols: NDArray[np.intp]) -> NDArray[np.float64]:
-        return y if cols.size == p else y[:, cols]
+        if cols.size == p:
+            return y
+        if cols.size and cols[-1] - cols[0] == cols.size - 1:  # a range: a view, no copy
+            return y[:, int(cols[0]) : int(cols[-1]) + 1]
+        return y[:, cols]
 
     kinds = [
         (kind, columns(reduction))
@@ -187,9 +191,13 @@ def reduce(
         for kind, cols in kinds:
             best, where, value = extreme[kind]
             sub = pick(y, cols)
-            score = np.abs(sub) if kind == "abs" else (sub if kind == "max" else -sub)
-            k = np.argmax(score, axis=2)
-            top = np.take_along_axis(score, k[..., None], axis=2)[..., 0]
+            if kind == "min":  # the smallest y: no negated copy
+                k = np.argmin(sub, axis=2)
+                top = -np.take_along_axis(sub, k[..., None], axis=2)[..., 0]
+            else:
+                score = np.abs(sub) if kind == "abs" else sub
+                k = np.argmax(score, axis=2)
+                top = np.take_along_axis(score, k[..., None], axis=2)[..., 0]
             better = top > best
             best[better] = top[better]
             where[better] = (lo + k)[better]
