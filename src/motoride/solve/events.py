@@ -351,7 +351,14 @@ def _first_crossing(mode: _Mode, element_rows, rate_rows, times, zs):
         limit = first if first is not None else e.size - 1
         active = values.argmax(axis=1)
         slope = np.take_along_axis(zs @ rates.T, active[:, None], axis=1)[:, 0]
-        dips = np.flatnonzero((slope[:limit] < 0.0) & (slope[1 : limit + 1] > 0.0))
+        # A minimum between samples can only reach zero if the function is within about a
+        # step's worth of its rate of zero (the modes are resolved by >= 10 samples a
+        # period, so the dip below the samples is at most a quarter of h |e'|): only those
+        # are searched.
+        width = np.diff(np.asarray(times, dtype=float))[:limit]
+        reach = width * np.maximum(np.abs(slope[:limit]), np.abs(slope[1 : limit + 1]))
+        near = np.minimum(e[:limit], e[1 : limit + 1]) <= reach
+        dips = np.flatnonzero((slope[:limit] < 0.0) & (slope[1 : limit + 1] > 0.0) & near)
         for j in dips:
             lo, hi = float(times[j]), float(times[j + 1])
             low = _minimum(mode, rows, rates, lo, zs[j], hi - lo)
