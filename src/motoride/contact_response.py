@@ -271,7 +271,7 @@ class ContactResponse(Response):
         """``output`` weighted by an ISO 2631-1 weighting, exact: the filter's states are
         solved with each piece's closed form."""
         from motoride.comfort.weighting import weighting_state_space
-        from motoride.solve.events import _Mode
+        from motoride.solve.events import _Mode, joint_map
 
         full = self._name(output, None)
         key = f"{full}@{weighting}"
@@ -282,10 +282,7 @@ class ContactResponse(Response):
         n, k = sol._n, Af.shape[0]
         size = sol.z.shape[1]
         E = sol._exo.E
-        to_z = np.zeros((n + E.shape[0] + 1, size))
-        to_z[:n, :n] = np.eye(n)
-        to_z[n:-1, n:-1] = E
-        to_z[-1, -1] = 1.0
+        to_z = joint_map(n, E)
         t = self.t
         dt = float(t[1] - t[0])
         filtered = np.zeros((t.size, k))
@@ -544,13 +541,12 @@ class _SwitchedProjection:
         return self.grid[None, :, lo : lo + times.size]
 
     def pointwise(self, times: np.ndarray, members: np.ndarray, columns: np.ndarray):
+        from motoride.solve.events import joint_map
+
         sol = self.response.solution
         n = sol._n
         E = sol._exo.E
-        to_z = np.zeros((n + E.shape[0] + 1, sol.z.shape[1]))
-        to_z[:n, :n] = np.eye(n)
-        to_z[n:-1, n:-1] = E
-        to_z[-1, -1] = 1.0
+        to_z = joint_map(n, E)
         out = [np.zeros(times.shape) for _ in range(3)]
         for q, column in enumerate(np.asarray(columns).tolist()):
             output, weighting = self.channels[column]

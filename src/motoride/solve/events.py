@@ -33,7 +33,16 @@ from numpy.typing import NDArray
 from motoride.errors import SimulationError
 from motoride.excitation import AnalyticExcitation, PiecewiseLinearExcitation
 
-__all__ = ["Event", "Exosystem", "Piece", "Switching", "SwitchedSolution", "exosystem", "run"]
+__all__ = [
+    "Event",
+    "Exosystem",
+    "Piece",
+    "SwitchedSolution",
+    "Switching",
+    "exosystem",
+    "joint_map",
+    "run",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -53,8 +62,9 @@ class Exosystem:
     """The road inputs as a linear system between breakpoints.
 
     ``w' = F w`` and ``U = E w`` on each interval between consecutive
-    ``breakpoints``; at a breakpoint ``reset(t, w)`` gives the state the next
-    interval starts from (``U`` is continuous, its representation is not).
+    ``breakpoints``; ``exact(t)`` is w from the closed form, at a breakpoint the
+    state the next interval starts from (``U`` is continuous, its representation
+    is not).
 
     Attributes
     ----------
@@ -68,13 +78,15 @@ class Exosystem:
     F: FloatArray
     E: FloatArray
     breakpoints: FloatArray
-    initial: Callable[[], FloatArray]
-    reset: Callable[[float, FloatArray], FloatArray]
     exact: Callable[[float], FloatArray]
     """w at a time inside an interval (or at its start), from the closed form: the
     stepping restarts from it so that rounding does not accumulate in the inputs."""
     exact_many: Callable[[FloatArray], FloatArray] | None = None
     """``exact`` at many times at once, shape (k, r); None: one at a time."""
+
+    def initial(self) -> FloatArray:
+        """w at t = 0."""
+        return self.exact(0.0)
 
     def at_times(self, times: FloatArray) -> FloatArray:
         """``exact`` at each of ``times``, shape (k, r)."""
@@ -120,13 +132,6 @@ def _analytic(excitation: AnalyticExcitation) -> Exosystem:
     E = np.concatenate(columns, axis=1)
     taus = np.unique([tau for tau, _ in starts if tau > 0.0])
 
-    def switch_on(t: float, w: FloatArray) -> FloatArray:
-        w = w.copy()
-        for tau, index in starts:
-            if tau == t:
-                w[index] = 1.0
-        return w
-
     def exact(t: float) -> FloatArray:
         w = np.zeros(size)
         for group, (tau, index) in zip(excitation.groups, starts, strict=True):
@@ -143,7 +148,7 @@ def _analytic(excitation: AnalyticExcitation) -> Exosystem:
                     w[index + 2 * p], w[index + 2 * p + 1] = y.real, y.imag
         return w
 
-    return Exosystem(F, E, taus, lambda: switch_on(0.0, np.zeros(size)), switch_on, exact)
+    return Exosystem(F, E, taus, exact)
 
 
 def _piecewise_linear(excitation: PiecewiseLinearExcitation) -> Exosystem:
@@ -152,12 +157,10 @@ def _piecewise_linear(excitation: PiecewiseLinearExcitation) -> Exosystem:
     F = np.zeros((2 * m, 2 * m))
     F[:m, m:] = np.eye(m)
 
-    def at(t: float, w: FloatArray | None = None) -> FloatArray:
+    def at(t: float) -> FloatArray:
         return excitation.U(np.array([t]))[0]
 
-    return Exosystem(
-        F, np.eye(2 * m), excitation.switch_times, lambda: at(0.0), at, at, excitation.U
-    )
+    return Exosystem(F, np.eye(2 * m), excitation.switch_times, at, excitation.U)
 
 
 def exosystem(excitation: AnalyticExcitation | PiecewiseLinearExcitation) -> Exosystem:
@@ -329,6 +332,17 @@ class SwitchedSolution:
 # -------------------------------------------------------------------- solver
 
 
+def joint_map(n_state: int, E: FloatArray) -> FloatArray:
+    """The matrix taking the joint state ``z = (x, w, 1)`` to ``(x, U, 1)``, with U = E w:
+    a row on ``(x, U, 1)`` times it is the same row on z."""
+    P, r = E.shape
+    out = np.zeros((n_state + P + 1, n_state + r + 1))
+    out[:n_state, :n_state] = np.eye(n_state)
+    out[n_state : n_state + P, n_state:-1] = E
+    out[-1, -1] = 1.0
+    return out
+
+
 def _event_values(rows: FloatArray, z: FloatArray) -> FloatArray:
     """``max_k rows_k . z`` along the samples: rows (k, Na), z (L, Na) -> (L,)."""
     return (z @ rows.T).max(axis=1)
@@ -433,14 +447,10 @@ def run(
     """
     n_state = x0.size
     r = exo.F.shape[0]
-    P = exo.E.shape[0]
     size = n_state + r + 1
     dt = float(t[1] - t[0])
     t_end = float(t[-1])
-    to_z = np.zeros((n_state + P + 1, size))
-    to_z[:n_state, :n_state] = np.eye(n_state)
-    to_z[n_state : n_state + P, n_state:-1] = exo.E
-    to_z[-1, -1] = 1.0
+    to_z = joint_map(n_state, exo.E)
     modes: dict[Hashable, _Mode] = {}
 
     def mode_of(state: Hashable) -> _Mode:
