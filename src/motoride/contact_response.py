@@ -223,23 +223,6 @@ class ContactResponse(Response):
             self._outputs[full] = values
         return self._outputs[full]
 
-    def _refine(self, full: str, k: int, sign: float) -> tuple[float, float]:
-        """Largest ``sign * y`` around sample k: (time, y)."""
-        from scipy.optimize import minimize_scalar
-
-        t = self.t
-        lo, hi = float(t[max(k - 1, 0)]), float(t[min(k + 1, t.size - 1)])
-        best_t, best = float(t[k]), self.output(full)[k]
-        result = minimize_scalar(
-            lambda s: -sign * self.value(full, s),
-            bounds=(lo, hi),
-            method="bounded",
-            options={"xatol": 1e-12},
-        )
-        if -result.fun > sign * best:
-            best_t, best = float(result.x), -sign * float(result.fun)
-        return best_t, best
-
     def peak(self, quantity: str, name: str | None = None, kind: str = "abs"):
         from motoride.response import PEAK_KINDS, Peak
 
@@ -253,7 +236,10 @@ class ContactResponse(Response):
         else:
             k = int(np.argmax(np.abs(y)))
             sign = 1.0 if y[k] >= 0.0 else -1.0
-        time, value = self._refine(full, k, sign)
+        t = self.t
+        time, value = self._extreme(
+            full, float(t[max(k - 1, 0)]), float(t[min(k + 1, t.size - 1)]), sign
+        )
         peak = abs(value) if kind == "abs" else value
         return Peak(peak, time, value)
 
