@@ -151,8 +151,13 @@ def test_profile_excitation_equals_interpolated_road(data, speed, delay):
     np.testing.assert_allclose(
         exc.u(t)[:, 0], np.interp(speed * (t - delay), x, h), rtol=1e-9, atol=1e-12
     )
-    # The same input written as switched ramps.
-    np.testing.assert_allclose(exc.to_analytic().u(t), exc.u(t), rtol=1e-9, atol=1e-12)
+    # The same input written as switched ramps: after the last knot the ramps cancel, so
+    # the rounding is that of the ramps' size, sum |slope change| x t, not of the height.
+    slopes = np.diff(np.concatenate([[0.0], np.diff(h) / np.diff(x) * speed, [0.0]]))
+    scale = np.abs(h).max() + np.abs(slopes).sum() * (t[-1] + abs(delay) + x[-1] / speed)
+    np.testing.assert_allclose(
+        exc.to_analytic().u(t), exc.u(t), rtol=1e-9, atol=1e-12 + 16 * np.finfo(float).eps * scale
+    )
 
 
 # ----------------------------------------------------------- analytic excitations
