@@ -3,6 +3,9 @@
 Markers: ``slow`` marks the reproduction, derive-twice, install, notebook and
 long ``solve_ivp`` cross-check tests; ``make test-fast`` leaves them out and
 ``make test`` (what CI runs) runs everything.
+
+Property tests (hypothesis) draw the same examples on every run, so that a run is
+reproducible; ``MOTORIDE_HYPOTHESIS=explore make test`` draws new ones.
 """
 
 from __future__ import annotations
@@ -13,6 +16,11 @@ import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+settings.register_profile("reproducible", derandomize=True)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("MOTORIDE_HYPOTHESIS", "reproducible"))
 
 ROOT = Path(__file__).resolve().parent.parent
 """The checkout's root."""
