@@ -179,7 +179,12 @@ def _channels(metrics) -> list[tuple[str, str | None]]:
 
 
 def time_gradient(model: LinearModel, road, t_end: float, dt: float, names, parameters):
-    """Time-domain metrics of one parameter set and their derivatives (floats)."""
+    """Time-domain metrics of one parameter set and their derivatives (floats).
+
+    A peak's derivative is dy/dp at the peak's time: exact while the peak is one smooth
+    maximum; where two maxima of nearly the same height trade places, the metric has a
+    kink there and this is the derivative of the current one.
+    """
     from motoride.metrics import _Augmented, parse
     from motoride.simulation import _check_step, time_grid
     from motoride.solve.peaks import grid_extremes, refine
