@@ -561,20 +561,12 @@ def contact_metrics(response: ContactResponse, names) -> dict[str, float]:
     Metrics
         Of shape ``()``.
     """
-    from motoride.metrics import _combine, parse
+    from motoride.metrics import _combine, channels_of, parse
     from motoride.solve.stream import reduce
 
     model = response.model
     metrics = parse(model, names)
-    channels: list[tuple[str, str | None]] = []
-    wants: dict[tuple[str, str | None], set[str]] = {}
-    for metric in metrics:
-        for output, weighting, reduction in metric.channels:
-            key = (output, weighting)
-            if key not in wants:
-                channels.append(key)
-                wants[key] = set()
-            wants[key].add(reduction)
+    channels, wants = channels_of(metrics)
     projection = _SwitchedProjection(response, channels)
     result = reduce(projection, response.t, [wants[c] for c in channels], np.arange(1))
     merged: dict = {c: {} for c in channels}

@@ -378,6 +378,23 @@ class _Augmented:
         return A2, B2, np.concatenate(rows_C, axis=1), np.concatenate(rows_D, axis=1)
 
 
+def channels_of(
+    metrics: Sequence[Metric],
+) -> tuple[list[tuple[str, str | None]], dict[tuple[str, str | None], set[str]]]:
+    """The distinct linear outputs the metrics reduce, plain ``(output, None)`` and
+    weighted ``(output, weighting)``, in order, and the reductions each is asked for."""
+    channels: list[tuple[str, str | None]] = []
+    wants: dict[tuple[str, str | None], set[str]] = {}
+    for metric in metrics:
+        for output, weighting, reduction in metric.channels:
+            key = (output, weighting)
+            if key not in wants:
+                channels.append(key)
+                wants[key] = set()
+            wants[key].add(reduction)
+    return channels, wants
+
+
 def stream_metrics(
     model: LinearModel,
     excitation,
@@ -426,16 +443,7 @@ def stream_metrics(
     from motoride.solve.stream import reduce
 
     metrics = parse(model, names)
-    # The distinct linear outputs: plain (output, None) and weighted (output, weighting).
-    channels: list[tuple[str, str | None]] = []
-    wants: dict[tuple[str, str | None], set[str]] = {}
-    for metric in metrics:
-        for output, weighting, reduction in metric.channels:
-            key = (output, weighting)
-            if key not in wants:
-                channels.append(key)
-                wants[key] = set()
-            wants[key].add(reduction)
+    channels, wants = channels_of(metrics)
     plain = [c for c in channels if c[1] is None]
     weighted = [c for c in channels if c[1] is not None]
     order = plain + weighted
