@@ -173,6 +173,27 @@ def test_sdof_switched_on_sine_matches_textbook_solution():
     assert np.max(np.abs(sol.x[:, 0] - q)) < 1e-10 * np.max(np.abs(q))
 
 
+def test_stiff_lag_over_a_long_record_matches_textbook_solution():
+    # tau x' + x = u, u = sin(w t), with tau = 1/5000 s: over 20 s the free part
+    # e^{-t/tau} falls far below the smallest double (the factored tables drop it
+    # rather than carry subnormal numbers); every sample, on the grid and streamed
+    # in blocks, still equals the closed form.
+    tau, w = 2e-4, 2.0 * math.pi * 1.388
+    A = np.array([[-1.0 / tau]])
+    B = np.array([[1.0 / tau, 0.0]])
+    t = np.linspace(0.0, 20.0, 20001)
+    road = Sine(xi_0=1.0, wavelength=10.0, speed=13.88)
+    sol = solve(A, B, road.excitation([0.0]), t)
+    wt = w * tau
+    x = (np.sin(w * t) - wt * np.cos(w * t) + wt * np.exp(-t / tau)) / (1.0 + wt * wt)
+    np.testing.assert_allclose(sol.x[:, 0], x, rtol=0, atol=1e-13)
+    projection = sol._plan.project(np.ones((1, 1, 1)), np.zeros((1, 1, 2)))
+    streamed = np.concatenate(
+        [projection.block(t[lo : lo + 700])[0, 0] for lo in range(0, t.size, 700)]
+    )
+    np.testing.assert_allclose(streamed, x, rtol=0, atol=1e-13)
+
+
 def test_undamped_resonance_matches_textbook_solution():
     # q'' + w^2 q = w^2 u, u = sin(w t): s = i w is an eigenvalue of A.
     w = 2.0 * math.pi

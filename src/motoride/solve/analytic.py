@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 from motoride.excitation import AnalyticExcitation, InputGroup
 from motoride.solve._kernels import (
     _CHUNK,
+    _EPS,
     ComplexArray,
     FloatArray,
     _expm_apply,
@@ -218,6 +219,7 @@ class _ModalProjection:
             np.einsum("bcn,bpn->bcp", seg.rows, C) + np.einsum("cq,bpq->bcp", seg.inputs, D)
             for seg in modal.segments
         ]
+        self._tables: dict[int, tuple[bytes, float, FloatArray]] = {}
 
     def block(self, times: FloatArray, sel: NDArray[np.intp]) -> FloatArray:
         """y at sorted ``times`` (L,) for the modal members ``sel``: (len(sel), p, L)."""
@@ -228,7 +230,7 @@ class _ModalProjection:
         if step is not None and times.size >= 256 and bounds[1] == times.size:
             seg = modal.segments[0]  # one segment holds every time: no copy
             if not np.any(seg.powers):
-                return _factored_outputs(seg.exps[sel], self.coeffs[0][sel], times - seg.tau, step)
+                return self._factored(0, sel, times[0] - seg.tau, times.size, step)
         out = np.empty((sel.size, p, times.size))
         for i, seg in enumerate(modal.segments):
             lo, hi = bounds[i], bounds[i + 1]
@@ -238,7 +240,7 @@ class _ModalProjection:
             exps = seg.exps[sel]
             coeffs = self.coeffs[i][sel]
             if step is not None and hi - lo >= 256 and not np.any(seg.powers):
-                out[:, :, lo:hi] = _factored_outputs(exps, coeffs, sigma, step)
+                out[:, :, lo:hi] = self._factored(i, sel, sigma[0], hi - lo, step)
                 continue
             width = max(1, _CHUNK // max(1, sel.size * exps.shape[1]))
             for a in range(0, hi - lo, width):
@@ -247,6 +249,30 @@ class _ModalProjection:
                 y = _real_product(table, coeffs)  # (nb, l, p)
                 out[:, :, lo + a : lo + a + part.size] = y.transpose(0, 2, 1)
         return out
+
+    def _factored(
+        self, i: int, sel: NDArray[np.intp], start: float, count: int, step: float
+    ) -> FloatArray:
+        """y of segment i at ``start + step k`` after its switch time, k < count: (nb, p, count).
+
+        The table of ``e^{lambda step j}`` is kept for the next blocks of a stream
+        (whose step differs from this one's by rounding at most; the last block,
+        shorter, uses it too).
+        """
+        seg = self.modal.segments[i]
+        members = sel.tobytes()
+        kept = self._tables.get(i)
+        # Another step within the rounding the grid is read with (_uniform_step) may share it.
+        tolerance = 64.0 * _EPS * (seg.tau + start + count * step + self.modal.scale)
+        if (
+            kept is None
+            or kept[0] != members
+            or kept[2].shape[2] > count
+            or abs(kept[1] - step) * kept[2].shape[2] > tolerance
+        ):
+            kept = (members, step, _inner_table(seg.exps[sel], step, _table_width(count)))
+            self._tables[i] = kept
+        return _factored_outputs(seg.exps[sel], self.coeffs[i][sel], start, count, step, kept[2])
 
     def pointwise(self, times: FloatArray, sel: NDArray[np.intp], columns: NDArray[np.intp]):
         """y, y', y'' at per-member times: ``times`` (len(sel), q), one per ``columns[q]``."""
@@ -269,33 +295,75 @@ class _ModalProjection:
         return y, dy, ddy
 
 
-def _factored_outputs(
-    exps: ComplexArray, coeffs: ComplexArray, sigma: FloatArray, step: float
-) -> FloatArray:
-    """``Re(sum_c e^{exps_c sigma} coeffs_c)`` on a uniform ``sigma`` (L,), as (nb, p, L).
+def _table_width(count: int) -> int:
+    """Columns of the exponential table of a block of ``count`` uniform samples.
 
-    ``sigma = sigma_0 + step (W i + j)``: each exponential is
-    ``e^{e (sigma_0 + step j)} e^{e step W i}``, so block i of output k is
-    ``(outer_i * coeffs_k) @ inner``: one small product per block and output and
-    no table of all L x c exponentials.
+    The largest power of two up to count / 4, from 16 to 256: wide enough that
+    the exponentials of each row cost little beside the product, narrow enough
+    that a block's last row wastes little; the blocks of a stream share it.
+    """
+    return 1 << min(8, max(4, (int(count) // 4).bit_length() - 1))
+
+
+_TINY = 1e-120
+"""Terms of a factored table below this (relative to the output's largest
+coefficient) are dropped: exactly zero instead of the subnormal numbers a
+decayed stiff mode becomes, on which every product is many times slower, for no
+change to any result in double precision."""
+_LOG_TINY = math.log(_TINY)
+
+
+def _exp_flushed(z: ComplexArray) -> ComplexArray:
+    """``e^z``, exactly zero where ``|e^z| < _TINY`` (no subnormal results, no slow exp).
+
+    ``z`` is overwritten.
+    """
+    real = z.real
+    real[real < _LOG_TINY] = -np.inf
+    return np.exp(z, out=z)
+
+
+def _inner_table(exps: ComplexArray, step: float, width: int) -> FloatArray:
+    """``e^{exps_c step j}``, j < width, as real rows ``Re, -Im`` interleaved by c:
+    (nb, 2c, width), the right factor of :func:`_factored_outputs`."""
+    nb, c = exps.shape
+    inner = _exp_flushed(exps[:, :, None] * (step * np.arange(width))[None, None, :])
+    table = np.empty((nb, c, 2, width))
+    table[:, :, 0] = inner.real
+    np.negative(inner.imag, out=table[:, :, 1])
+    table[np.abs(table) < _TINY] = 0.0
+    return table.reshape(nb, 2 * c, width)
+
+
+def _factored_outputs(
+    exps: ComplexArray,
+    coeffs: ComplexArray,
+    start: float,
+    count: int,
+    step: float,
+    inner: FloatArray,
+) -> FloatArray:
+    """``Re(sum_c e^{exps_c s} coeffs_c)`` at ``s = start + step k``, k < count, as (nb, p, count).
+
+    ``k = W i + j`` with W the width of ``inner`` (:func:`_inner_table` at the
+    same step): each exponential is ``e^{e (start + step W i)} e^{e step j}``,
+    so block i of output k is ``Re((outer_i * coeffs_k) @ inner)``: one small
+    real product per member for all its outputs and blocks (the complex left
+    factor read as interleaved real and imaginary parts), and no table of all
+    count x c exponentials.
     """
     nb, c = exps.shape
     p = coeffs.shape[2]
-    count = sigma.size
-    width = math.isqrt(count - 1) + 1
+    width = inner.shape[2]
     blocks = -(-count // width)
-    inner = np.exp(exps[:, :, None] * (sigma[0] + step * np.arange(width))[None, None, :])
-    outer = np.exp(exps[:, None, :] * (step * width * np.arange(blocks))[None, :, None])
-    # scaled[b, k, i, c] = outer[b, i, c] coeffs[b, c, k]: (nb, p, blocks, c)
-    scaled = outer[:, None, :, :] * coeffs.transpose(0, 2, 1)[:, :, None, :]
-    stacked = np.empty((nb, p, blocks, 2 * c))
-    stacked[..., 0::2] = scaled.real
-    stacked[..., 1::2] = -scaled.imag
-    real = np.empty((nb, 2 * c, width))  # Re and Im of inner, interleaved as stacked
-    real[:, 0::2] = inner.real
-    real[:, 1::2] = inner.imag
-    # One product per member for all its outputs and blocks: (p blocks, 2c) @ (2c, width).
-    y = np.matmul(stacked.reshape(nb, p * blocks, 2 * c), real)
+    size = np.abs(coeffs)
+    kept = np.where(size >= _TINY * np.max(size, axis=1, keepdims=True), coeffs, 0.0)
+    offsets = start + step * width * np.arange(blocks)
+    outer = _exp_flushed(exps[:, None, :] * offsets[None, :, None])  # (nb, blocks, c)
+    # scaled[b, k, i, c] = outer[b, i, c] coeffs[b, c, k]: (nb, p, blocks, c), contiguous
+    scaled = np.empty((nb, p, blocks, c), dtype=complex)
+    np.multiply(outer[:, None, :, :], kept.transpose(0, 2, 1)[:, :, None, :], out=scaled)
+    y = np.matmul(scaled.view(float).reshape(nb, p * blocks, 2 * c), inner)
     return y.reshape(nb, p, blocks * width)[:, :, :count]
 
 
