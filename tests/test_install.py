@@ -124,6 +124,9 @@ def test_what_needs_an_extra_says_so_and_writes_nothing(env):
     model.write_text("MODEL = None\n")
     derived = _run([env["motoride"], "derive", model], work, check=False)
     assert derived.returncode == 2 and "pip install 'motoride[derive]'" in derived.stderr
+    on_the_fly = _run([env["motoride"], "simulate", "--model", model], work, check=False)
+    assert on_the_fly.returncode == 2 and "pip install 'motoride[derive]'" in on_the_fly.stderr
+    assert len(on_the_fly.stderr.strip().splitlines()) == 1
     assert sorted(p.name for p in work.iterdir()) == ["mine.py"]
     model.unlink()
 

@@ -15,6 +15,7 @@ the path of a model file, which is then derived on the fly.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import math
 import os
 import sys
@@ -160,13 +161,13 @@ def _from_model_file(path: Path) -> ModuleType:
         text = beside.read_text(encoding="utf-8")
         if text.startswith(GENERATED_HEADER) and _sha256(source) in text[:400]:
             return _exec_module(text, beside)
-    try:
-        import motoride.derivation  # noqa: F401
-    except ImportError:
+    # Found, not imported: the derivation runs in its own process (a fixed hash seed
+    # makes its output reproducible), and SymPy's import would only slow this one.
+    if any(importlib.util.find_spec(name) is None for name in ("sympy", "jinja2")):
         raise ModelError(
             f"model {path} is a model file: deriving it needs the derive extra "
             "(pip install 'motoride[derive]'), or give its generated module"
-        ) from None
+        )
     env = dict(os.environ, PYTHONHASHSEED="0")
     command = [sys.executable, "-m", "motoride.derivation.codegen", "--file", str(path)]
     import subprocess
