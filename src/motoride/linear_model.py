@@ -614,8 +614,12 @@ class LinearModel:
         and coordinate, then the named outputs (``"tyre_load:front"``,
         ``"deflection:rear"``, ...).
         """
-        names = tuple(f"{quantity}:{q}" for quantity in QUANTITIES for q in self.coordinates)
-        return names + tuple(o.key for o in self.outputs)
+        names = self.__dict__.get("_output_names")
+        if names is None:
+            names = tuple(f"{quantity}:{q}" for quantity in QUANTITIES for q in self.coordinates)
+            names += tuple(o.key for o in self.outputs)
+            self.__dict__["_output_names"] = names
+        return names
 
     def output_unit(self, name: str) -> str:
         """SI unit of output ``name``."""

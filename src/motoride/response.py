@@ -280,8 +280,7 @@ class Response:
 
     def _outputs_on_grid(self, C: np.ndarray, D: np.ndarray) -> np.ndarray:
         """``C x + D U`` on the grid, (q, T), for an unbatched response."""
-        with np.errstate(all="ignore"):
-            return C @ self.solution.x.T + D @ self.solution.U.T
+        return self.solution.outputs_on_grid(C, D)
 
     def _single(self, what: str) -> None:
         if self.batch_shape:

@@ -363,8 +363,19 @@ def _factored_outputs(
     # scaled[b, k, i, c] = outer[b, i, c] coeffs[b, c, k]: (nb, p, blocks, c), contiguous
     scaled = np.empty((nb, p, blocks, c), dtype=complex)
     np.multiply(outer[:, None, :, :], kept.transpose(0, 2, 1)[:, :, None, :], out=scaled)
-    y = np.matmul(scaled.view(float).reshape(nb, p * blocks, 2 * c), inner)
-    return y.reshape(nb, p, blocks * width)[:, :, :count]
+    left = scaled.view(float)  # (nb, p, blocks, 2c)
+    # Written in place into a contiguous (nb, p, count): whole rows of the table, then the rest.
+    y = np.empty((nb, p, count))
+    full = count // width
+    if full:
+        rows = np.lib.stride_tricks.as_strided(
+            y, (nb, p, full, width), (y.strides[0], y.strides[1], width * 8, 8), writeable=True
+        )
+        np.matmul(left[:, :, :full], inner[:, None], out=rows)
+    rest = count - full * width
+    if rest:
+        np.matmul(left[:, :, full:], inner[:, None, :, :rest], out=y[:, :, None, full * width :])
+    return y
 
 
 def _real_product(table: ComplexArray, coeffs: ComplexArray) -> FloatArray:

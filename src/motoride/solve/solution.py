@@ -187,10 +187,16 @@ class Solution:
     """
 
     def __init__(
-        self, t: FloatArray, x: FloatArray, plan: _Plan, batch_shape: tuple[int, ...], method: str
+        self,
+        t: FloatArray,
+        x: FloatArray | None,
+        plan: _Plan,
+        batch_shape: tuple[int, ...],
+        method: str,
     ):
         self.t = t
-        self.x = x
+        self._x = x
+        self.n = int(x.shape[-1]) if x is not None else int(plan.N)
         self.method = method
         self.batch_shape = batch_shape
         self._plan = plan
@@ -199,8 +205,45 @@ class Solution:
     def __repr__(self) -> str:
         return (
             f"Solution(method={self.method!r}, batch_shape={self.batch_shape}, "
-            f"T={self.t.size}, N={self.x.shape[-1]}, t_end={self.t[-1]:g} s)"
+            f"T={self.t.size}, N={self.n}, t_end={self.t[-1]:g} s)"
         )
+
+    @property
+    def x(self) -> FloatArray:
+        """State at ``t``, shape (..., T, N); evaluated on first use (outputs and peaks
+        are evaluated from the closed form without it)."""
+        if self._x is None:
+            x = self._plan.state(self.t)
+            self._x = x.reshape(self.batch_shape + (self.t.size, self.n))
+        return self._x
+
+    @property
+    def n_inputs(self) -> int:
+        """P, the number of inputs ``(u, u')``."""
+        return int(self._plan.B.shape[-1])
+
+    def outputs_on_grid(self, C: FloatArray, D: FloatArray) -> FloatArray:  # noqa: N803
+        """``y = C x + D U`` on the grid, shape (..., q, T), for C (..., q, N), D (..., q, P).
+
+        From the state if it has been evaluated, else straight from the plan's
+        closed form (without the state).
+        """
+        nb = math.prod(self.batch_shape)
+        q = C.shape[-2]
+        c_all = np.broadcast_to(C, self.batch_shape + C.shape[-2:]).reshape(nb, q, self.n)
+        d_all = np.broadcast_to(D, self.batch_shape + D.shape[-2:]).reshape(nb, q, -1)
+        y = self._grid_outputs(c_all, d_all)
+        return y.reshape(self.batch_shape + (q, self.t.size))
+
+    def _grid_outputs(self, c_all: FloatArray, d_all: FloatArray, projection=None) -> FloatArray:
+        """:meth:`outputs_on_grid` of flattened (nb, q, N) and (nb, q, P) rows: (nb, q, T)."""
+        with np.errstate(all="ignore"):
+            if self._x is None:
+                projection = projection or self._plan.project(c_all, d_all)
+                return projection.block(self.t)
+            x = self._x.reshape(-1, self.t.size, self.n)
+            U = self.U.reshape(-1, self.t.size, self.n_inputs)[0]
+            return np.matmul(c_all, x.transpose(0, 2, 1)) + np.matmul(d_all, U.T)
 
     @property
     def U(self) -> FloatArray:  # noqa: N802 - the model's name
@@ -248,7 +291,7 @@ class Solution:
         """
         flat = self._times(times)
         x = _sorted_call(flat, self._plan.state, axis=1)
-        x = x.reshape(self._member_shape(times, self.x.shape[-1]))
+        x = x.reshape(self._member_shape(times, self.n))
         inputs = self._plan.inputs(flat).reshape(np.shape(times) + (self.U.shape[-1],))
         return x, np.broadcast_to(inputs, self.batch_shape + inputs.shape)
 
@@ -273,7 +316,7 @@ class Solution:
         udot = plan.input_rates(flat)
         if members is not None:
             return xdot, udot
-        xdot = xdot.reshape(self._member_shape(times, self.x.shape[-1]))
+        xdot = xdot.reshape(self._member_shape(times, self.n))
         udot = udot.reshape(np.shape(times) + (udot.shape[-1],))
         return xdot, np.broadcast_to(udot, self.batch_shape + udot.shape)
 
@@ -291,10 +334,9 @@ class Solution:
         ndarray, shape (..., T, R)
         """
         c = _real_array("Cy", Cy, 2)
-        if c.shape[-1] != self.x.shape[-1]:
+        if c.shape[-1] != self.n:
             raise SolverError(
-                f"Cy has shape {c.shape} which is not allowed: must be "
-                f"(..., R, {self.x.shape[-1]})"
+                f"Cy has shape {c.shape} which is not allowed: must be (..., R, {self.n})"
             )
         y = _matmul(self.x, np.swapaxes(c, -1, -2))
         if Dy is not None:
@@ -322,10 +364,17 @@ right to about 5e-7 of its scale: the six digits motoride prints."""
 _CHECKPOINTS = 65
 
 
+_FACTORS: dict[tuple[int, tuple[int, ...]], FloatArray] = {}
+
+
 def _perturbed(matrix: FloatArray, seed: int) -> FloatArray:
     """``matrix`` with each entry scaled by 1 +- :data:`_PERTURBATION` (deterministic signs)."""
-    signs = np.random.default_rng(seed).choice((-1.0, 1.0), size=matrix.shape[1:])
-    return matrix * (1.0 + _PERTURBATION * signs)
+    shape = matrix.shape[1:]
+    factors = _FACTORS.get((seed, shape))
+    if factors is None:
+        signs = np.random.default_rng(seed).choice((-1.0, 1.0), size=shape)
+        factors = _FACTORS.setdefault((seed, shape), 1.0 + _PERTURBATION * signs)
+    return matrix * factors
 
 
 def _untrusted(x: FloatArray, x_check: FloatArray) -> NDArray[np.bool_]:
@@ -485,9 +534,11 @@ def solve(
         chosen = _IvpPlan(a, b, x_init, exc, grid, ivp_method, rtol, atol, ivp_options)
         x = chosen.x
     else:
-        chosen, x = plan(a, b, exc, grid, x_init, cond_limit, verify, on_grid=True)
-    n = a.shape[1]
-    return Solution(grid, x.reshape(batch + (grid.size, n)), chosen, batch, method)
+        chosen = plan(a, b, exc, grid, x_init, cond_limit, verify)
+        x = None  # evaluated when first asked for
+    return Solution(
+        grid, x if x is None else x.reshape(batch + x.shape[-2:]), chosen, batch, method
+    )
 
 
 # ---------------------------------------------------------------------------- peaks
@@ -569,7 +620,7 @@ def refine_peaks(
 
     batch = solution.batch_shape
     nb = math.prod(batch)
-    n, p = solution.x.shape[-1], solution.U.shape[-1]
+    n, p = solution.n, solution.n_inputs
     c_arr = _real_array("C", C, 2)
     q = c_arr.shape[-2]
     kinds = list(kinds) * q if len(kinds) == 1 else list(kinds)
@@ -594,18 +645,15 @@ def refine_peaks(
             f"shape {batch}"
         ) from None
     t = solution.t
-    x = solution.x.reshape(nb, t.size, n)
-    U = solution.U.reshape(-1, t.size, p)[0]
+    projection = solution._plan.project(c_all, d_all)
     with np.errstate(all="ignore"):
         if y is None:
-            y = np.matmul(c_all, x.transpose(0, 2, 1)) + np.matmul(d_all, U.T)  # (nb, q, T)
-        else:
-            y = np.asarray(y, dtype=float).reshape(nb, q, t.size)
+            y = solution._grid_outputs(c_all, d_all, projection)
+        y = np.asarray(y, dtype=float).reshape(nb, q, t.size)
         if not np.all(np.isfinite(y)):
             raise SolverError(
                 "a peak is not finite in double precision: the model's parameters are too extreme"
             )
-        projection = solution._plan.project(c_all, d_all)
         index, at = grid_extremes(y, kinds)
         peaks, times, values = refine(projection, t, at, kinds, None, index, xatol=xatol)
     shape = batch + (q,)
