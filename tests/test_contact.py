@@ -135,6 +135,7 @@ def check_against_reference(model, road, t_end, x0=None, stops=(), method="Radau
     return response, events, pieces
 
 
+@pytest.mark.slow
 def test_quarter_car_over_a_hard_bump_matches_solve_ivp_events():
     car = motoride.model("quarter_car")
     response, events, pieces = check_against_reference(car, Bump(**HARD_BUMP), 0.6)
@@ -179,6 +180,7 @@ def test_class_e_road_lifts_the_wheel_and_matches_solve_ivp():
     assert len(response.contact.flights["wheel"]) >= 5
 
 
+@pytest.mark.slow
 def test_stops_match_solve_ivp():
     car = motoride.model("quarter_car")
     stops = (Stop("suspension", "bump", 0.02, 2e5), Stop("suspension", "rebound", 0.01, 1e5))

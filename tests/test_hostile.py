@@ -308,6 +308,7 @@ NUMBERS = st.one_of(
 )
 
 
+@pytest.mark.slow
 @settings(
     max_examples=60,
     deadline=None,
