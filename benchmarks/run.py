@@ -862,7 +862,9 @@ def bench_contact() -> list[str]:
     t_end = 4.0 if SMOKE else 10.0
     lifted = motoride.simulate(bike, road, t_end=t_end, contact="unilateral")
     flights = sum(len(f) for f in lifted.contact.flights.values())
-    linear = best_of(lambda: motoride.simulate(bike, road, t_end=t_end))
+    # Like for like: the unilateral run returns its histories, so the linear run's state
+    # (evaluated on first use) is read too.
+    linear = best_of(lambda: motoride.simulate(bike, road, t_end=t_end).solution.x)
     unilateral = best_of(lambda: motoride.simulate(bike, road, t_end=t_end, contact="unilateral"))
     ratio = unilateral / linear
     return [
@@ -875,7 +877,7 @@ def bench_contact() -> list[str]:
         "",
         "| run | wall time (ms) | ratio to the linear run |",
         "|---|---|---|",
-        f"| `simulate(...)`, tyres glued to the road | {linear * 1e3:.1f} | 1.0 |",
+        f"| `simulate(...)`, tyres glued to the road, its state read | {linear * 1e3:.1f} | 1.0 |",
         f"| `simulate(..., contact='unilateral')` | {unilateral * 1e3:.1f} | {ratio:.1f} |",
         "",
     ]
