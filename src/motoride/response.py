@@ -262,14 +262,16 @@ class Response:
         "rms": ...}`` (unbatched responses only).
         """
         self._single("summary")
-        from motoride.solve import refine_peaks
+        from motoride.solve.solution import _refined_rows
 
         check_choice("kind", kind, PEAK_KINDS, ResponseError)
-        names = [f"{quantity}:{q}" for quantity in QUANTITIES for q in self.coordinates]
+        names = self.model.output_names()[: len(QUANTITIES) * len(self.coordinates)]
         C, D = self.model.output_matrices(names)
-        y = self._outputs_on_grid(C, D)  # (q, T)
-        values, times, _ = refine_peaks(self.solution, C, D, [kind], y=y)
-        rms = np.sqrt(_trapezoid_squares(y, self.t) / (self.t[-1] - self.t[0]))
+        y = self.solution._grid_outputs(C[None], D[None])  # (1, q, T)
+        values, times, _ = (
+            a[0] for a in _refined_rows(self.solution, C[None], D[None], [kind] * len(names), y=y)
+        )
+        rms = np.sqrt(_trapezoid_squares(y[0], self.t) / (self.t[-1] - self.t[0]))
         out: dict[str, dict[str, dict[str, float]]] = {"max_abs": {}, "t_peak": {}, "rms": {}}
         for i, name in enumerate(names):
             quantity, _, q = name.partition(":")
@@ -277,10 +279,6 @@ class Response:
             out["t_peak"].setdefault(quantity, {})[q] = float(times[i])
             out["rms"].setdefault(quantity, {})[q] = float(rms[i])
         return out
-
-    def _outputs_on_grid(self, C: np.ndarray, D: np.ndarray) -> np.ndarray:
-        """``C x + D U`` on the grid, (q, T), for an unbatched response."""
-        return self.solution.outputs_on_grid(C, D)
 
     def _single(self, what: str) -> None:
         if self.batch_shape:

@@ -139,7 +139,7 @@ class _ModalAnalytic:
         eye = np.eye(n)
         particular: list[tuple[float, complex, ComplexArray, ComplexArray]] = []
         for g in groups:
-            forcing = np.einsum("bnp,kp->bkn", B, g.coeffs)  # (nb, d+1, N)
+            forcing = np.matmul(B, g.coeffs.T).transpose(0, 2, 1)  # (nb, d+1, N)
             if g.rate.imag == 0.0:
                 shifted = g.rate.real * eye - A
                 forcing = forcing.real
@@ -162,8 +162,9 @@ class _ModalAnalytic:
         merged: dict[complex, tuple[ComplexArray, ComplexArray]] = {}
         previous = 0.0
         for tau in taus:
-            amplitude = amplitude * np.exp(lam * (tau - previous)) + np.einsum(
-                "bkn,bn->bk", Vinv, kick[tau]
+            amplitude = (
+                amplitude * np.exp(lam * (tau - previous))
+                + np.matmul(Vinv, kick[tau][..., None])[..., 0]
             )
             # Carry the particular solutions (and the inputs) already on to the new origin.
             delta = tau - previous
@@ -216,10 +217,17 @@ class _ModalProjection:
         self.modal = modal
         # Y_i = rows_i C^T + inputs_i D^T: (ng, c, p)
         self.coeffs = [
-            np.einsum("bcn,bpn->bcp", seg.rows, C) + np.einsum("cq,bpq->bcp", seg.inputs, D)
+            np.matmul(seg.rows, C.transpose(0, 2, 1)) + np.matmul(seg.inputs, D.transpose(0, 2, 1))
             for seg in modal.segments
         ]
         self._tables: dict[int, tuple[bytes, float, FloatArray]] = {}
+        # (1, e, e^2) per basis function: the factors of f, f' and f'' (no powers of s).
+        self._orders = [
+            None
+            if np.any(seg.powers)
+            else np.stack([np.ones_like(seg.exps), seg.exps, seg.exps**2], axis=2)
+            for seg in modal.segments
+        ]
 
     def block(self, times: FloatArray, sel: NDArray[np.intp]) -> FloatArray:
         """y at sorted ``times`` (L,) for the modal members ``sel``: (len(sel), p, L)."""
@@ -277,21 +285,25 @@ class _ModalProjection:
     def pointwise(self, times: FloatArray, sel: NDArray[np.intp], columns: NDArray[np.intp]):
         """y, y', y'' at per-member times: ``times`` (len(sel), q), one per ``columns[q]``."""
         modal = self.modal
-        shape = times.shape
-        y = np.zeros(shape)
-        dy = np.zeros(shape)
-        ddy = np.zeros(shape)
-        segment = np.clip(np.searchsorted(modal.taus, times, side="right") - 1, 0, None)
+        y, dy, ddy = out = np.zeros((3,) + times.shape)
+        segment = np.searchsorted(modal.taus, times, side="right") - 1
         for i, seg in enumerate(modal.segments):
-            mask = segment == i
-            if not np.any(mask):
+            mask = segment <= i if i == 0 else segment == i
+            if not mask.any():
                 continue
             sigma = np.where(mask, times - seg.tau, 0.0)
-            f, f1, f2 = basis_derivatives(seg.exps[sel], seg.powers, sigma)
+            exps = seg.exps[sel]
             coeffs = self.coeffs[i][sel][:, :, columns]  # (nb, c, q)
-            for target, basis in ((y, f), (dy, f1), (ddy, f2)):
-                value = np.einsum("bqc,bcq->bq", basis, coeffs).real
-                target[mask] = value[mask]
+            if np.any(seg.powers):
+                bases = basis_derivatives(exps, seg.powers, sigma)
+                parts = [np.einsum("bqc,bcq->bq", f, coeffs).real for f in bases]
+            else:
+                # The k-th derivative of e^{e s} is e^k e^{e s}: one product gives all three.
+                terms = np.exp(exps[:, None, :] * sigma[..., None]) * coeffs.transpose(0, 2, 1)
+                values = np.matmul(terms, self._orders[i][sel]).real  # (nb, q, 3)
+                parts = [values[..., 0], values[..., 1], values[..., 2]]
+            for target, value in zip(out, parts, strict=True):
+                np.copyto(target, value, where=mask)
         return y, dy, ddy
 
 
@@ -517,9 +529,13 @@ class _Projection:
         self.plan, self.C, self.D = plan, C, D
         self.p = C.shape[1]
         good = plan.good
-        self.modal = (
-            _ModalProjection(plan.modal, C[good], D[good]) if plan.modal is not None else None
-        )
+        self.all_modal = bool(np.all(good))
+        if self.all_modal:
+            self.modal: _ModalProjection | None = _ModalProjection(plan.modal, C, D)
+        elif plan.modal is not None:
+            self.modal = _ModalProjection(plan.modal, C[good], D[good])
+        else:
+            self.modal = None
 
     def block(self, times: FloatArray, members: NDArray[np.intp] | None = None) -> FloatArray:
         """y (len(members), p, L) at sorted ``times`` (L,)."""
@@ -552,6 +568,8 @@ class _Projection:
         plan = self.plan
         if columns is None:
             columns = np.arange(self.p)
+        if self.all_modal:
+            return self.modal.pointwise(times, members, columns)
         good = plan.good[members]
         y, dy, ddy = (np.empty(times.shape) for _ in range(3))
         if np.any(good):

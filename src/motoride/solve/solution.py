@@ -616,7 +616,7 @@ def refine_peaks(
     peak, time, signed : ndarrays, shape (..., q)
         The peak (|y| for ``"abs"``), its time (s) and y there.
     """
-    from motoride.solve.peaks import KINDS, grid_extremes, refine
+    from motoride.solve.peaks import KINDS
 
     batch = solution.batch_shape
     nb = math.prod(batch)
@@ -644,17 +644,32 @@ def refine_peaks(
             f"c {c_arr.shape} and d {d_arr.shape} are not allowed: must broadcast to the batch "
             f"shape {batch}"
         ) from None
-    t = solution.t
+    if y is not None:
+        y = np.asarray(y, dtype=float).reshape(nb, q, solution.t.size)
+    peaks, times, values = _refined_rows(solution, c_all, d_all, kinds, xatol, y)
+    shape = batch + (q,)
+    return peaks.reshape(shape), times.reshape(shape), values.reshape(shape)
+
+
+def _refined_rows(
+    solution: Solution,
+    c_all: FloatArray,
+    d_all: FloatArray,
+    kinds: list[str],
+    xatol: float = 1e-12,
+    y: FloatArray | None = None,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`refine_peaks` of checked rows c_all (nb, q, N), d_all (nb, q, P) and
+    ``kinds`` (q,), with y (nb, q, T) on the grid if known: each (nb, q)."""
+    from motoride.solve.peaks import grid_extremes, refine
+
     projection = solution._plan.project(c_all, d_all)
     with np.errstate(all="ignore"):
         if y is None:
             y = solution._grid_outputs(c_all, d_all, projection)
-        y = np.asarray(y, dtype=float).reshape(nb, q, t.size)
-        if not np.all(np.isfinite(y)):
+        if not np.isfinite(y).all():
             raise SolverError(
                 "a peak is not finite in double precision: the model's parameters are too extreme"
             )
         index, at = grid_extremes(y, kinds)
-        peaks, times, values = refine(projection, t, at, kinds, None, index, xatol=xatol)
-    shape = batch + (q,)
-    return peaks.reshape(shape), times.reshape(shape), values.reshape(shape)
+        return refine(projection, solution.t, at, kinds, None, index, xatol=xatol)
