@@ -66,3 +66,37 @@ def test_batches_refuse_tables_but_peak_per_member():
     assert batch.peak("acceleration", "z_h").value.shape == (2,)
     with pytest.raises(motoride.MotorideError, match="single parameter set"):
         batch.to_dataframe()
+
+
+def _summary_against(other):
+    bike = motoride.model()
+    exact = simulate(bike, t_end=2.0)
+    return bike, exact, exact.summary(), other(bike)
+
+
+def test_summary_equals_the_histories():
+    # The summary reads its outputs from the closed form (the state is not evaluated
+    # first); the histories, r.m.s. and peaks below read them from the state.
+    bike, exact, summary, _ = _summary_against(lambda bike: None)
+    for quantity in ("displacement", "velocity", "acceleration"):
+        for q in bike.coordinates:
+            peak, when = summary["max_abs"][quantity][q], summary["t_peak"][quantity][q]
+            history = exact.output(quantity, q)
+            assert np.max(np.abs(history)) <= peak * (1 + 1e-12), (quantity, q)
+            again = exact.peak(quantity, q)
+            assert again.value == pytest.approx(peak, rel=1e-12)
+            assert again.time == pytest.approx(when, abs=1e-12)
+            rms = exact.rms(quantity, q)
+            assert summary["rms"][quantity][q] == pytest.approx(rms, rel=1e-12), (quantity, q)
+
+
+@pytest.mark.slow
+def test_summary_equals_that_of_the_ivp_solution():
+    bike, _, summary, ivp = _summary_against(
+        lambda bike: simulate(bike, t_end=2.0, method="ivp").summary()
+    )
+    for key in ("max_abs", "rms"):
+        for quantity in ("displacement", "velocity", "acceleration"):
+            for q in bike.coordinates:
+                expected = summary[key][quantity][q]
+                assert ivp[key][quantity][q] == pytest.approx(expected, rel=1e-8), (key, q)
