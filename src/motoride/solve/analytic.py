@@ -381,7 +381,10 @@ def _factored_outputs(
     full = count // width
     if full:
         rows = np.lib.stride_tricks.as_strided(
-            y, (nb, p, full, width), (y.strides[0], y.strides[1], width * 8, 8), writeable=True
+            y,
+            (nb, p, full, width),
+            y.strides[:2] + (width * y.itemsize, y.itemsize),
+            writeable=True,
         )
         np.matmul(left[:, :, :full], inner[:, None], out=rows)
     rest = count - full * width
@@ -529,7 +532,7 @@ class _Projection:
         self.plan, self.C, self.D = plan, C, D
         self.p = C.shape[1]
         good = plan.good
-        self.all_modal = bool(np.all(good))
+        self.all_modal = plan.modal is not None and bool(np.all(good))
         if self.all_modal:
             self.modal: _ModalProjection | None = _ModalProjection(plan.modal, C, D)
         elif plan.modal is not None:

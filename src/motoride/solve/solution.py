@@ -222,21 +222,12 @@ class Solution:
         """P, the number of inputs ``(u, u')``."""
         return int(self._plan.B.shape[-1])
 
-    def outputs_on_grid(self, C: FloatArray, D: FloatArray) -> FloatArray:  # noqa: N803
-        """``y = C x + D U`` on the grid, shape (..., q, T), for C (..., q, N), D (..., q, P).
+    def _grid_outputs(self, c_all: FloatArray, d_all: FloatArray, projection=None) -> FloatArray:
+        """``y = C x + D U`` on the grid, (nb, q, T), for rows C (nb, q, N), D (nb, q, P).
 
         From the state if it has been evaluated, else straight from the plan's
-        closed form (without the state).
+        closed form (``projection``, the plan's for these rows, if made already).
         """
-        nb = math.prod(self.batch_shape)
-        q = C.shape[-2]
-        c_all = np.broadcast_to(C, self.batch_shape + C.shape[-2:]).reshape(nb, q, self.n)
-        d_all = np.broadcast_to(D, self.batch_shape + D.shape[-2:]).reshape(nb, q, -1)
-        y = self._grid_outputs(c_all, d_all)
-        return y.reshape(self.batch_shape + (q, self.t.size))
-
-    def _grid_outputs(self, c_all: FloatArray, d_all: FloatArray, projection=None) -> FloatArray:
-        """:meth:`outputs_on_grid` of flattened (nb, q, N) and (nb, q, P) rows: (nb, q, T)."""
         with np.errstate(all="ignore"):
             if self._x is None:
                 projection = projection or self._plan.project(c_all, d_all)
@@ -402,7 +393,6 @@ def plan(
     x0: FloatArray,
     cond_limit: float = 1e7,
     verify: bool = True,
-    on_grid: bool = False,
     split: int | None = None,
     exponentials: bool = False,
 ):
@@ -412,9 +402,7 @@ def plan(
     ``[0, grid[-1]]``.  With ``verify`` the state at :data:`_CHECKPOINTS` times
     of ``grid`` is computed again from perturbed A and B; an untrusted member
     is solved the other exact way, and :class:`UntrustedResultError` raised if
-    that is untrusted too (see the module docstring).  With ``on_grid`` the
-    state on the whole grid (nb, T, N) is returned too, as ``(plan, state)``:
-    the check then reads its checkpoints from it.  ``split``: A is a cascade of a
+    that is untrusted too (see the module docstring).  ``split``: A is a cascade of a
     model (the first ``split`` states) and filters driven by it, decomposed by blocks.
     ``exponentials``: every member by matrix exponentials (for systems known to be
     defective, such as sensitivity equations, whose A repeats the model's).
@@ -434,19 +422,17 @@ def plan(
     try:
         first = np.full(A.shape[0], -1) if exponentials else None
         result = make(A, B, x0, grid, first)
-        state = result.state(grid) if on_grid else None
         if not verify:
-            return (result, state) if on_grid else result
+            return result
         # Every k-th sample: a uniform subgrid, which each path evaluates fastest.
         picks = np.arange(0, grid.size, max(1, -(-(grid.size - 1) // (_CHECKPOINTS - 1))))
         times = grid[picks]
         perturbed = (_perturbed(A, 1), _perturbed(B, 2))
         # The check follows the plan's path for every member: it measures that path.
         check = make(*perturbed, x0, times, np.where(result.good, FOLLOW, -FOLLOW))
-        at_picks = state[:, picks] if state is not None else result.state(times)
-        bad = np.flatnonzero(_untrusted(at_picks, check.state(times)))
+        bad = np.flatnonzero(_untrusted(result.state(times), check.state(times)))
         if bad.size == 0:
-            return (result, state) if on_grid else result
+            return result
         # The other exact way: matrix exponentials for a modal member and back.
         prefer = np.zeros(A.shape[0], dtype=int)
         prefer[bad] = np.where(result.good[bad], -1, 1)
@@ -465,7 +451,7 @@ def plan(
             "rounding of its matrices); make its parameters less extreme",
             int(still[0]),
         )
-    return (again, again.state(grid)) if on_grid else again
+    return again
 
 
 def solve(
