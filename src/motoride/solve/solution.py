@@ -283,7 +283,7 @@ class Solution:
         flat = self._times(times)
         x = _sorted_call(flat, self._plan.state, axis=1)
         x = x.reshape(self._member_shape(times, self.n))
-        inputs = self._plan.inputs(flat).reshape(np.shape(times) + (self.U.shape[-1],))
+        inputs = self._plan.inputs(flat).reshape(np.shape(times) + (self.n_inputs,))
         return x, np.broadcast_to(inputs, self.batch_shape + inputs.shape)
 
     def rates(self, times: ArrayLike) -> tuple[FloatArray, FloatArray]:
@@ -332,10 +332,10 @@ class Solution:
         y = _matmul(self.x, np.swapaxes(c, -1, -2))
         if Dy is not None:
             d = _real_array("Dy", Dy, 2)
-            if d.shape[-1] != self.U.shape[-1] or d.shape[-2] != c.shape[-2]:
+            if d.shape[-1] != self.n_inputs or d.shape[-2] != c.shape[-2]:
                 raise SolverError(
                     f"Dy has shape {d.shape} which is not allowed: must be "
-                    f"(..., {c.shape[-2]}, {self.U.shape[-1]})"
+                    f"(..., {c.shape[-2]}, {self.n_inputs})"
                 )
             y = y + _matmul(self.U, np.swapaxes(d, -1, -2))
         return y
