@@ -262,6 +262,62 @@ def bench_solvers() -> list[str]:
     return lines + [""]
 
 
+def _bare_summary(A, B, excitation, t, C, D):
+    """The steps of ``simulate().summary()`` for the paper case in bare numpy: the floor.
+
+    One sinusoidal input group, a diagonalisable A, a uniform grid, nothing
+    validated: eigen-decomposition and particular solution; the same again for
+    A and B perturbed, compared at 65 checkpoints; the q outputs ``C x + D U`` on
+    the grid by a factored exponential table; grid extremes and three Newton
+    steps on the closed form; trapezoidal r.m.s.  Returns a callable giving
+    (peaks, times, r.m.s.).
+    """
+    import numpy as np
+
+    (group,) = excitation.groups
+    rate, u = group.rate, group.coeffs[0]  # U(t) = Re(u e^{rate t})
+    n, h, count = A.shape[0], t[1] - t[0], t.size
+    eye = np.eye(n)
+
+    def modes(a, b):
+        lam, V = np.linalg.eig(a)
+        q = np.linalg.solve(rate * eye - a, b @ u)
+        return lam, V, np.linalg.solve(V, -q.real), q
+
+    def state(lam, V, amplitude, q, times):
+        free = V @ (amplitude[:, None] * np.exp(lam[:, None] * times))
+        return free.real + (q[:, None] * np.exp(rate * times)).real
+
+    checkpoints = t[:: max(1, (count - 1) // 64)]
+    width = 256
+    rows = -(-count // width)
+    weights = np.full(count, h)
+    weights[[0, -1]] = h / 2
+
+    def run():
+        lam, V, amplitude, q = modes(A, B)
+        again = modes(A * (1 + 1e-12), B * (1 - 1e-12))
+        change = state(lam, V, amplitude, q, checkpoints) - state(*again, checkpoints)
+        assert np.max(np.abs(change)) < 1.0
+        e = np.append(lam, rate)
+        Y = np.concatenate([(C @ V) * amplitude, (C @ q + D @ u)[:, None]], axis=1)
+        inner = np.exp(e[:, None] * (h * np.arange(width)))
+        outer = np.exp(e[:, None] * (h * width * np.arange(rows)))
+        left = (Y[:, None, :] * outer.T[None]).reshape(-1, e.size)
+        y = np.concatenate([left.real, -left.imag], axis=1) @ np.concatenate(
+            [inner.real, inner.imag]
+        )
+        y = y.reshape(C.shape[0], rows * width)[:, :count]
+        at = t[np.argmax(np.abs(y), axis=1)]
+        for _ in range(3):
+            terms = np.exp(e * at[:, None]) * Y
+            at = at - (terms @ e).real / (terms @ (e * e)).real
+        peaks = np.abs((np.exp(e * at[:, None]) * Y).sum(axis=1).real)
+        return peaks, at, np.sqrt((y * y) @ weights / (t[-1] - t[0]))
+
+    return run
+
+
 def bench_end_to_end() -> list[str]:
     """`simulate()` and `summary()` (18 refined peaks and r.m.s.) against `lsim` alone."""
     from scipy import signal
@@ -274,6 +330,15 @@ def bench_end_to_end() -> list[str]:
     lsim = best_of(lambda: signal.lsim(lti, U, t, interp=True), 5)
     simulate = best_of(lambda: motoride.simulate(), 30)
     end_to_end = best_of(lambda: motoride.simulate().summary(), 30)
+    names = bike.output_names()[: 3 * bike.n]
+    C18, D18 = bike.output_matrices(names)
+    bare = _bare_summary(ss.A, ss.B, excitation, t, C18, D18)
+    floor = best_of(bare, 30)
+    expected = motoride.simulate().summary()["max_abs"]
+    bare_error = max(
+        abs(peak - expected[k][q]) / abs(expected[k][q])
+        for peak, (k, _, q) in zip(bare()[0], (n.partition(":") for n in names), strict=True)
+    )
     response = motoride.simulate()
     summary = best_of(lambda: response.summary(), 30)
     t_end = 1.0 if SMOKE else 10.0
@@ -306,8 +371,14 @@ def bench_end_to_end() -> list[str]:
         f"| `Response.summary()` (18 peaks refined, 18 r.m.s.) | {1000 * summary:.2f} | "
         f"{summary / lsim:.3f} |",
         f"| `motoride.simulate().summary()` | {1000 * end_to_end:.2f} | {end_to_end / lsim:.3f} |",
+        f"| the same steps in bare numpy (the floor: one case, nothing validated) | "
+        f"{1000 * floor:.2f} | {floor / lsim:.3f} |",
         "",
-        f"Largest relative difference of the 18 peaks from the Radau reference: {error:.1e}.",
+        f"Largest relative difference of the 18 peaks from the Radau reference: {error:.1e}. "
+        f"The bare-numpy steps (`_bare_summary` in run.py) give the same peaks to "
+        f"{bare_error:.0e} and take {lsim / floor:.0f} x less than lsim: evaluating 18 outputs "
+        "at 10,001 samples, scanning and squaring them costs about as much as the whole "
+        "budget a 30 x target leaves.",
         "",
     ]
 

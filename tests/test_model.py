@@ -87,3 +87,16 @@ def test_other_models():
 def test_with_parameters_keeps_the_rest():
     bike = motoride.model(k_v=12000).with_parameters(castor_deg=30)
     assert bike.parameters["k_v"] == 12000 and bike.parameters["castor_deg"] == 30
+
+
+def test_one_parameter_set_is_one_model_object():
+    # A model never changes (read-only arrays, a read-only parameter mapping), so the
+    # same set is made once and keeps its eigenvalues; other sets and batches are new.
+    bike = motoride.model()
+    assert motoride.model(castor_deg=bike.parameters["castor_deg"]) is bike
+    assert motoride.model(castor_deg=31.0) is not bike
+    batch = motoride.model(castor_deg=np.array([27.0, 31.0]))
+    assert batch is not motoride.model(castor_deg=np.array([27.0, 31.0]))
+    assert not bike.M.flags.writeable and not bike.state_space().A.flags.writeable
+    with pytest.raises(TypeError):
+        bike.parameters["castor_deg"] = 31.0

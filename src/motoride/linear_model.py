@@ -14,6 +14,7 @@ the path of a model file, which is then derived on the fly.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import importlib.util
 import math
@@ -856,4 +857,14 @@ def model(
     """
     module = generated_module(name)
     values = resolve(module.MODEL, specs_of(module.PARAMETERS), params, overrides)
+    if all(np.ndim(value) == 0 for value in values.values()):
+        return _single_set(module, os.fspath(name), tuple(values.items()))
     return LinearModel(os.fspath(name), values)
+
+
+@functools.lru_cache(maxsize=16)
+def _single_set(module: ModuleType, source: str, values: tuple) -> LinearModel:
+    """The model of one parameter set, made once: a model never changes (its arrays are
+    read-only), so the same set gives the same object, with its eigenvalues and state
+    space already worked out.  ``module`` keys a model file's current derivation."""
+    return LinearModel(source, dict(values))
