@@ -341,6 +341,12 @@ def bench_end_to_end() -> list[str]:
     )
     response = motoride.simulate()
     summary = best_of(lambda: response.summary(), 30)
+    # The peaks' own cost against that of the simulation producing the outputs they refine.
+    from motoride.solve import refine_peaks
+
+    produced = best_of(lambda: motoride.simulate().solution.output(C18, D18), 30)
+    on_grid = response.solution.output(C18, D18).T
+    refined = best_of(lambda: refine_peaks(response.solution, C18, D18, y=on_grid), 30)
     t_end = 1.0 if SMOKE else 10.0
     ours = motoride.simulate(t_end=t_end).summary()["max_abs"]
     reference = motoride.simulate(method="ivp", t_end=t_end).summary()["max_abs"]
@@ -362,7 +368,10 @@ def bench_end_to_end() -> list[str]:
         "`solve_ivp` Radau (rtol 1e-12) solution refined the same way. Targets: at least 30 x "
         f"faster than lsim ({verdict(ratio >= 30)}: {ratio:.1f} x), peak error at most 1e-9 "
         f"({verdict(error <= 1e-9)}), refined peaks costing at most the simulation "
-        f"({verdict(summary <= simulate)}).",
+        f"({verdict(refined <= produced)}: {1000 * refined:.2f} ms against "
+        f"{1000 * produced:.2f} ms for `simulate()` and the 18 outputs on the grid). A response "
+        "evaluates its histories when first asked for, so `simulate()` alone is the plan and "
+        "its check, and `summary()` includes the outputs on the grid.",
         "",
         "| task | wall time (ms) | ratio to lsim |",
         "|---|---|---|",
