@@ -262,7 +262,7 @@ class Response:
         "rms": ...}`` (unbatched responses only).
         """
         self._single("summary")
-        from motoride.solve.solution import _refined_rows
+        from motoride.solve.peaks import _refined_rows
 
         check_choice("kind", kind, PEAK_KINDS, ResponseError)
         names = self.model.output_names()[: len(QUANTITIES) * len(self.coordinates)]

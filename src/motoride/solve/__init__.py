@@ -6,6 +6,7 @@ any linear output of it.  See :mod:`motoride.solve.solution` for the methods.
 """
 
 from motoride.errors import SolverError
-from motoride.solve.solution import METHODS, Solution, refine_peak, refine_peaks, solve
+from motoride.solve.peaks import refine_peak, refine_peaks
+from motoride.solve.solution import METHODS, Solution, solve
 
 __all__ = ["METHODS", "Solution", "SolverError", "refine_peak", "refine_peaks", "solve"]

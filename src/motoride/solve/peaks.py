@@ -8,14 +8,25 @@ and bisection whenever a step leaves the bracket, finds it for every member and
 output in the same array operations: no Python loop per member, no SciPy.  A
 kink of ``g'`` (an input switched on, a profile's knot) is a sign change too,
 and the bracket closes on it.
+
+:func:`refine_peak` and :func:`refine_peaks` find the peaks of any linear outputs
+of a :class:`~motoride.solve.Solution`; :func:`refine` is the iteration itself,
+for anything with a ``pointwise`` evaluation (the streamed metrics use it too).
 """
 
 from __future__ import annotations
 
-import numpy as np
-from numpy.typing import NDArray
+import math
+from typing import Literal
 
-__all__ = ["KINDS", "grid_extremes", "refine"]
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from motoride.errors import SolverError
+from motoride.solve._kernels import FloatArray
+from motoride.solve.solution import Solution, _real_array
+
+__all__ = ["KINDS", "grid_extremes", "refine", "refine_peak", "refine_peaks"]
 
 KINDS = ("abs", "max", "min")
 """``abs``: largest |y|; ``max``: largest y; ``min``: smallest (most negative) y."""
@@ -139,3 +150,133 @@ def refine(
     signed = sign * best
     value = np.where(abs_kind[None, :], best, signed)
     return value, best_t, signed
+
+
+# ------------------------------------------------------------------ peaks of a Solution
+
+
+def refine_peak(
+    solution: Solution,
+    c: ArrayLike,
+    d: ArrayLike | None = None,
+    *,
+    kind: Literal["abs", "max", "min"] = "abs",
+    xatol: float = 1e-12,
+    signed: bool = False,
+) -> tuple[NDArray[np.float64], ...]:
+    """Peak of ``|y(t)|`` (or the largest or smallest y), ``y = c . x + d . U``, of the
+    continuous solution.
+
+    The extreme grid sample is located, then the extreme between its
+    neighbours, where ``y'`` changes sign (:func:`motoride.solve.peaks.refine`:
+    a bracketed Newton iteration on the closed form, every member at once).
+
+    Parameters
+    ----------
+    solution : Solution
+    c : array_like, shape (N,) or (..., N)
+        Output row on the state (e.g. a row of ``C_y``).
+    d : array_like, shape (P,) or (..., P), optional
+        Output row on the inputs (e.g. a row of ``D_y``); zero if omitted.
+    kind : {"abs", "max", "min"}
+        The largest |y|, the largest y, or the smallest (most negative) y.
+    xatol : float
+        Tolerance on the peak time (s).
+    signed : bool
+        Also return y at the peak, with its sign.
+
+    Returns
+    -------
+    peak : ndarray, shape (...)
+        Largest |y|, or the signed extreme for ``"max"`` and ``"min"`` (units of
+        y); a numpy scalar without batch.
+    time : ndarray, shape (...)
+        Its time (s).
+    value : ndarray, shape (...)
+        With ``signed``: y at that time (units of y).
+    """
+    c_arr = _real_array("c", c, 1)
+    d_arr = None if d is None else _real_array("d", d, 1)[..., None, :]
+    out = refine_peaks(solution, c_arr[..., None, :], d_arr, [kind], xatol=xatol)
+    out = tuple(value[..., 0][()] for value in out)
+    return out if signed else out[:2]
+
+
+def refine_peaks(
+    solution: Solution,
+    C: ArrayLike,  # noqa: N803 - output matrices
+    D: ArrayLike | None = None,  # noqa: N803
+    kinds=("abs",),
+    *,
+    xatol: float = 1e-12,
+    y: ArrayLike | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Peaks of q outputs ``y = C x + D U`` at once (see :func:`refine_peak`).
+
+    Parameters
+    ----------
+    C : array_like, shape (q, N) or (..., q, N)
+    D : array_like, shape (q, P) or (..., q, P), optional
+    kinds : sequence of str
+        One of ``"abs"``, ``"max"``, ``"min"`` for every output, or one for all.
+    y : array_like, shape (..., q, T), optional
+        The outputs on the grid, if already computed.
+
+    Returns
+    -------
+    peak, time, signed : ndarrays, shape (..., q)
+        The peak (|y| for ``"abs"``), its time (s) and y there.
+    """
+    batch = solution.batch_shape
+    nb = math.prod(batch)
+    n, p = solution.n, solution.n_inputs
+    c_arr = _real_array("C", C, 2)
+    q = c_arr.shape[-2]
+    kinds = list(kinds) * q if len(kinds) == 1 else list(kinds)
+    for kind in kinds:
+        if kind not in KINDS:
+            raise SolverError(
+                f"kind = {kind!r} is not allowed: must be one of 'abs', 'max', 'min'"
+            )
+    if len(kinds) != q:
+        raise SolverError(f"{len(kinds)} kinds are not allowed for {q} outputs: give 1 or {q}")
+    if c_arr.shape[-1] != n:
+        raise SolverError(f"c has shape {c_arr.shape} which is not allowed: must be (..., {n})")
+    d_arr = np.zeros((q, p)) if D is None else _real_array("d", D, 2)
+    if d_arr.shape[-1] != p or d_arr.shape[-2] != q:
+        raise SolverError(f"d has shape {d_arr.shape} which is not allowed: must be (..., {p})")
+    try:
+        c_all = np.broadcast_to(c_arr, batch + (q, n)).reshape(nb, q, n)
+        d_all = np.broadcast_to(d_arr, batch + (q, p)).reshape(nb, q, p)
+    except ValueError:
+        raise SolverError(
+            f"c {c_arr.shape} and d {d_arr.shape} are not allowed: must broadcast to the batch "
+            f"shape {batch}"
+        ) from None
+    if y is not None:
+        y = np.asarray(y, dtype=float).reshape(nb, q, solution.t.size)
+    peaks, times, values = _refined_rows(solution, c_all, d_all, kinds, xatol, y)
+    shape = batch + (q,)
+    return peaks.reshape(shape), times.reshape(shape), values.reshape(shape)
+
+
+def _refined_rows(
+    solution: Solution,
+    c_all: FloatArray,
+    d_all: FloatArray,
+    kinds: list[str],
+    xatol: float = 1e-12,
+    y: FloatArray | None = None,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`refine_peaks` of checked rows c_all (nb, q, N), d_all (nb, q, P) and
+    ``kinds`` (q,), with y (nb, q, T) on the grid if known: each (nb, q)."""
+    projection = solution._plan.project(c_all, d_all)
+    with np.errstate(all="ignore"):
+        if y is None:
+            y = solution._grid_outputs(c_all, d_all, projection)
+        if not np.isfinite(y).all():
+            raise SolverError(
+                "a peak is not finite in double precision: the model's parameters are too extreme"
+            )
+        index, at = grid_extremes(y, kinds)
+        return refine(projection, solution.t, at, kinds, None, index, xatol=xatol)
