@@ -267,9 +267,12 @@ class Response:
         check_choice("kind", kind, PEAK_KINDS, ResponseError)
         names = self.model.output_names()[: len(QUANTITIES) * len(self.coordinates)]
         C, D = self.model.output_matrices(names)
-        y = self.solution._grid_outputs(C[None], D[None])  # (1, q, T)
+        rows = C[None], D[None]
+        projection = self.solution._plan.project(*rows)
+        y = self.solution._grid_outputs(*rows, projection)  # (1, q, T)
+        kinds = [kind] * len(names)
         values, times, _ = (
-            a[0] for a in _refined_rows(self.solution, C[None], D[None], [kind] * len(names), y=y)
+            a[0] for a in _refined_rows(self.solution, *rows, kinds, y=y, projection=projection)
         )
         rms = np.sqrt(_trapezoid_squares(y[0], self.t) / (self.t[-1] - self.t[0]))
         out: dict[str, dict[str, dict[str, float]]] = {"max_abs": {}, "t_peak": {}, "rms": {}}

@@ -267,10 +267,12 @@ def _refined_rows(
     kinds: list[str],
     xatol: float = 1e-12,
     y: FloatArray | None = None,
+    projection=None,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """:func:`refine_peaks` of checked rows c_all (nb, q, N), d_all (nb, q, P) and
-    ``kinds`` (q,), with y (nb, q, T) on the grid if known: each (nb, q)."""
-    projection = solution._plan.project(c_all, d_all)
+    ``kinds`` (q,), with y (nb, q, T) on the grid and the plan's projection of the
+    rows if made already: each (nb, q)."""
+    projection = projection or solution._plan.project(c_all, d_all)
     with np.errstate(all="ignore"):
         if y is None:
             y = solution._grid_outputs(c_all, d_all, projection)
