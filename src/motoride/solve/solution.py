@@ -173,7 +173,9 @@ class Solution:
     t : ndarray, shape (T,)
         Output times (s), ``t[0] = 0``.
     x : ndarray, shape (..., T, N)
-        State at ``t`` (units of the model's states).
+        State at ``t`` (units of the model's states), evaluated on first use.
+    n : int
+        N, the number of states.
     U : ndarray, shape (..., T, P)
         Inputs ``(u, u')`` at ``t`` (m, m/s), the same for every batch member
         (a read-only broadcast view).  At a switch time or knot u' is the right
