@@ -78,6 +78,9 @@ class Metric:
     unit : str
     channels : tuple of (str, str or None, str)
         The linear outputs it reduces: (output name, weighting or None, reduction).
+    factors : tuple of float
+        ``a_v`` only: each channel's multiplying factor k (ISO 2631-1 eq. 10,
+        the occupant's posture), in the order of ``channels``.
     """
 
     name: str
@@ -85,6 +88,7 @@ class Metric:
     target: str
     unit: str
     channels: tuple[tuple[str, str | None, str], ...]
+    factors: tuple[float, ...] = ()
 
 
 def _occupant_axes(model: LinearModel, target: str) -> tuple[object, list[tuple[str, str]]]:
@@ -162,7 +166,8 @@ def parse(model: LinearModel, names: Sequence[str]) -> list[Metric]:
                 factors = _factors("comfort", occupant.posture)
                 used = [(a, q) for a, q in axes if a in factors]
                 channels = tuple((f"acceleration:{q}", AXIS_WEIGHTINGS[a], "rms") for a, q in used)
-                metrics.append(Metric(name, kind, target, "m/s^2", channels))
+                k = tuple(float(factors[a]) for a, _ in used)
+                metrics.append(Metric(name, kind, target, "m/s^2", channels, k))
                 continue
             axis, q = axes[0] if ":" in target else _main_axis(axes)
             weighting = AXIS_WEIGHTINGS[axis]
@@ -503,8 +508,6 @@ def stream_metrics(
 
 
 def _combine(model: LinearModel, metrics: list[Metric], merged: dict) -> Metrics:
-    from motoride.comfort.scale import _factors
-
     out, times, units = {}, {}, {}
     statics = {}
     for metric in metrics:
@@ -523,12 +526,8 @@ def _combine(model: LinearModel, metrics: list[Metric], merged: dict) -> Metrics
         elif metric.kind == "crest":
             value = values["sample_peak"] / values["rms"]
         elif metric.kind == "a_v":
-            occupant = model.occupant(metric.target.partition(":")[0])
-            factors = _factors("comfort", occupant.posture)
-            axis_of = {f"acceleration:{q}": a for a, q in occupant.axes}
             total = 0.0
-            for output_c, weighting_c, _ in metric.channels:
-                k = factors[axis_of[output_c]]
+            for (output_c, weighting_c, _), k in zip(metric.channels, metric.factors, strict=True):
                 total = total + (k * merged[(output_c, weighting_c)]["rms"]) ** 2
             value = np.sqrt(total)
         elif metric.kind in COMFORT_KINDS:

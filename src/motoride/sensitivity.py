@@ -382,7 +382,6 @@ def _channel_stats(order, y, t, weights):
 
 
 def _metric_values(model, metrics, order, y, t, weights, peaks):
-    from motoride.comfort.scale import _factors
     from motoride.metrics import _static
 
     stats = _channel_stats(order, y, t, weights)
@@ -402,12 +401,9 @@ def _metric_values(model, metrics, order, y, t, weights, peaks):
         elif metric.kind == "crest":
             value = abs(float(y[j][st["sample"]])) / math.sqrt(st["ms"])
         elif metric.kind == "a_v":
-            occupant = model.occupant(metric.target.partition(":")[0])
-            factors = _factors("comfort", occupant.posture)
-            axis_of = {f"acceleration:{q}": a for a, q in occupant.axes}
             value = math.sqrt(sum(
-                (factors[axis_of[o]] ** 2) * stats[order.index((o, w))]["ms"]
-                for o, w, _ in metric.channels
+                k**2 * stats[order.index((o, w))]["ms"]
+                for (o, w, _), k in zip(metric.channels, metric.factors, strict=True)
             ))  # fmt: skip
         elif metric.kind == "min_load":
             value = peaks[(j, "min")][0] + float(_static(model, metric.target)[0])
@@ -421,7 +417,6 @@ def _metric_values(model, metrics, order, y, t, weights, peaks):
 
 
 def _metric_derivatives(model, d, metrics, order, y, dy, t, weights, peaks, d_peaks, values):
-    from motoride.comfort.scale import _factors
     from motoride.metrics import _static
 
     duration = t[-1] - t[0]
@@ -455,13 +450,10 @@ def _metric_derivatives(model, d, metrics, order, y, dy, t, weights, peaks, d_pe
             g = math.copysign(1.0, yj[k]) * float(dyj[k]) / rms - peak / rms**2 * d_ms / (2 * rms)
             base = peak / rms
         elif metric.kind == "a_v":
-            occupant = model.occupant(metric.target.partition(":")[0])
-            factors = _factors("comfort", occupant.posture)
-            axis_of = {f"acceleration:{q}": a for a, q in occupant.axes}
             total = 0.0
-            for o, w, _ in metric.channels:
+            for (o, w, _), k in zip(metric.channels, metric.factors, strict=True):
                 i = order.index((o, w))
-                total += factors[axis_of[o]] ** 2 * float(weights @ (y[i] * dy[i])) / duration
+                total += k**2 * float(weights @ (y[i] * dy[i])) / duration
             base = values[metric.name]
             g = total / base
         else:  # min_load
