@@ -110,11 +110,15 @@ def _eig_cascade(A: FloatArray, split: int) -> tuple[ComplexArray, ComplexArray]
         return None
     lam1, V1 = np.linalg.eig(A[:, :split, :split])
     filters = A[:, split:, split:]
-    if np.all(filters == filters[:1]):  # the same filters for every member: decomposed once
-        lam2, W = np.linalg.eig(filters[:1])
-        lam2, W = np.repeat(lam2, nb, axis=0), np.repeat(W, nb, axis=0)
+    # Each distinct set of filters decomposed once (the same for every member, or for
+    # the members and for their perturbed copies checking them).
+    flat = filters.reshape(nb, -1)
+    if np.all(flat == flat[:1]):
+        distinct, which = flat[:1], np.zeros(nb, dtype=np.intp)
     else:
-        lam2, W = np.linalg.eig(filters)
+        distinct, which = np.unique(flat, axis=0, return_inverse=True)
+    lam2, W = np.linalg.eig(distinct.reshape((-1,) + filters.shape[1:]))
+    lam2, W = lam2[which.reshape(-1)], W[which.reshape(-1)]
     lam1, lam2 = lam1.astype(complex), lam2.astype(complex)
     gap = lam1[:, None, :] - lam2[:, :, None]  # (nb, k, split): lambda_j - mu_i
     if np.any(np.abs(gap) <= 1e-8 * (np.abs(lam1)[:, None, :] + np.abs(lam2)[:, :, None])):
@@ -130,10 +134,13 @@ def _eig_cascade(A: FloatArray, split: int) -> tuple[ComplexArray, ComplexArray]
 
 
 def _eig(
-    A: FloatArray, cond: bool = True, split: int | None = None
+    A: FloatArray, judged: int | None = None, split: int | None = None
 ) -> tuple[ComplexArray, ComplexArray, FloatArray]:
-    """Eigenvalues (nb, N), unit eigenvectors (nb, N, N) and their condition numbers (nb,)
-    (zeros unless ``cond``); ``split``: A is a cascade there (:func:`_eig_cascade`)."""
+    """Eigenvalues (nb, N), unit eigenvectors (nb, N, N) and their condition numbers (nb,).
+
+    Condition numbers of the first ``judged`` members only (all if None), the
+    rest zero; ``split``: A is a cascade there (:func:`_eig_cascade`).
+    """
     blocks = _eig_cascade(A, split) if split is not None else None
     if blocks is None:
         lam, V = np.linalg.eig(A)
@@ -141,11 +148,12 @@ def _eig(
         lam, V = blocks
     lam = lam.astype(complex, copy=False)
     V = V.astype(complex, copy=False)
-    if not cond:
-        return lam, V, np.zeros(A.shape[0])
-    sv = np.linalg.svd(V, compute_uv=False)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cond = np.where(sv[:, -1] > 0.0, sv[:, 0] / sv[:, -1], np.inf)
+    cond = np.zeros(A.shape[0])
+    judged = A.shape[0] if judged is None else judged
+    if judged:
+        sv = np.linalg.svd(V[:judged], compute_uv=False)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            cond[:judged] = np.where(sv[:, -1] > 0.0, sv[:, 0] / sv[:, -1], np.inf)
     return lam, V, cond
 
 
@@ -319,12 +327,17 @@ exponentials) without judging it again: a check mirrors the plan it checks."""
 
 
 def _paths(
-    A: FloatArray, cond_limit: float, prefer: NDArray[np.int_] | None, split: int | None = None
+    A: FloatArray,
+    cond_limit: float,
+    prefer: NDArray[np.int_] | None,
+    split: int | None = None,
+    judged: int | None = None,
 ) -> tuple[ComplexArray, ComplexArray, FloatArray, NDArray[np.bool_] | None]:
     """Eigen-decomposition of each member and, when ``prefer`` settles every member's
-    path (entries +-FOLLOW), that path (True: modal); else None: the caller decides."""
+    path (entries +-FOLLOW), that path (True: modal); else None: the caller decides.
+    ``judged``: only the first members need condition numbers (see :func:`_eig`)."""
     if prefer is not None and np.all(np.abs(prefer) == FOLLOW):
-        lam, V, cond = _eig(A, cond=False, split=split)
+        lam, V, cond = _eig(A, judged=0, split=split)
         return lam, V, cond, prefer > 0
-    lam, V, cond = _eig(A, split=split)
+    lam, V, cond = _eig(A, judged=judged, split=split)
     return lam, V, cond, None

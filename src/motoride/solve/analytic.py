@@ -15,6 +15,7 @@ exponentials of an augmented generator instead: also exact.
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Sequence
 
@@ -208,6 +209,16 @@ class _ModalAnalytic:
                 )
             )
         self.taus = np.array(taus)
+
+    def first(self, count: int) -> _ModalAnalytic:
+        """The first ``count`` members alone (views of this one's arrays)."""
+        part = copy.copy(self)
+        part.lam = self.lam[:count]
+        part.segments = [
+            _Segment(seg.tau, seg.exps[:count], seg.powers, seg.rows[:count], seg.inputs)
+            for seg in self.segments
+        ]
+        return part
 
 
 class _ModalProjection:
@@ -461,7 +472,13 @@ class _ExpmAnalytic:
 
 
 class _AnalyticPlan:
-    """Closed-form solution for an :class:`AnalyticExcitation`, every member."""
+    """Closed-form solution for an :class:`AnalyticExcitation`, every member.
+
+    ``prefer`` (nb,) chooses paths (+1 modal if at all possible, -1 matrix
+    exponentials, 0 judged, +-FOLLOW taken as given); with ``twins`` the second
+    half of the members are copies of the first (perturbed, to check them) and
+    take the paths chosen for the first half.
+    """
 
     def __init__(
         self,
@@ -473,12 +490,14 @@ class _AnalyticPlan:
         cond_limit: float,
         prefer: NDArray[np.int_] | None = None,
         split: int | None = None,
+        twins: bool = False,
     ):
         self.A, self.B, self.excitation = A, B, excitation
         self.t_end = t_end
         nb = A.shape[0]
+        half = nb // 2 if twins else None
         groups = excitation.groups
-        lam, V, cond, given = _paths(A, cond_limit, prefer, split)
+        lam, V, cond, given = _paths(A, cond_limit, prefer, split, judged=half)
         good = cond <= cond_limit
         for g in groups:
             # Mode by mode: s I - A is singular in mode n when s is (nearly) lambda_n,
@@ -490,6 +509,8 @@ class _AnalyticPlan:
             good = given
         elif prefer is not None:  # +1: modal if at all possible, -1: matrix exponentials
             good = np.where(prefer > 0, np.isfinite(cond), np.where(prefer < 0, False, good))
+        if half is not None:
+            good[half:] = good[:half]
         self.good = good
         self.position = np.cumsum(good) - 1  # index among the good members
         self.modal: _ModalAnalytic | None = None
@@ -503,7 +524,17 @@ class _AnalyticPlan:
         }
         self.n_members = nb
         self.N = A.shape[1]
-        self.switch_times = excitation.switch_times
+
+    def first(self, count: int) -> _AnalyticPlan:
+        """The plan of the first ``count`` members alone (sharing this one's arrays)."""
+        plan = copy.copy(self)
+        plan.A, plan.B, plan.good = self.A[:count], self.B[:count], self.good[:count]
+        plan.position = self.position[:count]
+        plan.n_members = count
+        modal_count = int(np.sum(plan.good))
+        plan.modal = self.modal.first(modal_count) if modal_count else None
+        plan.fallback = {b: f for b, f in self.fallback.items() if b < count}
+        return plan
 
     def state(self, times: FloatArray, members: NDArray[np.intp] | None = None) -> FloatArray:
         """State (len(members), T, N) at sorted times in [0, t_end] (a transposed view)."""

@@ -195,7 +195,6 @@ class _PiecewisePlan:
         knots = np.concatenate(excitation.knot_times)
         inside = knots[(knots > 0.0) & (knots < t_end)]
         self.tau = np.unique(np.concatenate([[0.0], inside]))
-        self.switch_times = self.tau[1:]
         self.u = excitation.u(self.tau)  # (K+1, m): inputs at the knots
         self.r = excitation.du(self.tau)  # (K+1, m): slopes right of each knot
         lam, V, cond, given = _paths(A, cond_limit, prefer, split)

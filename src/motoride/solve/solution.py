@@ -409,38 +409,49 @@ def plan(
     ``exponentials``: every member by matrix exponentials (for systems known to be
     defective, such as sensitivity equations, whose A repeats the model's).
     """
-    if isinstance(excitation, AnalyticExcitation):
+    analytic = isinstance(excitation, AnalyticExcitation)
 
-        def make(a_, b_, x_, times, prefer):
-            return _AnalyticPlan(
-                a_, b_, x_, excitation, float(grid[-1]), cond_limit, prefer, split
-            )
+    def make(a_, b_, x_, times, prefer, twins=False):
+        if analytic:
+            t_end = float(grid[-1])
+            return _AnalyticPlan(a_, b_, x_, excitation, t_end, cond_limit, prefer, split, twins)
+        return _PiecewisePlan(a_, b_, x_, excitation, times, cond_limit, prefer, split)
 
-    else:
+    nb = A.shape[0]
+    first = np.full(nb, -1) if exponentials else None
+    # Every k-th sample: a uniform subgrid, which each path evaluates fastest.
+    picks = np.arange(0, grid.size, max(1, -(-(grid.size - 1) // (_CHECKPOINTS - 1))))
+    times = grid[picks]
+    perturbed = (_perturbed(A, 1), _perturbed(B, 2))
 
-        def make(a_, b_, x_, times, prefer):
-            return _PiecewisePlan(a_, b_, x_, excitation, times, cond_limit, prefer, split)
+    def checked(prefer):
+        """The plan for ``prefer`` and its members that rounding would make untrusted.
+
+        The check takes the plan's path for every member: it measures that path.
+        """
+        if analytic:  # the members and their perturbed copies in one plan
+            twice = None if prefer is None else np.concatenate([prefer, prefer])
+            stacked = (np.concatenate(pair) for pair in zip((A, B, x0), (*perturbed, x0)))
+            both = make(*stacked, grid, twice, twins=True)
+            states = both.state(times)
+            return both.first(nb), _untrusted(states[:nb], states[nb:])
+        # A piecewise plan's cost grows with its grid: the copy is solved on the checkpoints.
+        result = make(A, B, x0, grid, prefer)
+        check = make(*perturbed, x0, times, np.where(result.good, FOLLOW, -FOLLOW))
+        return result, _untrusted(result.state(times), check.state(times))
 
     try:
-        first = np.full(A.shape[0], -1) if exponentials else None
-        result = make(A, B, x0, grid, first)
         if not verify:
-            return result
-        # Every k-th sample: a uniform subgrid, which each path evaluates fastest.
-        picks = np.arange(0, grid.size, max(1, -(-(grid.size - 1) // (_CHECKPOINTS - 1))))
-        times = grid[picks]
-        perturbed = (_perturbed(A, 1), _perturbed(B, 2))
-        # The check follows the plan's path for every member: it measures that path.
-        check = make(*perturbed, x0, times, np.where(result.good, FOLLOW, -FOLLOW))
-        bad = np.flatnonzero(_untrusted(result.state(times), check.state(times)))
+            return make(A, B, x0, grid, first)
+        result, untrusted = checked(first)
+        bad = np.flatnonzero(untrusted)
         if bad.size == 0:
             return result
         # The other exact way: matrix exponentials for a modal member and back.
-        prefer = np.zeros(A.shape[0], dtype=int)
+        prefer = np.zeros(nb, dtype=int)
         prefer[bad] = np.where(result.good[bad], -1, 1)
-        again = make(A, B, x0, grid, prefer)
-        check = make(*perturbed, x0, times, np.where(again.good, FOLLOW, -FOLLOW))
-        still = np.flatnonzero(_untrusted(again.state(times), check.state(times)))
+        again, untrusted = checked(prefer)
+        still = np.flatnonzero(untrusted)
     except np.linalg.LinAlgError:
         raise UntrustedResultError(
             "the response cannot be computed in double precision: a matrix of the solution "
