@@ -431,8 +431,8 @@ def plan(
         """
         if analytic:  # the members and their perturbed copies in one plan
             twice = None if prefer is None else np.concatenate([prefer, prefer])
-            stacked = (np.concatenate(pair) for pair in zip((A, B, x0), (*perturbed, x0)))
-            both = make(*stacked, grid, twice, twins=True)
+            pairs = ((A, perturbed[0]), (B, perturbed[1]), (x0, x0))
+            both = make(*(np.concatenate(pair) for pair in pairs), grid, twice, twins=True)
             states = both.state(times)
             return both.first(nb), _untrusted(states[:nb], states[nb:])
         # A piecewise plan's cost grows with its grid: the copy is solved on the checkpoints.
