@@ -232,6 +232,7 @@ class _ModalProjection:
             for seg in modal.segments
         ]
         self._tables: dict[int, tuple[bytes, float, FloatArray]] = {}
+        self._picked: dict[tuple, tuple] = {}
         # (1, e, e^2) per basis function: the factors of f, f' and f'' (no powers of s).
         self._orders = [
             None
@@ -296,6 +297,8 @@ class _ModalProjection:
     def pointwise(self, times: FloatArray, sel: NDArray[np.intp], columns: NDArray[np.intp]):
         """y, y', y'' at per-member times: ``times`` (len(sel), q), one per ``columns[q]``."""
         modal = self.modal
+        if len(modal.segments) == 1:  # every time in the one segment, from tau = 0
+            return self._derivatives(0, times, sel, columns)
         y, dy, ddy = out = np.zeros((3,) + times.shape)
         segment = np.searchsorted(modal.taus, times, side="right") - 1
         for i, seg in enumerate(modal.segments):
@@ -303,19 +306,30 @@ class _ModalProjection:
             if not mask.any():
                 continue
             sigma = np.where(mask, times - seg.tau, 0.0)
-            exps = seg.exps[sel]
-            coeffs = self.coeffs[i][sel][:, :, columns]  # (nb, c, q)
-            if np.any(seg.powers):
-                bases = basis_derivatives(exps, seg.powers, sigma)
-                parts = [np.einsum("bqc,bcq->bq", f, coeffs).real for f in bases]
-            else:
-                # The k-th derivative of e^{e s} is e^k e^{e s}: one product gives all three.
-                terms = np.exp(exps[:, None, :] * sigma[..., None]) * coeffs.transpose(0, 2, 1)
-                values = np.matmul(terms, self._orders[i][sel]).real  # (nb, q, 3)
-                parts = [values[..., 0], values[..., 1], values[..., 2]]
-            for target, value in zip(out, parts, strict=True):
+            for target, value in zip(out, self._derivatives(i, sigma, sel, columns), strict=True):
                 np.copyto(target, value, where=mask)
         return y, dy, ddy
+
+    def _derivatives(self, i: int, sigma: FloatArray, sel, columns):
+        """y, y', y'' of segment i at ``sigma`` (len(sel), q) after its switch time."""
+        key = (i, sel.tobytes(), columns.tobytes())
+        picked = self._picked.get(key)
+        if picked is None:  # the same members and columns at every step of a refinement
+            seg = self.modal.segments[i]
+            coeffs = self.coeffs[i][sel][:, :, columns]  # (nb, c, q)
+            orders = None if np.any(seg.powers) else self._orders[i][sel]
+            picked = (seg.exps[sel], coeffs, coeffs.transpose(0, 2, 1), orders)
+            if len(self._picked) > 16:
+                self._picked.clear()
+            self._picked[key] = picked
+        exps, coeffs, coeffs_t, orders = picked
+        if orders is None:
+            bases = basis_derivatives(exps, self.modal.segments[i].powers, sigma)
+            return tuple(np.einsum("bqc,bcq->bq", f, coeffs).real for f in bases)
+        # The k-th derivative of e^{e s} is e^k e^{e s}: one product gives all three.
+        terms = np.exp(exps[:, None, :] * sigma[..., None]) * coeffs_t
+        values = np.matmul(terms, orders).real  # (nb, q, 3)
+        return values[..., 0], values[..., 1], values[..., 2]
 
 
 def _table_width(count: int) -> int:

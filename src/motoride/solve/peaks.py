@@ -2,12 +2,13 @@
 
 Around the grid's extreme sample ``t_k`` of each (member, output), the peak of
 ``g = s y`` (s = +1 for a maximum, -1 for a minimum, the sample's sign for the
-largest magnitude) is where ``g'`` changes sign in ``[t_{k-1}, t_{k+1}]``.  A
-bracketed Newton iteration on ``g'``, with the exact ``g''`` of the closed form
-and bisection whenever a step leaves the bracket, finds it for every member and
-output in the same array operations: no Python loop per member, no SciPy.  A
-kink of ``g'`` (an input switched on, a profile's knot) is a sign change too,
-and the bracket closes on it.
+largest magnitude) is where ``g'`` changes sign between ``t_k`` and the
+neighbour ``g`` rises towards (no larger than ``g(t_k)``, so ``g`` comes down
+again before it).  A bracketed Newton iteration on ``g'``, with the exact
+``g''`` of the closed form and bisection whenever a step leaves the bracket,
+finds it for every member and output in the same array operations: no Python
+loop per member, no SciPy.  A kink of ``g'`` (an input switched on, a
+profile's knot) is a sign change too, and the bracket closes on it.
 
 :func:`refine_peak` and :func:`refine_peaks` find the peaks of any linear outputs
 of a :class:`~motoride.solve.Solution`; :func:`refine` is the iteration itself,
@@ -114,12 +115,10 @@ def refine(
     rising = g_k > 0.0
     other = np.where(rising, hi, lo)  # the neighbour g rises towards
     best_t, best = t_k.copy(), sign * at
-    open_ = (other != t_k) & (g_k != 0.0)
-    if np.any(open_):
-        _, d_o, _ = projection.pointwise(other, members)
-        g_o = sign * d_o
-        # g' changes sign between t_k and the neighbour: a peak (or a kink) between them.
-        bracket = open_ & np.where(rising, g_o <= 0.0, g_o >= 0.0)
+    # g(t_k) is the largest sample, so g rising towards a neighbour no larger comes
+    # down again before it: g' changes sign (a peak, or a kink) between them.
+    bracket = (other != t_k) & (g_k != 0.0)
+    if np.any(bracket):
         a = np.where(rising, t_k, other)
         b = np.where(rising, other, t_k)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -127,26 +126,29 @@ def refine(
         x = np.where((gg_k < 0.0) & (first >= a) & (first <= b), first, 0.5 * (a + b))
         x = np.where(bracket, x, t_k)
         done = ~bracket
+        found = np.zeros_like(x)  # g at x, kept as each row converges
         for _ in range(_ITERATIONS):
-            if np.all(done):
-                break
-            _, d, dd = projection.pointwise(x, members)
+            value, d, dd = projection.pointwise(x, members)
             g1, g2 = sign * d, sign * dd
             # Keep the bracket: g' > 0 left of the peak, < 0 right of it.
-            a = np.where(~done & (g1 > 0.0), x, a)
-            b = np.where(~done & (g1 < 0.0), x, b)
+            a = np.where(g1 > 0.0, x, a)
+            b = np.where(g1 < 0.0, x, b)
             with np.errstate(divide="ignore", invalid="ignore"):
                 newton = x - g1 / g2
             inside = (g2 < 0.0) & (newton >= a) & (newton <= b) & np.isfinite(newton)
             step = np.where(inside, newton, 0.5 * (a + b))
-            converged = (np.abs(step - x) <= xatol) | (b - a <= xatol) | (g1 == 0.0)
-            x = np.where(done, x, step)
+            # x is within xatol of the peak: it stays, with the g found there.
+            converged = ~done & ((np.abs(step - x) <= xatol) | (b - a <= xatol) | (g1 == 0.0))
+            found = np.where(converged, sign * value, found)
             done |= converged
-        value, _, _ = projection.pointwise(x, members)
-        candidate = sign * value
-        better = bracket & (candidate > best)
+            if np.all(done):
+                break
+            x = np.where(done, x, step)
+        else:
+            found = np.where(done, found, sign * projection.pointwise(x, members)[0])
+        better = bracket & (found > best)
         best_t = np.where(better, x, best_t)
-        best = np.where(better, candidate, best)
+        best = np.where(better, found, best)
     signed = sign * best
     value = np.where(abs_kind[None, :], best, signed)
     return value, best_t, signed
