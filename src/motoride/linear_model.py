@@ -538,7 +538,19 @@ class LinearModel:
         ModelError
             For an unknown output name or none at all.
         """
-        wanted = [names] if isinstance(names, str) else list(names)
+        wanted = (names,) if isinstance(names, str) else tuple(names)
+        if not all(isinstance(name, str) for name in wanted):
+            return self._output_matrices(wanted)  # which says what is wrong
+        made = self.__dict__.setdefault("_output_rows", {})  # a model never changes
+        rows = made.get(wanted)
+        if rows is None:
+            rows = self._output_matrices(wanted)
+            if len(made) >= 32:
+                made.clear()
+            made[wanted] = rows
+        return rows[0].copy(), rows[1].copy()
+
+    def _output_matrices(self, wanted: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
         if not wanted:
             raise ModelError("outputs = [] is not allowed: name at least one output")
         n, m = self.n, len(self.inputs)
@@ -729,10 +741,18 @@ def model(
     (6, 6)
     """
     module = generated_module(name)
+    if params is None and not overrides:
+        return _single_set(module, os.fspath(name), _defaults(module))
     values = resolve(module.MODEL, specs_of(module.PARAMETERS), params, overrides)
     if all(np.ndim(value) == 0 for value in values.values()):
         return _single_set(module, os.fspath(name), tuple(values.items()))
     return LinearModel(os.fspath(name), values)
+
+
+@functools.lru_cache(maxsize=16)
+def _defaults(module: ModuleType) -> tuple:
+    """A model module's default parameter set, checked, as ``(name, value)`` pairs."""
+    return tuple(resolve(module.MODEL, specs_of(module.PARAMETERS), None, None).items())
 
 
 @functools.lru_cache(maxsize=16)
