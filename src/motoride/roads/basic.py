@@ -12,8 +12,9 @@ Every road has ``excitation(wheel_delays)``, which returns an excitation of
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal, Protocol
 
@@ -68,6 +69,19 @@ def _delays(wheel_delays: Sequence[float] | ArrayLike) -> tuple[float, ...]:
     if not delays:
         raise RoadError("wheel_delays = () is not allowed: must name at least one wheel")
     return delays
+
+
+def _made_once(make: Callable[..., AnalyticExcitation]) -> Callable[..., AnalyticExcitation]:
+    """``excitation(wheel_delays)`` of a road that is a frozen dataclass of numbers, from
+    ``make(road, delays)`` with the delays checked: made once for each road and delays,
+    since neither can change and an excitation is immutable."""
+    made = functools.lru_cache(maxsize=64)(make)
+
+    @functools.wraps(make)
+    def excitation(self, wheel_delays: Sequence[float]) -> AnalyticExcitation:
+        return made(self, _delays(wheel_delays))
+
+    return excitation
 
 
 """What :func:`motoride.solve.solve` integrates."""
@@ -151,13 +165,14 @@ class Sine:
         x = np.asarray(x, dtype=float)
         return np.where(x >= 0.0, self.xi_0 * np.sin(2.0 * math.pi * x / self.wavelength), 0.0)
 
+    @_made_once
     def excitation(self, wheel_delays: Sequence[float]) -> AnalyticExcitation:
         """Inputs of wheels with delays ``wheel_delays`` (s), e.g. ``(0, (a + b) / V)``.
 
         ``"paper"``: ``u_j = xi_0 sin(omega t + delay_j)`` for t >= 0;
         ``"delay"``: ``u_j = H(t - delay_j) xi_0 sin(omega (t - delay_j))``.
         """
-        delays = _delays(wheel_delays)
+        delays = tuple(wheel_delays)  # checked by _made_once
         s = 1j * self.omega
         c = -1j * self.xi_0  # Re(-i xi_0 e^{i phi}) = xi_0 sin(phi)
         if self.rear_input == "paper":
@@ -221,6 +236,7 @@ class Bump:
             on, 0.5 * self.height * (1.0 - np.cos(2.0 * math.pi * xi / self.length)), 0.0
         )
 
+    @_made_once
     def excitation(self, wheel_delays: Sequence[float]) -> AnalyticExcitation:
         """Inputs of wheels with delays ``wheel_delays`` (s).
 
@@ -230,7 +246,7 @@ class Bump:
         the two cancel to the rounding of their phases (about
         ``1e-16 * height * omega * t``).
         """
-        delays = _delays(wheel_delays)
+        delays = tuple(wheel_delays)  # checked by _made_once
         omega = 2.0 * math.pi * self.speed / self.length
         half = 0.5 * self.height
         wheels = []
