@@ -263,6 +263,7 @@ class Response:
         """
         self._single("summary")
         from motoride.solve.peaks import _refined_rows
+        from motoride.solve.stream import _trapezoid_weights
 
         check_choice("kind", kind, PEAK_KINDS, ResponseError)
         names = self.model.output_names()[: len(QUANTITIES) * len(self.coordinates)]
@@ -274,7 +275,8 @@ class Response:
         values, times, _ = (
             a[0] for a in _refined_rows(self.solution, *rows, kinds, y=y, projection=projection)
         )
-        rms = np.sqrt(_trapezoid_squares(y[0], self.t) / (self.t[-1] - self.t[0]))
+        weights = _trapezoid_weights(self.t, 0, self.t.size)
+        rms = np.sqrt(np.matmul(y[0] * y[0], weights) / (self.t[-1] - self.t[0]))
         out: dict[str, dict[str, dict[str, float]]] = {"max_abs": {}, "t_peak": {}, "rms": {}}
         for i, name in enumerate(names):
             quantity, _, q = name.partition(":")
@@ -328,14 +330,6 @@ class Response:
             )
 
         return files.write(target, write, overwrite=overwrite, option="path")
-
-
-def _trapezoid_squares(y: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """``integral of y^2 dt`` by the trapezoidal rule, for rows y (q, T) on the grid t (T,)."""
-    weights = np.empty(t.size)
-    weights[1:-1] = 0.5 * (t[2:] - t[:-2])
-    weights[0], weights[-1] = 0.5 * (t[1] - t[0]), 0.5 * (t[-1] - t[-2])
-    return np.einsum("qt,qt,t->q", y, y, weights)
 
 
 def _scalar(value):

@@ -189,6 +189,7 @@ def time_gradient(model: LinearModel, road, t_end: float, dt: float, names, para
     from motoride.simulation import _check_step, time_grid
     from motoride.solve.peaks import grid_extremes, refine
     from motoride.solve.solution import plan
+    from motoride.solve.stream import _trapezoid_weights
 
     metrics = parse(model, names)
     for metric in metrics:
@@ -206,7 +207,7 @@ def time_gradient(model: LinearModel, road, t_end: float, dt: float, names, para
     base = _Augmented(model, plain, weighted)
     A, B, C, D = base.chunk(0, 1)
     size, p = A.shape[1], C.shape[1]
-    weights = _trapezoid(t)
+    weights = _trapezoid_weights(t, 0, t.size)
     # The metric's own values, from the plain system (the modal closed form).
     solved = plan(A, B, excitation, t, np.zeros((1, size)), split=2 * model.n)
     projection = solved.project(C, D)
@@ -338,13 +339,6 @@ class _Picked:
 
     def pointwise(self, times, members):
         return self.projection.pointwise(times, members, self.columns)
-
-
-def _trapezoid(t: np.ndarray) -> np.ndarray:
-    w = np.empty(t.size)
-    w[1:-1] = 0.5 * (t[2:] - t[:-2])
-    w[0], w[-1] = 0.5 * (t[1] - t[0]), 0.5 * (t[-1] - t[-2])
-    return w
 
 
 def _window(sequence: np.ndarray, t: np.ndarray, k: int, tau: float) -> float:
