@@ -82,9 +82,13 @@ def _model(model: object) -> LinearModel:
     )
 
 
+_PAPER_ROAD = Sine()
+"""The paper's sinusoid, eq. (18): the road when none is given (a road never changes)."""
+
+
 def _road(road: object):
     if road is None:
-        return Sine()
+        return _PAPER_ROAD
     if not (hasattr(road, "excitation") and hasattr(road, "speed")):
         raise SimulationError(
             f"road = {road!r} is not allowed: must be a road such as motoride.Sine(), "

@@ -174,9 +174,12 @@ def _half_modes(
         return lam, V, Vinv, np.ones(n)
     key = np.where(upper, 0, np.where(real, 1, 2))
     order = np.argsort(key, axis=1, kind="stable")[:, : n_up[0] + n_real[0]]
-    lam = np.take_along_axis(lam, order, axis=1)
-    V = np.take_along_axis(V, order[:, None, :], axis=2)
-    Vinv = np.take_along_axis(Vinv, order[:, :, None], axis=1)
+    if np.all(order == order[0]):  # the usual case: the same order for every member
+        lam, V, Vinv = lam[:, order[0]], V[:, :, order[0]], Vinv[:, order[0], :]
+    else:
+        lam = np.take_along_axis(lam, order, axis=1)
+        V = np.take_along_axis(V, order[:, None, :], axis=2)
+        Vinv = np.take_along_axis(Vinv, order[:, :, None], axis=1)
     weight = np.concatenate([np.full(n_up[0], 2.0), np.ones(n_real[0])])
     return lam, V, Vinv, weight
 

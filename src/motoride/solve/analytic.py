@@ -233,19 +233,13 @@ class _ModalProjection:
         ]
         self._tables: dict[int, tuple[bytes, float, FloatArray]] = {}
         self._picked: dict[tuple, tuple] = {}
-        # (1, e, e^2) per basis function: the factors of f, f' and f'' (no powers of s).
-        self._orders = [
-            None
-            if np.any(seg.powers)
-            else np.stack([np.ones_like(seg.exps), seg.exps, seg.exps**2], axis=2)
-            for seg in modal.segments
-        ]
 
     def block(self, times: FloatArray, sel: NDArray[np.intp]) -> FloatArray:
         """y at sorted ``times`` (L,) for the modal members ``sel``: (len(sel), p, L)."""
         modal = self.modal
         p = self.coeffs[0].shape[2]
-        step = _uniform_step(times, modal.scale)
+        # Only blocks of 256 samples or more use a uniform step (factored tables).
+        step = _uniform_step(times, modal.scale) if times.size >= 256 else None
         bounds = np.append(np.searchsorted(times, modal.taus, side="left"), times.size)
         if step is not None and times.size >= 256 and bounds[1] == times.size:
             seg = modal.segments[0]  # one segment holds every time: no copy
@@ -317,7 +311,11 @@ class _ModalProjection:
         if picked is None:  # the same members and columns at every step of a refinement
             seg = self.modal.segments[i]
             coeffs = self.coeffs[i][sel][:, :, columns]  # (nb, c, q)
-            orders = None if np.any(seg.powers) else self._orders[i][sel]
+            # (1, e, e^2) per basis function: the factors of f, f' and f'' (no powers of s).
+            orders = None
+            if not np.any(seg.powers):
+                exps = seg.exps[sel]
+                orders = np.stack([np.ones_like(exps), exps, exps * exps], axis=2)
             picked = (seg.exps[sel], coeffs, coeffs.transpose(0, 2, 1), orders)
             if len(self._picked) > 16:
                 self._picked.clear()
