@@ -276,7 +276,8 @@ class Response:
             a[0] for a in _refined_rows(self.solution, *rows, kinds, y=y, projection=projection)
         )
         weights = _trapezoid_weights(self.t, 0, self.t.size)
-        rms = np.sqrt(np.matmul(y[0] * y[0], weights) / (self.t[-1] - self.t[0]))
+        squares = np.multiply(y[0], y[0], out=y[0])  # y is this call's own: no second copy
+        rms = np.sqrt(np.matmul(squares, weights) / (self.t[-1] - self.t[0]))
         out: dict[str, dict[str, dict[str, float]]] = {"max_abs": {}, "t_peak": {}, "rms": {}}
         for i, name in enumerate(names):
             quantity, _, q = name.partition(":")
