@@ -102,8 +102,20 @@ def _trapezoid_weights(t: NDArray[np.float64], lo: int, hi: int) -> NDArray[np.f
     """Weights w of samples lo..hi-1 in the trapezoidal rule over all of ``t``:
     ``integral of f = sum_i w_i f_i`` (``w_i = (t_{i+1} - t_{i-1}) / 2``, halved ends)."""
     last = t.size - 1
-    index = np.arange(lo, hi)
-    return 0.5 * (t[np.minimum(index + 1, last)] - t[np.maximum(index - 1, 0)])
+    weights = np.empty(hi - lo)
+    inner_lo, inner_hi = max(lo, 1), min(hi, last)  # samples with a neighbour each side
+    if inner_hi > inner_lo:
+        np.subtract(
+            t[inner_lo + 1 : inner_hi + 1],
+            t[inner_lo - 1 : inner_hi - 1],
+            out=weights[inner_lo - lo : inner_hi - lo],
+        )
+        weights[inner_lo - lo : inner_hi - lo] *= 0.5
+    if lo == 0:
+        weights[0] = 0.5 * (t[1] - t[0])
+    if hi == last + 1:
+        weights[-1] = 0.5 * (t[last] - t[last - 1])
+    return weights
 
 
 def _block_size(nb: int, p: int, T: int) -> int:
