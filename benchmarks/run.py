@@ -268,9 +268,10 @@ def _bare_summary(A, B, excitation, t, C, D):
     One sinusoidal input group, a diagonalisable A, a uniform grid, nothing
     validated: eigen-decomposition and particular solution; the same again for
     A and B perturbed, compared at 65 checkpoints; the q outputs ``C x + D U`` on
-    the grid by a factored exponential table; grid extremes and three Newton
-    steps on the closed form; trapezoidal r.m.s.  Returns a callable giving
-    (peaks, times, r.m.s.).
+    the grid by a factored exponential table (one mode of each complex pair,
+    decayed terms exactly zero); grid extremes and three Newton steps on the
+    closed form; trapezoidal r.m.s.  Returns a callable giving (peaks, times,
+    r.m.s.).
     """
     import numpy as np
 
@@ -299,21 +300,31 @@ def _bare_summary(A, B, excitation, t, C, D):
         again = modes(A * (1 + 1e-12), B * (1 - 1e-12))
         change = state(lam, V, amplitude, q, checkpoints) - state(*again, checkpoints)
         assert np.max(np.abs(change)) < 1.0
-        e = np.append(lam, rate)
-        Y = np.concatenate([(C @ V) * amplitude, (C @ q + D @ u)[:, None]], axis=1)
+        kept = lam.imag >= 0.0  # Re(z) + Re(conj z) = 2 Re(z): one of each pair, twice
+        factor = np.where(lam.imag > 0.0, 2.0, 1.0)[kept]
+        e = np.append(lam[kept], rate)
+        Y = np.concatenate(
+            [(C @ V[:, kept]) * (factor * amplitude[kept]), (C @ q + D @ u)[:, None]], axis=1
+        )
         inner = np.exp(e[:, None] * (h * np.arange(width)))
-        outer = np.exp(e[:, None] * (h * width * np.arange(rows)))
-        left = (Y[:, None, :] * outer.T[None]).reshape(-1, e.size)
-        y = np.concatenate([left.real, -left.imag], axis=1) @ np.concatenate(
+        exponent = e[:, None] * (h * width * np.arange(rows))
+        exponent.real[exponent.real < -276.0] = -np.inf  # e^-276 ~ 1e-120: exactly zero
+        outer = np.exp(exponent)
+        left = Y[:, None, :] * outer.T[None]  # (q, rows, c)
+        # One product per output (a batch of small ones, too small for BLAS threads).
+        y = np.concatenate([left.real, -left.imag], axis=2) @ np.concatenate(
             [inner.real, inner.imag]
         )
         y = y.reshape(C.shape[0], rows * width)[:, :count]
-        at = t[np.argmax(np.abs(y), axis=1)]
+        high, low = np.argmax(y, axis=1), np.argmin(y, axis=1)
+        rows_ = np.arange(C.shape[0])
+        at = t[np.where(-y[rows_, low] > y[rows_, high], low, high)]
         for _ in range(3):
             terms = np.exp(e * at[:, None]) * Y
             at = at - (terms @ e).real / (terms @ (e * e)).real
         peaks = np.abs((np.exp(e * at[:, None]) * Y).sum(axis=1).real)
-        return peaks, at, np.sqrt((y * y) @ weights / (t[-1] - t[0]))
+        np.multiply(y, y, out=y)  # in place: a second 1.4 MB array would fault its pages in
+        return peaks, at, np.sqrt(y @ weights / (t[-1] - t[0]))
 
     return run
 

@@ -224,11 +224,15 @@ class _ModalAnalytic:
 class _ModalProjection:
     """Outputs ``y = C x + D U`` of the modal members, as basis coefficients per segment."""
 
-    def __init__(self, modal: _ModalAnalytic, C: FloatArray, D: FloatArray):
+    def __init__(self, modal: _ModalAnalytic, C: FloatArray | None, D: FloatArray | None):
         self.modal = modal
-        # Y_i = rows_i C^T + inputs_i D^T: (ng, c, p)
+        # Y_i = rows_i C^T + inputs_i D^T: (ng, c, p); the rows themselves for the state
+        # (C and D None: C = I, D = 0).
         self.coeffs = [
-            np.matmul(seg.rows, C.transpose(0, 2, 1)) + np.matmul(seg.inputs, D.transpose(0, 2, 1))
+            seg.rows
+            if C is None
+            else np.matmul(seg.rows, C.transpose(0, 2, 1))
+            + np.matmul(seg.inputs, D.transpose(0, 2, 1))
             for seg in modal.segments
         ]
         self._tables: dict[int, tuple[bytes, float, FloatArray]] = {}
@@ -551,8 +555,8 @@ class _AnalyticPlan:
     def state(self, times: FloatArray, members: NDArray[np.intp] | None = None) -> FloatArray:
         """State (len(members), T, N) at sorted times in [0, t_end] (a transposed view)."""
         eye = np.broadcast_to(np.eye(self.N), (self.n_members, self.N, self.N))
-        zero = np.zeros((self.n_members, self.N, self.B.shape[2]))
-        return self.project(eye, zero).block(times, members).transpose(0, 2, 1)
+        zero = np.broadcast_to(0.0, (self.n_members, self.N, self.B.shape[2]))
+        return _Projection(self, eye, zero, state=True).block(times, members).transpose(0, 2, 1)
 
     def project(self, C: FloatArray, D: FloatArray) -> _Projection:
         """Outputs ``y = C x + D U``: C (nb, p, N), D (nb, p, P)."""
@@ -571,17 +575,21 @@ class _AnalyticPlan:
 class _Projection:
     """The outputs of every member of an analytic plan: modal in closed form, others by state."""
 
-    def __init__(self, plan: _AnalyticPlan, C: FloatArray, D: FloatArray):
+    def __init__(self, plan: _AnalyticPlan, C: FloatArray, D: FloatArray, state: bool = False):
+        """``state``: C = I and D = 0, the state itself (whose modal coefficients the
+        plan holds already)."""
         self.plan, self.C, self.D = plan, C, D
         self.p = C.shape[1]
         good = plan.good
         self.all_modal = plan.modal is not None and bool(np.all(good))
-        if self.all_modal:
-            self.modal: _ModalProjection | None = _ModalProjection(plan.modal, C, D)
-        elif plan.modal is not None:
-            self.modal = _ModalProjection(plan.modal, C[good], D[good])
+        if plan.modal is None:
+            self.modal: _ModalProjection | None = None
+        elif state:
+            self.modal = _ModalProjection(plan.modal, None, None)
+        elif self.all_modal:
+            self.modal = _ModalProjection(plan.modal, C, D)
         else:
-            self.modal = None
+            self.modal = _ModalProjection(plan.modal, C[good], D[good])
 
     def block(self, times: FloatArray, members: NDArray[np.intp] | None = None) -> FloatArray:
         """y (len(members), p, L) at sorted ``times`` (L,)."""
