@@ -396,9 +396,9 @@ def bench_end_to_end() -> list[str]:
         "",
         f"Largest relative difference of the 18 peaks from the Radau reference: {error:.1e}. "
         f"The bare-numpy steps (`_bare_summary` in run.py) give the same peaks to "
-        f"{bare_error:.0e} and take {lsim / floor:.0f} x less than lsim: evaluating 18 outputs "
-        "at 10,001 samples, scanning and squaring them costs about as much as the whole "
-        "budget a 30 x target leaves.",
+        f"{bare_error:.0e} and take {lsim / floor:.0f} x less than lsim; motoride end to end "
+        f"takes {end_to_end / floor:.1f} x as long as they do (its validation, batches, paths "
+        "and checks cost numpy calls the one case does not need).",
         "",
     ]
 
