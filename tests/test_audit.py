@@ -46,6 +46,7 @@ def correct_paper():
     )
 
 
+@pytest.mark.slow
 def test_a_correct_paper_has_no_findings():
     findings = A.audit(correct_paper(), quantified=False, tables=False)
     assert findings == [], [(f.location, f.printed, f.expected) for f in findings]

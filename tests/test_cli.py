@@ -36,6 +36,7 @@ def test_simulate_json_shape(capsys):
         assert set(data[key]["acceleration"]) == {"z_usf", "z_usr", "z_v", "z_s", "theta", "z_h"}
 
 
+@pytest.mark.slow
 def test_simulate_writes_csv_and_plot_but_never_overwrites(tmp_path):
     csv_path, png = tmp_path / "run.csv", tmp_path / "run.png"
     out = run("simulate", "--t-end", "1", "--out", str(csv_path), "--plot", str(png))

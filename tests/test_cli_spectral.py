@@ -79,6 +79,7 @@ def test_random_road_custom_level_band_and_text(capsys):
     assert set(data["rms"]) == {"deflection:suspension", "tyre_load:wheel"}
 
 
+@pytest.mark.slow
 def test_transmissibility_json_and_plot(capsys, tmp_path):
     import motoride
     from motoride.spectral import frequency_response

@@ -330,6 +330,7 @@ def test_bad_contact_input_is_one_line():
     )
 
 
+@pytest.mark.slow
 def test_cli_prints_the_flights_and_draws_them(tmp_path):
     result = run_cli(
         "simulate", "--road", "bump", "--t-end", "1", "--contact", "unilateral", "--json"
@@ -359,6 +360,7 @@ def test_cli_prints_the_flights_and_draws_them(tmp_path):
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow
 def test_stops_declared_in_a_model_file(tmp_path):
     """A quarter car whose file declares a bump stop: simulated with it, by default."""
     from tests.conftest import ROOT

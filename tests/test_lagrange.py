@@ -115,6 +115,7 @@ def motorcycle():
     return load("motorcycle").derive()
 
 
+@pytest.mark.slow
 def test_motorcycle_equals_lagranges_method_with_damper_forces(motorcycle):
     reference = _motorcycle_by_lagranges_method()
     for key, expected in reference.items():

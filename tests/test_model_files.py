@@ -62,6 +62,7 @@ def model_file(folder: Path, name: str = "user_car", header: str = HEADER, **ene
     return path
 
 
+@pytest.mark.slow
 def test_derive_writes_beside_the_file_and_the_module_loads(tmp_path):
     path = model_file(tmp_path)
     result = run_cli("derive", path)
@@ -79,6 +80,7 @@ def test_derive_writes_beside_the_file_and_the_module_loads(tmp_path):
     assert path.read_text().startswith("import sympy")
 
 
+@pytest.mark.slow
 def test_a_model_file_is_derived_on_the_fly(tmp_path):
     path = model_file(tmp_path)
     car = motoride.model(str(path), k_s=25000.0)
@@ -86,6 +88,7 @@ def test_a_model_file_is_derived_on_the_fly(tmp_path):
     assert not (tmp_path / "user_car_generated.py").exists(), "nothing is written"
 
 
+@pytest.mark.slow
 def test_derive_never_replaces_a_users_file(tmp_path):
     path = model_file(tmp_path)
     mine = tmp_path / "user_car.md"
@@ -144,6 +147,7 @@ def test_a_bad_model_file_is_one_line_naming_the_file(tmp_path, case):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["user_car.py"]
 
 
+@pytest.mark.slow
 def test_name_mismatch_and_no_model(tmp_path):
     path = model_file(tmp_path, name="user_car")
     renamed = tmp_path / "other.py"
@@ -158,6 +162,7 @@ def test_name_mismatch_and_no_model(tmp_path):
         motoride.model(str(empty))
 
 
+@pytest.mark.slow
 def test_a_copy_of_the_shipped_quarter_car_derives_to_the_same_model(tmp_path):
     source = (ROOT / "derivation" / "models" / "quarter_car.py").read_text()
     copy = tmp_path / "my_quarter_car.py"

@@ -83,6 +83,7 @@ def test_pareto_front_of_two_objectives(tmp_path):
     assert f1[0] == pytest.approx(result.objective, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_cli_writes_the_optimum_table_and_figures(tmp_path):
     pytest.importorskip("matplotlib")
     path = tmp_path / "seat.toml"

@@ -120,6 +120,7 @@ def test_contact_lost_has_no_derivative():
         sensitivity(motoride.model(), Sine(), ["contact_lost:front"], ["k_sr"], t_end=1.0)
 
 
+@pytest.mark.slow
 def test_cli_sensitivity(tmp_path):
     import json
 

@@ -139,6 +139,7 @@ def test_exact_matches_ivp_quarter_car_with_tyre_damping(name):
     )
 
 
+@pytest.mark.slow
 def test_exact_matches_ivp_radau_and_nonzero_initial_state():
     A, B = first_order(*quarter_car())
     exc = ROADS["bump"].excitation([0.0])

@@ -330,6 +330,7 @@ def test_speed_study_matches_spectral_response_speed_by_speed():
     np.testing.assert_allclose(study.rms[:, 1] / study.rms[:, 0], 4.0, rtol=1e-12)
 
 
+@pytest.mark.slow
 def test_plots_draw(tmp_path):
     pytest.importorskip("matplotlib")
     from motoride import plots
