@@ -100,3 +100,24 @@ def test_one_parameter_set_is_one_model_object():
     assert not bike.M.flags.writeable and not bike.state_space().A.flags.writeable
     with pytest.raises(TypeError):
         bike.parameters["castor_deg"] = 31.0
+
+
+def test_output_matrices_are_the_callers_own():
+    # The rows of a list of names are worked out once per model; each call still gets
+    # arrays of its own.  Displacement and velocity rows pick a state: x = (q, q').
+    bike = motoride.model()
+    names = ["displacement:theta", "velocity:theta", "acceleration:theta"]
+    C, D = bike.output_matrices(names)
+    i, n = bike.coordinates.index("theta"), bike.n
+    expected = np.zeros((2, 2 * n))
+    expected[0, i] = expected[1, n + i] = 1.0
+    np.testing.assert_array_equal(C[:2], expected)
+    ss = bike.state_space()
+    C_a, D_a = ss.output("acceleration")
+    np.testing.assert_array_equal(C[2], ss.A[n + i])  # q'' is row n + i of x' = A x + B U
+    np.testing.assert_array_equal(C[2], C_a[i])
+    C[:] = 7.0
+    D[:] = 7.0
+    again, d_again = bike.output_matrices(names)
+    np.testing.assert_array_equal(again[:2], expected)
+    assert not np.any(d_again[:2]) and np.array_equal(d_again[2], D_a[i])
