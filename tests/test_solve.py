@@ -514,6 +514,30 @@ def test_refine_peak_of_hold_solution():
     assert abs(peak - np.max(np.abs(y))) < 1e-9 * peak
 
 
+@pytest.mark.parametrize(
+    ("bad", "kind"),
+    [
+        (math.nan, "abs"),
+        (math.inf, "abs"),
+        (-math.inf, "abs"),
+        (-math.inf, "max"),
+        (math.inf, "min"),
+        (math.nan, "max"),
+    ],
+)
+def test_refine_peaks_refuses_a_non_finite_sample(bad, kind):
+    from motoride.solve import refine_peaks
+
+    m, c, k = 2.0, 1.5, 50.0
+    t = np.linspace(0.0, 3.0, 47)
+    sol = solve(*sdof(m, c, k), step_input(), t)
+    y = sol.output(np.array([[1.0, 0.0]]), np.zeros((1, 2))).T.copy()  # (1, T)
+    assert np.isfinite(y).all()
+    y[0, 30] = bad  # one sample: not the extreme of a finite record
+    with pytest.raises(SolverError, match="not finite"):
+        refine_peaks(sol, [[1.0, 0.0]], kinds=[kind], y=y)
+
+
 # ------------------------------------------------------------------ the solution
 
 
@@ -568,6 +592,9 @@ def _one_line_error(excinfo, *words):
         ({"t": np.array([0.0, 0.2, 0.2])}, ["t[2]", "increasing"]),
         ({"t": np.zeros((2, 2))}, ["t", "1-D"]),
         ({"t": np.array([0.0, np.nan])}, ["t", "finite"]),
+        ({"t": np.array([0.0, np.nan, 0.3])}, ["t", "finite"]),
+        ({"t": np.array([0.0, 0.2, np.inf])}, ["t", "finite"]),
+        ({"t": np.array([0.0, 0.3, 0.2, 0.4])}, ["t[2]", "0.2", "increasing"]),
         ({"method": "rk4"}, ["method", "'rk4'", "'exact'"]),
         ({"x0": np.zeros(3)}, ["x0", "(..., 4)"]),
         ({"A": np.full((4, 4), np.nan)}, ["A", "finite"]),

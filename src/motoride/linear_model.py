@@ -344,7 +344,7 @@ class LinearModel:
     @property
     def size(self) -> int:
         """Number of parameter sets in the batch (1 without a batch)."""
-        return int(np.prod(self.shape, dtype=np.int64))
+        return math.prod(self.shape)
 
     def unit(self, quantity: str, coordinate: str) -> str:
         """SI unit of ``quantity`` of ``coordinate`` (``"m/s^2"``, ``"rad/s^2"``, ...)."""
@@ -447,7 +447,7 @@ class LinearModel:
         positions = self.input_positions
         with np.errstate(all="ignore"):
             delays = (positions.max(axis=-1, keepdims=True) - positions) / speed
-        if not np.all(np.isfinite(delays)) or np.max(delays, initial=0.0) > _LONGEST_DELAY:
+        if not np.isfinite(delays).all() or delays.max(initial=0.0) > _LONGEST_DELAY:
             raise ModelError(
                 f"speed = {speed!r} m/s is not allowed: the wheels would meet the road "
                 f"{np.max(delays):.3g} s apart; must be fast enough for at most "

@@ -195,7 +195,7 @@ def simulate(
     )
     _check_step(model, road, float(dt))
     delays = model.input_delays(road.speed).reshape(-1, len(model.inputs))
-    if not np.all(delays == delays[0]):
+    if not (delays == delays[0]).all():
         raise SimulationError(
             "parameter sets with different wheelbases cannot share one road excitation: "
             "simulate them separately"

@@ -106,14 +106,14 @@ def _eig_cascade(A: FloatArray, split: int) -> tuple[ComplexArray, ComplexArray]
     (the cascade is then defective): the caller decomposes A whole.
     """
     nb, n, _ = A.shape
-    if not 0 < split < n or np.any(A[:, :split, split:]):
+    if not 0 < split < n or A[:, :split, split:].any():
         return None
     lam1, V1 = np.linalg.eig(A[:, :split, :split])
     filters = A[:, split:, split:]
     # Each distinct set of filters decomposed once (the same for every member, or for
     # the members and for their perturbed copies checking them).
     flat = filters.reshape(nb, -1)
-    if np.all(flat == flat[:1]):
+    if (flat == flat[:1]).all():
         distinct, which = flat[:1], np.zeros(nb, dtype=np.intp)
     else:
         distinct, which = np.unique(flat, axis=0, return_inverse=True)
@@ -170,11 +170,11 @@ def _half_modes(
     upper = lam.imag > 0.0
     real = lam.imag == 0.0
     n_up, n_real = upper.sum(axis=1), real.sum(axis=1)
-    if nb == 0 or np.any(n_up != n_up[0]) or np.any(n_real != n_real[0]):
+    if nb == 0 or (n_up != n_up[0]).any() or (n_real != n_real[0]).any():
         return lam, V, Vinv, np.ones(n)
     key = np.where(upper, 0, np.where(real, 1, 2))
     order = np.argsort(key, axis=1, kind="stable")[:, : n_up[0] + n_real[0]]
-    if np.all(order == order[0]):  # the usual case: the same order for every member
+    if (order == order[0]).all():  # the usual case: the same order for every member
         lam, V, Vinv = lam[:, order[0]], V[:, :, order[0]], Vinv[:, order[0], :]
     else:
         lam = np.take_along_axis(lam, order, axis=1)
@@ -339,7 +339,7 @@ def _paths(
     """Eigen-decomposition of each member and, when ``prefer`` settles every member's
     path (entries +-FOLLOW), that path (True: modal); else None: the caller decides.
     ``judged``: only the first members need condition numbers (see :func:`_eig`)."""
-    if prefer is not None and np.all(np.abs(prefer) == FOLLOW):
+    if prefer is not None and (np.abs(prefer) == FOLLOW).all():
         lam, V, cond = _eig(A, judged=0, split=split)
         return lam, V, cond, prefer > 0
     lam, V, cond = _eig(A, judged=judged, split=split)

@@ -45,7 +45,7 @@ _RESONANCE_RTOL = 1e-8
 
 def _powers_of(sigma: FloatArray, powers: NDArray[np.intp]) -> FloatArray | None:
     """``sigma^p`` for each column's power, shape sigma.shape + (c,); None when all p = 0."""
-    if not np.any(powers):
+    if not powers.any():
         return None
     return sigma[..., None] ** powers
 
@@ -86,7 +86,7 @@ def basis_derivatives(
     e = exps[:, None, :]
     s = sigma[..., None]
     base = np.exp(e * s)
-    if not np.any(powers):
+    if not powers.any():
         return base, e * base, e * e * base
     p = powers[None, None, :].astype(float)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -247,7 +247,7 @@ class _ModalProjection:
         bounds = np.append(np.searchsorted(times, modal.taus, side="left"), times.size)
         if step is not None and times.size >= 256 and bounds[1] == times.size:
             seg = modal.segments[0]  # one segment holds every time: no copy
-            if not np.any(seg.powers):
+            if not seg.powers.any():
                 return self._factored(0, sel, times[0] - seg.tau, times.size, step)
         out = np.empty((sel.size, p, times.size))
         for i, seg in enumerate(modal.segments):
@@ -257,7 +257,7 @@ class _ModalProjection:
             sigma = times[lo:hi] - seg.tau
             exps = seg.exps[sel]
             coeffs = self.coeffs[i][sel]
-            if step is not None and hi - lo >= 256 and not np.any(seg.powers):
+            if step is not None and hi - lo >= 256 and not seg.powers.any():
                 out[:, :, lo:hi] = self._factored(i, sel, sigma[0], hi - lo, step)
                 continue
             width = max(1, _CHUNK // max(1, sel.size * exps.shape[1]))
@@ -317,7 +317,7 @@ class _ModalProjection:
             coeffs = self.coeffs[i][sel][:, :, columns]  # (nb, c, q)
             # (1, e, e^2) per basis function: the factors of f, f' and f'' (no powers of s).
             orders = None
-            if not np.any(seg.powers):
+            if not seg.powers.any():
                 exps = seg.exps[sel]
                 orders = np.stack([np.ones_like(exps), exps, exps * exps], axis=2)
             picked = (seg.exps[sel], coeffs, coeffs.transpose(0, 2, 1), orders)
@@ -520,7 +520,7 @@ class _AnalyticPlan:
             # relative to their own sizes (not to the largest eigenvalue: a stiff
             # mode elsewhere does not make a slow one resonant).
             near = np.abs(g.rate - lam) <= _RESONANCE_RTOL * (abs(g.rate) + np.abs(lam))
-            good &= ~np.any(near, axis=1)
+            good &= ~near.any(axis=1)
         if given is not None:
             good = given
         elif prefer is not None:  # +1: modal if at all possible, -1: matrix exponentials
@@ -530,7 +530,7 @@ class _AnalyticPlan:
         self.good = good
         self.position = np.cumsum(good) - 1  # index among the good members
         self.modal: _ModalAnalytic | None = None
-        if np.any(good):
+        if good.any():
             Vinv = np.linalg.inv(V[good])
             self.modal = _ModalAnalytic(
                 A[good], B[good], x0[good], groups, lam[good], V[good], Vinv, t_end
@@ -581,7 +581,7 @@ class _Projection:
         self.plan, self.C, self.D = plan, C, D
         self.p = C.shape[1]
         good = plan.good
-        self.all_modal = plan.modal is not None and bool(np.all(good))
+        self.all_modal = plan.modal is not None and bool(good.all())
         if plan.modal is None:
             self.modal: _ModalProjection | None = None
         elif state:
@@ -597,13 +597,13 @@ class _Projection:
         if members is None:
             members = np.arange(plan.n_members)
         good = plan.good[members]
-        if self.modal is not None and np.all(good):
+        if self.modal is not None and good.all():
             return self.modal.block(times, plan.position[members])
         out = np.empty((members.size, self.p, times.size))
-        if np.any(good):
+        if good.any():
             assert self.modal is not None
             out[good] = self.modal.block(times, plan.position[members[good]])
-        if np.any(~good):
+        if not good.all():
             U = plan.inputs(times)
             for i in np.flatnonzero(~good):
                 b = int(members[i])
@@ -626,7 +626,7 @@ class _Projection:
             return self.modal.pointwise(times, members, columns)
         good = plan.good[members]
         y, dy, ddy = (np.empty(times.shape) for _ in range(3))
-        if np.any(good):
+        if good.any():
             assert self.modal is not None
             parts = self.modal.pointwise(times[good], plan.position[members[good]], columns)
             for target, part in zip((y, dy, ddy), parts, strict=True):

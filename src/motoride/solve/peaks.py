@@ -51,18 +51,18 @@ def grid_extremes(y: NDArray[np.float64], kinds) -> tuple[NDArray[np.intp], NDAr
     """
     nb, q, _ = y.shape
     index = np.empty((nb, q), dtype=np.intp)
+    rows = np.arange(nb)[:, None], np.arange(q)[None, :]
     for kind in set(kinds):
         cols = np.array([j for j, k in enumerate(kinds) if k == kind], dtype=np.intp)
         sub = y if cols.size == q else y[:, cols]
         if kind == "abs":
             high, low = np.argmax(sub, axis=2), np.argmin(sub, axis=2)
-            top = np.take_along_axis(sub, high[..., None], axis=2)[..., 0]
-            bottom = np.take_along_axis(sub, low[..., None], axis=2)[..., 0]
-            index[:, cols] = np.where(np.abs(bottom) > np.abs(top), low, high)
+            picked = rows[0], rows[1][:, : cols.size]
+            lower = np.abs(sub[(*picked, low)]) > np.abs(sub[(*picked, high)])
+            index[:, cols] = np.where(lower, low, high)
         else:
             index[:, cols] = np.argmax(sub, axis=2) if kind == "max" else np.argmin(sub, axis=2)
-    at = np.take_along_axis(y, index[..., None], axis=2)[..., 0]
-    return index, at
+    return index, y[(*rows, index)]
 
 
 def refine(
@@ -106,52 +106,52 @@ def refine(
     kinds = list(kinds)
     abs_kind = np.array([k == "abs" for k in kinds])
     sign_kind = np.array([{"abs": 1.0, "max": 1.0, "min": -1.0}[k] for k in kinds])
-    sign = np.where(abs_kind[None, :], np.where(at >= 0.0, 1.0, -1.0), sign_kind[None, :])
+    sign = np.where(abs_kind & (at < 0.0), -1.0, sign_kind)
     t_k = t[index]
-    lo = t[np.maximum(index - 1, 0)]
-    hi = t[np.minimum(index + 1, T - 1)]
     _, d_k, dd_k = projection.pointwise(t_k, members)
-    g_k, gg_k = sign * d_k, sign * dd_k
+    g_k = sign * d_k
     rising = g_k > 0.0
-    other = np.where(rising, hi, lo)  # the neighbour g rises towards
-    best_t, best = t_k.copy(), sign * at
+    # The neighbour g rises towards.
+    other = t[np.where(rising, np.minimum(index + 1, T - 1), np.maximum(index - 1, 0))]
+    best_t, best = t_k, sign * at
     # g(t_k) is the largest sample, so g rising towards a neighbour no larger comes
     # down again before it: g' changes sign (a peak, or a kink) between them.
     bracket = (other != t_k) & (g_k != 0.0)
-    if np.any(bracket):
+    if not bracket.any():
+        return np.where(abs_kind, best, at), best_t, at
+    with np.errstate(divide="ignore", invalid="ignore"):
         a = np.where(rising, t_k, other)
         b = np.where(rising, other, t_k)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            first = t_k - g_k / gg_k
+        gg_k = sign * dd_k
+        first = t_k - g_k / gg_k
         x = np.where((gg_k < 0.0) & (first >= a) & (first <= b), first, 0.5 * (a + b))
-        x = np.where(bracket, x, t_k)
+        x[~bracket] = t_k[~bracket]
         done = ~bracket
         found = np.zeros_like(x)  # g at x, kept as each row converges
         for _ in range(_ITERATIONS):
             value, d, dd = projection.pointwise(x, members)
-            g1, g2 = sign * d, sign * dd
+            g1 = sign * d
+            g2 = sign * dd
             # Keep the bracket: g' > 0 left of the peak, < 0 right of it.
-            a = np.where(g1 > 0.0, x, a)
-            b = np.where(g1 < 0.0, x, b)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                newton = x - g1 / g2
-            inside = (g2 < 0.0) & (newton >= a) & (newton <= b) & np.isfinite(newton)
-            step = np.where(inside, newton, 0.5 * (a + b))
-            # x is within xatol of the peak: it stays, with the g found there.
-            converged = ~done & ((np.abs(step - x) <= xatol) | (b - a <= xatol) | (g1 == 0.0))
-            found = np.where(converged, sign * value, found)
+            np.copyto(a, x, where=g1 > 0.0)
+            np.copyto(b, x, where=g1 < 0.0)
+            newton = x - g1 / g2  # NaN or inf fail the bracket's comparisons
+            step = np.where((g2 < 0.0) & (newton >= a) & (newton <= b), newton, 0.5 * (a + b))
+            # x is within xatol of the peak: it stays, with the g found there (a row
+            # already done stays at its x, where g is the same again).
+            converged = (np.abs(step - x) <= xatol) | (b - a <= xatol) | (g1 == 0.0)
+            np.copyto(found, sign * value, where=converged)
             done |= converged
-            if np.all(done):
+            if done.all():
                 break
             x = np.where(done, x, step)
         else:
             found = np.where(done, found, sign * projection.pointwise(x, members)[0])
-        better = bracket & (found > best)
-        best_t = np.where(better, x, best_t)
-        best = np.where(better, found, best)
+    better = bracket & (found > best)
+    best_t = np.where(better, x, best_t)
+    best = np.where(better, found, best)
     signed = sign * best
-    value = np.where(abs_kind[None, :], best, signed)
-    return value, best_t, signed
+    return np.where(abs_kind, best, signed), best_t, signed
 
 
 # ------------------------------------------------------------------ peaks of a Solution
@@ -278,9 +278,12 @@ def _refined_rows(
     with np.errstate(all="ignore"):
         if y is None:
             y = solution._grid_outputs(c_all, d_all, projection)
-        if not np.isfinite(y).all():
+        index, at = grid_extremes(y, kinds)
+        # A NaN or an infinite sample is the extreme of an "abs" output (argmax and
+        # argmin take the first NaN; an infinity is the largest |y|): at holds it.
+        finite = at if all(k == "abs" for k in kinds) else y
+        if not np.isfinite(finite).all():
             raise SolverError(
                 "a peak is not finite in double precision: the model's parameters are too extreme"
             )
-        index, at = grid_extremes(y, kinds)
         return refine(projection, solution.t, at, kinds, None, index, xatol=xatol)

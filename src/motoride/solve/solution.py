@@ -76,19 +76,24 @@ def _time_grid(t: ArrayLike) -> FloatArray:
         raise SolverError(
             f"t has shape {grid.shape} which is not allowed: must be 1-D with at least 2 times"
         )
-    if not np.all(np.isfinite(grid)):
+    # Strictly increasing from 0 to a finite end is finite throughout: one pass usually.
+    if not (grid[0] == 0.0 and math.isfinite(grid[-1]) and (grid[1:] > grid[:-1]).all()):
+        _refuse_time_grid(grid)
+    grid.setflags(write=False)
+    return grid
+
+
+def _refuse_time_grid(grid: FloatArray) -> None:
+    """The error of a 1-D time grid that is not finite, from 0 and strictly increasing."""
+    if not np.isfinite(grid).all():
         raise SolverError("t holds non-finite times which is not allowed: all must be finite")
     if grid[0] != 0.0:
         raise SolverError(f"t[0] = {float(grid[0])!r} s is not allowed: t must start at 0")
-    bad = np.flatnonzero(np.diff(grid) <= 0.0)
-    if bad.size:
-        k = int(bad[0]) + 1
-        raise SolverError(
-            f"t[{k}] = {float(grid[k])!r} s is not allowed: t must be strictly increasing and "
-            f"t[{k - 1}] = {float(grid[k - 1])!r} s"
-        )
-    grid.setflags(write=False)
-    return grid
+    k = int(np.flatnonzero(np.diff(grid) <= 0.0)[0]) + 1
+    raise SolverError(
+        f"t[{k}] = {float(grid[k])!r} s is not allowed: t must be strictly increasing and "
+        f"t[{k - 1}] = {float(grid[k - 1])!r} s"
+    )
 
 
 def _real_array(name: str, value: ArrayLike, min_ndim: int) -> FloatArray:
@@ -104,7 +109,7 @@ def _real_array(name: str, value: ArrayLike, min_ndim: int) -> FloatArray:
             f"{min_ndim} dimensions"
         )
     array = array.astype(float, copy=False)
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise SolverError(f"{name} holds non-finite entries which is not allowed: must be finite")
     return array
 
