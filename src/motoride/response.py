@@ -278,12 +278,12 @@ class Response:
         weights = _trapezoid_weights(self.t, 0, self.t.size)
         squares = np.multiply(y[0], y[0], out=y[0])  # y is this call's own: no second copy
         rms = np.sqrt(np.matmul(squares, weights) / (self.t[-1] - self.t[0]))
-        out: dict[str, dict[str, dict[str, float]]] = {"max_abs": {}, "t_peak": {}, "rms": {}}
-        for i, name in enumerate(names):
-            quantity, _, q = name.partition(":")
-            out["max_abs"].setdefault(quantity, {})[q] = float(values[i])
-            out["t_peak"].setdefault(quantity, {})[q] = float(times[i])
-            out["rms"].setdefault(quantity, {})[q] = float(rms[i])
+        out: dict[str, dict[str, dict[str, float]]] = {}
+        for key, column in (("max_abs", values), ("t_peak", times), ("rms", rms)):
+            table = out[key] = {}
+            for name, value in zip(names, column.tolist(), strict=True):
+                quantity, _, q = name.partition(":")
+                table.setdefault(quantity, {})[q] = value
         return out
 
     def _single(self, what: str) -> None:

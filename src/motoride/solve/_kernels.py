@@ -168,6 +168,11 @@ def _half_modes(
     """
     nb, n = lam.shape
     upper = lam.imag > 0.0
+    kept = upper | (lam.imag == 0.0)
+    if nb and (kept == kept[0]).all():  # the usual case: the same modes kept in every member
+        (columns,) = np.nonzero(kept[0])
+        weight = np.where(upper[0, columns], 2.0, 1.0)
+        return lam[:, columns], V[:, :, columns], Vinv[:, columns, :], weight
     real = lam.imag == 0.0
     n_up, n_real = upper.sum(axis=1), real.sum(axis=1)
     if nb == 0 or (n_up != n_up[0]).any() or (n_real != n_real[0]).any():

@@ -163,10 +163,11 @@ class _ModalAnalytic:
         merged: dict[complex, tuple[ComplexArray, ComplexArray]] = {}
         previous = 0.0
         for tau in taus:
-            amplitude = (
-                amplitude * np.exp(lam * (tau - previous))
-                + np.matmul(Vinv, kick[tau][..., None])[..., 0]
-            )
+            kicked = np.matmul(Vinv, kick[tau][..., None])[..., 0]
+            if tau == 0.0:  # the first switch time: nothing to carry yet
+                amplitude = kicked
+            else:
+                amplitude = amplitude * np.exp(lam * (tau - previous)) + kicked
             # Carry the particular solutions (and the inputs) already on to the new origin.
             delta = tau - previous
             merged = {
@@ -245,10 +246,13 @@ class _ModalProjection:
         # Only blocks of 256 samples or more use a uniform step (factored tables).
         step = _uniform_step(times, modal.scale) if times.size >= 256 else None
         bounds = np.append(np.searchsorted(times, modal.taus, side="left"), times.size)
-        if step is not None and times.size >= 256 and bounds[1] == times.size:
-            seg = modal.segments[0]  # one segment holds every time: no copy
-            if not seg.powers.any():
+        if bounds[1] == times.size:  # one segment holds every time: no copy
+            seg = modal.segments[0]
+            if step is not None and not seg.powers.any():
                 return self._factored(0, sel, times[0] - seg.tau, times.size, step)
+            if times.size < 256:  # a few times (checkpoints): one small product
+                table = basis_table(seg.exps[sel], seg.powers, times - seg.tau, None)
+                return _real_product(table, self.coeffs[0][sel]).transpose(0, 2, 1)
         out = np.empty((sel.size, p, times.size))
         for i, seg in enumerate(modal.segments):
             lo, hi = bounds[i], bounds[i + 1]
@@ -314,13 +318,13 @@ class _ModalProjection:
         picked = self._picked.get(key)
         if picked is None:  # the same members and columns at every step of a refinement
             seg = self.modal.segments[i]
+            exps = seg.exps[sel]
             coeffs = self.coeffs[i][sel][:, :, columns]  # (nb, c, q)
             # (1, e, e^2) per basis function: the factors of f, f' and f'' (no powers of s).
             orders = None
             if not seg.powers.any():
-                exps = seg.exps[sel]
                 orders = np.stack([np.ones_like(exps), exps, exps * exps], axis=2)
-            picked = (seg.exps[sel], coeffs, coeffs.transpose(0, 2, 1), orders)
+            picked = (exps, coeffs, coeffs.transpose(0, 2, 1), orders)
             if len(self._picked) > 16:
                 self._picked.clear()
             self._picked[key] = picked
@@ -554,8 +558,10 @@ class _AnalyticPlan:
 
     def state(self, times: FloatArray, members: NDArray[np.intp] | None = None) -> FloatArray:
         """State (len(members), T, N) at sorted times in [0, t_end] (a transposed view)."""
-        eye = np.broadcast_to(np.eye(self.N), (self.n_members, self.N, self.N))
-        zero = np.broadcast_to(0.0, (self.n_members, self.N, self.B.shape[2]))
+        eye = zero = None  # the modal members' coefficients are the state's own
+        if not self.good.all():  # the others' states go through C = I and D = 0
+            eye = np.broadcast_to(np.eye(self.N), (self.n_members, self.N, self.N))
+            zero = np.broadcast_to(0.0, (self.n_members, self.N, self.B.shape[2]))
         return _Projection(self, eye, zero, state=True).block(times, members).transpose(0, 2, 1)
 
     def project(self, C: FloatArray, D: FloatArray) -> _Projection:
@@ -575,11 +581,13 @@ class _AnalyticPlan:
 class _Projection:
     """The outputs of every member of an analytic plan: modal in closed form, others by state."""
 
-    def __init__(self, plan: _AnalyticPlan, C: FloatArray, D: FloatArray, state: bool = False):
+    def __init__(
+        self, plan: _AnalyticPlan, C: FloatArray | None, D: FloatArray | None, state: bool = False
+    ):
         """``state``: C = I and D = 0, the state itself (whose modal coefficients the
-        plan holds already)."""
+        plan holds already; C and D may be None when every member is modal)."""
         self.plan, self.C, self.D = plan, C, D
-        self.p = C.shape[1]
+        self.p = plan.N if state else C.shape[1]
         good = plan.good
         self.all_modal = plan.modal is not None and bool(good.all())
         if plan.modal is None:
@@ -595,6 +603,8 @@ class _Projection:
         """y (len(members), p, L) at sorted ``times`` (L,)."""
         plan = self.plan
         if members is None:
+            if self.all_modal:  # every member, each its own modal position
+                return self.modal.block(times, plan.position)
             members = np.arange(plan.n_members)
         good = plan.good[members]
         if self.modal is not None and good.all():

@@ -427,13 +427,13 @@ def plan(
     # Every k-th sample: a uniform subgrid, which each path evaluates fastest.
     picks = np.arange(0, grid.size, max(1, -(-(grid.size - 1) // (_CHECKPOINTS - 1))))
     times = grid[picks]
-    perturbed = (_perturbed(A, 1), _perturbed(B, 2))
 
     def checked(prefer):
         """The plan for ``prefer`` and its members that rounding would make untrusted.
 
         The check takes the plan's path for every member: it measures that path.
         """
+        perturbed = (_perturbed(A, 1), _perturbed(B, 2))
         if analytic:  # the members and their perturbed copies in one plan
             twice = None if prefer is None else np.concatenate([prefer, prefer])
             pairs = ((A, perturbed[0]), (B, perturbed[1]), (x0, x0))
