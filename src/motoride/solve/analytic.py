@@ -292,9 +292,11 @@ class _ModalProjection:
             or kept[2].shape[2] > count
             or abs(kept[1] - step) * kept[2].shape[2] > tolerance
         ):
-            kept = (members, step, _inner_table(seg.exps[sel], step, _table_width(count)))
+            kept = (members, step, *_inner_table(seg.exps[sel], step, _table_width(count)))
             self._tables[i] = kept
-        return _factored_outputs(seg.exps[sel], self.coeffs[i][sel], start, count, step, kept[2])
+        return _factored_outputs(
+            seg.exps[sel], self.coeffs[i][sel], start, count, step, kept[2], kept[3]
+        )
 
     def pointwise(self, times: FloatArray, sel: NDArray[np.intp], columns: NDArray[np.intp]):
         """y, y', y'' at per-member times: ``times`` (len(sel), q), one per ``columns[q]``."""
@@ -366,16 +368,27 @@ def _exp_flushed(z: ComplexArray) -> ComplexArray:
     return np.exp(z, out=z)
 
 
-def _inner_table(exps: ComplexArray, step: float, width: int) -> FloatArray:
-    """``e^{exps_c step j}``, j < width, as real rows ``Re, -Im`` interleaved by c:
-    (nb, 2c, width), the right factor of :func:`_factored_outputs`."""
+def _inner_table(
+    exps: ComplexArray, step: float, width: int
+) -> tuple[FloatArray, NDArray[np.intp] | None]:
+    """``e^{exps_c step j}``, j < width, as real rows ``Re, -Im`` interleaved by c, the
+    right factor of :func:`_factored_outputs`, and which of the 2c rows it keeps.
+
+    Rows that are zero for every member (the imaginary parts of real modes) are
+    left out: (nb, r, width) and the r rows kept, or (nb, 2c, width) and None.
+    """
     nb, c = exps.shape
     inner = _exp_flushed(exps[:, :, None] * (step * np.arange(width))[None, None, :])
     table = np.empty((nb, c, 2, width))
     table[:, :, 0] = inner.real
     np.negative(inner.imag, out=table[:, :, 1])
     table[np.abs(table) < _TINY] = 0.0
-    return table.reshape(nb, 2 * c, width)
+    table = table.reshape(nb, 2 * c, width)
+    live = table.any(axis=(0, 2))
+    if live.all():
+        return table, None
+    rows = np.flatnonzero(live)
+    return table[:, rows], rows
 
 
 def _factored_outputs(
@@ -385,6 +398,7 @@ def _factored_outputs(
     count: int,
     step: float,
     inner: FloatArray,
+    inner_rows: NDArray[np.intp] | None = None,
 ) -> FloatArray:
     """``Re(sum_c e^{exps_c s} coeffs_c)`` at ``s = start + step k``, k < count, as (nb, p, count).
 
@@ -393,7 +407,8 @@ def _factored_outputs(
     so block i of output k is ``Re((outer_i * coeffs_k) @ inner)``: one small
     real product per member for all its outputs and blocks (the complex left
     factor read as interleaved real and imaginary parts), and no table of all
-    count x c exponentials.
+    count x c exponentials.  ``inner_rows``: the rows of the 2c that ``inner``
+    keeps, if not all (:func:`_inner_table`).
     """
     nb, c = exps.shape
     p = coeffs.shape[2]
@@ -407,6 +422,8 @@ def _factored_outputs(
     scaled = np.empty((nb, p, blocks, c), dtype=complex)
     np.multiply(outer[:, None, :, :], kept.transpose(0, 2, 1)[:, :, None, :], out=scaled)
     left = scaled.view(float)  # (nb, p, blocks, 2c)
+    if inner_rows is not None:  # the rows inner keeps (a zero row multiplies nothing)
+        left = left[..., inner_rows]
     # Written in place into a contiguous (nb, p, count): whole rows of the table, then the rest.
     y = np.empty((nb, p, count))
     full = count // width
