@@ -150,3 +150,16 @@ def test_bad_road_and_model_names():
     response = simulate(t_end=0.5)
     with pytest.raises(motoride.MotorideError, match="unknown coordinate 'z_x'"):
         response.peak("acceleration", "z_x")
+
+
+@pytest.mark.parametrize(
+    ("t_end", "dt"), [(10.0, 1e-3), (2.5, 1e-3), (1.0, 0.3), (0.7, 0.1), (123.456, 7e-4), (3, 1)]
+)
+def test_time_grid_is_numpys_linspace_to_the_bit(t_end, dt):
+    from motoride.simulation import time_grid
+
+    t = time_grid(t_end, dt)
+    count = int(np.ceil(t_end / dt - 1e-9)) + 1
+    np.testing.assert_array_equal(t, np.linspace(0.0, float(t_end), count))
+    assert t[0] == 0.0 and t[-1] == t_end
+    assert np.max(np.diff(t)) <= dt + 4 * np.finfo(float).eps * t_end  # rounding of t only

@@ -9,6 +9,7 @@ instead, before anything is allocated.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 
@@ -26,6 +27,7 @@ _FRACTION = 0.25
 _UNITS = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
 
 
+@functools.cache  # a machine's memory does not change while it runs
 def _physical() -> int:
     try:
         return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))

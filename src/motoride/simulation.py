@@ -57,8 +57,7 @@ def time_grid(t_end: float, dt: float) -> np.ndarray:
         raise SimulationError(
             f"dt = {dt!r} s is not allowed with t_end = {t_end!r} s: must be < t_end"
         )
-    with np.errstate(all="ignore"):
-        steps = t_end / dt
+    steps = t_end / dt  # Python floats: inf, not an error, past the largest float
     samples = steps + 1 if math.isfinite(steps) else math.inf
     budget.check(
         f"a time grid of {samples:.3g} samples",
@@ -66,7 +65,13 @@ def time_grid(t_end: float, dt: float) -> np.ndarray:
         "shorten t_end or raise dt",
         SimulationError,
     )
-    return np.linspace(0.0, float(t_end), math.ceil(steps - 1e-9) + 1)
+    # np.linspace(0, t_end, count) exactly (k times the step, the last time t_end itself),
+    # without its general-purpose checks.
+    count = math.ceil(steps - 1e-9) + 1
+    grid = np.arange(count, dtype=float)
+    grid *= t_end / (count - 1)
+    grid[-1] = t_end
+    return grid
 
 
 def _model(model: object) -> LinearModel:

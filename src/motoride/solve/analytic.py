@@ -236,7 +236,7 @@ class _ModalProjection:
             + np.matmul(seg.inputs, D.transpose(0, 2, 1))
             for seg in modal.segments
         ]
-        self._tables: dict[int, tuple[bytes, float, FloatArray]] = {}
+        self._tables: dict[int, tuple[bytes, float, FloatArray, NDArray[np.intp] | None]] = {}
         self._picked: dict[tuple, tuple] = {}
 
     def block(self, times: FloatArray, sel: NDArray[np.intp]) -> FloatArray:
