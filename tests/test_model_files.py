@@ -132,7 +132,7 @@ BAD = {
 }
 
 
-FAST_CASES = ("undeclared symbol", "non-linear term", "syntax error")
+FAST_CASES = ("non-linear term",)  # one derivation in a child process for the quick loop
 
 
 @pytest.mark.parametrize(
