@@ -79,9 +79,58 @@ def test_ode45_output_modes():
     np.testing.assert_allclose(y[:, 0], np.exp(-grid), rtol=1e-3)
 
 
+def test_ode45_batch_takes_each_problems_own_steps():
+    """Problems integrated together get the steps and the output each gets alone."""
+    damping = np.array([1.0, 5.0, 0.3])
+    stiffness = (2 * np.pi * np.array([1.0, 3.0, 0.5])) ** 2
+    drive = np.array([0.5, 2.0, -1.0])
+
+    def together(t, y):
+        return np.stack([y[:, 1], -stiffness * y[:, 0] - damping * y[:, 1] + drive * t], axis=1)
+
+    def alone(k):
+        return lambda t, y: np.array(
+            [y[1], -stiffness[k] * y[0] - damping[k] * y[1] + drive[k] * t]
+        )
+
+    start = np.array([[1.0, 0.0], [0.0, 1.0], [0.5, -0.5]])
+    for tspan in ([0.0, 4.0], np.linspace(0.0, 4.0, 101)):
+        runs = ode45(together, tspan, start)
+        for k, (t, y) in enumerate(runs):
+            t_alone, y_alone = ode45(alone(k), tspan, start[k])
+            np.testing.assert_array_equal(t, t_alone)
+            np.testing.assert_allclose(y, y_alone, rtol=1e-13, atol=1e-15)
+    steps = [t.size for t, _ in ode45(together, [0.0, 4.0], start)]
+    assert len(set(steps)) == 3  # each its own step sizes
+
+
 def test_paper_integrator_scatters_the_seat_not_the_rider(default):
     """At ode45's defaults the seat's peak is off by far more than the rider's."""
     rerun = paper.rerun_with_ode45(castor_deg=[27, 28, 31])
     seat = np.abs(rerun["z_v"] / default.table2["z_v"][[0, 1, 4]] - 1)
     rider = np.abs(rerun["z_h"] / default.table2["z_h"][[0, 1, 4]] - 1)
     assert seat.max() > 10 * rider.max()
+
+
+@pytest.mark.parametrize("kind", ["paper road", "ramps"])
+def test_the_drive_of_every_angle_is_each_models_own_forcing(kind):
+    """The reran angles' inputs at once equal each model's own B U(t), one time at a time."""
+    import motoride
+    from motoride.roads import AnalyticExcitation, Sine, SwitchedTerm
+
+    bikes = [motoride.model(castor_deg=c) for c in (27.0, 31.0, 35.0)]
+    if kind == "paper road":
+        road = Sine()
+        excitations = [road.excitation(tuple(b.input_delays(road.speed))) for b in bikes]
+    else:  # powers of t: the general path, model by model (ramps from 0.1 s and 0.4 s)
+        front = [SwitchedTerm(0.1, 0.0, (0.0, 0.02 * k)) for k in (1, 2, 3)]
+        rear = SwitchedTerm(0.4, 0.0, (0.0, 0.01))
+        excitations = [AnalyticExcitation(((f,), (rear,))) for f in front]
+    inputs = [b.state_space().B for b in bikes]
+    times = np.array([0.0, 0.37, 2.9])
+    expected = np.stack(
+        [e.forcing(B)(float(t)) for e, B, t in zip(excitations, inputs, times, strict=True)]
+    )
+    assert np.abs(expected).max() > 0.0
+    got = paper._drives(excitations, inputs)(times)
+    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-15 * np.abs(expected).max())

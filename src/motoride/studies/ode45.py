@@ -56,23 +56,29 @@ _BI = np.array(
 
 
 def ode45(
-    f: Callable[[float, np.ndarray], np.ndarray],
+    f: Callable[[np.ndarray, np.ndarray], np.ndarray],
     tspan: np.ndarray,
     y0: np.ndarray,
     rtol: float = 1e-3,
     atol: float = 1e-6,
     refine: int = 4,
-) -> tuple[np.ndarray, np.ndarray]:
+):
     """Integrate ``y' = f(t, y)`` as MATLAB's ``ode45`` does with these options.
+
+    Several independent problems may be integrated at once: each takes the
+    steps it would take alone (its own step sizes, failures and output), and
+    the array operations of a step serve them all.
 
     Parameters
     ----------
     f
-        Right-hand side, ``f(t, y) -> ndarray`` of shape (N,).
+        Right-hand side: for y0 of shape (N,), ``f(t, y) -> (N,)`` with a float
+        t; for y0 of shape (nb, N), ``f(t, y) -> (nb, N)`` with t of shape (nb,),
+        each problem at its own time.
     tspan : ndarray
         ``[t0, tf]`` for output at the steps (refined), or more increasing
         times for output at exactly those times.
-    y0 : ndarray, shape (N,)
+    y0 : ndarray, shape (N,) or (nb, N)
     rtol, atol, refine
         MATLAB's ``RelTol``, ``AbsTol`` (scalar) and ``Refine``.
 
@@ -80,70 +86,124 @@ def ode45(
     -------
     t : ndarray, shape (K,)
     y : ndarray, shape (K, N)
+        For y0 of shape (nb, N): a list of nb such pairs (their K may differ).
     """
     tspan = np.asarray(tspan, dtype=float)
+    single = np.ndim(y0) == 1
+    y = np.array(y0, dtype=float, ndmin=2)  # (nb, N), our own copy
+    if single:
+
+        def rhs(t, y):
+            return np.asarray(f(float(t[0]), y[0]), dtype=float)[None]
+
+    else:
+        rhs = f
+    nb, n = y.shape
     t0, tf = float(tspan[0]), float(tspan[-1])
-    y = np.array(y0, dtype=float)
     power = 1 / 5
     threshold = atol / rtol
     hmax = 0.1 * abs(tf - t0)
     fixed_output = tspan.size > 2
-    t_out, y_out = [t0], [y.copy()]
-    next_out = 1
+    outputs = [_Output(t0, y[b]) for b in range(nb)]
 
-    t = t0
-    k1 = np.asarray(f(t, y), dtype=float)
-    absh = min(hmax, abs(tf - t0))
-    rh = np.max(np.abs(k1) / np.maximum(np.abs(y), threshold)) / (0.8 * rtol**power)
-    if absh * rh > 1:
-        absh = 1 / rh
-    absh = max(absh, 16 * np.spacing(t))
-    K = np.empty((7, y.size))
-    done = False
-    while not done:
-        hmin = 16 * np.spacing(t)
-        absh = min(hmax, max(hmin, absh))
-        h = absh
-        if 1.1 * absh >= abs(tf - t):
-            h = tf - t
-            absh = abs(h)
-            done = True
-        no_failed = True
-        while True:
-            K[0] = k1
-            for stage in range(1, 7):
-                y_stage = y + h * (_A[stage] @ K[:stage])
-                K[stage] = f(t + _C[stage] * h, y_stage)
-            t_new = t + h if not done else tf
-            y_new = y + h * (_B5 @ K)
-            h = t_new - t
-            scale = np.maximum(np.maximum(np.abs(y), np.abs(y_new)), threshold)
-            err = absh * np.max(np.abs(_E @ K) / scale)
-            if err <= rtol:
-                break
-            if absh <= hmin:
-                raise RuntimeError(f"ode45: step size below {hmin:g} at t = {t:g}")
-            if no_failed:
-                no_failed = False
-                absh = max(hmin, absh * max(0.1, 0.8 * (rtol / err) ** power))
-            else:
-                absh = max(hmin, 0.5 * absh)
-            h = absh
-            done = False
+    t = np.full(nb, t0)
+    k1 = np.asarray(rhs(t, y), dtype=float)
+    absh = np.full(nb, min(hmax, abs(tf - t0)))
+    rh = np.max(np.abs(k1) / np.maximum(np.abs(y), threshold), axis=1) / (0.8 * rtol**power)
+    with np.errstate(divide="ignore"):
+        absh = np.where(absh * rh > 1, 1 / rh, absh)
+    absh = np.maximum(absh, 16 * np.spacing(t))
+    K = np.empty((nb, 7, n))
+    inside = np.arange(1, refine) / refine  # Refine - 1 points inside each step
+    extension = (inside[:, None] ** _ORDERS) @ _BI.T  # their weights of the stages
+    h, hmin = np.empty(nb), np.empty(nb)
+    finished = np.zeros(nb, dtype=bool)  # reached tf
+    fresh = np.ones(nb, dtype=bool)  # about to start a step (else: retrying one)
+    done = np.zeros(nb, dtype=bool)  # this step ends at tf
+    no_failed = np.ones(nb, dtype=bool)  # no failure yet in this step
+    while not finished.all():
+        start = fresh & ~finished
+        if start.any():
+            hmin = np.where(start, 16 * np.spacing(t), hmin)
+            absh = np.where(start, np.minimum(hmax, np.maximum(hmin, absh)), absh)
+            h = np.where(start, absh, h)
+            last = start & (1.1 * absh >= np.abs(tf - t))
+            h = np.where(last, tf - t, h)
+            absh = np.where(last, np.abs(h), absh)
+            done = np.where(start, last, done)
+            no_failed |= start
+            fresh &= ~start
+        # One attempt of every problem (the finished ones' results are not used).
+        K[:, 0] = k1
+        for stage in range(1, 7):
+            y_stage = y + h[:, None] * (_A[stage] @ K[:, :stage])
+            K[:, stage] = rhs(t + _C[stage] * h, y_stage)
+        t_new = np.where(done, tf, t + h)
+        y_new = y + h[:, None] * (_B5 @ K)
+        h = t_new - t
+        scale = np.maximum(np.maximum(np.abs(y), np.abs(y_new)), threshold)
+        err = absh * np.max(np.abs(_E @ K) / scale, axis=1)
+        failed = ~finished & ~(err <= rtol)
+        if failed.any():
+            stuck = failed & (absh <= hmin)
+            if stuck.any():
+                b = int(np.flatnonzero(stuck)[0])
+                raise RuntimeError(f"ode45: step size below {hmin[b]:g} at t = {t[b]:g}")
+            with np.errstate(divide="ignore"):
+                first = np.maximum(hmin, absh * np.maximum(0.1, 0.8 * (rtol / err) ** power))
+            again = np.maximum(hmin, 0.5 * absh)
+            absh = np.where(failed, np.where(no_failed, first, again), absh)
+            no_failed &= ~failed
+            h = np.where(failed, absh, h)
+            done &= ~failed
+        accepted = ~finished & ~failed
+        members = np.flatnonzero(accepted)
         if fixed_output:
-            while next_out < tspan.size and tspan[next_out] <= t_new:
-                s = (tspan[next_out] - t) / h
-                t_out.append(tspan[next_out])
-                y_out.append(y + h * (K.T @ (_BI @ (s ** np.arange(1, 5)))))
-                next_out += 1
-        else:
-            for s in np.arange(1, refine) / refine:
-                t_out.append(t + s * h)
-                y_out.append(y + h * (K.T @ (_BI @ (s ** np.arange(1, 5)))))
-            t_out.append(t_new)
-            y_out.append(y_new.copy())
-        if no_failed:
-            grow = 1.25 * (err / rtol) ** power
-            absh = absh / grow if grow > 0.2 else 5.0 * absh
-        t, y, k1 = t_new, y_new, K[6].copy()
-    return np.array(t_out), np.array(y_out)
+            for b in members:
+                outputs[b].at_times(tspan, t[b], h[b], y[b], K[b], t_new[b])
+        else:  # the same points inside every step: one product for all the problems
+            inside_t = t[members, None] + inside * h[members, None]
+            inside_y = y[members, None] + h[members, None, None] * (extension @ K[members])
+            for j, b in enumerate(members):
+                outputs[b].steps(inside_t[j], inside_y[j], t_new[b], y_new[b])
+        growing = accepted & no_failed
+        if growing.any():
+            with np.errstate(divide="ignore"):
+                grow = 1.25 * (err / rtol) ** power
+                absh = np.where(growing, np.where(grow > 0.2, absh / grow, 5.0 * absh), absh)
+        t = np.where(accepted, t_new, t)
+        y = np.where(accepted[:, None], y_new, y)
+        k1 = np.where(accepted[:, None], K[:, 6], k1)
+        finished |= accepted & done
+        fresh |= accepted
+    results = [out.arrays() for out in outputs]
+    return results[0] if single else results
+
+
+class _Output:
+    """One problem's output times and states, as ode45 gives them (kept as pieces)."""
+
+    def __init__(self, t0: float, y0: np.ndarray):
+        self.t, self.y = [np.array([t0])], [y0[None].copy()]
+        self.next = 1  # the next of the given output times
+
+    def at_times(self, tspan, t, h, y, K, t_new) -> None:
+        """The given times in (t, t_new], from the step's continuous extension."""
+        stop = int(np.searchsorted(tspan, t_new, side="right"))  # the first time after t_new
+        if stop > self.next:
+            times = tspan[self.next : stop]
+            s = (times - t) / h
+            self.t.append(times)
+            self.y.append(y + h * ((s[:, None] ** _ORDERS) @ _BI.T @ K))
+            self.next = stop
+
+    def steps(self, inside_t, inside_y, t_new, y_new) -> None:
+        """The points inside a step, then its end."""
+        self.t += [inside_t, np.array([t_new])]
+        self.y += [inside_y, y_new[None].copy()]
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.concatenate(self.t), np.concatenate(self.y)
+
+
+_ORDERS = np.arange(1, 5)

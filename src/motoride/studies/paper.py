@@ -212,6 +212,29 @@ def search() -> list[Score]:
     return sorted(scores, key=lambda s: (s.worst, s.table2_max))
 
 
+def _drives(excitations, inputs):
+    """``t -> B_k U_k(t_k)`` of K models, each at its own time: (K,) -> (K, N).
+
+    Every excitation made of input groups without powers of t (a sinusoid, the
+    paper's road) in one array expression; any other, model by model.
+    """
+    groups = [e.groups for e in excitations]
+    if all(len(g) == len(groups[0]) and all(x.degree == 0 for x in g) for g in groups):
+        taus = np.array([[x.tau for x in g] for g in groups])  # (K, G)
+        rates = np.array([[x.rate for x in g] for g in groups], dtype=complex)
+        pairs = zip(groups, inputs, strict=True)
+        rows = np.array([[B @ x.coeffs[0] for x in g] for g, B in pairs])  # (K, G, N)
+
+        def drive(t):
+            sigma = t[:, None] - taus
+            on = np.where(sigma >= 0.0, np.exp(rates * np.maximum(sigma, 0.0)), 0.0)
+            return np.einsum("kg,kgn->kn", on, rows).real
+
+        return drive
+    forcings = [e.forcing(B) for e, B in zip(excitations, inputs, strict=True)]
+    return lambda t: np.stack([f(float(time)) for f, time in zip(forcings, t, strict=True)])
+
+
 def rerun_with_ode45(
     reading: Reading = PAPER_READING, castor_deg=CASTOR_DEG, output: str = "steps"
 ) -> dict[str, np.ndarray]:
@@ -235,19 +258,21 @@ def rerun_with_ode45(
 
     castor = np.atleast_1d(np.asarray(castor_deg, dtype=float))
     tspan = np.array([0.0, T_END]) if output == "steps" else np.linspace(0, T_END, 10001)
+    road = reading.road()
+    bikes = [reading.model(angle) for angle in castor]
+    spaces = [bike.state_space() for bike in bikes]
+    excitations = [road.excitation(tuple(bike.input_delays(road.speed))) for bike in bikes]
+    A = np.stack([ss.A for ss in spaces])  # (K, N, N)
+    drive = _drives(excitations, [ss.B for ss in spaces])
+
+    def rhs(t, x):
+        """x' of every angle at once, each at its own time: (K,), (K, N) -> (K, N)."""
+        return np.matmul(A, x[:, :, None])[:, :, 0] + drive(t)
+
+    # Every angle at once, each with the steps it would take alone.
+    runs = ode45(rhs, tspan, np.zeros((castor.size, A.shape[1])))
     rows = []
-    for angle in castor:
-        bike = reading.model(angle)
-        ss = bike.state_space()
-        excitation = reading.road().excitation(tuple(bike.input_delays(reading.road().speed)))
-        A, B = ss.A, ss.B
-
-        forcing = excitation.forcing(B)
-
-        def rhs(t, x, A=A, forcing=forcing):
-            return A @ x + forcing(t)
-
-        t, x = ode45(rhs, tspan, np.zeros(A.shape[0]))
+    for bike, ss, excitation, (t, x) in zip(bikes, spaces, excitations, runs, strict=True):
         C_y, D_y = ss.output("acceleration")
         acc = x @ C_y.T + excitation.U(t) @ D_y.T
         row = {}
