@@ -105,6 +105,7 @@ def ode45(
     hmax = 0.1 * abs(tf - t0)
     fixed_output = tspan.size > 2
     outputs = [_Output(t0, y[b]) for b in range(nb)]
+    next_out = np.ones(nb, dtype=np.intp)  # each problem's next given output time
 
     t = np.full(nb, t0)
     k1 = np.asarray(rhs(t, y), dtype=float)
@@ -158,14 +159,28 @@ def ode45(
             done &= ~failed
         accepted = ~finished & ~failed
         members = np.flatnonzero(accepted)
-        if fixed_output:
-            for b in members:
-                outputs[b].at_times(tspan, t[b], h[b], y[b], K[b], t_new[b])
+        if fixed_output:  # the given times each step passed, for all the problems at once
+            stops = np.searchsorted(tspan, t_new[members], side="right")
+            counts = stops - next_out[members]
+            if counts.any():
+                # One row per output time: its problem and its place in the step.
+                owner = np.repeat(members, counts)
+                first = np.repeat(next_out[members] - np.cumsum(counts) + counts, counts)
+                times = tspan[first + np.arange(owner.size)]
+                s = (times - t[owner]) / h[owner]
+                weights = (s[:, None] ** _ORDERS) @ _BI.T  # (rows, 7)
+                states = y[owner] + h[owner, None] * np.einsum("ik,ikn->in", weights, K[owner])
+                ends = np.cumsum(counts)
+                for b, lo, hi in zip(members, ends - counts, ends, strict=True):
+                    if hi > lo:
+                        outputs[b].add(times[lo:hi], states[lo:hi])
+                next_out[members] = stops
         else:  # the same points inside every step: one product for all the problems
             inside_t = t[members, None] + inside * h[members, None]
             inside_y = y[members, None] + h[members, None, None] * (extension @ K[members])
             for j, b in enumerate(members):
-                outputs[b].steps(inside_t[j], inside_y[j], t_new[b], y_new[b])
+                outputs[b].add(inside_t[j], inside_y[j])
+                outputs[b].add(t_new[b : b + 1], y_new[b : b + 1])
         growing = accepted & no_failed
         if growing.any():
             with np.errstate(divide="ignore"):
@@ -185,22 +200,11 @@ class _Output:
 
     def __init__(self, t0: float, y0: np.ndarray):
         self.t, self.y = [np.array([t0])], [y0[None].copy()]
-        self.next = 1  # the next of the given output times
 
-    def at_times(self, tspan, t, h, y, K, t_new) -> None:
-        """The given times in (t, t_new], from the step's continuous extension."""
-        stop = int(np.searchsorted(tspan, t_new, side="right"))  # the first time after t_new
-        if stop > self.next:
-            times = tspan[self.next : stop]
-            s = (times - t) / h
-            self.t.append(times)
-            self.y.append(y + h * ((s[:, None] ** _ORDERS) @ _BI.T @ K))
-            self.next = stop
-
-    def steps(self, inside_t, inside_y, t_new, y_new) -> None:
-        """The points inside a step, then its end."""
-        self.t += [inside_t, np.array([t_new])]
-        self.y += [inside_y, y_new[None].copy()]
+    def add(self, times: np.ndarray, states: np.ndarray) -> None:
+        """Times (k,) and states (k, N) to append (copied)."""
+        self.t.append(times.copy())
+        self.y.append(states.copy())
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
         return np.concatenate(self.t), np.concatenate(self.y)
