@@ -59,6 +59,7 @@ def test_generated_functions_equal_sympy_evaluation(symbolic, data):
         np.testing.assert_allclose(generated[key], expected, rtol=1e-12, atol=1e-9, err_msg=key)
 
 
+@pytest.mark.slow  # SymPy differentiates every matrix for 15 drawn parameter sets
 @settings(max_examples=15, deadline=None)
 @given(data=st.data())
 def test_generated_derivatives_equal_sympy_diff(symbolic, data):

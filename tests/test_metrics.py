@@ -124,7 +124,7 @@ def test_batch_equals_singles():
         assert_metrics_equal(streamed, reference(single), member=(i,))
 
 
-@pytest.mark.parametrize("block", [1, 7, 1000, 2047])
+@pytest.mark.parametrize("block", [pytest.param(1, marks=pytest.mark.slow), 7, 1000, 2047])
 def test_awkward_time_blocks_change_nothing(block):
     bike = motoride.model(castor_deg=[27.0, 31.0])
     road = Sine()

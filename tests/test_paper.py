@@ -104,6 +104,7 @@ def test_ode45_batch_takes_each_problems_own_steps():
     assert len(set(steps)) == 3  # each its own step sizes
 
 
+@pytest.mark.slow  # three angles through ode45, twice
 def test_paper_integrator_scatters_the_seat_not_the_rider(default):
     """At ode45's defaults the seat's peak is off by far more than the rider's."""
     rerun = paper.rerun_with_ode45(castor_deg=[27, 28, 31])

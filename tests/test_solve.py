@@ -323,6 +323,7 @@ def test_overdamped_and_defective_match_ivp(name, kind, damping):
     )
 
 
+@pytest.mark.slow  # DOP853 (solve_ivp) for each member and road
 def test_mixed_batch_of_defective_and_regular_members():
     A, B = first_order(
         [[1.0]], np.array([1.0, 4.0, 20.0])[:, None, None], [[4.0]], [[4.0]], [[1.0]]
@@ -384,6 +385,7 @@ def test_evaluate_analytic_between_samples_matches_ivp_dense_grid():
     assert peak_error(x, ref.x) < 1e-7
 
 
+@pytest.mark.slow  # DOP853 (solve_ivp) on a dense grid
 def test_evaluate_hold_solution_between_samples_matches_ivp():
     A, B = first_order(*half_car())
     exc = ROADS["profile"].excitation(DELAYS)
