@@ -9,34 +9,40 @@ Nothing in the runtime (``motoride`` itself) imports from here; ``motoride deriv
 and ``make derive`` do.
 """
 
-from .lagrange import DerivationError
-from .spec import (
-    AXES,
-    KINDS,
-    STANDARD_GRAVITY,
-    Model,
-    ModelSpecError,
-    Occupant,
-    Output,
-    Parameter,
-    Stop,
-    Wheel,
-    d,
-    dynamicsymbols,
+import importlib
+
+_HOME = {"DerivationError": "lagrange"} | dict.fromkeys(
+    [
+        "AXES",
+        "KINDS",
+        "STANDARD_GRAVITY",
+        "Model",
+        "ModelSpecError",
+        "Occupant",
+        "Output",
+        "Parameter",
+        "Stop",
+        "Wheel",
+        "d",
+        "dynamicsymbols",
+    ],
+    "spec",
 )
 
-__all__ = [
-    "AXES",
-    "KINDS",
-    "STANDARD_GRAVITY",
-    "DerivationError",
-    "Model",
-    "ModelSpecError",
-    "Occupant",
-    "Output",
-    "Parameter",
-    "Stop",
-    "Wheel",
-    "d",
-    "dynamicsymbols",
-]
+__all__ = sorted(_HOME)
+
+
+def __getattr__(name: str):
+    """The model-file API, imported when first asked for: SymPy loads only then (so
+    ``python -m motoride.derivation.codegen`` can restart itself with a fixed hash
+    seed before paying for SymPy)."""
+    home = _HOME.get(name)
+    if home is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{home}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -27,8 +27,23 @@ import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
-from .lagrange import DerivationError
-from .spec import Model, ModelSpecError
+
+def _reexec(argv: list[str]) -> int | None:
+    """Run this module again with PYTHONHASHSEED=0 unless it already is."""
+    if os.environ.get("PYTHONHASHSEED") == "0":
+        return None
+    env = dict(os.environ, PYTHONHASHSEED="0")
+    command = [sys.executable, "-m", "motoride.derivation.codegen", *argv]
+    return subprocess.call(command, env=env)
+
+
+if __name__ == "__main__":  # restart with the fixed seed before importing SymPy
+    _restarted = _reexec(sys.argv[1:])
+    if _restarted is not None:
+        sys.exit(_restarted)
+
+from .lagrange import DerivationError  # noqa: E402 - after the restart above
+from .spec import Model, ModelSpecError  # noqa: E402
 
 PACKAGE = Path(__file__).resolve().parent
 ROOT = PACKAGE.parent
@@ -667,15 +682,6 @@ def module_text(model_file: str | os.PathLike) -> str:
         return generate(model, file.name, file.read_bytes()).module
     except (ModelSpecError, DerivationError) as error:
         raise ModelFileError(f"{file}: {error}") from None
-
-
-def _reexec(argv: list[str]) -> int | None:
-    """Run this module again with PYTHONHASHSEED=0 unless it already is."""
-    if os.environ.get("PYTHONHASHSEED") == "0":
-        return None
-    env = dict(os.environ, PYTHONHASHSEED="0")
-    command = [sys.executable, "-m", "motoride.derivation.codegen", *argv]
-    return subprocess.call(command, env=env)
 
 
 def main(argv: list[str] | None = None) -> int:

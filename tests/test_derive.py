@@ -75,3 +75,20 @@ def test_markdown_uses_display_math_blocks():
         assert heading in text
     tex = (ROOT / "derivation" / "out" / "motorcycle.tex").read_text()
     assert tex.count(r"\begin{equation*}") == tex.count(r"\end{equation*}") >= 20
+
+
+def test_the_derivation_package_loads_sympy_only_when_asked():
+    """``python -m motoride.derivation.codegen`` restarts itself with a fixed hash seed
+    before SymPy loads; a model file's names still import from the package."""
+    code = (
+        "import sys, motoride.derivation as d\n"
+        "before = 'sympy' in sys.modules\n"
+        "from motoride.derivation import Model, dynamicsymbols\n"
+        "print(before, 'sympy' in sys.modules, Model.__name__, 'Model' in dir(d))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "True", "Model", "True"]
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        import motoride.derivation
+
+        motoride.derivation.nothing  # noqa: B018

@@ -30,18 +30,17 @@ def _on_sigterm(signum, frame):  # noqa: ARG001 - signal handler signature
 
 
 def _derive(args: argparse.Namespace) -> int:
+    import importlib.util
     import subprocess
 
     from motoride.cli.format import emit_json
 
-    try:
-        import jinja2  # noqa: F401
-        import sympy  # noqa: F401
-    except ImportError:
+    # Found, not imported: the derivation runs in its own process.
+    if any(importlib.util.find_spec(name) is None for name in ("sympy", "jinja2")):
         raise MotorideError(
             "motoride derive needs the derive extra (SymPy, Jinja2, ruff): "
             "pip install 'motoride[derive]'"
-        ) from None
+        )
     command = [sys.executable, "-m", "motoride.derivation.codegen", "--file", args.model_file]
     if args.out is not None:
         command += ["--out", args.out]
