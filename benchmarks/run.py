@@ -47,6 +47,22 @@ def best_of(function: Callable[[], object], repeats: int = 5) -> float:
     return min(times)
 
 
+def interleaved(
+    baseline: Callable[[], object], ours: Callable[[], object], rounds: int, each: int
+) -> tuple[float, float]:
+    """Shortest wall times of ``baseline`` and of ``ours``, s, measured in turns: one
+    call of the baseline, then ``each`` of ours, ``rounds`` times (a burst of the
+    machine's other load then slows both, not one)."""
+    times: tuple[list[float], list[float]] = ([], [])
+    for _ in range(1 if SMOKE else rounds):
+        for function, kept, count in ((baseline, times[0], 1), (ours, times[1], each)):
+            for _ in range(count):
+                start = time.perf_counter()
+                function()
+                kept.append(time.perf_counter() - start)
+    return min(times[0]), min(times[1])
+
+
 def child(code: str) -> dict:
     """Run ``code`` in a fresh interpreter; it prints one JSON object, returned here.
 
@@ -338,9 +354,14 @@ def bench_end_to_end() -> list[str]:
     bike, road, t, ss, excitation, C_y, D_y = _paper_case()
     U = excitation.U(t)
     lti = signal.StateSpace(ss.A, ss.B, C_y, D_y)
-    lsim = best_of(lambda: signal.lsim(lti, U, t, interp=True), 5)
+    # lsim and motoride in turns, so that both see the machine's same moments.
+    lsim, end_to_end = interleaved(
+        lambda: signal.lsim(lti, U, t, interp=True),
+        lambda: motoride.simulate().summary(),
+        rounds=8,
+        each=6,
+    )
     simulate = best_of(lambda: motoride.simulate(), 30)
-    end_to_end = best_of(lambda: motoride.simulate().summary(), 30)
     names = bike.output_names()[: 3 * bike.n]
     C18, D18 = bike.output_matrices(names)
     bare = _bare_summary(ss.A, ss.B, excitation, t, C18, D18)
@@ -374,7 +395,9 @@ def bench_end_to_end() -> list[str]:
         "`motoride.simulate()` (model, road, exact solution checked against rounding) and "
         "`Response.summary()` (the 18 peaks of displacement, velocity and acceleration refined "
         "on the continuous solution, with their times, and 18 r.m.s. values), against "
-        "`scipy.signal.lsim` alone on the same 10,001 samples (six accelerations, no peaks). "
+        "`scipy.signal.lsim` alone on the same 10,001 samples (six accelerations, no peaks), "
+        "timed in turns (one lsim call, then six end-to-end runs, eight times; the best of "
+        "each), so that the machine's other load slows both alike. "
         "Peak error: largest relative difference of the 18 refined peaks from those of the "
         "`solve_ivp` Radau (rtol 1e-12) solution refined the same way. Targets: at least 30 x "
         f"faster than lsim ({verdict(ratio >= 30)}: {ratio:.1f} x), peak error at most 1e-9 "
