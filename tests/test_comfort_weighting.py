@@ -544,3 +544,15 @@ def test_bad_method(method):
     with pytest.raises(ComfortError) as excinfo:
         apply_weighting("Wk", [0.0, 1.0], 0.01, method)
     _one_line_error(excinfo, f"method = {method!r} is not allowed", "'cubic'", "'fft'")
+
+
+@pytest.mark.parametrize("shape", [(2,), (3,), (4,), (5,), (3, 1001), (2, 3, 57)])
+def test_the_cubic_hold_is_scipys_not_a_knot_spline(shape):
+    """The cubic pieces between samples are those of SciPy's not-a-knot CubicSpline."""
+    from motoride.comfort.weighting import _hold_coefficients
+
+    x = np.random.default_rng(len(shape) + shape[-1]).standard_normal(shape)
+    ours = _hold_coefficients(x, 3)
+    c = CubicSpline(np.arange(shape[-1], dtype=float), x, axis=-1, bc_type="not-a-knot").c
+    for m in range(4):  # c[3 - m] multiplies sigma^m on each unit interval
+        np.testing.assert_allclose(ours[m], np.moveaxis(c[3 - m], 0, -1), rtol=1e-12, atol=1e-12)

@@ -518,13 +518,41 @@ def _hold_coefficients(x: NDArray[np.float64], order: int) -> list[NDArray[np.fl
     """Coefficients d_m, shape (..., n - 1), of the input on each interval."""
     if order == 1:
         return [x[..., :-1], np.diff(x, axis=-1)]
-    from scipy.interpolate import CubicSpline
+    n = x.shape[-1]
+    if n < 4:  # too few samples for the not-a-knot conditions below
+        from scipy.interpolate import CubicSpline
+
+        spline = CubicSpline(np.arange(n, dtype=np.float64), x, axis=-1, bc_type="not-a-knot")
+        c = spline.c  # shape (4, n - 1, *batch), c[3 - m] multiplies sigma^m
+        return [np.moveaxis(c[3 - m], 0, -1) for m in range(4)]
+    slopes = _not_a_knot_slopes(x)
+    secant = np.diff(x, axis=-1)
+    left, right = slopes[..., :-1], slopes[..., 1:]
+    bend = left + right - 2.0 * secant
+    return [x[..., :-1], left, secant - left - bend, bend]
+
+
+def _not_a_knot_slopes(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The slopes at the samples of the not-a-knot cubic spline through ``x`` (..., n),
+    n >= 4, at unit spacing (the third derivative continuous at the second and the
+    last but one sample): one tridiagonal system, shape (..., n)."""
+    from scipy.linalg import solve_banded
 
     n = x.shape[-1]
-    # Unit knot spacing, so the coefficients are in sigma = (t - t_k)/dt.
-    spline = CubicSpline(np.arange(n, dtype=np.float64), x, axis=-1, bc_type="not-a-knot")
-    c = spline.c  # shape (4, n - 1, *batch), c[3 - m] multiplies sigma^m
-    return [np.moveaxis(c[3 - m], 0, -1) for m in range(4)]
+    secant = np.diff(x, axis=-1)  # (..., n - 1)
+    rhs = np.empty(x.shape)
+    rhs[..., 1:-1] = 3.0 * (secant[..., :-1] + secant[..., 1:])  # s' + 4 s + s' = 3 (m + m)
+    rhs[..., 0] = 0.5 * (5.0 * secant[..., 0] + secant[..., 1])  # s0 + 2 s1, not a knot
+    rhs[..., -1] = 0.5 * (secant[..., -2] + 5.0 * secant[..., -1])  # 2 s_{n-2} + s_{n-1}
+    bands = np.zeros((3, n))
+    bands[0, 2:] = 1.0
+    bands[0, 1] = 2.0
+    bands[1, :] = 4.0
+    bands[1, 0] = bands[1, -1] = 1.0
+    bands[2, :-2] = 1.0
+    bands[2, -2] = 2.0
+    flat = rhs.reshape(-1, n).T  # (n, batch): one solve for every signal
+    return solve_banded((1, 1), bands, flat, check_finite=False).T.reshape(x.shape)
 
 
 def _apply_modal(name: str, x: NDArray[np.float64], dt: float, order: int) -> NDArray[np.float64]:
