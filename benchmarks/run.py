@@ -113,7 +113,8 @@ def machine() -> list[str]:
         "",
         f"Written by `make bench` ({Path(__file__).name}); rerun to refresh. Timings are best "
         "of several repeats; read the ratios to the baselines measured in the same run, not "
-        "the times: the machine is shared.",
+        "the times: the machine is shared. Fresh interpreters start from compiled bytecode, "
+        "as an installed package does.",
         "",
         f"- machine: {platform.machine()}, {os.cpu_count()} cores, {platform.system()} "
         f"{platform.release()}",
@@ -1021,6 +1022,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("sections", nargs="*", help="run only these sections (bench_... names)")
     args = parser.parse_args(argv)
     SMOKE = args.smoke
+    # Fresh interpreters start as an installed package does, from compiled bytecode
+    # (pip compiles what it installs): an environment with PYTHONDONTWRITEBYTECODE set
+    # would have every child compile motoride's sources again.
+    os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
     chosen = [s for s in SECTIONS if not args.sections or s.__name__ in args.sections]
     lines = machine()
     for section in chosen:
