@@ -151,9 +151,9 @@ def ode45(
                 b = int(np.flatnonzero(stuck)[0])
                 raise RuntimeError(f"ode45: step size below {hmin[b]:g} at t = {t[b]:g}")
             with np.errstate(divide="ignore"):
-                first = np.maximum(hmin, absh * np.maximum(0.1, 0.8 * (rtol / err) ** power))
-            again = np.maximum(hmin, 0.5 * absh)
-            absh = np.where(failed, np.where(no_failed, first, again), absh)
+                once = np.maximum(hmin, absh * np.maximum(0.1, 0.8 * (rtol / err) ** power))
+            again = np.maximum(hmin, 0.5 * absh)  # after repeated failures
+            absh = np.where(failed, np.where(no_failed, once, again), absh)
             no_failed &= ~failed
             h = np.where(failed, absh, h)
             done &= ~failed
@@ -165,8 +165,8 @@ def ode45(
             if counts.any():
                 # One row per output time: its problem and its place in the step.
                 owner = np.repeat(members, counts)
-                first = np.repeat(next_out[members] - np.cumsum(counts) + counts, counts)
-                times = tspan[first + np.arange(owner.size)]
+                offset = np.repeat(next_out[members] - np.cumsum(counts) + counts, counts)
+                times = tspan[offset + np.arange(owner.size)]
                 s = (times - t[owner]) / h[owner]
                 weights = (s[:, None] ** _ORDERS) @ _BI.T  # (rows, 7)
                 states = y[owner] + h[owner, None] * np.einsum("ik,ikn->in", weights, K[owner])
