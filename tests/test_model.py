@@ -18,6 +18,28 @@ def test_import_does_not_load_sympy_or_scipy():
     assert out.stdout.strip() == "[]"
 
 
+def test_import_loads_numpy_with_the_first_name_that_needs_it():
+    code = (
+        "import sys, motoride\n"
+        "before = 'numpy' in sys.modules\n"
+        "from motoride import simulate, Sine\n"
+        "print(before, 'numpy' in sys.modules, simulate.__module__, Sine.__module__,"
+        " set(motoride.__all__) <= set(dir(motoride)))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == [
+        "False",
+        "True",
+        "motoride.simulation",
+        "motoride.roads.basic",
+        "True",
+    ]
+    for name in motoride.__all__:
+        assert getattr(motoride, name) is not None
+    with pytest.raises(AttributeError, match="module 'motoride' has no attribute 'nothing'"):
+        motoride.nothing  # noqa: B018
+
+
 def test_castor_override_and_coordinates():
     bike = motoride.model(castor_deg=31)
     assert bike.coordinates == ("z_usf", "z_usr", "z_v", "z_s", "theta", "z_h")

@@ -5,9 +5,13 @@
 >>> bike.n, len(bike.inputs), [w.name for w in bike.wheels]
 (6, 2, ['front', 'rear'])
 
-Importing motoride loads numpy only; SciPy is loaded when a function needs it
-and SymPy only to derive a model (``motoride derive``, ``make derive``).
+Importing motoride loads only its error classes and the names of its models;
+numpy is loaded with the first name that needs it (``motoride.model``,
+``motoride.simulate``, ...), SciPy when a function needs it, and SymPy only to
+derive a model (``motoride derive``, ``make derive``).
 """
+
+import importlib
 
 from motoride.errors import (
     ComfortError,
@@ -24,13 +28,36 @@ from motoride.errors import (
     StudyError,
 )
 from motoride.generated import MODELS
-from motoride.linear_model import LinearModel, StateSpace, model
-from motoride.parameters import ParameterSpec, rear_equivalent
-from motoride.response import Peak, Response
-from motoride.roads import Bump, Profile, Sine
-from motoride.simulation import simulate
 
 __version__ = "0.2.0"
+
+# Each public name that needs numpy, and the module that defines it (loaded on first use).
+_DEFINED_IN = {
+    "LinearModel": "motoride.linear_model",
+    "StateSpace": "motoride.linear_model",
+    "model": "motoride.linear_model",
+    "ParameterSpec": "motoride.parameters",
+    "rear_equivalent": "motoride.parameters",
+    "Peak": "motoride.response",
+    "Response": "motoride.response",
+    "Bump": "motoride.roads",
+    "Profile": "motoride.roads",
+    "Sine": "motoride.roads",
+    "simulate": "motoride.simulation",
+}
+
+
+def __getattr__(name: str):
+    module = _DEFINED_IN.get(name)
+    if module is None:
+        raise AttributeError(f"module 'motoride' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value  # the next look-up is an ordinary one
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_DEFINED_IN))
 
 
 def optimize(study):
