@@ -18,6 +18,7 @@ itself with ``PYTHONHASHSEED=0`` before it derives anything.
 from __future__ import annotations
 
 import argparse
+import functools
 import hashlib
 import importlib.util
 import os
@@ -42,7 +43,7 @@ if __name__ == "__main__":  # restart with the fixed seed before importing SymPy
     if _restarted is not None:
         sys.exit(_restarted)
 
-from .lagrange import DerivationError  # noqa: E402 - after the restart above
+from .lagrange import DerivationError, is_zero  # noqa: E402 - after the restart above
 from .spec import Model, ModelSpecError  # noqa: E402
 
 PACKAGE = Path(__file__).resolve().parent
@@ -308,7 +309,7 @@ def _check_wheels(model: Model, derivation) -> None:
         ):
             expected = [value if row == i else 0 for row in range(len(model.coordinates))]
             column = [model.expand_definitions(matrix[row, j]) for row in range(matrix.rows)]
-            if any(sp.simplify(a - b) != 0 for a, b in zip(column, expected, strict=True)):
+            if not all(is_zero(a - b) for a, b in zip(column, expected, strict=True)):
                 name = w.coordinate.func.__name__
                 raise DerivationError(
                     f"model {model.name}: wheel {w.name}: the road input {w.input.func.__name__} "
@@ -319,70 +320,67 @@ def _check_wheels(model: Model, derivation) -> None:
 
 
 def _check_at_defaults(model: Model, matrices: dict) -> None:
-    """M positive definite and K, C symmetric non-negative at the default parameters."""
-    import numpy as np
+    """M positive definite and K, C symmetric non-negative at the default parameters.
+
+    The eigenvalues come from mpmath (SymPy's own dependency) at 30 digits, so
+    that deriving a model needs neither numpy nor its import time.
+    """
+    import mpmath
     import sympy as sp
 
     values = {p.symbol: sp.Float(p.default, 30) for p in model.parameters}
-
-    def numeric(key):
-        expanded = matrices[key].applyfunc(model.expand_definitions)
-        return np.array(expanded.evalf(30, subs=values).tolist(), dtype=float)
-
     names = [q.func.__name__ for q in model.coordinates]
-    M = numeric("M")
-    if not np.all(np.isfinite(M)):
-        raise DerivationError(f"model {model.name}: M is not finite at the default parameters")
-    eigenvalues, vectors = np.linalg.eigh(M)
-    if eigenvalues.min() <= 1e-12 * max(abs(eigenvalues).max(), 1e-300):
-        weakest = names[int(np.argmax(np.abs(vectors[:, int(np.argmin(eigenvalues))])))]
-        raise DerivationError(
-            f"model {model.name}: M is not positive definite at the default parameters "
-            f"(does {weakest} have a mass or inertia in T?)"
-        )
-    for key, what in (("K", "stiffness"), ("C", "damping")):
-        matrix = numeric(key)
-        if np.linalg.eigvalsh(matrix).min() < -1e-9 * max(abs(matrix).max(), 1e-300):
+
+    def at_defaults(key):
+        numbers = matrices[key].applyfunc(model.expand_definitions).evalf(30, subs=values)
+        if not all(x.is_Number and x.is_finite for x in numbers):
             raise DerivationError(
-                f"model {model.name}: {key} has a negative eigenvalue at the default "
-                f"parameters: a {what} is negative"
+                f"model {model.name}: {key} is not finite and real at the default parameters"
             )
+        return mpmath.matrix(
+            [[mpmath.mpf(sp.Float(x, 30)) for x in row] for row in numbers.tolist()]
+        )
+
+    def smallest_eigenvalue(matrix):
+        """Smallest eigenvalue of a symmetric matrix, its eigenvector, largest |eigenvalue|."""
+        eigenvalues, vectors = mpmath.eigsy(matrix)
+        i = min(range(matrix.rows), key=lambda k: eigenvalues[k])
+        return eigenvalues[i], vectors[:, i], max(abs(e) for e in eigenvalues)
+
+    tiny = mpmath.mpf("1e-300")
+    with mpmath.workdps(30):
+        M = at_defaults("M")
+        smallest, vector, largest = smallest_eigenvalue(M)
+        if smallest <= mpmath.mpf("1e-12") * max(largest, tiny):
+            weakest = names[max(range(M.rows), key=lambda i: abs(vector[i]))]
+            raise DerivationError(
+                f"model {model.name}: M is not positive definite at the default parameters "
+                f"(does {weakest} have a mass or inertia in T?)"
+            )
+        for key, what in (("K", "stiffness"), ("C", "damping")):
+            matrix = at_defaults(key)
+            largest_entry = max(max(abs(x) for x in matrix), tiny)
+            if smallest_eigenvalue(matrix)[0] < -mpmath.mpf("1e-9") * largest_entry:
+                raise DerivationError(
+                    f"model {model.name}: {key} has a negative eigenvalue at the default "
+                    f"parameters: a {what} is negative"
+                )
 
 
-def _latex(model, derivation) -> dict[str, str]:
-    """LaTeX of T, V, R, the definitions, each equation of motion and every matrix."""
-    import sympy as sp
-    from sympy.physics.vector.printing import vlatex
+@functools.cache
+def _template():
+    """The module template, compiled once per process (every model of ``make derive`` uses it)."""
+    import jinja2
 
-    from .lagrange import t as time
-
-    names = model.latex_names
-
-    def tex(expr) -> str:
-        if isinstance(expr, sp.MatrixBase):
-            return vlatex(expr, symbol_names=names, mat_str="bmatrix", mat_delim="")
-        return vlatex(expr, symbol_names=names)
-
-    out = {"T": tex(model.T), "V": tex(model.V), "R": tex(model.R)}
-    for symbol, definition in model.definitions:
-        out[f"def_{symbol.name}"] = f"{tex(symbol)} = {tex(definition)}"
-    input_terms = set(derivation.inputs) | {u.diff(time) for u in derivation.inputs}
-    for q, eq in zip(derivation.coordinates, derivation.equations, strict=True):
-        driven = [term for term in sp.Add.make_args(eq) if term.atoms(sp.Function) & input_terms]
-        rhs = -sp.Add(*driven)
-        lhs = sp.expand(eq + rhs)
-        out[f"eom_{q.func.__name__}"] = f"{tex(lhs)} = {tex(rhs)}"
-    out["q"] = tex(sp.Matrix(derivation.coordinates))
-    out["u"] = tex(sp.Matrix(derivation.inputs))
-    for key in ("M", "C", "K", "K_u", "C_u"):
-        out[key] = tex(getattr(derivation, key))
-    A, B = derivation.state_space()
-    out["A"] = tex(A)
-    out["B"] = tex(B)
-    for o in model.all_outputs():
-        label = rf"\text{{{o.quantity.replace('_', ' ')}}}_{{\text{{{o.name}}}}}"
-        out[f"output_{o.quantity}_{o.name}"] = f"{label} = {tex(o.expression)}"
-    return out
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(TEMPLATES),
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+        undefined=jinja2.StrictUndefined,
+    )
+    env.filters["pyrepr"] = _pyrepr
+    return env.get_template("model.py.j2")
 
 
 def _pyrepr(value) -> str:
@@ -430,21 +428,13 @@ def generate(model: Model, source_name: str, source: bytes) -> Generated:
         symbols, wheels whose tyre does not match the energies, non-linear
         outputs, a mass matrix that is not positive definite.
     """
-    import jinja2
     import sympy as sp
-    from sympy.physics.vector.printing import vlatex
+
+    from .documents import documents, latex_of, model_latex
 
     parts = _derive(model)
     derivation = parts.derivation
-    latex = _latex(model, derivation)
-    env = jinja2.Environment(
-        loader=jinja2.FileSystemLoader(TEMPLATES),
-        trim_blocks=True,
-        lstrip_blocks=True,
-        keep_trailing_newline=True,
-        undefined=jinja2.StrictUndefined,
-    )
-    env.filters["pyrepr"] = _pyrepr
+    latex = model_latex(model, derivation)
     functions = [
         _matrix_function(model, key, name, doc, parts.matrices[key])
         for key, name, doc in MATRIX_FUNCTIONS
@@ -454,7 +444,7 @@ def generate(model: Model, source_name: str, source: bytes) -> Generated:
     def name_of(f):
         return None if f is None else (f.func.__name__ if hasattr(f, "func") else str(f))
 
-    text = env.get_template("model.py.j2").render(
+    text = _template().render(
         header=HEADER,
         name=model.name,
         title=model.title,
@@ -465,8 +455,7 @@ def generate(model: Model, source_name: str, source: bytes) -> Generated:
         conventions=model.conventions.strip(),
         coordinates=list(zip(_names(model.coordinates), model.coordinate_meanings, strict=True)),
         coordinate_latex=[
-            (q.func.__name__, vlatex(q, symbol_names=model.latex_names).replace("(t)", ""))
-            for q in model.coordinates
+            (q.func.__name__, latex_of(q, model.latex_names)) for q in model.coordinates
         ],
         rotations=_names(model.rotations),
         inputs=list(zip(_names(model.inputs), model.input_meanings, strict=True)),
@@ -503,67 +492,8 @@ def generate(model: Model, source_name: str, source: bytes) -> Generated:
         derivatives=derivatives,
     )
     module = _ruff_format(text, f"{model.name}.py")
-    tex, markdown = _documents(model, derivation, latex, parts.outputs, source_name)
+    tex, markdown = documents(model, derivation, latex, parts.outputs, source_name)
     return Generated(model.name, module, tex, markdown)
-
-
-def _documents(model, derivation, latex, outputs, source_name) -> tuple[str, str]:
-    """Text of ``<model>.tex`` and ``<model>.md``."""
-    sections = [("Kinetic energy", [("T", latex["T"])]), ("Potential energy", [("V", latex["V"])])]
-    sections.append(("Rayleigh dissipation function", [("R", latex["R"])]))
-    if model.definitions:
-        sections.append(
-            ("Definitions", [(None, latex[f"def_{s.name}"]) for s, _ in model.definitions])
-        )
-    sections.append(
-        (
-            "Equations of motion",
-            [(None, latex[f"eom_{name}"]) for name in _names(derivation.coordinates)],
-        )
-    )
-    sections.append(
-        (
-            "Matrix form: M q'' + C q' + K q = K_u u + C_u u'",
-            [(key, latex[key]) for key in ("q", "u", "M", "C", "K", "K_u", "C_u")],
-        )
-    )
-    sections.append(
-        (
-            "State space: x' = A x + B U, x = (q, q'), U = (u, u')",
-            [("A", latex["A"]), ("B", latex["B"])],
-        )
-    )
-    if outputs:
-        sections.append(
-            (
-                "Named outputs",
-                [(None, latex[f"output_{o.quantity}_{o.name}"]) for o in outputs],
-            )
-        )
-    header = f"Generated by motoride from {source_name}: do not edit; derive it again"
-    md = [f"<!-- {header}. -->", f"# {model.title}", ""]
-    tex = [
-        f"% {header}.",
-        r"\documentclass{article}",
-        r"\usepackage[margin=1cm,landscape]{geometry}",
-        r"\usepackage{amsmath}",
-        r"\setcounter{MaxMatrixCols}{24}",
-        r"\begin{document}",
-        rf"\section*{{{_tex_escape(model.title)}}}",
-    ]
-    for title, items in sections:
-        md += [f"## {title}", ""]
-        tex += [rf"\subsection*{{{_tex_escape(title)}}}"]
-        for label, body in items:
-            formula = f"{label} = {body}" if label else body
-            md += ["$$", formula, "$$", ""]
-            tex += [r"\begin{equation*}", formula, r"\end{equation*}"]
-    tex += [r"\end{document}", ""]
-    return "\n".join(tex), "\n".join(md)
-
-
-def _tex_escape(text: str) -> str:
-    return text.replace("_", r"\_").replace("'", r"$'$").replace("&", r"\&")
 
 
 def generate_package_init(names: list[str]) -> str:

@@ -179,10 +179,32 @@ def derive(
         "K_u": -jacobian(u0),
         "C_u": -jacobian(ud),
     }
-    matrices = {key: value.applyfunc(sp.simplify) for key, value in matrices.items()}
+    matrices = {key: value.applyfunc(tidy) for key, value in matrices.items()}
     for key in ("M", "C", "K"):
         _check_symmetric(key, matrices[key], coordinates)
     return Derivation(coordinates, inputs, equations, **matrices)
+
+
+def _is_polynomial(expr: sp.Expr) -> bool:
+    return expr.is_polynomial(*expr.free_symbols)
+
+
+def tidy(expr: sp.Expr) -> sp.Expr:
+    """A matrix entry in its simplest form, by ``sp.simplify`` unless it is a polynomial.
+
+    An entry that is a polynomial in the parameters (every entry of a model of
+    masses, inertias, lengths, stiffnesses and dampings) is kept as derived:
+    simplify could at most factor it, and it costs most of a small model's
+    derivation, a fifth of a second of it in importing ``sympy.physics``.
+    """
+    expr = sp.sympify(expr)
+    return expr if _is_polynomial(expr) else sp.simplify(expr)
+
+
+def is_zero(expr: sp.Expr) -> bool:
+    """True if ``expr`` is identically zero: a polynomial expanded, anything else simplified."""
+    expr = sp.sympify(expr)
+    return (sp.expand(expr) if _is_polynomial(expr) else sp.simplify(expr)) == 0
 
 
 def _check_leftovers(expr: sp.Expr, label: str) -> None:
@@ -218,7 +240,7 @@ def _check_symmetric(name: str, matrix: sp.Matrix, coordinates) -> None:
     n = matrix.shape[0]
     for i in range(n):
         for j in range(i + 1, n):
-            if sp.simplify(matrix[i, j] - matrix[j, i]) != 0:
+            if not is_zero(matrix[i, j] - matrix[j, i]):
                 qi = coordinates[i].func.__name__
                 qj = coordinates[j].func.__name__
                 raise DerivationError(
@@ -277,4 +299,4 @@ def output_matrices(
     column = sp.Matrix(rows)
     C_y = column.jacobian(x_symbols) if x_symbols else sp.zeros(p, 0)
     D_y = column.jacobian(u_symbols) if u_symbols else sp.zeros(p, 0)
-    return C_y.applyfunc(sp.simplify), D_y.applyfunc(sp.simplify)
+    return C_y.applyfunc(tidy), D_y.applyfunc(tidy)

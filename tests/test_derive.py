@@ -92,3 +92,63 @@ def test_the_derivation_package_loads_sympy_only_when_asked():
         import motoride.derivation
 
         motoride.derivation.nothing  # noqa: B018
+
+
+def _printer_cases():
+    """Expressions of every shipped model and a few edge cases, with the model's names."""
+    import sympy as sp
+
+    from motoride.derivation.lagrange import dynamicsymbols, t
+    from motoride.derivation.models import available, load
+
+    for name in available():
+        model = load(name)
+        derivation = model.derive()
+        names = model.latex_names
+        for expr in (model.T, model.V, model.R, *derivation.equations):
+            yield expr, names
+        for key in ("M", "C", "K", "K_u", "C_u"):
+            yield getattr(derivation, key), names
+        yield sp.Matrix(model.coordinates), names
+    q, theta_r = dynamicsymbols("q theta_r")
+    a = sp.Symbol("alpha_1")
+    edge = [
+        q.diff(t, 3) + q.diff(t, 4) + q.diff(t, 5),  # dots up to four, then d^5/dt^5
+        q.diff(t) ** 2 + theta_r.diff(t, 2) ** 3 + theta_r**2 / q,
+        sp.sin(q) * sp.exp(a * q.diff(t)) + sp.Abs(theta_r),
+        sp.Function("f")(t, a) + sp.Function("g")(2 * t),  # not functions of time alone
+    ]
+    for expr in edge:
+        yield expr, {}
+
+
+def test_the_latex_printer_writes_what_sympy_mechanics_vlatex_writes():
+    import sympy as sp
+    from sympy.physics.vector.printing import vlatex
+
+    from motoride.derivation.documents import latex_of
+
+    for expr, names in _printer_cases():
+        if isinstance(expr, sp.MatrixBase):
+            expected = vlatex(expr, symbol_names=names, mat_str="bmatrix", mat_delim="")
+        else:
+            expected = vlatex(expr, symbol_names=names)
+        assert latex_of(expr, names) == expected
+
+
+def test_deriving_a_model_file_loads_neither_numpy_nor_sympy_physics(tmp_path):
+    source = (ROOT / "derivation" / "models" / "quarter_car.py").read_text()
+    model = tmp_path / "my_car.py"
+    model.write_text(source.replace('"quarter_car"', '"my_car"'))
+    code = (
+        "import sys\n"
+        "from motoride.derivation import codegen\n"
+        f"text = codegen.module_text({str(model)!r})\n"
+        "print(text.startswith(codegen.HEADER), 'numpy' in sys.modules,"
+        " 'sympy.physics' in sys.modules)\n"
+    )
+    env = dict(os.environ, PYTHONHASHSEED="0")
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
+    )
+    assert out.stdout.split() == ["True", "False", "False"]

@@ -122,6 +122,16 @@ BAD = {
         HEADER,
         "M is not positive definite at the default parameters",
     ),
+    "negative stiffness": (
+        {"V": "(k_s * (z_b - z_u) ** 2 + k_t * (z_u - xi) ** 2) / 2 - k_s * z_b ** 2"},
+        HEADER,
+        "K has a negative eigenvalue at the default parameters: a stiffness is negative",
+    ),
+    "negative damping": (
+        {"R": "c_s * (d(z_b) - d(z_u)) ** 2 / 2 - c_s * d(z_b) ** 2"},
+        HEADER,
+        "C has a negative eigenvalue at the default parameters: a damping is negative",
+    ),
     "tyre not in the energy": (
         {"V": "(k_s * (z_b - z_u) ** 2 + k_t * (z_b - xi) ** 2) / 2"},
         HEADER,

@@ -1,0 +1,156 @@
+"""A model's LaTeX: its energies, equations of motion and matrices, and the documents of them.
+
+Functions of time print as symbols (``z_h``, not ``z_h(t)``) and their time
+derivatives with dots (``\\dot{z}_{h}``, ``\\ddot{z}_{h}``), the notation of the
+paper.  The printer is SymPy's own LaTeX printer with those two rules added,
+so deriving a model does not load ``sympy.physics`` (a fifth of a second).
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+from sympy.core.function import AppliedUndef
+from sympy.printing.latex import LatexPrinter
+from sympy.printing.precedence import PRECEDENCE
+
+from .lagrange import t as time
+
+_DOTS = {1: r"\dot", 2: r"\ddot", 3: r"\dddot", 4: r"\ddddot"}
+"""LaTeX accents for time derivatives of order 1-4 (higher orders print as d^n/dt^n)."""
+
+
+def _of_time(expr) -> bool:
+    """True for an undefined function of time alone: a coordinate or an input, ``q(t)``."""
+    return isinstance(expr, AppliedUndef) and expr.args == (time,)
+
+
+class _TimeLatexPrinter(LatexPrinter):
+    """SymPy's LaTeX printer, with functions of time as symbols and time derivatives as dots."""
+
+    def _print_Function(self, expr, exp=None):
+        if not _of_time(expr):
+            return super()._print_Function(expr, exp)
+        symbol = sp.Symbol(expr.func.__name__)
+        if exp is None:
+            return self._print(symbol)
+        base = self.parenthesize_super(self.parenthesize(symbol, PRECEDENCE["Pow"]))
+        return f"{base}^{{{exp}}}"
+
+    def _print_Derivative(self, expr):
+        order = len(expr.variables)
+        if not (_of_time(expr.expr) and order in _DOTS and set(expr.variables) == {time}):
+            return super()._print_Derivative(expr)
+        # The accent goes on the name, before its subscript: \dot{z}_{h}, not \dot{z_{h}}.
+        name, underscore, subscript = self._print_Function(expr.expr).partition("_")
+        return f"{_DOTS[order]}{{{name}}}{underscore}{subscript}"
+
+
+def latex_of(expr, names: dict[sp.Symbol, str]) -> str:
+    """LaTeX of an expression or matrix (``bmatrix``), with the model's symbol names.
+
+    Parameters
+    ----------
+    expr
+        A SymPy expression or matrix in the model's coordinates, inputs and
+        parameters.
+    names
+        LaTeX for symbols whose name alone does not give it (``Model.latex_names``).
+    """
+    if isinstance(expr, sp.MatrixBase):
+        printer = _TimeLatexPrinter({"symbol_names": names, "mat_str": "bmatrix", "mat_delim": ""})
+    else:
+        printer = _TimeLatexPrinter({"symbol_names": names})
+    return printer.doprint(expr)
+
+
+def model_latex(model, derivation) -> dict[str, str]:
+    """LaTeX of T, V, R, the definitions, each equation of motion and every matrix.
+
+    Keys: ``T``, ``V``, ``R``, ``def_<symbol>``, ``eom_<coordinate>`` (the
+    road's terms on the right), ``q``, ``u``, ``M``, ``C``, ``K``, ``K_u``,
+    ``C_u``, ``A``, ``B`` and ``output_<quantity>_<name>``.
+    """
+    names = model.latex_names
+
+    def tex(expr) -> str:
+        return latex_of(expr, names)
+
+    out = {"T": tex(model.T), "V": tex(model.V), "R": tex(model.R)}
+    for symbol, definition in model.definitions:
+        out[f"def_{symbol.name}"] = f"{tex(symbol)} = {tex(definition)}"
+    input_terms = set(derivation.inputs) | {u.diff(time) for u in derivation.inputs}
+    for q, eq in zip(derivation.coordinates, derivation.equations, strict=True):
+        driven = [term for term in sp.Add.make_args(eq) if term.atoms(sp.Function) & input_terms]
+        rhs = -sp.Add(*driven)
+        lhs = sp.expand(eq + rhs)
+        out[f"eom_{q.func.__name__}"] = f"{tex(lhs)} = {tex(rhs)}"
+    out["q"] = tex(sp.Matrix(derivation.coordinates))
+    out["u"] = tex(sp.Matrix(derivation.inputs))
+    for key in ("M", "C", "K", "K_u", "C_u"):
+        out[key] = tex(getattr(derivation, key))
+    A, B = derivation.state_space()
+    out["A"] = tex(A)
+    out["B"] = tex(B)
+    for o in model.all_outputs():
+        label = rf"\text{{{o.quantity.replace('_', ' ')}}}_{{\text{{{o.name}}}}}"
+        out[f"output_{o.quantity}_{o.name}"] = f"{label} = {tex(o.expression)}"
+    return out
+
+
+def documents(model, derivation, latex, outputs, source_name) -> tuple[str, str]:
+    """Text of ``<model>.tex`` and ``<model>.md``."""
+    sections = [("Kinetic energy", [("T", latex["T"])]), ("Potential energy", [("V", latex["V"])])]
+    sections.append(("Rayleigh dissipation function", [("R", latex["R"])]))
+    if model.definitions:
+        sections.append(
+            ("Definitions", [(None, latex[f"def_{s.name}"]) for s, _ in model.definitions])
+        )
+    sections.append(
+        (
+            "Equations of motion",
+            [(None, latex[f"eom_{q.func.__name__}"]) for q in derivation.coordinates],
+        )
+    )
+    sections.append(
+        (
+            "Matrix form: M q'' + C q' + K q = K_u u + C_u u'",
+            [(key, latex[key]) for key in ("q", "u", "M", "C", "K", "K_u", "C_u")],
+        )
+    )
+    sections.append(
+        (
+            "State space: x' = A x + B U, x = (q, q'), U = (u, u')",
+            [("A", latex["A"]), ("B", latex["B"])],
+        )
+    )
+    if outputs:
+        sections.append(
+            (
+                "Named outputs",
+                [(None, latex[f"output_{o.quantity}_{o.name}"]) for o in outputs],
+            )
+        )
+    header = f"Generated by motoride from {source_name}: do not edit; derive it again"
+    md = [f"<!-- {header}. -->", f"# {model.title}", ""]
+    tex = [
+        f"% {header}.",
+        r"\documentclass{article}",
+        r"\usepackage[margin=1cm,landscape]{geometry}",
+        r"\usepackage{amsmath}",
+        r"\setcounter{MaxMatrixCols}{24}",
+        r"\begin{document}",
+        rf"\section*{{{_tex_escape(model.title)}}}",
+    ]
+    for title, items in sections:
+        md += [f"## {title}", ""]
+        tex += [rf"\subsection*{{{_tex_escape(title)}}}"]
+        for label, body in items:
+            formula = f"{label} = {body}" if label else body
+            md += ["$$", formula, "$$", ""]
+            tex += [r"\begin{equation*}", formula, r"\end{equation*}"]
+    tex += [r"\end{document}", ""]
+    return "\n".join(tex), "\n".join(md)
+
+
+def _tex_escape(text: str) -> str:
+    return text.replace("_", r"\_").replace("'", r"$'$").replace("&", r"\&")
