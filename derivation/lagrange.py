@@ -24,6 +24,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import sympy as sp
+from sympy.core.function import AppliedUndef
 
 t = sp.Symbol("t")
 """The time symbol coordinates and inputs depend on: the same as SymPy mechanics'
@@ -96,14 +97,71 @@ def lagrange_equations(
 
     Returns one expression per coordinate, in coordinate order:
     ``d/dt(dT/dq') - dT/dq + dV/dq + dR/dq'``, expanded.
+
+    Every function of time and each of its derivatives stands for a plain
+    symbol while the energies are differentiated, and d/dt is the chain rule
+    over those symbols: the same equations as differentiating SymPy's
+    functions of time directly, at a fraction of the cost.
     """
     T, V, R = (sp.sympify(energy) for energy in (T, V, R))
+    coordinates = tuple(coordinates)
+    chain = _time_chain(coordinates, (T, V, R))
+    if chain is None:  # something the chain rule below does not cover: SymPy's own way
+        return tuple(
+            sp.expand(T.diff(q.diff(t)).diff(t) - T.diff(q) + V.diff(q) + R.diff(q.diff(t)))
+            for q in coordinates
+        )
+    to_symbols, rates, back = chain
+    T, V, R = (energy.xreplace(to_symbols) for energy in (T, V, R))
+    if any(t in energy.free_symbols for energy in (T, V, R)):  # time itself, explicitly
+        rates = {**rates, t: sp.Integer(1)}
+
+    def rate(expr):
+        """d/dt of an expression in the plain symbols."""
+        return sp.Add(*(expr.diff(symbol) * change for symbol, change in rates.items()))
+
     equations = []
     for q in coordinates:
-        qd = q.diff(t)
-        eq = T.diff(qd).diff(t) - T.diff(q) + V.diff(q) + R.diff(qd)
-        equations.append(sp.expand(eq))
+        position, velocity = to_symbols[q], to_symbols[q.diff(t)]
+        eq = rate(T.diff(velocity)) - T.diff(position) + V.diff(position) + R.diff(velocity)
+        equations.append(sp.expand(eq.xreplace(back)))
     return tuple(equations)
+
+
+def _time_chain(coordinates, energies):
+    """Plain symbols for every function of time in ``energies`` and its derivatives.
+
+    Returns ``(to_symbols, rates, back)``: ``to_symbols`` maps each function
+    ``f(t)`` and derivative ``f^(k)(t)`` (up to one order above the highest
+    present, and at least to a coordinate's second) to a symbol; ``rates``
+    maps each symbol but the highest of its function to the symbol of its
+    time derivative; ``back`` undoes
+    ``to_symbols``.  None if the energies hold a function of time this cannot
+    stand in for (``f(2 t)``, ``f(t, x)``, a derivative in another variable).
+    """
+    highest = {q: 1 for q in coordinates}
+    for energy in energies:
+        for f in energy.atoms(AppliedUndef):
+            if t in f.free_symbols:
+                if f.args != (t,):
+                    return None
+                highest.setdefault(f, 0)
+        for derivative in energy.atoms(sp.Derivative):
+            f = derivative.expr
+            if not (isinstance(f, AppliedUndef) and f.args == (t,)):
+                return None
+            if set(derivative.variables) != {t}:
+                return None
+            highest[f] = max(highest.get(f, 0), len(derivative.variables))
+    to_symbols, rates = {}, {}
+    for f, order in highest.items():
+        name = f.func.__name__
+        symbols = [sp.Dummy(name + "_d" * k) for k in range(order + 2)]
+        for k, symbol in enumerate(symbols):
+            to_symbols[f.diff(t, k) if k else f] = symbol
+        rates.update(zip(symbols[:-1], symbols[1:], strict=True))
+    back = {symbol: expr for expr, symbol in to_symbols.items()}
+    return to_symbols, rates, back
 
 
 def _placeholders(functions: Sequence[sp.Function], orders: Sequence[int]):

@@ -12,7 +12,15 @@ from sympy.physics.mechanics import (
     inertia,
 )
 
-from motoride.derivation.lagrange import DerivationError, _check_symmetric, derive, t
+from motoride.derivation.lagrange import (
+    DerivationError,
+    _check_symmetric,
+    derive,
+    is_zero,
+    lagrange_equations,
+    t,
+    tidy,
+)
 from motoride.derivation.models import available, load
 from motoride.derivation.models import motorcycle as mc
 
@@ -213,3 +221,60 @@ def test_inputs_enter_through_the_energies():
     A, B = d.state_space()
     assert A == sp.Matrix([[0, 1], [-k / m, -c / m]])
     assert B == sp.Matrix([[0, 0], [k / m, c / m]])
+
+
+def _by_differentiating_functions_of_time(coordinates, T, V, R):
+    """Lagrange's equations by SymPy's differentiation with respect to q(t) and q'(t)."""
+    return tuple(
+        sp.expand(T.diff(q.diff(t)).diff(t) - T.diff(q) + V.diff(q) + R.diff(q.diff(t)))
+        for q in coordinates
+    )
+
+
+@pytest.mark.parametrize("name", available())
+def test_equations_by_the_chain_rule_equal_sympys_differentiation(name):
+    model = load(name)
+    energies = (model.T, model.V, model.R)
+    expected = _by_differentiating_functions_of_time(model.coordinates, *energies)
+    assert lagrange_equations(model.coordinates, *energies) == expected
+
+
+def test_chain_rule_covers_non_linear_terms_explicit_time_and_falls_back():
+    x, phi, u = dynamicsymbols("x phi u")
+    m, k, c, g, ell, w = sp.symbols("m k c g ell w", positive=True)
+    cases = [
+        # a pendulum on a cart: sin and cos of a coordinate, products of rates
+        (
+            (x, phi),
+            m * (x.diff(t) ** 2 + 2 * ell * x.diff(t) * phi.diff(t) * sp.cos(phi)) / 2
+            + m * ell**2 * phi.diff(t) ** 2 / 2,
+            -m * g * ell * sp.cos(phi) + k * (x - u) ** 2 / 2,
+            c * (x.diff(t) - u.diff(t)) ** 2 / 2,
+        ),
+        # a base moved by a given function of time
+        ((x,), m * x.diff(t) ** 2 / 2, k * (x - sp.sin(w * t)) ** 2 / 2, sp.Integer(0)),
+        # a function of 2 t: not a coordinate's symbol, so SymPy's way
+        ((x,), m * x.diff(t) ** 2 / 2, k * (x - u.subs(t, 2 * t)) ** 2 / 2, sp.Integer(0)),
+    ]
+    for coordinates, T, V, R in cases:
+        ours = lagrange_equations(coordinates, T, V, R)
+        expected = _by_differentiating_functions_of_time(coordinates, T, V, R)
+        assert all(sp.simplify(a - b) == 0 for a, b in zip(ours, expected, strict=True))
+    pendulum = lagrange_equations(*cases[0])
+    assert (
+        sp.simplify(
+            pendulum[1]
+            - m * ell * (x.diff(t, 2) * sp.cos(phi) + ell * phi.diff(t, 2) + g * sp.sin(phi))
+        )
+        == 0
+    )
+
+
+def test_tidy_keeps_a_polynomial_and_simplifies_the_rest():
+    a, b, c = sp.symbols("a b c", positive=True)
+    assert tidy(a * b + a * c) == a * b + a * c  # sp.simplify would factor it
+    assert tidy(a * (sp.sin(b) ** 2 + sp.cos(b) ** 2)) == a
+    assert is_zero((a + b) ** 2 - a**2 - 2 * a * b - b**2)
+    assert is_zero(sp.sin(a) ** 2 + sp.cos(a) ** 2 - 1)
+    assert not is_zero((a + b) ** 2 - a**2 - b**2)
+    assert not is_zero(sp.sin(a) ** 2 - 1)
