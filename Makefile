@@ -16,9 +16,9 @@ $(STAMP): pyproject.toml
 venv: $(STAMP)
 
 ## Regenerate generated/ and derivation/out/ from derivation/models/ (and the paper audit).
+## The code generation runs in a second process while the audit's algebra runs.
 derive: $(STAMP)
-	$(PY) -m motoride.derivation.codegen
-	$(PY) -m motoride.derivation.audit
+	$(PY) -m motoride.derivation.audit --generate
 
 ## Audit the paper's printed formulas: derivation/out/paper_audit.{md,json}.
 audit: $(STAMP)

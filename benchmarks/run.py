@@ -163,19 +163,21 @@ def bench_derive() -> list[str]:
         audit = [sys.executable, "-m", "motoride.derivation.audit", "--out-dir", folder]
         derive_time = best_of(lambda: run_command(*codegen), 3)
         audit_time = best_of(lambda: run_command(*audit), 3)
-    total = derive_time + audit_time
+        total = best_of(lambda: run_command(*audit, "--generate"), 3)
     return [
         "## Derivation",
         "",
-        "What `make derive` runs: the code generation of every shipped model, then the "
-        f"paper audit. Target: under 8 s ({verdict(total < 8.0)}).",
+        "What `make derive` runs: the code generation of every shipped model in one process "
+        "and the paper audit in another, side by side on two cores (the audit's numbers, "
+        "which simulate the generated motorcycle, wait for the code generation). "
+        f"Target: under 8 s ({verdict(total < 8.0)}).",
         "",
         "| step | wall time (s) | ratio to `import sympy` |",
         "|---|---|---|",
         f"| `python -c 'import sympy'` | {sympy_time:.2f} | 1.0 |",
-        f"| derive every model | {derive_time:.2f} | {derive_time / sympy_time:.1f} |",
-        f"| the paper audit | {audit_time:.2f} | {audit_time / sympy_time:.1f} |",
-        f"| `make derive` in all | {total:.2f} | {total / sympy_time:.1f} |",
+        f"| derive every model, alone | {derive_time:.2f} | {derive_time / sympy_time:.1f} |",
+        f"| the paper audit, alone | {audit_time:.2f} | {audit_time / sympy_time:.1f} |",
+        f"| `make derive` (both, side by side) | {total:.2f} | {total / sympy_time:.1f} |",
         "",
     ]
 

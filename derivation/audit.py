@@ -899,6 +899,18 @@ def markdown(findings: list[Finding]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _start_codegen(root: Path):
+    """Start generating every shipped model under ``root``, in its own process."""
+    import os
+    import subprocess
+
+    if any(name.startswith("motoride.generated.") for name in sys.modules):
+        raise RuntimeError("a generated model was imported before it was regenerated")
+    env = dict(os.environ, PYTHONHASHSEED="0")  # codegen's own seed: no second restart
+    command = [sys.executable, "-m", "motoride.derivation.codegen", "--out-dir", str(root)]
+    return subprocess.Popen(command, env=env)
+
+
 def main(argv: list[str] | None = None) -> int:
     import argparse
 
@@ -908,10 +920,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--out-dir", type=Path, default=OUT.parent.parent, help="root to write under"
     )
+    parser.add_argument(
+        "--generate",
+        action="store_true",
+        help="regenerate every shipped model too, in a second process while the audit's "
+        "algebra runs; its numbers, which simulate the generated motorcycle, wait for it "
+        "(what make derive runs)",
+    )
     args = parser.parse_args(argv)
     out = args.out_dir / "derivation" / "out"
     out.mkdir(parents=True, exist_ok=True)
-    findings = audit()
+    if not args.generate:
+        findings = audit()
+    else:
+        codegen = _start_codegen(args.out_dir)
+        findings = audit(quantified=False)
+        if codegen.wait() != 0:
+            return codegen.returncode
+        quantify(findings)
+        findings.sort(key=_order)
     (out / "paper_audit.json").write_text(
         json.dumps([asdict(f) for f in findings], indent=2, ensure_ascii=False) + "\n"
     )
