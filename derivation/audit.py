@@ -934,11 +934,15 @@ def main(argv: list[str] | None = None) -> int:
         findings = audit()
     else:
         codegen = _start_codegen(args.out_dir)
-        findings = audit(quantified=False)
+        try:
+            findings = audit(quantified=False)
+        except BaseException:  # an error or Ctrl-C here stops the other process too
+            codegen.terminate()
+            codegen.wait()
+            raise
         if codegen.wait() != 0:
             return codegen.returncode
-        quantify(findings)
-        findings.sort(key=_order)
+        quantify(findings)  # in place: the findings stay in the paper's order
     (out / "paper_audit.json").write_text(
         json.dumps([asdict(f) for f in findings], indent=2, ensure_ascii=False) + "\n"
     )
