@@ -31,7 +31,7 @@ def correct_paper():
     force = []
     for eq in equations.values():
         c = A.coefficients(eq)
-        force.append(-sum(c.get(label, 0) * u for label, u in A._input_terms()))
+        force.append(-sum(c.get(label, 0) * u for label, u in A.input_terms()))
     return transcription(
         T7=model.T,
         PI8=model.V.subs(x_v, -P.l),
