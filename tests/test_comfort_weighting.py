@@ -549,7 +549,7 @@ def test_bad_method(method):
 @pytest.mark.parametrize("shape", [(2,), (3,), (4,), (5,), (3, 1001), (2, 3, 57)])
 def test_the_cubic_hold_is_scipys_not_a_knot_spline(shape):
     """The cubic pieces between samples are those of SciPy's not-a-knot CubicSpline."""
-    from motoride.comfort.weighting import _hold_coefficients
+    from motoride.comfort.filtering import _hold_coefficients
 
     x = np.random.default_rng(len(shape) + shape[-1]).standard_normal(shape)
     ours = _hold_coefficients(x, 3)

@@ -14,6 +14,7 @@
 Everything is importable from ``motoride.comfort`` itself.
 """
 
+from motoride.comfort.filtering import apply_weighting, weighted_rms
 from motoride.comfort.metrics import (
     BASIC_METHOD_CREST_FACTOR,
     INTEGRATION_TIME,
@@ -49,9 +50,7 @@ from motoride.comfort.weighting import (
     WEIGHTING_NAMES,
     WEIGHTINGS,
     WeightingParameters,
-    apply_weighting,
     frequency_weighting,
-    weighted_rms,
     weighting_parameters,
     weighting_tf,
 )

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from motoride.comfort.filtering import apply_weighting
 from motoride.comfort.metrics import (
     BASIC_METHOD_CREST_FACTOR,
     INTEGRATION_TIME,
@@ -30,7 +31,7 @@ from motoride.comfort.scale import (
     comfort_label,
     vibration_total_value,
 )
-from motoride.comfort.weighting import Method, _check_dt, apply_weighting, weighting_parameters
+from motoride.comfort.weighting import Method, _check_dt, weighting_parameters
 from motoride.errors import ComfortError
 
 if TYPE_CHECKING:
