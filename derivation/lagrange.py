@@ -113,17 +113,26 @@ def lagrange_equations(
         )
     to_symbols, rates, back = chain
     T, V, R = (energy.xreplace(to_symbols) for energy in (T, V, R))
+    symbols = tuple(to_symbols.values())
     if any(t in energy.free_symbols for energy in (T, V, R)):  # time itself, explicitly
         rates = {**rates, t: sp.Integer(1)}
+    elif all(energy.is_polynomial(*symbols) for energy in (T, V, R)):
+        # The usual case: as polynomials in the symbols, the energies differentiate
+        # without SymPy's assumptions on every intermediate product.
+        T, V, R = (sp.Poly(energy, *symbols) for energy in (T, V, R))
+        rates = {symbol: sp.Poly(change, *symbols) for symbol, change in rates.items()}
 
     def rate(expr):
-        """d/dt of an expression in the plain symbols."""
-        return sp.Add(*(expr.diff(symbol) * change for symbol, change in rates.items()))
+        """d/dt of an expression (or polynomial) in the plain symbols."""
+        terms = [expr.diff(symbol) * change for symbol, change in rates.items()]
+        return sum(terms[1:], terms[0])
 
     equations = []
     for q in coordinates:
         position, velocity = to_symbols[q], to_symbols[q.diff(t)]
         eq = rate(T.diff(velocity)) - T.diff(position) + V.diff(position) + R.diff(velocity)
+        if isinstance(eq, sp.Poly):
+            eq = eq.as_expr()
         equations.append(sp.expand(eq.xreplace(back)))
     return tuple(equations)
 
