@@ -938,8 +938,19 @@ def bench_readme() -> list[str]:
                 start = time.perf_counter()
                 exec(compile(statement, "README.md", "exec"), namespace)  # noqa: S102
                 timings.append((statement.splitlines()[0], time.perf_counter() - start))
+            # The README's own steps: `motoride derive` writes the module beside the file,
+            # and naming the file then loads that module.
+            from motoride import loading
+
+            model_file = str(Path("models/bicycle_car.py").resolve())
+            run_command(sys.executable, "-m", "motoride", "derive", model_file)
+            loading._LOADED.clear()
+            start = time.perf_counter()
+            namespace["motoride"].model("models/bicycle_car.py")
+            derived_first = time.perf_counter() - start
         finally:
             os.chdir(here)
+    sympy_time = best_of(lambda: run_python("import sympy"), 3)
     slowest = sorted(timings, key=lambda row: -row[1])[:5]
     worst = slowest[0][1]
     lines = [
@@ -955,7 +966,16 @@ def bench_readme() -> list[str]:
     ]
     for label, seconds in slowest:
         lines.append(f"| `{label.strip()[:70]}` | {seconds:.3f} |")
-    return lines + [""]
+    on_the_fly = dict(timings).get(next(s for s, _ in timings if "bicycle_car" in s))
+    return lines + [
+        "",
+        f"Deriving the model file on the fly starts a Python with SymPy: `import sympy` "
+        f"alone takes {sympy_time:.2f} s in this run, so the statement takes "
+        f"{on_the_fly / sympy_time:.1f} x that import. After `motoride derive "
+        f"models/bicycle_car.py` (the README's step 2), the same statement loads the module "
+        f"written beside the file in {1000 * derived_first:.0f} ms.",
+        "",
+    ]
 
 
 def bench_contact() -> list[str]:
