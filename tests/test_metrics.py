@@ -15,6 +15,7 @@ import pytest
 
 import motoride
 import motoride.metrics as metrics_module
+from motoride import linear_model
 from motoride.comfort import running_rms
 from motoride.metrics import MetricError, stream_metrics
 from motoride.roads import Bump, Profile, Sine
@@ -144,6 +145,25 @@ def test_member_chunks_and_threads_change_nothing(monkeypatch):
         monkeypatch.setenv("MOTORIDE_THREADS", threads)
         split = motoride.simulate(bike, t_end=2.0, metrics=NAMES)
         assert split.shape == (2, 9)
+        for name in NAMES:
+            np.testing.assert_allclose(split[name], whole[name], rtol=1e-12, err_msg=name)
+
+
+def test_a_batch_worked_through_in_parts_changes_nothing(monkeypatch):
+    """Past ``_PART_MEMBERS`` parameter sets, neither the time step's check (the model's
+    eigenvalues) nor the metrics build the batch's whole state space: each chunk's
+    rows come from its own part of the batch."""
+    values = {"castor_deg": np.linspace(27.0, 35.0, 9), "k_v": [[12000.0], [18000.0]]}
+    whole_model = motoride.model(**values)
+    whole = motoride.simulate(whole_model, t_end=2.0, metrics=NAMES)
+    eigenvalues = whole_model.eigenvalues()
+    monkeypatch.setattr(linear_model, "_PART_MEMBERS", 4)
+    for chunk_bytes in (metrics_module._MEMBERS_BYTES, 1.0):  # chunks of 9, and of 1
+        monkeypatch.setattr(metrics_module, "_MEMBERS_BYTES", chunk_bytes)
+        in_parts = motoride.model(**values)
+        split = motoride.simulate(in_parts, t_end=2.0, metrics=NAMES)
+        assert in_parts._state_space is None  # never built for the whole batch
+        np.testing.assert_array_equal(in_parts.eigenvalues(), eigenvalues)
         for name in NAMES:
             np.testing.assert_allclose(split[name], whole[name], rtol=1e-12, err_msg=name)
 

@@ -53,6 +53,9 @@ _M_CONDITION = 1e-12
 """Smallest ratio of M's smallest to largest eigenvalue motoride computes with."""
 _K_CONDITION = 1e-14
 """Smallest ratio of K's smallest to largest eigenvalue for a static state."""
+_PART_MEMBERS = 4096
+"""Parameter sets per part where a big batch is worked through part by part (about 5 MB
+of state matrices for the motorcycle), so that its whole state space never exists."""
 _LONGEST_DELAY = 1e9
 """Longest time, s, between two wheels meeting the same road point (a speed floor)."""
 
@@ -312,6 +315,23 @@ class LinearModel:
         }
         return LinearModel(self.source, values)
 
+    def parts(self, members: int | None = None):
+        """The batch as consecutive parts of at most ``members`` (default
+        :data:`_PART_MEMBERS`) parameter sets in flat order, for work that needs only a
+        part's state space at a time: the model itself if it is one part or its state
+        space is already built, else 1-D batches.
+
+        Yields
+        ------
+        LinearModel
+        """
+        members = _PART_MEMBERS if members is None else members
+        if self._state_space is not None or self.size <= members:
+            yield self
+            return
+        for lo in range(0, self.size, members):
+            yield self.subset(np.arange(lo, min(self.size, lo + members)))
+
     def input_delays(self, speed: float) -> np.ndarray:
         """Time (s) after the foremost input at which each input meets the same road point.
 
@@ -344,7 +364,9 @@ class LinearModel:
         """
         if self._eigenvalues is None:
             with np.errstate(all="ignore"):
-                lam = np.linalg.eigvals(self.state_space().A)
+                lam = np.concatenate(
+                    [np.linalg.eigvals(part.state_space().A) for part in self.parts()]
+                ).reshape(self.shape + (2 * self.n,))
             size = np.abs(lam)
             unstable = np.any(~np.isfinite(lam) | (lam.real > 1e-9 * size + 1e-12), axis=-1)
             if np.any(unstable):

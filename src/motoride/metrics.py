@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from motoride import budget
+from motoride import budget, linear_model
 from motoride.errors import MotorideError, UntrustedResultError, shown
 from motoride.linear_model import QUANTITIES, LinearModel
 
@@ -307,29 +307,49 @@ class _Augmented:
 
     ``chunk(lo, hi)`` gives A (k, N', N'), B (k, N', P), C (k, p, N'), D (k, p, P)
     of members lo..hi-1 with the plain outputs first, then the weighted ones, in
-    the given order: only a chunk's augmented matrices exist at a time.
+    the given order: only a chunk's matrices exist at a time, the model's state
+    space and output rows too (a chunk of a big batch is a part of it,
+    :meth:`LinearModel.subset`), so that memory does not grow with the batch.
     """
 
     def __init__(self, model: LinearModel, outputs: list[str], weighted: list[tuple[str, str]]):
         from motoride.comfort.weighting import weighting_state_space
 
-        ss = model.state_space()
-        nb = self.nb = model.size
-        self.A = ss.A.reshape(nb, *ss.A.shape[-2:])
-        self.B = ss.B.reshape(nb, *ss.B.shape[-2:])
-        N, P = self.A.shape[1], self.B.shape[2]
-        self.N, self.P = N, P
-        self.plain = None
-        if outputs:
-            C, D = model.output_matrices(outputs)
-            self.plain = (C.reshape(nb, len(outputs), N), D.reshape(nb, len(outputs), P))
-        self.filters = []
-        for output, weighting in weighted:
-            C_in, D_in = model.output_matrices([output])
-            rows = (C_in.reshape(nb, N), D_in.reshape(nb, P))
-            self.filters.append((weighting_state_space(weighting), rows))
-        self.size = N + sum(f[0][0].shape[0] for f in self.filters)
+        self.nb = model.size
+        self.N, self.P = 2 * model.n, 2 * len(model.inputs)
+        self.filters = [weighting_state_space(weighting) for _, weighting in weighted]
+        self.size = self.N + sum(f[0].shape[0] for f in self.filters)
         self._outputs, self._weighted = list(outputs), list(weighted)
+        self._model = model
+        self._arrays = None  # (A, B, plain rows, filter rows) of every member, if held
+        if model._state_space is not None or model.size <= linear_model._PART_MEMBERS:
+            self._arrays = self._rows(model)
+        else:
+            self._rows(model.member(0))  # unknown outputs are refused now, not in a chunk
+
+    def _rows(self, model: LinearModel):
+        """(A, B, (C, D) of the plain outputs or None, [(C_in, D_in)] of each weighted
+        output) of every member of ``model``, flat: (k, N, N), (k, N, P), ..."""
+        ss = model.state_space()
+        k, N, P = model.size, self.N, self.P
+        plain = None
+        if self._outputs:
+            C, D = model.output_matrices(self._outputs)
+            plain = (C.reshape(k, -1, N), D.reshape(k, -1, P))
+        weighted = []
+        for output, _ in self._weighted:
+            C_in, D_in = model.output_matrices([output])
+            weighted.append((C_in.reshape(k, N), D_in.reshape(k, P)))
+        return ss.A.reshape(k, N, N), ss.B.reshape(k, N, P), plain, weighted
+
+    def _chunk_rows(self, lo: int, hi: int):
+        if self._arrays is not None:
+            A, B, plain, weighted = self._arrays
+            if plain is not None:
+                plain = (plain[0][lo:hi], plain[1][lo:hi])
+            weighted = [(C[lo:hi], D[lo:hi]) for C, D in weighted]
+            return A[lo:hi], B[lo:hi], plain, weighted
+        return self._rows(self._model.subset(np.arange(lo, hi)))
 
     def derivative(self, d) -> _Augmented:
         """The same cascade differentiated with respect to one parameter: every matrix is
@@ -340,35 +360,39 @@ class _Augmented:
         out = object.__new__(_Augmented)
         nb, N, P = self.nb, self.N, self.P
         out.nb, out.N, out.P, out.size = nb, N, P, self.size
-        out.A = np.broadcast_to(d.A, d.model.shape + (N, N)).reshape(nb, N, N)
-        out.B = np.broadcast_to(d.B, d.model.shape + (N, P)).reshape(nb, N, P)
-        out.plain = None
-        if self.plain is not None:
+        out._outputs, out._weighted, out._model = self._outputs, self._weighted, self._model
+        dA = np.broadcast_to(d.A, d.model.shape + (N, N)).reshape(nb, N, N)
+        dB = np.broadcast_to(d.B, d.model.shape + (N, P)).reshape(nb, N, P)
+        plain = None
+        if self._outputs:
             dC, dD = d.output_matrices(self._outputs)
-            out.plain = (dC.reshape(nb, -1, N), dD.reshape(nb, -1, P))
-        out.filters = []
-        for (output, _), ((Aw, Bw, Cw, Dw), _) in zip(self._weighted, self.filters, strict=True):
+            plain = (dC.reshape(nb, -1, N), dD.reshape(nb, -1, P))
+        weighted = []
+        for output, _ in self._weighted:
             dC_in, dD_in = d.output_matrices([output])
-            zero = (np.zeros_like(Aw), Bw, np.zeros_like(Cw), Dw)
-            out.filters.append((zero, (dC_in.reshape(nb, N), dD_in.reshape(nb, P))))
-        out._outputs, out._weighted = self._outputs, self._weighted
+            weighted.append((dC_in.reshape(nb, N), dD_in.reshape(nb, P)))
+        # The filters' own matrices do not depend on the parameter; their input does.
+        out.filters = [
+            (np.zeros_like(Aw), Bw, np.zeros_like(Cw), Dw) for Aw, Bw, Cw, Dw in self.filters
+        ]
+        out._arrays = (dA, dB, plain, weighted)
         return out
 
     def chunk(self, lo: int, hi: int):
         N, P, size = self.N, self.P, self.size
         k = hi - lo
+        A, B, plain, weighted = self._chunk_rows(lo, hi)
         A2 = np.zeros((k, size, size))
         B2 = np.zeros((k, size, P))
-        A2[:, :N, :N] = self.A[lo:hi]
-        B2[:, :N] = self.B[lo:hi]
+        A2[:, :N, :N] = A
+        B2[:, :N] = B
         rows_C, rows_D = [], []
-        if self.plain is not None:
-            C, D = self.plain[0][lo:hi], self.plain[1][lo:hi]
+        if plain is not None:
+            C, D = plain
             rows_C.append(np.concatenate([C, np.zeros((k, C.shape[1], size - N))], axis=2))
             rows_D.append(D)
         offset = N
-        for (Aw, Bw, Cw, Dw), (C_all, D_all) in self.filters:
-            C_in, D_in = C_all[lo:hi], D_all[lo:hi]
+        for (Aw, Bw, Cw, Dw), (C_in, D_in) in zip(self.filters, weighted, strict=True):
             width = Aw.shape[0]
             block = slice(offset, offset + width)
             A2[:, block, block] = Aw
