@@ -458,9 +458,19 @@ def bench_batch() -> list[str]:
         "    r.peak('tyre_load:front'); r.peak('tyre_load:front', kind='min')\n"
         "result = {'seconds': (time.perf_counter() - start)}\n"
     )
+    big_designs = 2000 if SMOKE else 100_000
+    big = child(
+        "import time, numpy as np, motoride\n"
+        f"names = {SEVEN!r}\n"
+        "start = time.perf_counter()\n"
+        f"bike = motoride.model(castor_deg=np.linspace(27, 35, {big_designs}))\n"
+        "motoride.simulate(bike, metrics=names)\n"
+        "result = {'seconds': time.perf_counter() - start}\n"
+    )
     rate = designs / threaded["seconds"]
     rate_1 = designs / single["seconds"]
     rate_loop = loop_designs / loop["seconds"]
+    rate_big = big_designs / big["seconds"]
     return [
         "## Batches of designs",
         "",
@@ -470,7 +480,9 @@ def bench_batch() -> list[str]:
         "`contact_lost:front`) by `simulate(model, metrics=...)`: streamed, no history kept, "
         "chunks of designs spread over the cores. Baseline: a loop of single `simulate()` "
         "calls with histories, reading the same quantities. Each in a fresh process (peak "
-        f"memory of the process). Target: at least 1,000 designs/s ({verdict(rate >= 1000)}).",
+        f"memory of the process). Targets: at least 1,000 designs/s ({verdict(rate >= 1000)}), "
+        f"peak memory under 300 MB for {big_designs:,} designs "
+        f"({verdict(big['peak_mb'] < 300)}; the model's own matrices are part of it).",
         "",
         "| run | designs/s | ratio to the loop | peak memory (MB) |",
         "|---|---|---|---|",
@@ -478,6 +490,8 @@ def bench_batch() -> list[str]:
         f"| batch, one thread (`MOTORIDE_THREADS=1`) | {rate_1:.0f} | {rate_1 / rate_loop:.1f} "
         f"| {single['peak_mb']:.0f} |",
         f"| batch, every core | {rate:.0f} | {rate / rate_loop:.1f} | {threaded['peak_mb']:.0f} |",
+        f"| {big_designs:,} designs, every core (model and metrics) | {rate_big:.0f} | "
+        f"{rate_big / rate_loop:.1f} | {big['peak_mb']:.0f} |",
         "",
     ]
 
