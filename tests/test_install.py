@@ -66,7 +66,7 @@ def test_the_wheel_holds_every_package():
         for p in (ROOT / "src" / "motoride").rglob("__init__.py")
     )
     packages += ["motoride.generated", "motoride.derivation", "motoride.derivation.models"]
-    packages += ["motoride.derivation.paper"]
+    packages += ["motoride.derivation.paper", "motoride.derivation.templates"]  # data only
     from tomllib import loads
 
     listed = loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
