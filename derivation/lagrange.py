@@ -116,9 +116,10 @@ def lagrange_equations(
     symbols = tuple(to_symbols.values())
     if any(t in energy.free_symbols for energy in (T, V, R)):  # time itself, explicitly
         rates = {**rates, t: sp.Integer(1)}
-    elif all(energy.is_polynomial(*symbols) for energy in (T, V, R)):
+    elif all(energy.is_polynomial(*symbols) and not energy.has(sp.Float) for energy in (T, V, R)):
         # The usual case: as polynomials in the symbols, the energies differentiate
-        # without SymPy's assumptions on every intermediate product.
+        # without SymPy's assumptions on every intermediate product.  (Not with a
+        # float in them: one float would make every coefficient of the shared domain one.)
         T, V, R = (sp.Poly(energy, *symbols) for energy in (T, V, R))
         rates = {symbol: sp.Poly(change, *symbols) for symbol, change in rates.items()}
 
@@ -253,7 +254,14 @@ def derive(
 
 
 def _is_polynomial(expr: sp.Expr) -> bool:
-    return expr.is_polynomial(*expr.free_symbols)
+    """True for a polynomial with rational coefficients in its symbols: nothing that only
+    ``sp.simplify`` could reduce (no function, no irrational or floating-point number)."""
+    return (
+        not expr.has(sp.Function, sp.NumberSymbol)
+        and all(number.is_Rational for number in expr.atoms(sp.Number))
+        and all(power.exp.is_Integer for power in expr.atoms(sp.Pow))
+        and expr.is_polynomial(*expr.free_symbols)
+    )
 
 
 def tidy(expr: sp.Expr) -> sp.Expr:

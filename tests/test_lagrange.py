@@ -256,6 +256,9 @@ def test_chain_rule_covers_non_linear_terms_explicit_time_and_falls_back():
         # a function of 2 t: not a coordinate's symbol, so SymPy's way
         ((x,), m * x.diff(t) ** 2 / 2, k * (x - u.subs(t, 2 * t)) ** 2 / 2, sp.Integer(0)),
     ]
+    # A float in one energy stays there: the other terms keep their exact coefficients.
+    floats = ((x,), 0.5 * m * x.diff(t) ** 2, k * (x - u) ** 2 / 2, c * x.diff(t) ** 2 / 3)
+    assert lagrange_equations(*floats) == _by_differentiating_functions_of_time(*floats)
     for coordinates, T, V, R in cases:
         ours = lagrange_equations(coordinates, T, V, R)
         expected = _by_differentiating_functions_of_time(coordinates, T, V, R)
@@ -278,3 +281,7 @@ def test_tidy_keeps_a_polynomial_and_simplifies_the_rest():
     assert is_zero(sp.sin(a) ** 2 + sp.cos(a) ** 2 - 1)
     assert not is_zero((a + b) ** 2 - a**2 - b**2)
     assert not is_zero(sp.sin(a) ** 2 - 1)
+    # Constants only simplify reduces are not taken for a polynomial's coefficients.
+    assert is_zero(a * (sp.sin(1) ** 2 + sp.cos(1) ** 2 - 1))
+    assert is_zero(a * ((1 + sp.sqrt(2)) ** 2 - 3 - 2 * sp.sqrt(2)))
+    assert tidy(a * (sp.sin(1) ** 2 + sp.cos(1) ** 2)) == a
