@@ -2,6 +2,7 @@
 
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -143,3 +144,26 @@ def test_output_matrices_are_the_callers_own():
     again, d_again = bike.output_matrices(names)
     np.testing.assert_array_equal(again[:2], expected)
     assert not np.any(d_again[:2]) and np.array_equal(d_again[2], D_a[i])
+
+
+def test_members_and_parts_keep_the_module_their_model_was_made_from(tmp_path, monkeypatch):
+    """A model named by a file keeps its derivation: its members and the parts a big batch
+    is worked through in use the same generated module even if the file changes."""
+    from motoride import linear_model
+
+    path = tmp_path / "my_quarter_car_generated.py"
+    import motoride.generated.quarter_car as generated
+
+    shipped = Path(generated.__file__)
+    path.write_text(shipped.read_text())
+    batch = motoride.model(str(path), k_s=np.linspace(15000.0, 25000.0, 5))
+    path.write_text(shipped.read_text() + "\n# edited since\n")  # a new module if reloaded
+    monkeypatch.setattr(linear_model, "_PART_MEMBERS", 2)
+    parts = list(batch.parts())
+    assert len(parts) == 3
+    assert all(part._module is batch._module for part in parts)
+    assert batch.member(1)._module is batch._module
+    assert batch.subset([0, 4])._module is batch._module
+    expected = np.linalg.eigvals(batch.state_space().A)
+    assert motoride.model(str(path))._module is not batch._module
+    np.testing.assert_array_equal(np.sort_complex(batch.eigenvalues()), np.sort_complex(expected))

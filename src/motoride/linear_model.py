@@ -99,8 +99,16 @@ class LinearModel:
         positive ahead of the centre of mass.
     """
 
-    def __init__(self, source: str, parameters: Mapping[str, float | np.ndarray]):
-        module = generated_module(source)
+    def __init__(
+        self,
+        source: str,
+        parameters: Mapping[str, float | np.ndarray],
+        *,
+        module: ModuleType | None = None,
+    ):
+        # ``module``: the generated module ``source`` named when this model's family was
+        # made, so that its members and parts keep it even if the file changes since.
+        module = generated_module(source) if module is None else module
         self._module = module
         self.source = os.fspath(source)
         self.name: str = module.MODEL
@@ -294,7 +302,7 @@ class LinearModel:
             key: (float(np.broadcast_to(value, self.shape)[where]) if np.ndim(value) else value)
             for key, value in self.parameters.items()
         }
-        return LinearModel(self.source, values)
+        return LinearModel(self.source, values, module=self._module)
 
     def derivative(self, parameter: str):
         """Exact derivatives of every matrix with respect to ``parameter``
@@ -313,7 +321,7 @@ class LinearModel:
             )
             for key, value in self.parameters.items()
         }
-        return LinearModel(self.source, values)
+        return LinearModel(self.source, values, module=self._module)
 
     def parts(self, members: int | None = None):
         """The batch as consecutive parts of at most ``members`` (default
@@ -645,7 +653,7 @@ def model(
     values = resolve(module.MODEL, specs_of(module.PARAMETERS), params, overrides)
     if all(np.ndim(value) == 0 for value in values.values()):
         return _single_set(module, os.fspath(name), tuple(values.items()))
-    return LinearModel(os.fspath(name), values)
+    return LinearModel(os.fspath(name), values, module=module)
 
 
 @functools.lru_cache(maxsize=16)
@@ -659,4 +667,4 @@ def _single_set(module: ModuleType, source: str, values: tuple) -> LinearModel:
     """The model of one parameter set, made once: a model never changes (its arrays are
     read-only), so the same set gives the same object, with its eigenvalues and state
     space already worked out.  ``module`` keys a model file's current derivation."""
-    return LinearModel(source, dict(values))
+    return LinearModel(source, dict(values), module=module)
