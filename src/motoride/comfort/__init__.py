@@ -1,8 +1,9 @@
 """ISO 2631-1:1997 whole-body vibration: weightings, metrics, the comfort scale, ride comfort.
 
 ======================================  ============================================
-:mod:`motoride.comfort.weighting`       the six frequency weightings of Annex A and
-                                        their exact time-domain application
+:mod:`motoride.comfort.weighting`       the six frequency weightings of Annex A
+:mod:`motoride.comfort.filtering`       their exact application to sampled signals,
+                                        and the weighted r.m.s.
 :mod:`motoride.comfort.metrics`         r.m.s., running r.m.s., MTVV, VDV, crest
                                         factor (clause 6)
 :mod:`motoride.comfort.scale`           the comfort reactions of Annex C, the axis

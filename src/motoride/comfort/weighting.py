@@ -462,3 +462,13 @@ def _modal_form(
     if degree_num == degree_den:
         direct = p.gain * math.prod(float(num[0]) for num, _ in sections)
     return pole, residue, direct
+
+
+def __getattr__(name: str):
+    # Applying a weighting moved to motoride.comfort.filtering (which imports this module,
+    # hence no import of it here): its names still resolve from here.
+    if name in ("apply_weighting", "weighted_rms"):
+        from motoride.comfort import filtering
+
+        return getattr(filtering, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
