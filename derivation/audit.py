@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import json
 import re
+import signal
 import sys
 from dataclasses import asdict
 from pathlib import Path
@@ -418,6 +419,10 @@ def markdown(findings: list[Finding]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _exit_on_signal(signum, frame):
+    raise SystemExit(128 + signum)
+
+
 def _start_codegen(root: Path):
     """Start generating every shipped model under ``root``, in its own process."""
     import os
@@ -443,8 +448,8 @@ def main(argv: list[str] | None = None) -> int:
         "--generate",
         action="store_true",
         help="regenerate every shipped model too, in a second process while the audit's "
-        "algebra runs; its numbers, which simulate the generated motorcycle, wait for it "
-        "(what make derive runs)",
+        "algebra runs (what make derive runs); the audit's numbers wait for it: they simulate "
+        "the motorcycle motoride imports, the one just written when --out-dir is the checkout",
     )
     args = parser.parse_args(argv)
     out = args.out_dir / "derivation" / "out"
@@ -453,14 +458,18 @@ def main(argv: list[str] | None = None) -> int:
         findings = audit()
     else:
         codegen = _start_codegen(args.out_dir)
+        previous = signal.signal(signal.SIGTERM, _exit_on_signal)
         try:
             findings = audit(quantified=False)
-        except BaseException:  # an error or Ctrl-C here stops the other process too
+        except BaseException:  # an error, Ctrl-C or kill here stops the other process too
             codegen.terminate()
             codegen.wait()
             raise
-        if codegen.wait() != 0:
-            return codegen.returncode
+        finally:
+            signal.signal(signal.SIGTERM, previous)
+        code = codegen.wait()
+        if code != 0:
+            return code if code > 0 else 128 - code  # killed by signal -code: as a shell says
         quantify(findings)  # in place: the findings stay in the paper's order
     (out / "paper_audit.json").write_text(
         json.dumps([asdict(f) for f in findings], indent=2, ensure_ascii=False) + "\n"
