@@ -25,10 +25,14 @@ def _of_time(expr) -> bool:
 
 
 class _TimeLatexPrinter(LatexPrinter):
-    """SymPy's LaTeX printer, with functions of time as symbols and time derivatives as dots."""
+    """SymPy's LaTeX printer, with functions of time as symbols and time derivatives as dots
+    (what ``sympy.physics.vector``'s ``vlatex`` prints, rule for rule)."""
 
     def _print_Function(self, expr, exp=None):
         if not _of_time(expr):
+            own = getattr(self, f"_print_{expr.func.__name__}", None)
+            if own is not None and not isinstance(expr, AppliedUndef):
+                return own(expr, exp)
             return super()._print_Function(expr, exp)
         symbol = sp.Symbol(expr.func.__name__)
         if exp is None:
@@ -37,8 +41,11 @@ class _TimeLatexPrinter(LatexPrinter):
         return f"{base}^{{{exp}}}"
 
     def _print_Derivative(self, expr):
+        expr = expr.doit()
+        if not isinstance(expr, sp.Derivative):  # it could be carried out: its result
+            return rf"\left({self.doprint(expr)}\right)"
         order = len(expr.variables)
-        if not (_of_time(expr.expr) and order in _DOTS and set(expr.variables) == {time}):
+        if order not in _DOTS or set(expr.variables) != {time}:
             return super()._print_Derivative(expr)
         # The accent goes on the name, before its subscript: \dot{z}_{h}, not \dot{z_{h}}.
         name, underscore, subscript = self._print_Function(expr.expr).partition("_")

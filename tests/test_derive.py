@@ -117,6 +117,8 @@ def _printer_cases():
         q.diff(t) ** 2 + theta_r.diff(t, 2) ** 3 + theta_r**2 / q,
         sp.sin(q) * sp.exp(a * q.diff(t)) + sp.Abs(theta_r),
         sp.Function("f")(t, a) + sp.Function("g")(2 * t),  # not functions of time alone
+        sp.Derivative(q**2, t) + sp.Derivative(sp.Function("f")(t, a), t),  # carried out, kept
+        sp.Derivative(sp.Abs(q), t) + sp.Derivative(q, t, a) + sp.exp(q) ** 2,
     ]
     for expr in edge:
         yield expr, {}
