@@ -328,11 +328,14 @@ def _check_at_defaults(model: Model, matrices: dict) -> None:
     import mpmath
     import sympy as sp
 
-    values = {p.symbol: sp.Float(p.default, 30) for p in model.parameters}
+    # Exact defaults (their decimal digits as fractions): evalf's own substitution would
+    # make a division by zero a large finite number instead of the infinity it is.
+    values = {p.symbol: sp.Rational(repr(float(p.default))) for p in model.parameters}
     names = [q.func.__name__ for q in model.coordinates]
 
     def at_defaults(key):
-        numbers = matrices[key].applyfunc(model.expand_definitions).evalf(30, subs=values)
+        exact = matrices[key].applyfunc(model.expand_definitions).xreplace(values)
+        numbers = exact.evalf(30)
         if not all(x.is_Number and x.is_finite for x in numbers):
             raise DerivationError(
                 f"model {model.name}: {key} is not finite and real at the default parameters"

@@ -26,6 +26,8 @@ the vehicle, so that nothing downstream names a coordinate of its own:
 from __future__ import annotations
 
 import keyword
+import math
+import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -104,6 +106,16 @@ class Parameter:
         if not self.name.isidentifier() or keyword.iskeyword(self.name):
             raise ModelSpecError(
                 f"parameter name {self.name!r} is not allowed: must be a Python identifier"
+            )
+        default = self.default
+        if (
+            isinstance(default, bool)
+            or not isinstance(default, numbers.Real)
+            or not (math.isfinite(default))
+        ):
+            raise ModelSpecError(
+                f"parameter {self.symbol}: default {default!r} is not allowed: must be a "
+                "finite number"
             )
 
     @property

@@ -122,6 +122,11 @@ BAD = {
         HEADER,
         "M is not positive definite at the default parameters",
     ),
+    "mass not finite": (
+        {"T": "(m_b / (k_s - 20000) * d(z_b) ** 2 + m_u * d(z_u) ** 2) / 2"},
+        HEADER,
+        "M is not finite and real at the default parameters",
+    ),
     "negative stiffness": (
         {"V": "(k_s * (z_b - z_u) ** 2 + k_t * (z_u - xi) ** 2) / 2 - k_s * z_b ** 2"},
         HEADER,
@@ -155,6 +160,18 @@ def test_a_bad_model_file_is_one_line_naming_the_file(tmp_path, case):
     line = assert_user_error(run_cli("derive", path), message)
     assert "user_car.py" in line
     assert sorted(p.name for p in tmp_path.iterdir()) == ["user_car.py"]
+
+
+def test_a_default_that_is_not_a_finite_number_is_refused(tmp_path):
+    from motoride.derivation import ModelSpecError
+    from motoride.derivation.codegen import load_file
+
+    path = model_file(tmp_path)
+    for bad in ('float("nan")', 'float("inf")', '"250"', "True"):
+        path.write_text(path.read_text().replace("250.0", bad, 1))
+        with pytest.raises(ModelSpecError, match=r"parameter m_b: default .* must be a finite"):
+            load_file(path)
+        path = model_file(tmp_path)
 
 
 @pytest.mark.slow
