@@ -332,15 +332,21 @@ class _Augmented:
         output) of every member of ``model``, flat: (k, N, N), (k, N, P), ..."""
         ss = model.state_space()
         k, N, P = model.size, self.N, self.P
+        return (ss.A.reshape(k, N, N), ss.B.reshape(k, N, P), *self._output_rows(model, k))
+
+    def _output_rows(self, source, k: int):
+        """The plain and the weighted outputs' rows, flat over k members, of ``source``: a
+        model or a model's derivative (anything with ``output_matrices``)."""
+        N, P = self.N, self.P
         plain = None
         if self._outputs:
-            C, D = model.output_matrices(self._outputs)
+            C, D = source.output_matrices(self._outputs)
             plain = (C.reshape(k, -1, N), D.reshape(k, -1, P))
         weighted = []
         for output, _ in self._weighted:
-            C_in, D_in = model.output_matrices([output])
+            C_in, D_in = source.output_matrices([output])
             weighted.append((C_in.reshape(k, N), D_in.reshape(k, P)))
-        return ss.A.reshape(k, N, N), ss.B.reshape(k, N, P), plain, weighted
+        return plain, weighted
 
     def _chunk_rows(self, lo: int, hi: int):
         if self._arrays is not None:
@@ -363,19 +369,11 @@ class _Augmented:
         out._outputs, out._weighted, out._model = self._outputs, self._weighted, self._model
         dA = np.broadcast_to(d.A, d.model.shape + (N, N)).reshape(nb, N, N)
         dB = np.broadcast_to(d.B, d.model.shape + (N, P)).reshape(nb, N, P)
-        plain = None
-        if self._outputs:
-            dC, dD = d.output_matrices(self._outputs)
-            plain = (dC.reshape(nb, -1, N), dD.reshape(nb, -1, P))
-        weighted = []
-        for output, _ in self._weighted:
-            dC_in, dD_in = d.output_matrices([output])
-            weighted.append((dC_in.reshape(nb, N), dD_in.reshape(nb, P)))
         # The filters' own matrices do not depend on the parameter; their input does.
         out.filters = [
             (np.zeros_like(Aw), Bw, np.zeros_like(Cw), Dw) for Aw, Bw, Cw, Dw in self.filters
         ]
-        out._arrays = (dA, dB, plain, weighted)
+        out._arrays = (dA, dB, *self._output_rows(d, nb))
         return out
 
     def chunk(self, lo: int, hi: int):
