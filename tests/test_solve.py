@@ -516,6 +516,47 @@ def test_refine_peak_of_hold_solution():
     assert abs(peak - np.max(np.abs(y))) < 1e-9 * peak
 
 
+def test_refine_peak_at_the_ends_of_the_record():
+    m, c, k = 2.0, 1.5, 50.0
+    wn, zeta = math.sqrt(k / m), c / (2 * math.sqrt(k * m))
+    t_first = math.pi / (wn * math.sqrt(1 - zeta**2))  # the step response's first peak
+    zero = AnalyticExcitation(((SwitchedTerm(0.0, 0.0, (0.0,)),),))
+    # Released from q = 1 at rest: |q| is largest at t = 0 itself.
+    free = solve(*sdof(m, c, k), zero, np.linspace(0.0, 3.0, 47), x0=[1.0, 0.0])
+    peak, when = refine_peak(free, [1.0, 0.0])
+    assert when == 0.0 and abs(peak - 1.0) < 1e-15
+    # A step response cut off while it still rises: the peak is the last sample.
+    t = np.linspace(0.0, 0.8 * t_first, 31)
+    rising = solve(*sdof(m, c, k), step_input(), t)
+    peak, when = refine_peak(rising, [1.0, 0.0])
+    damped = wn * math.sqrt(1 - zeta**2)
+    s = t[-1]
+    q_end = 1.0 - math.exp(-zeta * wn * s) * (
+        math.cos(damped * s) + zeta / math.sqrt(1 - zeta**2) * math.sin(damped * s)
+    )
+    assert when == t[-1] and abs(peak - q_end) < 1e-13
+
+
+def test_refined_peaks_from_the_grid_neighbours_equal_those_from_the_sample():
+    """The two starts of the iteration (the parabola through the extreme sample and
+    its neighbours, or a Newton step from the sample) find the same peaks."""
+    from motoride.solve.peaks import grid_extremes, refine
+
+    A, B = first_order(*quarter_car(c_t=500.0))
+    sol = solve(A, B, ROADS["bump"].excitation([0.0]), np.linspace(0.0, 2.0, 401))
+    C, D = A[None, :], B[None, :]  # the four states' rates as outputs
+    projection = sol._plan.project(C, D)
+    y = sol._grid_outputs(C, D, projection)
+    for kind in ("abs", "max", "min"):
+        kinds = [kind] * 4
+        index, at, around = grid_extremes(y, kinds, around=True)
+        assert np.array_equal((index, at), grid_extremes(y, kinds))
+        parabola = refine(projection, sol.t, at, kinds, None, index, around=around)
+        newton = refine(projection, sol.t, at, kinds, None, index)
+        np.testing.assert_allclose(parabola[0], newton[0], rtol=1e-14, atol=0)
+        np.testing.assert_allclose(parabola[1], newton[1], rtol=0, atol=2e-12)
+
+
 @pytest.mark.parametrize(
     ("bad", "kind"),
     [

@@ -2,13 +2,18 @@
 
 Around the grid's extreme sample ``t_k`` of each (member, output), the peak of
 ``g = s y`` (s = +1 for a maximum, -1 for a minimum, the sample's sign for the
-largest magnitude) is where ``g'`` changes sign between ``t_k`` and the
-neighbour ``g`` rises towards (no larger than ``g(t_k)``, so ``g`` comes down
-again before it).  A bracketed Newton iteration on ``g'``, with the exact
-``g''`` of the closed form and bisection whenever a step leaves the bracket,
-finds it for every member and output in the same array operations: no Python
-loop per member, no SciPy.  A kink of ``g'`` (an input switched on, a
-profile's knot) is a sign change too, and the bracket closes on it.
+largest magnitude) is where ``g'`` changes sign between the neighbours of
+``t_k`` (no larger than ``g(t_k)``, so ``g`` comes down again on each side).
+A bracketed Newton iteration on ``g'``, with the exact ``g''`` of the closed
+form and bisection whenever a step leaves the bracket, finds it for every
+member and output in the same array operations: no Python loop per member, no
+SciPy.  It starts at the vertex of the parabola through the three samples when
+the outputs on the grid are at hand, else with a Newton step from ``t_k``
+bracketed by the neighbour ``g`` rises towards.  Newton's error shrinks as the
+square of its step, so once the last two steps show that the next one lands
+within the tolerance, it is taken without another evaluation (the peak's value
+there from the Taylor series, to third order).  A kink of ``g'`` (an input
+switched on, a profile's knot) is a sign change too, and the bracket closes on it.
 
 :func:`refine_peak` and :func:`refine_peaks` find the peaks of any linear outputs
 of a :class:`~motoride.solve.Solution`; :func:`refine` is the iteration itself,
@@ -18,7 +23,7 @@ for anything with a ``pointwise`` evaluation (the streamed metrics use it too).
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -33,9 +38,12 @@ KINDS = ("abs", "max", "min")
 """``abs``: largest |y|; ``max``: largest y; ``min``: smallest (most negative) y."""
 
 _ITERATIONS = 40
+_AROUND = np.arange(-1, 2)
 
 
-def grid_extremes(y: NDArray[np.float64], kinds) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
+def grid_extremes(
+    y: NDArray[np.float64], kinds, around: bool = False
+) -> tuple[NDArray[np.intp], NDArray[np.float64]] | tuple[NDArray[Any], ...]:
     """The grid index of each output's extreme sample and y there.
 
     Parameters
@@ -43,13 +51,17 @@ def grid_extremes(y: NDArray[np.float64], kinds) -> tuple[NDArray[np.intp], NDAr
     y : ndarray, shape (nb, q, T)
         Outputs on the grid, time along the last axis.
     kinds : sequence of str, length q
+    around : bool
+        Also return y at the samples either side of each extreme.
 
     Returns
     -------
     index : ndarray of int, shape (nb, q)
     at : ndarray, shape (nb, q)
+    neighbours : ndarray, shape (nb, q, 2)
+        With ``around``: y at ``index - 1`` and ``index + 1`` (clipped to the grid).
     """
-    nb, q, _ = y.shape
+    nb, q, T = y.shape
     index = np.empty((nb, q), dtype=np.intp)
     rows = np.arange(nb)[:, None], np.arange(q)[None, :]
     for kind in set(kinds):
@@ -62,7 +74,11 @@ def grid_extremes(y: NDArray[np.float64], kinds) -> tuple[NDArray[np.intp], NDAr
             index[:, cols] = np.where(lower, low, high)
         else:
             index[:, cols] = np.argmax(sub, axis=2) if kind == "max" else np.argmin(sub, axis=2)
-    return index, y[(*rows, index)]
+    if not around:
+        return index, y[(*rows, index)]
+    three = np.minimum(np.maximum(index[..., None] + _AROUND, 0), T - 1)  # (nb, q, 3)
+    values = y[rows[0][..., None], rows[1][..., None], three]
+    return index, values[..., 1], values[..., ::2]
 
 
 def refine(
@@ -74,6 +90,7 @@ def refine(
     index: NDArray[np.intp],
     *,
     xatol: float = 1e-12,
+    around: NDArray[np.float64] | None = None,
 ):
     """Refined peaks of the outputs of ``projection`` near their grid extremes.
 
@@ -93,6 +110,11 @@ def refine(
         The grid index of each extreme (:func:`grid_extremes`).
     xatol : float
         Tolerance on the peak time, s.
+    around : ndarray, shape (nb, q, 2), optional
+        y at the samples before and after each extreme (``grid_extremes(...,
+        around=True)``), if at hand.  The iteration then starts at the vertex of
+        the parabola through the three samples, between the two neighbours,
+        instead of from a Newton step at the sample itself: one evaluation fewer.
 
     Returns
     -------
@@ -108,47 +130,71 @@ def refine(
     sign_kind = np.array([{"abs": 1.0, "max": 1.0, "min": -1.0}[k] for k in kinds])
     sign = np.where(abs_kind & (at < 0.0), -1.0, sign_kind)
     t_k = t[index]
-    _, d_k, dd_k = projection.pointwise(t_k, members)
-    g_k = sign * d_k
-    rising = g_k > 0.0
-    # The neighbour g rises towards.
-    other = t[np.where(rising, np.minimum(index + 1, T - 1), np.maximum(index - 1, 0))]
     best_t, best = t_k, sign * at
-    # g(t_k) is the largest sample, so g rising towards a neighbour no larger comes
-    # down again before it: g' changes sign (a peak, or a kink) between them.
-    bracket = (other != t_k) & (g_k != 0.0)
-    if not bracket.any():
-        return np.where(abs_kind, best, at), best_t, at
     with np.errstate(divide="ignore", invalid="ignore"):
-        a = np.where(rising, t_k, other)
-        b = np.where(rising, other, t_k)
-        gg_k = sign * dd_k
-        first = t_k - g_k / gg_k
-        x = np.where((gg_k < 0.0) & (first >= a) & (first <= b), first, 0.5 * (a + b))
-        x[~bracket] = t_k[~bracket]
-        done = ~bracket
-        found = np.zeros_like(x)  # g at x, kept as each row converges
+        if around is None:
+            _, d_k, dd_k = projection.pointwise(t_k, members)
+            g_k = sign * d_k
+            rising = g_k > 0.0
+            # The neighbour g rises towards.
+            other = t[np.where(rising, np.minimum(index + 1, T - 1), np.maximum(index - 1, 0))]
+            # g(t_k) is the largest sample, so g rising towards a neighbour no larger
+            # comes down again before it: g' changes sign (a peak, or a kink) between them.
+            bracket = (other != t_k) & (g_k != 0.0)
+            if not bracket.any():
+                return np.where(abs_kind, best, at), best_t, at
+            a = np.where(rising, t_k, other)
+            b = np.where(rising, other, t_k)
+            gg_k = sign * dd_k
+            first = t_k - g_k / gg_k
+            x = np.where((gg_k < 0.0) & (first >= a) & (first <= b), first, 0.5 * (a + b))
+            x[~bracket] = t_k[~bracket]
+            done = ~bracket
+        else:
+            # g(t_k) is no smaller than either neighbour: its peak (or a kink) lies
+            # between them.  Start at the vertex of the parabola through the three.
+            a = t[np.maximum(index - 1, 0)]
+            b = t[np.minimum(index + 1, T - 1)]
+            g_a, g_b = sign * around[..., 0], sign * around[..., 1]
+            slope = (best - g_a) / (t_k - a)  # NaN at the first sample: no vertex
+            curvature = ((g_b - best) / (b - t_k) - slope) / (b - a)
+            vertex = 0.5 * (a + t_k) - slope / (2.0 * curvature)
+            x = np.where((curvature < 0.0) & (vertex > a) & (vertex < b), vertex, t_k)
+            bracket = b > a
+            done = ~bracket
+        prev = np.zeros_like(x)  # the length of each row's last Newton step (0: none)
         for _ in range(_ITERATIONS):
             value, d, dd = projection.pointwise(x, members)
             g1 = sign * d
-            g2 = sign * dd
             # Keep the bracket: g' > 0 left of the peak, < 0 right of it.
             np.copyto(a, x, where=g1 > 0.0)
             np.copyto(b, x, where=g1 < 0.0)
-            newton = x - g1 / g2  # NaN or inf fail the bracket's comparisons
-            step = np.where((g2 < 0.0) & (newton >= a) & (newton <= b), newton, 0.5 * (a + b))
-            # x is within xatol of the peak: it stays, with the g found there (a row
-            # already done stays at its x, where g is the same again).
-            converged = (np.abs(step - x) <= xatol) | (b - a <= xatol) | (g1 == 0.0)
-            np.copyto(found, sign * value, where=converged)
-            done |= converged
+            delta = -d / dd  # Newton's step on g' (NaN or inf fail the comparisons)
+            step = x + delta
+            newton = (sign * dd < 0.0) & (step >= a) & (step <= b)
+            np.copyto(step, 0.5 * (a + b), where=~newton)  # else bisect
+            length = np.abs(step - x)
+            # Within xatol of the peak: x, or Newton's step from x, whose error is
+            # about K length^2 with K = length / prev^2 from the last two steps (a
+            # factor 100 to spare).  A row done stays at its x: the same step again.
+            done |= (
+                (length <= xatol)
+                | (b - a <= xatol)
+                | (g1 == 0.0)
+                | (newton & (100.0 * length**3 <= xatol * prev * prev))
+            )
             if done.all():
+                # The time is the step; g there is g + g' delta / 2 to third order.
+                found = sign * value + np.where(newton, 0.5 * g1 * delta, 0.0)
+                found_t = step
                 break
+            prev = np.where(newton, length, 0.0)
             x = np.where(done, x, step)
         else:
-            found = np.where(done, found, sign * projection.pointwise(x, members)[0])
+            found = sign * projection.pointwise(x, members)[0]
+            found_t = x
     better = bracket & (found > best)
-    best_t = np.where(better, x, best_t)
+    best_t = np.where(better, found_t, best_t)
     best = np.where(better, found, best)
     signed = sign * best
     return np.where(abs_kind, best, signed), best_t, signed
@@ -278,7 +324,7 @@ def _refined_rows(
     with np.errstate(all="ignore"):
         if y is None:
             y = solution._grid_outputs(c_all, d_all, projection)
-        index, at = grid_extremes(y, kinds)
+        index, at, around = grid_extremes(y, kinds, around=True)
         # A NaN or an infinite sample is the extreme of an "abs" output (argmax and
         # argmin take the first NaN; an infinity is the largest |y|): at holds it.
         finite = at if all(k == "abs" for k in kinds) else y
@@ -286,4 +332,4 @@ def _refined_rows(
             raise SolverError(
                 "a peak is not finite in double precision: the model's parameters are too extreme"
             )
-        return refine(projection, solution.t, at, kinds, None, index, xatol=xatol)
+        return refine(projection, solution.t, at, kinds, None, index, xatol=xatol, around=around)
