@@ -31,7 +31,11 @@ def _uniform_step(tt: FloatArray, scale: float = 0.0) -> float | None:
     if h <= 0.0:
         return None
     tol = 64.0 * _EPS * (max(abs(tt[0]), abs(tt[-1])) + scale)
-    if np.max(np.abs(tt - (tt[0] + h * np.arange(k)))) > tol:
+    line = np.arange(k, dtype=float)  # the uniform grid, then its distance from tt, in place
+    line *= h
+    line += tt[0]
+    line -= tt
+    if np.abs(line, out=line).max() > tol:
         return None
     return float(h)
 

@@ -40,6 +40,9 @@ _RESONANCE_RTOL = 1e-8
 """``s I - A`` counts as singular in mode n when ``|s - lambda_n| <= 1e-8 (|s| + |lambda_n|)``."""
 
 
+_FEW = 32
+"""Uniform grids of this many times or more take exponentials from factored tables."""
+
 # ----------------------------------------------------------------- basis functions
 
 
@@ -55,12 +58,12 @@ def basis_table(
 ) -> ComplexArray:
     """``f_c(sigma) = sigma^p_c e^{exps_c sigma}`` as (nb, L, c) for sorted ``sigma`` (L,).
 
-    On a uniform grid (``step`` given, L >= 256) each exponential is the
+    On a uniform grid (``step`` given, L >= :data:`_FEW`) each exponential is the
     product of two from tables of about sqrt(L) entries: far fewer calls to exp.
     """
     nb, c = exps.shape
     count = sigma.size
-    if step is None or count < 256:
+    if step is None or count < _FEW:
         table = np.exp(exps[:, None, :] * sigma[None, :, None])
     else:
         width = math.isqrt(count - 1) + 1
@@ -243,16 +246,16 @@ class _ModalProjection:
         """y at sorted ``times`` (L,) for the modal members ``sel``: (len(sel), p, L)."""
         modal = self.modal
         p = self.coeffs[0].shape[2]
-        # Only blocks of 256 samples or more use a uniform step (factored tables).
-        step = _uniform_step(times, modal.scale) if times.size >= 256 else None
+        # Only blocks of _FEW samples or more use a uniform step (factored tables).
+        step = _uniform_step(times, modal.scale) if times.size >= _FEW else None
         bounds = np.append(np.searchsorted(times, modal.taus, side="left"), times.size)
         if bounds[1] == times.size:  # one segment holds every time: no copy
             seg = modal.segments[0]
+            if times.size < 256:  # a few times (checkpoints): one small product
+                table = basis_table(seg.exps[sel], seg.powers, times - seg.tau, step)
+                return _real_product(table, self.coeffs[0][sel]).transpose(0, 2, 1)
             if step is not None and not seg.powers.any():
                 return self._factored(0, sel, times[0] - seg.tau, times.size, step)
-            if times.size < 256:  # a few times (checkpoints): one small product
-                table = basis_table(seg.exps[sel], seg.powers, times - seg.tau, None)
-                return _real_product(table, self.coeffs[0][sel]).transpose(0, 2, 1)
         out = np.empty((sel.size, p, times.size))
         for i, seg in enumerate(modal.segments):
             lo, hi = bounds[i], bounds[i + 1]
@@ -378,7 +381,16 @@ def _inner_table(
     left out: (nb, r, width) and the r rows kept, or (nb, 2c, width) and None.
     """
     nb, c = exps.shape
-    inner = _exp_flushed(exps[:, :, None] * (step * np.arange(width))[None, None, :])
+    # e^{e step j} as the product of e^{e step 2^i} over the bits i of j: log2(width)
+    # calls to exp instead of width, each entry within a few roundings of exp's own.
+    doublings = width.bit_length() - 1
+    assert width == 1 << doublings, "the table's width is a power of two"
+    powers = _exp_flushed(exps[:, :, None] * (step * 2.0 ** np.arange(doublings)))
+    inner = np.empty((nb, c, width), dtype=complex)
+    inner[:, :, 0] = 1.0
+    for i in range(doublings):
+        done = 1 << i
+        np.multiply(inner[:, :, :done], powers[:, :, i : i + 1], out=inner[:, :, done : 2 * done])
     table = np.empty((nb, c, 2, width))
     table[:, :, 0] = inner.real
     np.negative(inner.imag, out=table[:, :, 1])
