@@ -358,6 +358,37 @@ def test_cond_limit_forces_matrix_exponentials_with_same_result():
         assert peak_error(expm.x, modal.x) < 1e-10
 
 
+def test_a_model_solved_again_reuses_its_decompositions_and_gives_the_same_result():
+    from motoride.solve import _kernels
+
+    A, B = first_order(*half_car())
+    _kernels._KEPT_DECOMPOSITIONS.clear()
+    first = solve(A, B, ROADS["sine-delay"].excitation(DELAYS), T_GRID)
+    kept = dict(_kernels._KEPT_DECOMPOSITIONS)
+    assert kept, "the decompositions of A and of its perturbed copy are kept"
+    for (shape, data, _, _), (lam, V, cond) in kept.items():
+        assert not (lam.flags.writeable or V.flags.writeable or cond.flags.writeable)
+        matrices = np.frombuffer(data).reshape(shape)  # A and its perturbed copy
+        assert np.array_equal(matrices[0], A)
+        np.testing.assert_allclose(matrices @ V, V * lam[:, None, :], atol=1e-9 * np.abs(A).max())
+    again = solve(A, B, ROADS["sine-delay"].excitation(DELAYS), T_GRID)  # the same A: kept
+    assert dict(_kernels._KEPT_DECOMPOSITIONS).keys() == kept.keys()
+    assert np.array_equal(again.x, first.x)
+    # Another A is decomposed afresh, and its result is that of a first solve.
+    stiffer = A.copy()
+    stiffer[2, 0] *= 1.5
+    other = solve(stiffer, B, ROADS["sine-delay"].excitation(DELAYS), T_GRID)
+    _kernels._KEPT_DECOMPOSITIONS.clear()
+    assert np.array_equal(solve(stiffer, B, ROADS["sine-delay"].excitation(DELAYS), T_GRID).x, other.x)
+    # At most _KEEP_AT_MOST are kept, the newest.
+    for k in range(_kernels._KEEP_AT_MOST + 3):
+        scaled = A * (1.0 + 0.01 * k)
+        _kernels._eig(scaled[None])
+    assert len(_kernels._KEPT_DECOMPOSITIONS) == _kernels._KEEP_AT_MOST
+    newest = (A * (1.0 + 0.01 * (_kernels._KEEP_AT_MOST + 2)))[None]
+    assert (newest.shape, newest.tobytes(), None, None) in _kernels._KEPT_DECOMPOSITIONS
+
+
 # ------------------------------------------------------------ grids and evaluate
 
 

@@ -6,6 +6,7 @@ Nothing here knows about models or roads: arrays in, arrays out.
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Callable
 from typing import Any
 
@@ -137,6 +138,14 @@ def _eig_cascade(A: FloatArray, split: int) -> tuple[ComplexArray, ComplexArray]
     return np.concatenate([lam1, lam2], axis=1), V
 
 
+_KEPT_DECOMPOSITIONS: dict[tuple, tuple[ComplexArray, ComplexArray, FloatArray]] = {}
+"""The last few small decompositions, by their matrices' bytes (see :func:`_eig`)."""
+_KEEP_AT_MOST = 16
+_KEEPING = threading.Lock()
+_KEEP_ENTRIES = 4 * 64 * 64
+"""Decompositions of at most this many entries of A are kept (a few members)."""
+
+
 def _eig(
     A: FloatArray, judged: int | None = None, split: int | None = None
 ) -> tuple[ComplexArray, ComplexArray, FloatArray]:
@@ -144,7 +153,34 @@ def _eig(
 
     Condition numbers of the first ``judged`` members only (all if None), the
     rest zero; ``split``: A is a cascade there (:func:`_eig_cascade`).
+
+    A model simulated again (another road, speed, duration or start) has the
+    same A, and its check the same perturbed copy: the decompositions of the
+    last :data:`_KEEP_AT_MOST` small A (up to :data:`_KEEP_ENTRIES` entries)
+    are kept, read-only, by the bytes of A, and returned again as they are.
     """
+    if A.size > _KEEP_ENTRIES:
+        return _decompose(A, judged, split)
+    key = (A.shape, A.tobytes(), judged, split)
+    with _KEEPING:
+        kept = _KEPT_DECOMPOSITIONS.pop(key, None)
+        if kept is not None:
+            _KEPT_DECOMPOSITIONS[key] = kept  # the newest last
+            return kept
+    kept = _decompose(A, judged, split)
+    for array in kept:
+        array.setflags(write=False)
+    with _KEEPING:
+        while len(_KEPT_DECOMPOSITIONS) >= _KEEP_AT_MOST:
+            del _KEPT_DECOMPOSITIONS[next(iter(_KEPT_DECOMPOSITIONS))]  # the oldest
+        _KEPT_DECOMPOSITIONS[key] = kept
+    return kept
+
+
+def _decompose(
+    A: FloatArray, judged: int | None, split: int | None
+) -> tuple[ComplexArray, ComplexArray, FloatArray]:
+    """:func:`_eig` itself."""
     blocks = _eig_cascade(A, split) if split is not None else None
     if blocks is None:
         lam, V = np.linalg.eig(A)
