@@ -371,7 +371,16 @@ def test_a_model_solved_again_reuses_its_decompositions_and_gives_the_same_resul
         matrices = np.frombuffer(data).reshape(shape)  # A and its perturbed copy
         assert np.array_equal(matrices[0], A)
         np.testing.assert_allclose(matrices @ V, V * lam[:, None, :], atol=1e-9 * np.abs(A).max())
+    inverses = dict(_kernels._KEPT_INVERSES)
+    assert inverses, "and the inverses of their eigenvectors"
+    for V, inverse in inverses.values():
+        np.testing.assert_allclose(
+            V @ inverse, np.broadcast_to(np.eye(len(A)), V.shape), atol=1e-9
+        )
+        some = np.array([True, False])
+        np.testing.assert_array_equal(_kernels._inverse(V, some), np.linalg.inv(V[some]))
     again = solve(A, B, ROADS["sine-delay"].excitation(DELAYS), T_GRID)  # the same A: kept
+    assert all(_kernels._KEPT_INVERSES[k][1] is inverses[k][1] for k in inverses)
     assert dict(_kernels._KEPT_DECOMPOSITIONS).keys() == kept.keys()
     assert np.array_equal(again.x, first.x)
     # Another A is decomposed afresh, and its result is that of a first solve.
@@ -379,7 +388,9 @@ def test_a_model_solved_again_reuses_its_decompositions_and_gives_the_same_resul
     stiffer[2, 0] *= 1.5
     other = solve(stiffer, B, ROADS["sine-delay"].excitation(DELAYS), T_GRID)
     _kernels._KEPT_DECOMPOSITIONS.clear()
-    assert np.array_equal(solve(stiffer, B, ROADS["sine-delay"].excitation(DELAYS), T_GRID).x, other.x)
+    assert np.array_equal(
+        solve(stiffer, B, ROADS["sine-delay"].excitation(DELAYS), T_GRID).x, other.x
+    )
     # At most _KEEP_AT_MOST are kept, the newest.
     for k in range(_kernels._KEEP_AT_MOST + 3):
         scaled = A * (1.0 + 0.01 * k)

@@ -172,9 +172,33 @@ def _eig(
         array.setflags(write=False)
     with _KEEPING:
         while len(_KEPT_DECOMPOSITIONS) >= _KEEP_AT_MOST:
-            del _KEPT_DECOMPOSITIONS[next(iter(_KEPT_DECOMPOSITIONS))]  # the oldest
+            oldest = _KEPT_DECOMPOSITIONS.pop(next(iter(_KEPT_DECOMPOSITIONS)))
+            _KEPT_INVERSES.pop(id(oldest[1]), None)
         _KEPT_DECOMPOSITIONS[key] = kept
     return kept
+
+
+_KEPT_INVERSES: dict[int, tuple[ComplexArray, ComplexArray]] = {}
+"""``id(V): (V, V^-1)`` of the eigenvectors of the kept decompositions."""
+
+
+def _inverse(V: ComplexArray, good: NDArray[np.bool_]) -> ComplexArray:
+    """``inv(V[good])``: of a kept decomposition's eigenvectors (see :func:`_eig`), kept too."""
+    if V.flags.writeable:  # not a kept decomposition's
+        return np.linalg.inv(V[good])
+    with _KEEPING:
+        entry = _KEPT_INVERSES.get(id(V))
+    if entry is None or entry[0] is not V:
+        try:
+            inverse = np.linalg.inv(V)
+        except np.linalg.LinAlgError:  # a singular member (not among the good ones)
+            return np.linalg.inv(V[good])
+        inverse.setflags(write=False)
+        entry = (V, inverse)
+        with _KEEPING:
+            if any(kept[1] is V for kept in _KEPT_DECOMPOSITIONS.values()):
+                _KEPT_INVERSES[id(V)] = entry
+    return entry[1] if good.all() else entry[1][good]
 
 
 def _decompose(

@@ -30,6 +30,7 @@ from motoride.solve._kernels import (
     FloatArray,
     _expm_apply,
     _half_modes,
+    _inverse,
     _paths,
     _rebase,
     _solve_vec,
@@ -564,7 +565,7 @@ class _AnalyticPlan:
         self.position = np.cumsum(good) - 1  # index among the good members
         self.modal: _ModalAnalytic | None = None
         if good.any():
-            Vinv = np.linalg.inv(V[good])
+            Vinv = _inverse(V, good)
             self.modal = _ModalAnalytic(
                 A[good], B[good], x0[good], groups, lam[good], V[good], Vinv, t_end
             )
