@@ -363,6 +363,7 @@ def test_a_model_solved_again_reuses_its_decompositions_and_gives_the_same_resul
 
     A, B = first_order(*half_car())
     _kernels._KEPT_DECOMPOSITIONS.clear()
+    _kernels._KEPT_INVERSES.clear()
     first = solve(A, B, ROADS["sine-delay"].excitation(DELAYS), T_GRID)
     kept = dict(_kernels._KEPT_DECOMPOSITIONS)
     assert kept, "the decompositions of A and of its perturbed copy are kept"

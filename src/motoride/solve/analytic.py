@@ -15,7 +15,6 @@ exponentials of an augmented generator instead: also exact.
 
 from __future__ import annotations
 
-import copy
 import math
 from collections.abc import Sequence
 
@@ -217,13 +216,20 @@ class _ModalAnalytic:
 
     def first(self, count: int) -> _ModalAnalytic:
         """The first ``count`` members alone (views of this one's arrays)."""
-        part = copy.copy(self)
+        part = _shallow_copy(self)
         part.lam = self.lam[:count]
         part.segments = [
             _Segment(seg.tau, seg.exps[:count], seg.powers, seg.rows[:count], seg.inputs)
             for seg in self.segments
         ]
         return part
+
+
+def _shallow_copy(plan):
+    """A new instance with the same attributes (``copy.copy`` without its protocol)."""
+    twin = object.__new__(type(plan))
+    twin.__dict__.update(plan.__dict__)
+    return twin
 
 
 class _ModalProjection:
@@ -577,11 +583,11 @@ class _AnalyticPlan:
 
     def first(self, count: int) -> _AnalyticPlan:
         """The plan of the first ``count`` members alone (sharing this one's arrays)."""
-        plan = copy.copy(self)
+        plan = _shallow_copy(self)
         plan.A, plan.B, plan.good = self.A[:count], self.B[:count], self.good[:count]
         plan.position = self.position[:count]
         plan.n_members = count
-        modal_count = int(np.sum(plan.good))
+        modal_count = int(np.count_nonzero(plan.good))
         plan.modal = self.modal.first(modal_count) if modal_count else None
         plan.fallback = {b: f for b, f in self.fallback.items() if b < count}
         return plan

@@ -384,11 +384,13 @@ def _untrusted(x: FloatArray, x_check: FloatArray) -> NDArray[np.bool_]:
     rounding error is that change scaled from the perturbation down to double
     precision.
     """
-    scale = np.max(np.abs(x), axis=1)  # (nb, N)
-    scale = np.maximum(scale, 1e-9 * np.max(scale, axis=1, keepdims=True) + 1e-300)
+    scale = np.abs(x).max(axis=1)  # (nb, N)
+    scale = np.maximum(scale, 1e-9 * scale.max(axis=1, keepdims=True) + 1e-300)
     with np.errstate(all="ignore"):
-        change = np.max(np.abs(x_check - x) / scale[:, None, :], axis=(1, 2))
-    estimate = change * _EPS / _PERTURBATION
+        change = np.subtract(x_check, x)
+        np.abs(change, out=change)
+        change /= scale[:, None, :]
+        estimate = change.max(axis=(1, 2)) * (_EPS / _PERTURBATION)
     return ~(estimate <= _TRUSTED)
 
 
