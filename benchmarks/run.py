@@ -357,12 +357,22 @@ def bench_end_to_end() -> list[str]:
     bike, road, t, ss, excitation, C_y, D_y = _paper_case()
     U = excitation.U(t)
     lti = signal.StateSpace(ss.A, ss.B, C_y, D_y)
+    from motoride.solve import _kernels
+
+    def first_time():
+        """The first simulation of the model: its decompositions not kept yet."""
+        _kernels._KEPT_DECOMPOSITIONS.clear()
+        return motoride.simulate().summary()
+
     # lsim and motoride in turns, so that both see the machine's same moments.
     lsim, end_to_end = interleaved(
         lambda: signal.lsim(lti, U, t, interp=True),
         lambda: motoride.simulate().summary(),
-        rounds=8,
+        rounds=16,
         each=6,
+    )
+    lsim_cold, cold = interleaved(
+        lambda: signal.lsim(lti, U, t, interp=True), first_time, rounds=8, each=6
     )
     simulate = best_of(lambda: motoride.simulate(), 30)
     names = bike.output_names()[: 3 * bike.n]
@@ -399,8 +409,11 @@ def bench_end_to_end() -> list[str]:
         "`Response.summary()` (the 18 peaks of displacement, velocity and acceleration refined "
         "on the continuous solution, with their times, and 18 r.m.s. values), against "
         "`scipy.signal.lsim` alone on the same 10,001 samples (six accelerations, no peaks), "
-        "timed in turns (one lsim call, then six end-to-end runs, eight times; the best of "
-        "each), so that the machine's other load slows both alike. "
+        "timed in turns (one lsim call, then six end-to-end runs, 16 times; the best of "
+        "each), so that the machine's other load slows both alike. The solver keeps the "
+        "eigen-decompositions of the last few matrices it solved, so a model simulated again "
+        "(here: the same one) is not decomposed again; its first simulation is timed too, in "
+        "turns of its own. "
         "Peak error: largest relative difference of the 18 refined peaks from those of the "
         "`solve_ivp` Radau (rtol 1e-12) solution refined the same way. Targets: at least 30 x "
         f"faster than lsim ({verdict(ratio >= 30)}: {ratio:.1f} x), peak error at most 1e-9 "
@@ -417,6 +430,9 @@ def bench_end_to_end() -> list[str]:
         f"| `Response.summary()` (18 peaks refined, 18 r.m.s.) | {1000 * summary:.2f} | "
         f"{summary / lsim:.3f} |",
         f"| `motoride.simulate().summary()` | {1000 * end_to_end:.2f} | {end_to_end / lsim:.3f} |",
+        f"| the same, the model's first simulation (its modes not kept yet; lsim "
+        f"{1000 * lsim_cold:.2f} ms in these turns) | {1000 * cold:.2f} | "
+        f"{cold / lsim_cold:.3f} ({lsim_cold / cold:.1f} x faster) |",
         f"| the same steps in bare numpy (the floor: one case, nothing validated) | "
         f"{1000 * floor:.2f} | {floor / lsim:.3f} |",
         "",
