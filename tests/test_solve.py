@@ -363,7 +363,7 @@ def test_a_model_solved_again_reuses_its_decompositions_and_gives_the_same_resul
 
     A, B = first_order(*half_car())
     _kernels._KEPT_DECOMPOSITIONS.clear()
-    _kernels._KEPT_INVERSES.clear()
+    _kernels._KEPT_BASES.clear()
     first = solve(A, B, ROADS["sine-delay"].excitation(DELAYS), T_GRID)
     kept = dict(_kernels._KEPT_DECOMPOSITIONS)
     assert kept, "the decompositions of A and of its perturbed copy are kept"
@@ -372,16 +372,24 @@ def test_a_model_solved_again_reuses_its_decompositions_and_gives_the_same_resul
         matrices = np.frombuffer(data).reshape(shape)  # A and its perturbed copy
         assert np.array_equal(matrices[0], A)
         np.testing.assert_allclose(matrices @ V, V * lam[:, None, :], atol=1e-9 * np.abs(A).max())
-    inverses = dict(_kernels._KEPT_INVERSES)
-    assert inverses, "and the inverses of their eigenvectors"
-    for V, inverse in inverses.values():
-        np.testing.assert_allclose(
-            V @ inverse, np.broadcast_to(np.eye(len(A)), V.shape), atol=1e-9
-        )
+    bases = dict(_kernels._KEPT_BASES)
+    assert len(bases) == len(kept), "and the modal bases made of them"
+    x = np.random.default_rng(1).standard_normal(A.shape[0])
+    for lam, V, _ in kept.values():
+        kept_V, (lam_k, V_k, V_inverse, weight) = bases[id(V)]
+        assert kept_V is V
+        # One mode of each complex pair (weight 2) and the real ones: Re(V V^-1 x) = x.
+        back = np.einsum("bnk,bk->bn", V_k, weight * np.einsum("bkn,n->bk", V_inverse, x))
+        np.testing.assert_allclose(back.real, np.broadcast_to(x, back.shape), atol=1e-9)
         some = np.array([True, False])
-        np.testing.assert_array_equal(_kernels._inverse(V, some), np.linalg.inv(V[some]))
+        for part, whole in zip(
+            _kernels._modal_basis(lam, V, some),
+            _kernels._half_modes(lam[some], V[some], np.linalg.inv(V[some])),
+            strict=True,
+        ):
+            np.testing.assert_array_equal(part, whole)
     again = solve(A, B, ROADS["sine-delay"].excitation(DELAYS), T_GRID)  # the same A: kept
-    assert all(_kernels._KEPT_INVERSES[k][1] is inverses[k][1] for k in inverses)
+    assert all(_kernels._KEPT_BASES[k][1] is bases[k][1] for k in bases)
     assert dict(_kernels._KEPT_DECOMPOSITIONS).keys() == kept.keys()
     assert np.array_equal(again.x, first.x)
     # Another A is decomposed afresh, and its result is that of a first solve.

@@ -173,32 +173,37 @@ def _eig(
     with _KEEPING:
         while len(_KEPT_DECOMPOSITIONS) >= _KEEP_AT_MOST:
             oldest = _KEPT_DECOMPOSITIONS.pop(next(iter(_KEPT_DECOMPOSITIONS)))
-            _KEPT_INVERSES.pop(id(oldest[1]), None)
+            _KEPT_BASES.pop(id(oldest[1]), None)
         _KEPT_DECOMPOSITIONS[key] = kept
     return kept
 
 
-_KEPT_INVERSES: dict[int, tuple[ComplexArray, ComplexArray]] = {}
-"""``id(V): (V, V^-1)`` of the eigenvectors of the kept decompositions."""
+_KEPT_BASES: dict[int, tuple[ComplexArray, tuple]] = {}
+"""``id(V): (V, basis)``: the :func:`_modal_basis` of the kept decompositions."""
 
 
-def _inverse(V: ComplexArray, good: NDArray[np.bool_]) -> ComplexArray:
-    """``inv(V[good])``: of a kept decomposition's eigenvectors (see :func:`_eig`), kept too."""
-    if V.flags.writeable:  # not a kept decomposition's
-        return np.linalg.inv(V[good])
+def _modal_basis(
+    lam: ComplexArray, V: ComplexArray, good: NDArray[np.bool_]
+) -> tuple[ComplexArray, ComplexArray, ComplexArray, FloatArray]:
+    """The modes of the ``good`` members: :func:`_half_modes` of their eigenvalues,
+    eigenvectors and the inverse of those.
+
+    For a kept decomposition (see :func:`_eig`) whose members are all good, the
+    basis is kept with it (read-only): a model simulated again reuses it.
+    """
+    if V.flags.writeable or not good.all():  # not a kept decomposition's, or a part
+        return _half_modes(lam[good], V[good], np.linalg.inv(V[good]))
     with _KEEPING:
-        entry = _KEPT_INVERSES.get(id(V))
-    if entry is None or entry[0] is not V:
-        try:
-            inverse = np.linalg.inv(V)
-        except np.linalg.LinAlgError:  # a singular member (not among the good ones)
-            return np.linalg.inv(V[good])
-        inverse.setflags(write=False)
-        entry = (V, inverse)
-        with _KEEPING:
-            if any(kept[1] is V for kept in _KEPT_DECOMPOSITIONS.values()):
-                _KEPT_INVERSES[id(V)] = entry
-    return entry[1] if good.all() else entry[1][good]
+        entry = _KEPT_BASES.get(id(V))
+    if entry is not None and entry[0] is V:
+        return entry[1]
+    basis = _half_modes(lam, V, np.linalg.inv(V))
+    for array in basis:
+        array.setflags(write=False)
+    with _KEEPING:
+        if any(kept[1] is V for kept in _KEPT_DECOMPOSITIONS.values()):
+            _KEPT_BASES[id(V)] = (V, basis)
+    return basis
 
 
 def _decompose(

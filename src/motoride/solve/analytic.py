@@ -28,8 +28,7 @@ from motoride.solve._kernels import (
     ComplexArray,
     FloatArray,
     _expm_apply,
-    _half_modes,
-    _inverse,
+    _modal_basis,
     _paths,
     _rebase,
     _solve_vec,
@@ -128,11 +127,10 @@ class _ModalAnalytic:
         B: FloatArray,
         x0: FloatArray,
         groups: Sequence[InputGroup],
-        lam: ComplexArray,
-        V: ComplexArray,
-        Vinv: ComplexArray,
+        basis: tuple[ComplexArray, ComplexArray, ComplexArray, FloatArray],
         scale: float,
     ):
+        """``basis``: the members' modes, (lam, V, V^-1, weight) of :func:`_modal_basis`."""
         nb, n = x0.shape
         self.n = n
         self.scale = scale
@@ -157,7 +155,7 @@ class _ModalAnalytic:
             # The particular solution starts at Re(q_0); the state must start at 0.
             kick[g.tau] -= q[:, 0].real
             particular.append((g.tau, g.rate, q.astype(complex), g.coeffs.astype(complex)))
-        lam, V, Vinv, weight = _half_modes(lam, V, Vinv)
+        lam, V, Vinv, weight = basis
         self.lam = lam
         modes = V * weight[None, None, :]  # (nb, N, n_kept)
         n_kept = lam.shape[1]
@@ -571,9 +569,8 @@ class _AnalyticPlan:
         self.position = np.cumsum(good) - 1  # index among the good members
         self.modal: _ModalAnalytic | None = None
         if good.any():
-            Vinv = _inverse(V, good)
             self.modal = _ModalAnalytic(
-                A[good], B[good], x0[good], groups, lam[good], V[good], Vinv, t_end
+                A[good], B[good], x0[good], groups, _modal_basis(lam, V, good), t_end
             )
         self.fallback = {
             int(b): _ExpmAnalytic(A[b], B[b], x0[b], groups, t_end) for b in np.flatnonzero(~good)

@@ -35,8 +35,7 @@ from motoride.solve._kernels import (
     _CHUNK,
     ComplexArray,
     FloatArray,
-    _half_modes,
-    _inverse,
+    _modal_basis,
     _paths,
     _real_matmul,
 )
@@ -209,7 +208,7 @@ class _PiecewisePlan:
         self.modal: dict[str, Any] | None = None
         if np.any(self.good):
             good = np.flatnonzero(self.good)
-            lam_k, V_k, Vinv_k, weight = _half_modes(lam[good], V[good], _inverse(V, self.good))
+            lam_k, V_k, Vinv_k, weight = _modal_basis(lam, V, self.good)
             P = Vinv_k @ B[good][:, :, :m]  # (ng, n, m)
             Q = Vinv_k @ B[good][:, :, m:]
             xi0 = np.einsum("bkn,bn->bk", Vinv_k, x0[good])
