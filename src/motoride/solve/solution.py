@@ -132,6 +132,19 @@ def _system(
     A: ArrayLike, B: ArrayLike, x0: ArrayLike | None, n_inputs: int
 ) -> tuple[FloatArray, FloatArray, FloatArray, tuple[int, ...]]:
     """Flattened (nb, N, N), (nb, N, P), (nb, N) copies and the batch shape."""
+    if (  # one system of finite float matrices from rest (a model's): no broadcasting
+        x0 is None
+        and type(A) is np.ndarray
+        and type(B) is np.ndarray
+        and A.dtype == B.dtype == np.float64
+        and A.ndim == B.ndim == 2
+        and A.shape[0] == A.shape[1] == B.shape[0]
+        and B.shape[1] == n_inputs
+        and np.isfinite(A).all()
+        and np.isfinite(B).all()
+    ):
+        n = A.shape[0]
+        return A.reshape(1, n, n).copy(), B.reshape(1, n, n_inputs).copy(), np.zeros((1, n)), ()
     a = _real_array("A", A, 2)
     b = _real_array("B", B, 2)
     if a.shape[-1] != a.shape[-2]:
