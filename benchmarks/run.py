@@ -361,7 +361,7 @@ def bench_end_to_end() -> list[str]:
 
     def first_time():
         """The first simulation of the model: its decompositions not kept yet."""
-        _kernels._KEPT_DECOMPOSITIONS.clear()
+        _kernels._forget()
         return motoride.simulate().summary()
 
     # lsim and motoride in turns, so that both see the machine's same moments.

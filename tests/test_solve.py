@@ -362,8 +362,7 @@ def test_a_model_solved_again_reuses_its_decompositions_and_gives_the_same_resul
     from motoride.solve import _kernels
 
     A, B = first_order(*half_car())
-    _kernels._KEPT_DECOMPOSITIONS.clear()
-    _kernels._KEPT_BASES.clear()
+    _kernels._forget()
     first = solve(A, B, ROADS["sine-delay"].excitation(DELAYS), T_GRID)
     kept = dict(_kernels._KEPT_DECOMPOSITIONS)
     assert kept, "the decompositions of A and of its perturbed copy are kept"
@@ -396,7 +395,7 @@ def test_a_model_solved_again_reuses_its_decompositions_and_gives_the_same_resul
     stiffer = A.copy()
     stiffer[2, 0] *= 1.5
     other = solve(stiffer, B, ROADS["sine-delay"].excitation(DELAYS), T_GRID)
-    _kernels._KEPT_DECOMPOSITIONS.clear()
+    _kernels._forget()
     assert np.array_equal(
         solve(stiffer, B, ROADS["sine-delay"].excitation(DELAYS), T_GRID).x, other.x
     )

@@ -182,6 +182,13 @@ _KEPT_BASES: dict[int, tuple[ComplexArray, tuple]] = {}
 """``id(V): (V, basis)``: the :func:`_modal_basis` of the kept decompositions."""
 
 
+def _forget() -> None:
+    """Drop every kept decomposition and basis (the next solves decompose afresh)."""
+    with _KEEPING:
+        _KEPT_DECOMPOSITIONS.clear()
+        _KEPT_BASES.clear()
+
+
 def _modal_basis(
     lam: ComplexArray, V: ComplexArray, good: NDArray[np.bool_]
 ) -> tuple[ComplexArray, ComplexArray, ComplexArray, FloatArray]:
