@@ -659,4 +659,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    _status = main()
+    # Everything is written (files renamed into place) or printed: flush and leave
+    # without the interpreter's teardown, which SymPy's modules and caches make slow.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(_status)
