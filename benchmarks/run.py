@@ -875,7 +875,7 @@ def _dask_rates(text: str, folder: Path) -> tuple[float, float, int]:
 def bench_study() -> list[str]:
     """The nine-angle study end to end, against nine single simulations."""
     import motoride
-    from motoride.studies import paper
+    from motoride.paper import castor as paper
 
     def singles():
         for angle in range(27, 36):
@@ -970,7 +970,7 @@ def bench_readme() -> list[str]:
                 timings.append((statement.splitlines()[0], time.perf_counter() - start))
             # The README's own steps: `motoride derive` writes the module beside the file,
             # and naming the file then loads that module.
-            from motoride import loading
+            from motoride.models import loading
 
             model_file = str(Path("models/bicycle_car.py").resolve())
             run_command(sys.executable, "-m", "motoride", "derive", model_file)

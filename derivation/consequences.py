@@ -108,7 +108,7 @@ def quantify(findings: list[Finding], paper=P) -> None:
 
 def _reading_changes() -> dict:
     """Table 2 at 27 degrees under the other reading of an open point, relative change."""
-    from motoride.studies import paper as study
+    from motoride.paper import castor as study
 
     base = study.run(castor_deg=[27])
 

@@ -8,7 +8,7 @@ from conftest import run_cli as run
 import motoride
 from motoride.cli import main
 from motoride.comfort import COMFORT_SCALE, ride_comfort
-from motoride.criteria import static_tyre_loads, suspension_criteria
+from motoride.simulation.criteria import static_tyre_loads, suspension_criteria
 
 CATEGORIES = {band.name for band in COMFORT_SCALE}
 

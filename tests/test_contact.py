@@ -15,9 +15,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import motoride
-from motoride.contact import MIN_FLIGHT, Stop
-from motoride.criteria import suspension_criteria
 from motoride.roads import Bump, Profile, Sine
+from motoride.simulation.contact import MIN_FLIGHT, Stop
+from motoride.simulation.criteria import suspension_criteria
 from tests.conftest import assert_user_error, run_cli
 
 HARD_BUMP = {"height": 0.08, "length": 0.3, "speed": 13.88, "start": 1.0}

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 import motoride
-from motoride.criteria import (
+from motoride.errors import MotorideError
+from motoride.simulation.criteria import (
     CriteriaError,
     dynamic_tyre_load,
     static_tyre_loads,
@@ -22,7 +23,6 @@ from motoride.criteria import (
     suspension_deflection,
     wheels,
 )
-from motoride.errors import MotorideError
 
 MASSES = {
     "motorcycle": ("m_usf", "m_usr", "m_s", "m_v", "m_h"),

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 import motoride
 from motoride.derivation.models import available, load
-from motoride.loading import generated_module
+from motoride.models.loading import generated_module
 
 ROOT = Path(__file__).resolve().parent.parent
 

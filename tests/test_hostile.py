@@ -26,7 +26,7 @@ from hypothesis import strategies as st
 import motoride
 from motoride.cli import main
 from motoride.comfort import ride_comfort
-from motoride.criteria import suspension_criteria
+from motoride.simulation.criteria import suspension_criteria
 
 
 def snapshot(folder: Path) -> dict[str, bytes]:
@@ -366,7 +366,7 @@ def test_any_parameters_give_finite_results_or_one_line(data):
     """Parameters over 80 decades: every result finite, or a MotorideError; never a warning."""
     import warnings
 
-    from motoride.frequency import frequency_response
+    from motoride.spectral.frequency import frequency_response
 
     name = data.draw(st.sampled_from(motoride.MODELS))
     specs = motoride.model(name).parameter_specs

@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 
 import motoride
-import motoride.metrics as metrics_module
-from motoride import linear_model
+import motoride.simulation.metrics as metrics_module
 from motoride.comfort import running_rms
-from motoride.metrics import MetricError, stream_metrics
+from motoride.models import linear as linear_model
 from motoride.roads import Bump, Profile, Sine
 from motoride.simulation import time_grid
+from motoride.simulation.metrics import MetricError, stream_metrics
 
 NAMES = [
     "peak:acceleration:z_h",

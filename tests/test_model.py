@@ -31,7 +31,7 @@ def test_import_loads_numpy_with_the_first_name_that_needs_it():
     assert out.stdout.split() == [
         "False",
         "True",
-        "motoride.simulation",
+        "motoride.simulation.drive",
         "motoride.roads.basic",
         "True",
     ]
@@ -149,7 +149,7 @@ def test_output_matrices_are_the_callers_own():
 def test_members_and_parts_keep_the_module_their_model_was_made_from(tmp_path, monkeypatch):
     """A model named by a file keeps its derivation: its members and the parts a big batch
     is worked through in use the same generated module even if the file changes."""
-    from motoride import linear_model
+    from motoride.models import linear as linear_model
 
     path = tmp_path / "my_quarter_car_generated.py"
     import motoride.generated.quarter_car as generated

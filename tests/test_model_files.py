@@ -199,7 +199,7 @@ def test_a_copy_of_the_shipped_quarter_car_derives_to_the_same_model(tmp_path):
     shipped = motoride.model("quarter_car", k_s=21000.0)
     for key in ("M", "C", "K", "K_u", "C_u"):
         np.testing.assert_array_equal(getattr(mine, key), getattr(shipped, key))
-    from motoride.modes import damped_modes
+    from motoride.spectral.modes import damped_modes
 
     np.testing.assert_array_equal(
         damped_modes(mine).eigenvalues, damped_modes(shipped).eigenvalues
@@ -215,7 +215,7 @@ def test_no_coordinate_of_a_shipped_model_is_named_in_the_runtime():
     pattern = re.compile(r"\b(" + "|".join(sorted(SHIPPED_COORDINATES)) + r")\b")
     offenders = []
     for path in sorted((ROOT / "src" / "motoride").rglob("*.py")):
-        if "studies" in path.relative_to(ROOT / "src" / "motoride").parts:
+        if "paper" in path.relative_to(ROOT / "src" / "motoride").parts:
             continue
         for number, line in enumerate(path.read_text().splitlines(), 1):
             if pattern.search(line):

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from motoride import study
+from motoride.design.optimum import optimize, problem
 from motoride.errors import StudyError
-from motoride.optimization import optimize, problem
 from tests.conftest import assert_user_error, run_cli
 
 pytest.importorskip("zarr")

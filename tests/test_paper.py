@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from motoride.studies import paper
-from motoride.studies.ode45 import ode45
-from motoride.studies.paper_tables import CASTOR_DEG, TABLE2, TABLE2_COLUMNS, TABLE3
+from motoride.paper import castor as paper
+from motoride.paper.ode45 import ode45
+from motoride.paper.tables import CASTOR_DEG, TABLE2, TABLE2_COLUMNS, TABLE3
 
 
 @pytest.fixture(scope="module")

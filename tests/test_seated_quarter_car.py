@@ -18,9 +18,9 @@ import pytest
 import motoride
 from motoride.cli import main
 from motoride.comfort import ride_comfort
-from motoride.criteria import suspension_criteria
-from motoride.frequency import frequency_response
-from motoride.modes import damped_modes, undamped_modes
+from motoride.simulation.criteria import suspension_criteria
+from motoride.spectral.frequency import frequency_response
+from motoride.spectral.modes import damped_modes, undamped_modes
 
 NAME = "seated_quarter_car"
 CASES = {

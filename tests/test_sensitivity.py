@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 import motoride
-from motoride.metrics import MetricError, spectral_metrics
+from motoride.design.sensitivities import sensitivity
 from motoride.roads import Bump, Sine, iso8608
-from motoride.sensitivity import sensitivity
+from motoride.simulation.metrics import MetricError, spectral_metrics
 from tests.conftest import assert_user_error, run_cli
 
 TIME_METRICS = [

@@ -1,7 +1,7 @@
 """Design studies: study files, the Zarr store, resumption, workers, spectral metrics, figures.
 
 Expected values come from elsewhere: the paper study's own code path
-(``motoride.studies.paper``, which `reproduce` prints), single ``simulate`` and
+(``motoride.paper.castor``, which `reproduce` prints), single ``simulate`` and
 ``spectral_response`` calls, and a fine trapezoidal integral of the frequency
 response.
 """
@@ -45,7 +45,7 @@ def same(a, b) -> bool:
 
 def test_castor_study_file_gives_tables_2_and_3(tmp_path):
     """examples/castor_study.toml against the paper study that reproduce prints."""
-    from motoride.studies import paper
+    from motoride.paper import castor as paper
 
     spec = study.read(EXAMPLES / "castor_study.toml")
     study.run(spec, tmp_path / "castor.zarr", quiet=True)
@@ -287,8 +287,8 @@ metrics = ["spectral_a_w:rider", "spectral_rms:deflection:front",
 def test_band_mean_square_is_exact_on_lightly_damped_models():
     """Gauss-Legendre with panels at the modes, against a 2-million-point trapezoid."""
     from motoride import spectral
-    from motoride.frequency import frequency_response
-    from motoride.mean_square import band_mean_square
+    from motoride.spectral.frequency import frequency_response
+    from motoride.spectral.mean_square import band_mean_square
 
     road = spectral.iso8608("C")
     bike = motoride.model(c_h=40.0, c_v=2.0, c_1=8.0, c_sr=150.0)  # damping ratios to 0.003

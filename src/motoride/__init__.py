@@ -33,13 +33,13 @@ __version__ = "0.2.0"
 
 # Each public name that needs numpy, and the module that defines it (loaded on first use).
 _DEFINED_IN = {
-    "LinearModel": "motoride.linear_model",
-    "StateSpace": "motoride.linear_model",
-    "model": "motoride.linear_model",
-    "ParameterSpec": "motoride.parameters",
-    "rear_equivalent": "motoride.parameters",
-    "Peak": "motoride.response",
-    "Response": "motoride.response",
+    "LinearModel": "motoride.models.linear",
+    "StateSpace": "motoride.models.linear",
+    "model": "motoride.models.linear",
+    "ParameterSpec": "motoride.models.parameters",
+    "rear_equivalent": "motoride.models.parameters",
+    "Peak": "motoride.simulation.response",
+    "Response": "motoride.simulation.response",
     "Bump": "motoride.roads",
     "Profile": "motoride.roads",
     "Sine": "motoride.roads",
@@ -61,8 +61,8 @@ def __dir__() -> list[str]:
 
 
 def optimize(study):
-    """Solve the ``[optimize]`` problem of a study file (see :mod:`motoride.optimization`)."""
-    from motoride.optimization import optimize as solve
+    """Solve the ``[optimize]`` problem of a study file (see :mod:`motoride.design.optimum`)."""
+    from motoride.design.optimum import optimize as solve
 
     return solve(study)
 

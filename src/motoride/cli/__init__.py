@@ -60,7 +60,7 @@ def _derive(args: argparse.Namespace) -> int:
 
 def _reproduce(args: argparse.Namespace) -> int:
     from motoride.cli.format import emit_json
-    from motoride.studies.reproduce import reproduce
+    from motoride.paper.reproduce import reproduce
 
     result = reproduce(args.out)
     if args.json:
@@ -83,8 +83,8 @@ def build_parser() -> argparse.ArgumentParser:
         road_options,
         run_options,
     )
-    from motoride.frequency import DEFAULT_F_RANGE, DEFAULT_POINTS
     from motoride.roads import DEFAULT_BAND, WAVINESS, Sine
+    from motoride.spectral.frequency import DEFAULT_F_RANGE, DEFAULT_POINTS
 
     parser = argparse.ArgumentParser(
         prog="motoride",

@@ -174,7 +174,7 @@ def comfort(args: argparse.Namespace) -> int:
         VDV_RATIO_LIMIT,
         ride_comfort,
     )
-    from motoride.criteria import suspension_criteria
+    from motoride.simulation.criteria import suspension_criteria
 
     bike, road, response = _simulation(args)
     iso = ride_comfort(response) if bike.occupants else None

@@ -39,7 +39,7 @@ def _default_metrics(model, spectral: bool) -> list[str]:
 
 
 def sensitivity(args: argparse.Namespace) -> int:
-    from motoride.sensitivity import sensitivity as compute
+    from motoride.design.sensitivities import sensitivity as compute
 
     extra = {"castor_deg": args.castor} if args.castor is not None else {}
     model = model_from_args(args, **extra)
@@ -91,7 +91,7 @@ def sensitivity(args: argparse.Namespace) -> int:
 
 
 def optimize(args: argparse.Namespace) -> int:
-    from motoride.optimization import optimize as solve
+    from motoride.design.optimum import optimize as solve
     from motoride.study import read
 
     result = solve(read(args.study))
@@ -156,7 +156,7 @@ def _write(result, out: str) -> None:
                 lines.append(",".join(f"{v:.17g}" for v in values))
             (folder / "front.csv").write_text("\n".join(lines) + "\n")
         if plots.available():
-            from motoride.optimization_plots import front_figure, landscape_figure
+            from motoride.plots.optimum import front_figure, landscape_figure
 
             if result.front:
                 front_figure(result).savefig(folder / "front.png", dpi=150)

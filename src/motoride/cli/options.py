@@ -70,7 +70,7 @@ def model_options() -> argparse.ArgumentParser:
 
 def model_from_args(args: argparse.Namespace, single: bool = True, **extra: float):
     """The model the shared options describe (one parameter set unless ``single`` is false)."""
-    from motoride.linear_model import model
+    from motoride.models.linear import model
 
     overrides = dict(_parse_assignment(text) for text in args.assignments)
     castor = getattr(args, "castor", None)
@@ -145,7 +145,7 @@ def run_options() -> argparse.ArgumentParser:
 
 def contact_options() -> argparse.ArgumentParser:
     """``--contact``, ``--stop``, ``--min-flight``: tyres that lift, suspensions that bottom."""
-    from motoride.contact import CONTACTS, MIN_FLIGHT
+    from motoride.simulation.contact import CONTACTS, MIN_FLIGHT
 
     parser = argparse.ArgumentParser(add_help=False)
     group = parser.add_argument_group("contact and travel limits")

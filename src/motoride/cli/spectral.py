@@ -18,7 +18,7 @@ MAX_POINTS = 100_000
 
 
 def modes(args: argparse.Namespace) -> int:
-    from motoride.modes import mode_summary
+    from motoride.spectral.modes import mode_summary
 
     bike = model_from_args(args)
     summary = mode_summary(bike)
@@ -52,7 +52,7 @@ def modes(args: argparse.Namespace) -> int:
 
 def transmissibility(args: argparse.Namespace) -> int:
     from motoride import plots
-    from motoride.frequency import frequency_response
+    from motoride.spectral.frequency import frequency_response
 
     bike = model_from_args(args)
     f_min = check_positive("--f-min", args.f_min, "Hz")
@@ -112,8 +112,8 @@ def transmissibility(args: argparse.Namespace) -> int:
 
 def random_road(args: argparse.Namespace) -> int:
     from motoride.comfort import comfort_label
-    from motoride.frequency import spectral_response
     from motoride.roads import RoadSpectrum, iso8608
+    from motoride.spectral.frequency import spectral_response
 
     bike = model_from_args(args)
     if args.gd is not None:

@@ -41,8 +41,8 @@ def _assignment(text: str) -> tuple[str, str]:
 
 def plot_study(args: argparse.Namespace) -> int:
     from motoride import plots
+    from motoride.plots.study import figure
     from motoride.study import load
-    from motoride.study.plot import figure
 
     if not plots.available():
         raise StudyError(

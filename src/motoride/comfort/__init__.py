@@ -4,7 +4,7 @@
 :mod:`motoride.comfort.weighting`       the six frequency weightings of Annex A
 :mod:`motoride.comfort.filtering`       their exact application to sampled signals,
                                         and the weighted r.m.s.
-:mod:`motoride.comfort.metrics`         r.m.s., running r.m.s., MTVV, VDV, crest
+:mod:`motoride.comfort.measures`         r.m.s., running r.m.s., MTVV, VDV, crest
                                         factor (clause 6)
 :mod:`motoride.comfort.scale`           the comfort reactions of Annex C, the axis
                                         multiplying factors and the vector sum
@@ -16,7 +16,7 @@ Everything is importable from ``motoride.comfort`` itself.
 """
 
 from motoride.comfort.filtering import apply_weighting, weighted_rms
-from motoride.comfort.metrics import (
+from motoride.comfort.measures import (
     BASIC_METHOD_CREST_FACTOR,
     INTEGRATION_TIME,
     MTVV_RATIO_LIMIT,

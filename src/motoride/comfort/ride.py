@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from motoride.comfort.filtering import apply_weighting
-from motoride.comfort.metrics import (
+from motoride.comfort.measures import (
     BASIC_METHOD_CREST_FACTOR,
     INTEGRATION_TIME,
     MTVV_RATIO_LIMIT,
@@ -37,7 +37,7 @@ from motoride.errors import ComfortError
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
 
-    from motoride.response import Response
+    from motoride.simulation.response import Response
 
 __all__ = [
     "ComfortEvaluation",
@@ -257,7 +257,7 @@ def _response_dt(response: Response) -> float:
 
 
 def _response(response: object) -> Response:
-    from motoride.response import Response
+    from motoride.simulation.response import Response
 
     if not isinstance(response, Response):
         raise ComfortError(
@@ -281,7 +281,7 @@ def evaluate_response(
 
     Parameters
     ----------
-    response : motoride.response.Response
+    response : motoride.simulation.response.Response
         A simulated response (any batch shape (...)), from rest at t = 0.
     coordinate : str
         One of ``response.coordinates``.
@@ -458,7 +458,7 @@ def ride_comfort(
 
     Parameters
     ----------
-    response : motoride.response.Response
+    response : motoride.simulation.response.Response
         Any batch shape (...).
     occupants : sequence of str, optional
         The occupants to evaluate; default every one of the model's.

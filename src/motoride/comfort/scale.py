@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Final
 
 import numpy as np
 
-from motoride.comfort.metrics import _scalar
+from motoride.comfort.measures import _scalar
 from motoride.errors import ComfortError, check_array
 
 if TYPE_CHECKING:

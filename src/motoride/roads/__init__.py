@@ -7,17 +7,10 @@ ISO 8608 spectra :class:`RoadSpectrum` of the road classes A-H and seeded
 profiles drawn from them (:func:`random_profile`).
 
 Every road has ``excitation(wheel_delays)``: what :mod:`motoride.solve`
-integrates (:mod:`motoride.excitation`).
+integrates (:mod:`motoride.solve.excitation`).
 """
 
 from motoride.errors import RoadError
-from motoride.excitation import (
-    AnalyticExcitation,
-    Excitation,
-    InputGroup,
-    PiecewiseLinearExcitation,
-    SwitchedTerm,
-)
 from motoride.roads.basic import REAR_INPUTS, Bump, Profile, Road, Sine
 from motoride.roads.iso8608 import (
     DEFAULT_BAND,
@@ -27,6 +20,13 @@ from motoride.roads.iso8608 import (
     RoadSpectrum,
     iso8608,
     random_profile,
+)
+from motoride.solve.excitation import (
+    AnalyticExcitation,
+    Excitation,
+    InputGroup,
+    PiecewiseLinearExcitation,
+    SwitchedTerm,
 )
 
 __all__ = [

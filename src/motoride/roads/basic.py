@@ -7,7 +7,7 @@ signed: the front wheel of a motorcycle has delay 0 and the rear wheel
 ``(a + b) / V``; the model layer passes them.
 
 Every road has ``excitation(wheel_delays)``, which returns an excitation of
-:mod:`motoride.excitation`: what the solver integrates.
+:mod:`motoride.solve.excitation`: what the solver integrates.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from motoride.errors import RoadError, check_positive, check_real
-from motoride.excitation import (
+from motoride.solve.excitation import (
     AnalyticExcitation,
     Excitation,
     PiecewiseLinearExcitation,

@@ -104,7 +104,7 @@ def _eig_cascade(A: FloatArray, split: int) -> tuple[ComplexArray, ComplexArray]
     """Eigen-decomposition of a cascade ``A = [[A11, 0], [A21, A22]]`` from its blocks.
 
     A model followed by filters driven by its outputs (the ISO 2631-1
-    weightings of :mod:`motoride.metrics`): the eigenvalues are those of A11 and
+    weightings of :mod:`motoride.simulation.metrics`): the eigenvalues are those of A11 and
     A22; an eigenvector of A11 (lambda, v) continues as ``[v; (lambda I -
     A22)^-1 A21 v]``, one of A22 (mu, w) is ``[0; w]``.  Two small eigenproblems
     instead of one large.  None when A12 is not zero or a lambda meets a mu

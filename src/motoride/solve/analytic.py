@@ -1,4 +1,4 @@
-"""Closed-form response to an :class:`~motoride.excitation.AnalyticExcitation`.
+"""Closed-form response to an :class:`~motoride.solve.excitation.AnalyticExcitation`.
 
 Between consecutive switch times ``tau_i <= t < tau_{i+1}`` the state, the
 input and so every linear output ``y = C x + D U`` are sums of basis functions
@@ -21,7 +21,6 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from motoride.excitation import AnalyticExcitation, InputGroup
 from motoride.solve._kernels import (
     _CHUNK,
     _EPS,
@@ -34,6 +33,7 @@ from motoride.solve._kernels import (
     _solve_vec,
     _uniform_step,
 )
+from motoride.solve.excitation import AnalyticExcitation, InputGroup
 
 _RESONANCE_RTOL = 1e-8
 """``s I - A`` counts as singular in mode n when ``|s - lambda_n| <= 1e-8 (|s| + |lambda_n|)``."""

@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from motoride.errors import SimulationError
-from motoride.excitation import AnalyticExcitation, PiecewiseLinearExcitation
+from motoride.solve.excitation import AnalyticExcitation, PiecewiseLinearExcitation
 
 __all__ = [
     "Event",

@@ -8,8 +8,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from motoride.errors import SolverError
-from motoride.excitation import AnalyticExcitation, PiecewiseLinearExcitation
 from motoride.solve._kernels import FloatArray
+from motoride.solve.excitation import AnalyticExcitation, PiecewiseLinearExcitation
 
 
 class _PieceRhs:

@@ -1,4 +1,4 @@
-"""Exact response to a :class:`~motoride.excitation.PiecewiseLinearExcitation`, any knots.
+"""Exact response to a :class:`~motoride.solve.excitation.PiecewiseLinearExcitation`, any knots.
 
 The wheel inputs are linear between knots (each wheel's own, at any times; the
 output grid need not meet them).  On the union of all knots
@@ -30,7 +30,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from motoride.excitation import PiecewiseLinearExcitation
 from motoride.solve._kernels import (
     _CHUNK,
     ComplexArray,
@@ -39,6 +38,7 @@ from motoride.solve._kernels import (
     _paths,
     _real_matmul,
 )
+from motoride.solve.excitation import PiecewiseLinearExcitation
 
 _FORGET = 40.0
 """A mode has forgotten its past once it has decayed by e^-40 (4e-18)."""

@@ -51,9 +51,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from motoride.errors import SolverError, UntrustedResultError
-from motoride.excitation import AnalyticExcitation, PiecewiseLinearExcitation
 from motoride.solve._kernels import _EPS, FOLLOW, FloatArray, _matmul, _sorted_call
 from motoride.solve.analytic import _AnalyticPlan
+from motoride.solve.excitation import AnalyticExcitation, PiecewiseLinearExcitation
 from motoride.solve.ivp import _IvpPlan
 from motoride.solve.piecewise import _PiecewisePlan
 

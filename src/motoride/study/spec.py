@@ -152,7 +152,7 @@ class Study:
     units: dict = field(default_factory=dict)
     """Unit of each metric."""
     optimize: dict = field(default_factory=dict)
-    """The [optimize] section as written (read by :mod:`motoride.optimization`)."""
+    """The [optimize] section as written (read by :mod:`motoride.design.optimum`)."""
     contact: str = "linear"
     """``[run] contact``: ``"linear"`` tyres, or ``"unilateral"`` (wheels may leave the road)."""
 
@@ -601,8 +601,8 @@ def _road(table: dict, design: str, base: Path, where: str):
 
 
 def _metric_units(model, timed: list[str], spectral: list[str], where: str) -> dict[str, str]:
-    from motoride.metrics import parse as parse_metrics
-    from motoride.metrics import parse_spectral
+    from motoride.simulation.metrics import parse as parse_metrics
+    from motoride.simulation.metrics import parse_spectral
 
     units = {}
     try:

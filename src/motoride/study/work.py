@@ -176,8 +176,8 @@ def _plain(value):
 
 def _group(study: Study, model, overrides: dict) -> dict[str, np.ndarray]:
     """The metrics of a batch model on one road (split further by wheel delays)."""
-    from motoride.metrics import spectral_metrics, stream_metrics
-    from motoride.simulation import _check_step, time_grid
+    from motoride.simulation.drive import _check_step, time_grid
+    from motoride.simulation.metrics import spectral_metrics, stream_metrics
 
     road = make_road(study, overrides)
     spectral = study.road_kind == "iso8608"
@@ -215,7 +215,7 @@ def _group(study: Study, model, overrides: dict) -> dict[str, np.ndarray]:
         excitation = this_road.excitation(tuple(delays[members[0]]))
         with np.errstate(all="ignore"):
             if study.contact == "unilateral" or part.stops:  # switched: set by set, exact
-                from motoride.contact import simulate_contact_metrics
+                from motoride.simulation.contact import simulate_contact_metrics
 
                 metrics = simulate_contact_metrics(
                     part, excitation, t, study.time_metrics, stops=None, contact=study.contact

@@ -1,6 +1,6 @@
 """Frequency responses of a model and its spectral response to random roads.
 
-Everything here works on a :class:`~motoride.linear_model.LinearModel`,
+Everything here works on a :class:`~motoride.models.linear.LinearModel`,
 ``M q'' + C q' + K q = K_u u + C_u u'``, and is vectorised over frequency and
 over the model's batch shape ``...`` (parameter sweeps): no time simulation.
 
@@ -35,7 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from motoride import budget
 from motoride.errors import SpectralError, check_integer, check_positive
-from motoride.linear_model import LinearModel
+from motoride.models.linear import LinearModel
 from motoride.roads.iso8608 import DEFAULT_BAND, WAVINESS, RoadSpectrum, iso8608
 
 __all__ = [
@@ -237,7 +237,7 @@ def frequency_response(
     Examples
     --------
     >>> import motoride
-    >>> from motoride.frequency import frequency_response
+    >>> from motoride.spectral.frequency import frequency_response
     >>> car = motoride.model("quarter_car")
     >>> body = car.occupants[0].coordinate("z")
     >>> H = frequency_response(car, [0.0], f"displacement:{body}").H
@@ -452,7 +452,7 @@ def spectral_response(
     Examples
     --------
     >>> import motoride
-    >>> from motoride.frequency import spectral_response
+    >>> from motoride.spectral.frequency import spectral_response
     >>> from motoride.roads import iso8608
     >>> bike = motoride.model()
     >>> rider = bike.comfort_output

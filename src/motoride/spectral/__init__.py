@@ -3,22 +3,12 @@
 A face over the modules that hold them, for interactive use::
 
     from motoride import spectral
-    spectral.damped_modes(bike)            # motoride.modes
-    spectral.frequency_response(bike, f)   # motoride.frequency
+    spectral.damped_modes(bike)            # motoride.spectral.modes
+    spectral.frequency_response(bike, f)   # motoride.spectral.frequency
     spectral.iso8608("C")                  # motoride.roads.iso8608
 """
 
 from motoride.errors import SpectralError
-from motoride.frequency import (
-    FrequencyResponse,
-    SpectralResponse,
-    SpeedStudy,
-    frequency_response,
-    response_psd,
-    spectral_response,
-    speed_study,
-)
-from motoride.modes import DampedModes, UndampedModes, damped_modes, mode_summary, undamped_modes
 from motoride.roads.iso8608 import (
     DEFAULT_BAND,
     N0,
@@ -29,6 +19,22 @@ from motoride.roads.iso8608 import (
     random_profile,
 )
 from motoride.simulation import aligned_step, simulate_random_road
+from motoride.spectral.frequency import (
+    FrequencyResponse,
+    SpectralResponse,
+    SpeedStudy,
+    frequency_response,
+    response_psd,
+    spectral_response,
+    speed_study,
+)
+from motoride.spectral.modes import (
+    DampedModes,
+    UndampedModes,
+    damped_modes,
+    mode_summary,
+    undamped_modes,
+)
 
 __all__ = [
     "DEFAULT_BAND",

@@ -33,13 +33,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from motoride.linear_model import LinearModel
-from motoride.linear_model import model as make_model
-from motoride.parameters import rear_equivalent
-from motoride.response import Response
+from motoride.models.linear import LinearModel
+from motoride.models.linear import model as make_model
+from motoride.models.parameters import rear_equivalent
+from motoride.paper.tables import CASTOR_DEG, TABLE2, TABLE2_COLUMNS, TABLE3
 from motoride.roads import Sine
 from motoride.simulation import simulate
-from motoride.studies.paper_tables import CASTOR_DEG, TABLE2, TABLE2_COLUMNS, TABLE3
+from motoride.simulation.response import Response
 
 SEAT_POSITIONS = {"matrices": -0.25, "energy": 0.25}
 """Seat position x_v (m, positive ahead of the centre of mass) of each reading."""
@@ -240,7 +240,7 @@ def rerun_with_ode45(
 ) -> dict[str, np.ndarray]:
     """Tables 2 and 3 as the paper's integrator would give them: MATLAB ode45 defaults.
 
-    Our model is integrated by :func:`motoride.studies.ode45.ode45` (RelTol 1e-3,
+    Our model is integrated by :func:`motoride.paper.ode45.ode45` (RelTol 1e-3,
     AbsTol 1e-6), and peaks and r.m.s. are taken from its output samples, not
     from the continuous solution.
 
@@ -254,7 +254,7 @@ def rerun_with_ode45(
     -------
     dict with keys ``z_s``, ``z_v``, ``z_h``, ``theta``, ``z_h_rms``, each of shape (K,)
     """
-    from motoride.studies.ode45 import ode45
+    from motoride.paper.ode45 import ode45
 
     castor = np.atleast_1d(np.asarray(castor_deg, dtype=float))
     tspan = np.array([0.0, T_END]) if output == "steps" else np.linspace(0, T_END, 10001)

@@ -14,11 +14,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from motoride.errors import optional_import
-from motoride.linear_model import QUANTITIES, LinearModel
-from motoride.response import Response
+from motoride.models.linear import QUANTITIES, LinearModel
+from motoride.simulation.response import Response
 
 if TYPE_CHECKING:
-    from motoride.frequency import FrequencyResponse, SpectralResponse, SpeedStudy
+    from motoride.spectral.frequency import FrequencyResponse, SpectralResponse, SpeedStudy
 
 FORMATS = (".png", ".pdf", ".svg")
 """File endings :func:`save` writes (the format follows the ending)."""
@@ -168,7 +168,7 @@ def all_coordinates(
 def contact(response, title: str = "", margin: float = 0.05):
     """Tyre load and the tyre's gap to the road of each wheel over its flights, events marked.
 
-    ``response`` is a :class:`~motoride.contact.ContactResponse`.  The window
+    ``response`` is a :class:`~motoride.simulation.contact.ContactResponse`.  The window
     spans the first lift-off to the last landing (or the stops' engagements),
     ``margin`` s either side; without any event, the whole record.
     """
@@ -242,7 +242,7 @@ def transmissibility(
 
     Parameters
     ----------
-    response : motoride.frequency.FrequencyResponse
+    response : motoride.spectral.frequency.FrequencyResponse
     output : str
         One of ``response.outputs``.
     speed : float, optional
@@ -296,11 +296,12 @@ def response_spectrum(
     member: tuple[int, ...] = (),
     title: str = "",
 ):
-    """Output PSDs of a :class:`motoride.frequency.SpectralResponse` against frequency (log-log).
+    """Output PSDs of a :class:`~motoride.spectral.frequency.SpectralResponse` against
+    frequency (log-log).
 
     Parameters
     ----------
-    spectral : motoride.frequency.SpectralResponse
+    spectral : motoride.spectral.frequency.SpectralResponse
     outputs : tuple of str, optional
         One panel per output; default all of them.
     member : tuple of int
@@ -341,7 +342,7 @@ def speed_study(
 
     Parameters
     ----------
-    study : motoride.frequency.SpeedStudy
+    study : motoride.spectral.frequency.SpeedStudy
         ``rms`` of shape (..., C, S); each member of the batch ``...`` (e.g.
         a castor angle) gets its own line style.
     member_labels : sequence of str, optional

@@ -38,7 +38,7 @@ def front_figure(result):
 def landscape_figure(result, points: int = 25):
     """The objective over the two free parameters it is most sensitive to at the optimum
     (the others held there), the optimum and the default design marked."""
-    from motoride.optimization import elasticities, values_on
+    from motoride.design.optimum import elasticities, values_on
 
     Figure = optional_import("matplotlib.figure", "plotting").Figure
     prob = result.problem
@@ -92,6 +92,6 @@ def landscape_figure(result, points: int = 25):
 
 
 def _unit(prob, name: str) -> str:
-    from motoride.optimization import _model
+    from motoride.design.optimum import _model
 
     return _model(prob.study).parameter_specs[name].unit

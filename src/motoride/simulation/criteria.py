@@ -42,8 +42,8 @@ from motoride.errors import CriteriaError
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-    from motoride.linear_model import LinearModel
-    from motoride.response import Response
+    from motoride.models.linear import LinearModel
+    from motoride.simulation.response import Response
 
 __all__ = [
     "CriteriaError",
@@ -57,7 +57,7 @@ __all__ = [
 
 
 def _wheels(model: LinearModel):
-    from motoride.linear_model import LinearModel
+    from motoride.models.linear import LinearModel
 
     if not isinstance(model, LinearModel):
         raise CriteriaError(
@@ -120,7 +120,7 @@ def _plain(value: np.ndarray) -> float | NDArray[np.float64]:
 
 def _check_pair(response: Response, model: LinearModel | None) -> LinearModel:
     """The response's model, after checking ``model`` (if given) is the same."""
-    from motoride.response import Response
+    from motoride.simulation.response import Response
 
     if not isinstance(response, Response):
         raise CriteriaError(

@@ -20,7 +20,7 @@ A wheel whose flights become shorter than ``min_flight`` (a wheel bouncing to
 rest, or grazing the road) is *held* in contact until its load has risen to
 :data:`RELEASE` of its static load: events cannot accumulate.
 
-The result is a :class:`~motoride.contact_response.ContactResponse` (outputs of
+The result is a :class:`~motoride.simulation.contact_response.ContactResponse` (outputs of
 the switched system, the flights and stop engagements, the energy).
 
 The sign conventions are the model's: deflection positive in extension in the
@@ -36,15 +36,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from motoride.contact_response import (
+from motoride.errors import SimulationError, check_choice, check_positive
+from motoride.models.linear import LinearModel
+from motoride.simulation.contact_response import (
     ContactReport,
     ContactResponse,
     Flight,
     StopEngagement,
     contact_metrics,
 )
-from motoride.errors import SimulationError, check_choice, check_positive
-from motoride.linear_model import LinearModel
 
 __all__ = [
     "CONTACTS",
@@ -316,7 +316,7 @@ def simulate_contact_metrics(
     (None: the stops the model file declares, at each set's parameters).
 
     Each set is solved by :func:`simulate_contact` in turn (the events of each
-    are its own) and reduced by :func:`~motoride.contact_response.contact_metrics`;
+    are its own) and reduced by :func:`~motoride.simulation.contact_response.contact_metrics`;
     only one set's history is held at a time.
 
     Returns
@@ -324,7 +324,7 @@ def simulate_contact_metrics(
     Metrics
         Of the model's batch shape.
     """
-    from motoride.metrics import Metrics, parse
+    from motoride.simulation.metrics import Metrics, parse
 
     parse(model, names)  # every name checked before any work
     n = model.n

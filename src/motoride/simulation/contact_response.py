@@ -1,7 +1,7 @@
 """The result of a run with unilateral tyres and stops: outputs, flights, energy.
 
 :class:`ContactResponse` is a :class:`~motoride.Response` whose outputs are
-those of the switched system (:mod:`motoride.contact`), with a
+those of the switched system (:mod:`motoride.simulation.contact`), with a
 :class:`ContactReport` of every flight, stop engagement and event.
 """
 
@@ -16,11 +16,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from motoride.errors import SimulationError, check_choice
-from motoride.linear_model import QUANTITIES, LinearModel
-from motoride.response import Response
+from motoride.models.linear import QUANTITIES, LinearModel
+from motoride.simulation.response import Response
 
 if TYPE_CHECKING:
-    from motoride.contact import Stop, _Elements
+    from motoride.simulation.contact import Stop, _Elements
 
 __all__ = ["ContactReport", "ContactResponse", "Flight", "StopEngagement", "contact_metrics"]
 
@@ -224,7 +224,7 @@ class ContactResponse(Response):
         return self._outputs[full]
 
     def peak(self, quantity: str, name: str | None = None, kind: str = "abs"):
-        from motoride.response import PEAK_KINDS, Peak
+        from motoride.simulation.response import PEAK_KINDS, Peak
 
         full = self._name(quantity, name)
         check_choice("kind", kind, PEAK_KINDS, SimulationError)
@@ -550,8 +550,8 @@ class _SwitchedProjection:
 
 
 def contact_metrics(response: ContactResponse, names) -> dict[str, float]:
-    """Metrics (:mod:`motoride.metrics` names) of one unilateral run, from its samples and
-    the closed form of its pieces, reduced as streamed metrics are.
+    """Metrics (:mod:`motoride.simulation.metrics` names) of one unilateral run, from its
+    samples and the closed form of its pieces, reduced as streamed metrics are.
 
     ``contact_lost:<wheel>`` is 1 where the run recorded a flight of that wheel;
     ``min_load:<wheel>`` is the smallest load the tyre carried (0 in the air).
@@ -561,7 +561,7 @@ def contact_metrics(response: ContactResponse, names) -> dict[str, float]:
     Metrics
         Of shape ``()``.
     """
-    from motoride.metrics import _combine, channels_of, parse
+    from motoride.simulation.metrics import _combine, channels_of, parse
     from motoride.solve.stream import reduce
 
     model = response.model

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from motoride.errors import SpectralError
-from motoride.linear_model import LinearModel
+from motoride.models.linear import LinearModel
 
 __all__ = ["DampedModes", "UndampedModes", "damped_modes", "mode_summary", "undamped_modes"]
 
@@ -113,7 +113,7 @@ def undamped_modes(model: LinearModel) -> UndampedModes:
     Examples
     --------
     >>> import motoride
-    >>> from motoride.modes import undamped_modes
+    >>> from motoride.spectral.modes import undamped_modes
     >>> modes = undamped_modes(motoride.model("quarter_car"))
     >>> [str(name) for name in modes.names]
     ['bounce', 'wheel hop']
@@ -205,7 +205,7 @@ def damped_modes(model: LinearModel) -> DampedModes:
     Examples
     --------
     >>> import motoride
-    >>> from motoride.modes import damped_modes
+    >>> from motoride.spectral.modes import damped_modes
     >>> modes = damped_modes(motoride.model())
     >>> int(modes.oscillatory.sum()), int(modes.overdamped.sum())
     (5, 2)

@@ -1,12 +1,12 @@
 """Exact sensitivities of metrics to parameters: d(metric)/dp without finite differences.
 
 Two routes, both from the symbolic parameter derivatives of the model's matrices
-(:mod:`motoride.derivatives`):
+(:mod:`motoride.models.derivatives`):
 
 Spectral metrics on an ISO 8608 road (``spectral_rms:<output>``,
 ``spectral_a_w:<occupant>``)
     The mean square is ``sum_f w_f |W(f)|^2 G(f) |y(f)|^2`` at fixed quadrature
-    nodes (:mod:`motoride.mean_square`), so its derivative is
+    nodes (:mod:`motoride.spectral.mean_square`), so its derivative is
     ``sum_f w_f |W|^2 G 2 Re(conj(y) dy/dp)`` with
     ``dy/dp = dC x + C (sI - A)^-1 (dA x + dB U + B dU) + dD U + D dU``: the
     derivative of the frequency response, ``dU`` from the wheels' delays.
@@ -36,8 +36,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from motoride.errors import MotorideError
-from motoride.linear_model import LinearModel
-from motoride.metrics import MetricError
+from motoride.models.linear import LinearModel
+from motoride.simulation.metrics import MetricError
 
 __all__ = ["Sensitivity", "sensitivity", "spectral_gradient", "time_gradient"]
 
@@ -142,8 +142,8 @@ def spectral_gradient(model: LinearModel, spectrum, speed: float, names, paramet
     gradient : dict of str to dict of str to ndarray (nb,)
     units : dict of str to str
     """
-    from motoride.mean_square import band_mean_square_gradient
-    from motoride.metrics import _static, parse_spectral
+    from motoride.simulation.metrics import _static, parse_spectral
+    from motoride.spectral.mean_square import band_mean_square_gradient
 
     metrics = parse_spectral(model, names)
     channels = list(dict.fromkeys((o, w) for m in metrics for o, w, _ in m.channels))
@@ -185,8 +185,8 @@ def time_gradient(model: LinearModel, road, t_end: float, dt: float, names, para
     maximum; where two maxima of nearly the same height trade places, the metric has a
     kink there and this is the derivative of the current one.
     """
-    from motoride.metrics import _Augmented, parse
-    from motoride.simulation import _check_step, time_grid
+    from motoride.simulation.drive import _check_step, time_grid
+    from motoride.simulation.metrics import _Augmented, parse
     from motoride.solve.peaks import grid_extremes, refine
     from motoride.solve.solution import plan
     from motoride.solve.stream import _trapezoid_weights
@@ -270,7 +270,7 @@ def time_gradient(model: LinearModel, road, t_end: float, dt: float, names, para
 
 def _wheel_alone(excitation, wheel: int):
     """The excitation of one wheel, the others at rest."""
-    from motoride.excitation import AnalyticExcitation, PiecewiseLinearExcitation
+    from motoride.solve.excitation import AnalyticExcitation, PiecewiseLinearExcitation
 
     if isinstance(excitation, AnalyticExcitation):
         return AnalyticExcitation(
@@ -293,8 +293,8 @@ def _delay_response(road, model, base, matrices, excitation, t, wheel, peaks):
     of the sine puts the delay into the phase from t = 0 on: its derivative is
     the response to ``d(u)/dtau``, a sine a quarter period ahead.
     """
-    from motoride.excitation import AnalyticExcitation, SwitchedTerm
     from motoride.roads import Bump, Profile, Sine
+    from motoride.solve.excitation import AnalyticExcitation, SwitchedTerm
     from motoride.solve.solution import plan
 
     A, B, C, D = matrices
@@ -376,7 +376,7 @@ def _channel_stats(order, y, t, weights):
 
 
 def _metric_values(model, metrics, order, y, t, weights, peaks):
-    from motoride.metrics import _static
+    from motoride.simulation.metrics import _static
 
     stats = _channel_stats(order, y, t, weights)
     values, units = {}, {}
@@ -411,7 +411,7 @@ def _metric_values(model, metrics, order, y, t, weights, peaks):
 
 
 def _metric_derivatives(model, d, metrics, order, y, dy, t, weights, peaks, d_peaks, values):
-    from motoride.metrics import _static
+    from motoride.simulation.metrics import _static
 
     duration = t[-1] - t[0]
     stats = _channel_stats(order, y, t, weights)

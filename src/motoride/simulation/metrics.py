@@ -35,9 +35,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from motoride import budget, linear_model
+from motoride import budget
 from motoride.errors import MotorideError, UntrustedResultError, shown
-from motoride.linear_model import QUANTITIES, LinearModel
+from motoride.models import linear as linear_model
+from motoride.models.linear import QUANTITIES, LinearModel
 
 __all__ = [
     "KINDS",
@@ -361,7 +362,7 @@ class _Augmented:
         """The same cascade differentiated with respect to one parameter: every matrix is
         linear in the model's (A, B, output rows), and the filters do not depend on it.
 
-        ``d`` is the model's :class:`motoride.derivatives.Derivative`.
+        ``d`` is the model's :class:`motoride.models.derivatives.Derivative`.
         """
         out = object.__new__(_Augmented)
         nb, N, P = self.nb, self.N, self.P
@@ -614,7 +615,7 @@ def spectral_metrics(model: LinearModel, spectrum, speed: float, names: Sequence
     -------
     Metrics
     """
-    from motoride.mean_square import band_mean_square
+    from motoride.spectral.mean_square import band_mean_square
 
     metrics = parse_spectral(model, names)
     channels = list(dict.fromkeys((o, w) for m in metrics for o, w, _ in m.channels))

@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 
 from motoride import files
+from motoride.paper import castor as paper
+from motoride.paper.tables import TABLE2, TABLE2_COLUMNS, TABLE3, TEXT_UNITS, TEXT_VALUES
 from motoride.simulation import simulate
-from motoride.studies import paper
-from motoride.studies.paper_tables import TABLE2, TABLE2_COLUMNS, TABLE3, TEXT_UNITS, TEXT_VALUES
 
 MARKER = ".motoride-reproduce"
 """File that marks a folder as written by this command (and so safe to refresh)."""
@@ -399,7 +399,7 @@ def _report(result, physical, scores, ode45_steps, ode45_grid, figures: bool = T
         "",
         "The paper integrated with MATLAB's ode45 at its default tolerances (RelTol 1e-3, "
         "AbsTol 1e-6) and read its peaks off the output samples. Rerunning our model the same "
-        "way (`motoride.studies.ode45`, the published ode45 algorithm) gives:",
+        "way (`motoride.paper.ode45`, the published ode45 algorithm) gives:",
         "",
         "| castor, deg | z_v exact | z_v ode45 (steps, Refine 4) | z_v ode45 (1 ms output) | "
         "paper | theta exact | theta ode45 (steps) | paper |",

@@ -82,7 +82,7 @@ def rms(a_w: ArrayLike, dt: float) -> float | NDArray[np.float64]:
     """r.m.s. of a weighted acceleration over its record (ISO 2631-1 6.1, eq. 1).
 
     a_w = (1/T integral_0^T a_w(t)^2 dt)^(1/2), with T = (n - 1) dt and the
-    integral by the trapezoidal rule (as :meth:`motoride.response.Response.rms`).
+    integral by the trapezoidal rule (as :meth:`motoride.simulation.response.Response.rms`).
 
     Parameters
     ----------

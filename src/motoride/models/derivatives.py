@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from motoride.errors import ParameterError
-from motoride.linear_model import QUANTITIES, LinearModel
+from motoride.models.linear import QUANTITIES, LinearModel
 
 __all__ = ["Derivative", "derivative"]
 

@@ -19,7 +19,7 @@ A study file with an ``[optimize]`` section::
 
 Constraints hold in every case.  One objective: SLSQP (:func:`scipy.optimize.minimize`)
 from each start, in variables scaled to the bounds, with the exact gradients of
-:mod:`motoride.sensitivity`; the best feasible end wins.  Two objectives: the
+:mod:`motoride.design.sensitivities`; the best feasible end wins.  Two objectives: the
 epsilon-constraint method, the first objective minimised with the second bounded
 at evenly spaced levels between its values at the two single-objective optima,
 each solve started from the last.  Exact gradients make each point a few dozen
@@ -225,7 +225,7 @@ class _Evaluator:
 
 def evaluate(prob: Problem, values: dict[str, float]) -> list[tuple[dict, dict]]:
     """(metric values, gradients) of the design ``values`` in each case."""
-    from motoride.sensitivity import spectral_gradient, time_gradient
+    from motoride.design.sensitivities import spectral_gradient, time_gradient
 
     model = _model(prob.study, **values)
     out = []
@@ -530,7 +530,7 @@ def _front(prob: Problem, evaluator: _Evaluator, z1, candidates) -> list[dict]:
 def values_on(prob: Problem, values: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """Every metric (combined over the cases for the objectives, worst case for the
     rest) of a batch of designs: ``values`` maps free parameters to arrays."""
-    from motoride.metrics import spectral_metrics
+    from motoride.simulation.metrics import spectral_metrics
 
     model = _model(prob.study, **values)
     per_case = []

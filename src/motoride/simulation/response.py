@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from motoride.errors import ResponseError, check_choice, check_real, optional_import
-from motoride.linear_model import QUANTITIES, LinearModel
+from motoride.models.linear import QUANTITIES, LinearModel
 
 if TYPE_CHECKING:
     from motoride.solve import Solution
@@ -186,7 +186,7 @@ class Response:
         exact weighted signal, shape (..., T), not a filtering of samples.
         """
         from motoride.comfort.weighting import weighting_parameters
-        from motoride.metrics import weighted_signal
+        from motoride.simulation.metrics import weighted_signal
 
         full = self._name(output, None)
         weighting_parameters(weighting)

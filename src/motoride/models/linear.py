@@ -9,7 +9,7 @@ Everything the rest of motoride knows about a model comes from its generated
 module: its coordinates and which are rotations, its wheels, named outputs,
 occupants, mode names and gravity.  A model is named by a shipped name
 (:data:`motoride.generated.MODELS`), by the path of a generated module, or by
-the path of a model file, which is then derived on the fly (:mod:`motoride.loading`).
+the path of a model file, which is then derived on the fly (:mod:`motoride.models.loading`).
 """
 
 from __future__ import annotations
@@ -25,9 +25,9 @@ import numpy as np
 
 from motoride import budget
 from motoride.errors import ModelError, ParameterError, check_positive
-from motoride.loading import generated_module
-from motoride.model_parts import Occupant, Output, StateSpace, StopSpec, Wheel
-from motoride.parameters import ParameterSpec, resolve, specs_of
+from motoride.models.loading import generated_module
+from motoride.models.parameters import ParameterSpec, resolve, specs_of
+from motoride.models.parts import Occupant, Output, StateSpace, StopSpec, Wheel
 
 __all__ = [
     "QUANTITIES",
@@ -306,9 +306,9 @@ class LinearModel:
 
     def derivative(self, parameter: str):
         """Exact derivatives of every matrix with respect to ``parameter``
-        (:class:`motoride.derivatives.Derivative`: M, C, K, K_u, C_u, the state space,
+        (:class:`motoride.models.derivatives.Derivative`: M, C, K, K_u, C_u, the state space,
         output matrices and static loads, per unit of the parameter)."""
-        from motoride.derivatives import derivative
+        from motoride.models.derivatives import derivative
 
         return derivative(self, parameter)
 

@@ -1,7 +1,7 @@
 """What a model is made of, as its generated module describes it: wheels, travel stops,
 named outputs, occupants, and the state-space form of a model with its parameters set.
 
-Plain frozen records; :class:`motoride.linear_model.LinearModel` makes them from the
+Plain frozen records; :class:`motoride.models.linear.LinearModel` makes them from the
 generated module and hands them out (``model.wheels``, ``model.occupants``, ...).
 """
 
@@ -54,7 +54,7 @@ class Wheel:
 class StopSpec:
     """A travel stop a model file declares: on ``deflection:<suspension>``, beyond the
     parameter ``gap`` (m) on ``side`` ("bump" or "rebound"), of stiffness ``stiffness``
-    (a parameter name, N/m).  See :mod:`motoride.contact`."""
+    (a parameter name, N/m).  See :mod:`motoride.simulation.contact`."""
 
     suspension: str
     side: str
@@ -115,7 +115,7 @@ class StateSpace:
     inputs : tuple of str
         Names of the 2m inputs: the road inputs, then ``<input>_dot``.
     outputs : mapping of str to (C_y, D_y)
-        For each quantity in :data:`motoride.linear_model.QUANTITIES`, the
+        For each quantity in :data:`motoride.models.linear.QUANTITIES`, the
         output matrices giving that quantity of every coordinate: ``C_y`` of
         shape (..., n, 2n) and ``D_y`` of shape (..., n, 2m).
     """

@@ -19,7 +19,7 @@ it for a whole batch of parameter sets at once:
   around each lightly damped mode, where the integrand is a narrow peak.  On
   the paper's motorcycle this is within 1e-11 of a 2-million-point
   trapezoidal integral down to damping ratios of 0.003 (the 4,000-point
-  trapezoid of :func:`motoride.frequency.spectral_response` is within 1e-6
+  trapezoid of :func:`motoride.spectral.frequency.spectral_response` is within 1e-6
   at the paper's damping and fails on lightly damped modes), at about 800
   frequencies.
 
@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from motoride.errors import SpectralError
-from motoride.linear_model import LinearModel
+from motoride.models.linear import LinearModel
 from motoride.roads.iso8608 import RoadSpectrum
 
 __all__ = ["band_mean_square", "quadrature"]
@@ -246,8 +246,9 @@ def band_mean_square_gradient(
     derivatives: Sequence,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Mean squares (nb, p) of :func:`band_mean_square` and their derivatives (nb, p, k)
-    with respect to the parameters of ``derivatives`` (:func:`motoride.derivatives.derivative`
-    of the same model), at the same quadrature nodes.
+    with respect to the parameters of ``derivatives``
+    (:func:`motoride.models.derivatives.derivative` of the same model), at the same
+    quadrature nodes.
 
     ``dy = dC x + C (sI - A)^-1 (dA x + dB U + B dU) + dD U + D dU`` at each node,
     with ``dU = -s dtau U`` from the wheels' delays.

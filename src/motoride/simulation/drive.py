@@ -15,14 +15,14 @@ from motoride.errors import (
     check_choice,
     check_positive,
 )
-from motoride.linear_model import LinearModel
-from motoride.linear_model import model as make_model
-from motoride.response import Response
+from motoride.models.linear import LinearModel
+from motoride.models.linear import model as make_model
 from motoride.roads.basic import Sine
 from motoride.roads.iso8608 import Amplitudes, RoadSpectrum, random_profile
+from motoride.simulation.response import Response
 
 if TYPE_CHECKING:
-    from motoride.metrics import Metrics
+    from motoride.simulation.metrics import Metrics
 
 __all__ = [
     "DT",
@@ -134,7 +134,7 @@ def simulate(
         Initial state ``(q, q')``, shape (..., 2n); zero (the paper's assumption)
         by default.
     metrics
-        Metric names (:mod:`motoride.metrics`: ``"peak:acceleration:<q>"``,
+        Metric names (:mod:`motoride.simulation.metrics`: ``"peak:acceleration:<q>"``,
         ``"a_w:rider"``, ``"contact_lost:front"``, ...).  With them no history
         is kept: the metrics are accumulated block by block over time and
         parameter sets, in memory that does not grow with either.
@@ -142,23 +142,23 @@ def simulate(
         ``"linear"`` (the default, the paper's model): tyres glued to the road,
         able to pull.  ``"unilateral"``: a tyre's load is
         ``max(0, static + dynamic)``; wheels leave the road and land again,
-        every event found on the exact solution (:mod:`motoride.contact`).
+        every event found on the exact solution (:mod:`motoride.simulation.contact`).
     stops : sequence of Stop or str, optional
-        Bump and top-out stops (:class:`motoride.contact.Stop` or
+        Bump and top-out stops (:class:`motoride.simulation.contact.Stop` or
         ``"SUSPENSION:SIDE:GAP:STIFFNESS"``), solved by the same event-driven
         exact scheme.  None (the default): the stops the model file declares
         (``model.stops``, at its parameter values); ``()`` for none.
     min_flight : float, optional
         Flights shorter than this (s) hold the wheel in contact (default
-        :data:`motoride.contact.MIN_FLIGHT`): bounces cannot accumulate.
+        :data:`motoride.simulation.contact.MIN_FLIGHT`): bounces cannot accumulate.
 
     Returns
     -------
     Response, or Metrics with ``metrics``; a
-    :class:`~motoride.contact.ContactResponse` (with ``.contact``, the flights,
+    :class:`~motoride.simulation.contact.ContactResponse` (with ``.contact``, the flights,
     stop engagements and events) for ``contact="unilateral"`` or ``stops``.
     """
-    from motoride.contact import (
+    from motoride.simulation.contact import (
         CONTACTS,
         MIN_FLIGHT,
         declared_stops,
@@ -229,7 +229,7 @@ def simulate(
     if metrics is not None:
         if method != "exact":
             raise SimulationError("metrics are computed by the exact solver: use method 'exact'")
-        from motoride.metrics import stream_metrics
+        from motoride.simulation.metrics import stream_metrics
 
         excitation = road.excitation(tuple(delays[0]))
         try:

@@ -1,0 +1,2 @@
+"""Designs from exact gradients: sensitivities (:mod:`motoride.design.sensitivities`) and
+optimisation (:mod:`motoride.design.optimum`)."""
