@@ -20,8 +20,10 @@ __all__ = [
     "ComfortError",
     "CriteriaError",
     "FileError",
+    "MetricError",
     "ModelError",
     "MotorideError",
+    "OutputError",
     "ParameterError",
     "ResponseError",
     "RoadError",
@@ -35,6 +37,7 @@ __all__ = [
     "check_non_negative",
     "check_positive",
     "check_real",
+    "check_vector",
     "optional_import",
     "shown",
 ]
@@ -50,6 +53,15 @@ class ParameterError(MotorideError):
 
 class ModelError(MotorideError):
     """An unknown model, output or formula, or a model file that does not derive."""
+
+
+class OutputError(ModelError):
+    """An output name (``<quantity>:<target>``) the model does not have."""
+
+
+class MetricError(MotorideError):
+    """A metric name (``<kind>:<target>``) the model does not have, or a metric that was
+    not computed or has no derivative."""
 
 
 class RoadError(MotorideError):
@@ -213,22 +225,42 @@ def optional_import(module: str, purpose: str, extra: str = "plots"):
         ) from None
 
 
-def check_vector(name: str, value: object, unit: str = "", error: type = MotorideError):
-    """A read-only 1-D float copy of ``value`` with finite entries, else ``error``."""
+def check_vector(
+    name: str,
+    value: object,
+    unit: str = "",
+    error: type = MotorideError,
+    *,
+    above: float | None = None,
+    minimum: float | None = None,
+    scalar: bool = False,
+):
+    """A read-only 1-D float copy of ``value`` with finite entries, else ``error``.
+
+    With ``above`` every entry must be > it, with ``minimum`` >= it; with ``scalar`` a
+    number is a vector of one.
+    """
     import numpy as np
 
     try:
         array = np.array(value, dtype=float)
+        if scalar:
+            array = np.atleast_1d(array)
     except (TypeError, ValueError, OverflowError):
         raise error(_message(name, value, unit, "a 1-D array of finite real numbers")) from None
     if array.ndim != 1 or array.size == 0:
         raise error(
             f"{name} has shape {array.shape}, which is not allowed: must be a non-empty 1-D array"
         )
-    bad = np.flatnonzero(~np.isfinite(array))
-    if bad.size:
-        k = int(bad[0])
-        raise error(_message(f"{name}[{k}]", float(array[k]), unit, "finite"))
+    rule, bad = "finite", ~np.isfinite(array)
+    if above is not None:
+        rule, bad = f"finite and > {above:g}", bad | ~(array > above)
+    elif minimum is not None:
+        rule, bad = f"finite and >= {minimum:g}", bad | ~(array >= minimum)
+    where = np.flatnonzero(bad)
+    if where.size:
+        k = int(where[0])
+        raise error(_message(f"{name}[{k}]", float(array[k]), unit, rule))
     array.setflags(write=False)
     return array
 

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from motoride.errors import ParameterError
-from motoride.models.linear import QUANTITIES, LinearModel
+from motoride.models import outputs, statics
 
 __all__ = ["Derivative", "derivative"]
 
@@ -34,9 +34,12 @@ _KEYS = ("M", "C", "K", "K_u", "C_u", "x_u", "C_y", "D_y", "F_g")
 
 @dataclass(frozen=True, eq=False)
 class Derivative:
-    """d(everything)/dp of one model for one parameter (see the module docstring)."""
+    """d(everything)/dp of one model for one parameter (see the module docstring).
 
-    model: LinearModel
+    ``model`` is the :class:`~motoride.models.linear.LinearModel` differentiated.
+    """
+
+    model: object
     parameter: str
     M: np.ndarray
     C: np.ndarray
@@ -65,53 +68,26 @@ class Derivative:
 
     def output_matrices(self, names: Sequence[str] | str) -> tuple[np.ndarray, np.ndarray]:
         """d(C_y)/dp (..., q, 2n) and d(D_y)/dp (..., q, 2m) of the outputs ``names``."""
-        model = self.model
         wanted = [names] if isinstance(names, str) else list(names)
-        model.output_matrices(wanted)  # checks the names
-        n, m = model.n, len(model.inputs)
-        dC = np.zeros(model.shape + (len(wanted), 2 * n))
-        dD = np.zeros(model.shape + (len(wanted), 2 * m))
-        named = {o.key: k for k, o in enumerate(model.outputs)}
-        for row, name in enumerate(wanted):
-            quantity, _, target = name.partition(":")
-            if quantity in QUANTITIES:
-                if quantity == "acceleration":
-                    i = model.index(target)
-                    dC[..., row, :] = self.A[..., n + i, :]
-                    dD[..., row, :] = self.B[..., n + i, :]
-            else:
-                k = named[name]
-                dC[..., row, :] = self.C_y[..., k, :]
-                dD[..., row, :] = self.D_y[..., k, :]
-        return dC, dD
+        return outputs.rows(
+            self.model, wanted, state=(self.A, self.B), named=(self.C_y, self.D_y), identity=False
+        )
 
     def static_state(self) -> np.ndarray:
-        """d(static state)/dp, shape (..., n)."""
-        model = self.model
-        q = model.static_state
-        force = self.F_g[..., 0] - np.einsum("...ij,...j->...i", self.K, q)
-        return np.linalg.solve(model.K, force[..., None])[..., 0]
+        """d(static state)/dp, shape (..., n) (:mod:`motoride.models.statics`)."""
+        return statics.d_static_state(self)
 
     def static_outputs(self, names: Sequence[str] | str) -> np.ndarray:
         """d(outputs at rest under gravity)/dp, shape (..., p) (e.g. of static tyre loads)."""
-        model = self.model
-        n = model.n
-        C, _ = model.output_matrices(names)
-        dC, _ = self.output_matrices(names)
-        q = model.static_state
-        return np.einsum("...pi,...i->...p", dC[..., :n], q) + np.einsum(
-            "...pi,...i->...p", C[..., :n], self.static_state()
-        )
+        return statics.d_static_outputs(self, names)
 
     def static_loads(self) -> dict[str, np.ndarray]:
         """d(static tyre load)/dp by wheel, N per unit of the parameter."""
-        model = self.model
-        values = self.static_outputs([w.tyre_load for w in model.wheels])
-        return {w.name: values[..., k] for k, w in enumerate(model.wheels)}
+        return statics.d_static_loads(self)
 
 
-def derivative(model: LinearModel, parameter: str) -> Derivative:
-    """The derivatives of ``model``'s matrices with respect to ``parameter``.
+def derivative(model, parameter: str) -> Derivative:
+    """The derivatives of a LinearModel's matrices with respect to ``parameter``.
 
     Raises
     ------

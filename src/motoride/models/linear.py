@@ -25,12 +25,13 @@ import numpy as np
 
 from motoride import budget
 from motoride.errors import ModelError, ParameterError, check_positive
+from motoride.models import outputs, statics
+from motoride.models.derivatives import Derivative, derivative
 from motoride.models.loading import generated_module
 from motoride.models.parameters import ParameterSpec, resolve, specs_of
 from motoride.models.parts import Occupant, Output, StateSpace, StopSpec, Wheel
 
 __all__ = [
-    "QUANTITIES",
     "LinearModel",
     "Occupant",
     "Output",
@@ -40,19 +41,8 @@ __all__ = [
     "model",
 ]
 
-QUANTITIES = ("displacement", "velocity", "acceleration")
-"""Outputs every model offers for each of its coordinates."""
-
-_UNITS = {
-    "displacement": ("m", "rad"),
-    "velocity": ("m/s", "rad/s"),
-    "acceleration": ("m/s^2", "rad/s^2"),
-}
-
 _M_CONDITION = 1e-12
 """Smallest ratio of M's smallest to largest eigenvalue motoride computes with."""
-_K_CONDITION = 1e-14
-"""Smallest ratio of K's smallest to largest eigenvalue for a static state."""
 _PART_MEMBERS = 4096
 """Parameter sets per part where a big batch is worked through part by part (about 5 MB
 of state matrices for the motorcycle), so that its whole state space never exists."""
@@ -185,7 +175,9 @@ class LinearModel:
             for _, name, value, spec in rows[:count]
         )
 
-    def _refuse(self, what: str, bad: np.ndarray) -> None:
+    def refuse(self, what: str, bad: np.ndarray) -> None:
+        """Raise the ParameterError of ``what`` for the first member where ``bad`` (a bool
+        array of the batch shape), naming its most extreme parameter."""
         member = int(np.flatnonzero(np.reshape(bad, -1))[0])
         where = f" (batch member {member})" if self.shape else ""
         raise ParameterError(
@@ -198,13 +190,13 @@ class LinearModel:
         for key, value in self._matrices.items():
             finite = np.all(np.isfinite(value), axis=(-2, -1))
             if not np.all(finite):
-                self._refuse(f"{key} is not finite in double precision", ~finite)
+                self.refuse(f"{key} is not finite in double precision", ~finite)
         with np.errstate(all="ignore"):
             masses = np.linalg.eigvalsh(self.M)  # ascending, (..., n)
         smallest, largest = masses[..., 0], masses[..., -1]
         singular = ~(smallest > _M_CONDITION * largest)
         if np.any(singular):
-            self._refuse(
+            self.refuse(
                 "M is singular in double precision (its masses and inertias span more than "
                 f"{1 / _M_CONDITION:.0e})",
                 singular,
@@ -236,9 +228,7 @@ class LinearModel:
 
     def unit(self, quantity: str, coordinate: str) -> str:
         """SI unit of ``quantity`` of ``coordinate`` (``"m/s^2"``, ``"rad/s^2"``, ...)."""
-        self.index(coordinate)
-        linear, angular = _UNITS[quantity]
-        return angular if coordinate in self.rotations else linear
+        return outputs.coordinate_unit(self, quantity, coordinate)
 
     def coordinate_latex(self, coordinate: str) -> str:
         """LaTeX of a coordinate's symbol, as the model file's SymPy symbol renders."""
@@ -304,12 +294,10 @@ class LinearModel:
         }
         return LinearModel(self.source, values, module=self._module)
 
-    def derivative(self, parameter: str):
+    def derivative(self, parameter: str) -> Derivative:
         """Exact derivatives of every matrix with respect to ``parameter``
         (:class:`motoride.models.derivatives.Derivative`: M, C, K, K_u, C_u, the state space,
         output matrices and static loads, per unit of the parameter)."""
-        from motoride.models.derivatives import derivative
-
         return derivative(self, parameter)
 
     def subset(self, members) -> LinearModel:
@@ -378,7 +366,7 @@ class LinearModel:
             size = np.abs(lam)
             unstable = np.any(~np.isfinite(lam) | (lam.real > 1e-9 * size + 1e-12), axis=-1)
             if np.any(unstable):
-                self._refuse(
+                self.refuse(
                     "its state matrix has an unstable eigenvalue, which a passive model cannot "
                     "have: the parameters are too extreme for double precision",
                     unstable,
@@ -389,42 +377,19 @@ class LinearModel:
     # ----------------------------------------------------------------- outputs
 
     def output_names(self) -> tuple[str, ...]:
-        """Every output name this model has.
-
-        ``"<quantity>:<coordinate>"`` for each quantity of :data:`QUANTITIES`
-        and coordinate, then the named outputs (``"tyre_load:front"``,
-        ``"deflection:rear"``, ...).
+        """Every linear output of this model (:mod:`motoride.models.outputs`):
+        ``"<quantity>:<coordinate>"`` for each quantity of :data:`QUANTITIES` and
+        coordinate, then the named outputs (``"tyre_load:front"``, ``"deflection:rear"``, ...).
         """
-        names = self.__dict__.get("_output_names")
-        if names is None:
-            names = tuple(f"{quantity}:{q}" for quantity in QUANTITIES for q in self.coordinates)
-            names += tuple(o.key for o in self.outputs)
-            self.__dict__["_output_names"] = names
-        return names
+        return outputs.names(self)
 
     def output_unit(self, name: str) -> str:
         """SI unit of output ``name``."""
-        quantity, _, target = self._check_output(name)
-        if quantity in QUANTITIES:
-            return self.unit(quantity, target)
-        return next(o.unit for o in self.outputs if o.key == name)
+        return outputs.unit(self, name)
 
     def output_meaning(self, name: str) -> str:
         """What output ``name`` is, in words."""
-        quantity, _, target = self._check_output(name)
-        if quantity in QUANTITIES:
-            return f"{quantity} of {self.coordinate_meaning(target)}"
-        return next(o.meaning for o in self.outputs if o.key == name)
-
-    def _check_output(self, name: object) -> tuple[str, str, str]:
-        if not isinstance(name, str) or name not in self.output_names():
-            named = ", ".join(o.key for o in self.outputs) or "none"
-            raise ModelError(
-                f"unknown output {name!r} for model {self.name}: allowed are "
-                f"'<quantity>:<coordinate>' with quantity in {', '.join(QUANTITIES)} and "
-                f"coordinate in {', '.join(self.coordinates)}, and {named}"
-            )
-        return name.partition(":")
+        return outputs.meaning(self, name)
 
     def output_matrices(self, names: Sequence[str] | str) -> tuple[np.ndarray, np.ndarray]:
         """Output matrices of outputs: ``y = C_y x + D_y U`` with x = (q, q'), U = (u, u').
@@ -442,45 +407,20 @@ class LinearModel:
 
         Raises
         ------
-        ModelError
+        OutputError
             For an unknown output name or none at all.
         """
         wanted = (names,) if isinstance(names, str) else tuple(names)
         if not all(isinstance(name, str) for name in wanted):
-            return self._output_matrices(wanted)  # which says what is wrong
+            return outputs.rows(self, wanted)  # which says what is wrong
         made = self.__dict__.setdefault("_output_rows", {})  # a model never changes
         rows = made.get(wanted)
         if rows is None:
-            rows = self._output_matrices(wanted)
+            rows = outputs.rows(self, wanted)
             if len(made) >= 32:
                 made.clear()
             made[wanted] = rows
         return rows[0].copy(), rows[1].copy()
-
-    def _output_matrices(self, wanted: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
-        if not wanted:
-            raise ModelError("outputs = [] is not allowed: name at least one output")
-        n, m = self.n, len(self.inputs)
-        C = np.zeros(self.shape + (len(wanted), 2 * n))
-        D = np.zeros(self.shape + (len(wanted), 2 * m))
-        named = {o.key: k for k, o in enumerate(self.outputs)}
-        for row, name in enumerate(wanted):
-            quantity, _, target = self._check_output(name)
-            if quantity in QUANTITIES:
-                i = self.index(target)
-                if quantity == "displacement":
-                    C[..., row, i] = 1.0
-                elif quantity == "velocity":
-                    C[..., row, n + i] = 1.0
-                else:
-                    C_q, D_q = self.state_space().output("acceleration")
-                    C[..., row, :] = C_q[..., i, :]
-                    D[..., row, :] = D_q[..., i, :]
-            else:
-                k = named[name]
-                C[..., row, :] = self._matrices["C_y"][..., k, :]
-                D[..., row, :] = self._matrices["D_y"][..., k, :]
-        return C, D
 
     # ------------------------------------------------------------------ statics
 
@@ -492,30 +432,19 @@ class LinearModel:
     @property
     def gravity(self) -> float:
         """Acceleration of gravity of the static loads, m/s^2."""
-        self._needs_gravity("gravity")
+        statics.needs_gravity(self, "gravity")
         return float(self._module.GRAVITY)
 
-    def _needs_gravity(self, what: str) -> None:
-        if not self.has_gravity:
-            raise ModelError(
-                f"{what} of model {self.name} is not known: its model file declares no gravity"
-            )
+    @property
+    def weight(self) -> np.ndarray:
+        """The generalized weight ``F_g`` of the masses, shape (..., n, 1) (N, N m)."""
+        return self._matrices["F_g"]
 
     @property
     def static_state(self) -> np.ndarray:
-        """The coordinates at rest under gravity, ``K q = F_g``, shape (..., n) (m, rad)."""
-        self._needs_gravity("the static state")
-        with np.errstate(all="ignore"):
-            stiffness = np.linalg.eigvalsh(self.K)
-        held = stiffness[..., 0] > _K_CONDITION * stiffness[..., -1]
-        if not np.all(held):
-            self._refuse(
-                "K is singular in double precision, so the model has no static state under "
-                f"gravity (its stiffnesses span more than {1 / _K_CONDITION:.0e})",
-                ~held,
-            )
-        force = self._matrices["F_g"][..., 0]
-        return np.linalg.solve(self.K, force[..., None])[..., 0]
+        """The coordinates at rest under gravity, ``K q = F_g``, shape (..., n) (m, rad)
+        (:mod:`motoride.models.statics`)."""
+        return statics.static_state(self)
 
     def static_outputs(self, names: Sequence[str] | str) -> np.ndarray:
         """Value of named outputs at rest under gravity, shape (..., p).
@@ -523,8 +452,7 @@ class LinearModel:
         For a tyre load this is the static load the tyre carries (N, positive
         in compression); for a deflection, the static deflection (m).
         """
-        C, _ = self.output_matrices(names)
-        return np.einsum("...pi,...i->...p", C[..., : self.n], self.static_state)
+        return statics.static_outputs(self, names)
 
     @property
     def static_loads(self) -> dict[str, float | np.ndarray]:
@@ -533,12 +461,7 @@ class LinearModel:
         Floats for one parameter set, arrays of shape ``shape`` for a batch; the
         loads sum to the model's weight.
         """
-        self._needs_gravity("the static tyre loads")
-        values = self.static_outputs([w.tyre_load for w in self.wheels])
-        return {
-            w.name: (float(values[..., k]) if not self.shape else values[..., k].copy())
-            for k, w in enumerate(self.wheels)
-        }
+        return statics.static_loads(self)
 
     # ------------------------------------------------------------- state space
 

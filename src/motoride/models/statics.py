@@ -1,0 +1,99 @@
+"""A model at rest under gravity, and how that rest moves with a parameter.
+
+The model file's masses and their heights give the generalized weight ``F_g``;
+the coordinates at rest solve ``K q_s = F_g``, and every named output takes its
+value there: a tyre load the static load the tyre carries (N, positive in
+compression), a deflection the static deflection (m).  For a parameter p,
+``dq_s = K^-1 (dF_g - dK q_s)``.  The functions take a
+:class:`~motoride.models.linear.LinearModel` or its
+:class:`~motoride.models.derivatives.Derivative`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from motoride.errors import ModelError
+
+__all__ = [
+    "K_CONDITION",
+    "d_static_loads",
+    "d_static_outputs",
+    "d_static_state",
+    "needs_gravity",
+    "static_loads",
+    "static_outputs",
+    "static_state",
+]
+
+K_CONDITION = 1e-14
+"""Smallest ratio of K's smallest to largest eigenvalue for a static state."""
+
+
+def needs_gravity(model, what: str) -> None:
+    """Refuse ``what`` (``"the static state"``) of a model whose file declares no gravity."""
+    if not model.has_gravity:
+        raise ModelError(
+            f"{what} of model {model.name} is not known: its model file declares no gravity"
+        )
+
+
+def static_state(model) -> np.ndarray:
+    """The coordinates at rest under gravity, ``K q = F_g``, shape (..., n) (m, rad)."""
+    needs_gravity(model, "the static state")
+    with np.errstate(all="ignore"):
+        stiffness = np.linalg.eigvalsh(model.K)
+    held = stiffness[..., 0] > K_CONDITION * stiffness[..., -1]
+    if not np.all(held):
+        model.refuse(
+            "K is singular in double precision, so the model has no static state under "
+            f"gravity (its stiffnesses span more than {1 / K_CONDITION:.0e})",
+            ~held,
+        )
+    force = model.weight[..., 0]
+    return np.linalg.solve(model.K, force[..., None])[..., 0]
+
+
+def static_outputs(model, names: Sequence[str] | str) -> np.ndarray:
+    """Value of outputs at rest under gravity, shape (..., p)."""
+    C, _ = model.output_matrices(names)
+    return np.einsum("...pi,...i->...p", C[..., : model.n], model.static_state)
+
+
+def static_loads(model) -> dict[str, float | np.ndarray]:
+    """Static load of each wheel's tyre under gravity, N, by wheel name: floats for one
+    parameter set, arrays of the batch shape otherwise; the loads sum to the weight."""
+    needs_gravity(model, "the static tyre loads")
+    values = static_outputs(model, [w.tyre_load for w in model.wheels])
+    return {
+        w.name: (float(values[..., k]) if not model.shape else values[..., k].copy())
+        for k, w in enumerate(model.wheels)
+    }
+
+
+def d_static_state(derivative) -> np.ndarray:
+    """d(static state)/dp, shape (..., n)."""
+    model = derivative.model
+    q = model.static_state
+    force = derivative.F_g[..., 0] - np.einsum("...ij,...j->...i", derivative.K, q)
+    return np.linalg.solve(model.K, force[..., None])[..., 0]
+
+
+def d_static_outputs(derivative, names: Sequence[str] | str) -> np.ndarray:
+    """d(outputs at rest under gravity)/dp, shape (..., p) (e.g. of static tyre loads)."""
+    model = derivative.model
+    n = model.n
+    C, _ = model.output_matrices(names)
+    dC, _ = derivative.output_matrices(names)
+    return np.einsum("...pi,...i->...p", dC[..., :n], model.static_state) + np.einsum(
+        "...pi,...i->...p", C[..., :n], d_static_state(derivative)
+    )
+
+
+def d_static_loads(derivative) -> dict[str, np.ndarray]:
+    """d(static tyre load)/dp by wheel, N per unit of the parameter."""
+    model = derivative.model
+    values = d_static_outputs(derivative, [w.tyre_load for w in model.wheels])
+    return {w.name: values[..., k] for k, w in enumerate(model.wheels)}
