@@ -556,13 +556,3 @@ def test_the_cubic_hold_is_scipys_not_a_knot_spline(shape):
     c = CubicSpline(np.arange(shape[-1], dtype=float), x, axis=-1, bc_type="not-a-knot").c
     for m in range(4):  # c[3 - m] multiplies sigma^m on each unit interval
         np.testing.assert_allclose(ours[m], np.moveaxis(c[3 - m], 0, -1), rtol=1e-12, atol=1e-12)
-
-
-def test_the_application_is_still_importable_from_weighting():
-    from motoride.comfort import filtering, weighting
-    from motoride.comfort.weighting import apply_weighting, weighted_rms
-
-    assert apply_weighting is filtering.apply_weighting
-    assert weighted_rms is filtering.weighted_rms
-    with pytest.raises(AttributeError, match="has no attribute 'nothing'"):
-        weighting.nothing  # noqa: B018

@@ -44,6 +44,7 @@ from motoride.comfort.scale import (
     comfort_categories,
     comfort_label,
     multiplying_factor,
+    multiplying_factors,
     vibration_total_value,
 )
 from motoride.comfort.weighting import (
@@ -83,6 +84,7 @@ __all__ = [
     "evaluate_response",
     "frequency_weighting",
     "multiplying_factor",
+    "multiplying_factors",
     "mtvv",
     "ride_comfort",
     "rms",

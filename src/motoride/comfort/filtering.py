@@ -15,14 +15,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from motoride.comfort.weighting import (
+    METHODS,
     Method,
-    _check_dt,
-    _check_method,
-    _check_signal,
     _modal_form,
     frequency_weighting,
     weighting_parameters,
 )
+from motoride.errors import ComfortError, check_array, check_choice, check_positive
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -226,9 +225,9 @@ def apply_weighting(
     weightings band limited at 0.4 Hz and exp(-t / 2.8 s) for ``Wf``.
     """
     p = weighting_parameters(name)
-    x = _check_signal(signal)
-    step = _check_dt(dt)
-    how = _check_method(method)
+    x = check_array("signal", signal, "", ComfortError, samples=1)
+    step = check_positive("dt", dt, "s", ComfortError)
+    how = check_choice("method", method, METHODS, ComfortError)
     if how == "fft":
         return _apply_fft(p.name, x, step)
     return _apply_modal(p.name, x, step, 3 if how == "cubic" else 1)

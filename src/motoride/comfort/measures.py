@@ -15,8 +15,7 @@ from typing import TYPE_CHECKING, Final
 
 import numpy as np
 
-from motoride.comfort.weighting import _check_choice, _check_dt, _check_seconds
-from motoride.errors import ComfortError, check_array
+from motoride.errors import ComfortError, check_array, check_choice, check_positive
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -61,18 +60,6 @@ def _scalar(value: NDArray[np.float64]) -> float | NDArray[np.float64]:
     return float(array) if array.ndim == 0 else array
 
 
-def _check_record(signal: ArrayLike) -> NDArray[np.float64]:
-    return check_array("signal", signal, "", ComfortError, samples=2)
-
-
-def _check_tau(tau: float) -> float:
-    return _check_seconds("tau", tau)
-
-
-def _check_running(method: str) -> str:
-    return _check_choice("running", method, RUNNING_METHODS)
-
-
 def _integral(values: NDArray[np.float64], dt: float) -> NDArray[np.float64]:
     """Trapezoidal integral over the last axis of samples ``dt`` apart."""
     return dt * (np.sum(values, axis=-1) - 0.5 * (values[..., 0] + values[..., -1]))
@@ -108,8 +95,8 @@ def rms(a_w: ArrayLike, dt: float) -> float | NDArray[np.float64]:
     :func:`weighted_rms` takes the mean of the squared samples instead; the
     two differ by O(1/n) (both end samples counted in full there).
     """
-    y = _check_record(a_w)
-    step = _check_dt(dt)
+    y = check_array("signal", a_w, "", ComfortError, samples=2)
+    step = check_positive("dt", dt, "s", ComfortError)
     duration = step * (y.shape[-1] - 1)
     return _scalar(np.sqrt(_integral(y * y, step) / duration))
 
@@ -153,10 +140,10 @@ def running_rms(
         Bad ``dt``, ``tau`` or ``running``; a signal that is complex, not
         finite, or has fewer than 2 samples.
     """
-    y = _check_record(a_w)
-    step = _check_dt(dt)
-    window = _check_tau(tau)
-    how = _check_running(running)
+    y = check_array("signal", a_w, "", ComfortError, samples=2)
+    step = check_positive("dt", dt, "s", ComfortError)
+    window = check_positive("tau", tau, "s", ComfortError)
+    how = check_choice("running", running, RUNNING_METHODS, ComfortError)
     p = y * y
     n = p.shape[-1]
     if how == "exponential":
@@ -234,8 +221,8 @@ def vdv(a_w: ArrayLike, dt: float) -> float | NDArray[np.float64]:
     ComfortError
         As :func:`rms`.
     """
-    y = _check_record(a_w)
-    step = _check_dt(dt)
+    y = check_array("signal", a_w, "", ComfortError, samples=2)
+    step = check_positive("dt", dt, "s", ComfortError)
     y2 = y * y
     return _scalar(_integral(y2 * y2, step) ** 0.25)
 
@@ -263,7 +250,7 @@ def crest_factor(a_w: ArrayLike, dt: float) -> float | NDArray[np.float64]:
     ComfortError
         As :func:`rms`; a signal that is zero throughout (no crest factor).
     """
-    y = _check_record(a_w)
+    y = check_array("signal", a_w, "", ComfortError, samples=2)
     value = np.asarray(rms(y, dt))
     if np.any(value == 0.0):
         index = tuple(int(i) for i in np.argwhere(value == 0.0)[0])

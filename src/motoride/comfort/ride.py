@@ -6,7 +6,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -15,9 +15,8 @@ from motoride.comfort.measures import (
     BASIC_METHOD_CREST_FACTOR,
     INTEGRATION_TIME,
     MTVV_RATIO_LIMIT,
+    RUNNING_METHODS,
     VDV_RATIO_LIMIT,
-    _check_running,
-    _check_tau,
     _scalar,
     crest_factor,
     mtvv,
@@ -26,18 +25,16 @@ from motoride.comfort.measures import (
 )
 from motoride.comfort.scale import (
     AXIS_WEIGHTINGS,
-    _factors,
     comfort_categories,
     comfort_label,
+    multiplying_factors,
     vibration_total_value,
 )
-from motoride.comfort.weighting import Method, _check_dt, weighting_parameters
-from motoride.errors import ComfortError
+from motoride.comfort.weighting import Method, weighting_parameters
+from motoride.errors import ComfortError, check_choice, check_positive
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
-
-    from motoride.simulation.response import Response
 
 __all__ = [
     "ComfortEvaluation",
@@ -218,7 +215,7 @@ def evaluate(
 def _evaluate_weighted(y, dt, weighting, running, tau, t_start) -> ComfortEvaluation:
     """:func:`evaluate` of an acceleration already weighted by ``weighting``."""
     p = weighting_parameters(weighting)
-    step = _check_dt(dt)
+    step = check_positive("dt", dt, "s", ComfortError)
     n = y.shape[-1]
     try:
         start = math.nan if isinstance(t_start, bool | str | bytes) else float(t_start)
@@ -241,12 +238,12 @@ def _evaluate_weighted(y, dt, weighting, running, tau, t_start) -> ComfortEvalua
         crest_factor=crest_factor(y, step),
         vdv=vdv(y, step),
         mtvv=mtvv(y, step, tau, running),
-        running=_check_running(running),
-        tau=_check_tau(tau),
+        running=check_choice("running", running, RUNNING_METHODS, ComfortError),
+        tau=check_positive("tau", tau, "s", ComfortError),
     )
 
 
-def _response_dt(response: Response) -> float:
+def _response_dt(response: Simulated) -> float:
     t = np.asarray(response.t, dtype=np.float64)
     if t.size < 2:
         raise ComfortError(f"response has {t.size} sample: an evaluation needs at least 2")
@@ -256,10 +253,23 @@ def _response_dt(response: Response) -> float:
     return step
 
 
-def _response(response: object) -> Response:
-    from motoride.simulation.response import Response
+@runtime_checkable
+class Simulated(Protocol):
+    """What an evaluation reads of a simulated response (a :class:`motoride.Response`):
+    its model (occupants, rotations), uniform sample times ``t`` (s), a coordinate's
+    signal and a weighted output solved exactly with the model."""
 
-    if not isinstance(response, Response):
+    model: object
+    t: np.ndarray
+    batch_shape: tuple[int, ...]
+
+    def signal(self, quantity: str, coordinate: str | None = None) -> np.ndarray: ...
+
+    def weighted(self, output: str, weighting: str) -> np.ndarray: ...
+
+
+def _response(response: object) -> Simulated:
+    if not isinstance(response, Simulated):
         raise ComfortError(
             f"response = {type(response).__name__} is not allowed: must be a Response "
             "(from motoride.simulate)"
@@ -268,7 +278,7 @@ def _response(response: object) -> Response:
 
 
 def evaluate_response(
-    response: Response,
+    response: Simulated,
     coordinate: str,
     weighting: str | None = None,
     *,
@@ -441,7 +451,7 @@ class RideComfort:
 
 
 def ride_comfort(
-    response: Response,
+    response: Simulated,
     occupants: Sequence[str] | None = None,
     *,
     method: str = "exact",
@@ -494,7 +504,7 @@ def ride_comfort(
     evaluated = {}
     for name in names:
         occupant = declared[name]
-        factors = _factors("comfort", occupant.posture)
+        factors = multiplying_factors(occupant.posture)
         axes = {}
         for axis, coordinate in occupant.axes:
             weighting = AXIS_WEIGHTINGS[axis]

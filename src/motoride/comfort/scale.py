@@ -30,6 +30,7 @@ __all__ = [
     "comfort_categories",
     "comfort_label",
     "multiplying_factor",
+    "multiplying_factors",
     "vibration_total_value",
 ]
 
@@ -80,10 +81,6 @@ includes both, so 0.315 is only "a little uncomfortable" and 2.0 only "very
 uncomfortable"."""
 
 
-def _check_magnitudes(name: str, value: ArrayLike) -> NDArray[np.float64]:
-    return check_array(name, value, "m/s^2", ComfortError, minimum=0.0)
-
-
 def comfort_categories(a_v: ArrayLike) -> tuple[str, ...] | NDArray[np.object_]:
     """Comfort reactions of ISO 2631-1 Annex C to a vibration total value.
 
@@ -112,7 +109,7 @@ def comfort_categories(a_v: ArrayLike) -> tuple[str, ...] | NDArray[np.object_]:
     >>> comfort_categories(1.97)
     ('very uncomfortable',)
     """
-    v = _check_magnitudes("a_v", a_v)
+    v = check_array("a_v", a_v, "m/s^2", ComfortError, minimum=0.0)
 
     def names(x: float) -> tuple[str, ...]:
         return tuple(band.name for band in COMFORT_SCALE if band.contains(x))
@@ -163,7 +160,9 @@ AXIS_WEIGHTINGS: Final[Mapping[str, str]] = MappingProxyType(
 rotational."""
 
 
-def _factors(purpose: str, posture: str) -> Mapping[str, float]:
+def multiplying_factors(posture: str = "seated", purpose: str = "comfort") -> Mapping[str, float]:
+    """The multiplying factor k of every axis ISO 2631-1 gives one for, for a posture and
+    purpose (clauses 7.2.3 and 8.2), by axis: dimensionless, or m/rad for a rotation."""
     try:
         return MULTIPLYING_FACTORS[(purpose, posture)]
     except (KeyError, TypeError):
@@ -194,7 +193,7 @@ def multiplying_factor(axis: str, posture: str = "seated", purpose: str = "comfo
     ComfortError
         An unknown purpose/posture, or an axis it has no factor for.
     """
-    factors = _factors(purpose, posture)
+    factors = multiplying_factors(posture, purpose)
     try:
         return float(factors[axis])
     except (KeyError, TypeError):
@@ -239,6 +238,6 @@ def vibration_total_value(
     total = np.zeros(())
     for axis, value in a_w.items():
         k = multiplying_factor(axis, posture, purpose)
-        v = _check_magnitudes(f"a_w[{axis!r}]", value)
+        v = check_array(f"a_w[{axis!r}]", value, "m/s^2", ComfortError, minimum=0.0)
         total = total + (k * v) ** 2
     return _scalar(np.sqrt(total))

@@ -82,7 +82,7 @@ from typing import TYPE_CHECKING, Final, Literal
 
 import numpy as np
 
-from motoride.errors import ComfortError, check_array, check_choice, check_positive
+from motoride.errors import ComfortError, check_array
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -244,32 +244,6 @@ def weighting_parameters(name: str) -> WeightingParameters:
         raise ComfortError(f"unknown weighting {name!r}: allowed are {allowed}") from None
 
 
-def _check_seconds(name: str, value: float) -> float:
-    """A duration in s: a finite number > 0, else a one-line ComfortError."""
-    return check_positive(name, value, "s", ComfortError)
-
-
-def _check_choice(name: str, value: str, allowed: tuple[str, ...]) -> str:
-    """One of ``allowed``, else a one-line ComfortError."""
-    return check_choice(name, value, allowed, ComfortError)
-
-
-def _check_dt(dt: float) -> float:
-    return _check_seconds("dt", dt)
-
-
-def _check_method(method: str) -> str:
-    return _check_choice("method", method, METHODS)
-
-
-def _check_frequencies(f: ArrayLike) -> NDArray[np.float64]:
-    return check_array("f", f, "Hz", ComfortError, minimum=0.0)
-
-
-def _check_signal(signal: ArrayLike) -> NDArray[np.float64]:
-    return check_array("signal", signal, "", ComfortError, samples=1)
-
-
 # --------------------------------------------------------------------------
 # Analog model
 # --------------------------------------------------------------------------
@@ -332,7 +306,7 @@ def frequency_weighting(name: str, f: ArrayLike) -> NDArray[np.complex128]:
     0.482
     """
     p = weighting_parameters(name)
-    freq = _check_frequencies(f)
+    freq = check_array("f", f, "Hz", ComfortError, minimum=0.0)
     s = 2j * math.pi * freq
     h = np.full(freq.shape, p.gain, dtype=np.complex128)
     for num, den in _sections(p):
@@ -462,13 +436,3 @@ def _modal_form(
     if degree_num == degree_den:
         direct = p.gain * math.prod(float(num[0]) for num, _ in sections)
     return pole, residue, direct
-
-
-def __getattr__(name: str):
-    # Applying a weighting moved to motoride.comfort.filtering (which imports this module,
-    # hence no import of it here): its names still resolve from here.
-    if name in ("apply_weighting", "weighted_rms"):
-        from motoride.comfort import filtering
-
-        return getattr(filtering, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
