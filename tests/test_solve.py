@@ -188,7 +188,7 @@ def test_stiff_lag_over_a_long_record_matches_textbook_solution():
     wt = w * tau
     x = (np.sin(w * t) - wt * np.cos(w * t) + wt * np.exp(-t / tau)) / (1.0 + wt * wt)
     np.testing.assert_allclose(sol.x[:, 0], x, rtol=0, atol=1e-13)
-    projection = sol._plan.project(np.ones((1, 1, 1)), np.zeros((1, 1, 2)))
+    projection = sol.plan.project(np.ones((1, 1, 1)), np.zeros((1, 1, 2)))
     streamed = np.concatenate(
         [projection.block(t[lo : lo + 700])[0, 0] for lo in range(0, t.size, 700)]
     )
@@ -595,8 +595,8 @@ def test_refined_peaks_from_the_grid_neighbours_equal_those_from_the_sample():
     A, B = first_order(*quarter_car(c_t=500.0))
     sol = solve(A, B, ROADS["bump"].excitation([0.0]), np.linspace(0.0, 2.0, 401))
     C, D = A[None, :], B[None, :]  # the four states' rates as outputs
-    projection = sol._plan.project(C, D)
-    y = sol._grid_outputs(C, D, projection)
+    projection = sol.plan.project(C, D)
+    y = sol.grid_outputs(C, D, projection)
     for kind in ("abs", "max", "min"):
         kinds = [kind] * 4
         index, at, around = grid_extremes(y, kinds, around=True)

@@ -34,71 +34,22 @@ from motoride.solve._kernels import (
     _uniform_step,
 )
 from motoride.solve.excitation import AnalyticExcitation, InputGroup
+from motoride.solve.plan import Plan, Projection
+from motoride.solve.tables import (
+    FEW,
+    basis_derivatives,
+    basis_table,
+    factored_outputs,
+    inner_table,
+    real_product,
+    table_width,
+)
 
 _RESONANCE_RTOL = 1e-8
 """``s I - A`` counts as singular in mode n when ``|s - lambda_n| <= 1e-8 (|s| + |lambda_n|)``."""
 
 
-_FEW = 32
-"""Uniform grids of this many times or more take exponentials from factored tables."""
-
 # ----------------------------------------------------------------- basis functions
-
-
-def _powers_of(sigma: FloatArray, powers: NDArray[np.intp]) -> FloatArray | None:
-    """``sigma^p`` for each column's power, shape sigma.shape + (c,); None when all p = 0."""
-    if not powers.any():
-        return None
-    return sigma[..., None] ** powers
-
-
-def basis_table(
-    exps: ComplexArray, powers: NDArray[np.intp], sigma: FloatArray, step: float | None
-) -> ComplexArray:
-    """``f_c(sigma) = sigma^p_c e^{exps_c sigma}`` as (nb, L, c) for sorted ``sigma`` (L,).
-
-    On a uniform grid (``step`` given, L >= :data:`_FEW`) each exponential is the
-    product of two from tables of about sqrt(L) entries: far fewer calls to exp.
-    """
-    nb, c = exps.shape
-    count = sigma.size
-    if step is None or count < _FEW:
-        table = np.exp(exps[:, None, :] * sigma[None, :, None])
-    else:
-        width = math.isqrt(count - 1) + 1
-        blocks = -(-count // width)
-        inner = np.exp(exps[:, None, :] * (sigma[0] + step * np.arange(width))[None, :, None])
-        outer = np.exp(exps[:, None, :] * (step * width * np.arange(blocks))[None, :, None])
-        table = (outer[:, :, None, :] * inner[:, None, :, :]).reshape(nb, blocks * width, c)
-        table = table[:, :count]
-    scale = _powers_of(sigma, powers)
-    if scale is not None:
-        table = table * scale[None]
-    return table
-
-
-def basis_derivatives(
-    exps: ComplexArray, powers: NDArray[np.intp], sigma: FloatArray
-) -> tuple[ComplexArray, ComplexArray, ComplexArray]:
-    """f, f' and f'' of every basis function at per-member times.
-
-    ``exps`` (nb, c), ``sigma`` (nb, q): returns three arrays (nb, q, c).
-    ``d/ds s^p e^{e s} = (p s^(p-1) + e s^p) e^{e s}`` and once more.
-    """
-    e = exps[:, None, :]
-    s = sigma[..., None]
-    base = np.exp(e * s)
-    if not powers.any():
-        return base, e * base, e * e * base
-    p = powers[None, None, :].astype(float)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s0 = s**p
-        s1 = np.where(p >= 1, p * s ** np.maximum(p - 1, 0), 0.0)
-        s2 = np.where(p >= 2, p * (p - 1) * s ** np.maximum(p - 2, 0), 0.0)
-    f = s0 * base
-    f1 = (s1 + e * s0) * base
-    f2 = (s2 + 2 * e * s1 + e * e * s0) * base
-    return f, f1, f2
 
 
 # ------------------------------------------------------------------- modal members
@@ -251,14 +202,14 @@ class _ModalProjection:
         """y at sorted ``times`` (L,) for the modal members ``sel``: (len(sel), p, L)."""
         modal = self.modal
         p = self.coeffs[0].shape[2]
-        # Only blocks of _FEW samples or more use a uniform step (factored tables).
-        step = _uniform_step(times, modal.scale) if times.size >= _FEW else None
+        # Only blocks of FEW samples or more use a uniform step (factored tables).
+        step = _uniform_step(times, modal.scale) if times.size >= FEW else None
         bounds = np.append(np.searchsorted(times, modal.taus, side="left"), times.size)
         if bounds[1] == times.size:  # one segment holds every time: no copy
             seg = modal.segments[0]
             if times.size < 256:  # a few times (checkpoints): one small product
                 table = basis_table(seg.exps[sel], seg.powers, times - seg.tau, step)
-                return _real_product(table, self.coeffs[0][sel]).transpose(0, 2, 1)
+                return real_product(table, self.coeffs[0][sel]).transpose(0, 2, 1)
             if step is not None and not seg.powers.any():
                 return self._factored(0, sel, times[0] - seg.tau, times.size, step)
         out = np.empty((sel.size, p, times.size))
@@ -276,7 +227,7 @@ class _ModalProjection:
             for a in range(0, hi - lo, width):
                 part = sigma[a : a + width]
                 table = basis_table(exps, seg.powers, part, step)
-                y = _real_product(table, coeffs)  # (nb, l, p)
+                y = real_product(table, coeffs)  # (nb, l, p)
                 out[:, :, lo + a : lo + a + part.size] = y.transpose(0, 2, 1)
         return out
 
@@ -300,9 +251,9 @@ class _ModalProjection:
             or kept[2].shape[2] > count
             or abs(kept[1] - step) * kept[2].shape[2] > tolerance
         ):
-            kept = (members, step, *_inner_table(seg.exps[sel], step, _table_width(count)))
+            kept = (members, step, *inner_table(seg.exps[sel], step, table_width(count)))
             self._tables[i] = kept
-        return _factored_outputs(
+        return factored_outputs(
             seg.exps[sel], self.coeffs[i][sel], start, count, step, kept[2], kept[3]
         )
 
@@ -346,125 +297,6 @@ class _ModalProjection:
         terms = np.exp(exps[:, None, :] * sigma[..., None]) * coeffs_t
         values = np.matmul(terms, orders).real  # (nb, q, 3)
         return values[..., 0], values[..., 1], values[..., 2]
-
-
-def _table_width(count: int) -> int:
-    """Columns of the exponential table of a block of ``count`` uniform samples.
-
-    The largest power of two up to count / 4, from 16 to 256: wide enough that
-    the exponentials of each row cost little beside the product, narrow enough
-    that a block's last row wastes little; the blocks of a stream share it.
-    """
-    return 1 << min(8, max(4, (int(count) // 4).bit_length() - 1))
-
-
-_TINY = 1e-120
-"""Terms of a factored table below this (relative to the output's largest
-coefficient) are dropped: exactly zero instead of the subnormal numbers a
-decayed stiff mode becomes, on which every product is many times slower, for no
-change to any result in double precision."""
-_LOG_TINY = math.log(_TINY)
-
-
-def _exp_flushed(z: ComplexArray) -> ComplexArray:
-    """``e^z``, exactly zero where ``|e^z| < _TINY`` (no subnormal results, no slow exp).
-
-    ``z`` is overwritten.
-    """
-    real = z.real
-    real[real < _LOG_TINY] = -np.inf
-    return np.exp(z, out=z)
-
-
-def _inner_table(
-    exps: ComplexArray, step: float, width: int
-) -> tuple[FloatArray, NDArray[np.intp] | None]:
-    """``e^{exps_c step j}``, j < width, as real rows ``Re, -Im`` interleaved by c, the
-    right factor of :func:`_factored_outputs`, and which of the 2c rows it keeps.
-
-    Rows that are zero for every member (the imaginary parts of real modes) are
-    left out: (nb, r, width) and the r rows kept, or (nb, 2c, width) and None.
-    """
-    nb, c = exps.shape
-    # e^{e step j} as the product of e^{e step 2^i} over the bits i of j: log2(width)
-    # calls to exp instead of width, each entry within a few roundings of exp's own.
-    doublings = width.bit_length() - 1
-    assert width == 1 << doublings, "the table's width is a power of two"
-    powers = _exp_flushed(exps[:, :, None] * (step * 2.0 ** np.arange(doublings)))
-    inner = np.empty((nb, c, width), dtype=complex)
-    inner[:, :, 0] = 1.0
-    for i in range(doublings):
-        done = 1 << i
-        np.multiply(inner[:, :, :done], powers[:, :, i : i + 1], out=inner[:, :, done : 2 * done])
-    table = np.empty((nb, c, 2, width))
-    table[:, :, 0] = inner.real
-    np.negative(inner.imag, out=table[:, :, 1])
-    table[np.abs(table) < _TINY] = 0.0
-    table = table.reshape(nb, 2 * c, width)
-    live = table.any(axis=(0, 2))
-    if live.all():
-        return table, None
-    rows = np.flatnonzero(live)
-    return table[:, rows], rows
-
-
-def _factored_outputs(
-    exps: ComplexArray,
-    coeffs: ComplexArray,
-    start: float,
-    count: int,
-    step: float,
-    inner: FloatArray,
-    inner_rows: NDArray[np.intp] | None = None,
-) -> FloatArray:
-    """``Re(sum_c e^{exps_c s} coeffs_c)`` at ``s = start + step k``, k < count, as (nb, p, count).
-
-    ``k = W i + j`` with W the width of ``inner`` (:func:`_inner_table` at the
-    same step): each exponential is ``e^{e (start + step W i)} e^{e step j}``,
-    so block i of output k is ``Re((outer_i * coeffs_k) @ inner)``: one small
-    real product per member for all its outputs and blocks (the complex left
-    factor read as interleaved real and imaginary parts), and no table of all
-    count x c exponentials.  ``inner_rows``: the rows of the 2c that ``inner``
-    keeps, if not all (:func:`_inner_table`).
-    """
-    nb, c = exps.shape
-    p = coeffs.shape[2]
-    width = inner.shape[2]
-    blocks = -(-count // width)
-    size = np.abs(coeffs)
-    kept = np.where(size >= _TINY * np.max(size, axis=1, keepdims=True), coeffs, 0.0)
-    offsets = start + step * width * np.arange(blocks)
-    outer = _exp_flushed(exps[:, None, :] * offsets[None, :, None])  # (nb, blocks, c)
-    # scaled[b, k, i, c] = outer[b, i, c] coeffs[b, c, k]: (nb, p, blocks, c), contiguous
-    scaled = np.empty((nb, p, blocks, c), dtype=complex)
-    np.multiply(outer[:, None, :, :], kept.transpose(0, 2, 1)[:, :, None, :], out=scaled)
-    left = scaled.view(float)  # (nb, p, blocks, 2c)
-    if inner_rows is not None:  # the rows inner keeps (a zero row multiplies nothing)
-        left = left[..., inner_rows]
-    # Written in place into a contiguous (nb, p, count): whole rows of the table, then the rest.
-    y = np.empty((nb, p, count))
-    full = count // width
-    if full:
-        rows = np.lib.stride_tricks.as_strided(
-            y,
-            (nb, p, full, width),
-            y.strides[:2] + (width * y.itemsize, y.itemsize),
-            writeable=True,
-        )
-        np.matmul(left[:, :, :full], inner[:, None], out=rows)
-    rest = count - full * width
-    if rest:
-        np.matmul(left[:, :, full:], inner[:, None, :, :rest], out=y[:, :, None, full * width :])
-    return y
-
-
-def _real_product(table: ComplexArray, coeffs: ComplexArray) -> FloatArray:
-    """``Re(table @ coeffs)`` for (nb, L, c) @ (nb, c, p) with one real product."""
-    real = np.ascontiguousarray(table).view(float)
-    stacked = np.empty(coeffs.shape[:-2] + (2 * coeffs.shape[-2], coeffs.shape[-1]))
-    stacked[..., 0::2, :] = coeffs.real
-    stacked[..., 1::2, :] = -coeffs.imag
-    return np.matmul(real, stacked)
 
 
 # -------------------------------------------------------------- exponential members
@@ -525,7 +357,7 @@ class _ExpmAnalytic:
 # ------------------------------------------------------------------------ the plan
 
 
-class _AnalyticPlan:
+class _AnalyticPlan(Plan):
     """Closed-form solution for an :class:`AnalyticExcitation`, every member.
 
     ``prefer`` (nb,) chooses paths (+1 modal if at all possible, -1 matrix
@@ -601,17 +433,12 @@ class _AnalyticPlan:
         """Outputs ``y = C x + D U``: C (nb, p, N), D (nb, p, P)."""
         return _Projection(self, C, D)
 
-    def inputs(self, times: FloatArray) -> FloatArray:
-        return self.excitation.U(times)
-
-    def input_rates(self, times: FloatArray) -> FloatArray:
-        return self.excitation.dU(times)
-
-    def input_curvatures(self, times: FloatArray) -> FloatArray:
-        return self.excitation.d2U(times)
+    def member_state(self, member: int, times: FloatArray) -> FloatArray:
+        """State (L, N) of a member solved by matrix exponentials."""
+        return self.fallback[member].state(times)
 
 
-class _Projection:
+class _Projection(Projection):
     """The outputs of every member of an analytic plan: modal in closed form, others by state."""
 
     def __init__(
@@ -619,8 +446,7 @@ class _Projection:
     ):
         """``state``: C = I and D = 0, the state itself (whose modal coefficients the
         plan holds already; C and D may be None when every member is modal)."""
-        self.plan, self.C, self.D = plan, C, D
-        self.p = plan.N if state else C.shape[1]
+        super().__init__(plan, C, D)
         good = plan.good
         self.all_modal = plan.modal is not None and bool(good.all())
         if plan.modal is None:
@@ -647,11 +473,7 @@ class _Projection:
             assert self.modal is not None
             out[good] = self.modal.block(times, plan.position[members[good]])
         if not good.all():
-            U = plan.inputs(times)
-            for i in np.flatnonzero(~good):
-                b = int(members[i])
-                x = plan.fallback[b].state(times)
-                out[i] = self.C[b] @ x.T + self.D[b] @ U.T
+            out[~good] = self.by_state(times, members[~good])
         return out
 
     def pointwise(
@@ -675,17 +497,5 @@ class _Projection:
             for target, part in zip((y, dy, ddy), parts, strict=True):
                 target[good] = part
         for i in np.flatnonzero(~good):
-            b = int(members[i])
-            for j, t in enumerate(times[i]):
-                ts = np.array([t])
-                x = plan.fallback[b].state(ts)[0]
-                U, dU = plan.inputs(ts)[0], plan.input_rates(ts)[0]
-                d2U = plan.input_curvatures(ts)[0]
-                A, B = plan.A[b], plan.B[b]
-                c, d = self.C[b, columns[j]], self.D[b, columns[j]]
-                xd = A @ x + B @ U
-                xdd = A @ xd + B @ dU
-                y[i, j] = c @ x + d @ U
-                dy[i, j] = c @ xd + d @ dU
-                ddy[i, j] = c @ xdd + d @ d2U
+            y[i], dy[i], ddy[i] = self.by_state_pointwise(int(members[i]), times[i], columns)
         return y, dy, ddy

@@ -36,6 +36,7 @@ from motoride.solve.excitation import AnalyticExcitation, PiecewiseLinearExcitat
 __all__ = [
     "Event",
     "Exosystem",
+    "Mode",
     "Piece",
     "SwitchedSolution",
     "Switching",
@@ -215,7 +216,7 @@ class Piece:
     state: Hashable
 
 
-class _Mode:
+class Mode:
     """One element state's joint matrix G, its step exponential and its event rows."""
 
     def __init__(self, G: FloatArray, dt: float, rows, to_z: FloatArray):
@@ -278,6 +279,12 @@ class SwitchedSolution:
     events : list of Event
     x : ndarray, shape (T, N)
     U : ndarray, shape (T, P)
+    n_state : int
+        N, the size of x.
+    exo : Exosystem
+        The road inputs' exosystem (``U = exo.E w``).
+    modes : dict
+        The :class:`Mode` (joint matrix G, step exponentials) of each element state.
     batch_shape : tuple
         Always ``()``: one parameter set.
     method : str
@@ -294,9 +301,9 @@ class SwitchedSolution:
         self.states = states
         self.pieces = pieces
         self.events = events
-        self._modes = modes
-        self._exo = exo
-        self._n = n_state
+        self.modes = modes
+        self.exo = exo
+        self.n_state = n_state
         self._starts = [p.t for p in pieces]
         self.x = z[:, :n_state]
         self.U = z[:, n_state:-1] @ exo.E.T
@@ -317,15 +324,15 @@ class SwitchedSolution:
             base_t, base_z = float(self.t[k]), self.z[k]
         else:
             base_t, base_z = piece.t, piece.z
-        return self._modes[piece.state].propagate(time - base_t, base_z), piece.state
+        return self.modes[piece.state].propagate(time - base_t, base_z), piece.state
 
     def evaluate(self, times) -> tuple[FloatArray, FloatArray]:
         """State x (..., N) and inputs U (..., P) at any times in [0, t_end] (s)."""
         flat = np.asarray(times, dtype=float).reshape(-1)
         z = np.array([self.joint(s)[0] for s in flat]).reshape(flat.size, -1)
         shape = np.shape(times)
-        x = z[:, : self._n].reshape(shape + (self._n,))
-        U = (z[:, self._n : -1] @ self._exo.E.T).reshape(shape + (self._exo.E.shape[0],))
+        x = z[:, : self.n_state].reshape(shape + (self.n_state,))
+        U = (z[:, self.n_state : -1] @ self.exo.E.T).reshape(shape + (self.exo.E.shape[0],))
         return x, U
 
 
@@ -348,7 +355,7 @@ def _event_values(rows: FloatArray, z: FloatArray) -> FloatArray:
     return (z @ rows.T).max(axis=1)
 
 
-def _first_crossing(mode: _Mode, element_rows, rate_rows, times, zs):
+def _first_crossing(mode: Mode, element_rows, rate_rows, times, zs):
     """Earliest (interval index, element) whose event function leaves its side.
 
     The function is taken as on its side at the window's first time (it has
@@ -384,7 +391,7 @@ def _first_crossing(mode: _Mode, element_rows, rate_rows, times, zs):
     return best
 
 
-def _minimum(mode: _Mode, rows, rates, lo: float, z_lo: FloatArray, width: float):
+def _minimum(mode: Mode, rows, rates, lo: float, z_lo: FloatArray, width: float):
     """Time offset in (0, width) where the event function dips to <= 0, else None."""
     from scipy.optimize import brentq
 
@@ -401,7 +408,7 @@ def _minimum(mode: _Mode, rows, rates, lo: float, z_lo: FloatArray, width: float
     return tau if float((rows @ z).max()) <= 0.0 else None
 
 
-def _crossing(mode: _Mode, rows: FloatArray, rates: FloatArray, z_lo, width: float) -> float:
+def _crossing(mode: Mode, rows: FloatArray, rates: FloatArray, z_lo, width: float) -> float:
     """Offset in [0, width] of the first zero of the event function (positive at 0)."""
     from scipy.optimize import brentq
 
@@ -451,9 +458,9 @@ def run(
     dt = float(t[1] - t[0])
     t_end = float(t[-1])
     to_z = joint_map(n_state, exo.E)
-    modes: dict[Hashable, _Mode] = {}
+    modes: dict[Hashable, Mode] = {}
 
-    def mode_of(state: Hashable) -> _Mode:
+    def mode_of(state: Hashable) -> Mode:
         if state not in modes:
             A, B, g = switching.system(state)
             G = np.zeros((size, size))
@@ -461,7 +468,7 @@ def run(
             G[:n_state, n_state:-1] = B @ exo.E
             G[:n_state, -1] = g
             G[n_state:-1, n_state:-1] = exo.F
-            modes[state] = _Mode(G, dt, switching.rows(state), to_z)
+            modes[state] = Mode(G, dt, switching.rows(state), to_z)
         return modes[state]
 
     Z = np.empty((t.size, size))

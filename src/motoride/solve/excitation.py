@@ -46,10 +46,6 @@ _JUMP_RTOL = 1e-9
 """Largest jump of an input at a switch time t > 0, relative to the jumping terms."""
 
 
-def _real(name: str, value: object, unit: str) -> float:
-    return check_real(name, value, unit, RoadError)
-
-
 def _complex(name: str, value: object) -> complex:
     try:
         number = complex(value)  # type: ignore[arg-type]
@@ -58,14 +54,6 @@ def _complex(name: str, value: object) -> complex:
     if not (math.isfinite(number.real) and math.isfinite(number.imag)):
         raise RoadError(f"{name} = {value!r} is not allowed: must be a finite number")
     return number
-
-
-def _vector(name: str, value: ArrayLike, unit: str) -> NDArray[np.float64]:
-    return check_vector(name, value, unit, RoadError)
-
-
-def _increasing(name: str, array: NDArray[np.float64], unit: str) -> None:
-    check_increasing(name, array, unit, RoadError)
 
 
 # ------------------------------------------------------------------ analytic inputs
@@ -94,7 +82,7 @@ class SwitchedTerm:
     coeffs: tuple[complex, ...]
 
     def __post_init__(self) -> None:
-        tau = _real("tau", self.tau, "s")
+        tau = check_real("tau", self.tau, "s", RoadError)
         rate = _complex("rate", self.rate)
         coeffs = tuple(_complex(f"coeffs[{p}]", c) for p, c in enumerate(self.coeffs))
         if not coeffs:
@@ -444,14 +432,14 @@ class PiecewiseLinearExcitation:
             raise RoadError("knot_times = () is not allowed: must hold at least one wheel")
         times, values, slopes = [], [], []
         for j, (tk, vk) in enumerate(zip(self.knot_times, self.knot_values, strict=True)):
-            tj = _vector(f"knot_times[{j}]", tk, "s")
-            vj = _vector(f"knot_values[{j}]", vk, "m")
+            tj = check_vector(f"knot_times[{j}]", tk, "s", RoadError)
+            vj = check_vector(f"knot_values[{j}]", vk, "m", RoadError)
             if tj.shape != vj.shape:
                 raise RoadError(
                     f"knot_values[{j}] has shape {vj.shape} which is not allowed: must match "
                     f"knot_times[{j}] of shape {tj.shape}"
                 )
-            _increasing(f"knot_times[{j}]", tj, "s")
+            check_increasing(f"knot_times[{j}]", tj, "s", RoadError)
             times.append(tj)
             values.append(vj)
             slope = np.diff(vj) / np.diff(tj)

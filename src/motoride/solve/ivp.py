@@ -10,6 +10,7 @@ from numpy.typing import NDArray
 from motoride.errors import SolverError
 from motoride.solve._kernels import FloatArray
 from motoride.solve.excitation import AnalyticExcitation, PiecewiseLinearExcitation
+from motoride.solve.plan import Plan, Projection
 
 
 class _PieceRhs:
@@ -28,7 +29,7 @@ class _PieceRhs:
         return self.A @ y + self.B @ self.excitation.U_piece(s, self.start)
 
 
-class _IvpPlan:
+class _IvpPlan(Plan):
     """Reference solution by :func:`scipy.integrate.solve_ivp`, piece by piece."""
 
     def __init__(
@@ -47,6 +48,7 @@ class _IvpPlan:
 
         self.A, self.B, self.excitation = A, B, excitation
         nb, n = x0.shape
+        self.n_members, self.N = nb, n
         t_end = float(t[-1])
         cuts = excitation.switch_times
         cuts = cuts[(cuts > 0.0) & (cuts < t_end)]
@@ -100,58 +102,6 @@ class _IvpPlan:
                 out[i, mask] = np.atleast_2d(dense(times[mask]).T)
         return out
 
-    def inputs(self, times: FloatArray) -> FloatArray:
-        return self.excitation.U(times)
-
-    def input_rates(self, times: FloatArray) -> FloatArray:
-        return self.excitation.dU(times)
-
-    def input_curvatures(self, times: FloatArray) -> FloatArray:
-        return self.excitation.d2U(times)
-
-    def project(self, C: FloatArray, D: FloatArray) -> _StateProjection:
+    def project(self, C: FloatArray, D: FloatArray) -> Projection:
         """Outputs ``y = C x + D U`` from the integrator's dense output."""
-        return _StateProjection(self, C, D)
-
-
-class _StateProjection:
-    """Outputs of any plan through its state: y = C x + D U, y' and y'' from x' = A x + B U."""
-
-    def __init__(self, plan, C: FloatArray, D: FloatArray):
-        self.plan, self.C, self.D = plan, C, D
-        self.p = C.shape[1]
-
-    def block(self, times: FloatArray, members: NDArray[np.intp] | None = None) -> FloatArray:
-        plan = self.plan
-        if members is None:
-            members = np.arange(plan.A.shape[0])
-        """y (len(members), p, L) at sorted ``times`` (L,)."""
-        x = plan.state(times, members)
-        U = plan.inputs(times)
-        return np.einsum("bln,bpn->bpl", x, self.C[members]) + np.einsum(
-            "lq,bpq->bpl", U, self.D[members]
-        )
-
-    def pointwise(
-        self,
-        times: FloatArray,
-        members: NDArray[np.intp],
-        columns: NDArray[np.intp] | None = None,
-    ):
-        plan = self.plan
-        if columns is None:
-            columns = np.arange(self.p)
-        y, dy, ddy = (np.empty(times.shape) for _ in range(3))
-        for i, b in enumerate(members):
-            order = np.argsort(times[i])
-            ts = times[i][order]
-            x = plan.state(ts, np.array([b]))[0]
-            U, dU, d2U = plan.inputs(ts), plan.input_rates(ts), plan.input_curvatures(ts)
-            A, B = plan.A[b], plan.B[b]
-            xd = x @ A.T + U @ B.T
-            xdd = xd @ A.T + dU @ B.T
-            c, d = self.C[b][columns][order], self.D[b][columns][order]
-            y[i, order] = np.einsum("pn,pn->p", x, c) + np.einsum("pq,pq->p", U, d)
-            dy[i, order] = np.einsum("pn,pn->p", xd, c) + np.einsum("pq,pq->p", dU, d)
-            ddy[i, order] = np.einsum("pn,pn->p", xdd, c) + np.einsum("pq,pq->p", d2U, d)
-        return y, dy, ddy
+        return Projection(self, C, D)

@@ -32,7 +32,7 @@ from motoride.errors import SolverError
 from motoride.solve._kernels import FloatArray
 from motoride.solve.solution import Solution, _real_array
 
-__all__ = ["KINDS", "grid_extremes", "refine", "refine_peak", "refine_peaks"]
+__all__ = ["KINDS", "grid_extremes", "refine", "refine_peak", "refine_peaks", "refined_rows"]
 
 KINDS = ("abs", "max", "min")
 """``abs``: largest |y|; ``max``: largest y; ``min``: smallest (most negative) y."""
@@ -303,12 +303,12 @@ def refine_peaks(
         ) from None
     if y is not None:
         y = np.asarray(y, dtype=float).reshape(nb, q, solution.t.size)
-    peaks, times, values = _refined_rows(solution, c_all, d_all, kinds, xatol, y)
+    peaks, times, values = refined_rows(solution, c_all, d_all, kinds, xatol, y)
     shape = batch + (q,)
     return peaks.reshape(shape), times.reshape(shape), values.reshape(shape)
 
 
-def _refined_rows(
+def refined_rows(
     solution: Solution,
     c_all: FloatArray,
     d_all: FloatArray,
@@ -320,10 +320,10 @@ def _refined_rows(
     """:func:`refine_peaks` of checked rows c_all (nb, q, N), d_all (nb, q, P) and
     ``kinds`` (q,), with y (nb, q, T) on the grid and the plan's projection of the
     rows if made already: each (nb, q)."""
-    projection = projection or solution._plan.project(c_all, d_all)
+    projection = projection or solution.plan.project(c_all, d_all)
     with np.errstate(all="ignore"):
         if y is None:
-            y = solution._grid_outputs(c_all, d_all, projection)
+            y = solution.grid_outputs(c_all, d_all, projection)
         index, at, around = grid_extremes(y, kinds, around=True)
         # A NaN or an infinite sample is the extreme of an "abs" output (argmax and
         # argmin take the first NaN; an infinity is the largest |y|): at holds it.

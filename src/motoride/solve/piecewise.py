@@ -39,6 +39,7 @@ from motoride.solve._kernels import (
     _real_matmul,
 )
 from motoride.solve.excitation import PiecewiseLinearExcitation
+from motoride.solve.plan import Plan, Projection
 
 _FORGET = 40.0
 """A mode has forgotten its past once it has decayed by e^-40 (4e-18)."""
@@ -173,7 +174,7 @@ def _cumulative(lam, tau, xi0, g):
     return out
 
 
-class _PiecewisePlan:
+class _PiecewisePlan(Plan):
     """Exact solution for a piecewise-linear excitation, any knots, any output times."""
 
     def __init__(
@@ -294,22 +295,16 @@ class _PiecewisePlan:
         xi = np.where(ss > 0.0, moved, state)
         return xi, beta, gamma, lam_b, s, u, r
 
-    def inputs(self, times: FloatArray) -> FloatArray:
-        return self.excitation.U(times)
-
-    def input_rates(self, times: FloatArray) -> FloatArray:
-        return self.excitation.dU(times)
-
-    def input_curvatures(self, times: FloatArray) -> FloatArray:
-        return self.excitation.d2U(times)
+    def member_state(self, member: int, times: FloatArray) -> FloatArray:
+        """State (L, N) of a member stepped by matrix exponentials."""
+        return self.fallback[member].state(times)
 
 
-class _PiecewiseProjection:
+class _PiecewiseProjection(Projection):
     """Outputs ``y = C x + D U`` of a piecewise plan, from its modal states."""
 
     def __init__(self, plan: _PiecewisePlan, C: FloatArray, D: FloatArray):
-        self.plan, self.C, self.D = plan, C, D
-        self.p = C.shape[1]
+        super().__init__(plan, C, D)
         if plan.modal is not None:
             good = plan.good
             # y = Re(xi @ (modes C^T)) + U D^T
@@ -336,10 +331,8 @@ class _PiecewiseProjection:
                 part[:, :, lo : lo + tt.size] = y.transpose(0, 2, 1)
             part += np.einsum("lq,bpq->bpl", U, self.D[members[good]])
             out[good] = part
-        for i in np.flatnonzero(~good):
-            b = int(members[i])
-            x = plan.fallback[b].state(times)
-            out[i] = self.C[b] @ x.T + self.D[b] @ U.T
+        if not good.all():
+            out[~good] = self.by_state(times, members[~good], U)
         return out
 
     def pointwise(
@@ -374,17 +367,7 @@ class _PiecewiseProjection:
                 dy[index] = np.einsum("pn,pn->p", d1, c).real + np.einsum("pq,pq->p", dU, D[row])
                 ddy[index] = np.einsum("pn,pn->p", d2, c).real
         for i in np.flatnonzero(~good):
-            b = int(members[i])
-            for j, t in enumerate(times[i]):
-                ts = np.array([t])
-                x = plan.fallback[b].state(ts)[0]
-                U, dU = plan.inputs(ts)[0], plan.input_rates(ts)[0]
-                A, B = plan.A[b], plan.B[b]
-                c, d = self.C[b, columns[j]], self.D[b, columns[j]]
-                xd = A @ x + B @ U
-                y[i, j] = c @ x + d @ U
-                dy[i, j] = c @ xd + d @ dU
-                ddy[i, j] = c @ (A @ xd + B @ dU)
+            y[i], dy[i], ddy[i] = self.by_state_pointwise(int(members[i]), times[i], columns)
         return y, dy, ddy
 
 

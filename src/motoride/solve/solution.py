@@ -204,6 +204,11 @@ class Solution:
         ``"exact"`` or ``"ivp"``.
     batch_shape : tuple of int
         The leading shape ``...``.
+    plan
+        The solver's plan behind it (:mod:`motoride.solve.plan`): the state and any
+        outputs at any times (``plan.project(C, D)``).
+    excitation : AnalyticExcitation or PiecewiseLinearExcitation
+        What was integrated.
     """
 
     def __init__(
@@ -219,7 +224,8 @@ class Solution:
         self.n = int(x.shape[-1]) if x is not None else int(plan.N)
         self.method = method
         self.batch_shape = batch_shape
-        self._plan = plan
+        self.plan = plan
+        self.excitation = plan.excitation
         self._U: FloatArray | None = None
 
     def __repr__(self) -> str:
@@ -233,16 +239,16 @@ class Solution:
         """State at ``t``, shape (..., T, N); evaluated on first use (outputs and peaks
         are evaluated from the closed form without it)."""
         if self._x is None:
-            x = self._plan.state(self.t)
+            x = self.plan.state(self.t)
             self._x = x.reshape(self.batch_shape + (self.t.size, self.n))
         return self._x
 
     @property
     def n_inputs(self) -> int:
         """P, the number of inputs ``(u, u')``."""
-        return int(self._plan.B.shape[-1])
+        return int(self.plan.B.shape[-1])
 
-    def _grid_outputs(self, c_all: FloatArray, d_all: FloatArray, projection=None) -> FloatArray:
+    def grid_outputs(self, c_all: FloatArray, d_all: FloatArray, projection=None) -> FloatArray:
         """``y = C x + D U`` on the grid, (nb, q, T), for rows C (nb, q, N), D (nb, q, P).
 
         From the state if it has been evaluated, else straight from the plan's
@@ -250,7 +256,7 @@ class Solution:
         """
         with np.errstate(all="ignore"):
             if self._x is None:
-                projection = projection or self._plan.project(c_all, d_all)
+                projection = projection or self.plan.project(c_all, d_all)
                 return projection.block(self.t)
             x = self._x.reshape(-1, self.t.size, self.n)
             U = self.U.reshape(-1, self.t.size, self.n_inputs)[0]
@@ -260,7 +266,7 @@ class Solution:
     def U(self) -> FloatArray:  # noqa: N802 - the model's name
         """Inputs ``(u, u')`` at ``t``, shape (..., T, P) (m, m/s); computed on first use."""
         if self._U is None:
-            inputs = self._plan.inputs(self.t)
+            inputs = self.plan.inputs(self.t)
             self._U = np.broadcast_to(inputs, self.batch_shape + inputs.shape)
         return self._U
 
@@ -301,9 +307,9 @@ class Solution:
             Inputs ``(u, u')`` (m, m/s), broadcast over the batch.
         """
         flat = self._times(times)
-        x = _sorted_call(flat, self._plan.state, axis=1)
+        x = _sorted_call(flat, self.plan.state, axis=1)
         x = x.reshape(self._member_shape(times, self.n))
-        inputs = self._plan.inputs(flat).reshape(np.shape(times) + (self.n_inputs,))
+        inputs = self.plan.inputs(flat).reshape(np.shape(times) + (self.n_inputs,))
         return x, np.broadcast_to(inputs, self.batch_shape + inputs.shape)
 
     def rates(self, times: ArrayLike) -> tuple[FloatArray, FloatArray]:
@@ -317,7 +323,7 @@ class Solution:
     def _rates(
         self, flat: FloatArray, members: NDArray[np.intp] | None, times: ArrayLike
     ) -> tuple[FloatArray, FloatArray]:
-        plan = self._plan
+        plan = self.plan
         x = _sorted_call(flat, lambda ts: plan.state(ts, members), axis=1)
         inputs = plan.inputs(flat)
         idx = slice(None) if members is None else members

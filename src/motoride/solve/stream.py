@@ -31,7 +31,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["REDUCTIONS", "reduce"]
+__all__ = ["REDUCTIONS", "reduce", "trapezoid_weights"]
 
 REDUCTIONS = ("peak", "max", "min", "rms", "vdv", "mtvv", "sample_peak")
 
@@ -98,7 +98,7 @@ class _Running:
         self.cum_tail = c[..., -self.keep :]
 
 
-def _trapezoid_weights(t: NDArray[np.float64], lo: int, hi: int) -> NDArray[np.float64]:
+def trapezoid_weights(t: NDArray[np.float64], lo: int, hi: int) -> NDArray[np.float64]:
     """Weights w of samples lo..hi-1 in the trapezoidal rule over all of ``t``:
     ``integral of f = sum_i w_i f_i`` (``w_i = (t_{i+1} - t_{i-1}) / 2``, halved ends)."""
     last = t.size - 1
@@ -215,7 +215,7 @@ def reduce(
             where[better] = (lo + k)[better]
             value[better] = np.take_along_axis(sub, k[..., None], axis=2)[..., 0][better]
         if rms_cols.size or vdv_cols.size:
-            weights = _trapezoid_weights(t, lo, hi)
+            weights = trapezoid_weights(t, lo, hi)
         if rms_cols.size:
             sub = pick(y, rms_cols)
             squares += np.matmul(sub * sub, weights)
