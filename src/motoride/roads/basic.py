@@ -21,29 +21,28 @@ from typing import Literal, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from motoride.errors import RoadError, check_positive, check_real
+from motoride.errors import (
+    RoadError,
+    check_increasing,
+    check_positive,
+    check_real,
+    check_vector,
+)
 from motoride.solve.excitation import (
     AnalyticExcitation,
     Excitation,
     PiecewiseLinearExcitation,
     SwitchedTerm,
-    _increasing,
-    _vector,
 )
 
-__all__ = ["REAR_INPUTS", "Bump", "Profile", "Road", "Sine"]
+__all__ = ["DEFAULT_SPEED", "REAR_INPUTS", "Bump", "Profile", "Road", "Sine"]
+
+DEFAULT_SPEED = 13.88
+"""Speed of every road unless given, m/s: the paper's 13.88 m/s (50 km/h)."""
 
 RearInput = Literal["paper", "delay"]
 REAR_INPUTS: tuple[str, ...] = ("paper", "delay")
 """Readings of the rear input of :class:`Sine`."""
-
-
-def _real(name: str, value: object, unit: str) -> float:
-    return check_real(name, value, unit, RoadError)
-
-
-def _positive(name: str, value: object, unit: str) -> float:
-    return check_positive(name, value, unit, RoadError)
 
 
 def _rates_finite(speed: float, length: float, amplitude: float, name: str) -> None:
@@ -65,7 +64,9 @@ def _delays(wheel_delays: Sequence[float] | ArrayLike) -> tuple[float, ...]:
             f"wheel_delays = {wheel_delays!r} is not allowed: must be a sequence of delays (s), "
             "one per wheel"
         )
-    delays = tuple(_real(f"wheel_delays[{j}]", d, "s") for j, d in enumerate(wheel_delays))
+    delays = tuple(
+        check_real(f"wheel_delays[{j}]", d, "s", RoadError) for j, d in enumerate(wheel_delays)
+    )
     if not delays:
         raise RoadError("wheel_delays = () is not allowed: must name at least one wheel")
     return delays
@@ -131,13 +132,15 @@ class Sine:
 
     xi_0: float = 0.025
     wavelength: float = 10.0
-    speed: float = 13.88
+    speed: float = DEFAULT_SPEED
     rear_input: RearInput = "paper"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "xi_0", _real("xi_0", self.xi_0, "m"))
-        object.__setattr__(self, "wavelength", _positive("wavelength", self.wavelength, "m"))
-        object.__setattr__(self, "speed", _positive("speed", self.speed, "m/s"))
+        object.__setattr__(self, "xi_0", check_real("xi_0", self.xi_0, "m", RoadError))
+        object.__setattr__(
+            self, "wavelength", check_positive("wavelength", self.wavelength, "m", RoadError)
+        )
+        object.__setattr__(self, "speed", check_positive("speed", self.speed, "m/s", RoadError))
         _rates_finite(self.speed, self.wavelength, self.xi_0, "wavelength")
         if self.rear_input not in REAR_INPUTS:
             raise RoadError(
@@ -202,14 +205,14 @@ class Bump:
 
     height: float = 0.05
     length: float = 0.5
-    speed: float = 13.88
+    speed: float = DEFAULT_SPEED
     start: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "height", _real("height", self.height, "m"))
-        object.__setattr__(self, "length", _positive("length", self.length, "m"))
-        object.__setattr__(self, "speed", _positive("speed", self.speed, "m/s"))
-        object.__setattr__(self, "start", _real("start", self.start, "m"))
+        object.__setattr__(self, "height", check_real("height", self.height, "m", RoadError))
+        object.__setattr__(self, "length", check_positive("length", self.length, "m", RoadError))
+        object.__setattr__(self, "speed", check_positive("speed", self.speed, "m/s", RoadError))
+        object.__setattr__(self, "start", check_real("start", self.start, "m", RoadError))
         _rates_finite(self.speed, self.length, self.height, "length")
         if not math.isfinite(self.start / self.speed):
             raise RoadError(
@@ -281,20 +284,20 @@ class Profile:
 
     x: NDArray[np.float64]
     height: NDArray[np.float64]
-    speed: float = 13.88
+    speed: float = DEFAULT_SPEED
 
     def __post_init__(self) -> None:
-        x = _vector("x", self.x, "m")
-        height = _vector("height", self.height, "m")
+        x = check_vector("x", self.x, "m", RoadError)
+        height = check_vector("height", self.height, "m", RoadError)
         if x.shape != height.shape:
             raise RoadError(
                 f"height has shape {height.shape} which is not allowed: must match x of shape "
                 f"{x.shape}"
             )
-        _increasing("x", x, "m")
+        check_increasing("x", x, "m", RoadError)
         object.__setattr__(self, "x", x)
         object.__setattr__(self, "height", height)
-        object.__setattr__(self, "speed", _positive("speed", self.speed, "m/s"))
+        object.__setattr__(self, "speed", check_positive("speed", self.speed, "m/s", RoadError))
 
     @property
     def frequency(self) -> None:

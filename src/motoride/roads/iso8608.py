@@ -33,32 +33,21 @@ from numpy.typing import ArrayLike, NDArray
 
 from motoride import budget
 from motoride.errors import RoadError, check_choice, check_integer, check_positive, check_real
-from motoride.roads.basic import Profile
+from motoride.roads.basic import DEFAULT_SPEED, Profile
 
 __all__ = [
     "DEFAULT_BAND",
     "N0",
+    "AMPLITUDES",
     "ROAD_CLASSES",
     "WAVINESS",
+    "RandomRoad",
     "RoadSpectrum",
     "iso8608",
     "random_profile",
 ]
 
 FloatArray = NDArray[np.float64]
-
-
-def _real(name: str, value: object, unit: str) -> float:
-    return check_real(name, value, unit, RoadError)
-
-
-def _positive(name: str, value: object, unit: str) -> float:
-    return check_positive(name, value, unit, RoadError)
-
-
-def _speed(value: object) -> float:
-    """A vehicle speed, m/s: finite and > 0."""
-    return _positive("speed", value, "m/s")
 
 
 def _band(band: Sequence[float]) -> tuple[float, float]:
@@ -68,8 +57,8 @@ def _band(band: Sequence[float]) -> tuple[float, float]:
         raise RoadError(
             f"band = {band!r} is not allowed: must be two spatial frequencies (n1, n2), cycles/m"
         ) from None
-    n1 = _real("band n1", n1, "cycles/m")
-    n2 = _real("band n2", n2, "cycles/m")
+    n1 = check_real("band n1", n1, "cycles/m", RoadError)
+    n2 = check_real("band n2", n2, "cycles/m", RoadError)
     if not 0.0 < n1 < n2:
         raise RoadError(
             f"band = ({n1!r}, {n2!r}) cycles/m is not allowed: must satisfy 0 < n1 < n2"
@@ -140,10 +129,10 @@ class RoadSpectrum:
     road_class: str | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "gd_n0", _positive("gd_n0", self.gd_n0, "m^3"))
-        object.__setattr__(self, "waviness", _real("waviness", self.waviness, ""))
+        object.__setattr__(self, "gd_n0", check_positive("gd_n0", self.gd_n0, "m^3", RoadError))
+        object.__setattr__(self, "waviness", check_real("waviness", self.waviness, "", RoadError))
         object.__setattr__(self, "band", _band(self.band))
-        object.__setattr__(self, "n0", _positive("n0", self.n0, "cycles/m"))
+        object.__setattr__(self, "n0", check_positive("n0", self.n0, "cycles/m", RoadError))
         with np.errstate(all="ignore"):
             ends = self.gd_n0 * (np.array(self.band) / self.n0) ** (-self.waviness)
         try:
@@ -174,12 +163,12 @@ class RoadSpectrum:
 
     def psd_time(self, f: ArrayLike, speed: float) -> FloatArray:
         """Time PSD ``G(f) = Gd(f / V) / V``, m^2/Hz, at ``f`` (Hz, any shape) for speed V, m/s."""
-        speed = _speed(speed)
+        speed = check_positive("speed", speed, "m/s", RoadError)
         return self.psd(np.asarray(f, dtype=float) / speed) / speed
 
     def band_hz(self, speed: float) -> tuple[float, float]:
         """The band in time frequency at ``speed``: ``(V n1, V n2)``, Hz."""
-        speed = _speed(speed)
+        speed = check_positive("speed", speed, "m/s", RoadError)
         low, high = self.band[0] * speed, self.band[1] * speed
         if not (low > 0.0 and math.isfinite(high) and high > low):
             raise RoadError(
@@ -249,6 +238,8 @@ def iso8608(
 
 
 Amplitudes = Literal["random", "fixed"]
+AMPLITUDES = ("random", "fixed")
+"""How a random profile draws its harmonics' amplitudes (see :func:`random_profile`)."""
 
 
 def random_profile(
@@ -256,7 +247,7 @@ def random_profile(
     length: float,
     dx: float = 0.01,
     seed: int = 0,
-    speed: float = 13.88,
+    speed: float = DEFAULT_SPEED,
     amplitudes: Amplitudes = "random",
 ) -> Profile:
     """A seeded road profile whose spectrum is ``road``, as a :class:`~motoride.roads.Profile`.
@@ -299,43 +290,100 @@ def random_profile(
     RoadError
         For a bad length, dx, seed, speed or amplitudes, or a dx too coarse for the band.
     """
+    return RandomRoad(road, speed, seed, dx, amplitudes).profile(length)
 
-    if not isinstance(road, RoadSpectrum):
-        raise RoadError(f"road = {road!r} is not allowed: must be a RoadSpectrum")
-    length = _positive("length", length, "m")
-    dx = _positive("dx", dx, "m")
-    speed = _speed(speed)
-    seed = check_integer("seed", seed, 0, None, RoadError)
-    check_choice("amplitudes", amplitudes, ("random", "fixed"), RoadError)
-    n2 = road.band[1]
-    if not dx * 2.0 * n2 < 1.0:
-        raise RoadError(
-            f"dx = {dx!r} m is not allowed for a band up to n2 = {n2!r} cycles/m: "
-            f"must be < 1 / (2 n2) = {0.5 / n2:.6g} m"
+
+@dataclass(frozen=True)
+class RandomRoad:
+    """A seeded random road of an ISO 8608 spectrum, driven at a constant speed.
+
+    In the frequency domain it is its ``spectrum`` at ``speed``; in the time domain
+    a run drives along :meth:`profile` (:func:`random_profile`), drawn long enough
+    for the run (:meth:`for_run`).
+
+    Parameters
+    ----------
+    spectrum : RoadSpectrum
+    speed : float
+        m/s, > 0.
+    seed : int
+        Seed of the profile, >= 0: the same seed, the same road.
+    dx : float
+        Profile spacing, m; must resolve the band: ``dx < 1 / (2 n2)``.
+    amplitudes : {"random", "fixed"}
+        As for :func:`random_profile`.
+    """
+
+    spectrum: RoadSpectrum
+    speed: float = DEFAULT_SPEED
+    seed: int = 0
+    dx: float = 0.01
+    amplitudes: Amplitudes = "random"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.spectrum, RoadSpectrum):
+            raise RoadError(f"road = {self.spectrum!r} is not allowed: must be a RoadSpectrum")
+        object.__setattr__(self, "speed", check_positive("speed", self.speed, "m/s", RoadError))
+        self.spectrum.band_hz(self.speed)
+        seed = self.seed
+        if isinstance(seed, float) and seed.is_integer():
+            seed = int(seed)
+        object.__setattr__(self, "seed", check_integer("seed", seed, 0, None, RoadError))
+        dx = check_positive("dx", self.dx, "m", RoadError)
+        object.__setattr__(self, "dx", dx)
+        check_choice("amplitudes", self.amplitudes, AMPLITUDES, RoadError)
+        n2 = self.spectrum.band[1]
+        if not dx * 2.0 * n2 < 1.0:
+            raise RoadError(
+                f"dx = {dx!r} m is not allowed for a band up to n2 = {n2!r} cycles/m: "
+                f"must be < 1 / (2 n2) = {0.5 / n2:.6g} m"
+            )
+
+    @property
+    def frequency(self) -> None:
+        """None: a sampled road is solved exactly whatever the sample step."""
+        return None
+
+    def profile(self, length: float) -> Profile:
+        """The road's profile over at least ``length`` m (see :func:`random_profile`)."""
+        length = check_positive("length", length, "m", RoadError)
+        road, dx, seed, amplitudes = self.spectrum, self.dx, self.seed, self.amplitudes
+        with np.errstate(all="ignore"):
+            count = length / dx
+        budget.check(
+            f"a profile of {count:.3g} samples",
+            48.0 * count if math.isfinite(count) else math.inf,
+            "shorten the profile or raise dx",
+            RoadError,
         )
-    with np.errstate(all="ignore"):
-        count = length / dx
-    budget.check(
-        f"a profile of {count:.3g} samples",
-        48.0 * count if math.isfinite(count) else math.inf,
-        "shorten the profile or raise dx",
-        RoadError,
-    )
-    samples = max(2, math.ceil(count - 1e-9))
-    period = samples * dx
-    k = np.arange(samples // 2 + 1)
-    n = k / period
-    inside = (n >= road.band[0]) & (n <= road.band[1]) & (k > 0) & (2 * k < samples)
-    variance = np.where(inside, road.psd(n) / period, 0.0)
-    rng = np.random.default_rng(int(seed))
-    if amplitudes == "random":
-        a, b = rng.standard_normal((2, k.size)) * np.sqrt(variance)
-    else:
-        phase = rng.uniform(0.0, 2.0 * math.pi, k.size)
-        amplitude = np.sqrt(2.0 * variance)
-        a, b = amplitude * np.cos(phase), -amplitude * np.sin(phase)
-    # irfft(X)[j] = (1/N) (X_0 + 2 sum_k Re(X_k e^{2 pi i k j / N})) for 0 < k < N/2
-    spectrum = 0.5 * samples * (a - 1j * b)
-    height = np.fft.irfft(spectrum, n=samples)
-    x = dx * np.arange(samples + 1)
-    return Profile(x, np.concatenate([height, height[:1]]), speed)
+        samples = max(2, math.ceil(count - 1e-9))
+        period = samples * dx
+        k = np.arange(samples // 2 + 1)
+        n = k / period
+        inside = (n >= road.band[0]) & (n <= road.band[1]) & (k > 0) & (2 * k < samples)
+        variance = np.where(inside, road.psd(n) / period, 0.0)
+        rng = np.random.default_rng(int(seed))
+        if amplitudes == "random":
+            a, b = rng.standard_normal((2, k.size)) * np.sqrt(variance)
+        else:
+            phase = rng.uniform(0.0, 2.0 * math.pi, k.size)
+            amplitude = np.sqrt(2.0 * variance)
+            a, b = amplitude * np.cos(phase), -amplitude * np.sin(phase)
+        # irfft(X)[j] = (1/N) (X_0 + 2 sum_k Re(X_k e^{2 pi i k j / N})) for 0 < k < N/2
+        spectrum = 0.5 * samples * (a - 1j * b)
+        height = np.fft.irfft(spectrum, n=samples)
+        x = dx * np.arange(samples + 1)
+        return Profile(x, np.concatenate([height, height[:1]]), self.speed)
+
+    def for_run(self, t_end: float, delays) -> Profile:
+        """The profile a run of ``t_end`` s with wheels ``delays`` (s) behind the first one
+        drives along: the distance the first wheel covers, the longest delay's and 1 m."""
+        longest = float(np.max(delays, initial=0.0))
+        return self.profile(self.speed * float(t_end) + longest * self.speed + 1.0)
+
+    def excitation(self, wheel_delays):
+        """A random road's inputs need the run's duration: use :meth:`for_run`."""
+        raise RoadError(
+            "a random road is drawn for a run: simulate it (motoride.simulate) or draw "
+            "its profile(length) first"
+        )
