@@ -80,3 +80,17 @@ def main_error(capsys, *args: str, status: int = 2) -> str:
         lines = out.err.strip().splitlines()
     assert len(lines) == 1, out.err
     return lines[0]
+
+
+def coarsest_step(model) -> str:
+    """The largest sample step motoride allows for ``model`` on a road slower than its
+    modes, as its messages print it (``.4g``, s): ten samples a period of the fastest
+    damped mode, from the eigenvalues of ``[[0, I], [-M^-1 K, -M^-1 C]]`` built here from
+    M, C and K."""
+    import numpy as np
+
+    M, C, K = (np.asarray(getattr(model, key), dtype=float) for key in ("M", "C", "K"))
+    n = M.shape[0]
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]])
+    fastest = np.abs(np.linalg.eigvals(A).imag).max() / (2 * np.pi)
+    return f"{1.0 / (10.0 * fastest):.4g}"

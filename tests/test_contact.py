@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 
 import motoride
 from motoride.roads import Bump, Profile, Sine
-from motoride.simulation.contact import MIN_FLIGHT, Stop
+from motoride.simulation import MIN_FLIGHT, Stop
 from motoride.simulation.criteria import suspension_criteria
 from tests.conftest import assert_user_error, run_cli
 

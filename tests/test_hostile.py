@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import main_error, run_cli
+from conftest import coarsest_step, main_error, run_cli
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -98,7 +98,7 @@ CASES = [
     # numbers that would be wrong: refused, naming what is wrong
     (["simulate", "--castor", "89.99999999999999"], "castor_deg = 89.99999999999999 deg"),
     (["simulate", "--castor", "89.9999"], "castor_deg = 89.9999"),
-    (["comfort", "--dt", "9.99"], "so dt <= 0.007505 s"),
+    (["comfort", "--dt", "9.99"], f"so dt <= {coarsest_step(motoride.model())} s"),
     (["comfort", "--dt", "0.006", *SHORT], "samples must be at most 0.005 s apart"),
     (["transmissibility", "--speed", "1e-310"], "speed = 1e-310 m/s is not allowed"),
     (["transmissibility", "--f-max", "1e308"], "overflows in double precision"),

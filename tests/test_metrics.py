@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 
 import motoride
-import motoride.simulation.metrics as metrics_module
+import motoride.simulation.streaming as metrics_module
 from motoride.comfort import running_rms
 from motoride.models import linear as linear_model
 from motoride.roads import Bump, Profile, Sine
 from motoride.simulation import time_grid
-from motoride.simulation.metrics import MetricError, stream_metrics
+from motoride.simulation.streaming import stream_metrics
 
 NAMES = [
     "peak:acceleration:z_h",
@@ -189,7 +189,7 @@ def test_untrusted_member_is_named_in_any_chunk(monkeypatch):
     ],
 )
 def test_unknown_metrics_are_refused_in_one_line(name, fragment):
-    with pytest.raises(MetricError, match=fragment) as caught:
+    with pytest.raises(motoride.MotorideError, match=fragment) as caught:
         motoride.simulate(metrics=[name])
     assert "\n" not in str(caught.value)
 

@@ -5,6 +5,7 @@ import pytest
 
 import motoride
 from motoride import Sine, simulate
+from tests.conftest import coarsest_step
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +45,7 @@ def test_peak_kinds_and_refinement(steady):
     ):
         late.peak("acceleration", "z_h", kind="rms")
     # Coarser than 10 samples a period of the fastest oscillating mode is refused.
-    with pytest.raises(motoride.SimulationError, match="dt <= 0.007505 s"):
+    with pytest.raises(motoride.SimulationError, match=f"dt <= {coarsest_step(bike)} s"):
         motoride.simulate(bike, road, t_end=30.0, dt=0.01)
 
 

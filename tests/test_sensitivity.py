@@ -9,13 +9,13 @@ term, such as the wheels' delays, shows at 1e-2).
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 import motoride
 from motoride.design.sensitivities import sensitivity
+from motoride.errors import MetricError
 from motoride.roads import Bump, Sine, iso8608
-from motoride.simulation.metrics import MetricError, spectral_metrics
+from motoride.spectral.metrics import spectral_metrics
 from tests.conftest import assert_user_error, run_cli
 
 TIME_METRICS = [
@@ -135,4 +135,7 @@ def test_cli_sensitivity(tmp_path):
     assert_user_error(run_cli("sensitivity", "--param", "k_q"), "unknown parameter 'k_q'")
     text = run_cli("sensitivity", "--model", "quarter_car", "--t-end", "2")
     assert text.returncode == 0 and "elasticity" in text.stdout, text.stderr
-    assert np.isfinite(len(text.stdout))
+    for name in ("m_s", "m_u", "k_s", "c_s", "k_t"):  # every parameter that is not zero
+        assert f"\n{name} " in text.stdout, name
+    assert "c_t" not in text.stdout.split("elasticity")[1]  # zero tyre damping: left out
+    assert "(exact)" in text.stdout

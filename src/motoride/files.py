@@ -28,7 +28,7 @@ from pathlib import Path
 
 from motoride.errors import FileError
 
-__all__ = ["build_folder", "folder_target", "read_text", "target", "write"]
+__all__ = ["build_folder", "folder_target", "read_text", "refresh", "target", "write"]
 
 READ_LIMIT = 1 << 20
 """Largest input file motoride reads (parameter, study files), bytes."""
@@ -197,6 +197,21 @@ def write(
         temp.unlink(missing_ok=True)
         raise
     return file
+
+
+def refresh(path: str | os.PathLike, text: str, *, option: str = "path") -> bool:
+    """Write ``text`` to ``path`` (atomically, as :func:`write`) unless it holds that text
+    already, making its folder if need be; whether it was written.  For files motoride
+    owns and regenerates (generated modules, derived documents, the audit)."""
+    file = Path(path)
+    file.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        if file.is_file() and not file.is_symlink() and file.read_text() == text:
+            return False
+    except (OSError, UnicodeDecodeError):
+        pass
+    write(file, text, overwrite=file.exists(), option=option)
+    return True
 
 
 def folder_target(

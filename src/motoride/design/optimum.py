@@ -37,8 +37,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from motoride.design.sensitivities import sensitivity
 from motoride.errors import MotorideError, StudyError, shown
-from motoride.study.spec import Study, make_road
+from motoride.study.definition import Study, read, study_model, study_road
+from motoride.study.work import case_metrics
 
 __all__ = ["Optimum", "Problem", "optimize", "problem"]
 
@@ -96,7 +98,7 @@ def problem(study: Study) -> Problem:
             f"{where}: an optimisation's cases are a grid of road axes, not a "
             f"{study.design} design"
         )
-    model = _model(study)
+    model = study_model(study)
     free = _free(table.get("free"), model, study, where)
     objective = table.get("objective")
     objectives = (objective,) if isinstance(objective, str) else tuple(objective or ())
@@ -150,12 +152,6 @@ def _product(lists):
     return list(itertools.product(*lists))
 
 
-def _model(study: Study, **values):
-    import motoride
-
-    return motoride.model(study.model, params=study.parameters, **values)
-
-
 def _free(table, model, study: Study, where: str):
     if not isinstance(table, dict) or not table:
         raise StudyError(
@@ -182,7 +178,7 @@ def _free(table, model, study: Study, where: str):
                 "give [low, high] with low < high"
             )
         try:
-            _model(study, **{name: np.array([float(b) for b in bounds])})
+            study_model(study, **{name: np.array([float(b) for b in bounds])})
         except MotorideError as error:
             raise StudyError(f"{where}: [optimize] free {name}: {error}") from None
         out.append((name, float(bounds[0]), float(bounds[1])))
@@ -224,27 +220,22 @@ class _Evaluator:
 
 
 def evaluate(prob: Problem, values: dict[str, float]) -> list[tuple[dict, dict]]:
-    """(metric values, gradients) of the design ``values`` in each case."""
-    from motoride.design.sensitivities import spectral_gradient, time_gradient
-
-    model = _model(prob.study, **values)
+    """(metric values, gradients) of the design ``values`` in each case: the study's own
+    road, grid and contact, the model's declared stops (:func:`sensitivity`)."""
+    model = study_model(prob.study, **values)
+    study = prob.study
     out = []
     for case in prob.cases:
-        road = make_road(prob.study, case)
-        if prob.study.road_kind == "iso8608":
-            spectrum, speed, _ = road
-            v, g, _ = spectral_gradient(model, spectrum, speed, prob.metrics, prob.names)
-            out.append(
-                (
-                    {m: float(v[m][0]) for m in v},
-                    {m: {n: float(g[m][n][0]) for n in g[m]} for m in g},
-                )
-            )
-        else:
-            v, g, _ = time_gradient(
-                model, road, prob.study.t_end, prob.study.dt, prob.metrics, prob.names
-            )
-            out.append((v, g))
+        result = sensitivity(
+            model,
+            study_road(study, case),
+            prob.metrics,
+            prob.names,
+            t_end=study.t_end,
+            dt=study.dt,
+            contact=study.contact,
+        )
+        out.append((result.values, result.gradient))
     return out
 
 
@@ -384,7 +375,7 @@ def _feasible(prob, evaluator, z) -> bool:
 def _starts(prob: Problem, evaluator: _Evaluator) -> list[np.ndarray]:
     from scipy.stats import qmc
 
-    defaults = _model(prob.study).parameters
+    defaults = study_model(prob.study).parameters
     first = np.array(
         [(min(max(float(defaults[n]), lo), hi) - lo) / (hi - lo) for n, lo, hi in prob.free]
     )
@@ -448,8 +439,6 @@ def optimize(study: Study | str) -> Optimum:
     StudyError
         For a malformed problem, or constraints that cannot hold (naming which).
     """
-    from motoride.study.spec import read
-
     spec = read(study) if isinstance(study, str) else study
     prob = problem(spec)
     evaluator = _Evaluator(prob)
@@ -530,26 +519,11 @@ def _front(prob: Problem, evaluator: _Evaluator, z1, candidates) -> list[dict]:
 def values_on(prob: Problem, values: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """Every metric (combined over the cases for the objectives, worst case for the
     rest) of a batch of designs: ``values`` maps free parameters to arrays."""
-    from motoride.simulation.metrics import spectral_metrics
-
-    model = _model(prob.study, **values)
-    per_case = []
-    for case in prob.cases:
-        road = make_road(prob.study, case)
-        if prob.study.road_kind == "iso8608":
-            spectrum, speed, _ = road
-            per_case.append(spectral_metrics(model, spectrum, speed, prob.metrics))
-        else:
-            import motoride
-
-            per_case.append(
-                motoride.simulate(
-                    model, road, t_end=prob.study.t_end, dt=prob.study.dt, metrics=prob.metrics
-                )
-            )
+    model = study_model(prob.study, **values)
+    per_case = [case_metrics(prob.study, model, case) for case in prob.cases]
     out = {}
     for metric in prob.metrics:
-        stack = np.stack([np.asarray(r[metric]) for r in per_case])
+        stack = np.stack([np.reshape(r[metric], model.shape) for r in per_case])
         if metric in prob.objectives and prob.combine == "mean":
             out[metric] = stack.mean(axis=0)
         else:

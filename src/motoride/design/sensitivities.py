@@ -1,30 +1,26 @@
-"""Exact sensitivities of metrics to parameters: d(metric)/dp without finite differences.
+"""Sensitivities of metrics to parameters: d(metric)/dp, exact where the model is linear.
 
-Two routes, both from the symbolic parameter derivatives of the model's matrices
-(:mod:`motoride.models.derivatives`):
+Three routes, chosen by what the metric is and how the model meets the road:
 
-Spectral metrics on an ISO 8608 road (``spectral_rms:<output>``,
-``spectral_a_w:<occupant>``)
+Spectral metrics on an ISO 8608 road (``spectral_rms:<output>``, ``spectral_a_w:<occupant>``)
     The mean square is ``sum_f w_f |W(f)|^2 G(f) |y(f)|^2`` at fixed quadrature
     nodes (:mod:`motoride.spectral.mean_square`), so its derivative is
     ``sum_f w_f |W|^2 G 2 Re(conj(y) dy/dp)`` with
     ``dy/dp = dC x + C (sI - A)^-1 (dA x + dB U + B dU) + dD U + D dU``: the
-    derivative of the frequency response, ``dU`` from the wheels' delays.
-Time-domain metrics of the exact solver
-    The sensitivity equations ``s' = A s + dA x + dB U`` (s = dx/dp) solved with
-    the state by the same exact solver, as one linear system
-    ``[x; s]' = [[A, 0], [dA, A]] [x; s] + [B; dB] U`` (with the ISO 2631-1
-    weighting filters cascaded, for weighted metrics), by matrix exponentials:
-    its A repeats the model's, so it has no modal basis.  A metric's derivative
-    then follows from y and dy/dp on the grid: an r.m.s.
-    ``sum w y dy / (T rms)`` (the trapezoid of the metric itself), a VDV
-    ``(sum w y^4)^(-3/4) sum w y^3 dy``, an MTVV the running r.m.s.'s at its
-    largest window, and a peak ``sign(y) dy`` at the peak's time (the peak is
-    a maximum over time: its derivative is the derivative of y there).
-    ``contact_lost`` is 0 or 1 and has none.
+    derivative of the frequency response, ``dU`` from the wheels' delays.  Exact.
+Time-domain metrics of the linear model
+    The sensitivity equations solved with the state by the exact solver
+    (:mod:`motoride.design.time_gradient`).  Exact.
+Time-domain metrics of a run with unilateral tyres or stops
+    Central differences ``(m(p + h) - m(p - h)) / 2h`` with ``h = 1e-6 |p|`` of the
+    exact event-driven solution, every perturbed set in one batch through the same
+    drive path: between events the solution is smooth in p and each event is
+    located to rounding, so the truncation error (~1e-12 of the metric) and the
+    rounding error (~1e-10) leave about eight digits.  :attr:`Sensitivity.method`
+    says which route gave each metric.
 
-:func:`sensitivity` gives both for any set of parameters, with elasticities
-``(p / metric) d(metric)/dp``.
+``contact_lost`` is 0 or 1 and has no derivative.  :func:`sensitivity` gives them
+for any set of parameters, with elasticities ``(p / metric) d(metric)/dp``.
 """
 
 from __future__ import annotations
@@ -35,11 +31,28 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from motoride.errors import MotorideError
-from motoride.models.linear import LinearModel
-from motoride.simulation.metrics import MetricError
+from motoride.design.time_gradient import time_gradient
+from motoride.errors import MetricError, MotorideError
+from motoride.roads.iso8608 import RandomRoad, RoadSpectrum
+from motoride.simulation.drive import drive
+from motoride.simulation.grid import DT, T_END
+from motoride.simulation.metrics import parse
+from motoride.spectral.mean_square import band_mean_square_gradient
+from motoride.spectral.metrics import PREFIX, channels, parse_spectral
 
-__all__ = ["Sensitivity", "sensitivity", "spectral_gradient", "time_gradient"]
+__all__ = [
+    "METHODS",
+    "STEP",
+    "Sensitivity",
+    "free_parameters",
+    "sensitivity",
+    "spectral_gradient",
+]
+
+STEP = 1e-6
+"""Relative step of the central differences of event-driven runs."""
+METHODS = ("exact", "central differences")
+"""How a metric's derivatives were computed."""
 
 
 @dataclass(frozen=True)
@@ -56,12 +69,15 @@ class Sensitivity:
     units : dict of str to str
     parameters : dict of str to float
         The parameters' values.
+    method : dict of str to str
+        How each metric's derivatives were computed (:data:`METHODS`).
     """
 
     values: dict
     gradient: dict
     units: dict
     parameters: dict
+    method: dict
 
     def elasticity(self, metric: str, parameter: str) -> float:
         """``(p / metric) d(metric)/dp``: the % change of the metric per % of p."""
@@ -75,41 +91,48 @@ class Sensitivity:
         return sorted(rows, key=lambda r: -abs(r[2]) if math.isfinite(r[2]) else 0.0)
 
 
-def free_parameters(model: LinearModel) -> list[str]:
+def free_parameters(model) -> list[str]:
     """Every parameter except those at zero (a zero damping or position has no elasticity,
     and one-sided differences only)."""
     return [name for name, value in model.parameters.items() if float(value) != 0.0]
 
 
 def sensitivity(
-    model: LinearModel,
+    model,
     road,
     metrics: Sequence[str],
     parameters: Sequence[str] | None = None,
     *,
     speed: float | None = None,
-    t_end: float = 10.0,
-    dt: float = 1e-3,
+    t_end: float = T_END,
+    dt: float = DT,
+    contact: str = "linear",
+    stops: Sequence[object] | None = None,
+    min_flight: float | None = None,
 ) -> Sensitivity:
-    """Metrics of one parameter set and their exact derivatives.
+    """Metrics of one parameter set and their derivatives.
 
     Parameters
     ----------
     model : LinearModel
         One parameter set (no batch).
     road
-        A road of :mod:`motoride.roads` for time-domain metrics, or a
-        :class:`~motoride.roads.RoadSpectrum` (with ``speed``) for spectral ones.
+        A road of :mod:`motoride.roads` (a :class:`~motoride.roads.RandomRoad` for
+        spectral metrics, or a :class:`~motoride.roads.RoadSpectrum` with ``speed``).
     metrics : sequence of str
+        Time-domain metrics (:mod:`motoride.simulation.metrics`), spectral ones
+        (:mod:`motoride.spectral.metrics`), or both.
     parameters : sequence of str, optional
         Default: every parameter that is not zero.
     speed : float
         m/s, for a RoadSpectrum.
     t_end, dt : float
         The time grid of time-domain metrics, s.
+    contact, stops, min_flight
+        As for :func:`motoride.simulate`: a model's declared stops act unless
+        ``stops=()``; with unilateral contact or stops, the derivatives are central
+        differences of the exact event-driven runs.
     """
-    from motoride.roads.iso8608 import RoadSpectrum
-
     if model.shape:
         raise MotorideError(f"sensitivity needs one parameter set, not a batch of {model.shape}")
     names = list(parameters) if parameters is not None else free_parameters(model)
@@ -122,18 +145,51 @@ def sensitivity(
     if isinstance(road, RoadSpectrum):
         if speed is None:
             raise MotorideError("a road spectrum needs a speed")
-        values, gradient, units = spectral_gradient(model, road, speed, metrics, names)
-        values = {k: float(v[0]) for k, v in values.items()}
-        gradient = {k: {p: float(g[0]) for p, g in v.items()} for k, v in gradient.items()}
-    else:
-        values, gradient, units = time_gradient(model, road, t_end, dt, metrics, names)
-    return Sensitivity(values, gradient, units, {p: float(model.parameters[p]) for p in names})
+        road = RandomRoad(road, speed)
+    spectral = [m for m in metrics if isinstance(m, str) and m.startswith(PREFIX)]
+    timed = [m for m in metrics if m not in spectral]
+    values: dict = {}
+    gradient: dict = {}
+    units: dict = {}
+    method: dict = {}
+    if spectral:
+        if not isinstance(road, RandomRoad):
+            raise MetricError(f"metric {spectral[0]!r} needs an ISO 8608 road, not {road!r}")
+        v, g, u = spectral_gradient(model, road.spectrum, road.speed, spectral, names)
+        values.update({k: float(x[0]) for k, x in v.items()})
+        gradient.update({k: {p: float(x[0]) for p, x in by.items()} for k, by in g.items()})
+        units.update(u)
+        method.update(dict.fromkeys(spectral, "exact"))
+    if timed:
+        for metric in parse(model, timed):
+            if metric.kind == "contact_lost":
+                raise MetricError(
+                    f"metric {metric.name!r} is 0 or 1: it has no derivative (ask for min_load)"
+                )
+        run = drive(model, road, t_end, dt, contact=contact, stops=stops, min_flight=min_flight)
+        if run.switched:
+            v, g, u = central_differences(run, timed, names)
+            how = "central differences"
+        else:
+            v, g, u = time_gradient(run, timed, names)
+            how = "exact"
+        values.update(v)
+        gradient.update(g)
+        units.update(u)
+        method.update(dict.fromkeys(timed, how))
+    return Sensitivity(
+        {m: values[m] for m in metrics},
+        {m: gradient[m] for m in metrics},
+        {m: units[m] for m in metrics},
+        {p: float(model.parameters[p]) for p in names},
+        {m: method[m] for m in metrics},
+    )
 
 
 # ------------------------------------------------------------------ spectral
 
 
-def spectral_gradient(model: LinearModel, spectrum, speed: float, names, parameters):
+def spectral_gradient(model, spectrum, speed: float, names, parameters):
     """Spectral metrics of every member and their derivatives.
 
     Returns
@@ -142,321 +198,72 @@ def spectral_gradient(model: LinearModel, spectrum, speed: float, names, paramet
     gradient : dict of str to dict of str to ndarray (nb,)
     units : dict of str to str
     """
-    from motoride.simulation.metrics import _static, parse_spectral
-    from motoride.spectral.mean_square import band_mean_square_gradient
-
     metrics = parse_spectral(model, names)
-    channels = list(dict.fromkeys((o, w) for m in metrics for o, w, _ in m.channels))
+    pairs = channels(metrics)
     derivatives = [model.derivative(p) for p in parameters]
     square, d_square = band_mean_square_gradient(
-        model, spectrum, speed, [o for o, _ in channels], [w for _, w in channels], derivatives
+        model, spectrum, speed, [o for o, _ in pairs], [w for _, w in pairs], derivatives
     )  # (nb, c), (nb, c, k)
     values, gradient, units = {}, {}, {}
     for metric in metrics:
         output, weighting, _ = metric.channels[0]
-        j = channels.index((output, weighting))
+        j = pairs.index((output, weighting))
         rms = np.sqrt(square[:, j])
         d_rms = d_square[:, j, :] / (2.0 * rms[:, None])
-        if metric.target.startswith("tyre_load_ratio:"):
-            wheel = metric.target.partition(":")[2]
-            static = _static(model, wheel)
-            d_static = np.stack(
-                [np.reshape(d.static_loads()[wheel], -1) for d in derivatives], axis=-1
-            )
-            d_rms = d_rms / static[:, None] - (rms / static**2)[:, None] * d_static
-            rms = rms / static
+        if metric.ratio is not None:
+            static = metric.ratio.static(model)
+            d_static = np.stack([metric.ratio.d_static(d) for d in derivatives], axis=-1)
+            d_rms = metric.ratio.derivative(rms[:, None], d_rms, static[:, None], d_static)
+            rms = metric.ratio.apply(rms, static)
         values[metric.name] = rms
         gradient[metric.name] = {p: d_rms[:, k] for k, p in enumerate(parameters)}
         units[metric.name] = metric.unit
     return values, gradient, units
 
 
-# --------------------------------------------------------------- time domain
+# --------------------------------------------------------- event-driven runs
 
 
-def _channels(metrics) -> list[tuple[str, str | None]]:
-    return list(dict.fromkeys((o, w) for m in metrics for o, w, _ in m.channels))
+def central_differences(run, names, parameters):
+    """Metrics of one parameter set and their central differences, for a run whose
+    tyres may lift or whose stops may act: every perturbed set (two per parameter) and
+    the set itself in one batch, through the drive path with the same road, grid,
+    contact and stops.
 
-
-def time_gradient(model: LinearModel, road, t_end: float, dt: float, names, parameters):
-    """Time-domain metrics of one parameter set and their derivatives (floats).
-
-    A peak's derivative is dy/dp at the peak's time: exact while the peak is one smooth
-    maximum; where two maxima of nearly the same height trade places, the metric has a
-    kink there and this is the derivative of the current one.
+    Returns
+    -------
+    values, gradient, units : dicts of floats, as :func:`time_gradient`
     """
-    from motoride.simulation.drive import _check_step, time_grid
-    from motoride.simulation.metrics import _Augmented, parse
-    from motoride.solve.peaks import grid_extremes, refine
-    from motoride.solve.solution import plan
-    from motoride.solve.stream import _trapezoid_weights
-
-    metrics = parse(model, names)
-    for metric in metrics:
-        if metric.kind == "contact_lost":
-            raise MetricError(
-                f"metric {metric.name!r} is 0 or 1: it has no derivative (ask for min_load)"
-            )
-    t = time_grid(t_end, dt)
-    _check_step(model, road, float(t[1] - t[0]))
-    excitation = road.excitation(tuple(model.input_delays(road.speed)))
-    channels = _channels(metrics)
-    plain = [o for o, w in channels if w is None]
-    weighted = [(o, w) for o, w in channels if w is not None]
-    order = [(o, None) for o in plain] + weighted
-    base = _Augmented(model, plain, weighted)
-    A, B, C, D = base.chunk(0, 1)
-    size, p = A.shape[1], C.shape[1]
-    weights = _trapezoid_weights(t, 0, t.size)
-    # The metric's own values, from the plain system (the modal closed form).
-    solved = plan(A, B, excitation, t, np.zeros((1, size)), split=2 * model.n)
-    projection = solved.project(C, D)
-    y = projection.block(t)[0]  # (p, T)
-    kinds = {"peak": "abs", "max": "max", "min": "min"}
-    wanted = sorted(
-        {(j, kinds[r]) for m in metrics for o, w, r in m.channels if r in kinds
-         for j in [order.index((o, w))]}
-    )  # fmt: skip
-    peaks = {}
-    if wanted:
-        columns = np.array([j for j, _ in wanted])
-        index, at = grid_extremes(y[None, columns], [k for _, k in wanted])
-        value, time, signed = refine(
-            _Picked(projection, columns), t, at, [k for _, k in wanted], None, index
-        )
-        for q, (j, kind) in enumerate(wanted):
-            peaks[(j, kind)] = (float(value[0, q]), float(time[0, q]), float(signed[0, q]))
-    values, units = _metric_values(model, metrics, order, y, t, weights, peaks)
-    gradient = {m.name: {} for m in metrics}
-    delay_terms: dict = {}
-    for parameter in parameters:
-        d = model.derivative(parameter)
-        dA, dB, dC, dD = base.derivative(d).chunk(0, 1)
-        S = np.zeros((1, 2 * size, 2 * size))
-        S[:, :size, :size] = A
-        S[:, size:, :size] = dA
-        S[:, size:, size:] = A
-        BS = np.concatenate([B, dB], axis=1)
-        CS = np.zeros((1, p, 2 * size))
-        CS[:, :, :size] = dC
-        CS[:, :, size:] = C
-        with np.errstate(all="ignore"):
-            both = plan(S, BS, excitation, t, np.zeros((1, 2 * size)), exponentials=True)
-            sensitivity = both.project(CS, dD)
-            dy = sensitivity.block(t)[0]  # (p, T)
-        d_peaks = {}
-        for (j, kind), (_, time, _) in peaks.items():
-            at_peak = sensitivity.pointwise(np.array([[time]]), np.array([0]), np.array([j]))[0]
-            d_peaks[(j, kind)] = float(at_peak[0, 0])
-        # Through the wheels' delays (a wheelbase parameter moves when the rear wheel
-        # meets the road): dy += sum_j dtau_j/dp dy/dtau_j.
-        d_tau = np.reshape(d.input_delays(road.speed), -1)
-        for wheel in np.flatnonzero(d_tau):
-            if wheel not in delay_terms:
-                delay_terms[wheel] = _delay_response(
-                    road, model, base, (A, B, C, D), excitation, t, int(wheel), peaks
-                )
-            grid_part, peak_part = delay_terms[wheel]
-            dy = dy + d_tau[wheel] * grid_part
-            for key in d_peaks:
-                d_peaks[key] += d_tau[wheel] * peak_part[key]
-        derivative = _metric_derivatives(
-            model, d, metrics, order, y, dy, t, weights, peaks, d_peaks, values
-        )
-        for name, g in derivative.items():
-            gradient[name][parameter] = g
-    return values, gradient, units
-
-
-def _wheel_alone(excitation, wheel: int):
-    """The excitation of one wheel, the others at rest."""
-    from motoride.solve.excitation import AnalyticExcitation, PiecewiseLinearExcitation
-
-    if isinstance(excitation, AnalyticExcitation):
-        return AnalyticExcitation(
-            tuple(terms if k == wheel else () for k, terms in enumerate(excitation.terms))
-        )
-    assert isinstance(excitation, PiecewiseLinearExcitation)
-    times = excitation.knot_times
-    values = tuple(
-        v if k == wheel else np.zeros_like(v) for k, v in enumerate(excitation.knot_values)
-    )
-    return PiecewiseLinearExcitation(times, values)
-
-
-def _delay_response(road, model, base, matrices, excitation, t, wheel, peaks):
-    """dy/dtau (p, T) on the grid and at each peak's time, for one wheel's delay tau.
-
-    A wheel whose input is its road's signal shifted in time and at rest before
-    it (a delayed sine, a bump, a profile starting at zero height) answers with
-    its own response shifted: ``dy/dtau = -d(y_wheel)/dt``.  The paper's reading
-    of the sine puts the delay into the phase from t = 0 on: its derivative is
-    the response to ``d(u)/dtau``, a sine a quarter period ahead.
-    """
-    from motoride.roads import Bump, Profile, Sine
-    from motoride.solve.excitation import AnalyticExcitation, SwitchedTerm
-    from motoride.solve.solution import plan
-
-    A, B, C, D = matrices
-    size = A.shape[1]
-    delays = tuple(model.input_delays(road.speed))
-    if isinstance(road, Sine) and road.rear_input == "paper":
-        c = 1j * (-1j * road.xi_0) * np.exp(1j * delays[wheel])  # d/d(phase) of the term
-        term = (SwitchedTerm(0.0, 1j * road.omega, (c,)),)
-        moved = AnalyticExcitation(tuple(term if k == wheel else () for k in range(len(delays))))
-        solved = plan(A, B, moved, t, np.zeros((1, size)), split=2 * model.n)
-        projection = solved.project(C, D)
-        grid = projection.block(t)[0]
-        derivative = 0
-    elif isinstance(road, Sine | Bump) or (
-        isinstance(road, Profile) and road.height[0] == 0.0 and road.x[0] >= 0.0
-    ):
-        alone = _wheel_alone(excitation, wheel)
-        solved = plan(A, B, alone, t, np.zeros((1, size)), split=2 * model.n)
-        # y' = C A x + C B U + D U' of the wheel's own response, negated.
-        rates = solved.project(np.matmul(C, A), np.matmul(C, B))
-        grid = -(rates.block(t)[0] + D[0] @ alone.dU(t).T)
-        projection = solved.project(C, D)
-        derivative = 1
-    else:
-        raise MotorideError(
-            "derivatives through the wheels' delays need a road whose wheels see the same "
-            "signal shifted and at rest before it (a sine, a bump, a profile starting at zero "
-            "height): leave out the parameters that move the wheels"
-        )
-    at_peaks = {}
-    for (j, kind), (_, time, _) in peaks.items():
-        values = projection.pointwise(np.array([[time]]), np.array([0]), np.array([j]))
-        at_peaks[(j, kind)] = float(values[derivative][0, 0]) * (-1.0 if derivative else 1.0)
-    return grid, at_peaks
-
-
-class _Picked:
-    """A projection's outputs picked by column, for refining them."""
-
-    def __init__(self, projection, columns):
-        self.projection, self.columns = projection, np.asarray(columns)
-
-    def pointwise(self, times, members):
-        return self.projection.pointwise(times, members, self.columns)
-
-
-def _window(sequence: np.ndarray, t: np.ndarray, k: int, tau: float) -> float:
-    """``(1/tau) * integral over [t_k - tau, t_k]`` of the sequence, linear between samples
-    and zero before the record (the running r.m.s.'s window, ISO 2631-1 eq. 2)."""
-    cumulative = np.concatenate(
-        [[0.0], np.cumsum(0.5 * (sequence[1:] + sequence[:-1]) * np.diff(t))]
-    )
-    start = t[k] - tau
-    if start <= t[0]:
-        return cumulative[k] / tau
-    j = int(np.searchsorted(t, start, side="right")) - 1
-    h = t[j + 1] - t[j]
-    s = (start - t[j]) / h
-    partial = h * (sequence[j] * s + 0.5 * (sequence[j + 1] - sequence[j]) * s * s)
-    return (cumulative[k] - cumulative[j] - partial) / tau
-
-
-def _channel_stats(order, y, t, weights):
-    """Per channel: mean square, fourth-power integral, running r.m.s. argmax and value."""
-    from motoride.comfort import running_rms
-
-    duration = t[-1] - t[0]
-    out = []
-    for j in range(len(order)):
-        yj = y[j]
-        ms = float(weights @ (yj * yj)) / duration
-        fourth = float(weights @ (yj**4))
-        running = running_rms(yj, float(t[1] - t[0]))
-        k = int(np.argmax(running))
-        sample = int(np.argmax(np.abs(yj)))
-        out.append({"ms": ms, "fourth": fourth, "mtvv": float(running[k]), "mtvv_at": k,
-                    "sample": sample})  # fmt: skip
-    return out
-
-
-def _metric_values(model, metrics, order, y, t, weights, peaks):
-    from motoride.simulation.metrics import _static
-
-    stats = _channel_stats(order, y, t, weights)
-    values, units = {}, {}
-    for metric in metrics:
-        output, weighting, reduction = metric.channels[0]
-        j = order.index((output, weighting))
-        st = stats[j]
-        if metric.kind in ("peak", "max", "min"):
-            value = peaks[(j, {"peak": "abs", "max": "max", "min": "min"}[metric.kind])][0]
-        elif metric.kind in ("rms", "a_w"):
-            value = math.sqrt(st["ms"])
-        elif metric.kind == "vdv":
-            value = st["fourth"] ** 0.25
-        elif metric.kind == "mtvv":
-            value = st["mtvv"]
-        elif metric.kind == "crest":
-            value = abs(float(y[j][st["sample"]])) / math.sqrt(st["ms"])
-        elif metric.kind == "a_v":
-            value = math.sqrt(sum(
-                k**2 * stats[order.index((o, w))]["ms"]
-                for (o, w, _), k in zip(metric.channels, metric.factors, strict=True)
-            ))  # fmt: skip
-        elif metric.kind == "min_load":
-            value = peaks[(j, "min")][0] + float(_static(model, metric.target)[0])
-        else:
-            raise MetricError(f"metric {metric.name!r} has no derivative")
-        if metric.target.startswith("tyre_load_ratio:"):
-            value = value / float(_static(model, metric.target.partition(":")[2])[0])
-        values[metric.name] = float(value)
-        units[metric.name] = metric.unit
-    return values, units
-
-
-def _metric_derivatives(model, d, metrics, order, y, dy, t, weights, peaks, d_peaks, values):
-    from motoride.simulation.metrics import _static
-
-    duration = t[-1] - t[0]
-    stats = _channel_stats(order, y, t, weights)
-    out = {}
-    for metric in metrics:
-        output, weighting, _ = metric.channels[0]
-        j = order.index((output, weighting))
-        st = stats[j]
-        yj, dyj = y[j], dy[j]
-        rms = math.sqrt(st["ms"])
-        d_ms = 2.0 * float(weights @ (yj * dyj)) / duration
-        if metric.kind in ("peak", "max", "min"):
-            kind = {"peak": "abs", "max": "max", "min": "min"}[metric.kind]
-            _, _, signed = peaks[(j, kind)]
-            sign = math.copysign(1.0, signed) if metric.kind == "peak" else 1.0
-            g = sign * d_peaks[(j, kind)]
-            base = peaks[(j, kind)][0]
-        elif metric.kind in ("rms", "a_w"):
-            g, base = d_ms / (2.0 * rms), rms
-        elif metric.kind == "vdv":
-            g = st["fourth"] ** -0.75 * float(weights @ (yj**3 * dyj))
-            base = st["fourth"] ** 0.25
-        elif metric.kind == "mtvv":
-            k = st["mtvv_at"]
-            g = _window(2.0 * yj * dyj, t, k, 1.0) / (2.0 * st["mtvv"])
-            base = st["mtvv"]
-        elif metric.kind == "crest":
-            k = st["sample"]
-            peak = abs(float(yj[k]))
-            g = math.copysign(1.0, yj[k]) * float(dyj[k]) / rms - peak / rms**2 * d_ms / (2 * rms)
-            base = peak / rms
-        elif metric.kind == "a_v":
-            total = 0.0
-            for (o, w, _), k in zip(metric.channels, metric.factors, strict=True):
-                i = order.index((o, w))
-                total += k**2 * float(weights @ (y[i] * dy[i])) / duration
-            base = values[metric.name]
-            g = total / base
-        else:  # min_load
-            g = d_peaks[(j, "min")] + float(np.reshape(d.static_loads()[metric.target], -1)[0])
-            base = values[metric.name]
-        if metric.target.startswith("tyre_load_ratio:"):
-            wheel = metric.target.partition(":")[2]
-            static = float(_static(model, wheel)[0])
-            d_static = float(np.reshape(d.static_loads()[wheel], -1)[0])
-            g = g / static - base / static**2 * d_static
-        out[metric.name] = float(g)
-    return out
+    model = run.model
+    k = len(parameters)
+    steps = []
+    values = {name: np.full(2 * k + 1, float(v)) for name, v in model.parameters.items()}
+    for i, name in enumerate(parameters):
+        p = float(model.parameters[name])
+        h = STEP * abs(p)
+        steps.append(h)
+        values[name][2 * i + 1] = p + h
+        values[name][2 * i + 2] = p - h
+    batch = model.with_parameters(**values)
+    t = run.t
+    perturbed = drive(
+        batch,
+        run.road,
+        float(t[-1]),
+        float(t[1] - t[0]),
+        method=run.method,
+        x0=run.x0,
+        contact=run.contact,
+        stops=run.stops,
+        min_flight=run.min_flight,
+    ).metrics(names)
+    out_values, gradient, units = {}, {}, {}
+    for name in names:
+        column = np.reshape(perturbed[name], -1)
+        out_values[name] = float(column[0])
+        gradient[name] = {
+            p: float((column[2 * i + 1] - column[2 * i + 2]) / (2.0 * steps[i]))
+            for i, p in enumerate(parameters)
+        }
+        units[name] = perturbed.units[name]
+    return out_values, gradient, units

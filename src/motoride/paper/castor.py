@@ -38,7 +38,7 @@ from motoride.models.linear import model as make_model
 from motoride.models.parameters import rear_equivalent
 from motoride.paper.tables import CASTOR_DEG, TABLE2, TABLE2_COLUMNS, TABLE3
 from motoride.roads import Sine
-from motoride.simulation import simulate
+from motoride.simulation import drive, simulate
 from motoride.simulation.response import Response
 
 SEAT_POSITIONS = {"matrices": -0.25, "energy": 0.25}
@@ -261,13 +261,14 @@ def rerun_with_ode45(
     road = reading.road()
     bikes = [reading.model(angle) for angle in castor]
     spaces = [bike.state_space() for bike in bikes]
-    excitations = [road.excitation(tuple(bike.input_delays(road.speed))) for bike in bikes]
+    # The road as the drive path gives it to every solver: each angle's own wheel delays.
+    excitations = [drive(bike, road).excitation for bike in bikes]
     A = np.stack([ss.A for ss in spaces])  # (K, N, N)
-    drive = _drives(excitations, [ss.B for ss in spaces])
+    forcing = _drives(excitations, [ss.B for ss in spaces])
 
     def rhs(t, x):
         """x' of every angle at once, each at its own time: (K,), (K, N) -> (K, N)."""
-        return np.matmul(A, x[:, :, None])[:, :, 0] + drive(t)
+        return np.matmul(A, x[:, :, None])[:, :, 0] + forcing(t)
 
     # Every angle at once, each with the steps it would take alone.
     runs = ode45(rhs, tspan, np.zeros((castor.size, A.shape[1])))

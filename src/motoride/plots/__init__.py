@@ -13,8 +13,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from motoride.errors import optional_import
-from motoride.models.linear import QUANTITIES, LinearModel
+from motoride.errors import MotorideError, optional_import
+from motoride.models.linear import LinearModel
+from motoride.models.outputs import QUANTITIES
 from motoride.simulation.response import Response
 
 if TYPE_CHECKING:
@@ -30,11 +31,16 @@ def _figure_class():
     return optional_import("matplotlib.figure", "plotting").Figure
 
 
+def require(purpose: str) -> None:
+    """The one-line error of a missing matplotlib, naming what needs it (``"--plot"``)."""
+    optional_import("matplotlib.figure", purpose)
+
+
 def available() -> bool:
     """Whether matplotlib can be imported (figures can be drawn)."""
     try:
-        optional_import("matplotlib.figure", "plotting")
-    except Exception:  # noqa: BLE001 - MotorideError: not installed
+        require("plotting")
+    except MotorideError:
         return False
     return True
 

@@ -92,6 +92,6 @@ def landscape_figure(result, points: int = 25):
 
 
 def _unit(prob, name: str) -> str:
-    from motoride.design.optimum import _model
+    from motoride.study.definition import study_model
 
-    return _model(prob.study).parameter_specs[name].unit
+    return study_model(prob.study).parameter_specs[name].unit

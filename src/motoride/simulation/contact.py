@@ -1,375 +1,45 @@
-"""Tyres that leave the road and suspensions that meet their stops, solved exactly.
+"""A run with unilateral tyres and stops, solved exactly event to event, and its metrics.
 
-A tyre pushes on the road but never pulls: its load is
-``max(0, F_s + k_t (u - z) + c_t (u' - z'))`` with ``F_s`` its static load
-under gravity (:attr:`LinearModel.static_loads`), u the road and z the wheel.
-A bump stop (or a top-out stop) is a spring of stiffness ``k`` that engages
-once the suspension's deflection passes a gap from its static position.
-Between events every element keeps its state and the model is linear, so
-:mod:`motoride.solve.events` solves each piece in closed form and finds each
-event on the closed form:
-
-* **lift-off**: the tyre's load reaches zero; from then on the wheel carries
-  its own weight share (gravity and the static preload enter explicitly: the
-  tyre's static load is taken off the wheel together with its spring);
-* **landing**: the tyre's undeformed surface meets the road again (and its
-  load, spring plus damper, is not negative);
-* **stop engaged / released**: the deflection crosses the stop's gap.
-
-A wheel whose flights become shorter than ``min_flight`` (a wheel bouncing to
-rest, or grazing the road) is *held* in contact until its load has risen to
-:data:`RELEASE` of its static load: events cannot accumulate.
-
-The result is a :class:`~motoride.simulation.contact_response.ContactResponse` (outputs of
-the switched system, the flights and stop engagements, the energy).
-
-The sign conventions are the model's: deflection positive in extension in the
-shipped models, so a bump stop acts below ``-gap`` and a top-out stop above
-``+gap``; displacements positive upwards from static equilibrium.
+:func:`solve_contact` solves one parameter set with the elements of
+:mod:`motoride.simulation.elements` by :func:`motoride.solve.events.run`;
+:func:`contact_metrics` reduces one run as streamed metrics are reduced, from its
+samples and the closed form of its pieces; :func:`switched_metrics` does both for
+every parameter set of a batch in turn (the events of each are its own).  The
+drive path (:mod:`motoride.simulation.drive`) is what calls them.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
 from motoride.errors import SimulationError, check_choice, check_positive
-from motoride.models.linear import LinearModel
-from motoride.simulation.contact_response import (
-    ContactReport,
-    ContactResponse,
-    Flight,
-    StopEngagement,
-    contact_metrics,
-)
+from motoride.simulation.contact_response import ContactResponse
+from motoride.simulation.elements import CONTACTS, MIN_FLIGHT, Elements, Stop, declared_stops
+from motoride.simulation.grid import SAMPLES_PER_PERIOD, step_allowed
+from motoride.simulation.metrics import Metrics, channels_of, combine, parse
+from motoride.solve.events import Switching, exosystem, joint_map, run
+from motoride.solve.stream import reduce
 
-__all__ = [
-    "CONTACTS",
-    "MIN_FLIGHT",
-    "RELEASE",
-    "ContactReport",
-    "ContactResponse",
-    "Flight",
-    "Stop",
-    "StopEngagement",
-    "declared_stops",
-    "parse_stop",
-    "simulate_contact",
-    "simulate_contact_metrics",
-]
-
-CONTACTS = ("linear", "unilateral")
-"""``"linear"``: tyres glued to the road (the paper's model); ``"unilateral"``: they can lift."""
-
-MIN_FLIGHT = 1e-5
-"""A flight shorter than this (s) holds the wheel in contact (10 us: 0.14 mm at 50 km/h)."""
-
-RELEASE = 1e-3
-"""A held wheel is let go once its load exceeds this fraction of its static load."""
-
-_SAME_TIME = 1e-12
-"""Two events of one element closer than this (s) are a graze: the wheel is held."""
-
-STOP_SIDES = ("bump", "rebound")
+__all__ = ["contact_metrics", "solve_contact", "switched_metrics"]
 
 
-@dataclass(frozen=True)
-class Stop:
-    """A travel limit of a suspension: a spring that engages beyond a gap.
-
-    Parameters
-    ----------
-    suspension : str
-        The suspension's name (the model's output ``deflection:<suspension>``).
-    side : {"bump", "rebound"}
-        ``"bump"`` acts in compression, below ``-gap``; ``"rebound"`` (top-out)
-        in extension, above ``+gap`` (deflection positive in extension).
-    gap : float
-        Travel from the static position before the stop engages, m, > 0.
-    stiffness : float
-        The stop's stiffness, N/m, > 0.
-    """
-
-    suspension: str
-    side: str
-    gap: float
-    stiffness: float
-
-    def __post_init__(self) -> None:
-        check_choice("side", self.side, STOP_SIDES, SimulationError)
-        object.__setattr__(self, "gap", check_positive("gap", self.gap, "m", SimulationError))
-        object.__setattr__(
-            self, "stiffness", check_positive("stiffness", self.stiffness, "N/m", SimulationError)
-        )
-
-    @property
-    def name(self) -> str:
-        return f"{self.suspension} {self.side} stop"
-
-
-def declared_stops(model: LinearModel) -> tuple[Stop, ...]:
-    """The stops ``model``'s file declares, at its parameter values (one parameter set)."""
-    return tuple(
-        Stop(
-            spec.suspension,
-            spec.side,
-            float(model.parameters[spec.gap]),
-            float(model.parameters[spec.stiffness]),
-        )
-        for spec in model.stops
-    )
-
-
-def parse_stop(text: str) -> Stop:
-    """``"SUSPENSION:SIDE:GAP:STIFFNESS"`` (m, N/m), e.g. ``"rear:bump:0.04:2e5"``."""
-    parts = str(text).split(":")
-    if len(parts) != 4:
-        raise SimulationError(
-            f"stop {text!r} is not allowed: write SUSPENSION:SIDE:GAP:STIFFNESS, e.g. "
-            "rear:bump:0.04:2e5"
-        )
-    name, side, gap, stiffness = parts
-    try:
-        gap_m, k = float(gap), float(stiffness)
-    except ValueError:
-        raise SimulationError(
-            f"stop {text!r} is not allowed: GAP (m) and STIFFNESS (N/m) must be numbers"
-        ) from None
-    return Stop(name, side, gap_m, k)
-
-
-# ------------------------------------------------------------------ elements
-
-
-class _Elements:
-    """The unilateral tyres and stops of one model, as rows and matrices of its state space.
-
-    Element k < W is wheel k's tyre; the rest are the stops.  A tyre's force
-    acts along ``b = B[:, j] / k_t`` (the road enters only through the tyre);
-    a stop's along ``[0, M^-1 G]`` with G the deflection's row on q.
-    """
-
-    def __init__(
-        self, model: LinearModel, stops: Sequence[Stop], min_flight: float, unilateral: bool
-    ):
-        self.model = model
-        self.unilateral = unilateral
-        n, m = model.n, len(model.inputs)
-        ss = model.state_space()
-        self.A, self.B = np.asarray(ss.A), np.asarray(ss.B)
-        self.n, self.m = n, m
-        self.wheels = model.wheels
-        self.stops = tuple(stops)
-        self.min_flight = min_flight
-        statics = model.static_loads
-        names = [w.tyre_load for w in self.wheels]
-        C, D = model.output_matrices(names)
-        self.tyre_c, self.tyre_d = C, D
-        self.static = np.array([statics[w.name] for w in self.wheels])
-        self.spring_c = C.copy()
-        self.spring_c[:, n:] = 0.0
-        self.spring_d = D.copy()
-        self.spring_d[:, m:] = 0.0
-        self.tyre_k = np.empty(len(self.wheels))
-        self.tyre_b = np.empty((len(self.wheels), 2 * n))
-        for i, wheel in enumerate(self.wheels):
-            j = model.inputs.index(wheel.input)
-            k = D[i, j]
-            if not k > 0.0:
-                raise SimulationError(
-                    f"wheel {wheel.name} has tyre stiffness {k!r} N/m: unilateral contact "
-                    "needs a stiffness > 0"
-                )
-            self.tyre_k[i] = k
-            self.tyre_b[i] = self.B[:, j] / k
-        suspensions = {w.suspension for w in self.wheels if w.suspension} | {
-            o.name for o in model.outputs if o.quantity == "deflection"
-        }
-        self.stop_c = np.zeros((len(self.stops), 2 * n))
-        self.stop_b = np.zeros((len(self.stops), 2 * n))
-        minv = np.linalg.inv(np.asarray(model.M))
-        for s, stop in enumerate(self.stops):
-            if stop.suspension not in suspensions:
-                raise SimulationError(
-                    f"stop on {stop.suspension!r} is not allowed: model {model.name} has the "
-                    f"deflections {', '.join(sorted(suspensions))}"
-                )
-            c, d = model.output_matrices(f"deflection:{stop.suspension}")
-            if np.any(c[0, n:]) or np.any(d):
-                raise SimulationError(
-                    f"deflection:{stop.suspension} is not a displacement of the coordinates: "
-                    "a stop needs one"
-                )
-            self.stop_c[s] = c[0]
-            self.stop_b[s, n:] = minv @ c[0, :n]
-        self.count = len(self.wheels) + len(self.stops)
-        self.last: dict[int, float] = {}
-        self.flight_start: dict[int, float] = {}
-
-    def element_name(self, element: int) -> str:
-        if element < len(self.wheels):
-            return f"{self.wheels[element].name} tyre"
-        return self.stops[element - len(self.wheels)].name
-
-    # -- the switched system ---------------------------------------------
-
-    def system(self, state: tuple[str, ...]):
-        A, B = self.A.copy(), self.B.copy()
-        g = np.zeros(2 * self.n)
-        for i in range(len(self.wheels)):
-            if state[i] == "air":
-                b = self.tyre_b[i]
-                A -= np.outer(b, self.tyre_c[i])
-                B -= np.outer(b, self.tyre_d[i])
-                g -= b * self.static[i]
-        for s, stop in enumerate(self.stops):
-            if state[len(self.wheels) + s] == "engaged":
-                k, b = stop.stiffness, self.stop_b[s]
-                d0 = -stop.gap if stop.side == "bump" else stop.gap
-                A -= k * np.outer(b, self.stop_c[s])
-                g += k * d0 * b
-        return A, B, g
-
-    def _row(self, c, d, one) -> np.ndarray:
-        return np.concatenate([c, d, [one]])
-
-    def rows(self, state: tuple[str, ...]):
-        out = []
-        for i in range(len(self.wheels) if self.unilateral else 0):
-            c, d, fs = self.tyre_c[i], self.tyre_d[i], self.static[i]
-            if state[i] == "contact":
-                rows = [self._row(c, d, fs)]
-            elif state[i] == "air":  # lands when spring and total load are both >= 0
-                rows = [
-                    self._row(-self.spring_c[i], -self.spring_d[i], -fs),
-                    self._row(-c, -d, -fs),
-                ]
-            else:  # held: let go once the load exceeds RELEASE of the static load
-                rows = [self._row(-c, -d, (RELEASE - 1.0) * fs)]
-            out.append((i, np.array(rows)))
-        for s, stop in enumerate(self.stops):
-            e = len(self.wheels) + s
-            c = self.stop_c[s]
-            zero = np.zeros(2 * self.m)
-            sign = 1.0 if stop.side == "bump" else -1.0  # free: sign * (d + sign... ) > 0
-            engaged = state[e] == "engaged"
-            # Bump: free while d > -gap (d + gap > 0), engaged while d < -gap.
-            # Rebound: free while d < gap (gap - d > 0), engaged while d > gap.
-            direction = sign * (-1.0 if engaged else 1.0)
-            out.append(
-                (e, np.array([self._row(direction * c, zero, direction * sign * stop.gap)]))
-            )
-        return out
-
-    def transition(self, state, element: int, t: float, x, U):
-        new = list(state)
-        current = state[element]
-        previous = self.last.get(element)
-        self.last[element] = t
-        if element < len(self.wheels):
-            if current == "contact":
-                graze = previous is not None and t - previous < _SAME_TIME
-                new[element] = "held" if graze else "air"
-                self.flight_start[element] = t
-            elif current == "air":
-                short = t - self.flight_start.get(element, -math.inf) < self.min_flight
-                new[element] = "held" if short else "contact"
-            else:
-                new[element] = "contact"
-        else:
-            new[element] = "free" if current == "engaged" else "engaged"
-        return tuple(new)
-
-    def initial_state(self, x0: np.ndarray, U0: np.ndarray) -> tuple[str, ...]:
-        state = []
-        for i in range(len(self.wheels)):
-            if not self.unilateral:
-                state.append("contact")
-                continue
-            total = self.static[i] + self.tyre_c[i] @ x0 + self.tyre_d[i] @ U0
-            spring = self.static[i] + self.spring_c[i] @ x0 + self.spring_d[i] @ U0
-            state.append("contact" if total > 0.0 and spring > 0.0 else "air")
-        for s, stop in enumerate(self.stops):
-            d = self.stop_c[s] @ x0
-            beyond = d < -stop.gap if stop.side == "bump" else d > stop.gap
-            state.append("engaged" if beyond else "free")
-        return tuple(state)
-
-
-# ------------------------------------------------------------------ simulate
-
-
-def simulate_contact_metrics(
-    model: LinearModel,
-    excitation,
-    t: np.ndarray,
-    names: Sequence[str],
-    x0: np.ndarray | None = None,
-    stops: Sequence[Stop | str] | None = (),
-    min_flight: float = MIN_FLIGHT,
-    contact: str = "unilateral",
-):
-    """Metrics of every parameter set of ``model`` with unilateral tyres and/or stops
-    (None: the stops the model file declares, at each set's parameters).
-
-    Each set is solved by :func:`simulate_contact` in turn (the events of each
-    are its own) and reduced by :func:`~motoride.simulation.contact_response.contact_metrics`;
-    only one set's history is held at a time.
-
-    Returns
-    -------
-    Metrics
-        Of the model's batch shape.
-    """
-    from motoride.simulation.metrics import Metrics, parse
-
-    parse(model, names)  # every name checked before any work
-    n = model.n
-    starts = None
-    if x0 is not None:
-        starts = np.broadcast_to(np.asarray(x0, dtype=float), model.shape + (2 * n,))
-        starts = starts.reshape(-1, 2 * n)
-    values: dict[str, list] = {}
-    times: dict[str, list] = {}
-    units: dict[str, str] = {}
-    for b in range(model.size):
-        member = model.member(np.unravel_index(b, model.shape)) if model.shape else model
-        start = None if starts is None else starts[b]
-        own = declared_stops(member) if stops is None else stops
-        response = simulate_contact(member, excitation, t, start, own, min_flight, contact)
-        one = contact_metrics(response, names)
-        for name in one:
-            values.setdefault(name, []).append(one._values[name].reshape(-1))
-            if name in one._times:
-                times.setdefault(name, []).append(one._times[name].reshape(-1))
-        units.update(one.units)
-    return Metrics(
-        {k: np.concatenate(v) for k, v in values.items()},
-        {k: np.concatenate(v) for k, v in times.items()},
-        units,
-        model.shape,
-    )
-
-
-def simulate_contact(
-    model: LinearModel,
+def solve_contact(
+    model,
     excitation,
     t: np.ndarray,
     x0: np.ndarray | None = None,
-    stops: Sequence[Stop | str] = (),
+    stops: Sequence[Stop] = (),
     min_flight: float = MIN_FLIGHT,
     contact: str = "unilateral",
 ) -> ContactResponse:
-    """Solve ``model`` with unilateral tyres and/or ``stops`` exactly on the grid ``t``.
+    """Solve one parameter set of ``model`` with unilateral tyres and/or ``stops`` exactly
+    on the uniform grid ``t`` (s), driven by ``excitation``.
 
     See :func:`motoride.simulate` with ``contact="unilateral"`` or ``stops``.
     """
     check_choice("contact", contact, CONTACTS, SimulationError)
-    from motoride.solve.events import Switching, exosystem, run
-
     if model.shape:
         raise SimulationError(
             f"contact = 'unilateral' simulates one parameter set at a time, not a batch of "
@@ -381,9 +51,8 @@ def simulate_contact(
         raise SimulationError(
             f"model {model.name} declares no gravity: a wheel's weight is needed to lift it"
         )
-    stops = tuple(s if isinstance(s, Stop) else parse_stop(s) for s in stops)
     min_flight = check_positive("min_flight", min_flight, "s", SimulationError)
-    elements = _Elements(model, stops, min_flight, contact == "unilateral")
+    elements = Elements(model, tuple(stops), min_flight, contact == "unilateral")
     n = model.n
     if x0 is None:
         x_start = np.zeros(2 * n)
@@ -404,18 +73,16 @@ def simulate_contact(
 
     def system(state):
         """The state's matrices, once its modes are known to be resolved by the step."""
-        from motoride.simulation import SAMPLES_PER_PERIOD
-
         A, B, g = elements.system(state)
-        fastest = float(np.abs(np.linalg.eigvals(A).imag).max()) / (2.0 * math.pi)
-        if fastest * SAMPLES_PER_PERIOD * step > 1.0 + 1e-9:
+        allowed, _ = step_allowed(np.linalg.eigvals(A))
+        if step > allowed * (1.0 + 1e-9):
             phrases = [
                 f"{elements.element_name(k)} {'off the road' if s == 'air' else 'engaged'}"
                 for k, s in enumerate(state)
                 if s in ("air", "engaged")
             ]
             where = f" with the {' and the '.join(phrases)}" if phrases else ""
-            allowed = 1.0 / (SAMPLES_PER_PERIOD * fastest)
+            fastest = 1.0 / (SAMPLES_PER_PERIOD * allowed)
             raise SimulationError(
                 f"dt = {step:.6g} s is not allowed: the model{where} has a mode of "
                 f"{fastest:.4g} Hz, which needs dt <= {allowed:.4g} s"
@@ -431,3 +98,109 @@ def simulate_contact(
             "are too extreme"
         )
     return ContactResponse(solution, model, elements)
+
+
+class SwitchedProjection:
+    """A unilateral run's outputs as :func:`motoride.solve.stream.reduce` reads a plan's:
+    ``block`` the samples, ``pointwise`` y, y', y'' of the piece's closed form."""
+
+    class _Plan:
+        n_members = 1
+
+    plan = _Plan()
+
+    def __init__(self, response: ContactResponse, channels: list[tuple[str, str | None]]):
+        self.response = response
+        self.channels = channels
+        self.grid = np.stack(
+            [response.output(o) if w is None else response.weighted(o, w) for o, w in channels]
+        )  # (p, T)
+
+    def block(self, times: np.ndarray, members: np.ndarray) -> np.ndarray:
+        lo = int(np.searchsorted(self.response.t, times[0]))
+        return self.grid[None, :, lo : lo + times.size]
+
+    def pointwise(self, times: np.ndarray, members: np.ndarray, columns: np.ndarray):
+        sol = self.response.solution
+        to_z = joint_map(sol.n_state, sol.exo.E)
+        out = [np.zeros(times.shape) for _ in range(3)]
+        for q, column in enumerate(np.asarray(columns).tolist()):
+            output, weighting = self.channels[column]
+            if weighting is not None:
+                raise SimulationError(f"{output} weighted by {weighting} has no closed form")
+            for b in range(times.shape[0]):
+                z, state = sol.joint(float(times[b, q]))
+                G = sol.modes[state].G
+                r = self.response._row(output, state) @ to_z
+                rate = G @ z
+                out[0][b, q] = r @ z
+                out[1][b, q] = r @ rate
+                out[2][b, q] = r @ (G @ rate)
+        return tuple(out)
+
+
+def contact_metrics(response: ContactResponse, names: Sequence[str]) -> Metrics:
+    """Metrics (:mod:`motoride.simulation.metrics` names) of one unilateral run, from its
+    samples and the closed form of its pieces, reduced as streamed metrics are.
+
+    ``contact_lost:<wheel>`` is 1 where the run recorded a flight of that wheel;
+    ``min_load:<wheel>`` is the smallest load the tyre carried (0 in the air).
+
+    Returns
+    -------
+    Metrics
+        Of shape ``()``.
+    """
+    model = response.model
+    metrics = parse(model, names)
+    channels, wants = channels_of(metrics)
+    projection = SwitchedProjection(response, channels)
+    result = reduce(projection, response.t, [wants[c] for c in channels], np.arange(1))
+    merged: dict = {c: {} for c in channels}
+    for j, c in enumerate(channels):
+        for reduction, by_column in result.items():
+            if j in by_column:
+                merged[c][reduction] = by_column[j]
+    flown = {
+        metric.name: np.array([1.0 if response.contact.flights[metric.target] else 0.0])
+        for metric in metrics
+        if metric.kind == "contact_lost"
+    }
+    return combine(model, metrics, merged, flown)
+
+
+def switched_metrics(
+    model,
+    excitation,
+    t: np.ndarray,
+    names: Sequence[str],
+    x0: np.ndarray | None = None,
+    stops: Sequence[Stop] | None = (),
+    min_flight: float = MIN_FLIGHT,
+    contact: str = "unilateral",
+) -> Metrics:
+    """Metrics of every parameter set of ``model`` with unilateral tyres and/or stops
+    (None: the stops the model file declares, at each set's parameters).
+
+    Each set is solved by :func:`solve_contact` in turn and reduced by
+    :func:`contact_metrics`; only one set's history is held at a time.
+
+    Returns
+    -------
+    Metrics
+        Of the model's batch shape.
+    """
+    parse(model, names)  # every name checked before any work
+    n = model.n
+    starts = None
+    if x0 is not None:
+        starts = np.broadcast_to(np.asarray(x0, dtype=float), model.shape + (2 * n,))
+        starts = starts.reshape(-1, 2 * n)
+    parts = []
+    for b in range(model.size):
+        member = model.member(b)
+        start = None if starts is None else starts[b]
+        own = declared_stops(member) if stops is None else stops
+        response = solve_contact(member, excitation, t, start, own, min_flight, contact)
+        parts.append(contact_metrics(response, names))
+    return Metrics.stack(parts, model.shape)

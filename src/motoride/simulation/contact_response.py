@@ -16,13 +16,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from motoride.errors import SimulationError, check_choice
-from motoride.models.linear import QUANTITIES, LinearModel
+from motoride.models.linear import LinearModel
+from motoride.models.outputs import QUANTITIES
 from motoride.simulation.response import Response
 
 if TYPE_CHECKING:
-    from motoride.simulation.contact import Stop, _Elements
+    from motoride.simulation.elements import Elements, Stop
 
-__all__ = ["ContactReport", "ContactResponse", "Flight", "StopEngagement", "contact_metrics"]
+__all__ = ["ContactReport", "ContactResponse", "Flight", "StopEngagement"]
 
 
 # ------------------------------------------------------------------- reports
@@ -162,7 +163,7 @@ class ContactResponse(Response):
     piece.  ``contact`` holds the flights, stop engagements and events.
     """
 
-    def __init__(self, solution, model: LinearModel, elements: _Elements):
+    def __init__(self, solution, model: LinearModel, elements: Elements):
         super().__init__(solution, model)
         self._elements = elements
         self._state_rows: dict = {}
@@ -211,8 +212,8 @@ class ContactResponse(Response):
         """Output ``full`` at one time (s), exact."""
         sol = self.solution
         z, state = sol.joint(time)
-        n = sol._n
-        xu1 = np.concatenate([z[:n], sol._exo.E @ z[n:-1], [1.0]])
+        n = sol.n_state
+        xu1 = np.concatenate([z[:n], sol.exo.E @ z[n:-1], [1.0]])
         return float(xu1 @ self._row(full, state))
 
     def output(self, quantity: str, name: str | None = None) -> np.ndarray:
@@ -257,7 +258,7 @@ class ContactResponse(Response):
         """``output`` weighted by an ISO 2631-1 weighting, exact: the filter's states are
         solved with each piece's closed form."""
         from motoride.comfort.weighting import weighting_state_space
-        from motoride.solve.events import _Mode, joint_map
+        from motoride.solve.events import Mode, joint_map
 
         full = self._name(output, None)
         key = f"{full}@{weighting}"
@@ -265,9 +266,9 @@ class ContactResponse(Response):
             return self._outputs[key]
         Af, Bf, Cf, Df = weighting_state_space(weighting)
         sol = self.solution
-        n, k = sol._n, Af.shape[0]
+        n, k = sol.n_state, Af.shape[0]
         size = sol.z.shape[1]
-        E = sol._exo.E
+        E = sol.exo.E
         to_z = joint_map(n, E)
         t = self.t
         dt = float(t[1] - t[0])
@@ -280,10 +281,10 @@ class ContactResponse(Response):
             if mode is None:  # the piece's system and the filter driven by its output
                 r = self._row(full, piece.state) @ to_z
                 H = np.zeros((size + k, size + k))
-                H[:size, :size] = sol._modes[piece.state].G
+                H[:size, :size] = sol.modes[piece.state].G
                 H[size:, :size] = np.outer(Bf, r)
                 H[size:, size:] = Af
-                mode = joint_modes[piece.state] = _Mode(H, dt, [], np.eye(size + k))
+                mode = joint_modes[piece.state] = Mode(H, dt, [], np.eye(size + k))
             last = end == t[-1]
             inside = np.flatnonzero((t >= piece.t) & ((t <= end) if last else (t < end)))
             joint = np.concatenate([piece.z, zf])
@@ -501,82 +502,3 @@ class ContactResponse(Response):
         time, d = self._extreme(full, start, end, sign)
         force = stop.stiffness * max(sign * d - stop.gap, 0.0)
         return StopEngagement(stop.name, start, end, force, time)
-
-
-# ------------------------------------------------------------------ metrics
-
-
-class _SwitchedProjection:
-    """A unilateral run's outputs as :func:`motoride.solve.stream.reduce` reads a plan's:
-    ``block`` the samples, ``pointwise`` y, y', y'' of the piece's closed form."""
-
-    class _Plan:
-        n_members = 1
-
-    plan = _Plan()
-
-    def __init__(self, response: ContactResponse, channels: list[tuple[str, str | None]]):
-        self.response = response
-        self.channels = channels
-        self.grid = np.stack(
-            [response.output(o) if w is None else response.weighted(o, w) for o, w in channels]
-        )  # (p, T)
-
-    def block(self, times: np.ndarray, members: np.ndarray) -> np.ndarray:
-        lo = int(np.searchsorted(self.response.t, times[0]))
-        return self.grid[None, :, lo : lo + times.size]
-
-    def pointwise(self, times: np.ndarray, members: np.ndarray, columns: np.ndarray):
-        from motoride.solve.events import joint_map
-
-        sol = self.response.solution
-        n = sol._n
-        E = sol._exo.E
-        to_z = joint_map(n, E)
-        out = [np.zeros(times.shape) for _ in range(3)]
-        for q, column in enumerate(np.asarray(columns).tolist()):
-            output, weighting = self.channels[column]
-            if weighting is not None:
-                raise SimulationError(f"{output} weighted by {weighting} has no closed form")
-            for b in range(times.shape[0]):
-                z, state = sol.joint(float(times[b, q]))
-                G = sol._modes[state].G
-                r = self.response._row(output, state) @ to_z
-                rate = G @ z
-                out[0][b, q] = r @ z
-                out[1][b, q] = r @ rate
-                out[2][b, q] = r @ (G @ rate)
-        return tuple(out)
-
-
-def contact_metrics(response: ContactResponse, names) -> dict[str, float]:
-    """Metrics (:mod:`motoride.simulation.metrics` names) of one unilateral run, from its
-    samples and the closed form of its pieces, reduced as streamed metrics are.
-
-    ``contact_lost:<wheel>`` is 1 where the run recorded a flight of that wheel;
-    ``min_load:<wheel>`` is the smallest load the tyre carried (0 in the air).
-
-    Returns
-    -------
-    Metrics
-        Of shape ``()``.
-    """
-    from motoride.simulation.metrics import _combine, channels_of, parse
-    from motoride.solve.stream import reduce
-
-    model = response.model
-    metrics = parse(model, names)
-    channels, wants = channels_of(metrics)
-    projection = _SwitchedProjection(response, channels)
-    result = reduce(projection, response.t, [wants[c] for c in channels], np.arange(1))
-    merged: dict = {c: {} for c in channels}
-    for j, c in enumerate(channels):
-        for reduction, by_column in result.items():
-            if j in by_column:
-                merged[c][reduction] = by_column[j]
-    out = _combine(model, metrics, merged)
-    for metric in metrics:
-        if metric.kind == "contact_lost":
-            flown = bool(response.contact.flights[metric.target])
-            out._values[metric.name] = np.array([1.0 if flown else 0.0])
-    return out

@@ -1,10 +1,29 @@
-"""``simulate``: a model driven along a road, solved exactly; random roads in the time domain."""
+"""The drive path: a model driven along a road, on a time grid, with its contact and stops.
+
+Every door of motoride (``simulate``, each command, a study, sensitivities,
+optimisation, the paper's study) reaches the solver through :func:`drive`: it
+takes the model, the road, the grid, the contact and the stops, and is the one
+place that
+
+* resolves the stops (by default the ones the model file declares, at each
+  parameter set's values; ``stops=()`` for none),
+* checks the sample step against the road and the model (:func:`check_step`),
+* derives each parameter set's wheel delays from the road's speed and builds
+  the excitation the solver integrates (one per distinct wheelbase; a random
+  road's profile drawn long enough for the run), and
+* chooses the solver: the exact linear solver for histories
+  (:meth:`Drive.response`), the streamed one for metrics
+  (:meth:`Drive.metrics`), or the exact event-driven one
+  (:mod:`motoride.simulation.contact`) whenever a tyre may lift or a stop act.
+
+:func:`simulate` is ``drive(...).response()`` or ``drive(...).metrics(names)``.
+"""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -18,60 +37,23 @@ from motoride.errors import (
 from motoride.models.linear import LinearModel
 from motoride.models.linear import model as make_model
 from motoride.roads.basic import Sine
-from motoride.roads.iso8608 import Amplitudes, RoadSpectrum, random_profile
+from motoride.roads.iso8608 import Amplitudes, RandomRoad, RoadSpectrum, random_profile
+from motoride.simulation.contact import solve_contact, switched_metrics
+from motoride.simulation.contact_response import ContactResponse
+from motoride.simulation.elements import CONTACTS, MIN_FLIGHT, Stop, declared_stops, parse_stop
+from motoride.simulation.grid import DT, T_END, aligned_step, check_step, time_grid
+from motoride.simulation.metrics import Metrics
 from motoride.simulation.response import Response
+from motoride.simulation.streaming import stream_metrics
+from motoride.solve import solve
 
-if TYPE_CHECKING:
-    from motoride.simulation.metrics import Metrics
-
-__all__ = [
-    "DT",
-    "METHODS",
-    "SAMPLES_PER_PERIOD",
-    "T_END",
-    "aligned_step",
-    "largest_step",
-    "simulate",
-    "simulate_random_road",
-    "time_grid",
-]
+__all__ = ["METHODS", "Drive", "drive", "simulate", "simulate_random_road"]
 
 METHODS = ("exact", "ivp")
 """``"exact"``: closed form / exact discretisation; ``"ivp"``: ``solve_ivp`` cross-check."""
 
-T_END = 10.0
-"""Default duration, s: the paper's 10 s."""
-DT = 1e-3
-"""Default sample step, s: 1 ms (the paper's 10 s in 10,001 samples)."""
-
-
-def time_grid(t_end: float, dt: float) -> np.ndarray:
-    """Uniform sample times from 0 to ``t_end`` with a step of (at most) ``dt``.
-
-    The step is ``t_end / ceil(t_end / dt)``: exactly ``dt`` when ``t_end`` is a
-    whole number of steps, as for the paper's 10 s at 1 ms (10,001 samples).
-    """
-    t_end = check_positive("t_end", t_end, "s", SimulationError)
-    dt = check_positive("dt", dt, "s", SimulationError)
-    if dt >= t_end:
-        raise SimulationError(
-            f"dt = {dt!r} s is not allowed with t_end = {t_end!r} s: must be < t_end"
-        )
-    steps = t_end / dt  # Python floats: inf, not an error, past the largest float
-    samples = steps + 1 if math.isfinite(steps) else math.inf
-    budget.check(
-        f"a time grid of {samples:.3g} samples",
-        16.0 * samples,
-        "shorten t_end or raise dt",
-        SimulationError,
-    )
-    # np.linspace(0, t_end, count) exactly (k times the step, the last time t_end itself),
-    # without its general-purpose checks.
-    count = math.ceil(steps - 1e-9) + 1
-    grid = np.arange(count, dtype=float)
-    grid *= t_end / (count - 1)
-    grid[-1] = t_end
-    return grid
+PAPER_ROAD = Sine()
+"""The paper's sinusoid, eq. (18): the road when none is given (a road never changes)."""
 
 
 def _model(model: object) -> LinearModel:
@@ -87,19 +69,266 @@ def _model(model: object) -> LinearModel:
     )
 
 
-_PAPER_ROAD = Sine()
-"""The paper's sinusoid, eq. (18): the road when none is given (a road never changes)."""
-
-
 def _road(road: object):
     if road is None:
-        return _PAPER_ROAD
+        return PAPER_ROAD
+    if isinstance(road, RoadSpectrum):
+        raise SimulationError(
+            f"road = {road!r} is a spectrum, which is not allowed: drive along "
+            "motoride.roads.RandomRoad(spectrum, speed, seed) or use motoride.spectral"
+        )
     if not (hasattr(road, "excitation") and hasattr(road, "speed")):
         raise SimulationError(
             f"road = {road!r} is not allowed: must be a road such as motoride.Sine(), "
             "motoride.Bump() or motoride.Profile(x, height)"
         )
     return road
+
+
+def _stops(stops: object) -> tuple[Stop, ...] | None:
+    if stops is None:
+        return None
+    if isinstance(stops, str | Stop):
+        stops = [stops]
+    try:
+        given = list(stops)  # type: ignore[call-overload]
+    except TypeError:
+        raise SimulationError(
+            f"stops = {stops!r} is not allowed: give a list of Stop or "
+            "'SUSPENSION:SIDE:GAP:STIFFNESS' strings, () for none"
+        ) from None
+    return tuple(s if isinstance(s, Stop) else parse_stop(s) for s in given)
+
+
+@dataclass(frozen=True, eq=False)
+class Drive:
+    """A model driven along a road on a time grid, checked: what one run needs.
+
+    Make one with :func:`drive`.
+
+    Attributes
+    ----------
+    model : LinearModel
+        Any batch shape.
+    road
+        A road of :mod:`motoride.roads`.
+    t : ndarray, shape (T,)
+        The uniform time grid, s.
+    contact : {"linear", "unilateral"}
+    stops : tuple of Stop, or None
+        None: each parameter set's declared stops (``model.stops``).
+    min_flight : float
+        s.
+    x0 : ndarray, shape (..., 2n), or None
+    method : {"exact", "ivp"}
+    """
+
+    model: LinearModel
+    road: object
+    t: np.ndarray
+    contact: str
+    stops: tuple[Stop, ...] | None
+    min_flight: float
+    x0: np.ndarray | None
+    method: str
+
+    @property
+    def switched(self) -> bool:
+        """Whether a tyre may lift or a stop act: the event-driven solver's runs."""
+        if self.contact == "unilateral":
+            return True
+        return bool(self.model.stops) if self.stops is None else bool(self.stops)
+
+    def stops_of(self, member: LinearModel) -> tuple[Stop, ...]:
+        """The stops acting on one parameter set."""
+        return declared_stops(member) if self.stops is None else self.stops
+
+    def delays(self) -> np.ndarray:
+        """Each parameter set's wheel delays at the road's speed, (nb, m), s."""
+        return self.model.input_delays(self.road.speed).reshape(-1, len(self.model.inputs))
+
+    def groups(self) -> list[tuple[np.ndarray, object]]:
+        """``(members, excitation)`` of each distinct wheelbase: the flat indices of the
+        parameter sets that share one excitation, and it."""
+        delays = self.delays()
+        if (delays == delays[0]).all():
+            return [(np.arange(delays.shape[0]), self._excitation(delays[0]))]
+        _, which = np.unique(delays, axis=0, return_inverse=True)
+        which = which.reshape(-1)
+        out = []
+        for group in np.unique(which):
+            members = np.flatnonzero(which == group)
+            out.append((members, self._excitation(delays[members[0]])))
+        return out
+
+    def _excitation(self, delays: np.ndarray):
+        road = self.road
+        if isinstance(road, RandomRoad):
+            road = road.for_run(float(self.t[-1]), delays)
+        return road.excitation(tuple(delays))
+
+    @property
+    def excitation(self):
+        """The road's excitation, shared by every parameter set (one wheelbase)."""
+        groups = self.groups()
+        if len(groups) > 1:
+            raise SimulationError(
+                "parameter sets with different wheelbases cannot share one road excitation: "
+                "simulate them separately, or ask for metrics"
+            )
+        return groups[0][1]
+
+    # ------------------------------------------------------------------ solve
+
+    def response(self) -> Response | ContactResponse:
+        """The time history (a batch in one call; with contact or stops, one set)."""
+        model = self.model
+        if self.switched:
+            if model.shape:
+                why = "declares stops" if self.stops is None else "has unilateral elements"
+                raise SimulationError(
+                    f"model {model.name} {why}: its histories are solved one parameter "
+                    "set at a time: simulate model.member(i), ask for metrics, or pass stops=()"
+                )
+            return solve_contact(
+                model,
+                self.excitation,
+                self.t,
+                self.x0,
+                self.stops_of(model),
+                self.min_flight,
+                self.contact,
+            )
+        # The state, and about as much again for the outputs and the solver's work.
+        history = model.size * self.t.size * 2 * model.n * 8.0 * 3
+        budget.check(
+            f"a response of {model.size} parameter set(s) x {self.t.size} samples",
+            history,
+            "shorten t_end, raise dt, ask for metrics instead of histories, or simulate fewer "
+            "parameter sets at a time",
+            SimulationError,
+        )
+        excitation = self.excitation
+        ss = model.state_space()
+        try:
+            with np.errstate(all="ignore"):  # overflow in a result the check then refuses
+                solution = solve(ss.A, ss.B, excitation, self.t, x0=self.x0, method=self.method)
+        except UntrustedResultError as error:
+            raise self._named(error) from None
+        return Response(solution, model)
+
+    def metrics(
+        self,
+        names: Sequence[str],
+        *,
+        members_per_chunk: int | None = None,
+        threads: int | None = None,
+    ) -> Metrics:
+        """Metrics of every parameter set, without histories (see :mod:`motoride.simulation.
+        metrics` for the names).
+
+        ``members_per_chunk`` and ``threads``: as for
+        :func:`~motoride.simulation.streaming.stream_metrics` (studies fix them, so that
+        the numbers do not depend on where they run).
+        """
+        if self.method != "exact":
+            raise SimulationError("metrics are computed by the exact solver: use method 'exact'")
+        model = self.model
+        parts = []
+        groups = self.groups()
+        whole = len(groups) == 1
+        for members, excitation in groups:
+            part = model if whole else model.subset(members)
+            x0 = self.x0 if whole or self.x0 is None else self._starts(members)
+            if self.switched:
+                parts.append(
+                    switched_metrics(
+                        part,
+                        excitation,
+                        self.t,
+                        names,
+                        x0,
+                        self.stops,
+                        self.min_flight,
+                        self.contact,
+                    )
+                )
+                continue
+            try:
+                with np.errstate(all="ignore"):
+                    parts.append(
+                        stream_metrics(
+                            part,
+                            excitation,
+                            self.t,
+                            names,
+                            x0,
+                            members_per_chunk=members_per_chunk,
+                            threads=threads,
+                        )
+                    )
+            except UntrustedResultError as error:
+                raise self._named(error, members) from None
+        if whole:
+            return parts[0]
+        order = np.argsort(np.concatenate([members for members, _ in groups]))
+        return Metrics.stack(parts, model.shape, order)
+
+    def _starts(self, members: np.ndarray) -> np.ndarray:
+        n2 = 2 * self.model.n
+        starts = np.broadcast_to(np.asarray(self.x0, dtype=float), self.model.shape + (n2,))
+        return starts.reshape(-1, n2)[members]
+
+    def _named(self, error: UntrustedResultError, members=None) -> UntrustedResultError:
+        """The solver's refusal, naming the batch member and its most extreme parameter."""
+        member = error.member if members is None else int(members[error.member])
+        where = f" (batch member {member})" if self.model.shape else ""
+        return UntrustedResultError(
+            f"{error}{where}; the most extreme parameter: {self.model.extreme_parameters(member)}",
+            member,
+        )
+
+
+def drive(
+    model: LinearModel | str | None = None,
+    road=None,
+    t_end: float = T_END,
+    dt: float = DT,
+    *,
+    method: str = "exact",
+    x0: np.ndarray | None = None,
+    contact: str = "linear",
+    stops: Sequence[object] | None = None,
+    min_flight: float | None = None,
+) -> Drive:
+    """The drive path: ``model`` on ``road`` over ``t_end`` s at steps of ``dt`` s, checked.
+
+    Parameters as for :func:`simulate`.
+
+    Returns
+    -------
+    Drive
+        Ask it for :meth:`~Drive.response` or :meth:`~Drive.metrics`.
+    """
+    model = _model(model)
+    road = _road(road)
+    check_choice("method", method, METHODS, SimulationError)
+    check_choice("contact", contact, CONTACTS, SimulationError)
+    min_flight = (
+        MIN_FLIGHT
+        if min_flight is None
+        else check_positive("min_flight", min_flight, "s", SimulationError)
+    )
+    chosen = Drive(
+        model, road, time_grid(t_end, dt), contact, _stops(stops), min_flight, x0, method
+    )
+    if chosen.switched and method != "exact":
+        raise SimulationError(
+            "contact = 'unilateral' and stops are solved by the exact event-driven solver: "
+            "use method 'exact'"
+        )
+    check_step(model, road, float(dt))
+    return chosen
 
 
 def simulate(
@@ -123,10 +352,11 @@ def simulate(
         solved in one call), a model name, or None for the paper's motorcycle
         (Table 1, castor 27 degrees).
     road
-        A road of :mod:`motoride.roads`; None for the paper's sinusoid, eq. (18),
-        with the rear input as printed (``Sine()``).
+        A road of :mod:`motoride.roads` (a :class:`~motoride.roads.RandomRoad`
+        too: its profile is drawn long enough for the run); None for the
+        paper's sinusoid, eq. (18), with the rear input as printed (``Sine()``).
     t_end, dt
-        Duration and sample step, s (see :func:`time_grid`).
+        Duration and sample step, s (see :func:`~motoride.simulation.grid.time_grid`).
     method
         ``"exact"`` (closed form / exact discretisation) or ``"ivp"``
         (:func:`scipy.integrate.solve_ivp` at rtol 1e-12, the cross-check).
@@ -144,176 +374,32 @@ def simulate(
         ``max(0, static + dynamic)``; wheels leave the road and land again,
         every event found on the exact solution (:mod:`motoride.simulation.contact`).
     stops : sequence of Stop or str, optional
-        Bump and top-out stops (:class:`motoride.simulation.contact.Stop` or
+        Bump and top-out stops (:class:`motoride.simulation.elements.Stop` or
         ``"SUSPENSION:SIDE:GAP:STIFFNESS"``), solved by the same event-driven
         exact scheme.  None (the default): the stops the model file declares
         (``model.stops``, at its parameter values); ``()`` for none.
     min_flight : float, optional
         Flights shorter than this (s) hold the wheel in contact (default
-        :data:`motoride.simulation.contact.MIN_FLIGHT`): bounces cannot accumulate.
+        :data:`motoride.simulation.elements.MIN_FLIGHT`): bounces cannot accumulate.
 
     Returns
     -------
     Response, or Metrics with ``metrics``; a
-    :class:`~motoride.simulation.contact.ContactResponse` (with ``.contact``, the flights,
-    stop engagements and events) for ``contact="unilateral"`` or ``stops``.
+    :class:`~motoride.simulation.contact_response.ContactResponse` (with ``.contact``,
+    the flights, stop engagements and events) for ``contact="unilateral"`` or stops.
     """
-    from motoride.simulation.contact import (
-        CONTACTS,
-        MIN_FLIGHT,
-        declared_stops,
-        simulate_contact,
-        simulate_contact_metrics,
+    run = drive(
+        model,
+        road,
+        t_end,
+        dt,
+        method=method,
+        x0=x0,
+        contact=contact,
+        stops=stops,
+        min_flight=min_flight,
     )
-    from motoride.solve import solve
-
-    model = _model(model)
-    road = _road(road)
-    check_choice("method", method, METHODS, SimulationError)
-    check_choice("contact", contact, CONTACTS, SimulationError)
-    if min_flight is not None:
-        min_flight = check_positive("min_flight", min_flight, "s", SimulationError)
-    declared = stops is None  # the model file's own stops, at each set's parameters
-    if declared:
-        if model.stops and model.shape and metrics is None:
-            raise SimulationError(
-                f"model {model.name} declares stops: its histories are solved one parameter "
-                "set at a time: simulate model.member(i), ask for metrics, or pass stops=()"
-            )
-        stops = declared_stops(model) if model.stops and not model.shape else ()
-    switched = contact == "unilateral" or bool(stops) or (declared and bool(model.stops))
-    if switched and method != "exact":
-        raise SimulationError(
-            "contact = 'unilateral' and stops are solved by the exact event-driven solver: "
-            "use method 'exact'"
-        )
-    t = time_grid(t_end, dt)
-    # The state, and about as much again for the outputs and the solver's work; metrics
-    # keep no history (only their blocks count, checked where they are made).
-    history = model.size * t.size * 2 * model.n * 8.0 * 3
-    budget.check(
-        f"a response of {model.size} parameter set(s) x {t.size} samples",
-        0.0 if metrics is not None else history,
-        "shorten t_end, raise dt, ask for metrics instead of histories, or simulate fewer "
-        "parameter sets at a time",
-        SimulationError,
-    )
-    _check_step(model, road, float(dt))
-    delays = model.input_delays(road.speed).reshape(-1, len(model.inputs))
-    if not (delays == delays[0]).all():
-        raise SimulationError(
-            "parameter sets with different wheelbases cannot share one road excitation: "
-            "simulate them separately"
-        )
-    if switched and metrics is not None:
-        return simulate_contact_metrics(
-            model,
-            road.excitation(tuple(delays[0])),
-            t,
-            metrics,
-            x0,
-            None if declared else stops,
-            MIN_FLIGHT if min_flight is None else min_flight,
-            contact,
-        )
-    if switched:
-        return simulate_contact(
-            model,
-            road.excitation(tuple(delays[0])),
-            t,
-            x0,
-            stops,
-            MIN_FLIGHT if min_flight is None else min_flight,
-            contact,
-        )
-    if metrics is not None:
-        if method != "exact":
-            raise SimulationError("metrics are computed by the exact solver: use method 'exact'")
-        from motoride.simulation.metrics import stream_metrics
-
-        excitation = road.excitation(tuple(delays[0]))
-        try:
-            with np.errstate(all="ignore"):
-                return stream_metrics(model, excitation, t, metrics, x0)
-        except UntrustedResultError as error:
-            raise UntrustedResultError(
-                f"{error}; the most extreme parameter: {model.extreme_parameters(error.member)}",
-                error.member,
-            ) from None
-    ss = model.state_space()
-    try:
-        with np.errstate(all="ignore"):  # overflow in a result the check then refuses
-            solution = solve(
-                ss.A, ss.B, road.excitation(tuple(delays[0])), t, x0=x0, method=method
-            )
-    except UntrustedResultError as error:
-        where = f" (batch member {error.member})" if model.shape else ""
-        raise UntrustedResultError(
-            f"{error}{where}; the most extreme parameter: "
-            f"{model.extreme_parameters(error.member)}",
-            error.member,
-        ) from None
-    return Response(solution, model)
-
-
-SAMPLES_PER_PERIOD = 10
-"""Fewest samples per period of the road's frequency and of the fastest oscillating mode."""
-
-
-def largest_step(model: LinearModel, road) -> tuple[float, str]:
-    """The largest sample step that resolves ``road`` and ``model``, s, and what sets it.
-
-    :data:`SAMPLES_PER_PERIOD` samples per period of the road's highest
-    frequency (``road.frequency``) and of the highest damped frequency of the
-    model's oscillating modes: coarser samples would misstate peaks, r.m.s.
-    values and weighted accelerations, however exact each sample is.
-    """
-    limits = []
-    frequency = getattr(road, "frequency", None)
-    if frequency:
-        limits.append((float(frequency), f"the road's {float(frequency):.4g} Hz"))
-    damped = np.abs(model.eigenvalues().imag).max() / (2 * math.pi)
-    if np.isfinite(damped) and damped > 0.0:
-        limits.append((float(damped), f"the model's fastest oscillating mode ({damped:.4g} Hz)"))
-    if not limits:
-        return math.inf, ""
-    fastest, reason = max(limits)
-    return 1.0 / (SAMPLES_PER_PERIOD * fastest), reason
-
-
-def _check_step(model: LinearModel, road, step: float) -> None:
-    allowed, reason = largest_step(model, road)
-    if step > allowed * (1.0 + 1e-9):
-        raise SimulationError(
-            f"dt = {step:.6g} s is not allowed: {reason} needs at least {SAMPLES_PER_PERIOD} "
-            f"samples a period, so dt <= {allowed:.4g} s"
-        )
-
-
-def aligned_step(model: LinearModel, dx: float = 0.01) -> float:
-    """The largest sample spacing <= ``dx`` (m) that divides the distances between the inputs.
-
-    With this spacing and a time step ``dx / V``, every wheel's knots fall on
-    the time grid and the exact solver takes its fast first-order-hold path
-    (see :mod:`motoride.solve`).  For one input (quarter car) it is ``dx``.
-    """
-    dx = check_positive("dx", dx, "m", SimulationError)
-    if model.shape:
-        model = model.member(0)
-    positions = np.asarray(model.input_positions, dtype=float)
-    gaps = positions.max() - positions
-    gaps = gaps[gaps > 1e-12]
-    if gaps.size == 0:
-        return dx
-    longest = float(gaps.max())
-    step = longest / math.ceil(longest / dx - 1e-9)
-    ratios = gaps / step
-    if np.any(np.abs(ratios - np.round(ratios)) > 1e-9 * ratios.max()):
-        raise SimulationError(
-            f"the inputs of {model.name} at {positions.tolist()!r} m have no common spacing "
-            f"near dx = {dx!r} m: choose the profile spacing yourself"
-        )
-    return step
+    return run.response() if metrics is None else run.metrics(metrics)
 
 
 def simulate_random_road(
@@ -328,10 +414,10 @@ def simulate_random_road(
     """Drive ``model`` from rest along a seeded random profile, solved exactly.
 
     The profile (:func:`~motoride.roads.random_profile`) has a spacing of
-    :func:`aligned_step` ``(model, dx)`` and the time step is that spacing
-    over ``speed``, so that the exact solver's first-order hold is the
-    profile itself.  The duration is ``t_end`` rounded up to a whole number
-    of steps.
+    :func:`~motoride.simulation.grid.aligned_step` ``(model, dx)`` and the time
+    step is that spacing over ``speed``, so that the exact solver's first-order
+    hold is the profile itself.  The duration is ``t_end`` rounded up to a whole
+    number of steps.
 
     Parameters
     ----------

@@ -15,8 +15,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from motoride.comfort.weighting import weighting_parameters
 from motoride.errors import ResponseError, check_choice, check_real, optional_import
-from motoride.models.linear import QUANTITIES, LinearModel
+from motoride.models import outputs
+from motoride.models.linear import LinearModel
+from motoride.models.outputs import QUANTITIES
+from motoride.simulation.streaming import weighted_signal
+from motoride.solve.peaks import refine_peak, refined_rows
+from motoride.solve.stream import trapezoid_weights
 
 if TYPE_CHECKING:
     from motoride.solve import Solution
@@ -124,28 +130,16 @@ class Response:
     # ---------------------------------------------------------------- outputs
 
     def _name(self, quantity: str, name: str | None) -> str:
-        """The output name ``"<quantity>:<name>"`` of a (quantity, name) or a full name."""
+        """The output name ``"<quantity>:<name>"`` of a (quantity, name) or a full name,
+        checked (:func:`motoride.models.outputs.check`)."""
         if name is None:
             if not isinstance(quantity, str) or ":" not in quantity:
                 raise ResponseError(
                     f"output {quantity!r} is not allowed: give (quantity, name), e.g. "
                     "('acceleration', coordinate), or a full name such as 'tyre_load:<wheel>'"
                 )
-            full = quantity
-        else:
-            full = f"{quantity}:{name}"
-        if full not in self.model.output_names():
-            known, _, rest = full.partition(":")
-            if known in QUANTITIES and rest not in self.coordinates:
-                raise ResponseError(
-                    f"unknown coordinate {rest!r}: allowed are {', '.join(self.coordinates)}"
-                )
-            allowed = ", ".join(QUANTITIES + tuple(o.key for o in self.model.outputs))
-            raise ResponseError(
-                f"unknown output {full!r} for model {self.model.name}: allowed are "
-                f"<quantity>:<coordinate> with quantity in {allowed}"
-            )
-        return full
+            return outputs.check(self.model, quantity)
+        return outputs.check(self.model, f"{quantity}:{name}")
 
     def _rows(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         C, D = self.model.output_matrices([name])
@@ -185,16 +179,13 @@ class Response:
         linear system driven by the same road: the samples are those of the
         exact weighted signal, shape (..., T), not a filtering of samples.
         """
-        from motoride.comfort.weighting import weighting_parameters
-        from motoride.simulation.metrics import weighted_signal
-
         full = self._name(output, None)
         weighting_parameters(weighting)
         key = f"{full}@{weighting}"
         if key not in self._outputs:
             x0 = self.solution.x[..., 0, :]
             values = weighted_signal(
-                self.model, self.solution._plan.excitation, self.t, full, weighting, x0
+                self.model, self.solution.excitation, self.t, full, weighting, x0
             )
             values.setflags(write=False)
             self._outputs[key] = values
@@ -216,8 +207,6 @@ class Response:
             positive value, with the signed value in :attr:`Peak.signed`),
             largest y, or smallest y.
         """
-        from motoride.solve import refine_peak
-
         full = self._name(quantity, name)
         check_choice("kind", kind, PEAK_KINDS, ResponseError)
         c, d = self._rows(full)
@@ -262,20 +251,17 @@ class Response:
         "rms": ...}`` (unbatched responses only).
         """
         self._single("summary")
-        from motoride.solve.peaks import _refined_rows
-        from motoride.solve.stream import _trapezoid_weights
-
         check_choice("kind", kind, PEAK_KINDS, ResponseError)
         names = self.model.output_names()[: len(QUANTITIES) * len(self.coordinates)]
         C, D = self.model.output_matrices(names)
         rows = C[None], D[None]
-        projection = self.solution._plan.project(*rows)
-        y = self.solution._grid_outputs(*rows, projection)  # (1, q, T)
+        projection = self.solution.plan.project(*rows)
+        y = self.solution.grid_outputs(*rows, projection)  # (1, q, T)
         kinds = [kind] * len(names)
         values, times, _ = (
-            a[0] for a in _refined_rows(self.solution, *rows, kinds, y=y, projection=projection)
+            a[0] for a in refined_rows(self.solution, *rows, kinds, y=y, projection=projection)
         )
-        weights = _trapezoid_weights(self.t, 0, self.t.size)
+        weights = trapezoid_weights(self.t, 0, self.t.size)
         squares = np.multiply(y[0], y[0], out=y[0])  # y is this call's own: no second copy
         rms = np.sqrt(np.matmul(squares, weights) / (self.t[-1] - self.t[0]))
         out: dict[str, dict[str, dict[str, float]]] = {}

@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from motoride import budget
-from motoride.errors import SpectralError, check_integer, check_positive
+from motoride.errors import SpectralError, check_integer, check_positive, check_vector
 from motoride.models.linear import LinearModel
 from motoride.roads.iso8608 import DEFAULT_BAND, WAVINESS, RoadSpectrum, iso8608
 
@@ -58,69 +58,6 @@ DEFAULT_F_RANGE: tuple[float, float] = (0.1, 50.0)
 """Default frequency range of a transmissibility, Hz: below the body modes to above wheel hop."""
 DEFAULT_POINTS: int = 61
 """Default number of log-spaced frequencies of a transmissibility (20 per decade and more)."""
-
-
-def _positive(name: str, value: object, unit: str) -> float:
-    return check_positive(name, value, unit, SpectralError)
-
-
-def _speed(value: object) -> float:
-    """A vehicle speed, m/s: finite and > 0."""
-    return _positive("speed", value, "m/s")
-
-
-def _speeds(values: ArrayLike) -> FloatArray:
-    try:
-        speeds = np.array(values, dtype=float)
-    except (TypeError, ValueError, OverflowError):
-        raise SpectralError(
-            f"speeds = {values!r} is not allowed: must be a 1-D array of speeds (m/s)"
-        ) from None
-    if speeds.ndim != 1 or speeds.size == 0:
-        raise SpectralError(
-            f"speeds has shape {speeds.shape}, which is not allowed: must be a non-empty 1-D array"
-        )
-    bad = np.flatnonzero(~(np.isfinite(speeds) & (speeds > 0.0)))
-    if bad.size:
-        raise SpectralError(
-            f"speeds[{bad[0]}] = {float(speeds[bad[0]])!r} m/s is not allowed: "
-            "must be finite and > 0"
-        )
-    return speeds
-
-
-def _frequencies(f: ArrayLike) -> FloatArray:
-    try:
-        freq = np.array(f, dtype=float)
-    except (TypeError, ValueError, OverflowError):
-        raise SpectralError(
-            f"f = {f!r} is not allowed: must be a 1-D array of frequencies (Hz)"
-        ) from None
-    freq = np.atleast_1d(freq)
-    if freq.ndim != 1 or freq.size == 0:
-        raise SpectralError(
-            f"f has shape {freq.shape}, which is not allowed: must be a non-empty 1-D array"
-        )
-    bad = np.flatnonzero(~(np.isfinite(freq) & (freq >= 0.0)))
-    if bad.size:
-        raise SpectralError(
-            f"f[{bad[0]}] = {float(freq[bad[0]])!r} Hz is not allowed: must be finite and >= 0"
-        )
-    return freq
-
-
-def _output_matrices(model: LinearModel, names: Sequence[str]):
-    """``model.output_matrices`` with a SpectralError for a bad name."""
-    from motoride.errors import ModelError
-
-    try:
-        return model.output_matrices(names)
-    except ModelError as error:
-        raise SpectralError(str(error)) from None
-
-
-def _points(name: str, value: object, minimum: int) -> int:
-    return check_integer(name, value, minimum, None, SpectralError)
 
 
 # ---------------------------------------------------------------- frequency response
@@ -206,7 +143,9 @@ class FrequencyResponse:
         SpectralError
             For a speed that is not finite and > 0.
         """
-        tau = self._model.input_delays(_speed(speed))  # (..., m)
+        tau = self._model.input_delays(
+            check_positive("speed", speed, "m/s", SpectralError)
+        )  # (..., m)
         phase = np.exp(-2j * math.pi * self.f[:, None] * tau[..., None, :])  # (..., F, m)
         return np.einsum("...fpm,...fm->...fp", self.H, phase)
 
@@ -244,13 +183,13 @@ def frequency_response(
     >>> round(float(abs(H[0, 0, 0])), 12)     # a static road lift lifts the body as much
     1.0
     """
-    freq = _frequencies(f)
+    freq = check_vector("f", f, "Hz", SpectralError, minimum=0.0, scalar=True)
     names = (
         [f"acceleration:{q}" for q in model.coordinates]
         if outputs is None
         else ([outputs] if isinstance(outputs, str) else list(outputs))
     )
-    C_y, D_y = _output_matrices(model, names)
+    C_y, D_y = model.output_matrices(names)
     budget.check(
         f"a frequency response at {freq.size} frequencies",
         model.size * freq.size * (len(names) + model.n) * len(model.inputs) * 16.0 * 2,
@@ -346,7 +285,7 @@ def response_psd(
     """
     if not isinstance(road, RoadSpectrum):
         raise SpectralError(f"road = {road!r} is not allowed: must be a RoadSpectrum")
-    speed = _speed(speed)
+    speed = check_positive("speed", speed, "m/s", SpectralError)
     response = frequency_response(model, f, outputs)
     track = response.single_track(speed)
     track = _weighted(track, response.f, _weights(response.outputs, weighting))
@@ -408,7 +347,7 @@ class SpectralResponse:
         ``(1/T) int S(f)^2 df`` (Bendat & Piersol, *Random Data*, the
         variance of a mean-square estimate).  Shape (..., p).
         """
-        duration = _positive("duration", duration, "s")
+        duration = check_positive("duration", duration, "s", SpectralError)
         return np.trapezoid(self.psd**2, self.f, axis=-2) / duration
 
 
@@ -462,8 +401,8 @@ def spectral_response(
     """
     if not isinstance(road, RoadSpectrum):
         raise SpectralError(f"road = {road!r} is not allowed: must be a RoadSpectrum")
-    speed = _speed(speed)
-    n_points = _points("n_points", n_points, 16)
+    speed = check_positive("speed", speed, "m/s", SpectralError)
+    n_points = check_integer("n_points", n_points, 16, None, SpectralError)
     f = _log_grid(*road.band_hz(speed), n_points)
     response = frequency_response(model, f, outputs)
     weights = _weights(response.outputs, weighting)
@@ -553,13 +492,13 @@ def speed_study(
     SpeedStudy
         ``rms`` of shape (..., C, S).
     """
-    speeds = _speeds(speeds)
-    n_points = _points("n_points", n_points, 16)
+    speeds = check_vector("speeds", speeds, "m/s", SpectralError, above=0.0, scalar=True)
+    n_points = check_integer("n_points", n_points, 16, None, SpectralError)
     spectra = [iso8608(c, band=band, waviness=waviness) for c in classes]
     if not spectra:
         raise SpectralError("classes = () is not allowed: name at least one road class")
     name = model.comfort_output if output is None else output
-    _output_matrices(model, [name])
+    model.output_matrices([name])
     unit_road = spectra[0].scaled(1.0)
     n = _log_grid(*unit_road.band, n_points)
     f = (speeds[:, None] * n[None, :]).reshape(-1)  # (S K,)

@@ -5,7 +5,7 @@
     study.run(spec, "castor.zarr")
     ds = study.load("castor.zarr")              # an xarray.Dataset
 
-:func:`read` checks a study file (:mod:`motoride.study.spec`); :func:`run`
+:func:`read` checks a study file (:mod:`motoride.study.definition`); :func:`run`
 computes the units of work the store lacks, in this process, in local
 processes or on a Dask cluster (:mod:`motoride.study.runner`), each unit's
 metrics streamed without histories; :func:`load` opens the store as an
@@ -14,8 +14,8 @@ metrics streamed without histories; :func:`load` opens the store as an
 """
 
 from motoride.errors import StudyError
+from motoride.study.definition import Axis, Study, parse, read
 from motoride.study.runner import Summary, run
-from motoride.study.spec import Axis, Study, parse, read
 from motoride.study.store import load
 
 __all__ = ["Axis", "Study", "StudyError", "Summary", "load", "parse", "read", "run"]

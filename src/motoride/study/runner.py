@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 from motoride import budget
 from motoride.errors import StudyError, optional_import
-from motoride.study.spec import Study
+from motoride.study.definition import Study
 from motoride.study.store import Store
 from motoride.study.work import Unit, evaluate, units
 

@@ -22,14 +22,13 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from motoride.errors import StudyError, optional_import
-from motoride.study.spec import FORMAT, Study
+from motoride import files
+from motoride.errors import FileError, StudyError, optional_import
+from motoride.study.definition import FORMAT, Study
 from motoride.study.work import Unit, chunk_shape, units
 
 __all__ = ["Store", "load"]
@@ -110,14 +109,14 @@ def _variable(metric: str) -> str:
 
 
 def _create(target: Path, study: Study) -> None:
-    """Build the skeleton aside and rename it into place."""
+    """Build the skeleton aside and rename it into place (:func:`motoride.files.build_folder`)."""
     zarr = _zarr()
     parent = target.parent if str(target.parent) else Path(".")
     if not parent.is_dir():
         raise StudyError(f"store {target}: the folder {parent} does not exist")
-    aside = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=parent))
-    try:
-        group = zarr.open_group(str(aside / "store"), mode="w-", zarr_format=3)
+
+    def build(aside: Path) -> None:
+        group = zarr.open_group(str(aside), mode="w", zarr_format=3)
         group.attrs.update(
             {
                 MARK: FORMAT,
@@ -166,9 +165,11 @@ def _create(target: Path, study: Study) -> None:
         count = len(units(study))
         sub = group.create_group("motoride")
         sub.create_array("done", shape=(count,), chunks=(1,), dtype="u1", fill_value=0)
-        os.replace(aside / "store", target)
-    finally:
-        shutil.rmtree(aside, ignore_errors=True)
+
+    try:
+        files.build_folder(target, build, option="store")
+    except FileError as error:
+        raise StudyError(str(error)) from None
 
 
 def load(path: str | os.PathLike):

@@ -19,9 +19,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from motoride.study.spec import Study, make_road
+from motoride.errors import MotorideError, StudyError
+from motoride.models.linear import model as make_model
+from motoride.simulation.drive import drive
+from motoride.spectral.metrics import spectral_metrics
+from motoride.study.definition import Study, study_road
 
-__all__ = ["MEMBERS", "Unit", "evaluate", "units"]
+__all__ = ["MEMBERS", "Unit", "case_metrics", "evaluate", "units"]
 
 MEMBERS = 32
 """Parameter sets per solver chunk inside a unit: fixed, for reproducible bits."""
@@ -124,9 +128,6 @@ def evaluate(study: Study, unit: Unit, samples: dict | None = None) -> dict[str,
     StudyError
         When a design cannot be computed (the message names the design).
     """
-    import motoride
-    from motoride.errors import MotorideError
-
     values = design_values(study, unit, samples)
     size = unit.size
     out = {name: np.full(size, np.nan) for name in study.metrics}
@@ -146,8 +147,8 @@ def evaluate(study: Study, unit: Unit, samples: dict | None = None) -> dict[str,
         try:
             model = models.get(same)
             if model is None:
-                model = models[same] = motoride.model(study.model, params=params)
-            for name, result in _group(study, model, overrides).items():
+                model = models[same] = make_model(study.model, params=params)
+            for name, result in case_metrics(study, model, overrides).items():
                 out[name][index] = result
         except MotorideError as error:
             raise _culprit(study, values, index, overrides, params, error) from None
@@ -156,13 +157,10 @@ def evaluate(study: Study, unit: Unit, samples: dict | None = None) -> dict[str,
 
 def _culprit(study, values, index, overrides, params, error) -> Exception:
     """The error of the first design of a failed group that fails alone, naming it."""
-    import motoride
-    from motoride.errors import MotorideError, StudyError
-
     for i, design_index in enumerate(index):
         single = {k: (v[i] if np.ndim(v) else v) for k, v in params.items()}
         try:
-            _group(study, motoride.model(study.model, params=single), overrides)
+            case_metrics(study, make_model(study.model, params=single), overrides)
         except MotorideError as alone:
             design = {n: _plain(values[n][design_index]) for n in values}
             return StudyError(f"design {design}: {alone}")
@@ -174,57 +172,17 @@ def _plain(value):
     return value if isinstance(value, str) else float(value)
 
 
-def _group(study: Study, model, overrides: dict) -> dict[str, np.ndarray]:
-    """The metrics of a batch model on one road (split further by wheel delays)."""
-    from motoride.simulation.drive import _check_step, time_grid
-    from motoride.simulation.metrics import spectral_metrics, stream_metrics
-
-    road = make_road(study, overrides)
-    spectral = study.road_kind == "iso8608"
-    speed = road[1] if spectral else road.speed
-    delays = model.input_delays(speed).reshape(model.size, -1)
+def case_metrics(study: Study, model, overrides: dict) -> dict[str, np.ndarray]:
+    """The metrics of a batch model on one road: spectral ones from the frequency response,
+    time-domain ones through the drive path (its contact and the model's stops), in fixed
+    chunks of :data:`MEMBERS` sets on one thread."""
+    road = study_road(study, overrides)
     out: dict[str, np.ndarray] = {}
     if study.spectral_metrics:
-        metrics = spectral_metrics(model, road[0], speed, study.spectral_metrics)
+        metrics = spectral_metrics(model, road.spectrum, road.speed, study.spectral_metrics)
         out.update({name: np.reshape(metrics[name], -1) for name in study.spectral_metrics})
-    if not study.time_metrics:
-        return out
-    t = time_grid(study.t_end, study.dt)
-    results = {name: np.empty(model.size) for name in study.time_metrics}
-    _, which = np.unique(delays, axis=0, return_inverse=True)
-    for group in np.unique(which):
-        members = np.flatnonzero(which.ravel() == group)
-        part = model.subset(members)
-        if spectral:
-            from motoride.roads import random_profile
-
-            spectrum, _, options = road
-            length = speed * study.t_end + float(delays[members[0]].max()) * speed + 1.0
-            profile = random_profile(
-                spectrum,
-                length=length,
-                dx=float(options["dx"]),
-                seed=int(options["seed"]),
-                speed=speed,
-                amplitudes=options["amplitudes"],
-            )
-            this_road = profile
-        else:
-            this_road = road
-        _check_step(part, this_road, study.dt)
-        excitation = this_road.excitation(tuple(delays[members[0]]))
-        with np.errstate(all="ignore"):
-            if study.contact == "unilateral" or part.stops:  # switched: set by set, exact
-                from motoride.simulation.contact import simulate_contact_metrics
-
-                metrics = simulate_contact_metrics(
-                    part, excitation, t, study.time_metrics, stops=None, contact=study.contact
-                )
-            else:
-                metrics = stream_metrics(
-                    part, excitation, t, study.time_metrics, members_per_chunk=MEMBERS, threads=1
-                )
-        for name in study.time_metrics:
-            results[name][members] = np.reshape(metrics[name], -1)
-    out.update(results)
+    if study.time_metrics:
+        run = drive(model, road, study.t_end, study.dt, contact=study.contact)
+        metrics = run.metrics(study.time_metrics, members_per_chunk=MEMBERS, threads=1)
+        out.update({name: np.reshape(metrics[name], -1) for name in study.time_metrics})
     return out

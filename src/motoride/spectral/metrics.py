@@ -1,0 +1,85 @@
+"""Metrics on an ISO 8608 road from the frequency response, without a time simulation.
+
+``spectral_rms:<output>`` (any output, ``tyre_load_ratio:<wheel>`` too) and
+``spectral_a_w:<occupant>[:axis]`` (the weighted r.m.s. of an axis, as ``a_w``),
+from the band mean square of :mod:`motoride.spectral.mean_square`.  The names
+follow the grammar of :mod:`motoride.simulation.metrics`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from motoride.comfort.scale import AXIS_WEIGHTINGS
+from motoride.errors import MetricError
+from motoride.simulation.metrics import Metric, Metrics, main_axis, occupant_axis, output_metric
+from motoride.spectral.mean_square import band_mean_square
+
+__all__ = ["PREFIX", "SPECTRAL_KINDS", "parse_spectral", "spectral_metrics"]
+
+SPECTRAL_KINDS = ("spectral_rms", "spectral_a_w")
+"""The spectral metric kinds."""
+PREFIX = "spectral_"
+"""What every spectral metric's name begins with."""
+
+
+def parse_spectral(model, names: Sequence[str]) -> list[Metric]:
+    """Check spectral metric names against ``model`` (:data:`SPECTRAL_KINDS`).
+
+    Each Metric's channels are ``(output, weighting, "rms")``.
+    """
+    out = []
+    for name in names:
+        kind, _, target = name.partition(":") if isinstance(name, str) else ("", "", "")
+        if kind not in SPECTRAL_KINDS or not target:
+            raise MetricError(
+                f"unknown spectral metric {name!r}: write spectral_rms:<output> or "
+                "spectral_a_w:<occupant>"
+            )
+        if kind == "spectral_rms":
+            out.append(output_metric(model, name, kind, target, "rms"))
+            continue
+        _, axes = occupant_axis(model, target)
+        axis, q = axes[0] if ":" in target else main_axis(axes)
+        channels = ((f"acceleration:{q}", AXIS_WEIGHTINGS[axis], "rms"),)
+        out.append(Metric(name, kind, target, model.unit("acceleration", q), channels))
+    return out
+
+
+def channels(metrics: Sequence[Metric]) -> list[tuple[str, str | None]]:
+    """The distinct (output, weighting) pairs the metrics need, in order."""
+    return list(dict.fromkeys((o, w) for m in metrics for o, w, _ in m.channels))
+
+
+def spectral_metrics(model, spectrum, speed: float, names: Sequence[str]) -> Metrics:
+    """Spectral metrics (:data:`SPECTRAL_KINDS`) of every member on an ISO 8608 road.
+
+    Parameters
+    ----------
+    model : LinearModel
+        Any batch shape.
+    spectrum : motoride.roads.RoadSpectrum
+    speed : float
+        m/s.
+    names : sequence of str
+
+    Returns
+    -------
+    Metrics
+    """
+    metrics = parse_spectral(model, names)
+    pairs = channels(metrics)
+    square = band_mean_square(
+        model, spectrum, speed, [o for o, _ in pairs], [w for _, w in pairs]
+    ).reshape(model.size, len(pairs))
+    values, units = {}, {}
+    for metric in metrics:
+        output, weighting, _ = metric.channels[0]
+        value = np.sqrt(square[:, pairs.index((output, weighting))])
+        if metric.ratio is not None:
+            value = metric.ratio.apply(value, metric.ratio.static(model))
+        values[metric.name] = value
+        units[metric.name] = metric.unit
+    return Metrics(values, {}, units, model.shape)
