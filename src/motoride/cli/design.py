@@ -1,4 +1,4 @@
-"""``motoride sensitivity`` and ``motoride optimize``: exact gradients, and designs from them."""
+"""``motoride sensitivity`` and ``motoride optimize``: gradients, and designs from them."""
 
 from __future__ import annotations
 
@@ -7,20 +7,14 @@ import json
 import math
 from pathlib import Path
 
+from motoride import files, plots
 from motoride.cli.format import emit_json, number, table
-from motoride.cli.options import model_from_args
+from motoride.cli.inputs import model_from_args, road_from_args, stops_from_args
+from motoride.design.optimum import optimize as solve
+from motoride.design.sensitivities import sensitivity as compute
+from motoride.study import read
 
-__all__ = ["add_commands", "optimize", "sensitivity"]
-
-
-def _road(args):
-    from motoride.roads import Bump, Sine, iso8608
-
-    if args.road == "iso8608":
-        return iso8608(args.road_class)
-    if args.road == "sine":
-        return Sine(speed=args.speed, rear_input=args.rear_input)
-    return Bump(speed=args.speed)
+__all__ = ["optimize", "sensitivity"]
 
 
 def _default_metrics(model, spectral: bool) -> list[str]:
@@ -39,27 +33,33 @@ def _default_metrics(model, spectral: bool) -> list[str]:
 
 
 def sensitivity(args: argparse.Namespace) -> int:
-    from motoride.design.sensitivities import sensitivity as compute
-
-    extra = {"castor_deg": args.castor} if args.castor is not None else {}
-    model = model_from_args(args, **extra)
-    road = _road(args)
+    model = model_from_args(args)
+    road = road_from_args(args)
     spectral = args.road == "iso8608"
     metrics = args.metrics or _default_metrics(model, spectral)
     result = compute(
-        model, road, metrics, args.free or None, speed=args.speed, t_end=args.t_end, dt=args.dt
+        model,
+        road,
+        metrics,
+        args.free or None,
+        t_end=args.t_end,
+        dt=args.dt,
+        contact=args.contact,
+        stops=stops_from_args(args),
+        min_flight=args.min_flight,
     )
     if args.json:
         emit_json(
             {
                 "model": model.name,
                 "road": args.road,
-                "speed": args.speed,
+                "speed": road.speed,
                 "parameters": result.parameters,
                 "metrics": {
                     name: {
                         "value": result.values[name],
                         "unit": result.units[name],
+                        "method": result.method[name],
                         "ranked": [
                             {"parameter": p, "derivative": g, "elasticity": e}
                             for p, g, e in result.ranked(name)
@@ -70,11 +70,12 @@ def sensitivity(args: argparse.Namespace) -> int:
             }
         )
         return 0
-    where = f"ISO 8608 class {args.road_class}" if spectral else args.road
-    print(f"# {model.name} on {where} at {number(args.speed)} m/s: exact sensitivities")
+    where = f"ISO 8608 {road.spectrum.label}" if spectral else args.road
+    print(f"# {model.name} on {where} at {number(road.speed)} m/s: sensitivities")
     for name in metrics:
         unit = result.units[name]
-        print(f"\n{name} = {number(result.values[name])} {unit}".rstrip())
+        how = result.method[name]
+        print(f"\n{name} = {number(result.values[name])} {unit} ({how})".replace("  (", " ("))
         rows = [
             [
                 p,
@@ -91,9 +92,6 @@ def sensitivity(args: argparse.Namespace) -> int:
 
 
 def optimize(args: argparse.Namespace) -> int:
-    from motoride.design.optimum import optimize as solve
-    from motoride.study import read
-
     result = solve(read(args.study))
     if args.out is not None:
         _write(result, args.out)
@@ -141,8 +139,6 @@ def _comparison(result) -> str:
 
 
 def _write(result, out: str) -> None:
-    from motoride import files, plots
-
     def build(folder: Path) -> None:
         (folder / "optimum.json").write_text(json.dumps(result.as_dict(), indent=2) + "\n")
         (folder / "comparison.md").write_text(_comparison(result) + "\n")
@@ -163,58 +159,3 @@ def _write(result, out: str) -> None:
             landscape_figure(result).savefig(folder / "landscape.png", dpi=150)
 
     files.build_folder(out, build, option="--out")
-
-
-def add_commands(add, model, run, as_json) -> None:
-    """Register ``sensitivity`` and ``optimize``."""
-    from motoride.roads import REAR_INPUTS, ROAD_CLASSES
-
-    p = add(
-        "sensitivity",
-        "exact derivatives of metrics with respect to every parameter",
-        [model, run, as_json],
-        sensitivity,
-    )
-    p.add_argument(
-        "--road",
-        choices=("sine", "bump", "iso8608"),
-        default="sine",
-        help="sine (eq. 18), bump, or an ISO 8608 road (spectral metrics)",
-    )
-    p.add_argument(
-        "--rear-input", choices=REAR_INPUTS, default="paper", help="the sine's rear input"
-    )
-    p.add_argument(
-        "--class",
-        dest="road_class",
-        default="C",
-        choices=tuple(ROAD_CLASSES),
-        help="ISO 8608 road class (--road iso8608)",
-    )
-    p.add_argument("--speed", type=float, default=13.88, metavar="M/S", help="road speed")
-    p.add_argument("--castor", type=float, metavar="DEG", help="short for --set castor_deg=DEG")
-    p.add_argument(
-        "--metric",
-        dest="metrics",
-        action="append",
-        default=[],
-        metavar="NAME",
-        help="a metric (repeatable; default: the comfort point's a_w, each "
-        "suspension's r.m.s. deflection and tyre-load ratio)",
-    )
-    p.add_argument(
-        "--param",
-        dest="free",
-        action="append",
-        default=[],
-        metavar="NAME",
-        help="a parameter (repeatable; default: every one that is not zero)",
-    )
-    p = add(
-        "optimize",
-        "optimise a design with exact gradients ([optimize] of a study file)",
-        [as_json],
-        optimize,
-    )
-    p.add_argument("study", metavar="STUDY.toml", help="a study file with an [optimize] section")
-    p.add_argument("--out", metavar="DIR", help="write the optimum, comparison and figures here")

@@ -6,9 +6,8 @@ import argparse
 
 import numpy as np
 
-from motoride.cli.commands import checked_outputs
 from motoride.cli.format import emit_json, fixed, number, table
-from motoride.cli.options import model_from_args
+from motoride.cli.inputs import checked_outputs, model_from_args, road_from_args
 from motoride.errors import MotorideError, check_integer, check_positive
 
 __all__ = ["MAX_POINTS", "modes", "random_road", "transmissibility"]
@@ -62,7 +61,7 @@ def transmissibility(args: argparse.Namespace) -> int:
             f"--f-min {f_min!r} --f-max {f_max!r} Hz is not allowed: must satisfy f-min < f-max"
         )
     points = check_integer("--points", args.points, 2, MAX_POINTS)
-    speed = None if args.speed is None else check_positive("--speed", args.speed, "m/s")
+    speed = None if args.road_speed is None else check_positive("speed", args.road_speed, "m/s")
     checked_outputs(args)
     outputs = args.outputs or [bike.comfort_output]
     f = np.geomspace(f_min, f_max, points)
@@ -112,19 +111,16 @@ def transmissibility(args: argparse.Namespace) -> int:
 
 def random_road(args: argparse.Namespace) -> int:
     from motoride.comfort import comfort_label
-    from motoride.roads import RoadSpectrum, iso8608
     from motoride.spectral.frequency import spectral_response
 
     bike = model_from_args(args)
-    if args.gd is not None:
-        road = RoadSpectrum(args.gd, args.waviness, tuple(args.band))
-    else:
-        road = iso8608(args.road_class, band=args.band, waviness=args.waviness)
+    random = road_from_args(args)
+    road, speed = random.spectrum, random.speed
     accelerations = [f"acceleration:{q}" for q in bike.coordinates]
     named = [o.key for o in bike.outputs]
-    plain = spectral_response(bike, road, args.speed, accelerations + named)
+    plain = spectral_response(bike, road, speed, accelerations + named)
     rider = bike.comfort_output
-    weighted = spectral_response(bike, road, args.speed, rider, weighting="Wk")
+    weighted = spectral_response(bike, road, speed, rider, weighting="Wk")
     a_w = weighted[rider]
     for value in (*plain.rms.ravel(), a_w):
         if not np.isfinite(value):

@@ -1,0 +1,249 @@
+"""``motoride simulate`` and ``motoride comfort``: a model driven along a road, and what
+its occupants and wheels make of it."""
+
+from __future__ import annotations
+
+import argparse
+
+from motoride import plots
+from motoride.cli.format import emit_json, fixed, number, table
+from motoride.cli.inputs import checked_outputs, model_from_args, road_from_args, stops_from_args
+from motoride.comfort import (
+    BASIC_METHOD_CREST_FACTOR,
+    MTVV_RATIO_LIMIT,
+    VDV_RATIO_LIMIT,
+    ride_comfort,
+)
+from motoride.simulation import simulate, suspension_criteria
+
+__all__ = ["comfort", "simulate_command"]
+
+
+def _title(bike, road) -> str:
+    kind = type(road).__name__.lower()
+    return f"{bike.name}, {kind} road at {road.speed:g} m/s"
+
+
+def _simulation(args: argparse.Namespace):
+    bike = model_from_args(args)
+    checked_outputs(args)
+    road = road_from_args(args)
+    response = simulate(
+        bike,
+        road,
+        t_end=args.t_end,
+        dt=args.dt,
+        contact=args.contact,
+        stops=stops_from_args(args),
+        min_flight=args.min_flight,
+    )
+    return bike, road, response
+
+
+def _contact(response) -> dict | None:
+    """The contact report of a unilateral run, for JSON; None for a linear one."""
+    report = getattr(response, "contact", None)
+    return None if report is None else report.as_dict()
+
+
+def _print_contact(response) -> None:
+    report = getattr(response, "contact", None)
+    if report is not None:
+        print()
+        print("contact (unilateral tyres and stops; times in s):")
+        for line in report.lines():
+            print(line)
+
+
+def _write_files(args: argparse.Namespace, response, title: str) -> None:
+    if args.out is not None:
+        response.to_csv(args.out, overwrite=args.force)
+    if args.plot is not None:
+        if getattr(response, "contact", None) is not None:
+            figure = plots.contact(response, title=title)
+        else:
+            figure = plots.all_coordinates(response, "acceleration", title=title)
+        plots.save(figure, args.plot, overwrite=args.force, option="--plot")
+
+
+def simulate_command(args: argparse.Namespace) -> int:
+    bike, road, response = _simulation(args)
+    summary = response.summary()
+    _write_files(args, response, _title(bike, road))
+    if args.json:
+        contact = _contact(response)
+        emit_json(summary if contact is None else {**summary, "contact": contact})
+        return 0
+    print(f"# {_title(bike, road)}: {response.t.size} samples over {number(response.t[-1])} s")
+    rows = []
+    for q in bike.coordinates:
+        rows.append(
+            [
+                q,
+                number(summary["max_abs"]["displacement"][q]),
+                number(summary["max_abs"]["velocity"][q]),
+                number(summary["max_abs"]["acceleration"][q]),
+                fixed(summary["t_peak"]["acceleration"][q]),
+                number(summary["rms"]["acceleration"][q]),
+                bike.unit("displacement", q),
+            ]
+        )
+    header = [
+        "coordinate",
+        "max |q|",
+        "max |dq/dt|",
+        "max |d2q/dt2|",
+        "t at max",
+        "r.m.s. d2q/dt2",
+    ]
+    print(table([*header, "unit of q"], rows, "<>>>>><"))
+    print("peaks are the largest magnitude (either sign); times in s")
+    _print_contact(response)
+    return 0
+
+
+def comfort(args: argparse.Namespace) -> int:
+    bike, road, response = _simulation(args)
+    iso = ride_comfort(response) if bike.occupants else None
+    wheels = suspension_criteria(response) if bike.wheels and bike.has_gravity else {}
+    _write_files(args, response, _title(bike, road))
+    if args.json:
+        emit_json(
+            {
+                "model": bike.name,
+                "samples": int(response.t.size),
+                "t_end": float(response.t[-1]),
+                "comfort": None if iso is None else iso.as_dict(),
+                "suspension": {name: c.as_dict() for name, c in wheels.items()},
+                "gravity": bike.gravity if bike.has_gravity else None,
+                "contact": _contact(response),
+            }
+        )
+        return 0
+    print(
+        f"# {_title(bike, road)}, {response.t.size} samples over {number(response.t[-1])} s: "
+        "ISO 2631-1:1997, comfort"
+    )
+    if iso is None:
+        print(f"comfort: model {bike.name} declares no occupants")
+    else:
+        rows, evaluations, seen = [], [], set()
+        for name, occupant in iso.occupants.items():
+            for axis, e in occupant.axes.items():
+                key = (occupant.coordinates[axis], e.weighting)
+                if key in seen:  # an axis two occupants share (the body's pitch)
+                    continue
+                seen.add(key)
+                verdict = e.label if e.unit == "m/s^2" else "(rotational: no scale)"
+                rows.append(
+                    [
+                        name,
+                        axis,
+                        occupant.coordinates[axis],
+                        e.weighting,
+                        fixed(e.a_w),
+                        fixed(e.vdv),
+                        fixed(e.mtvv),
+                        fixed(e.crest_factor, 2),
+                        fixed(e.mtvv_ratio, 2),
+                        fixed(e.vdv_ratio, 2),
+                        verdict,
+                    ]
+                )
+                evaluations.append((f"{name} {axis}", e))
+        header = ["point", "axis", "coord", "W", "a_w", "VDV", "MTVV", "crest"]
+        header += ["MTVV/a_w", "VDV/(a_w T^1/4)", "comfort (Annex C)"]
+        print(table(header, rows, "<<<<>>>>>><"))
+        first = evaluations[0][1]
+        print(
+            "units: a_w, MTVV m/s^2, VDV m/s^1.75 (rotations: rad/s^2, rad/s^1.75); MTVV from "
+            f"the {first.running} running r.m.s., tau = {first.tau:g} s"
+        )
+        for name, occupant in iso.occupants.items():
+            factors = ", ".join(
+                f"k_{axis.replace('_', '')} = {k:g}{' m/rad' if axis.startswith('r') else ''}"
+                for axis, k in occupant.factors.items()
+            )
+            print(
+                f"vibration total value a_v of {name} ({factors}): {fixed(occupant.total)} "
+                f"m/s^2 ({' or '.join(occupant.total_categories)})"
+            )
+        advised = False
+        for label, e in evaluations:
+            reasons = [
+                text
+                for text, hit in (
+                    (
+                        f"crest factor {fixed(e.crest_factor, 2)} > {BASIC_METHOD_CREST_FACTOR:g}",
+                        e.crest_factor > BASIC_METHOD_CREST_FACTOR,
+                    ),
+                    (
+                        f"MTVV/a_w {fixed(e.mtvv_ratio, 2)} > {MTVV_RATIO_LIMIT:g}",
+                        e.mtvv_ratio > MTVV_RATIO_LIMIT,
+                    ),
+                    (
+                        f"VDV/(a_w T^1/4) {fixed(e.vdv_ratio, 2)} > {VDV_RATIO_LIMIT:g}",
+                        e.vdv_ratio > VDV_RATIO_LIMIT,
+                    ),
+                )
+                if hit
+            ]
+            if reasons:
+                advised = True
+                print(
+                    f"{label}: basic method not sufficient ({', '.join(reasons)}): "
+                    "judge by MTVV and VDV too (ISO 2631-1 6.3)"
+                )
+        if not advised:
+            print(
+                "basic method sufficient (crest factor <= 9, MTVV/a_w <= 1.5, VDV ratio <= 1.75)"
+            )
+    if not wheels:
+        why = "declares no wheels" if not bike.wheels else "declares no gravity (static loads)"
+        print(f"suspension and tyre criteria: model {bike.name} {why}")
+        return 0
+    print()
+    rows = []
+    for name, c in wheels.items():
+        deflection = (
+            ["-", "-", "-"]
+            if c.deflection_peak is None
+            else [
+                number(c.deflection_peak),
+                fixed(c.deflection_peak_time),
+                number(c.deflection_rms),
+            ]
+        )
+        rows.append(
+            [
+                name,
+                fixed(c.static_load, 1),
+                fixed(c.dynamic_load_peak, 2),
+                fixed(c.dynamic_load_peak_time),
+                fixed(c.dynamic_load_rms, 2),
+                fixed(c.peak_ratio, 3),
+                fixed(c.rms_ratio, 3),
+                *deflection,
+            ]
+        )
+    header = ["wheel", "static N", "dyn. peak N", "t s", "dyn. rms N", "peak/static"]
+    header += ["rms/static", "defl. peak m", "t s", "defl. rms m"]
+    print(table(header, rows))
+    print(
+        "deflection: positive in extension; tyre load: positive in compression; "
+        f"static loads with g = {bike.gravity:g} m/s^2"
+    )
+    if getattr(response, "contact", None) is not None:
+        _print_contact(response)
+        return 0
+    lost = [(name, c) for name, c in wheels.items() if c.contact_lost]
+    if not lost:
+        print("contact: every tyre stays on the road (total load > 0 throughout)")
+    for name, c in lost:
+        count = len(c.loss_intervals)
+        print(
+            f"contact LOST: {name} tyre leaves the road at t = {fixed(c.first_loss_time)} s "
+            f"({fixed(c.time_without_contact)} s without contact in {count} interval"
+            f"{'s' if count > 1 else ''}); the linear model does not hold from then on"
+        )
+    return 0
