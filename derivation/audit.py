@@ -471,10 +471,13 @@ def main(argv: list[str] | None = None) -> int:
         if code != 0:
             return code if code > 0 else 128 - code  # killed by signal -code: as a shell says
         quantify(findings)  # in place: the findings stay in the paper's order
-    (out / "paper_audit.json").write_text(
-        json.dumps([asdict(f) for f in findings], indent=2, ensure_ascii=False) + "\n"
+    from motoride import files
+
+    files.refresh(
+        out / "paper_audit.json",
+        json.dumps([asdict(f) for f in findings], indent=2, ensure_ascii=False) + "\n",
     )
-    (out / "paper_audit.md").write_text(markdown(findings))
+    files.refresh(out / "paper_audit.md", markdown(findings))
     print(f"{len(findings)} findings: derivation/out/paper_audit.md, paper_audit.json")
     return 0
 
