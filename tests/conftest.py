@@ -94,3 +94,27 @@ def coarsest_step(model) -> str:
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]])
     fastest = np.abs(np.linalg.eigvals(A).imag).max() / (2 * np.pi)
     return f"{1.0 / (10.0 * fastest):.4g}"
+
+
+def stopped_car_source() -> str:
+    """A model file of the shipped quarter car with a bump stop of its own: gap ``g_b``
+    (0.02 m) and stiffness ``k_b`` (2e5 N/m) as parameters, ``name="stopped_car"``."""
+    source = (ROOT / "derivation" / "models" / "quarter_car.py").read_text()
+    source = source.replace('name="quarter_car"', 'name="stopped_car"')
+    source = source.replace(
+        "from motoride.derivation import Model,", "from motoride.derivation import Stop, Model,"
+    )
+    source = source.replace(
+        'm_s, m_u, k_s, c_s, k_t, c_t = sp.symbols("m_s m_u k_s c_s k_t c_t", positive=True)',
+        'm_s, m_u, k_s, c_s, k_t, c_t, g_b, k_b = sp.symbols("m_s m_u k_s c_s k_t c_t g_b k_b",'
+        " positive=True)",
+    )
+    source = source.replace(
+        "    parameters=(",
+        '    stops=(Stop("suspension", "bump", g_b, k_b, "rubber bump stop"),),\n'
+        "    parameters=(\n"
+        '        Parameter(g_b, "length", 0.02, "bump stop gap"),\n'
+        '        Parameter(k_b, "stiffness", 2e5, "bump stop stiffness"),',
+    )
+    assert "stops=(Stop(" in source, "the quarter car's model file changed: update this"
+    return source

@@ -363,25 +363,9 @@ def test_cli_prints_the_flights_and_draws_them(tmp_path):
 @pytest.mark.slow
 def test_stops_declared_in_a_model_file(tmp_path):
     """A quarter car whose file declares a bump stop: simulated with it, by default."""
-    from tests.conftest import ROOT
+    from tests.conftest import stopped_car_source
 
-    source = (ROOT / "derivation" / "models" / "quarter_car.py").read_text()
-    source = source.replace('name="quarter_car"', 'name="stopped_car"')
-    source = source.replace(
-        "from motoride.derivation import Model,", "from motoride.derivation import Stop, Model,"
-    )
-    source = source.replace(
-        'm_s, m_u, k_s, c_s, k_t, c_t = sp.symbols("m_s m_u k_s c_s k_t c_t", positive=True)',
-        'm_s, m_u, k_s, c_s, k_t, c_t, g_b, k_b = sp.symbols("m_s m_u k_s c_s k_t c_t g_b k_b",'
-        " positive=True)",
-    )
-    source = source.replace(
-        "    parameters=(",
-        '    stops=(Stop("suspension", "bump", g_b, k_b, "rubber bump stop"),),\n'
-        "    parameters=(\n"
-        '        Parameter(g_b, "length", 0.02, "bump stop gap"),\n'
-        '        Parameter(k_b, "stiffness", 2e5, "bump stop stiffness"),',
-    )
+    source = stopped_car_source()
     path = tmp_path / "stopped_car.py"
     path.write_text(source)
     car = motoride.model(str(path))

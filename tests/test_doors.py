@@ -18,7 +18,7 @@ import pytest
 import motoride
 from motoride import study as study_store
 from motoride.roads import Bump
-from tests.conftest import ROOT, run_cli
+from tests.conftest import run_cli, stopped_car_source
 
 BUMP = {"height": 0.08, "length": 0.3, "speed": 13.88, "start": 1.0}
 T_END = 0.6
@@ -30,23 +30,7 @@ ROAD_FLAGS = ["--road", "bump", "--height", "0.08", "--length", "0.3", "--start"
 def stopped_car(tmp_path_factory):
     """The path of a derived model file whose quarter car has a bump stop of gap g_b."""
     folder = tmp_path_factory.mktemp("doors")
-    source = (ROOT / "derivation" / "models" / "quarter_car.py").read_text()
-    source = source.replace('name="quarter_car"', 'name="stopped_car"')
-    source = source.replace(
-        "from motoride.derivation import Model,", "from motoride.derivation import Stop, Model,"
-    )
-    source = source.replace(
-        'm_s, m_u, k_s, c_s, k_t, c_t = sp.symbols("m_s m_u k_s c_s k_t c_t", positive=True)',
-        'm_s, m_u, k_s, c_s, k_t, c_t, g_b, k_b = sp.symbols("m_s m_u k_s c_s k_t c_t g_b k_b",'
-        " positive=True)",
-    )
-    source = source.replace(
-        "    parameters=(",
-        '    stops=(Stop("suspension", "bump", g_b, k_b, "rubber bump stop"),),\n'
-        "    parameters=(\n"
-        '        Parameter(g_b, "length", 0.02, "bump stop gap"),\n'
-        '        Parameter(k_b, "stiffness", 2e5, "bump stop stiffness"),',
-    )
+    source = stopped_car_source()
     path = folder / "stopped_car.py"
     path.write_text(source)
     derived = run_cli("derive", path)

@@ -199,15 +199,14 @@ def ratio(model, name: str) -> Ratio | None:
 
     Raises
     ------
-    OutputError
-        A ratio of a wheel the model does not have, or of a model without gravity.
+    ModelError
+        A ratio of a wheel the model does not have (an OutputError for a model without
+        gravity).
     """
     quantity, _, wheel = name.partition(":")
     if quantity != RATIO:
         return None
-    if wheel not in {w.name for w in model.wheels}:
-        allowed = ", ".join(w.name for w in model.wheels) or "none"
-        raise OutputError(f"unknown wheel {wheel!r} for model {model.name}: allowed are {allowed}")
+    model.wheel(wheel)
     if not model.has_gravity:
         raise OutputError(
             f"{name} needs static tyre loads: model {model.name} declares no gravity"

@@ -104,17 +104,11 @@ def occupant_axis(model, target: str) -> tuple[object, list[tuple[str, str]]]:
 
     Raises
     ------
-    MetricError
+    ModelError, MetricError
         An occupant the model does not have, or an axis it does not have.
     """
     name, _, axis = target.partition(":")
-    found = {o.name: o for o in model.occupants}
-    if name not in found:
-        allowed = ", ".join(found) or "none"
-        raise MetricError(
-            f"unknown occupant {name!r} for model {model.name}: allowed are {allowed}"
-        )
-    occupant = found[name]
+    occupant = model.occupant(name)
     axes = list(occupant.axes)
     if axis:
         chosen = [(a, q) for a, q in axes if a == axis]
@@ -137,10 +131,9 @@ def main_axis(axes: list[tuple[str, str]]) -> tuple[str, str]:
 
 
 def wheel_of(model, wheel: str, metric: str) -> str:
-    """``wheel`` if the model has it and declares gravity (static loads), else MetricError."""
-    if wheel not in {w.name for w in model.wheels}:
-        allowed = ", ".join(w.name for w in model.wheels) or "none"
-        raise MetricError(f"unknown wheel {wheel!r} for model {model.name}: allowed are {allowed}")
+    """``wheel`` if the model has it (else a ModelError) and declares gravity (static
+    loads; else a MetricError)."""
+    model.wheel(wheel)
     if not model.has_gravity:
         raise MetricError(
             f"metric {metric!r} needs static tyre loads: model {model.name} declares no gravity"
