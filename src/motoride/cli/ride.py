@@ -50,7 +50,10 @@ def _print_contact(response) -> None:
     report = getattr(response, "contact", None)
     if report is not None:
         print()
-        print("contact (unilateral tyres and stops; times in s):")
+        if report.unilateral:
+            print("contact (unilateral tyres and stops; times in s):")
+        else:
+            print("travel stops (the tyres glued to the road; times in s):")
         for line in report.lines():
             print(line)
 
@@ -233,7 +236,8 @@ def comfort(args: argparse.Namespace) -> int:
         "deflection: positive in extension; tyre load: positive in compression; "
         f"static loads with g = {bike.gravity:g} m/s^2"
     )
-    if getattr(response, "contact", None) is not None:
+    report = getattr(response, "contact", None)
+    if report is not None and report.unilateral:
         _print_contact(response)
         return 0
     lost = [(name, c) for name, c in wheels.items() if c.contact_lost]
@@ -246,4 +250,6 @@ def comfort(args: argparse.Namespace) -> int:
             f"({fixed(c.time_without_contact)} s without contact in {count} interval"
             f"{'s' if count > 1 else ''}); the linear model does not hold from then on"
         )
+    if report is not None:  # glued tyres with stops: the stops' engagements
+        _print_contact(response)
     return 0

@@ -11,16 +11,18 @@ integrates (:mod:`motoride.solve.excitation`).
 """
 
 from motoride.errors import RoadError
-from motoride.roads.basic import REAR_INPUTS, Bump, Profile, Road, Sine
+from motoride.roads.basic import DEFAULT_SPEED, REAR_INPUTS, Bump, Profile, Road, Sine
 from motoride.roads.iso8608 import (
     DEFAULT_BAND,
     N0,
     ROAD_CLASSES,
     WAVINESS,
+    RandomRoad,
     RoadSpectrum,
     iso8608,
     random_profile,
 )
+from motoride.roads.options import make_road
 from motoride.solve.excitation import (
     AnalyticExcitation,
     Excitation,
@@ -31,6 +33,7 @@ from motoride.solve.excitation import (
 
 __all__ = [
     "DEFAULT_BAND",
+    "DEFAULT_SPEED",
     "N0",
     "REAR_INPUTS",
     "ROAD_CLASSES",
@@ -41,11 +44,13 @@ __all__ = [
     "InputGroup",
     "PiecewiseLinearExcitation",
     "Profile",
+    "RandomRoad",
     "Road",
     "RoadError",
     "RoadSpectrum",
     "Sine",
     "SwitchedTerm",
     "iso8608",
+    "make_road",
     "random_profile",
 ]

@@ -15,14 +15,28 @@ from collections.abc import Sequence
 import numpy as np
 
 from motoride.errors import SimulationError, check_choice, check_positive
+from motoride.simulation.cascade import member_of
 from motoride.simulation.contact_response import ContactResponse
-from motoride.simulation.elements import CONTACTS, MIN_FLIGHT, Elements, Stop, declared_stops
+from motoride.simulation.elements import CONTACTS, MIN_FLIGHT, Elements, Stop
 from motoride.simulation.grid import SAMPLES_PER_PERIOD, step_allowed
 from motoride.simulation.metrics import Metrics, channels_of, combine, parse
+from motoride.solve import switched
 from motoride.solve.events import Switching, exosystem, joint_map, run
 from motoride.solve.stream import reduce
 
-__all__ = ["contact_metrics", "solve_contact", "switched_metrics"]
+__all__ = ["check_contact", "contact_metrics", "solve_contact"]
+
+
+def check_contact(model, contact: str) -> None:
+    """Refuse a contact the model cannot have: unilateral tyres without wheels, or any
+    switched element without gravity (a wheel's weight and the stops' static position)."""
+    check_choice("contact", contact, CONTACTS, SimulationError)
+    if contact == "unilateral" and not model.wheels:
+        raise SimulationError(f"model {model.name} declares no wheels: it has no tyres to lift")
+    if not model.has_gravity:
+        raise SimulationError(
+            f"model {model.name} declares no gravity: a wheel's weight is needed to lift it"
+        )
 
 
 def solve_contact(
@@ -33,23 +47,18 @@ def solve_contact(
     stops: Sequence[Stop] = (),
     min_flight: float = MIN_FLIGHT,
     contact: str = "unilateral",
+    max_events: int = 100_000,
 ) -> ContactResponse:
     """Solve one parameter set of ``model`` with unilateral tyres and/or ``stops`` exactly
     on the uniform grid ``t`` (s), driven by ``excitation``.
 
     See :func:`motoride.simulate` with ``contact="unilateral"`` or ``stops``.
     """
-    check_choice("contact", contact, CONTACTS, SimulationError)
+    check_contact(model, contact)
     if model.shape:
         raise SimulationError(
             f"contact = 'unilateral' simulates one parameter set at a time, not a batch of "
             f"shape {model.shape}: loop over model.member(i)"
-        )
-    if contact == "unilateral" and not model.wheels:
-        raise SimulationError(f"model {model.name} declares no wheels: it has no tyres to lift")
-    if not model.has_gravity:
-        raise SimulationError(
-            f"model {model.name} declares no gravity: a wheel's weight is needed to lift it"
         )
     min_flight = check_positive("min_flight", min_flight, "s", SimulationError)
     elements = Elements(model, tuple(stops), min_flight, contact == "unilateral")
@@ -89,15 +98,33 @@ def solve_contact(
             )
         return A, B, g
 
+    # The events located on the closed form (any step, none merged), then followed by
+    # matrix exponentials; a state without a modal form: searched by them directly.
+    schedule, states = _schedule(elements, excitation, t, x_start, U0, max_events)
+    elements.forget()  # the transitions again from the start, as located
     switching = Switching(system, elements.rows, elements.transition)
     with np.errstate(all="ignore"):
-        solution = run(switching, exo, t, x_start, state0)
+        solution = run(switching, exo, t, x_start, state0, max_events, schedule)
+    if states is not None:  # the samples from the closed form, as batches have them
+        solution.z[:, : 2 * n] = states
     if not np.all(np.isfinite(solution.z)):
         raise SimulationError(
             "the unilateral solution is not finite in double precision: the model's parameters "
             "are too extreme"
         )
     return ContactResponse(solution, model, elements)
+
+
+def _schedule(elements: Elements, excitation, t, x0, U0, max_events):
+    """The events of one parameter set (time, element), located by the batched solver, and
+    its states at the samples; (None, None) when a state it enters has no modal closed
+    form."""
+    _, member = member_of(elements, [], x0, U0)
+    with np.errstate(all="ignore"):
+        outcome = switched.run([member], excitation, t, [], max_events=max_events, record=True)
+    if outcome.fallback:
+        return None, None
+    return [(e[0], e[1]) for e in outcome.events[0]], outcome.states[0]
 
 
 class SwitchedProjection:
@@ -143,7 +170,8 @@ def contact_metrics(response: ContactResponse, names: Sequence[str]) -> Metrics:
     """Metrics (:mod:`motoride.simulation.metrics` names) of one unilateral run, from its
     samples and the closed form of its pieces, reduced as streamed metrics are.
 
-    ``contact_lost:<wheel>`` is 1 where the run recorded a flight of that wheel;
+    ``contact_lost:<wheel>`` is 1 where the run recorded a flight of that wheel (with
+    unilateral tyres; with glued ones, where the total load falls below zero);
     ``min_load:<wheel>`` is the smallest load the tyre carried (0 in the air).
 
     Returns
@@ -161,46 +189,11 @@ def contact_metrics(response: ContactResponse, names: Sequence[str]) -> Metrics:
         for reduction, by_column in result.items():
             if j in by_column:
                 merged[c][reduction] = by_column[j]
-    flown = {
-        metric.name: np.array([1.0 if response.contact.flights[metric.target] else 0.0])
-        for metric in metrics
-        if metric.kind == "contact_lost"
-    }
-    return combine(model, metrics, merged, flown)
-
-
-def switched_metrics(
-    model,
-    excitation,
-    t: np.ndarray,
-    names: Sequence[str],
-    x0: np.ndarray | None = None,
-    stops: Sequence[Stop] | None = (),
-    min_flight: float = MIN_FLIGHT,
-    contact: str = "unilateral",
-) -> Metrics:
-    """Metrics of every parameter set of ``model`` with unilateral tyres and/or stops
-    (None: the stops the model file declares, at each set's parameters).
-
-    Each set is solved by :func:`solve_contact` in turn and reduced by
-    :func:`contact_metrics`; only one set's history is held at a time.
-
-    Returns
-    -------
-    Metrics
-        Of the model's batch shape.
-    """
-    parse(model, names)  # every name checked before any work
-    n = model.n
-    starts = None
-    if x0 is not None:
-        starts = np.broadcast_to(np.asarray(x0, dtype=float), model.shape + (2 * n,))
-        starts = starts.reshape(-1, 2 * n)
-    parts = []
-    for b in range(model.size):
-        member = model.member(b)
-        start = None if starts is None else starts[b]
-        own = declared_stops(member) if stops is None else stops
-        response = solve_contact(member, excitation, t, start, own, min_flight, contact)
-        parts.append(contact_metrics(response, names))
-    return Metrics.stack(parts, model.shape)
+    flown = {}
+    if response.unilateral:  # glued tyres lose contact where their load's minimum is < 0
+        flown = {
+            metric.name: np.array([1.0 if response.contact.flights[metric.target] else 0.0])
+            for metric in metrics
+            if metric.kind == "contact_lost"
+        }
+    return combine(model, metrics, merged, flown, response.unilateral)

@@ -85,12 +85,17 @@ class ContactReport:
     events : tuple of (time s, element name, before, after)
     held : mapping of wheel name to tuple of (start, end)
         Intervals a wheel was held in contact after flights shorter than ``min_flight``.
+    unilateral : bool
+        Whether the tyres could leave the road (else they are glued and only stops
+        switch: their loss of contact is where the load falls below zero,
+        :func:`motoride.simulation.criteria.suspension_criteria`).
     """
 
     flights: Mapping[str, tuple[Flight, ...]]
     stops: tuple[StopEngagement, ...]
     events: tuple[tuple[float, str, str, str], ...]
     held: Mapping[str, tuple[tuple[float, float], ...]]
+    unilateral: bool = True
 
     def contact_intervals(self, wheel: str, t_end: float) -> tuple[tuple[float, float], ...]:
         """Intervals (start, end), s, with ``wheel`` on the road, over [0, t_end]."""
@@ -106,7 +111,7 @@ class ContactReport:
     def lines(self) -> list[str]:
         """The report as printable lines."""
         out = []
-        for wheel, flights in self.flights.items():
+        for wheel, flights in self.flights.items() if self.unilateral else ():
             if not flights:
                 out.append(f"{wheel} wheel: always on the road")
                 continue
@@ -148,6 +153,7 @@ class ContactReport:
             "stops": [plain(s) for s in self.stops],
             "held": {wheel: [list(p) for p in pairs] for wheel, pairs in self.held.items()},
             "events": [list(e) for e in self.events],
+            "unilateral": self.unilateral,
         }
 
 
@@ -166,7 +172,8 @@ class ContactResponse(Response):
     def __init__(self, solution, model: LinearModel, elements: Elements):
         super().__init__(solution, model)
         self._elements = elements
-        self._state_rows: dict = {}
+        self.unilateral = elements.unilateral
+        """Whether the tyres may leave the road (else only stops switch)."""
         self.contact = self._report()
 
     def __repr__(self) -> str:
@@ -180,24 +187,7 @@ class ContactResponse(Response):
 
     def _row(self, full: str, state) -> np.ndarray:
         """Output ``full`` as a row on ``(x, U, 1)`` in element ``state``."""
-        key = (full, state)
-        if key not in self._state_rows:
-            el = self._elements
-            kind, _, target = full.partition(":")
-            if kind == "acceleration":
-                A, B, g = el.system(state)
-                i = el.n + self.model.index(target)
-                row = np.concatenate([A[i], B[i], [g[i]]])
-            else:
-                c, d = self._rows(full)
-                row = np.concatenate([c, d, [0.0]])
-                if kind == "tyre_load":
-                    w = [w.name for w in el.wheels].index(target)
-                    if state[w] == "air":
-                        row = np.zeros_like(row)
-                        row[-1] = -el.static[w]
-            self._state_rows[key] = row
-        return self._state_rows[key]
+        return self._elements.output_row(full, state)
 
     def _grid(self, full: str) -> np.ndarray:
         sol = self.solution
@@ -430,6 +420,7 @@ class ContactResponse(Response):
             stops=tuple(sorted(stops, key=lambda s: s.start)),
             events=events,
             held=MappingProxyType({k: tuple(v) for k, v in held.items()}),
+            unilateral=el.unilateral,
         )
 
     def tyre_gap(self, wheel: str) -> np.ndarray:

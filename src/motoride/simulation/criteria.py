@@ -401,8 +401,8 @@ def suspension_criteria(
     from motoride.solve import refine_peak
 
     model = _check_pair(response, model)
-    if getattr(response, "contact", None) is not None:
-        return _unilateral_criteria(response, model)
+    if getattr(response, "contact", None) is not None:  # a switched run: its pieces
+        return _switched_criteria(response, model)
     solution = response.solution
     t = np.asarray(response.t, dtype=np.float64)
     deflection_rows = _rows(model, "deflection")
@@ -475,8 +475,10 @@ def suspension_criteria(
     return out
 
 
-def _unilateral_criteria(response, model: LinearModel) -> dict[str, WheelCriteria]:
-    """The criteria of a run with unilateral tyres: contact from its recorded flights."""
+def _switched_criteria(response, model: LinearModel) -> dict[str, WheelCriteria]:
+    """The criteria of a run with unilateral tyres or stops, from the closed form of its
+    pieces: a unilateral tyre's contact from its recorded flights, a glued one's from
+    where its total load falls below zero (stops or not)."""
     t = np.asarray(response.t, dtype=np.float64)
     statics = static_tyre_loads(model)
     flights = response.contact.flights
@@ -491,17 +493,21 @@ def _unilateral_criteria(response, model: LinearModel) -> dict[str, WheelCriteri
             def_peak = def_time = def_rms = None
         load = response.peak(wheel.tyre_load)
         low = response.peak(wheel.tyre_load, kind="min")
-        intervals = tuple((f.start, f.end) for f in flights.get(name, ()))
+        static = float(statics[name])
+        if response.unilateral:
+            intervals = tuple((f.start, f.end) for f in flights.get(name, ()))
+        else:
+            intervals = _glued_losses(response, wheel.tyre_load, static, float(low.time))
         out[name] = WheelCriteria(
             wheel=name,
             deflection_peak=def_peak,
             deflection_peak_time=def_time,
             deflection_rms=def_rms,
-            static_load=float(statics[name]),
+            static_load=static,
             dynamic_load_peak=float(load.value),
             dynamic_load_peak_time=float(load.time),
             dynamic_load_rms=float(_rms(response.output(wheel.tyre_load), t)),
-            minimum_load=float(statics[name]) + float(low.value),
+            minimum_load=static + float(low.value),
             minimum_load_time=float(low.time),
             contact_lost=bool(intervals),
             first_loss_time=intervals[0][0] if intervals else math.nan,
@@ -509,3 +515,44 @@ def _unilateral_criteria(response, model: LinearModel) -> dict[str, WheelCriteri
             time_without_contact=float(sum(b - a for a, b in intervals)),
         )
     return out
+
+
+def _glued_losses(response, output: str, static: float, t_min: float):
+    """Intervals with the glued tyre's total load below zero in a switched run (its ends
+    refined on the closed form of the pieces)."""
+    from scipy.optimize import brentq
+
+    t = response.t
+    total = static + response.output(output)
+
+    def at(s: float) -> float:
+        return static + response.value(output, s)
+
+    def root(lo: float, hi: float) -> float:
+        f_lo, f_hi = at(lo), at(hi)
+        if f_lo == 0.0:
+            return lo
+        if f_lo * f_hi > 0.0:
+            return hi
+        return float(brentq(at, lo, hi, xtol=1e-12, rtol=1e-12))
+
+    below = total < 0.0
+    out = []
+    k = 0
+    while k < t.size:
+        if not below[k]:
+            k += 1
+            continue
+        start = float(t[0]) if k == 0 else root(float(t[k - 1]), float(t[k]))
+        j = k
+        while j + 1 < t.size and below[j + 1]:
+            j += 1
+        end = float(t[-1]) if j == t.size - 1 else root(float(t[j]), float(t[j + 1]))
+        out.append((start, end))
+        k = j + 1
+    if at(t_min) < 0.0 and not any(a <= t_min <= b for a, b in out):
+        k = int(np.searchsorted(t, t_min))
+        lo, hi = float(t[max(k - 1, 0)]), float(t[min(k, t.size - 1)])
+        out.append((root(lo, t_min), root(t_min, hi)))
+        out.sort()
+    return tuple(out)

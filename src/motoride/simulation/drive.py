@@ -38,13 +38,14 @@ from motoride.models.linear import LinearModel
 from motoride.models.linear import model as make_model
 from motoride.roads.basic import Sine
 from motoride.roads.iso8608 import Amplitudes, RandomRoad, RoadSpectrum, random_profile
-from motoride.simulation.contact import solve_contact, switched_metrics
+from motoride.simulation.contact import solve_contact
 from motoride.simulation.contact_response import ContactResponse
 from motoride.simulation.elements import CONTACTS, MIN_FLIGHT, Stop, declared_stops, parse_stop
 from motoride.simulation.grid import DT, T_END, aligned_step, check_step, time_grid
 from motoride.simulation.metrics import Metrics
 from motoride.simulation.response import Response
 from motoride.simulation.streaming import stream_metrics
+from motoride.simulation.switched import switched_metrics
 from motoride.solve import solve
 
 __all__ = ["METHODS", "Drive", "drive", "simulate", "simulate_random_road"]

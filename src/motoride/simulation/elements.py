@@ -195,10 +195,38 @@ class Elements:
         self.last: dict[int, float] = {}
         self.flight_start: dict[int, float] = {}
 
+    def forget(self) -> None:
+        """Forget the events seen (the memory ``transition`` keeps), to run again."""
+        self.last.clear()
+        self.flight_start.clear()
+
     def element_name(self, element: int) -> str:
         if element < len(self.wheels):
             return f"{self.wheels[element].name} tyre"
         return self.stops[element - len(self.wheels)].name
+
+    def output_row(self, name: str, state: tuple[str, ...]) -> np.ndarray:
+        """Output ``name`` as a row on ``(x, U, 1)`` in element ``state``: an acceleration
+        carries the state's own dynamics, a tyre's load is minus its static load while
+        the wheel is in the air, any other output is the model's own."""
+        key = (name, state)
+        made = self.__dict__.setdefault("_output_rows", {})
+        if key not in made:
+            kind, _, target = name.partition(":")
+            if kind == "acceleration":
+                A, B, g = self.system(state)
+                i = self.n + self.model.index(target)
+                row = np.concatenate([A[i], B[i], [g[i]]])
+            else:
+                c, d = self.model.output_matrices([name])
+                row = np.concatenate([c[0], d[0], [0.0]])
+                if kind == "tyre_load":
+                    w = [w.name for w in self.wheels].index(target)
+                    if state[w] == "air":
+                        row = np.zeros_like(row)
+                        row[-1] = -self.static[w]
+            made[key] = row
+        return made[key]
 
     # -- the switched system ---------------------------------------------
 

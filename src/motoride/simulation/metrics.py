@@ -293,13 +293,16 @@ def _plain(array: np.ndarray):
     return float(array) if array.ndim == 0 else array
 
 
-def combine(model, metrics: list[Metric], merged: dict, given: dict | None = None) -> Metrics:
+def combine(
+    model, metrics: list[Metric], merged: dict, given: dict | None = None, unilateral=False
+) -> Metrics:
     """The :class:`Metrics` of ``model`` from its channels' reductions.
 
     ``merged[(output, weighting)][reduction]`` is an array over the (flat) batch, as
     :func:`motoride.solve.stream.reduce` gives them; ``given`` holds values by metric
     name that take the place of the reduced ones (a run's recorded flights for
-    ``contact_lost``).
+    ``contact_lost``).  A ``unilateral`` tyre cannot pull: its ``min_load`` is at
+    least 0 (at a landing the load's zero is found to rounding, about 1e-9 N).
 
     Raises
     ------
@@ -331,7 +334,7 @@ def combine(model, metrics: list[Metric], merged: dict, given: dict | None = Non
         else:
             low = values["min"] + np.reshape(model.static_loads[metric.wheel], -1)
             if metric.kind == "min_load":
-                value = low
+                value = np.maximum(low, 0.0) if unilateral else low
                 times[metric.name] = values["min_time"]
             else:
                 value = (low < 0.0).astype(float)

@@ -130,7 +130,8 @@ def _analytic(excitation: AnalyticExcitation) -> Exosystem:
     for block in blocks:
         F[at : at + block.shape[0], at : at + block.shape[0]] = block
         at += block.shape[0]
-    E = np.concatenate(columns, axis=1)
+    # A flat road has no groups: no input states, U = 0 throughout.
+    E = np.concatenate(columns, axis=1) if columns else np.zeros((excitation.n_inputs, 0))
     taus = np.unique([tau for tau, _ in starts if tau > 0.0])
 
     def exact(t: float) -> FloatArray:
@@ -356,14 +357,15 @@ def _event_values(rows: FloatArray, z: FloatArray) -> FloatArray:
 
 
 def _first_crossing(mode: Mode, element_rows, rate_rows, times, zs):
-    """Earliest (interval index, element) whose event function leaves its side.
+    """Every (interval index, element, rows) whose event function leaves its side in the
+    earliest such interval (several elements may in one interval), or None.
 
     The function is taken as on its side at the window's first time (it has
     just been switched there, or was checked).  Besides a sample past zero, an
     interval whose rate turns from falling to rising while both ends are on the
     side may hide a dip through zero: its minimum is found and checked.
     """
-    best = None
+    found = []
     for (element, rows), (_, rates) in zip(element_rows, rate_rows, strict=True):
         values = zs @ rows.T  # (L, k)
         e = values.max(axis=1)
@@ -386,9 +388,12 @@ def _first_crossing(mode: Mode, element_rows, rate_rows, times, zs):
             if low is not None:
                 first = int(j)
                 break
-        if first is not None and (best is None or first < best[0]):
-            best = (first, element, rows)
-    return best
+        if first is not None:
+            found.append((first, element, rows))
+    if not found:
+        return None
+    earliest = min(f[0] for f in found)
+    return [f for f in found if f[0] == earliest]
 
 
 def _minimum(mode: Mode, rows, rates, lo: float, z_lo: FloatArray, width: float):
@@ -432,8 +437,13 @@ def run(
     x0: FloatArray,
     state0: Hashable,
     max_events: int = 100_000,
+    schedule: list[tuple[float, int]] | None = None,
 ) -> SwitchedSolution:
     """Solve the switched system on the uniform grid ``t`` from ``x0`` in ``state0``.
+
+    With ``schedule`` (each event's time and element, in order, as the batched solver
+    :mod:`motoride.solve.switched` located them) the events are taken from it instead
+    of searched for: the solution then follows them exactly, by matrix exponentials.
 
     Parameters
     ----------
@@ -545,14 +555,29 @@ def run(
             is_sample = kind == 0
             rows = np.flatnonzero(is_sample) + 1
             break_rows = np.flatnonzero(~is_sample) + 1
-        found = _first_crossing(mode, mode.events, mode.rates, times, zs)
         limit = math.inf
-        if found is not None:
-            j, element, event_rows = found
-            rates = dict(mode.rates)[element]
-            tau = _crossing(mode, event_rows, rates, zs[j], times[j + 1] - times[j])
+        if schedule is not None:
+            found = None
+            if len(events) < len(schedule) and schedule[len(events)][0] <= times[-1]:
+                when, element = schedule[len(events)]
+                j = max(int(np.searchsorted(times, when, side="left")) - 1, 0)
+                found = (j, element, None)
+                limit = when
+                z_at = mode.propagate(when - times[j], zs[j])
+        else:
+            found = _first_crossing(mode, mode.events, mode.rates, times, zs)
+        if found is not None and schedule is None:
+            # The earliest crossing of the elements that cross in the earliest interval.
+            best = None
+            for j, candidate, event_rows in found:
+                rates = dict(mode.rates)[candidate]
+                tau = _crossing(mode, event_rows, rates, zs[j], times[j + 1] - times[j])
+                if best is None or tau < best[0]:
+                    best = (tau, candidate)
+            tau, element = best
             limit = times[j] + tau
             z_at = mode.propagate(tau, zs[j])
+            found = (j, element, None)
         for row in break_rows:
             if times[row] < limit and times[row] < t_end:
                 pieces.append(Piece(times[row], zs[row].copy(), state))

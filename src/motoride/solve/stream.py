@@ -31,7 +31,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["REDUCTIONS", "reduce", "trapezoid_weights"]
+__all__ = ["REDUCTIONS", "Reducer", "reduce", "trapezoid_weights"]
 
 REDUCTIONS = ("peak", "max", "min", "rms", "vdv", "mtvv", "sample_peak")
 
@@ -124,6 +124,155 @@ def _block_size(nb: int, p: int, T: int) -> int:
     return int(max(256, min(T, _BLOCK_BYTES // max(1, per_sample))))
 
 
+class Reducer:
+    """The reductions of outputs taken block by block in time order (see :func:`reduce`).
+
+    ``add(y, lo, hi)`` takes the outputs (nb, p, hi - lo) of samples lo..hi-1;
+    ``offer(values, times)`` takes values of the outputs at other instants (the
+    one-sided limits at an event), which count for peaks, maxima and minima only;
+    ``finish(pointwise)`` refines the extremes on the continuous solution and gives
+    the result.
+    """
+
+    def __init__(
+        self, t: NDArray[np.float64], wants: Sequence[set[str]], nb: int, tau: float = 1.0
+    ):
+        self.t, self.wants, self.nb = t, wants, nb
+        p = self.p = len(wants)
+
+        def columns(reduction: str) -> NDArray[np.intp]:
+            return np.array([j for j in range(p) if reduction in wants[j]], dtype=np.intp)
+
+        self.kinds = [
+            (kind, columns(reduction))
+            for kind, reduction in (("abs", "peak"), ("max", "max"), ("min", "min"))
+            if columns(reduction).size
+        ]
+        self.extreme = {
+            kind: (
+                np.full((nb, c.size), -np.inf),
+                np.zeros((nb, c.size), np.intp),
+                np.zeros((nb, c.size)),
+            )
+            for kind, c in self.kinds
+        }
+        self.offered = {
+            kind: (np.full((nb, c.size), -np.inf), np.zeros((nb, c.size)), np.zeros((nb, c.size)))
+            for kind, c in self.kinds
+        }
+        self.rms_cols, self.vdv_cols, self.mtvv_cols, self.sample_cols = (
+            columns(name) for name in ("rms", "vdv", "mtvv", "sample_peak")
+        )
+        self.squares = np.zeros((nb, self.rms_cols.size))
+        self.fourth = np.zeros((nb, self.vdv_cols.size))
+        self.sample_peak = np.zeros((nb, self.sample_cols.size))
+        self.running = None
+        if self.mtvv_cols.size:
+            self.running = _Running(nb, self.mtvv_cols.size, float(t[1] - t[0]), tau)
+
+    def _pick(self, y: NDArray[np.float64], cols: NDArray[np.intp]) -> NDArray[np.float64]:
+        if cols.size == self.p:
+            return y
+        if cols.size and cols[-1] - cols[0] == cols.size - 1:  # a range: a view, no copy
+            return y[:, int(cols[0]) : int(cols[-1]) + 1]
+        return y[:, cols]
+
+    def add(self, y: NDArray[np.float64], lo: int, hi: int) -> None:
+        """Take the outputs (nb, p, hi - lo) of samples lo..hi-1 (blocks in time order)."""
+        pick, t = self._pick, self.t
+        for kind, cols in self.kinds:
+            best, where, value = self.extreme[kind]
+            sub = pick(y, cols)
+            if kind == "min":  # the smallest y: no negated copy
+                k = np.argmin(sub, axis=2)
+                top = -np.take_along_axis(sub, k[..., None], axis=2)[..., 0]
+            else:
+                score = np.abs(sub) if kind == "abs" else sub
+                k = np.argmax(score, axis=2)
+                top = np.take_along_axis(score, k[..., None], axis=2)[..., 0]
+            better = top > best
+            best[better] = top[better]
+            where[better] = (lo + k)[better]
+            value[better] = np.take_along_axis(sub, k[..., None], axis=2)[..., 0][better]
+        if self.rms_cols.size or self.vdv_cols.size:
+            weights = trapezoid_weights(t, lo, hi)
+        if self.rms_cols.size:
+            sub = pick(y, self.rms_cols)
+            self.squares += np.matmul(sub * sub, weights)
+        if self.vdv_cols.size:
+            sub = pick(y, self.vdv_cols)
+            sub2 = sub * sub
+            np.multiply(sub2, sub2, out=sub2)
+            self.fourth += np.matmul(sub2, weights)
+        if self.sample_cols.size:
+            self.sample_peak = np.maximum(
+                self.sample_peak, np.abs(pick(y, self.sample_cols)).max(axis=2)
+            )
+        if self.running is not None:
+            sub = pick(y, self.mtvv_cols)
+            self.running.add(sub * sub, first=lo == 0)
+
+    def offer(self, rows: NDArray[np.intp], values: NDArray[np.float64], times) -> None:
+        """Take the outputs ``values`` (k, p) of members ``rows`` (k,) at ``times`` (k,),
+        s: instants between samples whose values are exact and count as they are."""
+        for kind, cols in self.kinds:
+            best, when, value = self.offered[kind]
+            sub = values[:, cols]
+            score = np.abs(sub) if kind == "abs" else (-sub if kind == "min" else sub)
+            for i, member in enumerate(np.asarray(rows).tolist()):
+                better = score[i] > best[member]
+                best[member] = np.where(better, score[i], best[member])
+                when[member] = np.where(better, times[i], when[member])
+                value[member] = np.where(better, sub[i], value[member])
+
+    def finish(self, pointwise, members: NDArray[np.intp] | None = None) -> dict:
+        """The result (as :func:`reduce` gives it), the extremes refined with ``pointwise``
+        (``pointwise(times (nb, q), members, columns) -> y, y', y''``)."""
+        from motoride.solve.peaks import refine
+
+        t = self.t
+        if members is None:
+            members = np.arange(self.nb)
+        duration = float(t[-1] - t[0])
+        result: dict[str, dict[int, NDArray[np.float64]]] = {}
+
+        def put(name: str, j: int, values: NDArray[np.float64]) -> None:
+            result.setdefault(name, {})[j] = values
+
+        # Refine every asked extreme in one call: a column per (output, kind).
+        pairs = [(kind, i, int(j)) for kind, cols in self.kinds for i, j in enumerate(cols)]
+        if pairs:
+            index = np.stack([self.extreme[kind][1][:, i] for kind, i, _ in pairs], axis=1)
+            grid = np.stack([self.extreme[kind][2][:, i] for kind, i, _ in pairs], axis=1)
+            column_of = np.array([j for _, _, j in pairs], dtype=np.intp)
+
+            class Columns:
+                def pointwise(self, times, rows):
+                    return pointwise(times, rows, column_of)
+
+            value, time, _ = refine(Columns(), t, grid, [k for k, _, _ in pairs], members, index)
+            names = {"abs": "peak", "max": "max", "min": "min"}
+            for q, (kind, i, j) in enumerate(pairs):
+                best, when, offered = self.offered[kind]
+                score = value[:, q] if kind != "min" else -value[:, q]
+                taken = best[:, i] > score
+                found = np.where(
+                    taken, offered[:, i] if kind != "abs" else best[:, i], value[:, q]
+                )
+                put(names[kind], j, found)
+                put(f"{names[kind]}_time", j, np.where(taken, when[:, i], time[:, q]))
+        for i, j in enumerate(self.rms_cols):
+            put("rms", int(j), np.sqrt(self.squares[:, i] / duration))
+        for i, j in enumerate(self.vdv_cols):
+            put("vdv", int(j), self.fourth[:, i] ** 0.25)
+        for i, j in enumerate(self.sample_cols):
+            put("sample_peak", int(j), self.sample_peak[:, i])
+        if self.running is not None:
+            for i, j in enumerate(self.mtvv_cols):
+                put("mtvv", int(j), self.running.best[:, i])
+        return result
+
+
 def reduce(
     projection,
     t: NDArray[np.float64],
@@ -157,115 +306,13 @@ def reduce(
         ``result["peak_time"][j]`` (and ``"max_time"``, ``"min_time"``) the
         peak's time.
     """
-    from motoride.solve.peaks import refine
-
     if members is None:
         members = np.arange(projection.plan.n_members)
     nb, p, T = members.size, len(wants), t.size
     if block is None:
         block = _block_size(nb, p, T)
-
-    def columns(reduction: str) -> NDArray[np.intp]:
-        return np.array([j for j in range(p) if reduction in wants[j]], dtype=np.intp)
-
-    def pick(y: NDArray[np.float64], cols: NDArray[np.intp]) -> NDArray[np.float64]:
-        if cols.size == p:
-            return y
-        if cols.size and cols[-1] - cols[0] == cols.size - 1:  # a range: a view, no copy
-            return y[:, int(cols[0]) : int(cols[-1]) + 1]
-        return y[:, cols]
-
-    kinds = [
-        (kind, columns(reduction))
-        for kind, reduction in (("abs", "peak"), ("max", "max"), ("min", "min"))
-        if columns(reduction).size
-    ]
-    extreme = {
-        kind: (
-            np.full((nb, c.size), -np.inf),
-            np.zeros((nb, c.size), np.intp),
-            np.zeros((nb, c.size)),
-        )
-        for kind, c in kinds
-    }
-    rms_cols, vdv_cols, mtvv_cols, sample_cols = (
-        columns(name) for name in ("rms", "vdv", "mtvv", "sample_peak")
-    )
-    squares = np.zeros((nb, rms_cols.size))
-    fourth = np.zeros((nb, vdv_cols.size))
-    sample_peak = np.zeros((nb, sample_cols.size))
-    running = None
-    if mtvv_cols.size:
-        running = _Running(nb, mtvv_cols.size, float(t[1] - t[0]), tau)
+    reducer = Reducer(t, wants, nb, tau)
     for lo in range(0, T, block):
         hi = min(T, lo + block)
-        y = projection.block(t[lo:hi], members)  # (nb, p, L)
-        for kind, cols in kinds:
-            best, where, value = extreme[kind]
-            sub = pick(y, cols)
-            if kind == "min":  # the smallest y: no negated copy
-                k = np.argmin(sub, axis=2)
-                top = -np.take_along_axis(sub, k[..., None], axis=2)[..., 0]
-            else:
-                score = np.abs(sub) if kind == "abs" else sub
-                k = np.argmax(score, axis=2)
-                top = np.take_along_axis(score, k[..., None], axis=2)[..., 0]
-            better = top > best
-            best[better] = top[better]
-            where[better] = (lo + k)[better]
-            value[better] = np.take_along_axis(sub, k[..., None], axis=2)[..., 0][better]
-        if rms_cols.size or vdv_cols.size:
-            weights = trapezoid_weights(t, lo, hi)
-        if rms_cols.size:
-            sub = pick(y, rms_cols)
-            squares += np.matmul(sub * sub, weights)
-        if vdv_cols.size:
-            sub = pick(y, vdv_cols)
-            sub2 = sub * sub
-            np.multiply(sub2, sub2, out=sub2)
-            fourth += np.matmul(sub2, weights)
-        if sample_cols.size:
-            sample_peak = np.maximum(sample_peak, np.abs(pick(y, sample_cols)).max(axis=2))
-        if running is not None:
-            sub = pick(y, mtvv_cols)
-            running.add(sub * sub, first=lo == 0)
-    duration = float(t[-1] - t[0])
-    result: dict[str, dict[int, NDArray[np.float64]]] = {}
-
-    def put(name: str, j: int, values: NDArray[np.float64]) -> None:
-        result.setdefault(name, {})[j] = values
-
-    # Refine every asked extreme in one call: a column per (output, kind).
-    pairs = [(kind, i, int(j)) for kind, cols in kinds for i, j in enumerate(cols)]
-    if pairs:
-        index = np.stack([extreme[kind][1][:, i] for kind, i, _ in pairs], axis=1)
-        grid = np.stack([extreme[kind][2][:, i] for kind, i, _ in pairs], axis=1)
-        column_of = [j for _, _, j in pairs]
-        value, time, _ = refine(
-            _Columns(projection, column_of), t, grid, [k for k, _, _ in pairs], members, index
-        )
-        names = {"abs": "peak", "max": "max", "min": "min"}
-        for q, (kind, _, j) in enumerate(pairs):
-            put(names[kind], j, value[:, q])
-            put(f"{names[kind]}_time", j, time[:, q])
-    for i, j in enumerate(rms_cols):
-        put("rms", int(j), np.sqrt(squares[:, i] / duration))
-    for i, j in enumerate(vdv_cols):
-        put("vdv", int(j), fourth[:, i] ** 0.25)
-    for i, j in enumerate(sample_cols):
-        put("sample_peak", int(j), sample_peak[:, i])
-    if running is not None:
-        for i, j in enumerate(mtvv_cols):
-            put("mtvv", int(j), running.best[:, i])
-    return result
-
-
-class _Columns:
-    """A projection's outputs picked (and repeated) by column, for refining them together."""
-
-    def __init__(self, projection, columns: list[int]):
-        self.projection, self.columns = projection, np.array(columns, dtype=np.intp)
-        self.plan = projection.plan
-
-    def pointwise(self, times: NDArray[np.float64], members: NDArray[np.intp]):
-        return self.projection.pointwise(times, members, self.columns)
+        reducer.add(projection.block(t[lo:hi], members), lo, hi)
+    return reducer.finish(projection.pointwise, members)
