@@ -15,7 +15,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from motoride.errors import SimulationError, check_choice, check_positive
-from motoride.simulation.cascade import member_of
+from motoride.simulation.cascade import system_of
 from motoride.simulation.contact_response import ContactResponse
 from motoride.simulation.elements import CONTACTS, MIN_FLIGHT, Elements, Stop
 from motoride.simulation.grid import SAMPLES_PER_PERIOD, step_allowed
@@ -62,6 +62,7 @@ def solve_contact(
         )
     min_flight = check_positive("min_flight", min_flight, "s", SimulationError)
     elements = Elements(model, tuple(stops), min_flight, contact == "unilateral")
+    one = elements.member(0)
     n = model.n
     if x0 is None:
         x_start = np.zeros(2 * n)
@@ -77,12 +78,12 @@ def solve_contact(
             )
     exo = exosystem(excitation)
     U0 = exo.E @ exo.initial()
-    state0 = elements.initial_state(x_start, U0)
+    state0 = one.initial_state(x_start, U0)
     step = float(t[1] - t[0])
 
     def system(state):
         """The state's matrices, once its modes are known to be resolved by the step."""
-        A, B, g = elements.system(state)
+        A, B, g = one.system(state)
         allowed, _ = step_allowed(np.linalg.eigvals(A))
         if step > allowed * (1.0 + 1e-9):
             phrases = [
@@ -102,7 +103,7 @@ def solve_contact(
     # matrix exponentials; a state without a modal form: searched by them directly.
     schedule, states = _schedule(elements, excitation, t, x_start, U0, max_events)
     elements.forget()  # the transitions again from the start, as located
-    switching = Switching(system, elements.rows, elements.transition)
+    switching = Switching(system, one.rows, one.transition)
     with np.errstate(all="ignore"):
         solution = run(switching, exo, t, x_start, state0, max_events, schedule)
     if states is not None:  # the samples from the closed form, as batches have them
@@ -112,16 +113,16 @@ def solve_contact(
             "the unilateral solution is not finite in double precision: the model's parameters "
             "are too extreme"
         )
-    return ContactResponse(solution, model, elements)
+    return ContactResponse(solution, model, one)
 
 
 def _schedule(elements: Elements, excitation, t, x0, U0, max_events):
     """The events of one parameter set (time, element), located by the batched solver, and
     its states at the samples; (None, None) when a state it enters has no modal closed
     form."""
-    _, member = member_of(elements, [], x0, U0)
+    system = system_of(elements, [], x0[None, :], U0)
     with np.errstate(all="ignore"):
-        outcome = switched.run([member], excitation, t, [], max_events=max_events, record=True)
+        outcome = switched.run(system, excitation, t, [], max_events=max_events, record=True)
     if outcome.fallback:
         return None, None
     return [(e[0], e[1]) for e in outcome.events[0]], outcome.states[0]

@@ -21,7 +21,7 @@ from motoride.models.outputs import QUANTITIES
 from motoride.simulation.response import Response
 
 if TYPE_CHECKING:
-    from motoride.simulation.elements import Elements, Stop
+    from motoride.simulation.elements import MemberElements, Stop
 
 __all__ = ["ContactReport", "ContactResponse", "Flight", "StopEngagement"]
 
@@ -169,7 +169,7 @@ class ContactResponse(Response):
     piece.  ``contact`` holds the flights, stop engagements and events.
     """
 
-    def __init__(self, solution, model: LinearModel, elements: Elements):
+    def __init__(self, solution, model: LinearModel, elements: MemberElements):
         super().__init__(solution, model)
         self._elements = elements
         self.unilateral = elements.unilateral

@@ -31,7 +31,6 @@ shipped models, so a bump stop acts below ``-gap`` and a top-out stop above
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,6 +43,7 @@ __all__ = [
     "RELEASE",
     "STOP_SIDES",
     "Elements",
+    "MemberElements",
     "Stop",
     "declared_stops",
     "parse_stop",
@@ -133,67 +133,111 @@ def parse_stop(text: str) -> Stop:
 
 
 class Elements:
-    """The unilateral tyres and stops of one model, as rows and matrices of its state space.
+    """The unilateral tyres and stops of every parameter set of a model, as rows and
+    matrices of its state space, stacked by set (nb of them: the model's size).
 
-    Element k < W is wheel k's tyre; the rest are the stops.  A tyre's force
-    acts along ``b = B[:, j] / k_t`` (the road enters only through the tyre);
-    a stop's along ``[0, M^-1 G]`` with G the deflection's row on q.
+    Element k < W is wheel k's tyre; the rest are the stops.  A tyre's force acts along
+    ``b = B[:, j] / k_t`` (the road enters only through the tyre); a stop's along
+    ``[0, M^-1 G]`` with G the deflection's row on q.
+
+    Parameters
+    ----------
+    model : LinearModel
+        One parameter set or a batch.
+    stops : sequence of Stop, or None
+        The stops of every set; None: those the model file declares, at each set's
+        parameters.
+    min_flight : float
+        s, see :data:`MIN_FLIGHT`.
+    unilateral : bool
+        Whether the tyres can leave the road (else only the stops switch).
     """
 
-    def __init__(self, model, stops: Sequence[Stop], min_flight: float, unilateral: bool):
+    def __init__(self, model, stops, min_flight: float, unilateral: bool):
         self.model = model
         self.unilateral = unilateral
         n, m = model.n, len(model.inputs)
-        ss = model.state_space()
-        self.A, self.B = np.asarray(ss.A), np.asarray(ss.B)
         self.n, self.m = n, m
+        nb = self.nb = model.size
+        ss = model.state_space()
+        self.A = np.asarray(ss.A, dtype=float).reshape(nb, 2 * n, 2 * n)
+        self.B = np.asarray(ss.B, dtype=float).reshape(nb, 2 * n, 2 * m)
         self.wheels = model.wheels
-        self.stops = tuple(stops)
         self.min_flight = min_flight
+        W = len(self.wheels)
         statics = model.static_loads
         names = [w.tyre_load for w in self.wheels]
         C, D = model.output_matrices(names)
+        C = np.asarray(C, dtype=float).reshape(nb, W, 2 * n)
+        D = np.asarray(D, dtype=float).reshape(nb, W, 2 * m)
         self.tyre_c, self.tyre_d = C, D
-        self.static = np.array([statics[w.name] for w in self.wheels])
+        self.static = np.stack(
+            [np.broadcast_to(statics[w.name], model.shape).reshape(nb) for w in self.wheels], 1
+        ) if W else np.zeros((nb, 0))  # fmt: skip
         self.spring_c = C.copy()
-        self.spring_c[:, n:] = 0.0
+        self.spring_c[:, :, n:] = 0.0
         self.spring_d = D.copy()
-        self.spring_d[:, m:] = 0.0
-        self.tyre_k = np.empty(len(self.wheels))
-        self.tyre_b = np.empty((len(self.wheels), 2 * n))
+        self.spring_d[:, :, m:] = 0.0
+        self.tyre_k = np.empty((nb, W))
+        self.tyre_b = np.empty((nb, W, 2 * n))
         for i, wheel in enumerate(self.wheels):
             j = model.inputs.index(wheel.input)
-            k = D[i, j]
-            if not k > 0.0:
+            k = D[:, i, j]
+            if not np.all(k > 0.0):
                 raise SimulationError(
-                    f"wheel {wheel.name} has tyre stiffness {k!r} N/m: unilateral contact "
-                    "needs a stiffness > 0"
+                    f"wheel {wheel.name} has tyre stiffness {float(k.min())!r} N/m: unilateral "
+                    "contact needs a stiffness > 0"
                 )
-            self.tyre_k[i] = k
-            self.tyre_b[i] = self.B[:, j] / k
+            self.tyre_k[:, i] = k
+            self.tyre_b[:, i] = self.B[:, :, j] / k[:, None]
+        self._stops(model, stops)
+        self.count = W + len(self.stops)
+        self.last: dict[tuple[int, int], float] = {}
+        self.flight_start: dict[tuple[int, int], float] = {}
+
+    def _stops(self, model, stops) -> None:
+        """The stops' sides, gaps (nb, S) and stiffnesses, and their rows."""
+        n, nb = self.n, self.nb
+        if stops is None:
+            self.stops = tuple((spec.suspension, spec.side) for spec in model.stops)
+            gaps = [model.parameters[spec.gap] for spec in model.stops]
+            stiffnesses = [model.parameters[spec.stiffness] for spec in model.stops]
+        else:
+            stops = tuple(stops)
+            self.stops = tuple((stop.suspension, stop.side) for stop in stops)
+            gaps = [stop.gap for stop in stops]
+            stiffnesses = [stop.stiffness for stop in stops]
+        S = len(self.stops)
+
+        def per_set(values):
+            columns = [np.broadcast_to(np.asarray(v, float), model.shape) for v in values]
+            return np.stack([c.reshape(nb) for c in columns], 1) if S else np.zeros((nb, 0))
+
+        self.stop_gap, self.stop_k = per_set(gaps), per_set(stiffnesses)
+        for s, (suspension, side) in enumerate(self.stops):  # declared values: checked here
+            gap, k = float(self.stop_gap[:, s].min()), float(self.stop_k[:, s].min())
+            Stop(suspension, side, gap, k)
         suspensions = {w.suspension for w in self.wheels if w.suspension} | {
             o.name for o in model.outputs if o.quantity == "deflection"
         }
-        self.stop_c = np.zeros((len(self.stops), 2 * n))
-        self.stop_b = np.zeros((len(self.stops), 2 * n))
-        minv = np.linalg.inv(np.asarray(model.M))
-        for s, stop in enumerate(self.stops):
-            if stop.suspension not in suspensions:
+        self.stop_c = np.zeros((nb, S, 2 * n))
+        self.stop_b = np.zeros((nb, S, 2 * n))
+        minv = np.linalg.inv(np.asarray(model.M, dtype=float).reshape(nb, n, n))
+        for s, (suspension, _) in enumerate(self.stops):
+            if suspension not in suspensions:
                 raise SimulationError(
-                    f"stop on {stop.suspension!r} is not allowed: model {model.name} has the "
+                    f"stop on {suspension!r} is not allowed: model {model.name} has the "
                     f"deflections {', '.join(sorted(suspensions))}"
                 )
-            c, d = model.output_matrices(f"deflection:{stop.suspension}")
-            if np.any(c[0, n:]) or np.any(d):
+            c, d = model.output_matrices(f"deflection:{suspension}")
+            c = np.asarray(c, dtype=float).reshape(nb, 2 * n)
+            if np.any(c[:, n:]) or np.any(d):
                 raise SimulationError(
-                    f"deflection:{stop.suspension} is not a displacement of the coordinates: "
+                    f"deflection:{suspension} is not a displacement of the coordinates: "
                     "a stop needs one"
                 )
-            self.stop_c[s] = c[0]
-            self.stop_b[s, n:] = minv @ c[0, :n]
-        self.count = len(self.wheels) + len(self.stops)
-        self.last: dict[int, float] = {}
-        self.flight_start: dict[int, float] = {}
+            self.stop_c[:, s] = c
+            self.stop_b[:, s, n:] = np.einsum("bij,bj->bi", minv, c[:, :n])
 
     def forget(self) -> None:
         """Forget the events seen (the memory ``transition`` keeps), to run again."""
@@ -203,12 +247,17 @@ class Elements:
     def element_name(self, element: int) -> str:
         if element < len(self.wheels):
             return f"{self.wheels[element].name} tyre"
-        return self.stops[element - len(self.wheels)].name
+        suspension, side = self.stops[element - len(self.wheels)]
+        return f"{suspension} {side} stop"
+
+    def member(self, b: int) -> MemberElements:
+        """Parameter set b's elements alone (2-D matrices, as one run reads them)."""
+        return MemberElements(self, b)
 
     def output_row(self, name: str, state: tuple[str, ...]) -> np.ndarray:
-        """Output ``name`` as a row on ``(x, U, 1)`` in element ``state``: an acceleration
-        carries the state's own dynamics, a tyre's load is minus its static load while
-        the wheel is in the air, any other output is the model's own."""
+        """Output ``name`` as a row on ``(x, U, 1)`` in element ``state``, (nb, 2n + 2m + 1):
+        an acceleration carries the state's own dynamics, a tyre's load is minus its
+        static load while the wheel is in the air, any other output is the model's own."""
         key = (name, state)
         made = self.__dict__.setdefault("_output_rows", {})
         if key not in made:
@@ -216,80 +265,82 @@ class Elements:
             if kind == "acceleration":
                 A, B, g = self.system(state)
                 i = self.n + self.model.index(target)
-                row = np.concatenate([A[i], B[i], [g[i]]])
+                row = np.concatenate([A[:, i], B[:, i], g[:, i : i + 1]], axis=1)
             else:
                 c, d = self.model.output_matrices([name])
-                row = np.concatenate([c[0], d[0], [0.0]])
+                c = np.asarray(c, dtype=float).reshape(self.nb, -1)
+                d = np.asarray(d, dtype=float).reshape(self.nb, -1)
+                row = np.concatenate([c, d, np.zeros((self.nb, 1))], axis=1)
                 if kind == "tyre_load":
                     w = [w.name for w in self.wheels].index(target)
                     if state[w] == "air":
                         row = np.zeros_like(row)
-                        row[-1] = -self.static[w]
+                        row[:, -1] = -self.static[:, w]
             made[key] = row
         return made[key]
 
     # -- the switched system ---------------------------------------------
 
     def system(self, state: tuple[str, ...]):
+        """``x' = A x + B U + g`` in ``state``: (nb, 2n, 2n), (nb, 2n, 2m), (nb, 2n)."""
         A, B = self.A.copy(), self.B.copy()
-        g = np.zeros(2 * self.n)
+        g = np.zeros((self.nb, 2 * self.n))
         for i in range(len(self.wheels)):
             if state[i] == "air":
-                b = self.tyre_b[i]
-                A -= np.outer(b, self.tyre_c[i])
-                B -= np.outer(b, self.tyre_d[i])
-                g -= b * self.static[i]
-        for s, stop in enumerate(self.stops):
-            if state[len(self.wheels) + s] == "engaged":
-                k, b = stop.stiffness, self.stop_b[s]
-                d0 = -stop.gap if stop.side == "bump" else stop.gap
-                A -= k * np.outer(b, self.stop_c[s])
+                b = self.tyre_b[:, i]
+                A -= np.einsum("bi,bj->bij", b, self.tyre_c[:, i])
+                B -= np.einsum("bi,bj->bij", b, self.tyre_d[:, i])
+                g -= b * self.static[:, i : i + 1]
+        W = len(self.wheels)
+        for s, (_, side) in enumerate(self.stops):
+            if state[W + s] == "engaged":
+                k, b = self.stop_k[:, s, None], self.stop_b[:, s]
+                d0 = -self.stop_gap[:, s, None] if side == "bump" else self.stop_gap[:, s, None]
+                A -= np.einsum("bi,bj->bij", k * b, self.stop_c[:, s])
                 g += k * d0 * b
         return A, B, g
 
-    def _row(self, c, d, one) -> np.ndarray:
-        return np.concatenate([c, d, [one]])
-
     def rows(self, state: tuple[str, ...]):
-        out = []
+        """Each watched element's rows on ``(x, U, 1)``: list of (element, (nb, k, R))."""
+        nb, out = self.nb, []
         for i in range(len(self.wheels) if self.unilateral else 0):
-            c, d, fs = self.tyre_c[i], self.tyre_d[i], self.static[i]
+            c, d, fs = self.tyre_c[:, i], self.tyre_d[:, i], self.static[:, i : i + 1]
             if state[i] == "contact":
-                rows = [self._row(c, d, fs)]
+                rows = [np.concatenate([c, d, fs], axis=1)]
             elif state[i] == "air":  # lands when spring and total load are both >= 0
                 rows = [
-                    self._row(-self.spring_c[i], -self.spring_d[i], -fs),
-                    self._row(-c, -d, -fs),
+                    np.concatenate([-self.spring_c[:, i], -self.spring_d[:, i], -fs], axis=1),
+                    np.concatenate([-c, -d, -fs], axis=1),
                 ]
             else:  # held: let go once the load exceeds RELEASE of the static load
-                rows = [self._row(-c, -d, (RELEASE - 1.0) * fs)]
-            out.append((i, np.array(rows)))
-        for s, stop in enumerate(self.stops):
-            e = len(self.wheels) + s
-            c = self.stop_c[s]
-            zero = np.zeros(2 * self.m)
-            sign = 1.0 if stop.side == "bump" else -1.0  # free: sign * (d + sign... ) > 0
-            engaged = state[e] == "engaged"
+                rows = [np.concatenate([-c, -d, (RELEASE - 1.0) * fs], axis=1)]
+            out.append((i, np.stack(rows, axis=1)))
+        W = len(self.wheels)
+        zero = np.zeros((nb, 2 * self.m))
+        for s, (_, side) in enumerate(self.stops):
+            sign = 1.0 if side == "bump" else -1.0
             # Bump: free while d > -gap (d + gap > 0), engaged while d < -gap.
             # Rebound: free while d < gap (gap - d > 0), engaged while d > gap.
-            direction = sign * (-1.0 if engaged else 1.0)
-            out.append(
-                (e, np.array([self._row(direction * c, zero, direction * sign * stop.gap)]))
-            )
+            direction = sign * (-1.0 if state[W + s] == "engaged" else 1.0)
+            offset = direction * sign * self.stop_gap[:, s, None]
+            row = np.concatenate([direction * self.stop_c[:, s], zero, offset], axis=1)
+            out.append((W + s, row[:, None, :]))
         return out
 
-    def transition(self, state, element: int, t: float, x, U):
+    def transition(self, b: int, state, element: int, t: float):
+        """Set b's element state after ``element``'s event at ``t`` (s)."""
         new = list(state)
         current = state[element]
-        previous = self.last.get(element)
-        self.last[element] = t
+        key = (b, element)
+        previous = self.last.get(key)
+        self.last[key] = t
         if element < len(self.wheels):
             if current == "contact":
                 graze = previous is not None and t - previous < _SAME_TIME
                 new[element] = "held" if graze else "air"
-                self.flight_start[element] = t
+                self.flight_start[key] = t
             elif current == "air":
-                short = t - self.flight_start.get(element, -math.inf) < self.min_flight
+                short = t - self.flight_start.get(key, -math.inf) < self.min_flight
                 new[element] = "held" if short else "contact"
             else:
                 new[element] = "contact"
@@ -297,17 +348,62 @@ class Elements:
             new[element] = "free" if current == "engaged" else "engaged"
         return tuple(new)
 
+    def initial_states(self, x0: np.ndarray, U0: np.ndarray) -> list[tuple[str, ...]]:
+        """Each set's element states in its state x0 (nb, 2n) with the road at U0 (2m,)."""
+        total = self.static + np.einsum("bwi,bi->bw", self.tyre_c, x0) + self.tyre_d @ U0
+        spring = self.static + np.einsum("bwi,bi->bw", self.spring_c, x0) + self.spring_d @ U0
+        d = np.einsum("bsi,bi->bs", self.stop_c, x0)
+        states = []
+        for b in range(self.nb):
+            state = []
+            for i in range(len(self.wheels)):
+                on = total[b, i] > 0.0 and spring[b, i] > 0.0
+                state.append("contact" if not self.unilateral or on else "air")
+            for s, (_, side) in enumerate(self.stops):
+                gap = self.stop_gap[b, s]
+                beyond = d[b, s] < -gap if side == "bump" else d[b, s] > gap
+                state.append("engaged" if beyond else "free")
+            states.append(tuple(state))
+        return states
+
+
+class MemberElements:
+    """One parameter set's elements (of :class:`Elements`), with 2-D matrices: what one
+    run (:func:`motoride.solve.events.run`) and its response read."""
+
+    def __init__(self, elements: Elements, b: int):
+        self.elements, self.b = elements, b
+        self.model = elements.model
+        self.unilateral = elements.unilateral
+        self.n, self.m, self.wheels = elements.n, elements.m, elements.wheels
+        self.count = elements.count
+        self.static, self.tyre_k = elements.static[b], elements.tyre_k[b]
+        self.spring_c, self.spring_d = elements.spring_c[b], elements.spring_d[b]
+        self.stop_c = elements.stop_c[b]
+        self.stops = tuple(
+            Stop(suspension, side, float(elements.stop_gap[b, s]), float(elements.stop_k[b, s]))
+            for s, (suspension, side) in enumerate(elements.stops)
+        )
+
+    def element_name(self, element: int) -> str:
+        return self.elements.element_name(element)
+
+    def forget(self) -> None:
+        self.elements.forget()
+
+    def system(self, state):
+        return tuple(x[self.b] for x in self.elements.system(state))
+
+    def rows(self, state):
+        return [(e, r[self.b]) for e, r in self.elements.rows(state)]
+
+    def output_row(self, name: str, state) -> np.ndarray:
+        return self.elements.output_row(name, state)[self.b]
+
+    def transition(self, state, element: int, t: float, x=None, U=None):
+        return self.elements.transition(self.b, state, element, t)
+
     def initial_state(self, x0: np.ndarray, U0: np.ndarray) -> tuple[str, ...]:
-        state = []
-        for i in range(len(self.wheels)):
-            if not self.unilateral:
-                state.append("contact")
-                continue
-            total = self.static[i] + self.tyre_c[i] @ x0 + self.tyre_d[i] @ U0
-            spring = self.static[i] + self.spring_c[i] @ x0 + self.spring_d[i] @ U0
-            state.append("contact" if total > 0.0 and spring > 0.0 else "air")
-        for s, stop in enumerate(self.stops):
-            d = self.stop_c[s] @ x0
-            beyond = d < -stop.gap if stop.side == "bump" else d > stop.gap
-            state.append("engaged" if beyond else "free")
-        return tuple(state)
+        x = np.zeros((self.elements.nb, 2 * self.n))
+        x[self.b] = x0
+        return self.elements.initial_states(x, U0)[self.b]

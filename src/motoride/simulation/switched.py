@@ -19,17 +19,23 @@ from collections.abc import Sequence
 import numpy as np
 
 from motoride import budget
-from motoride.simulation.cascade import member_of
+from motoride.simulation.cascade import system_of
 from motoride.simulation.contact import check_contact, contact_metrics, solve_contact
 from motoride.simulation.elements import MIN_FLIGHT, Elements, Stop, declared_stops
 from motoride.simulation.metrics import Metrics, channels_of, combine, parse
-from motoride.solve.switched import run
+from motoride.solve.switched import POINTS, run
 from motoride.solve.switched_modes import inputs_of
 
-__all__ = ["CHUNK", "switched_metrics"]
+__all__ = ["chunk_size", "switched_metrics"]
 
-CHUNK = 64
-"""Parameter sets solved together (fixed: the numbers do not depend on the threads)."""
+_CHUNK_BYTES = 2**25
+"""About how large one (members, points, states) complex array of a chunk may be."""
+
+
+def chunk_size(states: int) -> int:
+    """Parameter sets solved together for a system of ``states`` states (fixed by the
+    model alone: the numbers do not depend on the threads)."""
+    return int(min(256, max(16, _CHUNK_BYTES // (POINTS * states * 16))))
 
 
 def switched_metrics(
@@ -62,36 +68,31 @@ def switched_metrics(
     inputs = inputs_of(excitation, float(t[-1]))
     U0 = inputs.U(np.zeros(1))[0]
     unilateral = contact == "unilateral"
-    per_member = 64.0 * (2 * n + 32) ** 2 * 16  # modes and rows of a few states, bytes
+    states = 2 * n + 8 * sum(1 for _, w in channels if w is not None)
+    chunk = chunk_size(states)
     budget.check(
-        f"the switched solution of {min(model.size, CHUNK)} parameter set(s) at a time",
-        per_member * min(model.size, CHUNK),
+        f"the switched solution of {min(model.size, chunk)} parameter set(s) at a time",
+        16.0 * 12 * POINTS * states * min(model.size, chunk),
         "simulate fewer parameter sets at a time",
     )
     parts: dict[str, list] = {}
     times: dict[str, list] = {}
-    for lo in range(0, model.size, CHUNK):
-        hi = min(model.size, lo + CHUNK)
-        chunk = model.subset(np.arange(lo, hi)) if model.shape else model
-        cascades, members = [], []
-        for b in range(hi - lo):
-            member = chunk.member(b)
-            own = declared_stops(member) if stops is None else tuple(stops)
-            elements = Elements(member, own, min_flight, unilateral)
-            cascade, solver_member = member_of(elements, channels, starts[lo + b], U0)
-            cascades.append(cascade)
-            members.append(solver_member)
+    for lo in range(0, model.size, chunk):
+        hi = min(model.size, lo + chunk)
+        part_model = model.subset(np.arange(lo, hi)) if model.shape else model
+        elements = Elements(part_model, stops, min_flight, unilateral)
+        system = system_of(elements, channels, starts[lo:hi], U0)
         with np.errstate(all="ignore"):
-            outcome = run(members, excitation, t, [wants[c] for c in channels])
+            outcome = run(system, excitation, t, [wants[c] for c in channels])
         merged = {c: {} for c in channels}
         for j, c in enumerate(channels):
             for reduction, by_column in outcome.result.items():
                 if j in by_column:
                     merged[c][reduction] = by_column[j]
-        given = _contact_lost(metrics, cascades, outcome.events, unilateral)
-        part = combine(chunk, metrics, merged, given, unilateral)
+        given = _contact_lost(metrics, elements, outcome.events, unilateral)
+        part = combine(part_model, metrics, merged, given, unilateral)
         for b in outcome.fallback:  # a state without a modal closed form: on its own
-            member = chunk.member(b)
+            member = part_model.member(b) if part_model.shape else part_model
             own = declared_stops(member) if stops is None else tuple(stops)
             response = solve_contact(
                 member, excitation, t, starts[lo + b], own, min_flight, contact
@@ -114,7 +115,7 @@ def switched_metrics(
     )
 
 
-def _contact_lost(metrics, cascades, events, unilateral: bool) -> dict:
+def _contact_lost(metrics, elements: Elements, events, unilateral: bool) -> dict:
     """``contact_lost`` from each set's recorded flights (unilateral tyres); none given
     with glued tyres, whose loss of contact is their total load's minimum below zero."""
     if not unilateral:
@@ -123,9 +124,9 @@ def _contact_lost(metrics, cascades, events, unilateral: bool) -> dict:
     for metric in metrics:
         if metric.kind != "contact_lost":
             continue
-        values = np.zeros(len(cascades))
-        for b, cascade in enumerate(cascades):
-            wheel = [w.name for w in cascade.elements.wheels].index(metric.target)
+        wheel = [w.name for w in elements.wheels].index(metric.target)
+        values = np.zeros(elements.nb)
+        for b in range(elements.nb):
             values[b] = float(any(e[1] == wheel and e[3][wheel] == "air" for e in events[b]))
         given[metric.name] = values
     return given

@@ -3,31 +3,31 @@
 Between events each member is linear, in the closed form of
 :mod:`motoride.solve.switched_modes`: every linear row R (an event function, an
 output) is ``y_p(t) + Re(R V a(t))``.  The members step through the time grid
-together, window by window (:data:`WINDOW` samples).  In a window every member's
-modal amplitudes at the window's *points* (its samples and the road's breakpoints)
-come from one modal recursion, and with them every element's event function and
-its rate at both ends of every interval between two points.  On each interval a
-bound on the function's curvature (:meth:`Batch.curvature
-<motoride.solve.switched_batch.Batch.curvature>`) either proves that it keeps its
-sign, or the interval is halved until each part is proved or holds a single
-crossing, whose root a safeguarded Newton iteration finds
-(:mod:`motoride.solve.switched_roots`).  This is done for all members and
-elements at once, earliest interval first, so no event is missed or merged
-whatever the sample step: the grid is where outputs are reported, not where events
-are found.  A member restarts at its earliest event in its new element state; the
-others go on.
+together, window by window.  In a window every member's modal amplitudes at the
+window's *points* (its samples and the road's breakpoints) come at once, and with them
+every element's event function at both ends of every interval between two points.
+
+An interval is cleared first by a bound on the curvature over the whole window: a
+function above ``M w^2 / 8`` at both ends of an interval of width w stays positive.
+The few intervals this cannot clear (an element near its switch) are bounded on their
+own, with the function's rates (:meth:`Batch.curvature
+<motoride.solve.switched_batch.Batch.curvature>`), and halved until each part is
+proved or holds a single crossing, whose root a safeguarded Newton iteration finds
+(:mod:`motoride.solve.switched_roots`).  This is done for all members and elements at
+once, earliest interval first, so no event is missed or merged whatever the sample
+step: the grid is where outputs are reported, not where events are found.  Members
+with an event restart there in their new element states, together; the others go on.
 
 :func:`run` returns the reductions of every member's outputs
 (:class:`motoride.solve.stream.Reducer`: peaks refined on the closed form of the
-piece they lie on, and the one-sided values at every event offered as candidates),
-each member's events, and the members whose element states have no modal closed
-form (a free flight, a defective or resonant state), for the caller to solve by
-matrix exponentials (:mod:`motoride.solve.events`).
+piece they lie on, :mod:`motoride.solve.switched_pieces`, and the one-sided values at
+every event offered as candidates), each member's events, and the members whose
+element states have no modal closed form (a defective or resonant state), for the
+caller to solve by matrix exponentials (:mod:`motoride.solve.events`).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -37,17 +37,19 @@ from numpy.typing import NDArray
 from motoride.errors import SimulationError
 from motoride.solve.piecewise import modal_recursion
 from motoride.solve.stream import Reducer
-from motoride.solve.switched_batch import K_ROWS, Batch, Member
-from motoride.solve.switched_modes import NotModal, inputs_of
+from motoride.solve.switched_batch import K_ROWS, Batch, SharedRoad, System
+from motoride.solve.switched_modes import inputs_of
+from motoride.solve.switched_pieces import Pieces
 from motoride.solve.switched_roots import certified, earliest_roots
+from motoride.solve.tables import FEW
 
-__all__ = ["WINDOW", "Member", "Outcome", "run"]
+__all__ = ["POINTS", "Outcome", "System", "run"]
 
 ComplexArray = NDArray[np.complex128]
 FloatArray = NDArray[np.float64]
 
-WINDOW = 512
-"""Samples per window of the common stepping."""
+POINTS = 512
+"""About how many points (samples and breakpoints) a window holds."""
 
 
 @dataclass
@@ -75,7 +77,7 @@ class Outcome:
 class _Window:
     """The points of one window: its samples and the breakpoints among them."""
 
-    def __init__(self, t: FloatArray, lo: int, hi: int, breakpoints: FloatArray):
+    def __init__(self, t: FloatArray, lo: int, hi: int, breakpoints: FloatArray, inputs):
         self.lo, self.hi = lo, hi  # samples lo..hi-1
         self.start = float(t[lo - 1])
         self.samples = t[lo:hi]
@@ -84,6 +86,10 @@ class _Window:
         self.points = np.union1d(self.samples, breaks)
         self.is_break = np.isin(self.points, breaks)
         self.sample_at = np.searchsorted(self.points, self.samples)
+        self.step = float(t[1] - t[0])
+        self.road = SharedRoad(inputs, self.points)
+        self.road_left = SharedRoad(inputs, self.points[self.is_break], np.ones(breaks.size, bool))
+        self.sample_road = SharedRoad(inputs, self.samples)
 
     def after(self, time: float) -> _Window:
         """The part of the window after ``time`` (its points past it, the last point at or
@@ -99,28 +105,73 @@ class _Window:
         part.samples = self.samples[first:]
         part.lo, part.hi = self.lo + first, self.hi
         part.sample_at = np.searchsorted(part.points, part.samples)
+        part.step = self.step
+        inputs = self.road.inputs
+        part.road = SharedRoad(inputs, part.points)
+        breaks = part.points[part.is_break]
+        part.road_left = SharedRoad(inputs, breaks, np.ones(breaks.size, bool))
+        part.sample_road = SharedRoad(inputs, part.samples)
         return part
+
+
+class _Amplitudes:
+    """Members' modal amplitudes at a window's points: held (k, L, N), or, on a window of
+    uniform samples that every member enters at its start, made where asked (the rows
+    at every point then come from factored tables, :meth:`Batch.uniform_rows
+    <motoride.solve.switched_batch.Batch.uniform_rows>`)."""
+
+    def __init__(self, held=None, lam=None, a0=None, offsets=None, step=None):
+        self.held = held
+        self.lam, self.a0, self.offsets, self.step = lam, a0, offsets, step
+
+    def at(self, i, j) -> ComplexArray:
+        """The amplitudes (c, N) of member rows i at points j (both (c,))."""
+        if self.held is not None:
+            return self.held[i, j]
+        return np.exp(self.lam[i] * self.offsets[j][:, None]) * self.a0[i]
+
+    def last(self) -> ComplexArray:
+        """At the window's last point, (k, N)."""
+        k = self.held.shape[0] if self.held is not None else self.a0.shape[0]
+        return self.at(np.arange(k), np.full(k, -1))
+
+    def largest(self) -> FloatArray:
+        """A bound on each amplitude's modulus at the points, (k, N)."""
+        if self.held is not None:
+            return np.abs(self.held).max(axis=1)
+        growth = np.exp(np.maximum(self.lam.real * self.offsets[-1], 0.0))
+        return np.abs(self.a0) * growth
+
+    def rows(self, batch, idx, rows, window, points, road):
+        """Rows ``rows`` of members idx at the window's ``points`` (samples or all):
+        (k, r, L)."""
+        k = idx.size
+        if self.held is None:
+            return batch.uniform_rows(idx, rows, points, self.offsets[0], self.step, self.a0,
+                                      road)  # fmt: skip
+        a = self.held if points.size == window.points.size else self.held[:, window.sample_at]
+        return batch.rows(idx, rows, np.broadcast_to(points, (k, points.size)), a, road=road)[0]
 
 
 class _Solver:
     """One chunk of members, stepped window by window (see the module docstring)."""
 
-    def __init__(self, members: Sequence[Member], excitation, t, wants, tau, max_events, record):
+    def __init__(self, system: System, excitation, t, wants, tau, max_events, record):
         self.t = t
         self.record = record
         self.states_at: np.ndarray | None = None
         self.inputs = inputs_of(excitation, float(t[-1]))
-        self.batch = Batch(members, self.inputs, len(wants))
-        self.reducer = Reducer(t, wants, len(members), tau)
+        self.batch = Batch(system, self.inputs, len(wants))
+        self.system = system
+        self.reducer = Reducer(t, wants, self.batch.nb, tau)
+        self.pieces = Pieces(self.batch, float(t[-1]))
         self.max_events = max_events
         nb, N = self.batch.nb, self.batch.N
         self.t_ref = np.zeros(nb)
         self.a_ref = np.zeros((nb, N), dtype=complex)
+        self.restarted = np.zeros(nb, dtype=bool)  # at t_ref, by an event
         self.events: dict[int, list] = {b: [] for b in range(nb)}
-        self.pieces: dict[int, list] = {b: [] for b in range(nb)}
         self.fallback: set[int] = set()
-        self._starts: dict = {}
-        self._knots: dict = {}
         self.rows_E = slice(0, self.batch.E * K_ROWS)
         self.rows_out = slice(self.batch.E * K_ROWS, None)
 
@@ -131,25 +182,16 @@ class _Solver:
 
     def start(self) -> None:
         batch = self.batch
-        for b, member in enumerate(batch.members):
-            try:
-                batch.set(b, member.state0)
-            except NotModal:
-                self.fallback.add(b)
-                continue
-            try:
-                self.a_ref[b] = batch.restart(b, 0.0, np.asarray(member.x0, dtype=float))
-            except NotModal:
-                self.fallback.add(b)
-                continue
-            self.pieces[b].append(
-                (0.0, member.state0, self.a_ref[b].copy(), batch.poly[b].copy(), 0.0)
-            )
+        x0 = np.asarray(self.system.x0, dtype=float)
+        every = np.arange(batch.nb)
+        a, bad = batch.enter(every, self.system.states0, np.zeros(batch.nb), x0)
+        self.fallback.update(every[bad].tolist())
+        self.a_ref[~bad] = a[~bad]
         live = self.live()
+        self.pieces.add(live, np.zeros(live.size), self.a_ref[live])
         if self.record:
             self.states_at = np.zeros((batch.nb, self.t.size, batch.N))
-            for b in live.tolist():
-                self.states_at[b, 0] = np.asarray(batch.members[b].x0, dtype=float)
+            self.states_at[live, 0] = x0[live]
         y0 = np.zeros((batch.nb, batch.p, 1))
         if live.size:
             zero = np.zeros((live.size, 1))
@@ -165,41 +207,27 @@ class _Solver:
             idx = pending
             window = whole.after(float(self.t_ref[idx].min()))
             a = self._amplitudes(idx, window)
-            found = self._earliest(idx, window, a)
-            ends = np.where(np.isnan(found[0]), np.inf, found[0])
+            time, element = self._earliest(idx, window, a)
+            ends = np.where(np.isnan(time), np.inf, time)
             samples = window.samples
-            offset = window.lo - whole.lo
             if samples.size:
-                y = batch.rows(
-                    idx,
-                    self.rows_out,
-                    np.broadcast_to(samples, (idx.size, samples.size)),
-                    a[:, window.sample_at],
-                )[0]
+                y = a.rows(batch, idx, self.rows_out, window, samples, window.sample_road)
                 keep = (samples[None, :] >= self.t_ref[idx][:, None]) & (
                     samples[None, :] < ends[:, None]
                 )
+                offset = window.lo - whole.lo
                 part = out[idx, :, offset:]
                 out[idx, :, offset:] = np.where(keep[:, None, :], y, part)
                 if self.record:
                     self._record(idx, window, a, keep)
-            moved = []
-            for i, b in enumerate(idx.tolist()):
-                if np.isnan(found[0][i]):
-                    self.t_ref[b] = window.points[-1]
-                    self.a_ref[b] = a[i, -1]
-                    self.pieces[b].append(
-                        (
-                            self.t_ref[b],
-                            batch.states[b],
-                            self.a_ref[b].copy(),
-                            batch.poly[b].copy(),
-                            float(batch.poly_t[b]),
-                        )
-                    )
-                elif self._switch(b, float(found[0][i]), int(found[1][i]), window, a[i]):
-                    moved.append(b)
-            pending = np.array(moved, dtype=np.intp)
+            quiet = np.isnan(time)
+            done = idx[quiet]
+            self.t_ref[done] = window.points[-1]
+            self.a_ref[done] = a.last()[quiet]
+            self.restarted[done] = False
+            self.pieces.add(done, self.t_ref[done], self.a_ref[done])
+            switching = np.flatnonzero(~quiet)
+            pending = self._switch(idx, switching, time[switching], element[switching], window, a)
         self.reducer.add(out, whole.lo, whole.hi)
 
     def _record(self, idx, window, a, keep) -> None:
@@ -211,12 +239,12 @@ class _Solver:
             if not at.size:
                 continue
             one = np.full(at.size, b)
-            x = batch.state(one, samples[at], a[i, window.sample_at[at]])
+            x = batch.state(one, samples[at], a.at(np.full(at.size, i), window.sample_at[at]))
             self.states_at[b, window.lo + at] = x
 
-    def _amplitudes(self, idx, window: _Window) -> ComplexArray:
-        """Amplitudes (k, L, N) of members idx at the window's points after their
-        restart (t_ref, a_ref), breakpoints' kicks included (zero before the restart)."""
+    def _amplitudes(self, idx, window: _Window) -> _Amplitudes:
+        """Amplitudes of members idx at the window's points after their restart (t_ref,
+        a_ref), breakpoints' kicks included (zero before the restart)."""
         batch = self.batch
         points = window.points
         t_ref, a_ref = self.t_ref[idx], self.a_ref[idx]
@@ -233,7 +261,11 @@ class _Solver:
             kicks[rows, first[rows]] += np.exp(lam[rows] * step) * a_ref[rows]
             tau = np.concatenate([[window.start], points])
             zero = np.zeros((idx.size, batch.N), dtype=complex)
-            return modal_recursion(lam, tau, zero, kicks)[:, 1:]
+            return _Amplitudes(modal_recursion(lam, tau, zero, kicks)[:, 1:])
+        if not breaks.size and points.size >= FEW and np.all(t_ref == window.start):
+            # Every member from the window's start on its uniform samples: amplitudes
+            # where asked, rows from factored tables (as the linear engine has them).
+            return _Amplitudes(None, lam, a_ref, points - window.start, window.step)
         # A few breakpoints (a sine's or a bump's): each term's exponential directly.
         since = np.where(after, points[None, :] - t_ref[:, None], 0.0)
         a = np.exp(lam[:, None, :] * since[..., None])
@@ -241,15 +273,11 @@ class _Solver:
         a *= after[..., None]
         if breaks.size:
             kicks = batch.kicks(idx, points[breaks])  # (k, B, N)
-            for j, point in zip(breaks.tolist(), points[breaks].tolist(), strict=True):
-                on = after[:, j]
-                later = np.maximum(points[None, :] - point, 0.0)  # (1, L)
-                term = (
-                    np.exp(lam[:, None, :] * later[..., None])
-                    * kicks[:, None, list(breaks).index(j)]
-                )
-                a += term * ((points[None, :] >= point) & on[:, None])[..., None]
-        return a
+            for n, j in enumerate(breaks.tolist()):
+                later = np.maximum(points - points[j], 0.0)  # (L,)
+                term = np.exp(lam[:, None, :] * later[None, :, None]) * kicks[:, None, n]
+                a += term * ((points[None, :] >= points[j]) & after[:, j : j + 1])[..., None]
+        return _Amplitudes(a)
 
     # ----------------------------------------------------------- the events
 
@@ -257,95 +285,119 @@ class _Solver:
         """Each member's earliest event in the window after its restart: time (k,) (NaN
         for none) and element (k,)."""
         batch = self.batch
-        E = batch.E
+        E, K = batch.E, K_ROWS
         points = window.points
         k, L = idx.size, points.size
-        t_ref = self.t_ref[idx]
+        t_ref, a_ref = self.t_ref[idx], self.a_ref[idx]
         active = points[None, :] > t_ref[:, None]  # (k, L): intervals (points[j-1], points[j]]
         times = np.broadcast_to(points, (k, L))
-        right, right_rate = batch.rows(idx, self.rows_E, times, a, orders=(0, 1))
+        right = a.rows(batch, idx, self.rows_E, window, points, window.road)  # (k, R, L)
+        # Each interval ends at its point: the left limit there (at a breakpoint, before
+        # its kick and with the road's piece before it).
+        v1 = right
+        breaks = np.flatnonzero(window.is_break)
+        if breaks.size:
+            v1 = right.copy()
+            kicks = batch.kicks(idx, points[breaks]) * active[:, breaks][..., None]
+            left = batch.rows(idx, self.rows_E, times[:, breaks], a.held[:, breaks] - kicks,
+                              left=True, road=window.road_left)[0]  # fmt: skip
+            v1[..., breaks] = left
         # Each interval starts at the point before it (right limits) or at the restart.
         first = np.argmax(active, axis=1)
         rows = np.flatnonzero(active.any(axis=1))
         starts = np.concatenate([np.full((k, 1), window.start), times[:, :-1]], axis=1)
-        a_start = np.concatenate([np.zeros_like(a[:, :1]), a[:, :-1]], axis=1)
         v0 = np.concatenate([np.zeros_like(right[..., :1]), right[..., :-1]], axis=2)
-        r0 = np.concatenate([np.zeros_like(right[..., :1]), right_rate[..., :-1]], axis=2)
         if rows.size:
             j = first[rows]
             starts[rows, j] = t_ref[rows]
-            a_start[rows, j] = self.a_ref[idx[rows]]
-            y, d = batch.rows(
-                idx[rows],
-                self.rows_E,
-                t_ref[rows][:, None],
-                self.a_ref[idx[rows]][:, None, :],
-                orders=(0, 1),
-            )
-            v0[rows, :, j] = y[..., 0]
-            r0[rows, :, j] = d[..., 0]
-        # Each interval ends at its point: the left limit there (at a breakpoint, before
-        # its kick and with the road's piece before it).
-        v1, r1 = right, right_rate
-        breaks = np.flatnonzero(window.is_break)
-        if breaks.size:
-            v1, r1 = right.copy(), right_rate.copy()
-            kicks = batch.kicks(idx, points[breaks]) * active[:, breaks][..., None]
-            y, d = batch.rows(
-                idx, self.rows_E, times[:, breaks], a[:, breaks] - kicks, left=True, orders=(0, 1)
-            )
-            v1[..., breaks], r1[..., breaks] = y, d
+            v0[rows, :, j] = batch.rows(idx[rows], self.rows_E, t_ref[rows][:, None],
+                                        a_ref[rows][:, None, :])[0][..., 0]  # fmt: skip
         width = times - starts
-        M = batch.curvature(idx, self.rows_E, starts, width, a_start)
-        shape = (k, E, K_ROWS, L)
-        v0, r0, v1, r1, M = (x.reshape(shape) for x in (v0, r0, v1, r1, M))
-        valid = batch.valid[idx][..., None]
-        restart = np.zeros((k, L), dtype=bool)  # the interval an element just switched in
-        if rows.size:
-            restart[rows, first[rows]] = self.t_ref[idx[rows]] > window.start
-        opened = restart[:, None, None, :]
-        ok = certified(v0, r0, v1, r1, M, width[:, None, None, :], opened)
-        ok = (ok & valid).any(axis=2)
-        doubt = ~ok & active[:, None, :]  # (k, E, L)
-        ends = times
-        left = np.broadcast_to(window.is_break, (k, L))
+        # The whole window's bound first: most intervals are far from any switch.
+        amax = np.maximum(a.largest(), np.abs(a_ref))
+        span = float(points[-1]) - t_ref
+        M = batch.curvature(idx, self.rows_E, t_ref[:, None], span[:, None], amax[:, None, :])
+        valid = batch.valid[idx]  # (k, E, K)
+        low = np.minimum(v0, v1) - 0.125 * M * width[:, None, :] ** 2
+        clear = ((low > 0.0).reshape(k, E, K, L) & valid[..., None]).any(axis=2)
+        doubt = ~clear & active[:, None, :]  # (k, E, L)
+        # Past the first point where some element's function is not positive there is
+        # an event before it: no later interval matters.
+        ends = np.where(valid[..., None], v1.reshape(k, E, K, L), -np.inf).max(axis=2)
+        negative = (ends <= 0.0).any(axis=1) & active  # (k, L)
+        if negative.any():
+            last = np.where(negative.any(axis=1), np.argmax(negative, axis=1), L - 1)
+            doubt &= (np.arange(L)[None, :] <= last[:, None])[:, None, :]
+        if doubt.any():
+            doubt = self._bound_each(idx, window, a, starts, width, first, doubt)
+        return self._search(idx, window, a, starts, first, doubt)
+
+    def _bound_each(self, idx, window, a, starts, width, first, doubt):
+        """The doubted intervals bounded one by one, with the rates at their ends: those
+        still in doubt (k, E, L)."""
+        batch = self.batch
+        E, K = batch.E, K_ROWS
+        points = window.points
+        i, j = np.nonzero(doubt.any(axis=1))
+        members = idx[i]
+        a0, t0, w = self._interval_start(idx, a, starts, first, i, j), starts[i, j], width[i, j]
+        v0, r0 = batch.rows(members, self.rows_E, t0[:, None], a0[:, None, :], orders=(0, 1))
+        is_break = window.is_break[j]
+        a1 = a.at(i, j)
+        if is_break.any():
+            at = np.flatnonzero(is_break)
+            a1 = a1.copy()
+            diagonal = np.arange(at.size)
+            a1[at] -= batch.kicks(members[at], points[j[at]])[diagonal, diagonal]
+        v1, r1 = batch.rows(members, self.rows_E, points[j][:, None], a1[:, None, :],
+                            left=is_break[:, None], orders=(0, 1))  # fmt: skip
+        M = batch.curvature(members, self.rows_E, t0[:, None], w[:, None], a0[:, None, :])
+        shape = (i.size, E, K)
+        v0, r0, v1, r1, M = (x[..., 0].reshape(shape) for x in (v0, r0, v1, r1, M))
+        opened = (t0 == self.t_ref[members]) & self.restarted[members]
+        ok = certified(v0, r0, v1, r1, M, w[:, None, None], opened[:, None, None])
+        ok = (ok & batch.valid[members]).any(axis=2)  # (c, E)
+        out = np.zeros_like(doubt)
+        out[i, :, j] = doubt[i, :, j] & ~ok
+        return out
+
+    def _interval_start(self, idx, a, starts, first, i, j):
+        """The amplitudes at the start of intervals (i, j): the point before, or the
+        restart for a member's first interval."""
+        at_restart = j == first[i]
+        before = a.at(i, np.maximum(j - 1, 0))
+        return np.where(at_restart[:, None], self.a_ref[idx[i]], before)
+
+    def _search(self, idx, window, a, starts, first, doubt):
+        """The earliest root among the doubted intervals of each member (in time order)."""
+        batch = self.batch
+        points = window.points
+        k = idx.size
         time = np.full(k, np.nan)
         element = np.zeros(k, dtype=np.intp)
         scan = doubt.any(axis=1)  # (k, L): an interval some element doubts
         while scan.any():
             holder = np.flatnonzero(scan.any(axis=1))
             j = np.argmax(scan[holder], axis=1)  # each member's earliest doubted interval
-            pairs = [
-                (i, e)
-                for i, jj in zip(holder.tolist(), j.tolist(), strict=True)
-                for e in range(E)
-                if doubt[i, e, jj]
-            ]
-            cand_i = np.array([p[0] for p in pairs], dtype=np.intp)
-            cand_e = np.array([p[1] for p in pairs], dtype=np.intp)
-            cand_j = j[np.searchsorted(holder, cand_i)]
-            roots = self._roots(
-                idx[cand_i],
-                cand_e,
-                starts[cand_i, cand_j],
-                ends[cand_i, cand_j],
-                a_start[cand_i, cand_j],
-                left[cand_i, cand_j],
-                restart[cand_i, cand_j],
-            )
+            which = doubt[holder, :, j]  # (h, E)
+            hi_, e_ = np.nonzero(which)
+            cand_i, cand_j = holder[hi_], j[hi_]
+            a0 = self._interval_start(idx, a, starts, first, cand_i, cand_j)
+            lo = starts[cand_i, cand_j]
+            opened = (lo == self.t_ref[idx[cand_i]]) & self.restarted[idx[cand_i]]
+            roots = self._roots(idx[cand_i], e_, lo, points[cand_j], a0,
+                                window.is_break[cand_j], opened)  # fmt: skip
             resolved = np.zeros(k, dtype=bool)
-            for c in range(cand_i.size):
-                i = int(cand_i[c])
-                if np.isnan(roots[c]):
-                    continue
-                resolved[i] = True
-                if np.isnan(time[i]) or roots[c] < time[i]:
-                    time[i], element[i] = roots[c], cand_e[c]
-            for i, jj in zip(holder.tolist(), j.tolist(), strict=True):
-                if resolved[i]:
-                    scan[i] = False
+            for c in np.flatnonzero(~np.isnan(roots)).tolist():
+                m = int(cand_i[c])
+                resolved[m] = True
+                if np.isnan(time[m]) or roots[c] < time[m]:
+                    time[m], element[m] = roots[c], e_[c]
+            for h, jj in zip(holder.tolist(), j.tolist(), strict=True):
+                if resolved[h]:
+                    scan[h] = False
                 else:
-                    scan[i, : jj + 1] = False
+                    scan[h, : jj + 1] = False
         return time, batch.elements[idx, element]
 
     def _roots(self, members, elements, lo, hi, a_lo, left_hi, open_lo) -> FloatArray:
@@ -376,141 +428,56 @@ class _Solver:
 
     # ------------------------------------------------------------ switching
 
-    def _switch(self, b: int, t_e: float, element: int, window: _Window, a) -> bool:
-        """Member b's event at t_e: its state there, the transition, the new piece; False
-        when the new state has no modal closed form (the member falls back)."""
+    def _switch(self, idx, rows, t_e, elements, window: _Window, a) -> NDArray[np.intp]:
+        """Events of members ``idx[rows]`` at ``t_e`` (c,) of ``elements``: their states
+        there, the transitions, the new pieces.  Returns the members that go on (those
+        whose new state has no modal closed form fall back)."""
+        members = idx[rows]
+        if not members.size:
+            return members
         batch = self.batch
-        member = batch.members[b]
         points = window.points
-        j = int(np.searchsorted(points, t_e, side="left")) - 1
-        if j >= 0 and points[j] >= self.t_ref[b]:
-            base_t, base_a = points[j], a[j]
-        else:
-            base_t, base_a = self.t_ref[b], self.a_ref[b]
-        one = np.array([b])
-        a_e = np.exp(batch.lam[b] * (t_e - base_t)) * base_a
-        x_e = batch.state(one, np.array([t_e]), a_e[None])[0]
-        U_e = self.inputs.U(np.array([t_e]))[0]
-        at = np.array([[t_e]])
-        left = batch.rows(one, self.rows_out, at, a_e[None, None, :])[0][0, :, 0]
-        before = batch.states[b]
-        after = member.transition(before, element, t_e, x_e, U_e)
-        self.events[b].append((t_e, element, before, after))
-        if len(self.events[b]) > self.max_events:
-            raise SimulationError(
-                f"more than {self.max_events} contact events by t = {t_e:.6g} s: the events "
-                "accumulate; raise min_flight or shorten the run"
-            )
-        try:
-            batch.set(b, after)
-            self.a_ref[b] = batch.restart(b, t_e, x_e)
-        except NotModal:
-            self.fallback.add(b)
-            return False
-        self.t_ref[b] = t_e
-        right = batch.rows(one, self.rows_out, at, self.a_ref[b][None, None, :])[0][0, :, 0]
-        self.reducer.offer(np.array([b, b]), np.stack([left, right]), np.array([t_e, t_e]))
-        self.pieces[b].append((t_e, after, self.a_ref[b].copy(), batch.poly[b].copy(), t_e))
-        return True
-
-    # ---------------------------------------------------------- refinement
+        j = np.searchsorted(points, t_e, side="left") - 1
+        inside = (j >= 0) & (points[np.maximum(j, 0)] >= self.t_ref[members])
+        base_t = np.where(inside, points[np.maximum(j, 0)], self.t_ref[members])
+        base_a = np.where(inside[:, None], a.at(rows, np.maximum(j, 0)), self.a_ref[members])
+        a_e = np.exp(batch.lam[members] * (t_e - base_t)[:, None]) * base_a
+        x_e = batch.state(members, t_e, a_e)
+        at = t_e[:, None]
+        left = batch.rows(members, self.rows_out, at, a_e[:, None, :])[0][..., 0]
+        afters = []
+        for i, b in enumerate(members.tolist()):
+            before = batch.states[b]
+            after = self.system.transition(b, before, int(elements[i]), float(t_e[i]))
+            self.events[b].append((float(t_e[i]), int(elements[i]), before, after))
+            if len(self.events[b]) > self.max_events:
+                raise SimulationError(
+                    f"more than {self.max_events} contact events by t = {t_e[i]:.6g} s: the "
+                    "events accumulate; raise min_flight or shorten the run"
+                )
+            afters.append(after)
+        a_new, bad = batch.enter(members, afters, t_e, x_e)
+        self.fallback.update(members[bad].tolist())
+        good = ~bad
+        on, t_on = members[good], t_e[good]
+        self.t_ref[on], self.a_ref[on] = t_on, a_new[good]
+        self.restarted[on] = True
+        if on.size:
+            right = batch.rows(on, self.rows_out, t_on[:, None], a_new[good][:, None, :])[0]
+            self.reducer.offer(np.concatenate([on, on]),
+                               np.concatenate([left[good], right[..., 0]]),
+                               np.concatenate([t_on, t_on]))  # fmt: skip
+        self.pieces.add(on, t_on, a_new[good])
+        return on
 
     def pointwise(self, times, members, columns):
         """y, y', y'' of outputs ``columns`` of ``members`` at ``times`` (nb, q), from the
         closed form of the piece each time lies on (for the peaks' refinement)."""
-        batch = self.batch
-        nb, q = times.shape
-        flat_t = times.reshape(-1)
-        flat_b = np.repeat(np.asarray(members), q)
-        flat_c = np.tile(np.asarray(columns), nb)
-        Q = flat_t.size
-        N = batch.N
-        lam = np.zeros((Q, N), dtype=complex)
-        a = np.zeros((Q, N), dtype=complex)
-        RV = np.zeros((Q, N), dtype=complex)
-        g0 = np.zeros(Q)
-        poly = np.zeros((Q, batch.poly.shape[1]))
-        poly_t = np.zeros(Q)
-        rate_rows = np.zeros((Q, batch.P)) if batch.profile else None
-        Y = None if batch.profile else np.zeros((Q,) + batch.Y.shape[1:3], dtype=complex)
-        live = np.zeros(Q, dtype=bool)
-        offset = batch.E * K_ROWS
-        for i in range(Q):
-            b, time, column = int(flat_b[i]), float(flat_t[i]), int(flat_c[i])
-            if b in self.fallback:
-                continue
-            live[i] = True
-            state, base_t, base_a, t_poly, piece_poly = self._base(b, time)
-            modal, rows, _, _ = batch.closed_form(b, state)
-            n = modal.lam.size
-            lam[i, :n] = modal.lam
-            a[i, :n] = np.exp(modal.lam * (time - base_t)) * base_a[:n]
-            r = offset + column
-            RV[i, :n], g0[i] = rows.RV[r], rows.g0[r]
-            poly[i] = rows.R_x[r] @ piece_poly.T
-            poly_t[i] = t_poly
-            if batch.profile:
-                rate_rows[i] = rows.G_U[r]
-            else:
-                Y[i] = rows.Y[:, :, r]
-        out = []
-        for order in (0, 1, 2):
-            modal_part = np.einsum("qn,qn->q", a * lam**order, RV)
-            y = modal_part.real
-            if batch.profile:
-                if order < 2:
-                    U = self.inputs.U(flat_t) if order == 0 else self.inputs.dU(flat_t)
-                    y = y + np.einsum("qp,qp->q", U, rate_rows)
-            else:
-                f = self.inputs.basis(flat_t, order)  # (Q, G, D+1)
-                y = y + np.einsum("qgd,qgd->q", f, Y).real
-            if order == 0:
-                y = y + g0
-            s = flat_t - poly_t
-            degree = poly.shape[1]
-            powers = np.zeros((Q, degree))
-            for j in range(order, degree):
-                powers[:, j] = math.perm(j, order) * s ** (j - order)
-            y = y + np.einsum("qj,qj->q", powers, poly)
-            out.append(np.where(live, y, 0.0).reshape(nb, q))
-        return tuple(out)
-
-    def _base(self, b: int, time: float):
-        """Member b's piece at ``time``: its state, the latest time at or before ``time``
-        with known amplitudes (the piece's start or a breakpoint in it) and those, and
-        its free flight's polynomial's time origin and coefficients."""
-        starts = self._starts.get(b)
-        if starts is None or len(starts) != len(self.pieces[b]):
-            starts = self._starts[b] = [p[0] for p in self.pieces[b]]
-        k = max(int(np.searchsorted(starts, time, side="right")) - 1, 0)
-        t_s, state, a_s, poly, poly_t = self.pieces[b][k]
-        knots = self._knots.get((b, k))
-        if knots is None:  # the piece's breakpoints and the amplitudes just after each
-            end = starts[k + 1] if k + 1 < len(starts) else float(self.t[-1])
-            breaks = self.inputs.breakpoints
-            inside = breaks[(breaks > t_s) & (breaks <= end)]
-            amplitudes = np.zeros((inside.size, a_s.size), dtype=complex)
-            if inside.size:
-                saved = self.batch.states[b]
-                self.batch.set(b, state)
-                kicks = self.batch.kicks(np.array([b]), inside)[0]
-                lam = self.batch.lam[b].copy()
-                self.batch.set(b, saved)
-                current, previous = a_s, t_s
-                for j, point in enumerate(inside.tolist()):
-                    current = np.exp(lam * (point - previous)) * current + kicks[j]
-                    amplitudes[j] = current
-                    previous = point
-            knots = self._knots[(b, k)] = (inside, amplitudes)
-        inside, amplitudes = knots
-        m = int(np.searchsorted(inside, time, side="right")) - 1
-        if m < 0:
-            return state, t_s, a_s, poly_t, poly
-        return state, float(inside[m]), amplitudes[m], poly_t, poly
+        return self.pieces.pointwise(times, members, columns, self.fallback)
 
 
 def run(
-    members: Sequence[Member],
+    system: System,
     excitation,
     t: FloatArray,
     wants: Sequence[set[str]],
@@ -519,13 +486,13 @@ def run(
     max_events: int = 100_000,
     record: bool = False,
 ) -> Outcome:
-    """Solve the switched ``members`` on the uniform grid ``t`` driven by ``excitation``,
-    and reduce their outputs (see the module docstring).
+    """Solve the switched members of ``system`` on the uniform grid ``t`` driven by
+    ``excitation``, and reduce their outputs (see the module docstring).
 
     Parameters
     ----------
-    members : sequence of Member
-        Every member with the same N, P, elements and outputs.
+    system : System
+        The chunk of members: the same N, P, elements and outputs for all.
     excitation
         A road excitation (:mod:`motoride.solve.excitation`).
     t : ndarray, shape (T,)
@@ -543,16 +510,19 @@ def run(
     -------
     Outcome
     """
-    solver = _Solver(members, excitation, t, wants, tau, max_events, record)
+    solver = _Solver(system, excitation, t, wants, tau, max_events, record)
     solver.start()
     breakpoints = solver.inputs.breakpoints
-    for lo in range(1, t.size, WINDOW):
-        hi = min(t.size, lo + WINDOW)
-        solver.step(_Window(t, lo, hi, breakpoints))
+    # Windows of about POINTS points: fewer samples where the road's knots are dense.
+    per_sample = breakpoints.size / max(t.size - 1, 1)
+    samples = max(32, int(POINTS / (1.0 + per_sample)))
+    for lo in range(1, t.size, samples):
+        hi = min(t.size, lo + samples)
+        solver.step(_Window(t, lo, hi, breakpoints, solver.inputs))
     result = solver.reducer.finish(solver.pointwise)
     return Outcome(
         result,
-        {b: solver.events[b] for b in range(len(members))},
+        {b: solver.events[b] for b in range(solver.batch.nb)},
         sorted(solver.fallback),
         solver.states_at,
     )

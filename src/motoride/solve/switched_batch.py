@@ -1,24 +1,28 @@
-"""The closed form of a batch of switched members, stacked by member, and its evaluation.
+"""The closed form of a chunk of switched members, stacked by member, and its evaluation.
 
-:class:`Batch` holds, for every member of a chunk, the closed form of the element
-state it is in now (:mod:`motoride.solve.switched_modes`): its modes, its particular
-response to the road and every linear row it is asked for (the elements' event rows,
-then the reduced outputs).  Its methods evaluate those rows, their rates and a bound
-on their curvature anywhere, for any members at once.
+:class:`System` is what the solver asks of a chunk: for an element state, every
+member's matrices, event rows and output rows, stacked.  :class:`Batch` finds each
+element state's closed form for all members at once, the first time any member enters
+it (:func:`motoride.solve.switched_modes.modes_of`), and holds, for every member, the
+closed form of the state it is in now: its modes, its particular response to the road
+and every linear row it is asked for (the elements' event rows, then the reduced
+outputs).  Its methods evaluate those rows, their rates and a bound on their curvature
+anywhere, for any members at once.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from motoride.solve.switched_modes import ModalState, NotModal, Rows
+from motoride.solve.switched_modes import Modes, Rows, modes_of
+from motoride.solve.tables import factored_outputs, inner_table, table_width
 
-__all__ = ["K_ROWS", "Batch", "Member"]
+__all__ = ["DEGREE", "K_ROWS", "Batch", "SharedRoad", "System"]
 
 ComplexArray = NDArray[np.complex128]
 FloatArray = NDArray[np.float64]
@@ -30,49 +34,97 @@ DEGREE = 8
 
 
 @dataclass
-class Member:
-    """What the solver asks of one member; an element state is any hashable.
+class System:
+    """What the solver asks of a chunk of nb members; an element state is any hashable.
 
     Attributes
     ----------
-    system : callable state -> (A (N, N), B (N, P), g (N,))
-    events : callable state -> list of (element, rows (k <= 2, N + P + 1))
+    matrices : callable state -> (A (nb, N, N), B (nb, N, P), g (nb, N))
+    events : callable state -> list of (element, rows (nb, k <= 2, N + P + 1))
         For each watched element, rows on ``(x, U, 1)``; its event function is the
         largest of them, positive while the element keeps its state.
-    outputs : callable state -> rows (p, N + P + 1)
+    outputs : callable state -> rows (nb, p, N + P + 1)
         The reduced outputs in that state.
-    transition : callable (state, element, t, x, U) -> state
-    x0 : ndarray (N,)
-    state0 : hashable
+    transition : callable (member, state, element, t) -> state
+    x0 : ndarray (nb, N)
+    states0 : list of nb states
     lead : int or None
         The first ``lead`` states are not driven by the others (see
-        :meth:`ModalState.of <motoride.solve.switched_modes.ModalState.of>`).
+        :func:`~motoride.solve.switched_modes.modes_of`).
     """
 
-    system: object
-    events: object
-    outputs: object
-    transition: object
+    matrices: Callable
+    events: Callable
+    outputs: Callable
+    transition: Callable
     x0: FloatArray
-    state0: object
+    states0: list
     lead: int | None = None
+
+
+@dataclass
+class _Form:
+    """One element state's closed form for every member of the chunk."""
+
+    modes: Modes
+    rows: Rows
+    valid: NDArray[np.bool_]  # (E, K_ROWS)
+    elements: NDArray[np.intp]  # (E,)
+
+
+class SharedRoad:
+    """The road at points every member shares (a window's), each evaluation made once.
+
+    ``left`` (L,) bool: the points where a left limit is asked for (breakpoints).
+    """
+
+    def __init__(self, inputs, points: FloatArray, left=None):
+        self.inputs, self.points = inputs, points
+        self.left = np.zeros(points.size, dtype=bool) if left is None else left
+        self._made: dict = {}
+
+    def at(self, order: int, left: bool) -> np.ndarray:
+        """U, U', U'' (profiles: (L, P)) or the groups' basis (sines and bumps:
+        (L, G, D+1)) at the points; ``left``: left limits where ``self.left``."""
+        key = (order, left and bool(self.left.any()))
+        if key not in self._made:
+            self._made[key] = _road(self.inputs, self.points, order, self.left if key[1] else None)
+        return self._made[key]
+
+
+def _road(inputs, times: FloatArray, order: int, left) -> np.ndarray:
+    """The road's part of a row at ``times`` (L,); ``left`` (L,) bool or None."""
+    if inputs.kind == "profile":
+        if order == 2:
+            return np.zeros((times.size, 2 * inputs.m))
+        if order == 1:
+            return inputs.dU(times)
+        right = inputs.U(times)
+        if left is None:
+            return right
+        return np.where(left[:, None], inputs.U_left(times), right)
+    right = inputs.basis(times, order)
+    if left is None:
+        return right
+    return np.where(left[:, None, None], inputs.basis(times, order, left=True), right)
 
 
 class Batch:
     """The current closed form of every member of a chunk (see the module docstring)."""
 
-    def __init__(self, members: Sequence[Member], inputs, n_outputs: int):
-        self.members = list(members)
+    def __init__(self, system: System, inputs, n_outputs: int):
+        self.system = system
         self.inputs = inputs
-        self.nb = len(self.members)
         self.profile = inputs.kind == "profile"
-        self.cache: dict = {}
-        first = self.members[0]
-        A, B, _ = first.system(first.state0)
-        self.N, self.P = A.shape[0], B.shape[1]
-        self.E = len(first.events(first.state0))
+        self.forms: dict[Hashable, _Form] = {}
+        x0 = np.asarray(system.x0, dtype=float)
+        self.nb, self.N = x0.shape
+        first = system.states0[0]
+        A, B, _ = system.matrices(first)
+        self.P = B.shape[2]
+        self.E = len(system.events(first))
         self.p = n_outputs
-        nb, N, P, E = self.nb, self.N, self.P, self.E
+        nb, N, E = self.nb, self.N, self.E
         rows = E * K_ROWS + n_outputs
         self.lam = np.zeros((nb, N), dtype=complex)
         self.V = np.zeros((nb, N, N), dtype=complex)
@@ -81,9 +133,9 @@ class Batch:
         self.RV = np.zeros((nb, rows, N), dtype=complex)
         self.g0 = np.zeros((nb, rows))
         if self.profile:
-            self.H = np.zeros((nb, N, P))
+            self.H = np.zeros((nb, N, self.P))
             self.kick_rows = np.zeros((nb, N, inputs.m), dtype=complex)
-            self.GU = np.zeros((nb, rows, P))
+            self.GU = np.zeros((nb, rows, self.P))
         else:
             G, D1 = inputs.coeffs.shape[:2]
             self.q = np.zeros((nb, G, D1, N), dtype=complex)
@@ -97,151 +149,187 @@ class Batch:
         self.poly = np.zeros((nb, DEGREE, N))
         self.poly_rows = np.zeros((nb, rows, DEGREE))
         self.poly_t = np.zeros(nb)
+        self.flying = np.zeros(nb, dtype=bool)
 
     # --------------------------------------------------------------- states
 
-    def closed_form(self, b: int, state):
-        """Member b's closed form in ``state``, made once; NotModal if it has none."""
-        key = (b, state)
-        if key not in self.cache:
-            member = self.members[b]
-            A, B, g = member.system(state)
-            modal = ModalState.of(A, B, g, self.inputs, member.lead)
-            watched = member.events(state)
-            rows = np.zeros((self.E * K_ROWS + self.p, self.N + self.P + 1))
+    def form(self, state) -> _Form:
+        """Every member's closed form in ``state``, made once."""
+        if state not in self.forms:
+            system = self.system
+            A, B, g = system.matrices(state)
+            modes = modes_of(A, B, g, self.inputs, system.lead)
+            modes.ok &= modes.nulls + 2 <= DEGREE
+            watched = system.events(state)
+            rows = np.zeros((self.nb, self.E * K_ROWS + self.p, self.N + self.P + 1))
             valid = np.zeros((self.E, K_ROWS), dtype=bool)
             elements = np.zeros(self.E, dtype=np.intp)
             for k, (element, r) in enumerate(watched):
                 elements[k] = element
-                rows[k * K_ROWS : k * K_ROWS + r.shape[0]] = r
-                valid[k, : r.shape[0]] = True
+                rows[:, k * K_ROWS : k * K_ROWS + r.shape[1]] = r
+                valid[k, : r.shape[1]] = True
             if self.p:
-                rows[self.E * K_ROWS :] = member.outputs(state)
-            self.cache[key] = (modal, Rows.of(rows, modal, self.inputs), valid, elements)
-        return self.cache[key]
+                rows[:, self.E * K_ROWS :] = system.outputs(state)
+            with np.errstate(all="ignore"):
+                made = Rows.of(rows, modes, self.inputs)
+            self.forms[state] = _Form(modes, made, valid, elements)
+        return self.forms[state]
 
-    def set(self, b: int, state) -> None:
-        """Member b is now in ``state`` (NotModal if it has no closed form).  Modes it lacks
-        (a free flight's) are padded with zeros."""
-        modal, rows, valid, elements = self.closed_form(b, state)
-        n = modal.lam.size
-        self.states[b] = state
-        self.lam[b], self.V[b], self.Vinv[b] = 0.0, 0.0, 0.0
-        self.lam[b, :n], self.V[b, :, :n], self.Vinv[b, :n] = modal.lam, modal.V, modal.Vinv
-        self.x_c[b] = modal.x_c
-        self.RV[b] = 0.0
-        self.RV[b, :, :n], self.g0[b], self.R_x[b] = rows.RV, rows.g0, rows.R_x
+    def enter(self, idx, states: Sequence, times: FloatArray, x: FloatArray):
+        """Members idx (k,) enter ``states`` at ``times`` (k,) in states ``x`` (k, N): their
+        closed forms and amplitudes there, and their free flights' polynomials.
+
+        Returns the amplitudes (k, N) and which of the members have no closed form
+        there (k,) bool (their entries are left as they were).
+        """
+        idx = np.asarray(idx, dtype=np.intp)
+        a = np.zeros((idx.size, self.N), dtype=complex)
+        bad = np.zeros(idx.size, dtype=bool)
+        keys = {}
+        for i, state in enumerate(states):
+            keys.setdefault(state, []).append(i)
+        for state, where in keys.items():
+            at = np.array(where, dtype=np.intp)
+            form = self.form(state)
+            members = idx[at]
+            good = form.modes.ok[members]
+            bad[at[~good]] = True
+            at, members = at[good], members[good]
+            if not members.size:
+                continue
+            self._set(members, state, form)
+            self.poly_t[members] = times[at]
+            self.poly[members] = form.modes.flight(members, x[at], DEGREE)
+            self.poly_rows[members] = np.einsum(
+                "krn,kjn->krj", self.R_x[members], self.poly[members]
+            )
+            self.flying[members] = form.modes.nulls[members] > 0
+            a[at] = self.amplitude(members, times[at], x[at])
+        return a, bad
+
+    def _set(self, members, state, form: _Form) -> None:
+        modes, rows = form.modes, form.rows
+        for b in members.tolist():
+            self.states[b] = state
+        self.lam[members], self.V[members] = modes.lam[members], modes.V[members]
+        self.Vinv[members], self.x_c[members] = modes.Vinv[members], modes.x_c[members]
+        self.RV[members], self.g0[members] = rows.RV[members], rows.g0[members]
+        self.R_x[members] = rows.R_x[members]
         if self.profile:
-            self.kick_rows[b] = 0.0
-            self.H[b], self.kick_rows[b, :n], self.GU[b] = modal.H, modal.L_v, rows.G_U
+            self.H[members], self.kick_rows[members] = modes.H[members], modes.L_v[members]
+            self.GU[members] = rows.G_U[members]
         else:
-            self.kick_rows[b] = 0.0
-            self.q[b], self.kick_rows[b, :, :n], self.Y[b] = modal.q, modal.kicks, rows.Y
-        self.valid[b], self.elements[b] = valid, elements
+            self.q[members], self.kick_rows[members] = modes.q[members], modes.kicks[members]
+            self.Y[members] = rows.Y[members]
+        self.valid[members], self.elements[members] = form.valid, form.elements
 
-    def restart(self, b: int, time: float, x: FloatArray) -> ComplexArray:
-        """Member b starts a piece at ``time`` (s) in state ``x`` (N,): its amplitudes
-        there, and its free flight's polynomial, if any."""
-        modal = self.closed_form(b, self.states[b])[0]
-        one = np.array([b])
-        self.poly[b] = 0.0
-        self.poly_t[b] = time
-        flight = modal.flight(x)
-        if flight is not None:
-            if flight.shape[0] > DEGREE:
-                raise NotModal("a free flight of too many directions")
-            self.poly[b, : flight.shape[0]] = flight
-        self.poly_rows[b] = self.R_x[b] @ self.poly[b].T
-        return self.amplitude(one, np.array([time]), x[None])[0]
+    def closed_form(self, b: int, state):
+        """Member b's closed form in ``state``: (lam (N,), RV (r, N), g0 (r,), R_x (r, N),
+        G_U (r, P) or Y (G, D+1, r)), for refining a peak on a past piece."""
+        form = self.form(state)
+        rows = form.rows
+        road = rows.G_U[b] if self.profile else rows.Y[b]
+        return form.modes.lam[b], rows.RV[b], rows.g0[b], rows.R_x[b], road
 
     # ------------------------------------------------------------- the road
 
     def kicks(self, idx: NDArray[np.intp], points: FloatArray) -> ComplexArray:
-        """The amplitudes' kick at each breakpoint ``points`` (L,) of members idx: (k, L, N)."""
+        """The amplitudes' kick at each breakpoint ``points`` (L,) of members idx in their
+        current states: (k, L, N)."""
+        return self._kicks(self.kick_rows[idx], points)
+
+    def kicks_in(self, b: int, state, points: FloatArray) -> ComplexArray:
+        """Member b's kicks at ``points`` (L,) in ``state`` (any it has been in): (L, N)."""
+        modes = self.form(state).modes
+        rows = modes.L_v if self.profile else modes.kicks
+        return self._kicks(rows[b : b + 1], points)[0]
+
+    def _kicks(self, kick_rows, points):
         inputs = self.inputs
         if self.profile:
             m = inputs.m
             jump = inputs.U(points)[:, m:] - inputs.U_left(points)[:, m:]
-            return np.einsum("knm,lm->kln", self.kick_rows[idx], jump)
+            return np.einsum("knm,lm->kln", kick_rows, jump)
         on = (inputs.tau[None, :] == points[:, None]).astype(float)  # (L, G)
-        return np.einsum("lg,kgn->kln", on, self.kick_rows[idx])
+        return np.einsum("lg,kgn->kln", on, kick_rows)
 
-    @staticmethod
-    def _shared(times: FloatArray, left) -> bool:
-        """Whether every member's row of ``times`` (k, L) is the same (a broadcast view),
-        and ``left`` too: the road is then evaluated once."""
-        strides_ok = times.ndim == 2 and times.strides[0] == 0
-        left_ok = left is False or (np.ndim(left) == 2 and np.asarray(left).strides[0] == 0)
-        return strides_ok and left_ok
-
-    def _inputs(self, times: FloatArray, left, order: int) -> FloatArray:
-        """U (order 0), U' (1) or U'' (2) at ``times`` (k, L): (k, L, P).
-        ``left``: bool or bool array (k, L), left limits (at a profile's knot)."""
-        inputs = self.inputs
-        if self._shared(times, left) and times.shape[0] > 1:
-            row = self._inputs(times[:1], left if left is False else left[:1], order)
-            return np.broadcast_to(row, times.shape + (row.shape[-1],))
+    def _road(self, times: FloatArray, left, order: int, road: SharedRoad | None):
+        """The road's part at ``times`` (k, L): (k, L, P) or (k, L, G, D+1); for a shared
+        road (L, P) or (L, G, D+1)."""
+        if road is not None:
+            return road.at(order, left is not False)
         flat = times.reshape(-1)
-        if order == 2:
-            return np.zeros(times.shape + (self.P,))
-        if order == 1:
-            return inputs.dU(flat).reshape(times.shape + (-1,))
-        right = inputs.U(flat)
-        if left is False or (self.profile and not np.any(left)):
-            return right.reshape(times.shape + (-1,))
-        left_values = inputs.U_left(flat)
-        mask = np.broadcast_to(left, times.shape).reshape(-1)
-        return np.where(mask[:, None], left_values, right).reshape(times.shape + (-1,))
-
-    def _basis(self, times: FloatArray, left, order: int) -> ComplexArray:
-        """Sines and bumps: the groups' basis at ``times`` (k, L): (k, L, G, D+1)."""
-        inputs = self.inputs
-        if self._shared(times, left) and times.shape[0] > 1:
-            row = self._basis(times[:1], left if left is False else left[:1], order)
-            return np.broadcast_to(row, times.shape + row.shape[2:])
-        flat = times.reshape(-1)
-        right = inputs.basis(flat, order)
-        if left is not False and np.any(left):
+        mask = None
+        if left is not False:
             mask = np.broadcast_to(left, times.shape).reshape(-1)
-            right = np.where(mask[:, None, None], inputs.basis(flat, order, left=True), right)
-        return right.reshape(times.shape + right.shape[1:])
+            if not mask.any():
+                mask = None
+        value = _road(self.inputs, flat, order, mask)
+        return value.reshape(times.shape + value.shape[1:])
 
     # --------------------------------------------------------------- values
 
-    def rows(self, idx, rows: slice | NDArray[np.intp], times, a, left=False, orders=(0,)):
-        """Rows ``rows`` (r of them) of members idx (k,) at ``times`` (k, L) from the
-        amplitudes ``a`` (k, L, N) there: one (k, r, L) array per derivative order.
+    def rows(self, idx, rows, times, a, left=False, orders=(0,), road=None):
+        """Rows ``rows`` (a slice or indices, r of them) of members idx (k,) at ``times``
+        (k, L) from the amplitudes ``a`` (k, L, N) there: one (k, r, L) array per
+        derivative order.  ``left``: bool or (k, L) bool, left limits at breakpoints;
+        ``road``: the road at the times, when every member shares them.
 
         ``idx`` may repeat a member (one row of times each).
         """
+        k = len(idx)
         RV = self.RV[idx][:, rows]  # (k, r, N)
-        g0 = self.g0[idx][:, rows]
         lam = self.lam[idx][:, None, :]
+        flying = self.flying[idx].any()
+        if self.profile:
+            weights = self.GU[idx][:, rows].transpose(0, 2, 1)  # (k, P, r)
+        else:
+            Y = self.Y[idx][:, :, :, rows]  # (k, G, D+1, r)
+            weights = Y.reshape(k, Y.shape[1] * Y.shape[2], Y.shape[3])  # (k, G (D+1), r)
+        # Re(a . c) = [Re a, Im a] . [Re c, -Im c]: the amplitudes' own memory read as
+        # real pairs, the rows (with the modes' rates) interleaved to match.
+        pairs = np.ascontiguousarray(a).view(np.float64)  # (k, L, 2N)
         out = []
-        RVt = np.concatenate([RV.real, -RV.imag], axis=2).transpose(0, 2, 1)  # (k, 2N, r)
         for order in orders:
-            modal = a if order == 0 else a * lam**order
-            # Re(modal RV^T), one real product: [Re, Im] of modal by [Re RV, -Im RV].
-            y = np.matmul(np.concatenate([modal.real, modal.imag], axis=2), RVt)
-            y = y.transpose(0, 2, 1)
-            if self.profile:
-                if order < 2:
-                    U = self._inputs(times, left, order)
-                    y = y + np.einsum("klp,krp->krl", U, self.GU[idx][:, rows])
-            else:
-                f = self._basis(times, left, order)
-                y = y + np.einsum("klgd,kgdr->krl", f, self.Y[idx][:, :, :, rows]).real
+            c = RV if order == 0 else RV * lam**order  # (k, r, N)
+            interleaved = np.empty(c.shape[:2] + (2 * c.shape[2],))
+            interleaved[..., 0::2], interleaved[..., 1::2] = c.real, -c.imag
+            y = np.matmul(pairs, interleaved.transpose(0, 2, 1))  # (k, L, r)
+            if not (self.profile and order == 2):
+                f = self._road(times, left, order, road)
+                f = f.reshape(f.shape[: -1 if self.profile else -2] + (-1,))
+                part = np.matmul(f, weights)  # (k, L, r); a shared road broadcasts
+                y += part if self.profile else part.real
             if order == 0:
-                y = y + g0[..., None]
-            if self.flying[idx].any():
+                y += self.g0[idx][:, rows][:, None, :]
+            y = y.transpose(0, 2, 1)
+            if flying:
                 y = y + self._polynomial(idx, rows, times, order)
             out.append(y)
         return out
 
-    @property
-    def flying(self) -> NDArray[np.bool_]:
-        """Which members are in a free flight's piece (a polynomial part)."""
-        return np.any(self.poly_rows != 0.0, axis=(1, 2))
+    def uniform_rows(self, idx, rows, points, since, step, a0, road) -> FloatArray:
+        """Rows ``rows`` of members idx at uniform ``points`` (L,), ``since`` (s) after the
+        amplitudes were ``a0`` (k, N) and ``step`` (s) apart: (k, r, L), the modal part
+        from factored tables (:func:`~motoride.solve.tables.factored_outputs`), no table
+        of every amplitude."""
+        k, L = idx.size, points.size
+        lam = self.lam[idx]
+        coeffs = a0[:, :, None] * self.RV[idx][:, rows].transpose(0, 2, 1)  # (k, N, r)
+        inner, kept = inner_table(lam, step, table_width(L))
+        y = factored_outputs(lam, coeffs, since, L, step, inner, kept)  # (k, r, L)
+        f = road.at(0, False)
+        if self.profile:
+            part = np.matmul(f, self.GU[idx][:, rows].transpose(0, 2, 1))
+        else:
+            Y = self.Y[idx][:, :, :, rows]
+            flat = Y.reshape(k, Y.shape[1] * Y.shape[2], Y.shape[3])
+            part = np.matmul(f.reshape(L, -1), flat).real
+        y += part.transpose(0, 2, 1)
+        y += self.g0[idx][:, rows][..., None]
+        if self.flying[idx].any():
+            y += self._polynomial(idx, rows, np.broadcast_to(points, (k, L)), 0)
+        return y
 
     def _polynomial(self, idx, rows, times, order: int) -> FloatArray:
         """The free flight's part of rows ``rows`` at ``times`` (k, L): (k, r, L)."""
@@ -260,7 +348,8 @@ class Batch:
         lam = self.lam[idx][:, None, :]
         grow = np.exp(np.maximum(lam.real * width[..., None], 0.0))
         weights = np.abs(a) * grow * (np.abs(lam) ** 2)  # (k, L, N)
-        bound = np.einsum("kln,krn->krl", weights, np.abs(self.RV[idx][:, rows]))
+        size = np.abs(self.RV[idx][:, rows]).transpose(0, 2, 1)  # (k, N, r)
+        bound = np.matmul(weights, size).transpose(0, 2, 1)
         if not self.profile:  # a profile's particular part is linear between its knots
             bound = bound + self._particular_curvature(idx, rows, start, width)
         if self.flying[idx].any():
@@ -273,11 +362,22 @@ class Batch:
         return bound
 
     def _particular_curvature(self, idx, rows, start, width):
-        """Sines and bumps: a bound on the particular part's |y''| (its groups')."""
+        """Sines and bumps: a bound on the particular part's |y''| (its groups': those of
+        one rate on the unit circle together, the rest one by one)."""
         inputs = self.inputs
         end = start + width
         s_end = end[..., None] - inputs.tau  # (k, L, G)
         on = s_end > 0.0
+        Y = self.Y[idx][:, :, :, rows]  # (k, G, D+1, r)
+        bound = 0.0
+        if inputs.merged_rate.size:
+            weights = on[..., None] * inputs.merge  # (k, L, G, C)
+            together = np.einsum("klgc,kgr->klcr", weights, Y[:, :, 0])
+            scale = np.abs(inputs.merged_rate) ** 2
+            bound = np.einsum("klcr,c->krl", np.abs(together), scale)
+        if not inputs.single.any():
+            return bound
+        on = on & inputs.single
         s_end = np.where(on, s_end, 0.0)
         s_start = np.where(on, np.maximum(start[..., None] - inputs.tau, 0.0), 0.0)
         r = inputs.rate
@@ -292,7 +392,7 @@ class Batch:
                 term = term + p * (p - 1) * s_end ** (p - 2)
             terms.append(term * size)
         basis = np.stack(terms, axis=-1)  # (k, L, G, D+1)
-        return np.einsum("klgd,kgdr->krl", basis, np.abs(self.Y[idx][:, :, :, rows]))
+        return bound + np.einsum("klgd,kgdr->krl", basis, np.abs(Y))
 
     # ---------------------------------------------------------------- state
 
