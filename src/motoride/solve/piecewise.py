@@ -47,6 +47,8 @@ _WINDOW = 64
 """Longest memory, in steps, run as a short sum; longer memories use cumulative sums."""
 _GROWTH = 300.0
 """Largest exponent a scaled cumulative sum may reach (e^300 is far from overflow)."""
+_PRODUCT = 128
+"""Most steps whose growth is one running product of exponentials."""
 
 
 _PHI2_SERIES = np.array([1.0 / math.factorial(j + 2) for j in range(10)])
@@ -152,19 +154,34 @@ def _short_memory(lam, tau, xi0, g):
 
 
 def _cumulative(lam, tau, xi0, g):
-    """Modes with long memory: scaled cumulative sums over blocks of time."""
+    """Modes with long memory: scaled cumulative sums over blocks of time.
+
+    In a block the growth ``e^{lam (tau_j - tau_start)}`` is the running product of the
+    steps' ``e^{lam h}`` where the steps take few distinct values (a road sampled at a
+    constant spacing; blocks of at most :data:`_PRODUCT` steps, each product within a
+    few roundings of the exponential), else each one's exponential.
+    """
     nb, steps, n = g.shape
     out = np.empty((nb, steps + 1, n), dtype=complex)
     out[:, 0] = xi0
     decay = float(np.max(np.abs(lam.real), initial=0.0))
     span = _GROWTH / decay if decay > 0.0 else math.inf
+    h = np.diff(tau)
+    distinct, which = np.unique(h, return_inverse=True)
+    factors = None
+    if distinct.size <= max(1, h.size // 8):
+        factors = np.exp(lam[:, None, :] * distinct[None, :, None])  # (nb, distinct, n)
     state = xi0
     start = 0
     while start < steps:
         stop = int(np.searchsorted(tau, tau[start] + span, side="right")) - 1
         stop = min(max(stop, start + 1), steps)
-        offset = tau[start + 1 : stop + 1] - tau[start]  # (L,)
-        grow = np.exp(lam[:, None, :] * offset[None, :, None])
+        if factors is not None:
+            stop = min(stop, start + _PRODUCT)
+            grow = np.cumprod(factors[:, which[start:stop]], axis=1)  # (nb, L, n)
+        else:
+            offset = tau[start + 1 : stop + 1] - tau[start]  # (L,)
+            grow = np.exp(lam[:, None, :] * offset[None, :, None])
         piece = g[:, start:stop] / grow
         np.cumsum(piece, axis=1, out=piece)
         piece += state[:, None, :]

@@ -28,6 +28,7 @@ caller to solve by matrix exponentials (:mod:`motoride.solve.events`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -43,13 +44,18 @@ from motoride.solve.switched_pieces import Pieces
 from motoride.solve.switched_roots import certified, earliest_roots
 from motoride.solve.tables import FEW
 
-__all__ = ["POINTS", "Outcome", "System", "run"]
+__all__ = ["FEWEST", "POINTS", "Outcome", "System", "run"]
 
 ComplexArray = NDArray[np.complex128]
 FloatArray = NDArray[np.float64]
 
 POINTS = 512
-"""About how many points (samples and breakpoints) a window holds."""
+"""About how many points (samples and breakpoints) a window holds at most."""
+FEWEST = 96
+"""About how many points a window holds at least.  A window after one with an event
+holds half as many points, one after a quiet one twice as many: a member that switches
+is solved again from its event to the window's end, so short windows where events come
+often, long ones where none do."""
 
 
 @dataclass
@@ -120,9 +126,10 @@ class _Amplitudes:
     at every point then come from factored tables, :meth:`Batch.uniform_rows
     <motoride.solve.switched_batch.Batch.uniform_rows>`)."""
 
-    def __init__(self, held=None, lam=None, a0=None, offsets=None, step=None):
+    def __init__(self, held=None, lam=None, a0=None, offsets=None, step=None, kicks=None):
         self.held = held
         self.lam, self.a0, self.offsets, self.step = lam, a0, offsets, step
+        self.kicks = kicks  # (k, B, N): the kicks at the window's breakpoints, if known
 
     def at(self, i, j) -> ComplexArray:
         """The amplitudes (c, N) of member rows i at points j (both (c,))."""
@@ -137,8 +144,9 @@ class _Amplitudes:
 
     def largest(self) -> FloatArray:
         """A bound on each amplitude's modulus at the points, (k, N)."""
-        if self.held is not None:
-            return np.abs(self.held).max(axis=1)
+        if self.held is not None:  # |a| <= sqrt(2) max(|Re a|, |Im a|): no square roots
+            pairs = np.abs(self.held.view(np.float64)).max(axis=1)
+            return math.sqrt(2.0) * np.maximum(pairs[:, 0::2], pairs[:, 1::2])
         growth = np.exp(np.maximum(self.lam.real * self.offsets[-1], 0.0))
         return np.abs(self.a0) * growth
 
@@ -198,9 +206,11 @@ class _Solver:
             y0[live] = batch.rows(live, self.rows_out, zero, self.a_ref[live][:, None, :])[0]
         self.reducer.add(y0, 0, 1)
 
-    def step(self, whole: _Window) -> None:
-        """Every member through one window: events, restarts, the samples' outputs."""
+    def step(self, whole: _Window) -> bool:
+        """Every member through one window: events, restarts, the samples' outputs.
+        Whether any member switched in it."""
         batch = self.batch
+        switched = False
         out = np.zeros((batch.nb, batch.p, whole.samples.size))
         pending = self.live()
         while pending.size:
@@ -227,8 +237,10 @@ class _Solver:
             self.restarted[done] = False
             self.pieces.add(done, self.t_ref[done], self.a_ref[done])
             switching = np.flatnonzero(~quiet)
+            switched = switched or bool(switching.size)
             pending = self._switch(idx, switching, time[switching], element[switching], window, a)
         self.reducer.add(out, whole.lo, whole.hi)
+        return switched
 
     def _record(self, idx, window, a, keep) -> None:
         """The states at the window's samples of each member's current piece."""
@@ -251,17 +263,8 @@ class _Solver:
         lam = batch.lam[idx]
         after = points[None, :] > t_ref[:, None]
         breaks = np.flatnonzero(window.is_break)
-        if breaks.size > 8:  # a profile's knots: one recursion over every point
-            kicks = np.zeros((idx.size, points.size, batch.N), dtype=complex)
-            kicks[:, breaks] = batch.kicks(idx, points[breaks])
-            kicks *= after[..., None]
-            first = np.argmax(after, axis=1)
-            rows = np.flatnonzero(after.any(axis=1))
-            step = (points[first[rows]] - t_ref[rows])[:, None]
-            kicks[rows, first[rows]] += np.exp(lam[rows] * step) * a_ref[rows]
-            tau = np.concatenate([[window.start], points])
-            zero = np.zeros((idx.size, batch.N), dtype=complex)
-            return _Amplitudes(modal_recursion(lam, tau, zero, kicks)[:, 1:])
+        if breaks.size > 8:  # a profile's knots: one recursion over them, then the samples
+            return _Amplitudes(*self._knot_amplitudes(idx, window))
         if not breaks.size and points.size >= FEW and np.all(t_ref == window.start):
             # Every member from the window's start on its uniform samples: amplitudes
             # where asked, rows from factored tables (as the linear engine has them).
@@ -278,6 +281,49 @@ class _Solver:
                 term = np.exp(lam[:, None, :] * later[None, :, None]) * kicks[:, None, n]
                 a += term * ((points[None, :] >= points[j]) & after[:, j : j + 1])[..., None]
         return _Amplitudes(a)
+
+    def _knot_amplitudes(self, idx, window: _Window):
+        """Amplitudes (k, L, N) at a window of a profile's knots: one recursion over the
+        knots (their steps take few values: the products of a few exponentials,
+        :func:`~motoride.solve.piecewise.modal_recursion`), then each other point one
+        exponential step from the knot, or the restart, before it; and the arguments
+        of :class:`_Amplitudes` with the kicks at the knots."""
+        batch = self.batch
+        points = window.points
+        t_ref, a_ref = self.t_ref[idx], self.a_ref[idx]
+        lam = batch.lam[idx]
+        k, N = idx.size, batch.N
+        breaks = np.flatnonzero(window.is_break)
+        knots = points[breaks]
+        after = knots[None, :] > t_ref[:, None]  # (k, K)
+        kicks = batch.kicks(idx, knots) * after[..., None]
+        entering = t_ref > window.start  # restarted inside: enter at the first knot after
+        first = np.argmax(after, axis=1)
+        rows = np.flatnonzero(entering & after.any(axis=1))
+        step = (knots[first[rows]] - t_ref[rows])[:, None]
+        entered = np.exp(lam[rows] * step) * a_ref[rows]
+        kicks[rows, first[rows]] += entered
+        start = np.where(entering[:, None], 0.0, a_ref)
+        tau = np.concatenate([[window.start], knots])
+        at_knots = modal_recursion(lam, tau, start, kicks)  # (k, K + 1, N)
+        kicks[rows, first[rows]] -= entered  # the road's kicks alone again
+        held = np.empty((k, points.size, N), dtype=complex)
+        held[:, breaks] = at_knots[:, 1:]
+        others = np.flatnonzero(~window.is_break)
+        if others.size:
+            times = points[others]
+            before = np.searchsorted(knots, times, side="right")  # knot index + 1, 0: start
+            base_t = np.broadcast_to(tau[before], (k, others.size))
+            base_a = at_knots[:, before]  # (k, S, N)
+            own = t_ref[:, None] > base_t  # the restart is the later start
+            base_t = np.where(own, t_ref[:, None], base_t)
+            base_a = np.where(own[..., None], a_ref[:, None, :], base_a)
+            live = times[None, :] > t_ref[:, None]
+            since = np.where(live, times[None, :] - base_t, 0.0)
+            part = np.exp(lam[:, None, :] * since[..., None]) * base_a
+            part *= live[..., None]
+            held[:, others] = part
+        return held, None, None, None, None, kicks
 
     # ----------------------------------------------------------- the events
 
@@ -298,7 +344,9 @@ class _Solver:
         breaks = np.flatnonzero(window.is_break)
         if breaks.size:
             v1 = right.copy()
-            kicks = batch.kicks(idx, points[breaks]) * active[:, breaks][..., None]
+            kicks = a.kicks
+            if kicks is None:
+                kicks = batch.kicks(idx, points[breaks]) * active[:, breaks][..., None]
             left = batch.rows(idx, self.rows_E, times[:, breaks], a.held[:, breaks] - kicks,
                               left=True, road=window.road_left)[0]  # fmt: skip
             v1[..., breaks] = left
@@ -513,12 +561,16 @@ def run(
     solver = _Solver(system, excitation, t, wants, tau, max_events, record)
     solver.start()
     breakpoints = solver.inputs.breakpoints
-    # Windows of about POINTS points: fewer samples where the road's knots are dense.
+    # Windows of FEWEST to POINTS points: fewer samples where the road's knots are dense.
     per_sample = breakpoints.size / max(t.size - 1, 1)
-    samples = max(32, int(POINTS / (1.0 + per_sample)))
-    for lo in range(1, t.size, samples):
+    most = max(8, int(POINTS / (1.0 + per_sample)))
+    least = max(8, int(FEWEST / (1.0 + per_sample)))
+    samples, lo = least, 1
+    while lo < t.size:
         hi = min(t.size, lo + samples)
-        solver.step(_Window(t, lo, hi, breakpoints, solver.inputs))
+        switched = solver.step(_Window(t, lo, hi, breakpoints, solver.inputs))
+        samples = max(least, samples // 2) if switched else min(most, 2 * samples)
+        lo = hi
     result = solver.reducer.finish(solver.pointwise)
     return Outcome(
         result,

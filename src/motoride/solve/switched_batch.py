@@ -150,6 +150,8 @@ class Batch:
         self.poly_rows = np.zeros((nb, rows, DEGREE))
         self.poly_t = np.zeros(nb)
         self.flying = np.zeros(nb, dtype=bool)
+        self.version = 0  # counts the members' changes of state
+        self._inner: tuple = (None, None)
 
     # --------------------------------------------------------------- states
 
@@ -183,6 +185,7 @@ class Batch:
         there (k,) bool (their entries are left as they were).
         """
         idx = np.asarray(idx, dtype=np.intp)
+        self.version += 1
         a = np.zeros((idx.size, self.N), dtype=complex)
         bad = np.zeros(idx.size, dtype=bool)
         keys = {}
@@ -316,7 +319,10 @@ class Batch:
         k, L = idx.size, points.size
         lam = self.lam[idx]
         coeffs = a0[:, :, None] * self.RV[idx][:, rows].transpose(0, 2, 1)  # (k, N, r)
-        inner, kept = inner_table(lam, step, table_width(L))
+        key = (self.version, idx.tobytes(), step, table_width(L))
+        if self._inner[0] != key:  # the same members in the same states: the same table
+            self._inner = (key, inner_table(lam, step, table_width(L)))
+        inner, kept = self._inner[1]
         y = factored_outputs(lam, coeffs, since, L, step, inner, kept)  # (k, r, L)
         f = road.at(0, False)
         if self.profile:
