@@ -36,7 +36,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from motoride.errors import SimulationError
-from motoride.solve.piecewise import modal_recursion
 from motoride.solve.stream import Reducer
 from motoride.solve.switched_batch import K_ROWS, Batch, SharedRoad, System
 from motoride.solve.switched_modes import inputs_of
@@ -118,6 +117,23 @@ class _Window:
         part.road_left = SharedRoad(inputs, breaks, np.ones(breaks.size, bool))
         part.sample_road = SharedRoad(inputs, part.samples)
         return part
+
+
+def _recur(lam: ComplexArray, tau: FloatArray, a0: ComplexArray, kicks: ComplexArray):
+    """``a_{j+1} = e^{lam (tau_{j+1} - tau_j)} a_j + kicks_j`` from ``a0`` (k, N) at
+    tau[0]: (K + 1, k, N) at every tau (kicks (k, K, N)).  Step by step, each step's
+    exponential from the few distinct steps of a road sampled at a constant spacing:
+    every amplitude within one rounding a step of the exact recursion."""
+    h = np.diff(tau)
+    distinct, which = np.unique(h, return_inverse=True)
+    factors = np.exp(lam[None, :, :] * distinct[:, None, None])  # (distinct, k, N)
+    forcing = np.ascontiguousarray(kicks.transpose(1, 0, 2))  # (K, k, N)
+    out = np.empty((h.size + 1,) + a0.shape, dtype=complex)
+    out[0] = a0
+    for j, w in enumerate(which.tolist()):
+        np.multiply(out[j], factors[w], out=out[j + 1])
+        out[j + 1] += forcing[j]
+    return out
 
 
 class _Amplitudes:
@@ -284,8 +300,7 @@ class _Solver:
 
     def _knot_amplitudes(self, idx, window: _Window):
         """Amplitudes (k, L, N) at a window of a profile's knots: one recursion over the
-        knots (their steps take few values: the products of a few exponentials,
-        :func:`~motoride.solve.piecewise.modal_recursion`), then each other point one
+        knots (their steps take few values, :func:`_recur`), then each other point one
         exponential step from the knot, or the restart, before it; and the arguments
         of :class:`_Amplitudes` with the kicks at the knots."""
         batch = self.batch
@@ -305,16 +320,16 @@ class _Solver:
         kicks[rows, first[rows]] += entered
         start = np.where(entering[:, None], 0.0, a_ref)
         tau = np.concatenate([[window.start], knots])
-        at_knots = modal_recursion(lam, tau, start, kicks)  # (k, K + 1, N)
+        at_knots = _recur(lam, tau, start, kicks)  # (K + 1, k, N)
         kicks[rows, first[rows]] -= entered  # the road's kicks alone again
         held = np.empty((k, points.size, N), dtype=complex)
-        held[:, breaks] = at_knots[:, 1:]
+        held[:, breaks] = at_knots[1:].transpose(1, 0, 2)
         others = np.flatnonzero(~window.is_break)
         if others.size:
             times = points[others]
             before = np.searchsorted(knots, times, side="right")  # knot index + 1, 0: start
             base_t = np.broadcast_to(tau[before], (k, others.size))
-            base_a = at_knots[:, before]  # (k, S, N)
+            base_a = at_knots[before].transpose(1, 0, 2)  # (k, S, N)
             own = t_ref[:, None] > base_t  # the restart is the later start
             base_t = np.where(own, t_ref[:, None], base_t)
             base_a = np.where(own[..., None], a_ref[:, None, :], base_a)
@@ -458,15 +473,15 @@ class _Solver:
         valid = batch.valid[members, elements]  # (c, K)
         lam = batch.lam[members]
 
+        picked = batch.picked(members, rows)
+
         def evaluate(s, orders=(0, 1)):
             """The rows at s (c,): at the interval's right end a breakpoint's left limit
             (no kick inside the interval, none at its end either)."""
             a = np.exp(lam * (s - lo)[:, None]) * a_lo
-            left = (left_hi & (s >= hi))[:, None]
-            ys = batch.rows(members, self.rows_E, s[:, None], a[:, None, :], left, orders)
-            picked = [np.take_along_axis(y[:, :, 0], rows, axis=1) for y in ys]
-            picked[0] = np.where(valid, picked[0], -np.inf)
-            return picked, a
+            ys = picked.values(s, a, left_hi & (s >= hi), orders)
+            ys[0] = np.where(valid, ys[0], -np.inf)
+            return ys, a
 
         def bound(s, w, a):
             M = batch.curvature(members, self.rows_E, s[:, None], w[:, None], a[:, None, :])

@@ -250,9 +250,11 @@ class Batch:
     def _kicks(self, kick_rows, points):
         inputs = self.inputs
         if self.profile:
-            m = inputs.m
-            jump = inputs.U(points)[:, m:] - inputs.U_left(points)[:, m:]
-            return np.einsum("knm,lm->kln", kick_rows, jump)
+            jump = inputs.slope_jumps(points)  # (L, m)
+            out = kick_rows[:, None, :, 0] * jump[None, :, 0, None]
+            for wheel in range(1, inputs.m):
+                out += kick_rows[:, None, :, wheel] * jump[None, :, wheel, None]
+            return out
         on = (inputs.tau[None, :] == points[:, None]).astype(float)  # (L, G)
         return np.einsum("lg,kgn->kln", on, kick_rows)
 
@@ -310,6 +312,11 @@ class Batch:
                 y = y + self._polynomial(idx, rows, times, order)
             out.append(y)
         return out
+
+    def picked(self, members, rows) -> _Picked:
+        """Rows ``rows`` (c, K) of each of ``members`` (c,), gathered once, for evaluating
+        them again and again at one time per member (a root's search)."""
+        return _Picked(self, np.asarray(members, dtype=np.intp), rows)
 
     def uniform_rows(self, idx, rows, points, since, step, a0, road) -> FloatArray:
         """Rows ``rows`` of members idx at uniform ``points`` (L,), ``since`` (s) after the
@@ -420,3 +427,44 @@ class Batch:
     def amplitude(self, idx, times: FloatArray, x: FloatArray) -> ComplexArray:
         """a (k, N) of members idx in states x (k, N) at ``times`` (k,)."""
         return np.einsum("kn,kmn->km", x - self.particular_state(idx, times), self.Vinv[idx])
+
+
+class _Picked:
+    """A few rows of a few members, at one time each (see :meth:`Batch.picked`)."""
+
+    def __init__(self, batch: Batch, members, rows):
+        self.batch = batch
+        at = (members[:, None], rows)
+        self.RV = batch.RV[at]  # (c, K, N)
+        self.lam = batch.lam[members][:, None, :]
+        self.g0 = batch.g0[at]
+        # a profile's (c, K, P); the groups' (c, K, G, D+1)
+        self.road = batch.GU[at] if batch.profile else batch.Y[members[:, None], :, :, rows]
+        self.poly = batch.poly_rows[at] if batch.flying[members].any() else None
+        self.poly_t = batch.poly_t[members]
+
+    def values(self, s: FloatArray, a: ComplexArray, left, orders=(0, 1)) -> list:
+        """The rows (c, K) at times s (c,) from amplitudes a (c, N); ``left`` (c,) bool:
+        left limits at a breakpoint.  One array per derivative order."""
+        batch = self.batch
+        out = []
+        for order in orders:
+            c = self.RV if order == 0 else self.RV * self.lam**order
+            y = np.einsum("cn,ckn->ck", a, c).real
+            if batch.profile:
+                if order < 2:
+                    U = _road(batch.inputs, s, order, left if np.any(left) else None)
+                    y += np.einsum("cp,ckp->ck", U, self.road)
+            else:
+                f = _road(batch.inputs, s, order, left if np.any(left) else None)
+                y += np.einsum("cgd,ckgd->ck", f, self.road).real
+            if order == 0:
+                y += self.g0
+            if self.poly is not None:
+                since = s - self.poly_t
+                powers = np.zeros(since.shape + (DEGREE,))
+                for j in range(order, DEGREE):
+                    powers[:, j] = math.perm(j, order) * since ** (j - order)
+                y += np.einsum("cj,ckj->ck", powers, self.poly)
+            out.append(y)
+        return out

@@ -57,6 +57,19 @@ class ProfileInputs:
         self.m = excitation.n_wheels
         knots = np.concatenate(excitation.knot_times)
         self.breakpoints = np.unique(knots[(knots > 0.0) & (knots < t_end)])
+        # The change of the road's slope u' at each breakpoint, (K, m): its kick.
+        self.jumps = (
+            self.U(self.breakpoints)[:, self.m :] - self.U_left(self.breakpoints)[:, self.m :]
+        )
+
+    def slope_jumps(self, points: FloatArray) -> FloatArray:
+        """The change of u' (L, m) at each of ``points`` (L,), breakpoints or not."""
+        at = np.clip(
+            np.searchsorted(self.breakpoints, points), 0, max(self.breakpoints.size - 1, 0)
+        )
+        if self.breakpoints.size and np.array_equal(self.breakpoints[at], points):
+            return self.jumps[at]
+        return self.U(points)[:, self.m :] - self.U_left(points)[:, self.m :]
 
     def U(self, times: FloatArray) -> FloatArray:  # noqa: N802 - the model's name
         """U at ``times`` (right limits at knots), (L, P)."""
