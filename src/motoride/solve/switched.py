@@ -119,21 +119,21 @@ class _Window:
         return part
 
 
-def _recur(lam: ComplexArray, tau: FloatArray, a0: ComplexArray, kicks: ComplexArray):
+def _recur(lam, tau, a0, kicks, out, columns) -> None:
     """``a_{j+1} = e^{lam (tau_{j+1} - tau_j)} a_j + kicks_j`` from ``a0`` (k, N) at
-    tau[0]: (K + 1, k, N) at every tau (kicks (k, K, N)).  Step by step, each step's
-    exponential from the few distinct steps of a road sampled at a constant spacing:
-    every amplitude within one rounding a step of the exact recursion."""
+    tau[0], each ``a_{j+1}`` written to ``out[:, columns[j]]`` (out (k, L, N), kicks
+    (K, k, N)).  Step by step, each step's exponential from the few distinct steps of a
+    road sampled at a constant spacing: every amplitude within one rounding a step of
+    the exact recursion."""
     h = np.diff(tau)
     distinct, which = np.unique(h, return_inverse=True)
     factors = np.exp(lam[None, :, :] * distinct[:, None, None])  # (distinct, k, N)
-    forcing = np.ascontiguousarray(kicks.transpose(1, 0, 2))  # (K, k, N)
-    out = np.empty((h.size + 1,) + a0.shape, dtype=complex)
-    out[0] = a0
-    for j, w in enumerate(which.tolist()):
-        np.multiply(out[j], factors[w], out=out[j + 1])
-        out[j + 1] += forcing[j]
-    return out
+    previous = a0
+    for j, (w, column) in enumerate(zip(which.tolist(), columns.tolist(), strict=True)):
+        target = out[:, column]
+        np.multiply(previous, factors[w], out=target)
+        target += kicks[j]
+        previous = target
 
 
 class _Amplitudes:
@@ -310,35 +310,45 @@ class _Solver:
         k, N = idx.size, batch.N
         breaks = np.flatnonzero(window.is_break)
         knots = points[breaks]
-        after = knots[None, :] > t_ref[:, None]  # (k, K)
-        kicks = batch.kicks(idx, knots) * after[..., None]
+        forcing = batch.knot_kicks(idx, knots)  # (K, k, N)
         entering = t_ref > window.start  # restarted inside: enter at the first knot after
-        first = np.argmax(after, axis=1)
-        rows = np.flatnonzero(entering & after.any(axis=1))
-        step = (knots[first[rows]] - t_ref[rows])[:, None]
-        entered = np.exp(lam[rows] * step) * a_ref[rows]
-        kicks[rows, first[rows]] += entered
-        start = np.where(entering[:, None], 0.0, a_ref)
+        start = a_ref
+        if entering.any():
+            after = knots[:, None] > t_ref[None, :]  # (K, k)
+            forcing *= after[..., None]
+            first = np.argmax(after, axis=0)
+            rows = np.flatnonzero(entering & after.any(axis=0))
+            step = (knots[first[rows]] - t_ref[rows])[:, None]
+            entered = np.exp(lam[rows] * step) * a_ref[rows]
+            forcing[first[rows], rows] += entered
+            start = np.where(entering[:, None], 0.0, a_ref)
         tau = np.concatenate([[window.start], knots])
-        at_knots = _recur(lam, tau, start, kicks)  # (K + 1, k, N)
-        kicks[rows, first[rows]] -= entered  # the road's kicks alone again
         held = np.empty((k, points.size, N), dtype=complex)
-        held[:, breaks] = at_knots[1:].transpose(1, 0, 2)
+        _recur(lam, tau, start, forcing, held, breaks)
+        if entering.any():
+            forcing[first[rows], rows] -= entered  # the road's kicks alone again
         others = np.flatnonzero(~window.is_break)
         if others.size:
             times = points[others]
             before = np.searchsorted(knots, times, side="right")  # knot index + 1, 0: start
-            base_t = np.broadcast_to(tau[before], (k, others.size))
-            base_a = at_knots[before].transpose(1, 0, 2)  # (k, S, N)
-            own = t_ref[:, None] > base_t  # the restart is the later start
-            base_t = np.where(own, t_ref[:, None], base_t)
-            base_a = np.where(own[..., None], a_ref[:, None, :], base_a)
-            live = times[None, :] > t_ref[:, None]
-            since = np.where(live, times[None, :] - base_t, 0.0)
-            part = np.exp(lam[:, None, :] * since[..., None]) * base_a
-            part *= live[..., None]
-            held[:, others] = part
-        return held, None, None, None, None, kicks
+            base_a = held[:, breaks[np.maximum(before - 1, 0)]]  # (k, S, N)
+            if (before == 0).any():
+                base_a[:, before == 0] = start[:, None, :]
+            if not entering.any():  # every member from the window's start: shared steps
+                z = lam[:, None, :] * (times - tau[before])[None, :, None]
+                np.exp(z, out=z)
+                z *= base_a
+            else:
+                base_t = np.broadcast_to(tau[before], (k, others.size))
+                own = t_ref[:, None] > base_t  # the restart is the later start
+                base_t = np.where(own, t_ref[:, None], base_t)
+                base_a = np.where(own[..., None], a_ref[:, None, :], base_a)
+                live = times[None, :] > t_ref[:, None]
+                since = np.where(live, times[None, :] - base_t, 0.0)
+                z = np.exp(lam[:, None, :] * since[..., None]) * base_a
+                z *= live[..., None]
+            held[:, others] = z
+        return held, None, None, None, None, forcing.transpose(1, 0, 2)
 
     # ----------------------------------------------------------- the events
 
@@ -410,8 +420,7 @@ class _Solver:
         if is_break.any():
             at = np.flatnonzero(is_break)
             a1 = a1.copy()
-            diagonal = np.arange(at.size)
-            a1[at] -= batch.kicks(members[at], points[j[at]])[diagonal, diagonal]
+            a1[at] -= batch.pair_kicks(members[at], points[j[at]])
         v1, r1 = batch.rows(members, self.rows_E, points[j][:, None], a1[:, None, :],
                             left=is_break[:, None], orders=(0, 1))  # fmt: skip
         M = batch.curvature(members, self.rows_E, t0[:, None], w[:, None], a0[:, None, :])

@@ -241,6 +241,23 @@ class Batch:
         current states: (k, L, N)."""
         return self._kicks(self.kick_rows[idx], points)
 
+    def knot_kicks(self, idx: NDArray[np.intp], knots: FloatArray) -> ComplexArray:
+        """A profile's kicks at ``knots`` (K,) of members idx, knot-major: (K, k, N)."""
+        jump = self.inputs.slope_jumps(knots)  # (K, m)
+        rows = self.kick_rows[idx]  # (k, N, m)
+        out = jump[:, None, None, 0] * rows[None, :, :, 0]
+        for wheel in range(1, self.inputs.m):
+            out += jump[:, None, None, wheel] * rows[None, :, :, wheel]
+        return out
+
+    def pair_kicks(self, members: NDArray[np.intp], points: FloatArray) -> ComplexArray:
+        """The kick of each member at its own breakpoint: (c, N) for ``points`` (c,)."""
+        if self.profile:
+            jump = self.inputs.slope_jumps(points)  # (c, m)
+            return np.einsum("cnm,cm->cn", self.kick_rows[members], jump)
+        on = (self.inputs.tau[None, :] == points[:, None]).astype(float)  # (c, G)
+        return np.einsum("cg,cgn->cn", on, self.kick_rows[members])
+
     def kicks_in(self, b: int, state, points: FloatArray) -> ComplexArray:
         """Member b's kicks at ``points`` (L,) in ``state`` (any it has been in): (L, N)."""
         modes = self.form(state).modes
