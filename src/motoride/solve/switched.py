@@ -233,11 +233,15 @@ class _Solver:
             idx = pending
             window = whole.after(float(self.t_ref[idx].min()))
             a = self._amplitudes(idx, window)
-            time, element = self._earliest(idx, window, a)
+            # Every row (events, then outputs) at every point, in one pass.
+            values = a.rows(batch, idx, slice(None), window, window.points, window.road)
+            time, element = self._earliest(idx, window, a, values[:, self.rows_E])
             ends = np.where(np.isnan(time), np.inf, time)
             samples = window.samples
             if samples.size:
-                y = a.rows(batch, idx, self.rows_out, window, samples, window.sample_road)
+                y = values[:, self.rows_out]
+                if samples.size != window.points.size:
+                    y = y[:, :, window.sample_at]
                 keep = (samples[None, :] >= self.t_ref[idx][:, None]) & (
                     samples[None, :] < ends[:, None]
                 )
@@ -352,9 +356,10 @@ class _Solver:
 
     # ----------------------------------------------------------- the events
 
-    def _earliest(self, idx, window, a):
+    def _earliest(self, idx, window, a, right):
         """Each member's earliest event in the window after its restart: time (k,) (NaN
-        for none) and element (k,)."""
+        for none) and element (k,).  ``right``: the event rows at the window's points
+        (k, R, L), right limits."""
         batch = self.batch
         E, K = batch.E, K_ROWS
         points = window.points
@@ -362,19 +367,19 @@ class _Solver:
         t_ref, a_ref = self.t_ref[idx], self.a_ref[idx]
         active = points[None, :] > t_ref[:, None]  # (k, L): intervals (points[j-1], points[j]]
         times = np.broadcast_to(points, (k, L))
-        right = a.rows(batch, idx, self.rows_E, window, points, window.road)  # (k, R, L)
         # Each interval ends at its point: the left limit there (at a breakpoint, before
         # its kick and with the road's piece before it).
         v1 = right
         breaks = np.flatnonzero(window.is_break)
         if breaks.size:
             v1 = right.copy()
-            kicks = a.kicks
-            if kicks is None:
+            if batch.profile:  # a knot changes the rows by its slope's change alone
+                v1[..., breaks] -= batch.knot_steps(idx, self.rows_E, points[breaks])
+            else:
                 kicks = batch.kicks(idx, points[breaks]) * active[:, breaks][..., None]
-            left = batch.rows(idx, self.rows_E, times[:, breaks], a.held[:, breaks] - kicks,
-                              left=True, road=window.road_left)[0]  # fmt: skip
-            v1[..., breaks] = left
+                left = batch.rows(idx, self.rows_E, times[:, breaks], a.held[:, breaks] - kicks,
+                                  left=True, road=window.road_left)[0]  # fmt: skip
+                v1[..., breaks] = left
         # Each interval starts at the point before it (right limits) or at the restart.
         first = np.argmax(active, axis=1)
         rows = np.flatnonzero(active.any(axis=1))

@@ -250,6 +250,16 @@ class Batch:
             out += jump[:, None, None, wheel] * rows[None, :, :, wheel]
         return out
 
+    def knot_steps(self, idx: NDArray[np.intp], rows, knots: FloatArray) -> FloatArray:
+        """A profile's rows' jumps across ``knots`` (B,): right limit minus left, (k, r, B).
+        Both the amplitudes' kick and the road's slope enter linearly in the change of
+        the slope there: ``(Re(R V L_v) + G_U') du'``."""
+        m = self.inputs.m
+        jump = self.inputs.slope_jumps(knots)  # (B, m)
+        effect = np.matmul(self.RV[idx][:, rows], self.kick_rows[idx]).real  # (k, r, m)
+        effect += self.GU[idx][:, rows, m:]
+        return np.matmul(effect, jump.T)
+
     def pair_kicks(self, members: NDArray[np.intp], points: FloatArray) -> ComplexArray:
         """The kick of each member at its own breakpoint: (c, N) for ``points`` (c,)."""
         if self.profile:
