@@ -13,10 +13,12 @@ The few intervals this cannot clear (an element near its switch) are bounded on 
 own, with the function's rates (:meth:`Batch.curvature
 <motoride.solve.switched_batch.Batch.curvature>`), and halved until each part is
 proved or holds a single crossing, whose root a safeguarded Newton iteration finds
-(:mod:`motoride.solve.switched_roots`).  This is done for all members and elements at
-once, earliest interval first, so no event is missed or merged whatever the sample
-step: the grid is where outputs are reported, not where events are found.  Members
-with an event restart there in their new element states, together; the others go on.
+(:mod:`motoride.solve.switched_roots`); a window's points and the members'
+amplitudes there are :mod:`motoride.solve.switched_window`.  This is done for all
+members and elements at once, earliest interval first, so no event is missed or merged
+whatever the sample step: the grid is where outputs are reported, not where events
+are found.  Members with an event restart there in their new element states,
+together; the others go on.
 
 :func:`run` returns the reductions of every member's outputs
 (:class:`motoride.solve.stream.Reducer`: peaks refined on the closed form of the
@@ -28,7 +30,6 @@ caller to solve by matrix exponentials (:mod:`motoride.solve.events`).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -37,11 +38,11 @@ from numpy.typing import NDArray
 
 from motoride.errors import SimulationError
 from motoride.solve.stream import Reducer
-from motoride.solve.switched_batch import K_ROWS, Batch, SharedRoad, System
+from motoride.solve.switched_batch import K_ROWS, Batch, System
 from motoride.solve.switched_modes import inputs_of
 from motoride.solve.switched_pieces import Pieces
 from motoride.solve.switched_roots import certified, earliest_roots
-from motoride.solve.tables import FEW
+from motoride.solve.switched_window import Window, amplitudes
 
 __all__ = ["FEWEST", "POINTS", "Outcome", "System", "run"]
 
@@ -77,104 +78,6 @@ class Outcome:
     events: dict = field(default_factory=dict)
     fallback: list = field(default_factory=list)
     states: np.ndarray | None = None
-
-
-class _Window:
-    """The points of one window: its samples and the breakpoints among them."""
-
-    def __init__(self, t: FloatArray, lo: int, hi: int, breakpoints: FloatArray, inputs):
-        self.lo, self.hi = lo, hi  # samples lo..hi-1
-        self.start = float(t[lo - 1])
-        self.samples = t[lo:hi]
-        end = float(self.samples[-1])
-        breaks = breakpoints[(breakpoints > self.start) & (breakpoints <= end)]
-        self.points = np.union1d(self.samples, breaks)
-        self.is_break = np.isin(self.points, breaks)
-        self.sample_at = np.searchsorted(self.points, self.samples)
-        self.step = float(t[1] - t[0])
-        self.road = SharedRoad(inputs, self.points)
-        self.road_left = SharedRoad(inputs, self.points[self.is_break], np.ones(breaks.size, bool))
-        self.sample_road = SharedRoad(inputs, self.samples)
-
-    def after(self, time: float) -> _Window:
-        """The part of the window after ``time`` (its points past it, the last point at or
-        before it as its start): members restarted there need no more."""
-        k = int(np.searchsorted(self.points, time, side="right"))
-        if k == 0:
-            return self
-        part = object.__new__(_Window)
-        part.start = float(self.points[k - 1])
-        part.points = self.points[k:]
-        part.is_break = self.is_break[k:]
-        first = int(np.searchsorted(self.samples, part.start, side="right"))
-        part.samples = self.samples[first:]
-        part.lo, part.hi = self.lo + first, self.hi
-        part.sample_at = np.searchsorted(part.points, part.samples)
-        part.step = self.step
-        inputs = self.road.inputs
-        part.road = SharedRoad(inputs, part.points)
-        breaks = part.points[part.is_break]
-        part.road_left = SharedRoad(inputs, breaks, np.ones(breaks.size, bool))
-        part.sample_road = SharedRoad(inputs, part.samples)
-        return part
-
-
-def _recur(lam, tau, a0, kicks, out, columns) -> None:
-    """``a_{j+1} = e^{lam (tau_{j+1} - tau_j)} a_j + kicks_j`` from ``a0`` (k, N) at
-    tau[0], each ``a_{j+1}`` written to ``out[:, columns[j]]`` (out (k, L, N), kicks
-    (K, k, N)).  Step by step, each step's exponential from the few distinct steps of a
-    road sampled at a constant spacing: every amplitude within one rounding a step of
-    the exact recursion."""
-    h = np.diff(tau)
-    distinct, which = np.unique(h, return_inverse=True)
-    factors = np.exp(lam[None, :, :] * distinct[:, None, None])  # (distinct, k, N)
-    previous = a0
-    for j, (w, column) in enumerate(zip(which.tolist(), columns.tolist(), strict=True)):
-        target = out[:, column]
-        np.multiply(previous, factors[w], out=target)
-        target += kicks[j]
-        previous = target
-
-
-class _Amplitudes:
-    """Members' modal amplitudes at a window's points: held (k, L, N), or, on a window of
-    uniform samples that every member enters at its start, made where asked (the rows
-    at every point then come from factored tables, :meth:`Batch.uniform_rows
-    <motoride.solve.switched_batch.Batch.uniform_rows>`)."""
-
-    def __init__(self, held=None, lam=None, a0=None, offsets=None, step=None, kicks=None):
-        self.held = held
-        self.lam, self.a0, self.offsets, self.step = lam, a0, offsets, step
-        self.kicks = kicks  # (k, B, N): the kicks at the window's breakpoints, if known
-
-    def at(self, i, j) -> ComplexArray:
-        """The amplitudes (c, N) of member rows i at points j (both (c,))."""
-        if self.held is not None:
-            return self.held[i, j]
-        return np.exp(self.lam[i] * self.offsets[j][:, None]) * self.a0[i]
-
-    def last(self) -> ComplexArray:
-        """At the window's last point, (k, N)."""
-        k = self.held.shape[0] if self.held is not None else self.a0.shape[0]
-        return self.at(np.arange(k), np.full(k, -1))
-
-    def largest(self) -> FloatArray:
-        """A bound on each amplitude's modulus at the points, (k, N)."""
-        if self.held is not None:  # |a| <= sqrt(2) max(|Re a|, |Im a|): no square roots
-            pairs = np.abs(self.held.view(np.float64)).max(axis=1)
-            return math.sqrt(2.0) * np.maximum(pairs[:, 0::2], pairs[:, 1::2])
-        growth = np.exp(np.maximum(self.lam.real * self.offsets[-1], 0.0))
-        return np.abs(self.a0) * growth
-
-    def rows(self, batch, idx, rows, window, points, road):
-        """Rows ``rows`` of members idx at the window's ``points`` (samples or all):
-        (k, r, L)."""
-        k = idx.size
-        if self.held is None:
-            return batch.uniform_rows(idx, rows, points, self.offsets[0], self.step, self.a0,
-                                      road)  # fmt: skip
-        a = self.held if points.size == window.points.size else self.held[:, window.sample_at]
-        return batch.rows(idx, rows, np.broadcast_to(points, (k, points.size)), a, road=road)[0]
 
 
 class _Solver:
@@ -222,7 +125,7 @@ class _Solver:
             y0[live] = batch.rows(live, self.rows_out, zero, self.a_ref[live][:, None, :])[0]
         self.reducer.add(y0, 0, 1)
 
-    def step(self, whole: _Window) -> bool:
+    def step(self, whole: Window) -> bool:
         """Every member through one window: events, restarts, the samples' outputs.
         Whether any member switched in it."""
         batch = self.batch
@@ -232,7 +135,7 @@ class _Solver:
         while pending.size:
             idx = pending
             window = whole.after(float(self.t_ref[idx].min()))
-            a = self._amplitudes(idx, window)
+            a = amplitudes(batch, idx, self.t_ref[idx], self.a_ref[idx], window)
             # Every row (events, then outputs) at every point, in one pass.
             values = a.rows(batch, idx, slice(None), window, window.points, window.road)
             time, element = self._earliest(idx, window, a, values[:, self.rows_E])
@@ -273,86 +176,6 @@ class _Solver:
             one = np.full(at.size, b)
             x = batch.state(one, samples[at], a.at(np.full(at.size, i), window.sample_at[at]))
             self.states_at[b, window.lo + at] = x
-
-    def _amplitudes(self, idx, window: _Window) -> _Amplitudes:
-        """Amplitudes of members idx at the window's points after their restart (t_ref,
-        a_ref), breakpoints' kicks included (zero before the restart)."""
-        batch = self.batch
-        points = window.points
-        t_ref, a_ref = self.t_ref[idx], self.a_ref[idx]
-        lam = batch.lam[idx]
-        after = points[None, :] > t_ref[:, None]
-        breaks = np.flatnonzero(window.is_break)
-        if breaks.size > 8:  # a profile's knots: one recursion over them, then the samples
-            return _Amplitudes(*self._knot_amplitudes(idx, window))
-        if not breaks.size and points.size >= FEW and np.all(t_ref == window.start):
-            # Every member from the window's start on its uniform samples: amplitudes
-            # where asked, rows from factored tables (as the linear engine has them).
-            return _Amplitudes(None, lam, a_ref, points - window.start, window.step)
-        # A few breakpoints (a sine's or a bump's): each term's exponential directly.
-        since = np.where(after, points[None, :] - t_ref[:, None], 0.0)
-        a = np.exp(lam[:, None, :] * since[..., None])
-        a *= a_ref[:, None, :]
-        a *= after[..., None]
-        if breaks.size:
-            kicks = batch.kicks(idx, points[breaks])  # (k, B, N)
-            for n, j in enumerate(breaks.tolist()):
-                later = np.maximum(points - points[j], 0.0)  # (L,)
-                term = np.exp(lam[:, None, :] * later[None, :, None]) * kicks[:, None, n]
-                a += term * ((points[None, :] >= points[j]) & after[:, j : j + 1])[..., None]
-        return _Amplitudes(a)
-
-    def _knot_amplitudes(self, idx, window: _Window):
-        """Amplitudes (k, L, N) at a window of a profile's knots: one recursion over the
-        knots (their steps take few values, :func:`_recur`), then each other point one
-        exponential step from the knot, or the restart, before it; and the arguments
-        of :class:`_Amplitudes` with the kicks at the knots."""
-        batch = self.batch
-        points = window.points
-        t_ref, a_ref = self.t_ref[idx], self.a_ref[idx]
-        lam = batch.lam[idx]
-        k, N = idx.size, batch.N
-        breaks = np.flatnonzero(window.is_break)
-        knots = points[breaks]
-        forcing = batch.knot_kicks(idx, knots)  # (K, k, N)
-        entering = t_ref > window.start  # restarted inside: enter at the first knot after
-        start = a_ref
-        if entering.any():
-            after = knots[:, None] > t_ref[None, :]  # (K, k)
-            forcing *= after[..., None]
-            first = np.argmax(after, axis=0)
-            rows = np.flatnonzero(entering & after.any(axis=0))
-            step = (knots[first[rows]] - t_ref[rows])[:, None]
-            entered = np.exp(lam[rows] * step) * a_ref[rows]
-            forcing[first[rows], rows] += entered
-            start = np.where(entering[:, None], 0.0, a_ref)
-        tau = np.concatenate([[window.start], knots])
-        held = np.empty((k, points.size, N), dtype=complex)
-        _recur(lam, tau, start, forcing, held, breaks)
-        if entering.any():
-            forcing[first[rows], rows] -= entered  # the road's kicks alone again
-        others = np.flatnonzero(~window.is_break)
-        if others.size:
-            times = points[others]
-            before = np.searchsorted(knots, times, side="right")  # knot index + 1, 0: start
-            base_a = held[:, breaks[np.maximum(before - 1, 0)]]  # (k, S, N)
-            if (before == 0).any():
-                base_a[:, before == 0] = start[:, None, :]
-            if not entering.any():  # every member from the window's start: shared steps
-                z = lam[:, None, :] * (times - tau[before])[None, :, None]
-                np.exp(z, out=z)
-                z *= base_a
-            else:
-                base_t = np.broadcast_to(tau[before], (k, others.size))
-                own = t_ref[:, None] > base_t  # the restart is the later start
-                base_t = np.where(own, t_ref[:, None], base_t)
-                base_a = np.where(own[..., None], a_ref[:, None, :], base_a)
-                live = times[None, :] > t_ref[:, None]
-                since = np.where(live, times[None, :] - base_t, 0.0)
-                z = np.exp(lam[:, None, :] * since[..., None]) * base_a
-                z *= live[..., None]
-            held[:, others] = z
-        return held, None, None, None, None, forcing.transpose(1, 0, 2)
 
     # ----------------------------------------------------------- the events
 
@@ -505,7 +328,7 @@ class _Solver:
 
     # ------------------------------------------------------------ switching
 
-    def _switch(self, idx, rows, t_e, elements, window: _Window, a) -> NDArray[np.intp]:
+    def _switch(self, idx, rows, t_e, elements, window: Window, a) -> NDArray[np.intp]:
         """Events of members ``idx[rows]`` at ``t_e`` (c,) of ``elements``: their states
         there, the transitions, the new pieces.  Returns the members that go on (those
         whose new state has no modal closed form fall back)."""
@@ -597,7 +420,7 @@ def run(
     samples, lo = least, 1
     while lo < t.size:
         hi = min(t.size, lo + samples)
-        switched = solver.step(_Window(t, lo, hi, breakpoints, solver.inputs))
+        switched = solver.step(Window(t, lo, hi, breakpoints, solver.inputs))
         samples = max(least, samples // 2) if switched else min(most, 2 * samples)
         lo = hi
     result = solver.reducer.finish(solver.pointwise)
