@@ -215,15 +215,24 @@ class Reducer:
     def offer(self, rows: NDArray[np.intp], values: NDArray[np.float64], times) -> None:
         """Take the outputs ``values`` (k, p) of members ``rows`` (k,) at ``times`` (k,),
         s: instants between samples whose values are exact and count as they are."""
+        rows = np.asarray(rows, dtype=np.intp)
+        times = np.asarray(times, dtype=float)
+        # A member offered more than once: one layer per repeat, each layer's members once.
+        order = np.argsort(rows, kind="stable")
+        sorted_rows = rows[order]
+        starts = np.r_[0, np.flatnonzero(np.diff(sorted_rows)) + 1]
+        repeat = np.arange(rows.size) - np.repeat(starts, np.diff(np.r_[starts, rows.size]))
+        layers = [order[repeat == r] for r in range(int(repeat.max(initial=-1)) + 1)]
         for kind, cols in self.kinds:
             best, when, value = self.offered[kind]
             sub = values[:, cols]
             score = np.abs(sub) if kind == "abs" else (-sub if kind == "min" else sub)
-            for i, member in enumerate(np.asarray(rows).tolist()):
-                better = score[i] > best[member]
-                best[member] = np.where(better, score[i], best[member])
-                when[member] = np.where(better, times[i], when[member])
-                value[member] = np.where(better, sub[i], value[member])
+            for layer in layers:
+                members = rows[layer]
+                better = score[layer] > best[members]
+                best[members] = np.where(better, score[layer], best[members])
+                when[members] = np.where(better, times[layer][:, None], when[members])
+                value[members] = np.where(better, sub[layer], value[members])
 
     def finish(self, pointwise, members: NDArray[np.intp] | None = None) -> dict:
         """The result (as :func:`reduce` gives it), the extremes refined with ``pointwise``

@@ -44,7 +44,7 @@ from motoride.solve.switched_pieces import Pieces
 from motoride.solve.switched_roots import certified, earliest_roots
 from motoride.solve.switched_window import Window, amplitudes
 
-__all__ = ["FEWEST", "POINTS", "Outcome", "System", "run"]
+__all__ = ["FEWEST", "POINTS", "PROFILE_POINTS", "Outcome", "System", "run"]
 
 ComplexArray = NDArray[np.complex128]
 FloatArray = NDArray[np.float64]
@@ -56,6 +56,9 @@ FEWEST = 96
 holds half as many points, one after a quiet one twice as many: a member that switches
 is solved again from its event to the window's end, so short windows where events come
 often, long ones where none do."""
+PROFILE_POINTS = (64, 128)
+"""The fewest and most points of a window on a profile: there every point is a knot,
+whose step costs the same in a quiet window, so long windows save little."""
 
 
 @dataclass
@@ -413,10 +416,11 @@ def run(
     solver = _Solver(system, excitation, t, wants, tau, max_events, record)
     solver.start()
     breakpoints = solver.inputs.breakpoints
-    # Windows of FEWEST to POINTS points: fewer samples where the road's knots are dense.
+    # Windows of a few hundred points: fewer samples where the road's knots are dense.
     per_sample = breakpoints.size / max(t.size - 1, 1)
-    most = max(8, int(POINTS / (1.0 + per_sample)))
-    least = max(8, int(FEWEST / (1.0 + per_sample)))
+    fewest, most = PROFILE_POINTS if solver.inputs.kind == "profile" else (FEWEST, POINTS)
+    least = max(8, int(fewest / (1.0 + per_sample)))
+    most = max(least, int(most / (1.0 + per_sample)))
     samples, lo = least, 1
     while lo < t.size:
         hi = min(t.size, lo + samples)

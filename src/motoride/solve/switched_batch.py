@@ -245,10 +245,9 @@ class Batch:
         """A profile's kicks at ``knots`` (K,) of members idx, knot-major: (K, k, N)."""
         jump = self.inputs.slope_jumps(knots)  # (K, m)
         rows = self.kick_rows[idx]  # (k, N, m)
-        out = jump[:, None, None, 0] * rows[None, :, :, 0]
-        for wheel in range(1, self.inputs.m):
-            out += jump[:, None, None, wheel] * rows[None, :, :, wheel]
-        return out
+        k, N, m = rows.shape
+        flat = np.ascontiguousarray(rows.transpose(2, 0, 1)).reshape(m, k * N)
+        return np.matmul(jump.astype(complex), flat).reshape(knots.size, k, N)
 
     def knot_steps(self, idx: NDArray[np.intp], rows, knots: FloatArray) -> FloatArray:
         """A profile's rows' jumps across ``knots`` (B,): right limit minus left, (k, r, B).
