@@ -442,7 +442,8 @@ class PiecewiseLinearExcitation:
             check_increasing(f"knot_times[{j}]", tj, "s", RoadError)
             times.append(tj)
             values.append(vj)
-            slope = np.diff(vj) / np.diff(tj)
+            # The slope right of each knot, 0 before the first and after the last.
+            slope = np.concatenate([[0.0], np.diff(vj) / np.diff(tj), [0.0]])
             slope.setflags(write=False)
             slopes.append(slope)
         object.__setattr__(self, "knot_times", tuple(times))
@@ -481,9 +482,7 @@ class PiecewiseLinearExcitation:
         times = np.asarray(t, dtype=float)
         out = []
         for tk, slope in zip(self.knot_times, self._slopes, strict=True):  # type: ignore[attr-defined]
-            # Slope 0 before the first and after the last knot.
-            padded = np.concatenate([[0.0], slope, [0.0]])
-            out.append(padded[np.searchsorted(tk, times, side="right")])
+            out.append(slope[np.searchsorted(tk, times, side="right")])
         return np.stack(out, axis=-1)
 
     def U(self, t: ArrayLike) -> NDArray[np.float64]:  # noqa: N802
@@ -526,7 +525,7 @@ class PiecewiseLinearExcitation:
             strict=True,
         ):
             terms = [SwitchedTerm(0.0, 0.0, (float(vk[0]),))]
-            change = np.diff(np.concatenate([[0.0], slope, [0.0]]))
+            change = np.diff(slope)  # slope is padded with the 0 before and after
             for tau, dslope in zip(tk, change, strict=True):
                 if dslope != 0.0:
                     terms.append(SwitchedTerm(float(tau), 0.0, (0.0, float(dslope))))

@@ -71,7 +71,7 @@ def earliest_roots(evaluate, bound, lo, hi, open_lo, valid) -> FloatArray:
 
     Parameters
     ----------
-    evaluate : callable s (c,) -> ((values (c, K), rates (c, K)), amplitudes)
+    evaluate : callable s (c,) -> ((values (c, K), rates (c, K)), amplitudes (c, N))
         The rows at s; invalid rows -inf.
     bound : callable (s (c,), w (c,), amplitudes) -> M (c, K)
         A bound on each row's curvature on ``[s, s + w]``.
@@ -80,39 +80,65 @@ def earliest_roots(evaluate, bound, lo, hi, open_lo, valid) -> FloatArray:
     open_lo : ndarray of bool (c,)
         The element switched at lo (its function is zero there, to rounding).
     valid : ndarray of bool (c, K)
+
+    Each halving evaluates the function at the new midpoint only: the ends of the parts
+    still to search keep their values on a stack.
     """
     c = lo.size
     a_t, b_t = lo.copy(), hi.copy()
-    stack = np.zeros((c, _DEPTH))  # pending right ends
+    (va, ra), aa = evaluate(a_t)
+    (vb, rb), ab = evaluate(b_t)
+    K, N = va.shape[1], aa.shape[1]
+    stack_t = np.zeros((c, _DEPTH))  # pending right ends, their values, rates, amplitudes
+    stack_v = np.zeros((c, _DEPTH, K))
+    stack_r = np.zeros((c, _DEPTH, K))
+    stack_a = np.zeros((c, _DEPTH, N), dtype=aa.dtype)
     depth = np.zeros(c, dtype=np.intp)
     searching = np.ones(c, dtype=bool)
     bracketed = np.zeros(c, dtype=bool)
     for _ in range(_ITERATIONS):
         if not searching.any():
             break
-        (v0, r0), a0 = evaluate(a_t)
-        (v1, r1), _ = evaluate(b_t)
         w = b_t - a_t
-        M = bound(a_t, w, a0)
+        M = bound(a_t, w, aa)
         opened = (open_lo & (a_t == lo))[:, None]
-        ok = (certified(v0, r0, v1, r1, M, w[:, None], opened) & valid).any(axis=1)
-        crossed = v1.max(axis=1) <= 0.0
-        single = _single(v0, r0, v1, r1, M, w[:, None], valid)
+        ok = (certified(va, ra, vb, rb, M, w[:, None], opened) & valid).any(axis=1)
+        crossed = vb.max(axis=1) <= 0.0
+        single = _single(va, ra, vb, rb, M, w[:, None], valid)
         tiny = w <= 8 * _EPS * np.maximum(1.0, np.abs(b_t))
+        split = np.zeros(c, dtype=bool)
         for i in np.flatnonzero(searching).tolist():
-            if crossed[i] and (single[i] or tiny[i] or depth[i] >= _DEPTH - 1):
+            deep = depth[i] >= _DEPTH - 1
+            if crossed[i] and (single[i] or tiny[i] or deep):
                 searching[i] = False
                 bracketed[i] = True
-            elif ok[i] or tiny[i] or depth[i] >= _DEPTH - 1:
+            elif ok[i] or tiny[i] or deep:
                 if depth[i] == 0:
                     searching[i] = False  # none on the whole interval
-                else:
-                    depth[i] -= 1
-                    a_t[i], b_t[i] = b_t[i], stack[i, depth[i]]
+                    continue
+                depth[i] -= 1  # on to the later half, whose ends are both known
+                d = depth[i]
+                a_t[i], va[i], ra[i], aa[i] = b_t[i], vb[i], rb[i], ab[i]
+                b_t[i], vb[i], rb[i], ab[i] = (
+                    stack_t[i, d],
+                    stack_v[i, d],
+                    stack_r[i, d],
+                    stack_a[i, d],
+                )
             else:  # the earlier half first
-                stack[i, depth[i]] = b_t[i]
+                d = depth[i]
+                stack_t[i, d], stack_v[i, d], stack_r[i, d], stack_a[i, d] = (
+                    b_t[i],
+                    vb[i],
+                    rb[i],
+                    ab[i],
+                )
                 depth[i] += 1
                 b_t[i] = 0.5 * (a_t[i] + b_t[i])
+                split[i] = True
+        if split.any():
+            (v, r), amp = evaluate(b_t)
+            vb[split], rb[split], ab[split] = v[split], r[split], amp[split]
     else:
         raise SimulationError(
             "an event could not be located in double precision: the model's parameters "
@@ -121,13 +147,14 @@ def earliest_roots(evaluate, bound, lo, hi, open_lo, valid) -> FloatArray:
     root = np.full(c, np.nan)
     todo = np.flatnonzero(bracketed)
     if todo.size:
-        root[todo] = newton(evaluate, a_t, b_t, todo)
+        root[todo] = newton(evaluate, a_t, b_t, todo, va.max(axis=1), vb.max(axis=1))
     return root
 
 
-def newton(evaluate, lo, hi, todo) -> FloatArray:
-    """The root in brackets [lo, hi] (positive at lo, not at hi) of candidates ``todo``:
-    the leftmost point at which the function is not positive, to two units of rounding.
+def newton(evaluate, lo, hi, todo, f_lo, f_hi) -> FloatArray:
+    """The root in brackets [lo, hi] (positive at lo, not at hi, the function's values
+    there ``f_lo``, ``f_hi``) of candidates ``todo``: the leftmost point at which the
+    function is not positive, to two units of rounding.
 
     Newton's step from the latest point, kept inside the bracket (the false position
     of its ends where the rate vanishes); a step within the closing width steps just
@@ -141,7 +168,7 @@ def newton(evaluate, lo, hi, todo) -> FloatArray:
         return np.take_along_axis(v, k, axis=1)[:, 0], np.take_along_axis(r, k, axis=1)[:, 0]
 
     lo, hi = lo.copy(), hi.copy()
-    f_lo, f_hi = top(lo)[0], top(hi)[0]
+    f_lo, f_hi = f_lo.copy(), f_hi.copy()
     x = hi.copy()
     checked = hi - lo
     with np.errstate(all="ignore"):
