@@ -96,14 +96,22 @@ class _Solver:
         self.reducer = Reducer(t, wants, self.batch.nb, tau)
         self.pieces = Pieces(self.batch, float(t[-1]))
         self.max_events = max_events
-        nb, N = self.batch.nb, self.batch.N
+        nb = self.batch.nb
         self.t_ref = np.zeros(nb)
-        self.a_ref = np.zeros((nb, N), dtype=complex)
+        self.a_ref = np.zeros((nb, 0), dtype=complex)  # widened with the batch (_fit)
         self.restarted = np.zeros(nb, dtype=bool)  # at t_ref, by an event
         self.events: dict[int, list] = {b: [] for b in range(nb)}
         self.fallback: set[int] = set()
         self.rows_E = slice(0, self.batch.E * K_ROWS)
         self.rows_out = slice(self.batch.E * K_ROWS, None)
+
+    def _fit(self) -> None:
+        """Room in the amplitudes at the restarts for every mode the batch now holds."""
+        width = self.batch.M
+        if self.a_ref.shape[1] < width:
+            grown = np.zeros((self.batch.nb, width), dtype=complex)
+            grown[:, : self.a_ref.shape[1]] = self.a_ref
+            self.a_ref = grown
 
     def live(self) -> NDArray[np.intp]:
         return np.array([b for b in range(self.batch.nb) if b not in self.fallback], dtype=np.intp)
@@ -116,6 +124,7 @@ class _Solver:
         every = np.arange(batch.nb)
         a, bad = batch.enter(every, self.system.states0, np.zeros(batch.nb), x0)
         self.fallback.update(every[bad].tolist())
+        self._fit()
         self.a_ref[~bad] = a[~bad]
         live = self.live()
         self.pieces.add(live, np.zeros(live.size), self.a_ref[live])
@@ -360,6 +369,7 @@ class _Solver:
                 )
             afters.append(after)
         a_new, bad = batch.enter(members, afters, t_e, x_e)
+        self._fit()
         self.fallback.update(members[bad].tolist())
         good = ~bad
         on, t_on = members[good], t_e[good]

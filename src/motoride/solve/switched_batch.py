@@ -126,20 +126,22 @@ class Batch:
         self.p = n_outputs
         nb, N, E = self.nb, self.N, self.E
         rows = E * K_ROWS + n_outputs
-        self.lam = np.zeros((nb, N), dtype=complex)
-        self.V = np.zeros((nb, N, N), dtype=complex)
-        self.Vinv = np.zeros((nb, N, N), dtype=complex)
+        self.M = 0  # the modes held per member: the most any state entered has
+        self._modal: dict[str, tuple] = {}  # name -> (axis of the modes, dtype)
+        self._mode_array("lam", (nb, 0), complex, 1)
+        self._mode_array("V", (nb, N, 0), complex, 2)
+        self._mode_array("Vinv", (nb, 0, N), complex, 1)
+        self._mode_array("RV", (nb, rows, 0), complex, 2)
         self.x_c = np.zeros((nb, N))
-        self.RV = np.zeros((nb, rows, N), dtype=complex)
         self.g0 = np.zeros((nb, rows))
         if self.profile:
             self.H = np.zeros((nb, N, self.P))
-            self.kick_rows = np.zeros((nb, N, inputs.m), dtype=complex)
+            self._mode_array("kick_rows", (nb, 0, inputs.m), complex, 1)
             self.GU = np.zeros((nb, rows, self.P))
         else:
             G, D1 = inputs.coeffs.shape[:2]
             self.q = np.zeros((nb, G, D1, N), dtype=complex)
-            self.kick_rows = np.zeros((nb, G, N), dtype=complex)
+            self._mode_array("kick_rows", (nb, G, 0), complex, 2)
             self.Y = np.zeros((nb, G, D1, rows), dtype=complex)
         self.valid = np.zeros((nb, E, K_ROWS), dtype=bool)
         self.elements = np.zeros((nb, E), dtype=np.intp)
@@ -152,6 +154,22 @@ class Batch:
         self.flying = np.zeros(nb, dtype=bool)
         self.version = 0  # counts the members' changes of state
         self._inner: tuple = (None, None)
+
+    def _mode_array(self, name: str, shape, dtype, axis: int) -> None:
+        """A per-member array with the modes along ``axis`` (widened with :meth:`_widen`)."""
+        self._modal[name] = (axis, dtype)
+        setattr(self, name, np.zeros(shape, dtype=dtype))
+
+    def _widen(self, width: int) -> None:
+        """Room for ``width`` modes per member (the new ones zero)."""
+        for name, (axis, dtype) in self._modal.items():
+            old = getattr(self, name)
+            shape = list(old.shape)
+            shape[axis] = width
+            new = np.zeros(shape, dtype=dtype)
+            new[(slice(None),) * axis + (slice(0, old.shape[axis]),)] = old
+            setattr(self, name, new)
+        self.M = width
 
     # --------------------------------------------------------------- states
 
@@ -181,16 +199,20 @@ class Batch:
         """Members idx (k,) enter ``states`` at ``times`` (k,) in states ``x`` (k, N): their
         closed forms and amplitudes there, and their free flights' polynomials.
 
-        Returns the amplitudes (k, N) and which of the members have no closed form
-        there (k,) bool (their entries are left as they were).
+        Returns the amplitudes (k, M) and which of the members have no closed form
+        there (k,) bool (their entries are left as they were).  The batch may hold more
+        modes (M) after this than before.
         """
         idx = np.asarray(idx, dtype=np.intp)
         self.version += 1
-        a = np.zeros((idx.size, self.N), dtype=complex)
-        bad = np.zeros(idx.size, dtype=bool)
         keys = {}
         for i, state in enumerate(states):
             keys.setdefault(state, []).append(i)
+        width = max(self.form(state).modes.lam.shape[1] for state in keys)
+        if width > self.M:
+            self._widen(width)
+        a = np.zeros((idx.size, self.M), dtype=complex)
+        bad = np.zeros(idx.size, dtype=bool)
         for state, where in keys.items():
             at = np.array(where, dtype=np.intp)
             form = self.form(state)
@@ -214,21 +236,33 @@ class Batch:
         modes, rows = form.modes, form.rows
         for b in members.tolist():
             self.states[b] = state
-        self.lam[members], self.V[members] = modes.lam[members], modes.V[members]
-        self.Vinv[members], self.x_c[members] = modes.Vinv[members], modes.x_c[members]
-        self.RV[members], self.g0[members] = rows.RV[members], rows.g0[members]
+        w = modes.lam.shape[1]  # the state's modes; the batch's beyond them are zero
+        for name, value in (
+            ("lam", modes.lam),
+            ("V", modes.V),
+            ("Vinv", modes.Vinv),
+            ("RV", rows.RV),
+            ("kick_rows", modes.L_v if self.profile else modes.kicks),
+        ):
+            axis = self._modal[name][0]
+            target = getattr(self, name)
+            target[members] = 0.0
+            target[(members,) + (slice(None),) * (axis - 1) + (slice(0, w),)] = value[members]
+        self.x_c[members] = modes.x_c[members]
+        self.g0[members] = rows.g0[members]
         self.R_x[members] = rows.R_x[members]
         if self.profile:
-            self.H[members], self.kick_rows[members] = modes.H[members], modes.L_v[members]
+            self.H[members] = modes.H[members]
             self.GU[members] = rows.G_U[members]
         else:
-            self.q[members], self.kick_rows[members] = modes.q[members], modes.kicks[members]
+            self.q[members] = modes.q[members]
             self.Y[members] = rows.Y[members]
         self.valid[members], self.elements[members] = form.valid, form.elements
 
     def closed_form(self, b: int, state):
-        """Member b's closed form in ``state``: (lam (N,), RV (r, N), g0 (r,), R_x (r, N),
-        G_U (r, P) or Y (G, D+1, r)), for refining a peak on a past piece."""
+        """Member b's closed form in ``state``: (lam (M_s,), RV (r, M_s), g0 (r,), R_x (r, N),
+        G_U (r, P) or Y (G, D+1, r)), for refining a peak on a past piece (M_s: the
+        state's modes)."""
         form = self.form(state)
         rows = form.rows
         road = rows.G_U[b] if self.profile else rows.Y[b]

@@ -166,22 +166,25 @@ def inputs_of(excitation, t_end: float):
 @dataclass
 class Modes:
     """The closed form of every member of a chunk in one element state (see the module
-    docstring), stacked by member (nb) and padded to N modes.
+    docstring), stacked by member (nb) and padded to M modes.
 
     The state space splits into the modes of A's non-zero eigenvalues and, for a body
     in free flight, the generalized null space of A (where ``e^{A s}`` is a polynomial
-    in s: the flight's position, velocity and the fall under gravity).  A member with
-    fewer than N non-zero eigenvalues has its other modes zero (``lam``, V's columns and
-    Vinv's rows).
+    in s: the flight's position, velocity and the fall under gravity).  Of each complex
+    pair of modes one is kept, its eigenvector doubled (``Re(V a)`` is real); a member
+    with fewer than M modes has its other modes zero (``lam``, V's columns and Vinv's
+    rows).
 
     Attributes
     ----------
     ok : ndarray (nb,) of bool
         The members with this closed form; the others' entries are zero.
-    lam : ndarray (nb, N)
-        The non-zero eigenvalues (complex pairs both kept: ``Re(V a)`` is real).
-    V, Vinv : ndarrays (nb, N, N)
-        Their eigenvectors, and the rows taking x to its modal amplitudes.
+    lam : ndarray (nb, M)
+        The non-zero eigenvalues kept (the one of each pair with a positive imaginary
+        part).
+    V, Vinv : ndarrays (nb, N, M), (nb, M, N)
+        Their eigenvectors (weighted: doubled for a pair), and the rows taking x to its
+        modal amplitudes.
     x_c : ndarray (nb, N)
         The particular response to the constant ``g`` (its modal part).
     nil, pi0 : ndarrays (nb, N, N)
@@ -191,10 +194,10 @@ class Modes:
         Free flight: ``P0 g``, the constant force along the null space.
     nulls : ndarray (nb,) of int
         The null space's dimension.
-    H, L_v : ndarrays (nb, N, P), (nb, N, m) or None
+    H, L_v : ndarrays (nb, N, P), (nb, M, m) or None
         Profiles: the particular response ``H U`` to a linear piece of the road, and
         the kick ``-V^-1 dx_p = L_v du'`` of a change of its slope.
-    q, kicks : ndarrays (nb, G, D+1, N), (nb, G, N) or None
+    q, kicks : ndarrays (nb, G, D+1, N), (nb, G, M) or None
         Sines and bumps: each group's particular response coefficients, and the kick of
         its switching on.
     """
@@ -290,7 +293,31 @@ def modes_of(A: FloatArray, B: FloatArray, g: FloatArray, inputs, lead: int | No
         modes.q = q
         modes.kicks = -np.einsum("bmn,bgn->bgm", Vinv, q[:, :, 0].real)
     _zero_out(modes)
+    _halve(modes)
     return modes
+
+
+def _halve(modes: Modes) -> None:
+    """One mode of each complex pair, its eigenvector doubled: a real state's amplitudes
+    of a pair are conjugate, so ``Re(V a)`` is the kept one's ``2 Re(V_i a_i)``.  The
+    modes kept come first, padded to the most any member keeps."""
+    lam = modes.lam
+    live = lam != 0.0
+    upper, lower = live & (lam.imag > 0.0), live & (lam.imag < 0.0)
+    modes.ok &= upper.sum(axis=1) == lower.sum(axis=1)
+    keep = live & (lam.imag >= 0.0)
+    width = max(int(keep.sum(axis=1).max(initial=0)), 1)
+    order = np.argsort(~keep, axis=1, kind="stable")[:, :width]
+    taken = np.take_along_axis(keep, order, axis=1)  # (nb, width): a mode, not padding
+    weight = np.where(np.take_along_axis(upper, order, axis=1), 2.0, 1.0) * taken
+    modes.lam = np.take_along_axis(lam, order, axis=1) * taken
+    modes.V = np.take_along_axis(modes.V, order[:, None, :], axis=2) * weight[:, None, :]
+    modes.Vinv = np.take_along_axis(modes.Vinv, order[:, :, None], axis=1) * taken[..., None]
+    if modes.L_v is not None:
+        modes.L_v = np.take_along_axis(modes.L_v, order[:, :, None], axis=1) * taken[..., None]
+    if modes.kicks is not None:
+        modes.kicks = np.take_along_axis(modes.kicks, order[:, None, :], axis=2)
+        modes.kicks *= taken[:, None, :]
 
 
 def _zero_out(modes: Modes) -> None:

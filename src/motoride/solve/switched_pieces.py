@@ -56,7 +56,7 @@ class Pieces:
         flat_b = np.repeat(np.asarray(members), q)
         flat_c = np.tile(np.asarray(columns), nb)
         Q = flat_t.size
-        N = batch.N
+        N = batch.M
         lam = np.zeros((Q, N), dtype=complex)
         a = np.zeros((Q, N), dtype=complex)
         RV = np.zeros((Q, N), dtype=complex)
@@ -75,10 +75,11 @@ class Pieces:
             live[i] = True
             state, base_t, base_a, t_poly, piece_poly = self._base(b, time)
             lam_b, RV_b, g0_b, R_x, road_b = batch.closed_form(b, state)
-            lam[i] = lam_b
-            a[i] = np.exp(lam_b * (time - base_t)) * base_a
+            w = lam_b.size  # the state's modes (the batch may hold more)
+            lam[i, :w] = lam_b
+            a[i, :w] = np.exp(lam_b * (time - base_t)) * base_a[:w]
             r = offset + column
-            RV[i], g0[i] = RV_b[r], g0_b[r]
+            RV[i, :w], g0[i] = RV_b[r], g0_b[r]
             poly[i] = R_x[r] @ piece_poly.T
             poly_t[i] = t_poly
             if batch.profile:
@@ -120,11 +121,11 @@ class Pieces:
             end = starts[k + 1] if k + 1 < len(starts) else self.t_end
             breaks = self.batch.inputs.breakpoints
             inside = breaks[(breaks > t_s) & (breaks <= end)]
-            amplitudes = np.zeros((inside.size, a_s.size), dtype=complex)
+            lam = self.batch.form(state).modes.lam[b]
+            amplitudes = np.zeros((inside.size, lam.size), dtype=complex)
             if inside.size:
                 kicks = self.batch.kicks_in(b, state, inside)
-                lam = self.batch.form(state).modes.lam[b]
-                current, previous = a_s, t_s
+                current, previous = a_s[: lam.size], t_s
                 for j, point in enumerate(inside.tolist()):
                     current = np.exp(lam * (point - previous)) * current + kicks[j]
                     amplitudes[j] = current

@@ -156,7 +156,7 @@ def _knot_amplitudes(batch, idx, t_ref, a_ref, window: Window):
     of :class:`Amplitudes` with the kicks at the knots."""
     points = window.points
     lam = batch.lam[idx]
-    k, N = idx.size, batch.N
+    k, N = idx.size, batch.M
     breaks = np.flatnonzero(window.is_break)
     knots = points[breaks]
     forcing = batch.knot_kicks(idx, knots)  # (K, k, N)
