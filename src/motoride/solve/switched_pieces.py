@@ -53,7 +53,6 @@ class Pieces:
         inputs = batch.inputs
         nb, q = times.shape
         flat_t = times.reshape(-1)
-        flat_b = np.repeat(np.asarray(members), q)
         flat_c = np.tile(np.asarray(columns), nb)
         Q = flat_t.size
         N = batch.M
@@ -68,24 +67,32 @@ class Pieces:
         Y = None if batch.profile else np.zeros((Q,) + batch.Y.shape[1:3], dtype=complex)
         live = np.zeros(Q, dtype=bool)
         offset = batch.E * K_ROWS
-        for i in range(Q):
-            b, time, column = int(flat_b[i]), float(flat_t[i]), int(flat_c[i])
+        for row, b in enumerate(np.asarray(members).tolist()):
             if b in skip:
                 continue
-            live[i] = True
-            state, base_t, base_a, t_poly, piece_poly = self._base(b, time)
-            lam_b, RV_b, g0_b, R_x, road_b = batch.closed_form(b, state)
-            w = lam_b.size  # the state's modes (the batch may hold more)
-            lam[i, :w] = lam_b
-            a[i, :w] = np.exp(lam_b * (time - base_t)) * base_a[:w]
-            r = offset + column
-            RV[i, :w], g0[i] = RV_b[r], g0_b[r]
-            poly[i] = R_x[r] @ piece_poly.T
-            poly_t[i] = t_poly
-            if batch.profile:
-                road[i] = road_b[r]
-            else:
-                Y[i] = road_b[:, :, r]
+            span = slice(row * q, (row + 1) * q)
+            live[span] = True
+            pieces = self.pieces[b]
+            starts = self._starts.get(b)
+            if starts is None or starts.size != len(pieces):
+                starts = self._starts[b] = np.array([p[0] for p in pieces])
+            which = np.maximum(np.searchsorted(starts, flat_t[span], side="right") - 1, 0)
+            for k in np.unique(which).tolist():  # the member's times on piece k, together
+                at = np.flatnonzero(which == k) + row * q
+                state = pieces[k][1]
+                base_t, base_a, t_poly, piece_poly = self._base(b, k, flat_t[at])
+                lam_b, RV_b, g0_b, R_x, road_b = batch.closed_form(b, state)
+                w = lam_b.size  # the state's modes (the batch may hold more)
+                rows = offset + flat_c[at]
+                lam[at, :w] = lam_b
+                a[at, :w] = np.exp(lam_b * (flat_t[at] - base_t)[:, None]) * base_a[:, :w]
+                RV[at, :w], g0[at] = RV_b[rows], g0_b[rows]
+                poly[at] = R_x[rows] @ piece_poly.T
+                poly_t[at] = t_poly
+                if batch.profile:
+                    road[at] = road_b[rows]
+                else:
+                    Y[at] = road_b[:, :, rows].transpose(2, 0, 1)
         out = []
         for order in (0, 1, 2):
             y = np.einsum("qn,qn->q", a * lam**order, RV).real
@@ -106,33 +113,31 @@ class Pieces:
             out.append(np.where(live, y, 0.0).reshape(nb, q))
         return tuple(out)
 
-    def _base(self, b: int, time: float):
-        """Member b's piece at ``time``: its state, the latest time at or before ``time``
-        with known amplitudes (the piece's start or a breakpoint in it) and those, and
-        its free flight's polynomial's time origin and coefficients."""
+    def _base(self, b: int, k: int, times: FloatArray):
+        """Member b's piece k at ``times`` (all on it): for each time the latest instant
+        at or before it with known amplitudes (the piece's start or a breakpoint in it)
+        and those, (c,) and (c, M), and the piece's free flight's polynomial's time origin
+        and coefficients."""
         pieces = self.pieces[b]
-        starts = self._starts.get(b)
-        if starts is None or len(starts) != len(pieces):
-            starts = self._starts[b] = [p[0] for p in pieces]
-        k = max(int(np.searchsorted(starts, time, side="right")) - 1, 0)
         t_s, state, a_s, poly, poly_t = pieces[k]
         knots = self._knots.get((b, k))
         if knots is None:  # the piece's breakpoints and the amplitudes just after each
-            end = starts[k + 1] if k + 1 < len(starts) else self.t_end
+            starts = self._starts[b]
+            end = float(starts[k + 1]) if k + 1 < starts.size else self.t_end
             breaks = self.batch.inputs.breakpoints
             inside = breaks[(breaks > t_s) & (breaks <= end)]
             lam = self.batch.form(state).modes.lam[b]
-            amplitudes = np.zeros((inside.size, lam.size), dtype=complex)
+            amplitudes = np.zeros((inside.size + 1, a_s.size), dtype=complex)
+            amplitudes[0] = a_s
             if inside.size:
                 kicks = self.batch.kicks_in(b, state, inside)
-                current, previous = a_s[: lam.size], t_s
+                w = lam.size
+                current, previous = a_s[:w], t_s
                 for j, point in enumerate(inside.tolist()):
                     current = np.exp(lam * (point - previous)) * current + kicks[j]
-                    amplitudes[j] = current
+                    amplitudes[j + 1, :w] = current
                     previous = point
-            knots = self._knots[(b, k)] = (inside, amplitudes)
-        inside, amplitudes = knots
-        m = int(np.searchsorted(inside, time, side="right")) - 1
-        if m < 0:
-            return state, t_s, a_s, poly_t, poly
-        return state, float(inside[m]), amplitudes[m], poly_t, poly
+            knots = self._knots[(b, k)] = (np.concatenate([[t_s], inside]), amplitudes)
+        instants, amplitudes = knots
+        m = np.maximum(np.searchsorted(instants, times, side="right") - 1, 0)
+        return instants[m], amplitudes[m], poly_t, poly
