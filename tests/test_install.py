@@ -80,7 +80,7 @@ def test_wheel_contents(wheel):
         "motoride/comfort/ride.py",
         "motoride/solve/solution.py",
         "motoride/roads/iso8608.py",
-        "motoride/studies/reproduce.py",
+        "motoride/paper/reproduce.py",
         "motoride/generated/motorcycle.py",
         "motoride/derivation/codegen.py",
         "motoride/derivation/templates/model.py.j2",
