@@ -52,9 +52,23 @@ def _matrices(p):
     return np.diag(masses), K, C, masses.sum() * G
 
 
-def reference(p, road, stops, t_end=T_END):
+_REFERENCES: dict = {}
+
+
+def reference(p, road, stops, t_end=T_END, x0=None):
+    """:func:`solve_reference`, computed once per case (the cases at both steps share it)."""
+    key = (tuple(sorted(p.items())), repr(road), tuple(map(tuple, stops)), t_end)
+    key += (None if x0 is None else tuple(np.asarray(x0, dtype=float)),)
+    if key not in _REFERENCES:
+        _REFERENCES[key] = solve_reference(p, road, stops, t_end, x0)
+    return _REFERENCES[key]
+
+
+def solve_reference(p, road, stops, t_end=T_END, x0=None):
     """Events (time, element, new state) and pieces (dense solution, in air, engaged) of the
-    car on ``road`` with bump ``stops`` (gap m, stiffness N/m) on the suspension."""
+    car on ``road`` with bump ``stops`` (gap m, stiffness N/m) on the suspension, from
+    rest at static equilibrium or from ``x0`` (the wheel then starts in the air if its
+    tyre is not compressed)."""
     M, K, C, weight = _matrices(p)
     minv = np.linalg.inv(M)
     excitation = road.excitation((0.0,))
@@ -93,7 +107,8 @@ def reference(p, road, stops, t_end=T_END):
 
     end_of_bump = (road.start + road.length) / road.speed
     cuts = [b for b in (road.start / road.speed, end_of_bump) if 0.0 < b < t_end]
-    x, air, engaged = np.zeros(8), False, [False] * len(stops)
+    x = np.zeros(8) if x0 is None else np.asarray(x0, dtype=float)
+    air, engaged = min(loads(0.0, x)) <= 0.0, [False] * len(stops)
     t0, events, pieces = 0.0, [], []
     while t0 < t_end:
         until = next((b for b in cuts if b > t0 + 1e-15), t_end)
@@ -116,6 +131,49 @@ def reference(p, road, stops, t_end=T_END):
             engaged[k - 1] = not engaged[k - 1]
             events.append((t0, f"stop {k - 1}", "engaged" if engaged[k - 1] else "free"))
     return events, pieces
+
+
+def reference_accelerations(p, road, stops, t_end=T_END, x0=None):
+    """The reference's pieces and each coordinate's acceleration on one: (pieces,
+    acceleration(piece, t) -> (4,))."""
+    M, K, C, weight = _matrices(p)
+    minv = np.linalg.inv(M)
+    excitation = road.excitation((0.0,))
+    _, pieces = reference(p, road, stops, t_end, x0)
+
+    def acceleration(piece, t):
+        sol, air, engaged = piece
+        x = sol.sol(t)
+        u, du = excitation.U(np.array([t]))[0]
+        force = -K @ x[:4] - C @ x[4:]
+        load = weight + p["k_t"] * (u - x[0]) + p["c_t"] * (du - x[4])
+        force[0] += -weight if air else load - weight
+        for (gap, k), on in zip(stops, engaged, strict=True):
+            if on:
+                push = -k * (x[1] - x[0] + gap)
+                force[1] += push
+                force[0] -= push
+        return minv @ force
+
+    return pieces, acceleration
+
+
+def largest_acceleration(pieces, acceleration, j):
+    """The largest |acceleration| of coordinate j over every piece, its ends included (a
+    peak may sit on an event): a fine grid, then a bounded search around its best."""
+    best = 0.0
+    for piece in pieces:
+        sol = piece[0]
+        grid = np.linspace(sol.t[0], sol.t[-1], 2001)
+        values = np.array([abs(acceleration(piece, s)[j]) for s in grid])
+        k = int(np.argmax(values))
+        found = minimize_scalar(
+            lambda s, piece=piece: -abs(acceleration(piece, s)[j]),
+            bounds=(grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]), method="bounded",
+            options={"xatol": 1e-13},
+        )  # fmt: skip
+        best = max(best, values[k], -found.fun)
+    return best
 
 
 def peak_stop_forces(pieces, stops):
@@ -373,3 +431,35 @@ def test_a_flat_road_leaves_the_car_at_rest(car, road):
     response = motoride.simulate(car, road, t_end=0.5, contact="unilateral")
     assert response.contact.events == ()
     assert np.all(response.solution.x == 0.0)
+
+
+@pytest.mark.parametrize("case", ["stop and lift-off", "double dip", "landing"])
+def test_peaks_at_an_event_are_taken_on_their_piece(car, case):
+    """Every coordinate's peak acceleration, from the history and from the streamed
+    metric, equals the reference's largest value over its pieces, their ends included.
+    In "landing" the car falls onto a flat road on a soft, heavily damped tyre: its
+    load jumps at touch-down (the damper) and only falls after, so the wheel's peak
+    acceleration sits on the landing, on the piece that begins there."""
+    x0, t_end = None, T_END
+    if case == "stop and lift-off":
+        road, stops = Bump(**ROAD), [(0.025, 2e5)]
+    elif case == "double dip":
+        road, stops = Bump(height=GRAZE * (1 + 1e-4), length=0.25, speed=15.0), []
+    else:
+        car = car.with_parameters(k_t=2e4, c_t=3000.0)
+        road, stops, t_end = Bump(height=0.0), [], 0.6
+        x0 = np.r_[np.full(4, 0.5), np.zeros(4)]  # 0.26 m above the road, at rest
+    p = {k: float(v) for k, v in car.parameters.items()}
+    pieces, acceleration = reference_accelerations(p, road, stops, t_end, x0)
+    declared = [Stop("suspension", "bump", gap, k) for gap, k in stops]
+    kwargs = {"t_end": t_end, "contact": "unilateral", "stops": declared, "x0": x0}
+    history = motoride.simulate(car, road, **kwargs)
+    names = [f"peak:acceleration:{q}" for q in car.coordinates]
+    streamed = motoride.simulate(car, road, metrics=names, **kwargs)
+    if case == "landing":  # the case: the wheel's peak is on the landing
+        landing = history.contact.flights["wheel"][0].end
+        assert history.peak("acceleration", "z_w").time == pytest.approx(landing, abs=1e-12)
+    for j, q in enumerate(car.coordinates):
+        expected = largest_acceleration(pieces, acceleration, j)
+        assert history.peak("acceleration", q).value == pytest.approx(expected, rel=1e-9), q
+        assert streamed[f"peak:acceleration:{q}"] == pytest.approx(expected, rel=1e-9), q

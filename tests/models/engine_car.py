@@ -41,10 +41,30 @@ MODEL = Model(
         Parameter(c_d, "damping", 900.0, "seat damping"),
     ),
     T=(m_w * d(z_w) ** 2 + m_b * d(z_b) ** 2 + m_e * d(z_e) ** 2 + m_d * d(z_d) ** 2) / 2,
-    V=(k_t * (z_w - xi) ** 2 + k_s * (z_b - z_w) ** 2 + k_e * (z_e - z_b) ** 2 + k_d * (z_d - z_b) ** 2) / 2,
-    R=(c_t * (d(z_w) - d(xi)) ** 2 + c_s * (d(z_b) - d(z_w)) ** 2 + c_e * (d(z_e) - d(z_b)) ** 2 + c_d * (d(z_d) - d(z_b)) ** 2) / 2,
+    V=(
+        k_t * (z_w - xi) ** 2
+        + k_s * (z_b - z_w) ** 2
+        + k_e * (z_e - z_b) ** 2
+        + k_d * (z_d - z_b) ** 2
+    )
+    / 2,
+    R=(
+        c_t * (d(z_w) - d(xi)) ** 2
+        + c_s * (d(z_b) - d(z_w)) ** 2
+        + c_e * (d(z_e) - d(z_b)) ** 2
+        + c_d * (d(z_d) - d(z_b)) ** 2
+    )
+    / 2,
     wheels=(Wheel("wheel", z_w, xi, k_t, c_t, suspension="suspension", meaning="the wheel"),),
-    outputs=(Output("deflection", "suspension", z_b - z_w, "m", "suspension deflection, m, positive in extension"),),
+    outputs=(
+        Output(
+            "deflection",
+            "suspension",
+            z_b - z_w,
+            "m",
+            "suspension deflection, m, positive in extension",
+        ),
+    ),
     occupants=(Occupant("driver", z=z_d, meaning="the driver on the seat"),),
     mode_names={z_w: "wheel hop", z_b: "bounce", z_e: "engine", z_d: "driver"},
     gravity=m_w * z_w + m_b * z_b + m_e * z_e + m_d * z_d,

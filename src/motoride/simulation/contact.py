@@ -2,10 +2,11 @@
 
 :func:`solve_contact` solves one parameter set with the elements of
 :mod:`motoride.simulation.elements` by :func:`motoride.solve.events.run`;
-:func:`contact_metrics` reduces one run as streamed metrics are reduced, from its
-samples and the closed form of its pieces; :func:`switched_metrics` does both for
-every parameter set of a batch in turn (the events of each are its own).  The
-drive path (:mod:`motoride.simulation.drive`) is what calls them.
+:func:`contact_metrics` reduces one run as streamed metrics are reduced.  Its events
+are located first by the batched switched solver (:mod:`motoride.solve.switched`),
+which also gives a batch's metrics without histories
+(:mod:`motoride.simulation.switched`).  The drive path (:mod:`motoride.simulation.drive`)
+is what calls them.
 """
 
 from __future__ import annotations
@@ -21,8 +22,7 @@ from motoride.simulation.elements import CONTACTS, MIN_FLIGHT, Elements, Stop
 from motoride.simulation.grid import SAMPLES_PER_PERIOD, step_allowed
 from motoride.simulation.metrics import Metrics, channels_of, combine, parse
 from motoride.solve import switched
-from motoride.solve.events import Switching, exosystem, joint_map, run
-from motoride.solve.stream import reduce
+from motoride.solve.events import Switching, exosystem, run
 
 __all__ = ["check_contact", "contact_metrics", "solve_contact"]
 
@@ -128,48 +128,11 @@ def _schedule(elements: Elements, excitation, t, x0, U0, max_events):
     return [(e[0], e[1]) for e in outcome.events[0]], outcome.states[0]
 
 
-class SwitchedProjection:
-    """A unilateral run's outputs as :func:`motoride.solve.stream.reduce` reads a plan's:
-    ``block`` the samples, ``pointwise`` y, y', y'' of the piece's closed form."""
-
-    class _Plan:
-        n_members = 1
-
-    plan = _Plan()
-
-    def __init__(self, response: ContactResponse, channels: list[tuple[str, str | None]]):
-        self.response = response
-        self.channels = channels
-        self.grid = np.stack(
-            [response.output(o) if w is None else response.weighted(o, w) for o, w in channels]
-        )  # (p, T)
-
-    def block(self, times: np.ndarray, members: np.ndarray) -> np.ndarray:
-        lo = int(np.searchsorted(self.response.t, times[0]))
-        return self.grid[None, :, lo : lo + times.size]
-
-    def pointwise(self, times: np.ndarray, members: np.ndarray, columns: np.ndarray):
-        sol = self.response.solution
-        to_z = joint_map(sol.n_state, sol.exo.E)
-        out = [np.zeros(times.shape) for _ in range(3)]
-        for q, column in enumerate(np.asarray(columns).tolist()):
-            output, weighting = self.channels[column]
-            if weighting is not None:
-                raise SimulationError(f"{output} weighted by {weighting} has no closed form")
-            for b in range(times.shape[0]):
-                z, state = sol.joint(float(times[b, q]))
-                G = sol.modes[state].G
-                r = self.response._row(output, state) @ to_z
-                rate = G @ z
-                out[0][b, q] = r @ z
-                out[1][b, q] = r @ rate
-                out[2][b, q] = r @ (G @ rate)
-        return tuple(out)
-
-
 def contact_metrics(response: ContactResponse, names: Sequence[str]) -> Metrics:
     """Metrics (:mod:`motoride.simulation.metrics` names) of one unilateral run, from its
-    samples and the closed form of its pieces, reduced as streamed metrics are.
+    samples, its events' one-sided values and the closed form of its pieces, reduced as
+    streamed metrics are (:meth:`ContactResponse.reductions
+    <motoride.simulation.contact_response.ContactResponse.reductions>`).
 
     ``contact_lost:<wheel>`` is 1 where the run recorded a flight of that wheel (with
     unilateral tyres; with glued ones, where the total load falls below zero);
@@ -183,8 +146,7 @@ def contact_metrics(response: ContactResponse, names: Sequence[str]) -> Metrics:
     model = response.model
     metrics = parse(model, names)
     channels, wants = channels_of(metrics)
-    projection = SwitchedProjection(response, channels)
-    result = reduce(projection, response.t, [wants[c] for c in channels], np.arange(1))
+    result = response.reductions(channels, [wants[c] for c in channels])
     merged: dict = {c: {} for c in channels}
     for j, c in enumerate(channels):
         for reduction, by_column in result.items():

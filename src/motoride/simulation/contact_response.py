@@ -15,10 +15,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from motoride.comfort.weighting import weighting_state_space
 from motoride.errors import SimulationError, check_choice
 from motoride.models.linear import LinearModel
 from motoride.models.outputs import QUANTITIES
-from motoride.simulation.response import Response
+from motoride.simulation.response import PEAK_KINDS, Peak, Response
+from motoride.solve.events import Mode, joint_map
+from motoride.solve.stream import Reducer
 
 if TYPE_CHECKING:
     from motoride.simulation.elements import MemberElements, Stop
@@ -215,24 +218,72 @@ class ContactResponse(Response):
         return self._outputs[full]
 
     def peak(self, quantity: str, name: str | None = None, kind: str = "abs"):
-        from motoride.simulation.response import PEAK_KINDS, Peak
-
         full = self._name(quantity, name)
         check_choice("kind", kind, PEAK_KINDS, SimulationError)
-        y = self.output(full)
-        if kind == "max":
-            k, sign = int(np.argmax(y)), 1.0
-        elif kind == "min":
-            k, sign = int(np.argmin(y)), -1.0
-        else:
-            k = int(np.argmax(np.abs(y)))
-            sign = 1.0 if y[k] >= 0.0 else -1.0
-        t = self.t
-        time, value = self._extreme(
-            full, float(t[max(k - 1, 0)]), float(t[min(k + 1, t.size - 1)]), sign
-        )
-        peak = abs(value) if kind == "abs" else value
-        return Peak(peak, time, value)
+        wants = {"abs": "peak", "max": "max", "min": "min"}[kind]
+        result = self.reductions([(full, None)], [{wants, "max", "min"}])
+        value, time = float(result[wants][0][0]), float(result[f"{wants}_time"][0][0])
+        if kind != "abs":
+            return Peak(value, time, value)
+        high = float(result["max"][0][0])
+        return Peak(value, time, high if value == abs(high) else -value)
+
+    def reductions(self, channels, wants, tau: float = 1.0) -> dict:
+        """The reductions of outputs over the run, as :func:`motoride.solve.stream.reduce`
+        gives them for one member: ``channels`` (output, weighting or None), ``wants``
+        the reductions of each.  The samples, and the outputs' one-sided values at
+        every event and breakpoint, are the candidates; extremes are refined on the
+        closed form of the piece they lie on."""
+        grid = np.stack(
+            [self.output(o) if w is None else self.weighted(o, w) for o, w in channels]
+        )  # (p, T)
+        reducer = Reducer(self.t, wants, 1, tau)
+        reducer.add(grid[None], 0, self.t.size)
+        times, values = self._one_sided(channels)
+        if times.size:
+            reducer.offer(np.zeros(times.size, dtype=np.intp), values, times)
+        return reducer.finish(lambda t, members, columns: self._pointwise(channels, t, columns))
+
+    def _one_sided(self, channels):
+        """Each piece boundary's time twice and the unweighted channels' values there,
+        from the piece before and from the piece after: (2B,), (2B, p) (a weighted
+        channel's are zeros: no extreme of one is asked for)."""
+        sol = self.solution
+        to_z = joint_map(sol.n_state, sol.exo.E)
+        times, values = [], []
+        for k in range(1, len(sol.pieces)):
+            before, after = sol.pieces[k - 1], sol.pieces[k]
+            t_e = after.t
+            j = int(np.searchsorted(self.t, t_e, side="left")) - 1
+            if j >= 0 and self.t[j] >= before.t:
+                base_t, base_z = float(self.t[j]), sol.z[j]
+            else:
+                base_t, base_z = before.t, before.z
+            left = sol.modes[before.state].propagate(t_e - base_t, base_z)
+            for z, state in ((left, before.state), (after.z, after.state)):
+                row = [(self._row(o, state) @ to_z) @ z if w is None else 0.0 for o, w in channels]
+                times.append(t_e)
+                values.append(row)
+        return np.array(times), np.array(values).reshape(len(times), len(channels))
+
+    def _pointwise(self, channels, times, columns):
+        """y, y', y'' of unweighted channels at ``times`` (1, q), on each one's piece."""
+        sol = self.solution
+        to_z = joint_map(sol.n_state, sol.exo.E)
+        out = [np.zeros(times.shape) for _ in range(3)]
+        for q, column in enumerate(np.asarray(columns).tolist()):
+            output, weighting = channels[column]
+            if weighting is not None:
+                raise SimulationError(f"{output} weighted by {weighting} has no closed form")
+            for b in range(times.shape[0]):
+                z, state = sol.joint(float(times[b, q]))
+                G = sol.modes[state].G
+                r = self._row(output, state) @ to_z
+                rate = G @ z
+                out[0][b, q] = r @ z
+                out[1][b, q] = r @ rate
+                out[2][b, q] = r @ (G @ rate)
+        return tuple(out)
 
     def summary(self, kind: str = "abs") -> dict[str, dict[str, dict[str, float]]]:
         out: dict[str, dict[str, dict[str, float]]] = {"max_abs": {}, "t_peak": {}, "rms": {}}
@@ -247,9 +298,6 @@ class ContactResponse(Response):
     def weighted(self, output: str, weighting: str) -> np.ndarray:
         """``output`` weighted by an ISO 2631-1 weighting, exact: the filter's states are
         solved with each piece's closed form."""
-        from motoride.comfort.weighting import weighting_state_space
-        from motoride.solve.events import Mode, joint_map
-
         full = self._name(output, None)
         key = f"{full}@{weighting}"
         if key in self._outputs:
@@ -340,7 +388,7 @@ class ContactResponse(Response):
 
     def _extreme(self, full: str, lo: float, hi: float, sign: float) -> tuple[float, float]:
         """Largest ``sign * y`` of output ``full`` over [lo, hi]: (time, y)."""
-        from scipy.optimize import minimize_scalar
+        from scipy.optimize import minimize_scalar  # scipy.optimize is slow to import
 
         t = self.t
         inside = np.flatnonzero((t > lo) & (t < hi))
@@ -445,7 +493,7 @@ class ContactResponse(Response):
         return float(-spring / el.tyre_k[element])
 
     def _flight(self, wheel, element, start, end, landed, later) -> Flight:
-        from scipy.optimize import minimize_scalar
+        from scipy.optimize import minimize_scalar  # scipy.optimize is slow to import
 
         el = self._elements
         t = self.t
