@@ -176,7 +176,7 @@ def test_no_private_name_crosses_a_package():
     assert not crossing, "\n".join(crossing)
 
 
-@pytest.mark.parametrize("folder", ["src/motoride", "derivation"])
+@pytest.mark.parametrize("folder", ["src/motoride", "derivation", "tests", "benchmarks"])
 def test_no_module_over_600_lines(folder):
     long = []
     for path in sorted((ROOT / folder).rglob("*.py")):
