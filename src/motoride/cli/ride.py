@@ -14,7 +14,7 @@ from motoride.comfort import (
     VDV_RATIO_LIMIT,
     ride_comfort,
 )
-from motoride.simulation import simulate, suspension_criteria
+from motoride.simulation import simulate, start_of, suspension_criteria
 
 __all__ = ["comfort", "simulate_command"]
 
@@ -75,6 +75,7 @@ def simulate_command(args: argparse.Namespace) -> int:
     _write_files(args, response, _title(bike, road))
     if args.json:
         contact = _contact(response)
+        summary = {**summary, "start": start_of(road, response)}
         emit_json(summary if contact is None else {**summary, "contact": contact})
         return 0
     print(f"# {_title(bike, road)}: {response.t.size} samples over {number(response.t[-1])} s")
@@ -119,6 +120,7 @@ def comfort(args: argparse.Namespace) -> int:
                 "comfort": None if iso is None else iso.as_dict(),
                 "suspension": {name: c.as_dict() for name, c in wheels.items()},
                 "gravity": bike.gravity if bike.has_gravity else None,
+                "start": start_of(road, response),
                 "contact": _contact(response),
             }
         )

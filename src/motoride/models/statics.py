@@ -23,6 +23,7 @@ __all__ = [
     "d_static_outputs",
     "d_static_state",
     "needs_gravity",
+    "riding_state",
     "static_loads",
     "static_outputs",
     "static_state",
@@ -54,6 +55,39 @@ def static_state(model) -> np.ndarray:
         )
     force = model.weight[..., 0]
     return np.linalg.solve(model.K, force[..., None])[..., 0]
+
+
+def riding_state(model, U0: np.ndarray, chunk: int = 4096) -> np.ndarray:
+    """The state that stays steady while every input goes on at its height and rate at
+    t = 0: shape (..., 2n), as the linear model's state (m, rad, m/s, rad/s).
+
+    ``U0`` is ``(u, u')`` at t = 0, shape (2m,) (m, m/s).  With the inputs
+    ``u(t) = u + u' t`` the state ``x(t) = x_a + x_b t`` solves ``x' = A x + B U`` when
+    ``A x_b = -B (u', 0)`` and ``A x_a = x_b - B (u, u')``; this returns ``x_a``.  With
+    every rate zero it is the static equilibrium on the heights ``u``.  The batch is
+    taken ``chunk`` parameter sets at a time, so a large one never holds all its
+    matrices at once.
+    """
+    U0 = np.asarray(U0, dtype=float)
+    m = U0.size // 2
+    n2 = 2 * model.n
+    out = np.empty((model.size, n2))
+    rates = np.concatenate([U0[m:], np.zeros(m)])
+    for lo in range(0, model.size, chunk):
+        members = np.arange(lo, min(lo + chunk, model.size))
+        part = model if members.size == model.size else model.subset(members)
+        ss = part.state_space()
+        A = np.broadcast_to(ss.A, part.shape + (n2, n2)).reshape(-1, n2, n2)
+        B = np.broadcast_to(ss.B, part.shape + (n2, 2 * m)).reshape(-1, n2, 2 * m)
+        try:
+            grade = np.linalg.solve(A, -(B @ rates)[..., None])[..., 0]
+            out[members] = np.linalg.solve(A, (grade - B @ U0)[..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            raise ModelError(
+                f"model {model.name} has no steady state on a road's first heights: its "
+                "state matrix is singular (is every body held by a spring?); pass x0"
+            ) from None
+    return out.reshape(model.shape + (n2,))
 
 
 def static_outputs(model, names: Sequence[str] | str) -> np.ndarray:

@@ -11,7 +11,15 @@ integrates (:mod:`motoride.solve.excitation`).
 """
 
 from motoride.errors import RoadError
-from motoride.roads.basic import DEFAULT_SPEED, REAR_INPUTS, Bump, Profile, Road, Sine
+from motoride.roads.basic import (
+    DEFAULT_SPEED,
+    REAR_INPUTS,
+    Bump,
+    Profile,
+    Road,
+    Sine,
+    begins_in_equilibrium,
+)
 from motoride.roads.iso8608 import (
     DEFAULT_BAND,
     N0,
@@ -50,6 +58,7 @@ __all__ = [
     "RoadSpectrum",
     "Sine",
     "SwitchedTerm",
+    "begins_in_equilibrium",
     "iso8608",
     "make_road",
     "random_profile",

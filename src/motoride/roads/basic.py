@@ -16,7 +16,7 @@ import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Literal, Protocol
+from typing import ClassVar, Literal, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -89,13 +89,31 @@ def _made_once(make: Callable[..., AnalyticExcitation]) -> Callable[..., Analyti
 
 
 class Road(Protocol):
-    """What every road offers."""
+    """What every road offers.
+
+    A road may also say how a run on it begins (:func:`begins_in_equilibrium`).
+    """
 
     speed: float
 
     def excitation(self, wheel_delays: Sequence[float]) -> Excitation:
         """Inputs of wheels reaching road position 0 at ``wheel_delays`` (s)."""
         ...
+
+
+def begins_in_equilibrium(road: object) -> bool:
+    """Whether a run on ``road`` starts (unless given ``x0``) riding steadily on the
+    road's first heights and grades, instead of at rest at zero.
+
+    A sampled road (:class:`Profile`, :class:`~motoride.roads.RandomRoad`) does: its
+    first height is rarely zero, and a vehicle at rest at zero would start with a
+    step input.  The run then starts in the state that would stay steady if every
+    wheel's input went on at its height and rate at t = 0 (exact for the linear model;
+    on a level start, the static equilibrium on the first height).  A sine and a bump
+    start at zero height; the paper's runs on its sine start at rest, and so do ours.
+    A road of another kind says so by a true ``begins_in_equilibrium`` attribute.
+    """
+    return bool(getattr(road, "begins_in_equilibrium", False))
 
 
 # ------------------------------------------------------------------------------ roads
@@ -285,6 +303,8 @@ class Profile:
     x: NDArray[np.float64]
     height: NDArray[np.float64]
     speed: float = DEFAULT_SPEED
+    begins_in_equilibrium: ClassVar[bool] = True
+    """A run starts riding on the first heights and grades (:func:`begins_in_equilibrium`)."""
 
     def __post_init__(self) -> None:
         x = check_vector("x", self.x, "m", RoadError)

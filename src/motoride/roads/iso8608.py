@@ -26,7 +26,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -319,6 +319,9 @@ class RandomRoad:
     seed: int = 0
     dx: float = 0.01
     amplitudes: Amplitudes = "random"
+    begins_in_equilibrium: ClassVar[bool] = True
+    """A run starts riding on the profile's first heights and grades, as on any
+    :class:`~motoride.roads.Profile` (:func:`~motoride.roads.basic.begins_in_equilibrium`)."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.spectrum, RoadSpectrum):

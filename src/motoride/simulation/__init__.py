@@ -27,7 +27,14 @@ from motoride.simulation.criteria import (
     suspension_criteria,
     suspension_deflection,
 )
-from motoride.simulation.drive import METHODS, Drive, drive, simulate, simulate_random_road
+from motoride.simulation.drive import (
+    METHODS,
+    Drive,
+    drive,
+    simulate,
+    simulate_random_road,
+    start_of,
+)
 from motoride.simulation.elements import CONTACTS, MIN_FLIGHT, Stop, parse_stop
 from motoride.simulation.grid import (
     DT,
@@ -66,6 +73,7 @@ __all__ = [
     "parse_stop",
     "simulate",
     "simulate_random_road",
+    "start_of",
     "static_tyre_loads",
     "suspension_criteria",
     "suspension_deflection",

@@ -36,7 +36,8 @@ from motoride.errors import (
 )
 from motoride.models.linear import LinearModel
 from motoride.models.linear import model as make_model
-from motoride.roads.basic import Sine
+from motoride.models.statics import riding_state
+from motoride.roads.basic import Sine, begins_in_equilibrium
 from motoride.roads.iso8608 import Amplitudes, RandomRoad, RoadSpectrum, random_profile
 from motoride.simulation.contact import solve_contact
 from motoride.simulation.contact_response import ContactResponse
@@ -48,7 +49,7 @@ from motoride.simulation.streaming import stream_metrics
 from motoride.simulation.switched import switched_metrics
 from motoride.solve import solve
 
-__all__ = ["METHODS", "Drive", "drive", "simulate", "simulate_random_road"]
+__all__ = ["METHODS", "Drive", "drive", "simulate", "simulate_random_road", "start_of"]
 
 METHODS = ("exact", "ivp")
 """``"exact"``: closed form / exact discretisation; ``"ivp"``: ``solve_ivp`` cross-check."""
@@ -191,11 +192,12 @@ class Drive:
                     f"model {model.name} {why}: its histories are solved one parameter "
                     "set at a time: simulate model.member(i), ask for metrics, or pass stops=()"
                 )
+            excitation = self.excitation
             return solve_contact(
                 model,
-                self.excitation,
+                excitation,
                 self.t,
-                self.x0,
+                self.start(model, excitation),
                 self.stops_of(model),
                 self.min_flight,
                 self.contact,
@@ -213,7 +215,8 @@ class Drive:
         ss = model.state_space()
         try:
             with np.errstate(all="ignore"):  # overflow in a result the check then refuses
-                solution = solve(ss.A, ss.B, excitation, self.t, x0=self.x0, method=self.method)
+                x0 = self.start(model, excitation)
+                solution = solve(ss.A, ss.B, excitation, self.t, x0=x0, method=self.method)
         except UntrustedResultError as error:
             raise self._named(error) from None
         return Response(solution, model)
@@ -241,6 +244,7 @@ class Drive:
         for members, excitation in groups:
             part = model if whole else model.subset(members)
             x0 = self.x0 if whole or self.x0 is None else self._starts(members)
+            x0 = self.start(part, excitation, x0)
             if self.switched:
                 parts.append(
                     switched_metrics(
@@ -275,6 +279,21 @@ class Drive:
         order = np.argsort(np.concatenate([members for members, _ in groups]))
         return Metrics.stack(parts, model.shape, order)
 
+    def start(self, part: LinearModel, excitation, x0=None) -> np.ndarray | None:
+        """The initial state of parameter sets ``part`` on ``excitation``: ``x0`` (the
+        given one by default) if there is one; on a road that begins in equilibrium
+        (:func:`~motoride.roads.basic.begins_in_equilibrium`) the state riding steadily
+        on its first heights and grades (:func:`~motoride.models.statics.riding_state`);
+        else None, at rest at zero."""
+        if x0 is None:
+            x0 = self.x0
+        if x0 is not None or not begins_in_equilibrium(self.road):
+            return x0
+        first = excitation.U(np.zeros(1))[0]
+        if not first.any():
+            return None
+        return riding_state(part, first)
+
     def _starts(self, members: np.ndarray) -> np.ndarray:
         n2 = 2 * self.model.n
         starts = np.broadcast_to(np.asarray(self.x0, dtype=float), self.model.shape + (n2,))
@@ -288,6 +307,18 @@ class Drive:
             f"{error}{where}; the most extreme parameter: {self.model.extreme_parameters(member)}",
             member,
         )
+
+
+def start_of(road, response: Response) -> dict:
+    """How a run on ``road`` began, for reports: the rule and the coordinates at t = 0
+    (m, rad)."""
+    rule = (
+        "riding on the road's first heights and grades (a sampled road: no step at t = 0)"
+        if begins_in_equilibrium(road)
+        else "at rest at zero"
+    )
+    at_start = {q: float(response.displacement[q][..., 0]) for q in response.coordinates}
+    return {"rule": rule, "displacement": at_start}
 
 
 def drive(
@@ -344,7 +375,7 @@ def simulate(
     stops: Sequence[object] | None = None,
     min_flight: float | None = None,
 ) -> Response | Metrics:
-    """Drive ``model`` along ``road`` from rest and return its response, or only metrics.
+    """Drive ``model`` along ``road`` and return its response, or only metrics.
 
     Parameters
     ----------
@@ -362,8 +393,11 @@ def simulate(
         ``"exact"`` (closed form / exact discretisation) or ``"ivp"``
         (:func:`scipy.integrate.solve_ivp` at rtol 1e-12, the cross-check).
     x0
-        Initial state ``(q, q')``, shape (..., 2n); zero (the paper's assumption)
-        by default.
+        Initial state ``(q, q')``, shape (..., 2n).  By default zero (the paper's
+        assumption) on a sine or a bump, and on a sampled road (a
+        :class:`~motoride.roads.Profile` or a random road) the state riding steadily on
+        the road's first heights and grades, so that a run never starts with a step
+        (:func:`~motoride.roads.basic.begins_in_equilibrium`).
     metrics
         Metric names (:mod:`motoride.simulation.metrics`: ``"peak:acceleration:<q>"``,
         ``"a_w:rider"``, ``"contact_lost:front"``, ...).  With them no history
@@ -412,7 +446,8 @@ def simulate_random_road(
     dx: float = 0.01,
     amplitudes: Amplitudes = "random",
 ) -> Response:
-    """Drive ``model`` from rest along a seeded random profile, solved exactly.
+    """Drive ``model`` along a seeded random profile, solved exactly, starting on its
+    first heights and grades (as every sampled road).
 
     The profile (:func:`~motoride.roads.random_profile`) has a spacing of
     :func:`~motoride.simulation.grid.aligned_step` ``(model, dx)`` and the time
