@@ -15,7 +15,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import motoride
-from motoride.roads import Bump, Profile, Sine
+from motoride.models.statics import riding_state
+from motoride.roads import Bump, Profile, Sine, begins_in_equilibrium
 from motoride.simulation import MIN_FLIGHT, Stop
 from motoride.simulation.criteria import suspension_criteria
 from tests.conftest import assert_user_error, run_cli
@@ -114,6 +115,8 @@ def reference(model, excitation, t_end, x0=None, stops=(), method="Radau"):
 
 def check_against_reference(model, road, t_end, x0=None, stops=(), method="Radau"):
     excitation = road.excitation(tuple(model.input_delays(road.speed)))
+    if x0 is None and begins_in_equilibrium(road):  # where motoride starts on a sampled road
+        x0 = riding_state(model, excitation.U(np.zeros(1))[0])
     events, pieces, acceleration = reference(model, excitation, t_end, x0, stops, method)
     response = motoride.simulate(
         model, road, t_end=t_end, dt=1e-3, contact="unilateral", x0=x0, stops=stops
