@@ -112,6 +112,7 @@ def transmissibility(args: argparse.Namespace) -> int:
 def random_road(args: argparse.Namespace) -> int:
     from motoride.comfort import comfort_label
     from motoride.spectral.frequency import spectral_response
+    from motoride.spectral.mean_square import band_left_out
 
     bike = model_from_args(args)
     random = road_from_args(args)
@@ -128,6 +129,9 @@ def random_road(args: argparse.Namespace) -> int:
                 "the spectral response is not finite for these parameters and speed: "
                 "they are too extreme for double precision"
             )
+    left_out = band_left_out(bike, road, speed, accelerations + named + [rider])
+    left_out_wk = band_left_out(bike, road, speed, [rider], ["Wk"])[0]
+    share = dict(zip(accelerations + named, left_out.tolist(), strict=False))
     summary = {
         "model": bike.name,
         "road": {
@@ -142,6 +146,10 @@ def random_road(args: argparse.Namespace) -> int:
         "rms_acceleration": {q: plain[f"acceleration:{q}"] for q in bike.coordinates},
         "rms": {name: plain[name] for name in named},
         "units": {name: plain.units[plain.outputs.index(name)] for name in plain.outputs},
+        "left_out_by_band": {
+            **{k: _share(v) for k, v in share.items()},
+            f"Wk-weighted {rider}": _share(left_out_wk),
+        },
         "weighted": {
             "output": rider,
             "weighting": "Wk",
@@ -158,11 +166,29 @@ def random_road(args: argparse.Namespace) -> int:
         f"{road.rms_height * 1e3:.3g} mm) at {plain.speed:g} m/s: spectral r.m.s."
     )
     rows = [
-        [name, number(plain[name]), plain.units[plain.outputs.index(name)]]
+        [name, number(plain[name]), plain.units[plain.outputs.index(name)], _percent(share[name])]
         for name in accelerations + named
     ]
     rows.append(
-        [f"Wk-weighted {rider}", number(a_w), f"m/s^2 ({comfort_label(a_w)}, ISO 2631-1 Annex C)"]
+        [
+            f"Wk-weighted {rider}",
+            number(a_w),
+            f"m/s^2 ({comfort_label(a_w)}, ISO 2631-1 Annex C)",
+            _percent(left_out_wk),
+        ]
     )
-    print(table(["output", "r.m.s.", "unit"], rows, "<><"))
+    print(table(["output", "r.m.s.", "unit", "variance outside the band"], rows, "<><>"))
+    print(
+        "variance outside the band: the share of the mean square the band leaves out, were "
+        "the spectrum's power law to go on beyond it (estimated from the integrand's tails)"
+    )
     return 0
+
+
+def _share(value: float) -> float | None:
+    """A share for JSON: None where the mean square outside the band is unbounded."""
+    return None if not np.isfinite(value) else float(value)
+
+
+def _percent(value: float) -> str:
+    return "unbounded" if not np.isfinite(value) else f"{100 * value:.3g} %"

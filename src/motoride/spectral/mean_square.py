@@ -14,14 +14,17 @@ it for a whole batch of parameter sets at once:
   ``H(s) = C_y V (s I - Lambda)^-1 V^-1 B U(s) + D_y U(s)`` with
   ``U(s) = [e^{-s tau}; s e^{-s tau}]``: one 12 x 12 eigenproblem per member
   instead of a 6 x 6 solve per frequency.
-* The integral by Gauss-Legendre quadrature in log f: 8 nodes on each of 8
+* The integral by Gauss-Legendre quadrature in log f: 12 nodes on each of 12
   panels per decade, plus panel edges at ``ln f_n +- k zeta_n`` (k = 1/4 ... 16)
   around each lightly damped mode, where the integrand is a narrow peak.  On
-  the paper's motorcycle this is within 1e-11 of a 2-million-point
-  trapezoidal integral down to damping ratios of 0.003 (the 4,000-point
-  trapezoid of :func:`motoride.spectral.frequency.spectral_response` is within 1e-6
-  at the paper's damping and fails on lightly damped modes), at about 800
-  frequencies.
+  the paper's motorcycle at 3-30 m/s, with the ISO 2631-1 weighting or without,
+  this is within 3e-13 (relative) of SciPy's adaptive quadrature at 1e-13, also
+  with damping ratios down to 0.003 (8 nodes a panel were 1e-9 off: the weighting's
+  own corners fall inside panels); the 4,000-point trapezoid of
+  :func:`motoride.spectral.frequency.spectral_response` is within 1e-6 at the paper's
+  damping and fails on lightly damped modes.  About 1,200 frequencies.
+* :func:`band_left_out` estimates the share of the mean square that lies outside
+  the road's band, from the integrand's tails.
 
 A member whose eigenvectors are ill-conditioned (defective A) is evaluated by
 solving ``(K + s C + s^2 M) Q = K_u + s C_u`` at the same nodes instead.
@@ -40,10 +43,10 @@ from motoride.errors import SpectralError
 from motoride.models.linear import LinearModel
 from motoride.roads.iso8608 import RoadSpectrum
 
-__all__ = ["band_mean_square", "quadrature"]
+__all__ = ["band_left_out", "band_mean_square", "quadrature"]
 
 PANELS_PER_DECADE = 12
-NODES_PER_PANEL = 8
+NODES_PER_PANEL = 12
 MODE_OFFSETS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
 """Panel edges at ``ln f_n +- k zeta_n`` around each lightly damped mode (zeta floored at
 1e-4)."""
@@ -162,6 +165,45 @@ def band_mean_square(
             "extreme"
         )
     return out.reshape(model.shape + (p,))
+
+
+def band_left_out(
+    model: LinearModel,
+    road: RoadSpectrum,
+    speed: float,
+    outputs: Sequence[str],
+    weightings: Sequence[str | None] | None = None,
+) -> NDArray[np.float64]:
+    """The share of each output's mean square that the road's band leaves out, were the
+    spectrum's power law to go on outside it: shape (..., p), in [0, 1], or ``inf``
+    where the mean square outside is unbounded (an absolute displacement below the band).
+
+    The two decades beyond each end of the band are integrated as the band is
+    (:func:`band_mean_square`); the rest of each tail is the geometric series of a
+    power law fitted to those two decades (a decade's mean square falling by the
+    ratio r from one decade to the next leaves ``r / (1 - r)`` of the last one
+    beyond).  An estimate, good where the integrand is a power law away from the
+    band: a mode outside the two decades on either side is not seen.
+    """
+    n1, n2 = road.band
+    within = band_mean_square(model, road, speed, outputs, weightings)
+
+    def decade(lo: float, hi: float) -> NDArray[np.float64]:
+        piece = RoadSpectrum(road.gd_n0, road.waviness, (lo, hi), road.n0, road.road_class)
+        return band_mean_square(model, piece, speed, outputs, weightings)
+
+    outside = np.zeros_like(within)
+    for first, second in (
+        (decade(n1 / 10, n1), decade(n1 / 100, n1 / 10)),
+        (decade(n2, n2 * 10), decade(n2 * 10, n2 * 100)),
+    ):
+        with np.errstate(all="ignore"):
+            ratio = second / first
+            rest = np.where(ratio < 1.0, second * ratio / (1.0 - ratio), np.inf)
+        outside = outside + first + second + rest
+    with np.errstate(all="ignore"):
+        share = outside / (within + outside)
+    return np.where(np.isfinite(outside), share, np.inf)
 
 
 _KEPT_MEMBERS = 20_000
