@@ -217,3 +217,34 @@ def test_with_derive_a_users_model_gets_every_analysis(env, wheel):
         "b = motoride.model('quarter_car'); print(numpy.array_equal(a.K, b.K))"
     )
     assert _run([env["python"], "-c", code], work).stdout.strip() == "True"
+
+
+def readme_python_blocks() -> list[str]:
+    """Every ```python block of the README, in order."""
+    text = (ROOT / "README.md").read_text()
+    blocks, start = [], text.find("```python\n")
+    while start >= 0:
+        start += len("```python\n")
+        end = text.index("```", start)
+        blocks.append(text[start:end])
+        start = text.find("```python\n", end + 3)
+    return blocks
+
+
+def test_the_readme_s_python_runs_as_written_from_the_installed_package(env, wheel):
+    """Each of the README's Python blocks, in a fresh interpreter of the installed wheel
+    (with the extras the README's install line names), in a folder outside the checkout
+    that holds the files the examples name."""
+    blocks = readme_python_blocks()
+    assert len(blocks) >= 2
+    _run([env["python"], "-m", "pip", "install", "--quiet", f"{wheel}[derive,plots]"], env["work"])
+    source = (ROOT / "derivation" / "models" / "quarter_car.py").read_text()
+    for k, block in enumerate(blocks):
+        work = env["work"] / f"readme{k}"
+        (work / "models").mkdir(parents=True)
+        (work / "car.toml").write_text("m_s = 300.0\n")
+        (work / "models" / "bicycle_car.py").write_text(
+            source.replace('"quarter_car"', '"bicycle_car"')
+        )
+        (work / "example.py").write_text(block)
+        _run([env["python"], "example.py"], work)
