@@ -30,6 +30,7 @@ __all__ = [
     "SimulationError",
     "SolverError",
     "SpectralError",
+    "StdoutError",
     "StudyError",
     "UntrustedResultError",
     "check_choice",
@@ -109,6 +110,10 @@ class SpectralError(MotorideError):
 
 class FileError(MotorideError):
     """A file or folder that may not be read or written."""
+
+
+class StdoutError(FileError):
+    """Standard output closed, full or failing: the results cannot be printed."""
 
 
 class StudyError(MotorideError):

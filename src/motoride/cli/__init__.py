@@ -6,7 +6,8 @@ imported when it runs.  Every subcommand prints results for people, or one JSON 
 ``--json``.  A user error (a bad parameter, an unknown name, a malformed file)
 prints one line to standard error and exits with status 2; an interrupt
 (Ctrl-C, SIGTERM) prints one line and exits with 130 or 143, leaving every
-file as it was; a closed pipe (``motoride ... | head``) ends quietly.
+file as it was; a closed pipe (``motoride ... | head``) ends quietly; a standard
+output that is closed or cannot be written (a full disk) is a one-line error, status 2.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import warnings
 from collections.abc import Sequence
 
 from motoride.cli.parser import build_parser
-from motoride.errors import MotorideError
+from motoride.errors import MotorideError, StdoutError
 
 __all__ = ["build_parser", "main"]
 
@@ -32,9 +33,21 @@ def _on_sigterm(signum, frame):  # noqa: ARG001 - signal handler signature
     raise _Terminated
 
 
+def _quiet_stdout() -> None:
+    """Point standard output at the null device, so that the interpreter's last flush of
+    what could not be written does not complain (a real process only)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (AttributeError, OSError, ValueError):  # closed, or not a real file
+        pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``motoride`` command; returns the exit status."""
     import numpy as np
+
+    from motoride.cli.format import check_stdout, flush
 
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -47,8 +60,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore")
+            check_stdout()
             run = getattr(importlib.import_module(f"motoride.cli.{module}"), function)
-            return run(args)
+            status = run(args)
+            flush()
+            return status
+    except StdoutError as error:
+        print(f"motoride {args.command}: error: {error}", file=sys.stderr)
+        _quiet_stdout()
+        return 2
     except MotorideError as error:
         print(f"motoride {args.command}: error: {error}", file=sys.stderr)
         return 2
@@ -61,8 +81,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:
         # The reader went away (| head): stop quietly, and keep Python from
         # complaining when it flushes stdout at exit.
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
+        _quiet_stdout()
         return 141
     finally:
         if previous is not None:

@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from motoride.cli.format import emit_json, number, table
+from motoride.cli.format import emit, emit_json, number, table
 from motoride.cli.inputs import model_from_args
 from motoride.errors import MotorideError
 
@@ -29,12 +29,12 @@ def params(args: argparse.Namespace) -> int:
         ]
         emit_json({"model": bike.name, "parameters": rows})
         return 0
-    print(f"# {bike.name}: {len(bike.parameters)} parameters")
+    emit(f"# {bike.name}: {len(bike.parameters)} parameters")
     rows = [
         [spec.name, number(bike.parameters[spec.name]), spec.unit, spec.meaning]
         for spec in bike.parameter_specs.values()
     ]
-    print(table(["name", "value", "unit", "meaning"], rows, "<><<"))
+    emit(table(["name", "value", "unit", "meaning"], rows, "<><<"))
     return 0
 
 
@@ -52,9 +52,9 @@ def matrices(args: argparse.Namespace) -> int:
         out.update({key: getattr(bike, key).tolist() for key in names})
         emit_json(out)
         return 0
-    print(f"# {bike.name}: q = ({', '.join(bike.coordinates)}), u = ({', '.join(bike.inputs)})")
+    emit(f"# {bike.name}: q = ({', '.join(bike.coordinates)}), u = ({', '.join(bike.inputs)})")
     with np.printoptions(linewidth=120, precision=6, suppress=False):
         for key in names:
-            print(f"{key} =")
-            print(getattr(bike, key))
+            emit(f"{key} =")
+            emit(getattr(bike, key))
     return 0

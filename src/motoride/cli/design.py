@@ -8,7 +8,7 @@ import math
 from pathlib import Path
 
 from motoride import files, plots
-from motoride.cli.format import emit_json, number, table
+from motoride.cli.format import emit, emit_json, number, table
 from motoride.cli.inputs import model_from_args, road_from_args, stops_from_args
 from motoride.design.optimum import optimize as solve
 from motoride.design.sensitivities import sensitivity as compute
@@ -71,11 +71,11 @@ def sensitivity(args: argparse.Namespace) -> int:
         )
         return 0
     where = f"ISO 8608 {road.spectrum.label}" if spectral else args.road
-    print(f"# {model.name} on {where} at {number(road.speed)} m/s: sensitivities")
+    emit(f"# {model.name} on {where} at {number(road.speed)} m/s: sensitivities")
     for name in metrics:
         unit = result.units[name]
         how = result.method[name]
-        print(f"\n{name} = {number(result.values[name])} {unit} ({how})".replace("  (", " ("))
+        emit(f"\n{name} = {number(result.values[name])} {unit} ({how})".replace("  (", " ("))
         rows = [
             [
                 p,
@@ -86,8 +86,8 @@ def sensitivity(args: argparse.Namespace) -> int:
             ]
             for p, g, e in result.ranked(name)
         ]
-        print(table(["parameter", "value", "unit", "d(metric)/dp", "elasticity"], rows, "<><>>"))
-    print("\nelasticity: (p / metric) d(metric)/dp, the % change of the metric per % of p")
+        emit(table(["parameter", "value", "unit", "d(metric)/dp", "elasticity"], rows, "<><>>"))
+    emit("\nelasticity: (p / metric) d(metric)/dp, the % change of the metric per % of p")
     return 0
 
 
@@ -100,7 +100,7 @@ def optimize(args: argparse.Namespace) -> int:
         return 0
     prob = result.problem
     objective = prob.objectives[0]
-    print(f"# {prob.study.title}: {' and '.join(prob.objectives)} over {len(prob.cases)} case(s)")
+    emit(f"# {prob.study.title}: {' and '.join(prob.objectives)} over {len(prob.cases)} case(s)")
     rows = [
         [
             n,
@@ -110,18 +110,18 @@ def optimize(args: argparse.Namespace) -> int:
         ]
         for n, lo, hi in prob.free
     ]
-    print(table(["parameter", "default design", "optimum", "bounds"], rows, "<>>>"))
-    print(_comparison(result))
+    emit(table(["parameter", "default design", "optimum", "bounds"], rows, "<>>>"))
+    emit(_comparison(result))
     change = result.objective / result.reference["objective"] - 1.0
-    print(
+    emit(
         f"{objective}: {number(result.objective)} against {number(result.reference['objective'])}"
         f" for the default design ({100 * change:+.1f} %); {result.evaluations} model "
         "evaluations"
     )
     if result.front:
-        print(f"Pareto front: {len(result.front)} points")
+        emit(f"Pareto front: {len(result.front)} points")
     if args.out is not None:
-        print(f"wrote {args.out}/")
+        emit(f"wrote {args.out}/")
     return 0
 
 

@@ -1,4 +1,9 @@
-"""Printing results: numbers that read well, aligned tables, JSON that is always JSON."""
+"""Printing results: numbers that read well, aligned tables, JSON that is always JSON.
+
+Every result a command prints goes through :func:`emit` (and :func:`emit_json`), the one
+place that writes to standard output: a write that fails (a full disk, a closed or
+unwritable standard output) is a one-line error, never a traceback or a lost result.
+"""
 
 from __future__ import annotations
 
@@ -9,9 +14,56 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from motoride.errors import MotorideError
+from motoride.errors import MotorideError, StdoutError
 
-__all__ = ["emit_json", "number", "table"]
+__all__ = ["check_stdout", "emit", "emit_json", "fixed", "flush", "number", "table"]
+
+
+def _stdout():
+    stream = sys.stdout
+    if stream is None or getattr(stream, "closed", False):
+        raise StdoutError(
+            "standard output is closed: motoride prints its results there (redirect it to a "
+            "file, or --out/--plot where the command writes files)"
+        )
+    return stream
+
+
+def check_stdout() -> None:
+    """Refuse, before any work, a standard output that is closed."""
+    _stdout()
+
+
+def _failed(error: OSError) -> StdoutError:
+    reason = error.strerror or str(error)
+    return StdoutError(f"cannot write the results to standard output: {reason}")
+
+
+def emit(*parts: object) -> None:
+    """Print ``parts`` (as :func:`print` does) on standard output.
+
+    A failed write is a :class:`~motoride.errors.StdoutError`; a closed pipe stays a
+    :class:`BrokenPipeError` (the reader left: the command ends quietly)."""
+    stream = _stdout()
+    try:
+        print(*parts, file=stream)
+    except BrokenPipeError:
+        raise
+    except OSError as error:
+        raise _failed(error) from None
+
+
+def flush() -> None:
+    """Flush standard output, so that a write the buffer held back fails here, in one line."""
+    stream = sys.stdout
+    if stream is None or getattr(stream, "closed", False):
+        return
+    try:
+        stream.flush()
+    except BrokenPipeError:
+        raise
+    except OSError as error:
+        raise _failed(error) from None
 
 
 def number(value: float, digits: int = 6) -> str:
@@ -69,4 +121,4 @@ def emit_json(data: object) -> None:
             "a result is not finite (NaN or infinity), which motoride does not print: "
             "please report it"
         ) from None
-    sys.stdout.write(text + "\n")
+    emit(text)

@@ -6,7 +6,7 @@ import argparse
 import os
 import sys
 
-from motoride.cli.format import emit_json
+from motoride.cli.format import emit, emit_json
 from motoride.errors import MotorideError
 
 __all__ = ["derive", "reproduce"]
@@ -35,7 +35,7 @@ def derive(args: argparse.Namespace) -> int:
         emit_json({"model_file": args.model_file, "written": written})
     else:
         for path in written:
-            print(f"wrote {path}")
+            emit(f"wrote {path}")
     return 0
 
 
@@ -48,5 +48,5 @@ def reproduce(args: argparse.Namespace) -> int:
     else:
         what = "Tables 2 and 3, the report"
         what += ", Figures 2-7" if result["figures"] else " (no figures: matplotlib is missing)"
-        print(f"wrote {what} to {args.out}/")
+        emit(f"wrote {what} to {args.out}/")
     return 0

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 
 from motoride import plots
-from motoride.cli.format import emit_json, fixed, number, table
+from motoride.cli.format import emit, emit_json, fixed, number, table
 from motoride.cli.inputs import checked_outputs, model_from_args, road_from_args, stops_from_args
 from motoride.comfort import (
     BASIC_METHOD_CREST_FACTOR,
@@ -49,13 +49,13 @@ def _contact(response) -> dict | None:
 def _print_contact(response) -> None:
     report = getattr(response, "contact", None)
     if report is not None:
-        print()
+        emit()
         if report.unilateral:
-            print("contact (unilateral tyres and stops; times in s):")
+            emit("contact (unilateral tyres and stops; times in s):")
         else:
-            print("travel stops (the tyres glued to the road; times in s):")
+            emit("travel stops (the tyres glued to the road; times in s):")
         for line in report.lines():
-            print(line)
+            emit(line)
 
 
 def _write_files(args: argparse.Namespace, response, title: str) -> None:
@@ -77,7 +77,7 @@ def simulate_command(args: argparse.Namespace) -> int:
         contact = _contact(response)
         emit_json(summary if contact is None else {**summary, "contact": contact})
         return 0
-    print(f"# {_title(bike, road)}: {response.t.size} samples over {number(response.t[-1])} s")
+    emit(f"# {_title(bike, road)}: {response.t.size} samples over {number(response.t[-1])} s")
     rows = []
     for q in bike.coordinates:
         rows.append(
@@ -99,8 +99,8 @@ def simulate_command(args: argparse.Namespace) -> int:
         "t at max",
         "r.m.s. d2q/dt2",
     ]
-    print(table([*header, "unit of q"], rows, "<>>>>><"))
-    print("peaks are the largest magnitude (either sign); times in s")
+    emit(table([*header, "unit of q"], rows, "<>>>>><"))
+    emit("peaks are the largest magnitude (either sign); times in s")
     _print_contact(response)
     return 0
 
@@ -123,12 +123,12 @@ def comfort(args: argparse.Namespace) -> int:
             }
         )
         return 0
-    print(
+    emit(
         f"# {_title(bike, road)}, {response.t.size} samples over {number(response.t[-1])} s: "
         "ISO 2631-1:1997, comfort"
     )
     if iso is None:
-        print(f"comfort: model {bike.name} declares no occupants")
+        emit(f"comfort: model {bike.name} declares no occupants")
     else:
         rows, evaluations, seen = [], [], set()
         for name, occupant in iso.occupants.items():
@@ -156,9 +156,9 @@ def comfort(args: argparse.Namespace) -> int:
                 evaluations.append((f"{name} {axis}", e))
         header = ["point", "axis", "coord", "W", "a_w", "VDV", "MTVV", "crest"]
         header += ["MTVV/a_w", "VDV/(a_w T^1/4)", "comfort (Annex C)"]
-        print(table(header, rows, "<<<<>>>>>><"))
+        emit(table(header, rows, "<<<<>>>>>><"))
         first = evaluations[0][1]
-        print(
+        emit(
             "units: a_w, MTVV m/s^2, VDV m/s^1.75 (rotations: rad/s^2, rad/s^1.75); MTVV from "
             f"the {first.running} running r.m.s., tau = {first.tau:g} s"
         )
@@ -167,7 +167,7 @@ def comfort(args: argparse.Namespace) -> int:
                 f"k_{axis.replace('_', '')} = {k:g}{' m/rad' if axis.startswith('r') else ''}"
                 for axis, k in occupant.factors.items()
             )
-            print(
+            emit(
                 f"vibration total value a_v of {name} ({factors}): {fixed(occupant.total)} "
                 f"m/s^2 ({' or '.join(occupant.total_categories)})"
             )
@@ -193,19 +193,17 @@ def comfort(args: argparse.Namespace) -> int:
             ]
             if reasons:
                 advised = True
-                print(
+                emit(
                     f"{label}: basic method not sufficient ({', '.join(reasons)}): "
                     "judge by MTVV and VDV too (ISO 2631-1 6.3)"
                 )
         if not advised:
-            print(
-                "basic method sufficient (crest factor <= 9, MTVV/a_w <= 1.5, VDV ratio <= 1.75)"
-            )
+            emit("basic method sufficient (crest factor <= 9, MTVV/a_w <= 1.5, VDV ratio <= 1.75)")
     if not wheels:
         why = "declares no wheels" if not bike.wheels else "declares no gravity (static loads)"
-        print(f"suspension and tyre criteria: model {bike.name} {why}")
+        emit(f"suspension and tyre criteria: model {bike.name} {why}")
         return 0
-    print()
+    emit()
     rows = []
     for name, c in wheels.items():
         deflection = (
@@ -231,8 +229,8 @@ def comfort(args: argparse.Namespace) -> int:
         )
     header = ["wheel", "static N", "dyn. peak N", "t s", "dyn. rms N", "peak/static"]
     header += ["rms/static", "defl. peak m", "t s", "defl. rms m"]
-    print(table(header, rows))
-    print(
+    emit(table(header, rows))
+    emit(
         "deflection: positive in extension; tyre load: positive in compression; "
         f"static loads with g = {bike.gravity:g} m/s^2"
     )
@@ -242,10 +240,10 @@ def comfort(args: argparse.Namespace) -> int:
         return 0
     lost = [(name, c) for name, c in wheels.items() if c.contact_lost]
     if not lost:
-        print("contact: every tyre stays on the road (total load > 0 throughout)")
+        emit("contact: every tyre stays on the road (total load > 0 throughout)")
     for name, c in lost:
         count = len(c.loss_intervals)
-        print(
+        emit(
             f"contact LOST: {name} tyre leaves the road at t = {fixed(c.first_loss_time)} s "
             f"({fixed(c.time_without_contact)} s without contact in {count} interval"
             f"{'s' if count > 1 else ''}); the linear model does not hold from then on"

@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from motoride.cli.format import emit_json, fixed, number, table
+from motoride.cli.format import emit, emit_json, fixed, number, table
 from motoride.cli.inputs import checked_outputs, model_from_args, road_from_args
 from motoride.errors import MotorideError, check_integer, check_positive
 
@@ -25,7 +25,7 @@ def modes(args: argparse.Namespace) -> int:
         emit_json(summary)
         return 0
     found, overdamped = summary["modes"], summary["overdamped"]
-    print(f"# {bike.name}: {len(found)} oscillatory modes, {len(overdamped)} overdamped")
+    emit(f"# {bike.name}: {len(found)} oscillatory modes, {len(overdamped)} overdamped")
     rows = [
         [
             mode["name"],
@@ -35,17 +35,17 @@ def modes(args: argparse.Namespace) -> int:
         ]
         for mode in found
     ]
-    print(table(["mode", "f_n, Hz", "f_d, Hz", "zeta"], rows))
+    emit(table(["mode", "f_n, Hz", "f_d, Hz", "zeta"], rows))
     if overdamped:
-        print("overdamped (real eigenvalues, not oscillating):")
+        emit("overdamped (real eigenvalues, not oscillating):")
         rows = [
             [mode["name"], number(mode["eigenvalue_per_s"]), number(mode["time_constant_s"], 4)]
             for mode in overdamped
             if mode["time_constant_s"] is not None
         ]
-        print(table(["mode", "lambda, 1/s", "time constant, s"], rows))
+        emit(table(["mode", "lambda, 1/s", "time constant, s"], rows))
     undamped = ", ".join(f"{m['name']} {fixed(m['frequency_hz'])}" for m in summary["undamped"])
-    print(f"undamped natural frequencies, Hz: {undamped}")
+    emit(f"undamped natural frequencies, Hz: {undamped}")
     return 0
 
 
@@ -98,14 +98,14 @@ def transmissibility(args: argparse.Namespace) -> int:
         unit = f"({unit})/m" if "/" in unit else f"{unit}/m"
         heads = [f"|H {u}|" for u in bike.inputs] + (["|H track|"] if track is not None else [])
         along = "" if track is None else f", single track at {number(speed)} m/s"
-        print(f"# {bike.name}: {name} per metre of road, {unit}{along}")
+        emit(f"# {bike.name}: {name} per metre of road, {unit}{along}")
         rows = []
         for i, freq in enumerate(f):
             values = [abs(response.H[i, k, j]) for j in range(len(bike.inputs))]
             if track is not None:
                 values.append(abs(track[i, k]))
             rows.append([number(freq, 4), *(number(v) for v in values)])
-        print(table(["f, Hz", *heads], rows, ">" * (len(heads) + 1)))
+        emit(table(["f, Hz", *heads], rows, ">" * (len(heads) + 1)))
     return 0
 
 
@@ -153,7 +153,7 @@ def random_road(args: argparse.Namespace) -> int:
         emit_json(summary)
         return 0
     band = f"{road.band[0]:g}-{road.band[1]:g} cycles/m"
-    print(
+    emit(
         f"# {bike.name} on an ISO 8608 {road.label} road ({band}, r.m.s. height "
         f"{road.rms_height * 1e3:.3g} mm) at {plain.speed:g} m/s: spectral r.m.s."
     )
@@ -164,5 +164,5 @@ def random_road(args: argparse.Namespace) -> int:
     rows.append(
         [f"Wk-weighted {rider}", number(a_w), f"m/s^2 ({comfort_label(a_w)}, ISO 2631-1 Annex C)"]
     )
-    print(table(["output", "r.m.s.", "unit"], rows, "<><"))
+    emit(table(["output", "r.m.s.", "unit"], rows, "<><"))
     return 0
