@@ -521,7 +521,10 @@ class ContactResponse(Response):
         closing = float(
             U[0][el.m + j] + el.spring_c[element, : el.n] @ x[0][el.n :] / el.tyre_k[element]
         )
-        next_lift = later[0].t if later else float(t[-1])
+        # The load after landing: up to the next lift-off (a hold after a short flight, and
+        # its release, are on the road too), else to the record's end.
+        lifts = [e.t for e in later if e.after[element] == "air"]
+        next_lift = lifts[0] if lifts else float(t[-1])
         load_t, load = self._extreme(wheel.tyre_load, end, next_lift, 1.0)
         return Flight(
             wheel.name,
