@@ -3,6 +3,7 @@ clear one-line refusal or the right number, never a traceback, a NaN or a lost r
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
@@ -79,3 +80,86 @@ def test_peak_load_after_landing_is_the_motion_s_not_the_hold_s():
     assert float(load.max()) <= flight.landing_load * (1 + 1e-9)
     assert float(load.max()) > 0.999 * flight.landing_load
     assert flight.landing_load > 1000.0 and np.isfinite(flight.landing_load)
+
+
+# ------------------------------------------------------------ metric names, zero metrics
+
+
+@pytest.mark.parametrize("road", [[], ["--road", "bump"]])
+@pytest.mark.parametrize("metric", ["spectral_rms:deflection:front", "spectral_a_w:rider"])
+def test_a_spectral_metric_off_an_iso8608_road_says_which_road(capsys, road, metric):
+    line = main_error(capsys, "sensitivity", *road, "--metric", metric, "--t-end", "1")
+    assert "needs an ISO 8608 road" in line and "--road iso8608" in line, line
+    assert "unknown metric kind" not in line
+
+
+def test_a_spectral_metric_in_a_time_simulation_says_where_it_comes_from():
+    import motoride
+
+    with pytest.raises(motoride.MotorideError, match="needs an ISO 8608 road"):
+        motoride.simulate(metrics=["spectral_rms:deflection:front"], t_end=1.0)
+
+
+def test_an_unknown_kind_that_looks_spectral_is_unknown(capsys):
+    line = main_error(capsys, "sensitivity", "--metric", "spectral_bogus:x", "--t-end", "1")
+    assert "unknown metric kind 'spectral_bogus'" in line and "spectral_rms" in line, line
+
+
+ZERO = ["sensitivity", "--model", "quarter_car", "--xi-0", "0", "--t-end", "1"]
+ZERO += ["--metric", "rms:acceleration:z_s", "--metric", "peak:acceleration:z_s"]
+
+
+def test_a_zero_metric_has_no_elasticity_never_nan(capsys):
+    from motoride.cli import main
+
+    assert main([*ZERO, "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)  # strict JSON: no NaN
+    for name in ("rms:acceleration:z_s", "peak:acceleration:z_s"):
+        entry = data["metrics"][name]
+        assert entry["value"] == 0.0
+        assert all(row["elasticity"] is None for row in entry["ranked"])
+        assert "is 0" in entry["note"] and "undefined" in entry["note"]
+    # a peak of a signal that stays 0 for every parameter has derivative 0; an r.m.s.
+    # that vanishes is not differentiable there: null, with the note saying so
+    assert all(r["derivative"] == 0.0 for r in data["metrics"]["peak:acceleration:z_s"]["ranked"])
+    assert all(r["derivative"] is None for r in data["metrics"]["rms:acceleration:z_s"]["ranked"])
+    assert main(ZERO) == 0
+    text = capsys.readouterr().out
+    assert "nan" not in text.lower() and text.count("note: ") == 2
+
+
+def test_a_zero_metric_beside_a_live_one_keeps_the_live_one_s_elasticities():
+    import motoride
+    from motoride.design.sensitivities import sensitivity
+
+    bike = motoride.model("quarter_car")
+    result = sensitivity(
+        bike, motoride.Sine(xi_0=0.0), ["rms:acceleration:z_s"], ["k_s"], t_end=1.0
+    )
+    assert result.elasticity("rms:acceleration:z_s", "k_s") is None
+    live = sensitivity(bike, motoride.Sine(), ["rms:acceleration:z_s"], ["k_s"], t_end=1.0)
+    e = live.elasticity("rms:acceleration:z_s", "k_s")
+    assert e is not None and e == pytest.approx(
+        30000.0
+        / live.values["rms:acceleration:z_s"]
+        * live.gradient["rms:acceleration:z_s"]["k_s"]
+    )
+    assert live.notes == {}
+
+
+@pytest.mark.parametrize("kind", ["vdv", "mtvv", "a_v", "a_w"])
+def test_every_root_of_a_mean_that_vanishes_has_no_derivative(kind):
+    import motoride
+    from motoride.design.sensitivities import sensitivity
+
+    name = f"{kind}:body"
+    result = sensitivity(motoride.model("quarter_car"), motoride.Sine(xi_0=0.0), [name],
+                         ["k_s"], t_end=1.0)  # fmt: skip
+    assert result.values[name] == 0.0
+    assert result.gradient[name]["k_s"] is None and result.elasticity(name, "k_s") is None
+    assert "not differentiable" in result.notes[name]
+
+
+def test_the_crest_factor_of_a_zero_signal_is_refused(capsys):
+    line = main_error(capsys, *ZERO[:7], "--metric", "crest:body")
+    assert "crest:body" in line and "0 throughout" in line

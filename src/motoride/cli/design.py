@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 
 from motoride import files, plots
@@ -64,6 +63,7 @@ def sensitivity(args: argparse.Namespace) -> int:
                             {"parameter": p, "derivative": g, "elasticity": e}
                             for p, g, e in result.ranked(name)
                         ],
+                        **({"note": result.notes[name]} if name in result.notes else {}),
                     }
                     for name in metrics
                 },
@@ -81,12 +81,14 @@ def sensitivity(args: argparse.Namespace) -> int:
                 p,
                 number(result.parameters[p]),
                 model.parameter_specs[p].unit,
-                number(g),
-                f"{e:+.4f}" if math.isfinite(e) else "-",
+                "-" if g is None else number(g),
+                "-" if e is None else f"{e:+.4f}",
             ]
             for p, g, e in result.ranked(name)
         ]
         emit(table(["parameter", "value", "unit", "d(metric)/dp", "elasticity"], rows, "<><>>"))
+        if name in result.notes:
+            emit(f"note: {result.notes[name]}")
     emit("\nelasticity: (p / metric) d(metric)/dp, the % change of the metric per % of p")
     return 0
 

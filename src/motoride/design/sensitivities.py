@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -36,9 +36,9 @@ from motoride.errors import MetricError, MotorideError
 from motoride.roads.iso8608 import RandomRoad, RoadSpectrum
 from motoride.simulation.drive import drive
 from motoride.simulation.grid import DT, T_END
-from motoride.simulation.metrics import parse
+from motoride.simulation.metrics import parse, spectral_road_error
 from motoride.spectral.mean_square import band_mean_square_gradient
-from motoride.spectral.metrics import PREFIX, channels, parse_spectral
+from motoride.spectral.metrics import channels, is_spectral, parse_spectral
 
 __all__ = [
     "METHODS",
@@ -71,6 +71,10 @@ class Sensitivity:
         The parameters' values.
     method : dict of str to str
         How each metric's derivatives were computed (:data:`METHODS`).
+    notes : dict of str to str
+        Why a metric's elasticities (or derivatives) are undefined: a metric that is
+        exactly 0 has no elasticity, and an r.m.s. that vanishes no derivative either
+        (it is not differentiable there); those are None, never NaN.
     """
 
     values: dict
@@ -78,17 +82,25 @@ class Sensitivity:
     units: dict
     parameters: dict
     method: dict
+    notes: dict = field(default_factory=dict)
 
-    def elasticity(self, metric: str, parameter: str) -> float:
-        """``(p / metric) d(metric)/dp``: the % change of the metric per % of p."""
+    def elasticity(self, metric: str, parameter: str) -> float | None:
+        """``(p / metric) d(metric)/dp``: the % change of the metric per % of p; None
+        where it is undefined (the metric is 0: :attr:`notes`)."""
         value = self.values[metric]
-        p = self.parameters[parameter]
-        return p / value * self.gradient[metric][parameter] if value != 0.0 else math.nan
+        g = self.gradient[metric][parameter]
+        if value == 0.0 or g is None:
+            return None
+        return self.parameters[parameter] / value * g
 
-    def ranked(self, metric: str) -> list[tuple[str, float, float]]:
-        """(parameter, derivative, elasticity), largest |elasticity| first."""
+    def ranked(self, metric: str) -> list[tuple[str, float | None, float | None]]:
+        """(parameter, derivative, elasticity), largest |elasticity| first (undefined
+        ones last, by |derivative|)."""
         rows = [(p, g, self.elasticity(metric, p)) for p, g in self.gradient[metric].items()]
-        return sorted(rows, key=lambda r: -abs(r[2]) if math.isfinite(r[2]) else 0.0)
+        return sorted(
+            rows,
+            key=lambda r: (r[2] is None, -abs(r[2] if r[2] is not None else (r[1] or 0.0))),
+        )
 
 
 def free_parameters(model) -> list[str]:
@@ -146,15 +158,17 @@ def sensitivity(
         if speed is None:
             raise MotorideError("a road spectrum needs a speed")
         road = RandomRoad(road, speed)
-    spectral = [m for m in metrics if isinstance(m, str) and m.startswith(PREFIX)]
+    spectral = [m for m in metrics if is_spectral(m)]
     timed = [m for m in metrics if m not in spectral]
+    if timed:
+        parse(model, timed)  # every name checked before any work
     values: dict = {}
     gradient: dict = {}
     units: dict = {}
     method: dict = {}
     if spectral:
         if not isinstance(road, RandomRoad):
-            raise MetricError(f"metric {spectral[0]!r} needs an ISO 8608 road, not {road!r}")
+            raise spectral_road_error(spectral[0], road)
         v, g, u = spectral_gradient(model, road.spectrum, road.speed, spectral, names)
         values.update({k: float(x[0]) for k, x in v.items()})
         gradient.update({k: {p: float(x[0]) for p, x in by.items()} for k, by in g.items()})
@@ -177,12 +191,25 @@ def sensitivity(
         gradient.update(g)
         units.update(u)
         method.update(dict.fromkeys(timed, how))
+    notes = {}
+    for m in metrics:
+        if values[m] != 0.0:
+            continue
+        undefined = [p for p, g in gradient[m].items() if not math.isfinite(g)]
+        notes[m] = f"{m} is 0: its elasticities (p / metric) d(metric)/dp are undefined" + (
+            f", and so are its derivatives with respect to {', '.join(undefined)} (it is "
+            "not differentiable where it vanishes)"
+            if undefined
+            else ""
+        )
+        gradient[m] = {p: (g if math.isfinite(g) else None) for p, g in gradient[m].items()}
     return Sensitivity(
         {m: values[m] for m in metrics},
         {m: gradient[m] for m in metrics},
         {m: units[m] for m in metrics},
         {p: float(model.parameters[p]) for p in names},
         {m: method[m] for m in metrics},
+        notes,
     )
 
 
@@ -209,7 +236,8 @@ def spectral_gradient(model, spectrum, speed: float, names, parameters):
         output, weighting, _ = metric.channels[0]
         j = pairs.index((output, weighting))
         rms = np.sqrt(square[:, j])
-        d_rms = d_square[:, j, :] / (2.0 * rms[:, None])
+        with np.errstate(divide="ignore", invalid="ignore"):  # 0 / 0 where rms is 0
+            d_rms = d_square[:, j, :] / (2.0 * rms[:, None])
         if metric.ratio is not None:
             static = metric.ratio.static(model)
             d_static = np.stack([metric.ratio.d_static(d) for d in derivatives], axis=-1)

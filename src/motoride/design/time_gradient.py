@@ -31,6 +31,9 @@ from motoride.solve.stream import trapezoid_weights
 
 __all__ = ["time_gradient"]
 
+_ROOTS = ("rms", "a_w", "vdv", "mtvv", "a_v")
+"""Metrics that are a root of a mean: not differentiable where they vanish."""
+
 
 def time_gradient(run, names, parameters):
     """Time-domain metrics of one parameter set and their exact derivatives (floats).
@@ -233,6 +236,11 @@ def _metric_values(model, metrics, order, y, t, weights, peaks):
         elif metric.kind == "mtvv":
             value = st["mtvv"]
         elif metric.kind == "crest":
+            if st["ms"] == 0.0:
+                raise MetricError(
+                    f"metric {metric.name!r} is undefined here: the signal is 0 throughout "
+                    "(a crest factor is its peak over its r.m.s.)"
+                )
             value = abs(float(y[j][st["sample"]])) / math.sqrt(st["ms"])
         elif metric.kind == "a_v":
             value = math.sqrt(sum(
@@ -262,6 +270,11 @@ def _metric_derivatives(model, d, metrics, order, y, dy, t, weights, peaks, d_pe
         yj, dyj = y[j], dy[j]
         rms = math.sqrt(st["ms"])
         d_ms = 2.0 * float(weights @ (yj * dyj)) / duration
+        if metric.kind in _ROOTS and values[metric.name] == 0.0:
+            # A root of a mean (r.m.s., VDV, MTVV, a_v) that vanishes is not
+            # differentiable there: undefined, which the caller reports as such.
+            out[metric.name] = math.nan
+            continue
         if metric.kind in ("peak", "max", "min"):
             kind = {"peak": "abs", "max": "max", "min": "min"}[metric.kind]
             _, _, signed = peaks[(j, kind)]

@@ -45,6 +45,7 @@ __all__ = [
     "COMFORT_KINDS",
     "KINDS",
     "OUTPUT_KINDS",
+    "SPECTRAL_KINDS",
     "WHEEL_KINDS",
     "Metric",
     "Metrics",
@@ -52,12 +53,16 @@ __all__ = [
     "combine",
     "occupant_axis",
     "parse",
+    "spectral_road_error",
     "wheel_of",
 ]
 
 OUTPUT_KINDS = ("peak", "max", "min", "rms")
 COMFORT_KINDS = ("a_w", "vdv", "mtvv", "crest", "a_v")
 WHEEL_KINDS = ("min_load", "contact_lost")
+SPECTRAL_KINDS = ("spectral_rms", "spectral_a_w")
+"""The kinds of the spectral metrics (:mod:`motoride.spectral.metrics`): from the frequency
+response on an ISO 8608 road, never from a time simulation."""
 KINDS = OUTPUT_KINDS + COMFORT_KINDS + WHEEL_KINDS
 """Every metric kind."""
 TIMED = ("peak", "max", "min")
@@ -141,17 +146,32 @@ def wheel_of(model, wheel: str, metric: str) -> str:
     return wheel
 
 
+def spectral_road_error(name: str, road: object) -> MetricError:
+    """The one refusal of a spectral metric (:data:`SPECTRAL_KINDS`) where there is no ISO
+    8608 road to take it from: ``road`` is the road given (or a phrase saying what there
+    is instead)."""
+    if isinstance(road, str):
+        what = road
+    else:
+        kind = type(road).__name__.lower()
+        what = f"--road {kind} (a {type(road).__name__})"
+    return MetricError(
+        f"metric {name!r} needs an ISO 8608 road: --road iso8608 on the command line, a "
+        f'RandomRoad in Python, [road] kind = "iso8608" in a study; not {what}'
+    )
+
+
 def _split(name: object, kinds: Sequence[str]) -> tuple[str, str]:
+    allowed = f"{', '.join(kinds)} (and {', '.join(SPECTRAL_KINDS)} on an ISO 8608 road)"
     if not isinstance(name, str) or ":" not in name:
         raise MetricError(
-            f"metric {shown(name)} is not allowed: write <kind>:<target>, kind one of "
-            f"{', '.join(kinds)}"
+            f"metric {shown(name)} is not allowed: write <kind>:<target>, kind one of {allowed}"
         )
     kind, _, target = name.partition(":")
+    if kind in SPECTRAL_KINDS:
+        raise spectral_road_error(name, "a time simulation (spectral.spectral_metrics gives it)")
     if kind not in kinds:
-        raise MetricError(
-            f"unknown metric kind {kind!r} in {name!r}: allowed are {', '.join(kinds)}"
-        )
+        raise MetricError(f"unknown metric kind {kind!r} in {name!r}: allowed are {allowed}")
     return kind, target
 
 

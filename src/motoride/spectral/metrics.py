@@ -14,15 +14,25 @@ import numpy as np
 
 from motoride.comfort.scale import AXIS_WEIGHTINGS
 from motoride.errors import MetricError
-from motoride.simulation.metrics import Metric, Metrics, main_axis, occupant_axis, output_metric
+from motoride.simulation.metrics import (
+    SPECTRAL_KINDS,
+    Metric,
+    Metrics,
+    main_axis,
+    occupant_axis,
+    output_metric,
+)
 from motoride.spectral.mean_square import band_mean_square
 
-__all__ = ["PREFIX", "SPECTRAL_KINDS", "parse_spectral", "spectral_metrics"]
+__all__ = ["PREFIX", "SPECTRAL_KINDS", "is_spectral", "parse_spectral", "spectral_metrics"]
 
-SPECTRAL_KINDS = ("spectral_rms", "spectral_a_w")
-"""The spectral metric kinds."""
 PREFIX = "spectral_"
 """What every spectral metric's name begins with."""
+
+
+def is_spectral(name: object) -> bool:
+    """Whether ``name`` is of a spectral kind (:data:`SPECTRAL_KINDS`)."""
+    return isinstance(name, str) and name.partition(":")[0] in SPECTRAL_KINDS
 
 
 def parse_spectral(model, names: Sequence[str]) -> list[Metric]:
