@@ -163,3 +163,48 @@ def test_every_root_of_a_mean_that_vanishes_has_no_derivative(kind):
 def test_the_crest_factor_of_a_zero_signal_is_refused(capsys):
     line = main_error(capsys, *ZERO[:7], "--metric", "crest:body")
     assert "crest:body" in line and "0 throughout" in line
+
+
+# ------------------------------------------------------------ optimize
+
+STUDY = """model = "quarter_car"
+title = "zero"
+[road]
+kind = "sine"
+xi_0 = {xi_0}
+[run]
+t_end = 0.5
+[optimize]
+objective = "rms:acceleration:z_s"
+constraints = ["rms:deflection:suspension <= {bound}"]
+[optimize.free]
+k_s = [20000, 40000]
+"""
+
+
+@pytest.mark.parametrize("bound", ["e", ".", "+", "1e", "--1"])
+def test_a_constraint_bound_that_is_no_number_is_one_line(capsys, tmp_path, bound):
+    study = tmp_path / "s.toml"
+    study.write_text(STUDY.format(xi_0=0.025, bound=bound))
+    line = main_error(capsys, "optimize", str(study))
+    assert f"bound {bound!r} is not a number" in line, line
+
+
+def test_an_objective_and_constraint_of_zero_at_the_default_design(capsys, tmp_path):
+    """A road of zero height: every metric is 0 at every design; no division by it."""
+    from motoride.cli import main
+
+    study = tmp_path / "s.toml"
+    study.write_text(STUDY.format(xi_0=0.0, bound=0.01))
+    assert main(["optimize", str(study), "--out", str(tmp_path / "out")]) == 0
+    text = capsys.readouterr().out
+    assert "0 against 0 for the default design (0 %)" in text
+    table = (tmp_path / "out" / "comparison.md").read_text().splitlines()
+    # a Markdown table: a header row, a delimiter row, one row per metric and case
+    rows = [line for line in table if line.startswith("|")]
+    assert rows[0] == "| metric | case | default design | optimum | change |"
+    assert set(rows[1]) <= set("|-: ") and rows[1].count("|") == 6
+    assert len(rows) == 4 and all(r.count("|") == 6 for r in rows)
+    assert "| rms:acceleration:z_s | - | 0 | 0 | 0 % |" in rows
+    data = json.loads((tmp_path / "out" / "optimum.json").read_text())
+    assert data["objective"] == 0.0

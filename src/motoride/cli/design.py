@@ -114,11 +114,10 @@ def optimize(args: argparse.Namespace) -> int:
     ]
     emit(table(["parameter", "default design", "optimum", "bounds"], rows, "<>>>"))
     emit(_comparison(result))
-    change = result.objective / result.reference["objective"] - 1.0
     emit(
         f"{objective}: {number(result.objective)} against {number(result.reference['objective'])}"
-        f" for the default design ({100 * change:+.1f} %); {result.evaluations} model "
-        "evaluations"
+        f" for the default design ({_change(result.reference['objective'], result.objective)});"
+        f" {result.evaluations} model evaluations"
     )
     if result.front:
         emit(f"Pareto front: {len(result.front)} points")
@@ -127,23 +126,52 @@ def optimize(args: argparse.Namespace) -> int:
     return 0
 
 
-def _comparison(result) -> str:
+def _change(reference: float, value: float) -> str:
+    """The relative change from ``reference``; where it is 0, the absolute change."""
+    if reference == 0.0:
+        return "0 %" if value == 0.0 else f"{number(value - reference, 4)} (from 0)"
+    return f"{100 * (value / reference - 1):+.1f} %"
+
+
+_COMPARISON = ["metric", "case", "default design", "optimum", "change"]
+
+
+def _comparison_rows(result) -> list[list[str]]:
     prob = result.problem
     rows = []
     for metric in prob.metrics:
         for k, case in enumerate(prob.cases):
             label = ", ".join(f"{a}={v}" for a, v in case.items()) or "-"
             ref, opt = result.reference["metrics"][metric][k], result.metrics[metric][k]
-            rows.append(
-                [metric, label, number(ref), number(opt), f"{100 * (opt / ref - 1):+.1f} %"]
-            )
-    return table(["metric", "case", "default design", "optimum", "change"], rows, "<<>>>")
+            rows.append([metric, label, number(ref), number(opt), _change(ref, opt)])
+    return rows
+
+
+def _comparison(result) -> str:
+    return table(_COMPARISON, _comparison_rows(result), "<<>>>")
+
+
+def _comparison_markdown(result) -> str:
+    """The comparison as a Markdown table (``comparison.md``)."""
+    lines = ["| " + " | ".join(_COMPARISON) + " |", "|---|---|---:|---:|---:|"]
+    for row in _comparison_rows(result):
+        lines.append("| " + " | ".join(cell.replace("|", "\\|") for cell in row) + " |")
+    title = result.problem.study.title
+    return "\n".join(
+        [
+            f"# {title}: default design against optimum"
+            if title
+            else "# Default design against optimum",
+            "",
+            *lines,
+        ]
+    )
 
 
 def _write(result, out: str) -> None:
     def build(folder: Path) -> None:
         (folder / "optimum.json").write_text(json.dumps(result.as_dict(), indent=2) + "\n")
-        (folder / "comparison.md").write_text(_comparison(result) + "\n")
+        (folder / "comparison.md").write_text(_comparison_markdown(result) + "\n")
         if result.front:
             first, second = result.problem.objectives
             lines = [",".join([first, second, *result.problem.names])]

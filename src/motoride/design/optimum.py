@@ -115,7 +115,14 @@ def problem(study: Study) -> Problem:
                 f"{where}: [optimize] constraint {shown(text)} is not allowed: "
                 'write "<metric> <= <number>" or ">="'
             )
-        constraints.append((match[1], match[2], float(match[3])))
+        try:
+            bound = float(match[3])
+        except ValueError:
+            raise StudyError(
+                f"{where}: [optimize] constraint {shown(text)} is not allowed: its bound "
+                f"{match[3]!r} is not a number"
+            ) from None
+        constraints.append((match[1], match[2], bound))
     for name, op, bound in constraints:
         if not math.isfinite(bound):
             raise StudyError(
@@ -235,7 +242,13 @@ def evaluate(prob: Problem, values: dict[str, float]) -> list[tuple[dict, dict]]
             dt=study.dt,
             contact=study.contact,
         )
-        out.append((result.values, result.gradient))
+        # A metric that vanishes where it is not differentiable (an r.m.s. of 0) is at
+        # its least there: 0 is a subgradient, so the search sees a flat point, not NaN.
+        gradient = {
+            m: {p: (0.0 if g is None else g) for p, g in by.items()}
+            for m, by in result.gradient.items()
+        }
+        out.append((result.values, gradient))
     return out
 
 
@@ -531,12 +544,29 @@ def values_on(prob: Problem, values: dict[str, np.ndarray]) -> dict[str, np.ndar
     return out
 
 
-def elasticities(result: Optimum) -> dict[str, float]:
-    """``(p / f) df/dp`` of the (first) objective at the optimum, by free parameter."""
+def _objective_gradient(result: Optimum) -> tuple[float, np.ndarray]:
     prob = result.problem
     objective = prob.objectives[0]
     evaluated = evaluate(prob, result.parameters)
     values = np.array([r[0][objective] for r in evaluated])
     grads = np.array([[r[1][objective][n] for n in prob.names] for r in evaluated])
-    f, g = _combined(prob, values, grads)
-    return {n: result.parameters[n] / f * g[k] for k, n in enumerate(prob.names)}
+    return _combined(prob, values, grads)
+
+
+def elasticities(result: Optimum) -> dict[str, float | None]:
+    """``(p / f) df/dp`` of the (first) objective at the optimum, by free parameter; None
+    where the objective is 0 there (an elasticity of 0 is undefined)."""
+    f, g = _objective_gradient(result)
+    names = result.problem.names
+    if f == 0.0:
+        return dict.fromkeys(names)
+    return {n: result.parameters[n] / f * g[k] for k, n in enumerate(names)}
+
+
+def most_sensitive(result: Optimum) -> list[str]:
+    """The free parameters, the one the (first) objective is most sensitive to at the
+    optimum first: by ``|p df/dp|``, the order of the elasticities, defined at f = 0 too."""
+    _, g = _objective_gradient(result)
+    names = result.problem.names
+    size = {n: abs(result.parameters[n] * g[k]) for k, n in enumerate(names)}
+    return sorted(names, key=lambda n: -size[n])

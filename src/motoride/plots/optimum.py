@@ -38,17 +38,17 @@ def front_figure(result):
 def landscape_figure(result, points: int = 25):
     """The objective over the two free parameters it is most sensitive to at the optimum
     (the others held there), the optimum and the default design marked."""
-    from motoride.design.optimum import elasticities, values_on
+    from motoride.design.optimum import most_sensitive, values_on
 
     Figure = optional_import("matplotlib.figure", "plotting").Figure
     prob = result.problem
     objective = prob.objectives[0]
     fig = Figure(figsize=(6.4, 4.8), layout="constrained")
     ax = fig.add_subplot()
-    ranked = sorted(elasticities(result).items(), key=lambda kv: -abs(kv[1]))
+    ranked = most_sensitive(result)
     bounds = {n: (lo, hi) for n, lo, hi in prob.free}
     if len(ranked) == 1:
-        name = ranked[0][0]
+        name = ranked[0]
         grid = np.linspace(*bounds[name], 4 * points)
         values = dict(result.parameters)
         values[name] = grid
@@ -59,7 +59,7 @@ def landscape_figure(result, points: int = 25):
         ax.set_ylabel(objective)
         ax.legend(fontsize=8)
         return fig
-    (x_name, _), (y_name, _) = ranked[0], ranked[1]
+    x_name, y_name = ranked[0], ranked[1]
     xs = np.linspace(*bounds[x_name], points)
     ys = np.linspace(*bounds[y_name], points)
     X, Y = np.meshgrid(xs, ys)
