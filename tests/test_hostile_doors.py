@@ -208,3 +208,81 @@ def test_an_objective_and_constraint_of_zero_at_the_default_design(capsys, tmp_p
     assert "| rms:acceleration:z_s | - | 0 | 0 | 0 % |" in rows
     data = json.loads((tmp_path / "out" / "optimum.json").read_text())
     assert data["objective"] == 0.0
+
+
+# ------------------------------------------------------------ plot-study
+
+PLOT_STUDY = """model = "quarter_car"
+title = "plot"
+[parameters]
+k_s = [20000, 30000, 40000]
+[road]
+kind = "iso8608"
+class = ["B", "C"]
+speed = [10.0, 20.0]
+[run]
+metrics = ["spectral_rms:deflection:suspension"]
+"""
+METRIC = "spectral_rms:deflection:suspension"
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory):
+    pytest.importorskip("zarr")
+    from motoride import study
+
+    folder = tmp_path_factory.mktemp("plot_study")
+    (folder / "s.toml").write_text(PLOT_STUDY)
+    study.run(study.read(str(folder / "s.toml")), str(folder / "s.zarr"), quiet=True)
+    return folder / "s.zarr"
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--x", "k_s", "--y", "k_s"], "--y k_s is the --x axis too"),
+        (["--x", "k_s", "--at", "class=Z"], "--at class=Z: not a value of the axis; it has B, C"),
+        (["--x", "k_s", "--at", "k_s=20000"], "--at k_s=20000 fixes the --x axis"),
+        (["--at", "class=B", "--at", "speed=10", "--at", "k_s=20000"], "--at fixes every axis"),
+        (["--x", "speed", "--at", "class=B", "--at", "speed=10", "--at", "k_s=20000"],
+         "fixes the --x axis"),
+    ],
+)  # fmt: skip
+def test_plot_study_axes_that_make_no_figure_are_one_line(capsys, tmp_path, store, args, message):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "p.png"
+    line = main_error(capsys, "plot-study", str(store), "--metric", METRIC, *args, "--out", out)
+    assert message in line, line
+    assert not out.exists()
+
+
+def test_plot_study_at_a_text_axis_and_its_title(capsys, tmp_path, store):
+    pytest.importorskip("matplotlib")
+    from motoride import study
+    from motoride.plots.study import figure
+
+    data = study.load(str(store))
+    fig = figure(data, METRIC, "speed", None, {"class": "C", "k_s": "20000"})
+    title = fig.axes[0].get_title()
+    assert "class = C" in title and "k_s = 20000" in title, title
+    (line,) = fig.axes[0].get_lines()
+    expected = data[METRIC].sel({"class": "C", "k_s": 20000.0}).transpose("speed").values
+    assert list(line.get_ydata()) == list(expected)
+
+
+@pytest.mark.parametrize(
+    ("make", "what"),
+    [
+        (lambda p: p.write_text("not a store"), "is a regular file"),
+        (lambda p: __import__("os").mkfifo(p), "is a FIFO"),
+        (lambda p: None, "does not exist"),
+    ],
+)
+def test_plot_study_says_what_a_store_path_is(capsys, tmp_path, make, what):
+    pytest.importorskip("matplotlib")
+    path = tmp_path / "s.zarr"
+    make(path)
+    line = main_error(
+        capsys, "plot-study", str(path), "--metric", "m", "--out", tmp_path / "p.png"
+    )
+    assert f"store {path} {what}" in line, line

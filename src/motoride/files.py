@@ -28,7 +28,15 @@ from pathlib import Path
 
 from motoride.errors import FileError
 
-__all__ = ["build_folder", "folder_target", "read_text", "refresh", "target", "write"]
+__all__ = [
+    "build_folder",
+    "folder_target",
+    "read_folder",
+    "read_text",
+    "refresh",
+    "target",
+    "write",
+]
 
 READ_LIMIT = 1 << 20
 """Largest input file motoride reads (parameter, study files), bytes."""
@@ -313,6 +321,43 @@ def _mode_dir() -> int:
     umask = os.umask(0)
     os.umask(umask)
     return 0o777 & ~umask
+
+
+def _kind(mode: int) -> str:
+    """What a file of ``mode`` is, in words."""
+    for test, words in (
+        (stat.S_ISREG, "a regular file"),
+        (stat.S_ISFIFO, "a FIFO (named pipe)"),
+        (stat.S_ISSOCK, "a socket"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+    ):
+        if test(mode):
+            return words
+    return "not a folder"
+
+
+def read_folder(path: str | os.PathLike, *, option: str = "path", what: str = "a folder") -> Path:
+    """``path``, checked to be an existing folder (followed through a link) to read from.
+
+    Raises
+    ------
+    FileError
+        A name that does not exist, or is a file, a FIFO, a device or a socket: the
+        message says which.
+    """
+    text = os.fspath(path)
+    if not isinstance(text, str) or not text.strip():
+        raise FileError(f"{option} {_shown(str(text))} is not allowed: give {what}")
+    try:
+        info = os.stat(text)
+    except FileNotFoundError:
+        raise FileError(f"{option} {text} does not exist") from None
+    except OSError as error:
+        raise FileError(f"{option} {text}: cannot be read ({error.strerror})") from None
+    if not stat.S_ISDIR(info.st_mode):
+        raise FileError(f"{option} {text} is {_kind(info.st_mode)}, not {what}")
+    return Path(text)
 
 
 def read_text(path: str | os.PathLike, *, option: str = "path", limit: int = READ_LIMIT) -> str:

@@ -34,6 +34,7 @@ def sweep(args: argparse.Namespace) -> int:
 def plot_study(args: argparse.Namespace) -> int:
     plots.require("plot-study")
     files.target(args.out, option="--out", overwrite=args.force, suffixes=plots.FORMATS)
+    files.read_folder(args.store, option="store", what="a study store (a folder)")
     dataset = load(args.store)
     from motoride.plots.study import figure  # matplotlib, now known to be there
 

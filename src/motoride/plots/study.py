@@ -53,15 +53,37 @@ def _select(dataset, at: dict[str, str]):
                     f"{', '.join(f'{v:g}' for v in values[:8])}{'...' if values.size > 8 else ''}"
                 )
         else:
-            matches = np.flatnonzero(values.astype(str) == text)
-            if matches.size == 0:
+            matches = [k for k, v in enumerate(values.tolist()) if str(v) == text]
+            if not matches:
                 raise StudyError(
                     f"--at {name}={text}: not a value of the axis; it has "
                     f"{', '.join(map(str, values))}"
                 )
-            index = int(matches[0])
+            index = matches[0]
         dataset = dataset.isel({name: index})
     return dataset
+
+
+def _check_axes(dataset, x: str | None, y: str | None, at: dict[str, str]) -> None:
+    """Refuse axes that cannot make a figure: ``--y`` the same as ``--x``, an axis both
+    drawn and fixed, every axis fixed."""
+    if y is not None and y == x:
+        raise StudyError(f"--y {y} is the --x axis too: a contour needs two different axes")
+    for name, option in ((x, "--x"), (y, "--y")):
+        if name is not None and name in at:
+            raise StudyError(
+                f"--at {name}={at[name]} fixes the {option} axis: give {option} another axis "
+                "or leave it out of --at"
+            )
+    if "design" in dataset.dims:
+        return
+    axes = [str(d) for d in dataset.dims]
+    varying = [d for d in axes if dataset.sizes[d] > 1]
+    if varying and all(d in at for d in varying):
+        raise StudyError(
+            f"--at fixes every axis ({', '.join(varying)}): one design is no figure; leave "
+            "the axis to draw against out of --at"
+        )
 
 
 def figure(dataset, metric: str, x: str | None = None, y: str | None = None, at=None):
@@ -88,9 +110,13 @@ def figure(dataset, metric: str, x: str | None = None, y: str | None = None, at=
         raise StudyError(
             f"unknown metric {metric!r}: the study has {', '.join(map(str, dataset.data_vars))}"
         )
-    data = _select(dataset, dict(at or {}))
+    at = dict(at or {})
+    _check_axes(dataset, x, y, at)
+    data = _select(dataset, at)
     road = json.loads(dataset.attrs.get("road", "{}"))
     title = f"{dataset.attrs.get('title', '')}: {metric} on {_road_text(road)}"
+    if at:
+        title += " at " + ", ".join(f"{name} = {text}" for name, text in at.items())
     fig = Figure(figsize=(7.0, 4.4), layout="constrained")
     ax = fig.add_subplot()
     ax.set_title(title, fontsize=9)
