@@ -286,3 +286,26 @@ def test_plot_study_says_what_a_store_path_is(capsys, tmp_path, make, what):
         capsys, "plot-study", str(path), "--metric", "m", "--out", tmp_path / "p.png"
     )
     assert f"store {path} {what}" in line, line
+
+
+# ------------------------------------------------------------ negative numbers as values
+
+
+@pytest.mark.parametrize("text", ["-1e-300", "-1E+2", "-.5e1", "-2.", "-3", "-0.25", "-inf"])
+def test_a_negative_number_in_any_notation_is_a_value(text):
+    from motoride.cli import build_parser
+
+    args = build_parser().parse_args(["simulate", "--castor", text, "--xi-0", text])
+    assert args.castor == float(text) and args.road_xi_0 == float(text)
+    args = build_parser().parse_args(["random-road", "--band", text, text])
+    assert args.road_band == [float(text)] * 2
+
+
+def test_a_negative_castor_in_scientific_notation_is_checked_as_a_value(capsys):
+    line = main_error(capsys, "params", "--castor", "-1e-300")
+    assert "castor_deg = -1e-300 is not allowed" in line, line
+
+
+def test_an_unknown_option_is_still_an_option(capsys):
+    line = main_error(capsys, "params", "--castor", "-x")
+    assert "expected one argument" in line, line

@@ -9,10 +9,27 @@ their defaults are the library's own.  Each command names its function as
 from __future__ import annotations
 
 import argparse
+import re
 
 from motoride.generated import MODELS
 
-__all__ = ["ROAD_FLAGS", "Formatter", "build_parser", "road_flag"]
+__all__ = ["NEGATIVE_NUMBER", "ROAD_FLAGS", "Formatter", "Parser", "build_parser", "road_flag"]
+
+NEGATIVE_NUMBER = re.compile(
+    r"^-(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?$|^-(?:inf|infinity|nan)$", re.IGNORECASE
+)
+"""What argparse must take for a value, not an option: a negative number in any notation
+Python's ``float`` reads (``-1e-300``, ``-.5``, ``-inf``; argparse's own pattern misses
+exponents)."""
+
+
+class Parser(argparse.ArgumentParser):
+    """An argparse parser that reads ``--castor -1e-300`` as a value (:data:`NEGATIVE_NUMBER`);
+    no option of motoride looks like a number, so nothing else changes."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBER
 
 
 class Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
@@ -185,12 +202,12 @@ def build_parser() -> argparse.ArgumentParser:
     from motoride.roads.options import KINDS
     from motoride.spectral.frequency import DEFAULT_F_RANGE, DEFAULT_POINTS
 
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="motoride",
         description="Ride models of vehicles, derived from their energies, simulated exactly.",
         formatter_class=Formatter,
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
     model, as_json, grid, contact = (
         _model_options(),
