@@ -309,3 +309,23 @@ def test_a_negative_castor_in_scientific_notation_is_checked_as_a_value(capsys):
 def test_an_unknown_option_is_still_an_option(capsys):
     line = main_error(capsys, "params", "--castor", "-x")
     assert "expected one argument" in line, line
+
+
+# ------------------------------------------------------------ ranges
+
+
+@pytest.mark.parametrize(
+    ("step", "message"),
+    [("1e-320", "gives more than 10^308 values"), ("5e-324", "more than 10^308"),
+     ("1e-4", "gives 100000001 values")],
+)  # fmt: skip
+def test_a_step_too_fine_for_a_range_is_one_line(capsys, tmp_path, step, message):
+    study = tmp_path / "s.toml"
+    study.write_text(
+        'model = "quarter_car"\n[parameters]\n'
+        f"k_s = {{ start = 20000, stop = 30000, step = {step} }}\n"
+        '[road]\nkind = "sine"\nspeed = { start = 10, stop = 20, step = 5 }\n'
+        '[run]\nt_end = 0.5\nmetrics = ["peak:acceleration:z_s"]\n'
+    )
+    line = main_error(capsys, "sweep", str(study), "--out", str(tmp_path / "s.zarr"))
+    assert "k_s" in line and message in line and "at most 10^7" in line, line

@@ -169,9 +169,15 @@ def axis_values(name: str, value: object, design: str, where: str):
                 raise fail(
                     where, f"{label}: step = {shown(step)} is not allowed: must be a number > 0"
                 )
-            count = math.floor((stop - start) / step * (1 + 1e-12)) + 1
-            if count > 10**7:
-                raise fail(where, f"{label}: {count} values are not allowed: at most 10^7")
+            span = (stop - start) / step * (1 + 1e-12)  # inf for a subnormal step
+            if not span < 10**7:
+                many = f"{math.floor(span) + 1}" if math.isfinite(span) else "more than 10^308"
+                raise fail(
+                    where,
+                    f"{label}: step = {step!r} gives {many} values, which is not allowed: "
+                    "at most 10^7",
+                )
+            count = math.floor(span) + 1
             values = start + step * np.arange(count)
         if design != "grid":
             return (), (float(values.min()), float(values.max()))
