@@ -329,3 +329,33 @@ def test_a_step_too_fine_for_a_range_is_one_line(capsys, tmp_path, step, message
     )
     line = main_error(capsys, "sweep", str(study), "--out", str(tmp_path / "s.zarr"))
     assert "k_s" in line and message in line and "at most 10^7" in line, line
+
+
+# ------------------------------------------------------------ road heights
+
+
+@pytest.mark.parametrize("height", ["1e308", "inf", "-1e200", "nan", "1500"])
+def test_a_profile_height_out_of_range_names_the_file_and_line(capsys, tmp_path, height):
+    profile = tmp_path / "road.csv"
+    profile.write_text(f"x,height\n0,0\n1,0.01\n2,{height}\n3,0\n")
+    line = main_error(capsys, "simulate", "--road", "profile", "--file", profile, "--t-end", "0.5")
+    assert f"{profile}, line 4: height = {float(height)!r} m is not allowed" in line, line
+    assert "+-1000 m" in line and "stiff" not in line
+
+
+@pytest.mark.parametrize(
+    ("args", "name"),
+    [(["--xi-0", "1e308"], "xi_0"), (["--road", "bump", "--height", "-1e200"], "height")],
+)
+def test_a_road_height_out_of_range_is_the_road_s_fault(capsys, args, name):
+    line = main_error(capsys, "simulate", *args, "--t-end", "0.5")
+    assert line.startswith(f"motoride simulate: error: {name} = ") and "road height" in line
+
+
+def test_a_profile_of_python_names_its_sample():
+    import motoride
+
+    with pytest.raises(motoride.MotorideError, match=r"Profile: height\[1\] = 1e\+308 m"):
+        motoride.Profile([0.0, 1.0, 2.0], [0.0, 1e308, 0.0])
+    road = motoride.Profile([0.0, 1.0], [0.0, 1000.0])  # the limit itself is a road
+    assert road.height[1] == 1000.0

@@ -35,7 +35,16 @@ from motoride.solve.excitation import (
     SwitchedTerm,
 )
 
-__all__ = ["DEFAULT_SPEED", "REAR_INPUTS", "Bump", "Profile", "Road", "Sine"]
+__all__ = [
+    "DEFAULT_SPEED",
+    "MAX_HEIGHT",
+    "REAR_INPUTS",
+    "Bump",
+    "Profile",
+    "Road",
+    "Sine",
+    "check_heights",
+]
 
 DEFAULT_SPEED = 13.88
 """Speed of every road unless given, m/s: the paper's 13.88 m/s (50 km/h)."""
@@ -43,6 +52,28 @@ DEFAULT_SPEED = 13.88
 RearInput = Literal["paper", "delay"]
 REAR_INPUTS: tuple[str, ...] = ("paper", "delay")
 """Readings of the rear input of :class:`Sine`."""
+
+
+MAX_HEIGHT = 1000.0
+"""Largest road height (and amplitude) allowed, m: a road's heights are measured from its
+mean level, and a ride model's response to kilometres is no ride (nor, near 1e308, a
+number); an altitude profile must have its mean level taken off first."""
+
+
+def check_heights(name: str, values: ArrayLike, where: str = "") -> NDArray[np.float64]:
+    """``values`` (m) as floats, refused in one line unless every one is finite and within
+    +-:data:`MAX_HEIGHT`; ``where`` names the road (a profile's file) in the message."""
+    heights = np.asarray(values, dtype=float)
+    bad = np.flatnonzero(~(np.abs(heights) <= MAX_HEIGHT))
+    if bad.size:
+        k = int(bad[0])
+        label = f"{name}[{k}]" if heights.ndim else name
+        value = float(heights.reshape(-1)[k])
+        raise RoadError(
+            f"{where}{label} = {value!r} m is not allowed: a road height must be finite and "
+            f"within +-{MAX_HEIGHT:g} m of the road's mean level"
+        )
+    return heights
 
 
 def _rates_finite(speed: float, length: float, amplitude: float, name: str) -> None:
@@ -136,7 +167,8 @@ class Sine:
     rear_input: RearInput = "paper"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "xi_0", check_real("xi_0", self.xi_0, "m", RoadError))
+        xi_0 = check_real("xi_0", self.xi_0, "m", RoadError)
+        object.__setattr__(self, "xi_0", float(check_heights("xi_0", xi_0)))
         object.__setattr__(
             self, "wavelength", check_positive("wavelength", self.wavelength, "m", RoadError)
         )
@@ -209,7 +241,8 @@ class Bump:
     start: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "height", check_real("height", self.height, "m", RoadError))
+        height = check_real("height", self.height, "m", RoadError)
+        object.__setattr__(self, "height", float(check_heights("height", height)))
         object.__setattr__(self, "length", check_positive("length", self.length, "m", RoadError))
         object.__setattr__(self, "speed", check_positive("speed", self.speed, "m/s", RoadError))
         object.__setattr__(self, "start", check_real("start", self.start, "m", RoadError))
@@ -295,6 +328,7 @@ class Profile:
                 f"{x.shape}"
             )
         check_increasing("x", x, "m", RoadError)
+        check_heights("height", height, "Profile: ")
         object.__setattr__(self, "x", x)
         object.__setattr__(self, "height", height)
         object.__setattr__(self, "speed", check_positive("speed", self.speed, "m/s", RoadError))

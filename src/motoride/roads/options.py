@@ -29,7 +29,7 @@ from types import MappingProxyType
 import numpy as np
 
 from motoride.errors import RoadError
-from motoride.roads.basic import Bump, Profile, Sine
+from motoride.roads.basic import MAX_HEIGHT, Bump, Profile, Sine, check_heights
 from motoride.roads.iso8608 import (
     DEFAULT_BAND,
     WAVINESS,
@@ -173,7 +173,7 @@ def read_profile(path: str, option: str = "[road] file") -> tuple[np.ndarray, np
     from motoride.files import read_text
 
     text = read_text(path, option=option, limit=64 * 2**20)
-    rows = []
+    rows, lines = [], []
     for number, line in enumerate(text.splitlines(), 1):
         line = line.strip()
         if not line or line.startswith("#"):
@@ -193,7 +193,13 @@ def read_profile(path: str, option: str = "[road] file") -> tuple[np.ndarray, np
                 "two, x (m) and height (m)"
             )
         rows.append(values)
+        lines.append(number)
     if len(rows) < 2:
         raise RoadError(f"{option} {path} holds {len(rows)} samples: a profile needs 2")
     data = np.array(rows)
-    return data[:, 0], data[:, 1]
+    heights = data[:, 1]
+    bad = np.flatnonzero(~(np.abs(heights) <= MAX_HEIGHT))
+    if bad.size:  # named by its file and line, in the words of the one check
+        line = lines[int(bad[0])]
+        check_heights("height", heights[bad[0]], f"{option} {path}, line {line}: ")
+    return data[:, 0], heights
