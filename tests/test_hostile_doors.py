@@ -8,7 +8,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import assert_user_error, main_error
+from conftest import main_error
 
 PYTHON = [sys.executable, "-m", "motoride"]
 
@@ -359,3 +359,55 @@ def test_a_profile_of_python_names_its_sample():
         motoride.Profile([0.0, 1.0, 2.0], [0.0, 1e308, 0.0])
     road = motoride.Profile([0.0, 1.0], [0.0, 1000.0])  # the limit itself is a road
     assert road.height[1] == 1000.0
+
+
+# ------------------------------------------------------------ the package face
+
+
+def test_the_rooms_are_attributes_of_motoride_without_matplotlib_on_import():
+    code = (
+        "import sys, motoride\n"
+        "assert 'matplotlib' not in sys.modules and 'numpy' not in sys.modules\n"
+        "plots = motoride.plots\n"
+        "assert 'matplotlib' not in sys.modules, 'motoride.plots drew in matplotlib'\n"
+        "r = motoride.simulate(road=motoride.Bump(height=0.08, length=0.3), t_end=0.5,\n"
+        "                      contact='unilateral')\n"
+        "figure = motoride.plots.contact(r)\n"
+        "assert type(figure).__name__ == 'Figure'\n"
+        "assert motoride.spectral.damped_modes and motoride.study.load\n"
+        "assert 'plots' in dir(motoride)\n"
+        "try:\n"
+        "    motoride.nothing\n"
+        "except AttributeError:\n"
+        "    pass\n"
+        "else:\n"
+        "    raise SystemExit('motoride.nothing was found')\n"
+    )
+    pytest.importorskip("matplotlib")
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False
+    )
+    assert result.returncode == 0, result.stderr
+
+
+def test_no_room_below_plots_reaches_it_through_the_face():
+    """The lazy face closes no cycle: the architecture test reads every import (lazy ones
+    too); what it cannot see is ``motoride.plots`` reached as an attribute, so no module
+    below the plots (nothing plots imports) does that."""
+    import ast
+    from pathlib import Path
+
+    source = Path(__file__).resolve().parent.parent / "src"
+    above = ("motoride.plots", "motoride.paper", "motoride.cli", "motoride.__main__")
+    for path in (source / "motoride").rglob("*.py"):
+        parts = path.relative_to(source).with_suffix("").parts
+        module = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        if module.startswith(above):
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            assert not (
+                isinstance(node, ast.Attribute)
+                and node.attr == "plots"
+                and isinstance(node.value, ast.Name)
+                and node.value.id == "motoride"
+            ), f"{module} reaches motoride.plots through the package face"

@@ -8,7 +8,9 @@
 Importing motoride loads only its error classes and the names of its models;
 numpy is loaded with the first name that needs it (``motoride.model``,
 ``motoride.simulate``, ...), SciPy when a function needs it, and SymPy only to
-derive a model (``motoride derive``, ``make derive``).
+derive a model (``motoride derive``, ``make derive``).  Its rooms are attributes too,
+imported on first use: ``motoride.plots.contact(response)`` needs no ``import
+motoride.plots`` first (and matplotlib is loaded only when a figure is drawn).
 """
 
 import importlib
@@ -47,7 +49,29 @@ _DEFINED_IN = {
 }
 
 
+# The rooms a user reaches as attributes (``motoride.plots.contact(r)``), each imported on
+# first access; none of them imports matplotlib, SciPy or SymPy on import.  No room may reach
+# another through this face (each imports what it needs by name), so it closes no cycle.
+_ROOMS = (
+    "comfort",
+    "design",
+    "files",
+    "models",
+    "paper",
+    "plots",
+    "roads",
+    "simulation",
+    "solve",
+    "spectral",
+    "study",
+)
+
+
 def __getattr__(name: str):
+    if name in _ROOMS:
+        value = importlib.import_module(f"motoride.{name}")
+        globals()[name] = value
+        return value
     module = _DEFINED_IN.get(name)
     if module is None:
         raise AttributeError(f"module 'motoride' has no attribute {name!r}")
@@ -57,7 +81,7 @@ def __getattr__(name: str):
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_DEFINED_IN))
+    return sorted(set(globals()) | set(_DEFINED_IN) | set(_ROOMS))
 
 
 def optimize(study):
