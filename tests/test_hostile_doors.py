@@ -7,6 +7,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from conftest import main_error
 
@@ -411,3 +412,124 @@ def test_no_room_below_plots_reaches_it_through_the_face():
                 and isinstance(node.value, ast.Name)
                 and node.value.id == "motoride"
             ), f"{module} reaches motoride.plots through the package face"
+
+
+# ------------------------------------------------------------ modes: one per degree of freedom
+
+ONE_DOF = """'''One mass on a spring and a damper over the road.'''
+
+import sympy as sp
+
+from motoride.derivation import Model, Parameter, Wheel, d, dynamicsymbols
+
+z = dynamicsymbols("z")
+xi = dynamicsymbols("xi")
+m, k, c = sp.symbols("m k c", positive=True)
+
+MODEL = Model(
+    name="one_dof",
+    title="1-DOF: a mass on a spring and a damper",
+    source="closed form",
+    conventions=__doc__,
+    coordinates=(z,),
+    coordinate_meanings=("mass vertical displacement, m",),
+    inputs=(xi,),
+    input_meanings=("road height, m",),
+    input_positions=(sp.Integer(0),),
+    parameters=(
+        Parameter(m, "mass", 100.0, "mass"),
+        Parameter(k, "stiffness", 40000.0, "stiffness"),
+        Parameter(c, "damping", 1000.0, "damping"),
+    ),
+    T=m * d(z) ** 2 / 2,
+    V=k * (z - xi) ** 2 / 2,
+    R=c * (d(z) - d(xi)) ** 2 / 2,
+    wheels=(Wheel("wheel", z, xi, k, c, meaning="the spring and damper"),),
+    mode_names={z: "bounce"},
+)
+"""
+
+
+@pytest.fixture(scope="module")
+def one_dof(tmp_path_factory):
+    pytest.importorskip("sympy")
+    path = tmp_path_factory.mktemp("one_dof") / "one_dof.py"
+    path.write_text(ONE_DOF)
+    return str(path)
+
+
+@pytest.mark.parametrize("c", [1000.0, 4000.0 * (1 - 1e-9), 20000.0, 4000.0 * 3.0])
+def test_one_dof_modes_are_the_closed_form(one_dof, c):
+    """m x'' + c x' + k x = 0: omega_n = sqrt(k / m), zeta = c / (2 sqrt(k m)), whether
+    the roots are a complex pair (zeta < 1) or two real ones (zeta > 1)."""
+    import math
+
+    import motoride
+    from motoride.spectral.modes import damped_modes
+
+    m, k = 100.0, 40000.0
+    modes = damped_modes(motoride.model(one_dof, m=m, k=k, c=c))
+    omega_n = math.sqrt(k / m)
+    zeta = c / (2.0 * math.sqrt(k * m))
+    assert modes.natural_frequency_hz.shape == (1,)
+    assert modes.natural_frequency_hz[0] == pytest.approx(omega_n / (2 * math.pi), rel=1e-9)
+    assert modes.damping_ratio[0] == pytest.approx(zeta, rel=1e-7)
+    if zeta < 1.0:
+        assert modes.oscillatory[0] and modes.real.eigenvalues.size == 0
+        omega_d = omega_n * math.sqrt(1.0 - zeta**2)
+        assert modes.damped_frequency_hz[0] == pytest.approx(omega_d / (2 * math.pi), rel=1e-6)
+    else:
+        assert modes.overdamped[0] and modes.damped_frequency_hz[0] == 0.0
+        root = omega_n * math.sqrt(zeta**2 - 1.0)
+        expected = [-zeta * omega_n + root, -zeta * omega_n - root]  # the slower first
+        np.testing.assert_allclose(modes.real.eigenvalues, expected, rtol=1e-9)
+        np.testing.assert_allclose(modes.real.time_constant_s, [-1 / r for r in expected])
+        assert list(modes.real.dof) == [0, 0]
+
+
+def test_the_motorcycle_has_six_modes_its_seat_overdamped_at_its_undamped_frequency():
+    """6 degrees of freedom, 6 natural frequencies: the seat's two real roots are one
+    overdamped mode whose natural frequency, sqrt(lambda_1 lambda_2), is (nearly: the
+    seat is lightly coupled) the undamped seat frequency of K phi = omega^2 M phi."""
+    import motoride
+    from motoride.spectral.modes import damped_modes, undamped_modes
+
+    bike = motoride.model()
+    modes, undamped = damped_modes(bike), undamped_modes(bike)
+    assert modes.natural_frequency_hz.shape == (6,)
+    assert list(modes.natural_frequency_hz) == sorted(modes.natural_frequency_hz)
+    (seat,) = np.flatnonzero(modes.overdamped)
+    assert modes.names[seat] == "seat" and modes.damping_ratio[seat] > 1.0
+    lam = modes.real.eigenvalues
+    assert modes.natural_frequency_hz[seat] == pytest.approx(
+        np.sqrt(lam.prod()) / (2 * np.pi), rel=1e-12
+    )
+    k = list(undamped.names).index("seat")
+    assert modes.natural_frequency_hz[seat] == pytest.approx(undamped.frequency_hz[k], rel=1e-3)
+    # Every eigenvalue of A is accounted for: 5 pairs and the 2 real roots.
+    pairs = modes.eigenvalues[modes.oscillatory]
+    every = np.concatenate([pairs, np.conj(pairs), lam])
+    np.testing.assert_allclose(
+        np.sort_complex(every), np.sort_complex(np.linalg.eigvals(bike.state_space().A)),
+        rtol=1e-9,
+    )  # fmt: skip
+    # every underdamped mode's f_n is |lambda| / 2 pi
+    np.testing.assert_allclose(
+        modes.natural_frequency_hz[modes.oscillatory], np.abs(pairs) / (2 * np.pi), rtol=1e-12
+    )
+
+
+def test_modes_prints_one_row_per_degree_of_freedom(capsys):
+    from motoride.cli import main
+
+    assert main(["modes", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert len(data["modes"]) + len(data["overdamped_modes"]) == 6
+    (seat,) = data["overdamped_modes"]
+    assert seat["name"] == "seat" and seat["damping_ratio"] > 1.0
+    assert len(seat["eigenvalues_per_s"]) == 2 and all(t > 0 for t in seat["time_constants_s"])
+    assert {root["mode"] for root in data["overdamped"]} == {"seat"}
+    assert main(["modes"]) == 0
+    table = capsys.readouterr().out.split("overdamped (real")[0]
+    rows = [line for line in table.splitlines()[2:] if line and not line.startswith("f_n")]
+    assert len(rows) == 6 and rows[-1].startswith("seat")

@@ -122,15 +122,24 @@ def test_overdamped_quarter_car_reports_its_real_eigenvalues():
     real = np.sort(roots[np.abs(roots.imag) < 1e-9].real)[::-1]  # smallest |lambda| first
     assert real.size == 2  # the closed form says so: the test depends on it
     modes = damped_modes(car)
-    assert modes.overdamped.sum() == 2 and modes.oscillatory.sum() == 1
-    np.testing.assert_allclose(modes.eigenvalues[modes.overdamped].real, real, rtol=1e-9)
-    np.testing.assert_array_equal(modes.eigenvalues[modes.overdamped].imag, 0.0)
+    # One mode per degree of freedom: a pair, and the two real roots as one overdamped mode.
+    assert modes.overdamped.sum() == 1 and modes.oscillatory.sum() == 1
+    np.testing.assert_allclose(modes.real.eigenvalues, real, rtol=1e-9)
+    np.testing.assert_allclose(modes.real.time_constant_s, -1.0 / real, rtol=1e-9)
     np.testing.assert_array_equal(modes.damped_frequency_hz[modes.overdamped], 0.0)
-    # Nothing dropped: the three modes stand for all four roots (a pair and two reals).
-    both = np.concatenate([modes.eigenvalues, np.conj(modes.eigenvalues[modes.oscillatory])])
+    (k,) = np.flatnonzero(modes.overdamped)
+    assert list(modes.real.dof) == [k, k]
+    omega_n = np.sqrt(real.prod())
+    assert modes.natural_frequency_hz[k] == pytest.approx(omega_n / (2 * np.pi), rel=1e-9)
+    assert modes.damping_ratio[k] == pytest.approx(-real.sum() / (2 * omega_n), rel=1e-9)
+    assert modes.damping_ratio[k] > 1.0
+    # Nothing dropped: the modes stand for all four roots (a pair and two reals).
+    pair = modes.eigenvalues[modes.oscillatory]
+    both = np.concatenate([pair, np.conj(pair), modes.real.eigenvalues])
     np.testing.assert_allclose(np.sort_complex(both), np.sort_complex(roots), rtol=1e-9)
     summary = spectral.mode_summary(car)
     assert len(summary["modes"]) == 1 and len(summary["overdamped"]) == 2
+    assert len(summary["overdamped_modes"]) == 1
     decay = [row["decay_rate_per_s"] for row in summary["overdamped"]]
     np.testing.assert_allclose(decay, -real, rtol=1e-9)
 
@@ -154,10 +163,11 @@ def test_motorcycle_modes_are_named_and_the_seat_is_overdamped():
     modes = damped_modes(motoride.model())
     names = set(modes.names[modes.oscillatory])
     assert {"bounce", "pitch", "front wheel hop", "rear wheel hop", "rider"} <= names
-    assert modes.overdamped.sum() == 2 and modes.oscillatory.sum() == 5
-    assert modes.eigenvalues.shape == (7,)  # 5 pairs + 2 real of the 12 eigenvalues
-    assert len(set(modes.names[modes.oscillatory])) == 5  # no name twice
-    assert set(modes.names[modes.overdamped]) == {"seat"}
+    assert modes.overdamped.sum() == 1 and modes.oscillatory.sum() == 5
+    assert modes.eigenvalues.shape == (6,)  # one per degree of freedom: 5 pairs, 2 real roots
+    assert modes.real.eigenvalues.shape == (2,)
+    assert len(set(modes.names)) == 6  # no name twice
+    assert set(modes.names[modes.overdamped]) == {"seat"} and set(modes.real.names) == {"seat"}
     # Energy shares are shares.
     np.testing.assert_allclose(modes.energy.sum(axis=-1), 1.0, rtol=1e-12)
     assert (modes.energy > -1e-12).all()

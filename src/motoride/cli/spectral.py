@@ -24,8 +24,11 @@ def modes(args: argparse.Namespace) -> int:
     if args.json:
         emit_json(summary)
         return 0
-    found, overdamped = summary["modes"], summary["overdamped"]
-    emit(f"# {bike.name}: {len(found)} oscillatory modes, {len(overdamped)} overdamped")
+    found, overdamped = summary["modes"], summary["overdamped_modes"]
+    emit(
+        f"# {bike.name}: {bike.n} degrees of freedom, {len(found)} oscillatory modes, "
+        f"{len(overdamped)} overdamped"
+    )
     rows = [
         [
             mode["name"],
@@ -35,13 +38,24 @@ def modes(args: argparse.Namespace) -> int:
         ]
         for mode in found
     ]
+    rows += [
+        [
+            mode["name"],
+            fixed(mode["natural_frequency_hz"]),
+            "-",
+            "-" if mode["damping_ratio"] is None else fixed(mode["damping_ratio"]),
+        ]
+        for mode in overdamped
+    ]
+    rows.sort(key=lambda row: float(row[1]))
     emit(table(["mode", "f_n, Hz", "f_d, Hz", "zeta"], rows))
+    emit("f_n: the undamped natural frequency |lambda| (overdamped: sqrt(lambda_1 lambda_2))")
     if overdamped:
         emit("overdamped (real eigenvalues, not oscillating):")
         rows = [
-            [mode["name"], number(mode["eigenvalue_per_s"]), number(mode["time_constant_s"], 4)]
-            for mode in overdamped
-            if mode["time_constant_s"] is not None
+            [root["mode"], number(root["eigenvalue_per_s"]), number(root["time_constant_s"], 4)]
+            for root in summary["overdamped"]
+            if root["time_constant_s"] is not None
         ]
         emit(table(["mode", "lambda, 1/s", "time constant, s"], rows))
     undamped = ", ".join(f"{m['name']} {fixed(m['frequency_hz'])}" for m in summary["undamped"])
