@@ -30,8 +30,10 @@ def test_matrices_json(capsys):
 def test_simulate_json_shape(capsys):
     assert main(["simulate", "--t-end", "2", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert set(data) == {"max_abs", "t_peak", "rms"}
-    for key in data:
+    assert set(data) == {"model", "model_source", "max_abs", "t_peak", "rms", "outputs"}
+    assert data["model"] == "motorcycle"
+    assert "deflection:front" in data["outputs"]
+    for key in ("max_abs", "t_peak", "rms"):
         assert set(data[key]) == {"displacement", "velocity", "acceleration"}
         assert set(data[key]["acceleration"]) == {"z_usf", "z_usr", "z_v", "z_s", "theta", "z_h"}
 

@@ -533,3 +533,112 @@ def test_modes_prints_one_row_per_degree_of_freedom(capsys):
     table = capsys.readouterr().out.split("overdamped (real")[0]
     rows = [line for line in table.splitlines()[2:] if line and not line.startswith("f_n")]
     assert len(rows) == 6 and rows[-1].startswith("seat")
+
+
+# ------------------------------------------------------------ smaller items
+
+
+def test_frf_plot_draws_every_output(tmp_path):
+    pytest.importorskip("matplotlib")
+    import motoride
+    from motoride.spectral.frequency import frequency_response
+
+    bike = motoride.model()
+    outputs = ["acceleration:z_h", "deflection:front", "tyre_load:rear"]
+    response = frequency_response(bike, np.geomspace(0.5, 20.0, 50), outputs)
+    figure = motoride.plots.transmissibility(response, outputs)
+    axes = figure.axes
+    assert len(axes) == 6  # magnitude and phase of each
+    titles = [ax.get_title() for ax in axes[::2]]
+    assert "deflection front" in titles[1] and "tyre load rear" in titles[2], titles
+    for k in range(len(outputs)):  # each magnitude curve is that output's |H|
+        (front, _rear) = axes[2 * k].get_lines()
+        np.testing.assert_allclose(front.get_ydata(), np.abs(response.H[:, k, 0]), rtol=1e-12)
+
+
+def test_frf_command_plots_every_output(tmp_path, monkeypatch):
+    pytest.importorskip("matplotlib")
+    from motoride import plots
+    from motoride.cli import main
+
+    drawn = []
+    real = plots.transmissibility
+    monkeypatch.setattr(
+        plots,
+        "transmissibility",
+        lambda r, output, **kw: drawn.append(output) or real(r, output, **kw),
+    )
+    args = ["frf", "--output", "acceleration:z_h", "--output", "deflection:front"]
+    assert main([*args, "--points", "5", "--plot", str(tmp_path / "f.png")]) == 0
+    assert drawn == [["acceleration:z_h", "deflection:front"]]
+    assert (tmp_path / "f.png").stat().st_size > 0
+
+
+def test_simulate_prints_the_named_outputs_as_python_gives_them(capsys):
+    import motoride
+    from motoride.cli import main
+
+    assert main(["simulate", "--model", "quarter_car", "--t-end", "1", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["model"] == "quarter_car" and data["model_source"] == "quarter_car"
+    r = motoride.simulate(motoride.model("quarter_car"), t_end=1.0)
+    for name in ("tyre_load:wheel", "deflection:suspension"):
+        peak = r.peak(name)
+        entry = data["outputs"][name]
+        assert entry["max_abs"] == peak.value and entry["t_peak"] == peak.time
+        assert entry["signed"] == peak.signed and entry["rms"] == r.rms(name)
+    assert data["outputs"]["tyre_load:wheel"]["unit"] == "N"
+    assert main(["simulate", "--model", "quarter_car", "--t-end", "1"]) == 0
+    text = capsys.readouterr().out
+    row = next(line for line in text.splitlines() if line.startswith("deflection:suspension"))
+    assert f"{r.peak('deflection:suspension').value:.6g}" in row
+
+
+def test_simulate_warns_of_lost_contact_as_comfort_does(capsys):
+    from motoride.cli import main
+
+    hard = ["--road", "bump", "--height", "0.08", "--length", "0.3", "--t-end", "1"]
+    assert main(["simulate", *hard]) == 0
+    simulated = [line for line in capsys.readouterr().out.splitlines() if "contact" in line]
+    assert main(["comfort", *hard]) == 0
+    comforted = [line for line in capsys.readouterr().out.splitlines() if "contact" in line]
+    assert simulated == comforted and len(simulated) == 2
+    assert simulated[0].startswith("contact LOST: front tyre leaves the road at t = ")
+    assert main(["simulate", "--t-end", "1"]) == 0
+    assert "contact: every tyre stays on the road" in capsys.readouterr().out
+
+
+def test_the_bump_s_height_and_length_reach_every_door(capsys):
+    """--height and --length (the bump's road options) give the same peak from the command
+    line as from Python, and they do change it."""
+    import motoride
+    from motoride.cli import main
+
+    road = ["--road", "bump", "--height", "0.03", "--length", "0.8", "--t-end", "1"]
+    assert main(["simulate", *road, "--json"]) == 0
+    cli = json.loads(capsys.readouterr().out)["max_abs"]["acceleration"]["z_h"]
+    bump = motoride.Bump(height=0.03, length=0.8)
+    python = motoride.simulate(road=bump, t_end=1.0).peak("acceleration", "z_h").value
+    assert cli == pytest.approx(python, rel=1e-12)
+    assert (
+        motoride.simulate(road=motoride.Bump(), t_end=1.0).peak("acceleration", "z_h").value
+        != python
+    )
+    metric = ["--metric", "peak:acceleration:z_h", "--param", "k_v", "--json"]
+    assert main(["sensitivity", *road, *metric]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["metrics"]["peak:acceleration:z_h"]["value"] == pytest.approx(python, rel=1e-12)
+
+
+def test_version_is_the_package_s(capsys):
+    from importlib import metadata
+
+    import motoride
+    from motoride.cli import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(["--version"])
+    assert exit_.value.code == 0
+    expected = metadata.version("motoride")
+    assert capsys.readouterr().out == f"motoride {expected}\n"
+    assert motoride.__version__ == expected  # the two homes agree

@@ -10,10 +10,19 @@ from __future__ import annotations
 
 import argparse
 import re
+import sys
 
 from motoride.generated import MODELS
 
-__all__ = ["NEGATIVE_NUMBER", "ROAD_FLAGS", "Formatter", "Parser", "build_parser", "road_flag"]
+__all__ = [
+    "NEGATIVE_NUMBER",
+    "ROAD_FLAGS",
+    "Formatter",
+    "Parser",
+    "build_parser",
+    "road_flag",
+    "version",
+]
 
 NEGATIVE_NUMBER = re.compile(
     r"^-(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?$|^-(?:inf|infinity|nan)$", re.IGNORECASE
@@ -197,6 +206,33 @@ def _assignment(text: str) -> tuple[str, str]:
     return name.strip(), value.strip()
 
 
+def version() -> str:
+    """motoride's version, from the installed package's metadata (the version the
+    packaging tools read from ``pyproject.toml``); the package's ``__version__`` when it
+    runs uninstalled, from a source tree."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("motoride")
+    except metadata.PackageNotFoundError:
+        import motoride
+
+        return motoride.__version__
+
+
+class _Version(argparse.Action):
+    """``--version``: the version looked up only when asked (no metadata read otherwise)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        try:
+            sys.stdout.write(f"motoride {version()}\n")
+            sys.stdout.flush()
+        except (AttributeError, OSError) as error:  # closed, full: as every result
+            reason = getattr(error, "strerror", None) or "it is closed"
+            parser.exit(2, f"motoride: error: cannot write to standard output: {reason}\n")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``motoride`` command's parser, every subcommand with its options."""
     from motoride.roads.options import KINDS
@@ -206,6 +242,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="motoride",
         description="Ride models of vehicles, derived from their energies, simulated exactly.",
         formatter_class=Formatter,
+    )
+    parser.add_argument(
+        "--version", action=_Version, nargs=0, help="print motoride's version and exit"
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True

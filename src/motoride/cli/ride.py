@@ -69,13 +69,67 @@ def _write_files(args: argparse.Namespace, response, title: str) -> None:
         plots.save(figure, args.plot, overwrite=args.force, option="--plot")
 
 
+def _named_outputs(bike, response) -> dict[str, dict]:
+    """Each named output of the model (tyre loads, deflections, ...): its peak, signed
+    value and time, and its r.m.s., from the response's own reductions."""
+    out = {}
+    for spec in bike.outputs:
+        peak = response.peak(spec.key)
+        out[spec.key] = {
+            "max_abs": float(peak.value),
+            "signed": float(peak.signed),
+            "t_peak": float(peak.time),
+            "rms": float(response.rms(spec.key)),
+            "unit": bike.output_unit(spec.key),
+        }
+    return out
+
+
+def _wheels(bike, response) -> dict:
+    """The suspension and tyre criteria of each wheel (none without wheels or gravity)."""
+    return suspension_criteria(response) if bike.wheels and bike.has_gravity else {}
+
+
+def _contact_lines(wheels) -> list[str]:
+    """The one-line verdict on the tyres' contact of a run with glued tyres: each tyre
+    that leaves the road (total load below zero), or that every one stays on it."""
+    lost = [(name, c) for name, c in wheels.items() if c.contact_lost]
+    if not lost:
+        return ["contact: every tyre stays on the road (total load > 0 throughout)"]
+    lines = []
+    for name, c in lost:
+        count = len(c.loss_intervals)
+        lines.append(
+            f"contact LOST: {name} tyre leaves the road at t = {fixed(c.first_loss_time)} s "
+            f"({fixed(c.time_without_contact)} s without contact in {count} interval"
+            f"{'s' if count > 1 else ''}); the linear model does not hold from then on"
+        )
+    return lines
+
+
+def _print_contact_state(response, wheels) -> None:
+    """What the tyres and stops did: a unilateral run's report, else the verdict on the
+    glued tyres' contact (and any stops' engagements)."""
+    report = getattr(response, "contact", None)
+    if report is not None and report.unilateral:
+        _print_contact(response)
+        return
+    if wheels:
+        for line in _contact_lines(wheels):
+            emit(line)
+    if report is not None:  # glued tyres with stops: the stops' engagements
+        _print_contact(response)
+
+
 def simulate_command(args: argparse.Namespace) -> int:
     bike, road, response = _simulation(args)
     summary = response.summary()
+    named = _named_outputs(bike, response)
     _write_files(args, response, _title(bike, road))
     if args.json:
         contact = _contact(response)
-        emit_json(summary if contact is None else {**summary, "contact": contact})
+        out = {"model": bike.name, "model_source": bike.source, **summary, "outputs": named}
+        emit_json(out if contact is None else {**out, "contact": contact})
         return 0
     emit(f"# {_title(bike, road)}: {response.t.size} samples over {number(response.t[-1])} s")
     rows = []
@@ -100,15 +154,33 @@ def simulate_command(args: argparse.Namespace) -> int:
         "r.m.s. d2q/dt2",
     ]
     emit(table([*header, "unit of q"], rows, "<>>>>><"))
+    if named:
+        emit()
+        rows = [
+            [
+                key,
+                number(entry["max_abs"]),
+                number(entry["signed"]),
+                fixed(entry["t_peak"]),
+                number(entry["rms"]),
+                entry["unit"],
+            ]
+            for key, entry in named.items()
+        ]
+        emit(table(["output", "max |y|", "signed", "t at max", "r.m.s.", "unit"], rows,
+                   "<>>>><"))  # fmt: skip
     emit("peaks are the largest magnitude (either sign); times in s")
-    _print_contact(response)
+    wheels = _wheels(bike, response)
+    if wheels and getattr(response, "contact", None) is None:
+        emit()  # (a contact report opens with its own blank line)
+    _print_contact_state(response, wheels)
     return 0
 
 
 def comfort(args: argparse.Namespace) -> int:
     bike, road, response = _simulation(args)
     iso = ride_comfort(response) if bike.occupants else None
-    wheels = suspension_criteria(response) if bike.wheels and bike.has_gravity else {}
+    wheels = _wheels(bike, response)
     _write_files(args, response, _title(bike, road))
     if args.json:
         emit_json(
@@ -234,20 +306,5 @@ def comfort(args: argparse.Namespace) -> int:
         "deflection: positive in extension; tyre load: positive in compression; "
         f"static loads with g = {bike.gravity:g} m/s^2"
     )
-    report = getattr(response, "contact", None)
-    if report is not None and report.unilateral:
-        _print_contact(response)
-        return 0
-    lost = [(name, c) for name, c in wheels.items() if c.contact_lost]
-    if not lost:
-        emit("contact: every tyre stays on the road (total load > 0 throughout)")
-    for name, c in lost:
-        count = len(c.loss_intervals)
-        emit(
-            f"contact LOST: {name} tyre leaves the road at t = {fixed(c.first_loss_time)} s "
-            f"({fixed(c.time_without_contact)} s without contact in {count} interval"
-            f"{'s' if count > 1 else ''}); the linear model does not hold from then on"
-        )
-    if report is not None:  # glued tyres with stops: the stops' engagements
-        _print_contact(response)
+    _print_contact_state(response, wheels)
     return 0

@@ -88,8 +88,8 @@ def transmissibility(args: argparse.Namespace) -> int:
                 "narrower range"
             )
     if args.plot:
-        dense = frequency_response(bike, np.geomspace(f_min, f_max, max(points, 400)), outputs[:1])
-        figure = plots.transmissibility(dense, outputs[0], speed=speed)
+        dense = frequency_response(bike, np.geomspace(f_min, f_max, max(points, 400)), outputs)
+        figure = plots.transmissibility(dense, list(dense.outputs), speed=speed)
         plots.save(figure, args.plot, overwrite=args.force, option="--plot")
 
     def curve(h: np.ndarray) -> dict[str, list[float]]:

@@ -8,6 +8,7 @@ which of them are rotations, its named outputs).
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -239,18 +240,18 @@ def _label_log_axis(axis) -> None:
 
 def transmissibility(
     response: FrequencyResponse,
-    output: str,
+    output: str | Sequence[str],
     speed: float | None = None,
     member: tuple[int, ...] = (),
     title: str = "",
 ):
-    """Magnitude and phase of the frequency responses from the road inputs to one output.
+    """Magnitude and phase of the frequency responses from the road inputs to outputs.
 
     Parameters
     ----------
     response : motoride.spectral.frequency.FrequencyResponse
-    output : str
-        One of ``response.outputs``.
+    output : str or sequence of str
+        One or more of ``response.outputs``: each gets its magnitude and phase axes.
     speed : float, optional
         Also draw the single-track response at this speed (m/s): the rear
         wheel on the front wheel's profile, delayed by the wheelbase.
@@ -261,38 +262,43 @@ def transmissibility(
     Returns
     -------
     matplotlib.figure.Figure
-        Magnitude (log-log, output unit per m of road) above phase (deg).
+        For each output, magnitude (log-log, output unit per m of road) above phase (deg).
     """
     Figure = _figure_class()
-    k = response.index(output)
-    curves = {
-        f"from {name}": response.H[member][..., k, j] for j, name in enumerate(response.inputs)
-    }
-    if speed is not None:
-        curves[f"single track at {speed:g} m/s"] = response.single_track(speed)[member][..., k]
-    figure = Figure(figsize=(7.0, 5.0), layout="constrained")
-    top, bottom = figure.subplots(2, 1, sharex=True)
+    outputs = [output] if isinstance(output, str) else list(output)
+    if not outputs:
+        raise MotorideError("transmissibility: give at least one output to draw")
+    indices = [response.index(name) for name in outputs]
+    track = None if speed is None else response.single_track(speed)[member]
+    figure = Figure(figsize=(7.0, 1.0 + 4.0 * len(outputs)), layout="constrained")
+    axes = np.atleast_1d(figure.subplots(2 * len(outputs), 1, sharex=True))
     f = response.f
     shown = f > 0.0
-    for label, h in curves.items():
-        style = "-" if label.startswith("single") else "--"
-        width = 1.2 if label.startswith("single") else 0.9
-        top.loglog(f[shown], np.abs(h[shown]), style, lw=width, label=label)
-        bottom.semilogx(f[shown], np.degrees(np.angle(h[shown])), style, lw=width)
-    unit = _tex_unit(response.units[k])
-    top.set_ylabel(f"|H|, ({unit})/m")
-    bottom.set_ylabel("phase, deg")
-    bottom.set_ylim(-180.0, 180.0)
-    bottom.set_yticks(np.arange(-180.0, 181.0, 90.0))
-    bottom.set_xlabel("frequency $f$, Hz")
-    _label_log_axis(bottom.xaxis)
-    for ax in (top, bottom):
-        ax.grid(True, which="both", lw=0.3)
-    top.legend(fontsize=8)
     model = response._model
-    top.set_title(
-        title or f"{model.name}: {output_label(model, output)} per metre of road", fontsize=10
-    )
+    for row, (name, k) in enumerate(zip(outputs, indices, strict=True)):
+        top, bottom = axes[2 * row], axes[2 * row + 1]
+        curves = {
+            f"from {u}": response.H[member][..., k, j] for j, u in enumerate(response.inputs)
+        }
+        if track is not None:
+            curves[f"single track at {speed:g} m/s"] = track[..., k]
+        for label, h in curves.items():
+            style = "-" if label.startswith("single") else "--"
+            width = 1.2 if label.startswith("single") else 0.9
+            top.loglog(f[shown], np.abs(h[shown]), style, lw=width, label=label)
+            bottom.semilogx(f[shown], np.degrees(np.angle(h[shown])), style, lw=width)
+        unit = _tex_unit(response.units[k])
+        top.set_ylabel(f"|H|, ({unit})/m")
+        bottom.set_ylabel("phase, deg")
+        bottom.set_ylim(-180.0, 180.0)
+        bottom.set_yticks(np.arange(-180.0, 181.0, 90.0))
+        for ax in (top, bottom):
+            ax.grid(True, which="both", lw=0.3)
+        top.legend(fontsize=8)
+        heading = f"{model.name}: {output_label(model, name)} per metre of road"
+        top.set_title(title if (title and row == 0) else heading, fontsize=10)
+    axes[-1].set_xlabel("frequency $f$, Hz")
+    _label_log_axis(axes[-1].xaxis)
     return figure
 
 
