@@ -17,7 +17,14 @@ ROOT = Path(__file__).resolve().parent.parent
 SOURCE = ROOT / "src"
 
 LAYERS = (
-    ("motoride", "motoride.errors", "motoride.budget", "motoride.files", "motoride.generated"),
+    (
+        "motoride",
+        "motoride.errors",
+        "motoride.budget",
+        "motoride.files",
+        "motoride.generated",
+        "motoride.progress",
+    ),
     ("motoride.models",),
     ("motoride.solve",),
     ("motoride.roads", "motoride.comfort"),

@@ -642,3 +642,83 @@ def test_version_is_the_package_s(capsys):
     expected = metadata.version("motoride")
     assert capsys.readouterr().out == f"motoride {expected}\n"
     assert motoride.__version__ == expected  # the two homes agree
+
+
+# ------------------------------------------------------------ progress on stderr
+
+
+class _Terminal:
+    """A stream that says it is a terminal."""
+
+    def __init__(self):
+        self.text = []
+
+    def isatty(self):
+        return True
+
+    def write(self, text):
+        self.text.append(text)
+
+    def flush(self):
+        pass
+
+
+def test_progress_lines_every_few_seconds_off_a_terminal(monkeypatch):
+    import io
+
+    from motoride import progress as module
+
+    clock = iter(range(0, 1000, 3))  # each look at the clock is 3 s later
+    monkeypatch.setattr(module.time, "monotonic", lambda: float(next(clock)))
+    stream = io.StringIO()
+    p = module.Progress("sensitivity", 4, "parameter", stream=stream)
+    for name in ("k_1", "c_1", "k_v", "c_v"):
+        p.add(1, name)
+    lines = stream.getvalue().splitlines()
+    assert 1 <= len(lines) <= 4, lines  # at most one per LINE_EVERY (5 s)
+    assert lines[0].startswith("sensitivity: ") and "/4 parameters" in lines[0], lines
+    quiet = io.StringIO()
+    q = module.Progress("sensitivity", 4, "parameter", quiet=True, stream=quiet)
+    q.add(4)
+    assert quiet.getvalue() == ""
+
+
+def test_progress_on_a_terminal_is_a_bar():
+    pytest.importorskip("tqdm")
+    from motoride.progress import Progress
+
+    stream = _Terminal()
+    with Progress("optimize", None, "model evaluation", stream=stream) as p:
+        assert p.bar is not None
+        p.add(3, "start 1 of 6")
+    assert p.bar is None
+
+
+def test_sensitivity_and_optimize_report_progress_on_stderr_only(capsys, monkeypatch, tmp_path):
+    from motoride import progress as module
+    from motoride.cli import main
+
+    monkeypatch.setattr(module, "LINE_EVERY", 0.0)  # a line at every step
+    args = [
+        "sensitivity",
+        "--model",
+        "quarter_car",
+        "--t-end",
+        "1",
+        "--metric",
+        "rms:deflection:suspension",
+    ]
+    assert main(args) == 0
+    shown = capsys.readouterr()
+    assert main([*args, "--quiet"]) == 0
+    quiet = capsys.readouterr()
+    assert shown.out == quiet.out and quiet.err == ""  # never on stdout
+    lines = shown.err.splitlines()
+    assert lines[-1].startswith("sensitivity: 5/5 parameters (100 %)"), lines
+    study = tmp_path / "s.toml"
+    study.write_text(STUDY.format(xi_0=0.025, bound=0.05))
+    assert main(["optimize", str(study)]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert err and err[0].startswith("optimize: 1 model evaluation, ") and "(start 1 of" in err[0]
+    assert main(["optimize", str(study), "--quiet"]) == 0
+    assert capsys.readouterr().err == ""

@@ -10,7 +10,9 @@ from motoride import files, plots
 from motoride.cli.format import emit, emit_json, number, table
 from motoride.cli.inputs import model_from_args, road_from_args, stops_from_args
 from motoride.design.optimum import optimize as solve
+from motoride.design.sensitivities import free_parameters
 from motoride.design.sensitivities import sensitivity as compute
+from motoride.progress import Progress
 from motoride.study import read
 
 __all__ = ["optimize", "sensitivity"]
@@ -36,17 +38,20 @@ def sensitivity(args: argparse.Namespace) -> int:
     road = road_from_args(args)
     spectral = args.road == "iso8608"
     metrics = args.metrics or _default_metrics(model, spectral)
-    result = compute(
-        model,
-        road,
-        metrics,
-        args.free or None,
-        t_end=args.t_end,
-        dt=args.dt,
-        contact=args.contact,
-        stops=stops_from_args(args),
-        min_flight=args.min_flight,
-    )
+    free = args.free or free_parameters(model)
+    with Progress("sensitivity", len(free), "parameter", quiet=args.quiet) as progress:
+        result = compute(
+            model,
+            road,
+            metrics,
+            free,
+            t_end=args.t_end,
+            dt=args.dt,
+            contact=args.contact,
+            stops=stops_from_args(args),
+            min_flight=args.min_flight,
+            progress=progress,
+        )
     if args.json:
         emit_json(
             {
@@ -94,7 +99,9 @@ def sensitivity(args: argparse.Namespace) -> int:
 
 
 def optimize(args: argparse.Namespace) -> int:
-    result = solve(read(args.study))
+    study = read(args.study)
+    with Progress("optimize", None, "model evaluation", quiet=args.quiet) as progress:
+        result = solve(study, progress)
     if args.out is not None:
         _write(result, args.out)
     if args.json:

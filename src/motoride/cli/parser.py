@@ -324,10 +324,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME",
         help="a parameter (repeatable; default: every one that is not zero)",
     )
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p = add("optimize", "optimise a design with exact gradients ([optimize] of a study file)",
             [as_json], "design:optimize")  # fmt: skip
     p.add_argument("study", metavar="STUDY.toml", help="a study file with an [optimize] section")
     p.add_argument("--out", metavar="DIR", help="write the optimum, comparison and figures here")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p = add("sweep", "run a design study from a study file into a Zarr store", [as_json],
             "study:sweep")  # fmt: skip
     p.add_argument("study", metavar="STUDY.toml", help="the study file (see the README)")

@@ -198,10 +198,12 @@ def _free(table, model, study: Study, where: str):
 class _Evaluator:
     """Metrics and exact gradients at a point, each point computed once, counted."""
 
-    def __init__(self, prob: Problem):
+    def __init__(self, prob: Problem, progress=None):
         self.prob = prob
         self.cache: dict[tuple, tuple[dict, dict]] = {}
         self.count = 0
+        self.progress = progress
+        self.stage = ""
         lo = np.array([b[1] for b in prob.free])
         hi = np.array([b[2] for b in prob.free])
         self.lo, self.span = lo, hi - lo
@@ -217,6 +219,8 @@ class _Evaluator:
             return self.cache[key]
         self.count += 1
         result = evaluate(self.prob, self.parameters(np.array(key)))
+        if self.progress is not None:
+            self.progress.add(1, self.stage)
         values = {m: np.array([r[0][m] for r in result]) for m in self.prob.metrics}
         grads = {
             m: np.array([[r[1][m][n] for n in self.prob.names] for r in result]) * self.span
@@ -444,8 +448,11 @@ def _explain_infeasible(prob: Problem, evaluator: _Evaluator, ends) -> StudyErro
     )
 
 
-def optimize(study: Study | str) -> Optimum:
+def optimize(study: Study | str, progress=None) -> Optimum:
     """Solve the ``[optimize]`` problem of a study (a Study or the path of its file).
+
+    ``progress`` (a :class:`~motoride.progress.Progress`), if given, counts the model
+    evaluations, noting which start (or point of a front) is running.
 
     Raises
     ------
@@ -454,9 +461,11 @@ def optimize(study: Study | str) -> Optimum:
     """
     spec = read(study) if isinstance(study, str) else study
     prob = problem(spec)
-    evaluator = _Evaluator(prob)
+    evaluator = _Evaluator(prob, progress)
     ends = []
-    for z0 in _starts(prob, evaluator):
+    starts = _starts(prob, evaluator)
+    for k, z0 in enumerate(starts):
+        evaluator.stage = f"start {k + 1} of {len(starts)}"
         z, result = _solve(prob, evaluator, z0)
         values, _ = evaluator(z)
         f = _value(prob, values[prob.objectives[0]])
@@ -468,6 +477,7 @@ def optimize(study: Study | str) -> Optimum:
     z = best[0]
     front = []
     if len(prob.objectives) == 2:
+        evaluator.stage = "the Pareto front"
         front = _front(prob, evaluator, z, [e[0] for e in feasible])
     values, _ = evaluator(z)
     reference_z = _starts(prob, evaluator)[0]

@@ -121,6 +121,7 @@ def sensitivity(
     contact: str = "linear",
     stops: Sequence[object] | None = None,
     min_flight: float | None = None,
+    progress=None,
 ) -> Sensitivity:
     """Metrics of one parameter set and their derivatives.
 
@@ -144,6 +145,9 @@ def sensitivity(
         As for :func:`motoride.simulate`: a model's declared stops act unless
         ``stops=()``; with unilateral contact or stops, the derivatives are central
         differences of the exact event-driven runs.
+    progress : motoride.progress.Progress, optional
+        Counts the parameters done (one by one where the derivatives are solved
+        parameter by parameter, all at once where one batch gives them).
     """
     if model.shape:
         raise MotorideError(f"sensitivity needs one parameter set, not a batch of {model.shape}")
@@ -174,6 +178,8 @@ def sensitivity(
         gradient.update({k: {p: float(x[0]) for p, x in by.items()} for k, by in g.items()})
         units.update(u)
         method.update(dict.fromkeys(spectral, "exact"))
+        if progress is not None and not timed:
+            progress.add(len(names))
     if timed:
         for metric in parse(model, timed):
             if metric.kind == "contact_lost":
@@ -184,8 +190,10 @@ def sensitivity(
         if run.switched:
             v, g, u = central_differences(run, timed, names)
             how = "central differences"
+            if progress is not None:
+                progress.add(len(names))
         else:
-            v, g, u = time_gradient(run, timed, names)
+            v, g, u = time_gradient(run, timed, names, progress)
             how = "exact"
         values.update(v)
         gradient.update(g)

@@ -35,11 +35,12 @@ _ROOTS = ("rms", "a_w", "vdv", "mtvv", "a_v")
 """Metrics that are a root of a mean: not differentiable where they vanish."""
 
 
-def time_gradient(run, names, parameters):
+def time_gradient(run, names, parameters, progress=None):
     """Time-domain metrics of one parameter set and their exact derivatives (floats).
 
     ``run`` is the :class:`~motoride.simulation.drive.Drive` of the linear model (no
-    contact, no stops) on its road and grid.
+    contact, no stops) on its road and grid; ``progress`` (a
+    :class:`~motoride.progress.Progress`), if given, counts the parameters done.
 
     A peak's derivative is dy/dp at the peak's time: exact while the peak is one smooth
     maximum; where two maxima of nearly the same height trade places, the metric has a
@@ -118,6 +119,8 @@ def time_gradient(run, names, parameters):
         )
         for name, g in derivative.items():
             gradient[name][parameter] = g
+        if progress is not None:
+            progress.add(1, parameter)
     return values, gradient, units
 
 
