@@ -102,7 +102,7 @@ def test_cli_writes_the_optimum_table_and_figures(tmp_path):
 def test_infeasible_constraints_say_which(tmp_path):
     path = tmp_path / "seat.toml"
     path.write_text(SEAT.replace("<= 0.0095", "<= 0.001"))
-    result = run_cli("optimize", path)
+    result = run_cli("optimize", path, "--quiet")  # the error alone: no progress lines
     assert_user_error(
         result, "constraint spectral_rms:deflection:seat <= 0.001 cannot hold within the bounds"
     )
