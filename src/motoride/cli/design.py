@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 
 from motoride import files, plots
-from motoride.cli.format import emit_json, number, table
+from motoride.cli.format import emit, emit_json, number, table
 from motoride.cli.inputs import model_from_args, road_from_args, stops_from_args
 from motoride.design.optimum import optimize as solve
+from motoride.design.sensitivities import free_parameters
 from motoride.design.sensitivities import sensitivity as compute
+from motoride.progress import Progress
 from motoride.study import read
 
 __all__ = ["optimize", "sensitivity"]
@@ -37,17 +38,20 @@ def sensitivity(args: argparse.Namespace) -> int:
     road = road_from_args(args)
     spectral = args.road == "iso8608"
     metrics = args.metrics or _default_metrics(model, spectral)
-    result = compute(
-        model,
-        road,
-        metrics,
-        args.free or None,
-        t_end=args.t_end,
-        dt=args.dt,
-        contact=args.contact,
-        stops=stops_from_args(args),
-        min_flight=args.min_flight,
-    )
+    free = args.free or free_parameters(model)
+    with Progress("sensitivity", len(free), "parameter", quiet=args.quiet) as progress:
+        result = compute(
+            model,
+            road,
+            metrics,
+            free,
+            t_end=args.t_end,
+            dt=args.dt,
+            contact=args.contact,
+            stops=stops_from_args(args),
+            min_flight=args.min_flight,
+            progress=progress,
+        )
     if args.json:
         emit_json(
             {
@@ -64,6 +68,7 @@ def sensitivity(args: argparse.Namespace) -> int:
                             {"parameter": p, "derivative": g, "elasticity": e}
                             for p, g, e in result.ranked(name)
                         ],
+                        **({"note": result.notes[name]} if name in result.notes else {}),
                     }
                     for name in metrics
                 },
@@ -71,28 +76,32 @@ def sensitivity(args: argparse.Namespace) -> int:
         )
         return 0
     where = f"ISO 8608 {road.spectrum.label}" if spectral else args.road
-    print(f"# {model.name} on {where} at {number(road.speed)} m/s: sensitivities")
+    emit(f"# {model.name} on {where} at {number(road.speed)} m/s: sensitivities")
     for name in metrics:
         unit = result.units[name]
         how = result.method[name]
-        print(f"\n{name} = {number(result.values[name])} {unit} ({how})".replace("  (", " ("))
+        emit(f"\n{name} = {number(result.values[name])} {unit} ({how})".replace("  (", " ("))
         rows = [
             [
                 p,
                 number(result.parameters[p]),
                 model.parameter_specs[p].unit,
-                number(g),
-                f"{e:+.4f}" if math.isfinite(e) else "-",
+                "-" if g is None else number(g),
+                "-" if e is None else f"{e:+.4f}",
             ]
             for p, g, e in result.ranked(name)
         ]
-        print(table(["parameter", "value", "unit", "d(metric)/dp", "elasticity"], rows, "<><>>"))
-    print("\nelasticity: (p / metric) d(metric)/dp, the % change of the metric per % of p")
+        emit(table(["parameter", "value", "unit", "d(metric)/dp", "elasticity"], rows, "<><>>"))
+        if name in result.notes:
+            emit(f"note: {result.notes[name]}")
+    emit("\nelasticity: (p / metric) d(metric)/dp, the % change of the metric per % of p")
     return 0
 
 
 def optimize(args: argparse.Namespace) -> int:
-    result = solve(read(args.study))
+    study = read(args.study)
+    with Progress("optimize", None, "model evaluation", quiet=args.quiet) as progress:
+        result = solve(study, progress)
     if args.out is not None:
         _write(result, args.out)
     if args.json:
@@ -100,7 +109,7 @@ def optimize(args: argparse.Namespace) -> int:
         return 0
     prob = result.problem
     objective = prob.objectives[0]
-    print(f"# {prob.study.title}: {' and '.join(prob.objectives)} over {len(prob.cases)} case(s)")
+    emit(f"# {prob.study.title}: {' and '.join(prob.objectives)} over {len(prob.cases)} case(s)")
     rows = [
         [
             n,
@@ -110,38 +119,66 @@ def optimize(args: argparse.Namespace) -> int:
         ]
         for n, lo, hi in prob.free
     ]
-    print(table(["parameter", "default design", "optimum", "bounds"], rows, "<>>>"))
-    print(_comparison(result))
-    change = result.objective / result.reference["objective"] - 1.0
-    print(
+    emit(table(["parameter", "default design", "optimum", "bounds"], rows, "<>>>"))
+    emit(_comparison(result))
+    emit(
         f"{objective}: {number(result.objective)} against {number(result.reference['objective'])}"
-        f" for the default design ({100 * change:+.1f} %); {result.evaluations} model "
-        "evaluations"
+        f" for the default design ({_change(result.reference['objective'], result.objective)});"
+        f" {result.evaluations} model evaluations"
     )
     if result.front:
-        print(f"Pareto front: {len(result.front)} points")
+        emit(f"Pareto front: {len(result.front)} points")
     if args.out is not None:
-        print(f"wrote {args.out}/")
+        emit(f"wrote {args.out}/")
     return 0
 
 
-def _comparison(result) -> str:
+def _change(reference: float, value: float) -> str:
+    """The relative change from ``reference``; where it is 0, the absolute change."""
+    if reference == 0.0:
+        return "0 %" if value == 0.0 else f"{number(value - reference, 4)} (from 0)"
+    return f"{100 * (value / reference - 1):+.1f} %"
+
+
+_COMPARISON = ["metric", "case", "default design", "optimum", "change"]
+
+
+def _comparison_rows(result) -> list[list[str]]:
     prob = result.problem
     rows = []
     for metric in prob.metrics:
         for k, case in enumerate(prob.cases):
             label = ", ".join(f"{a}={v}" for a, v in case.items()) or "-"
             ref, opt = result.reference["metrics"][metric][k], result.metrics[metric][k]
-            rows.append(
-                [metric, label, number(ref), number(opt), f"{100 * (opt / ref - 1):+.1f} %"]
-            )
-    return table(["metric", "case", "default design", "optimum", "change"], rows, "<<>>>")
+            rows.append([metric, label, number(ref), number(opt), _change(ref, opt)])
+    return rows
+
+
+def _comparison(result) -> str:
+    return table(_COMPARISON, _comparison_rows(result), "<<>>>")
+
+
+def _comparison_markdown(result) -> str:
+    """The comparison as a Markdown table (``comparison.md``)."""
+    lines = ["| " + " | ".join(_COMPARISON) + " |", "|---|---|---:|---:|---:|"]
+    for row in _comparison_rows(result):
+        lines.append("| " + " | ".join(cell.replace("|", "\\|") for cell in row) + " |")
+    title = result.problem.study.title
+    return "\n".join(
+        [
+            f"# {title}: default design against optimum"
+            if title
+            else "# Default design against optimum",
+            "",
+            *lines,
+        ]
+    )
 
 
 def _write(result, out: str) -> None:
     def build(folder: Path) -> None:
         (folder / "optimum.json").write_text(json.dumps(result.as_dict(), indent=2) + "\n")
-        (folder / "comparison.md").write_text(_comparison(result) + "\n")
+        (folder / "comparison.md").write_text(_comparison_markdown(result) + "\n")
         if result.front:
             first, second = result.problem.objectives
             lines = [",".join([first, second, *result.problem.names])]

@@ -9,10 +9,36 @@ their defaults are the library's own.  Each command names its function as
 from __future__ import annotations
 
 import argparse
+import re
+import sys
 
 from motoride.generated import MODELS
 
-__all__ = ["ROAD_FLAGS", "Formatter", "build_parser", "road_flag"]
+__all__ = [
+    "NEGATIVE_NUMBER",
+    "ROAD_FLAGS",
+    "Formatter",
+    "Parser",
+    "build_parser",
+    "road_flag",
+    "version",
+]
+
+NEGATIVE_NUMBER = re.compile(
+    r"^-(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?$|^-(?:inf|infinity|nan)$", re.IGNORECASE
+)
+"""What argparse must take for a value, not an option: a negative number in any notation
+Python's ``float`` reads (``-1e-300``, ``-.5``, ``-inf``; argparse's own pattern misses
+exponents)."""
+
+
+class Parser(argparse.ArgumentParser):
+    """An argparse parser that reads ``--castor -1e-300`` as a value (:data:`NEGATIVE_NUMBER`);
+    no option of motoride looks like a number, so nothing else changes."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBER
 
 
 class Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
@@ -180,17 +206,47 @@ def _assignment(text: str) -> tuple[str, str]:
     return name.strip(), value.strip()
 
 
+def version() -> str:
+    """motoride's version, from the installed package's metadata (the version the
+    packaging tools read from ``pyproject.toml``); the package's ``__version__`` when it
+    runs uninstalled, from a source tree."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("motoride")
+    except metadata.PackageNotFoundError:
+        import motoride
+
+        return motoride.__version__
+
+
+class _Version(argparse.Action):
+    """``--version``: the version looked up only when asked (no metadata read otherwise)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        try:
+            sys.stdout.write(f"motoride {version()}\n")
+            sys.stdout.flush()
+        except (AttributeError, OSError) as error:  # closed, full: as every result
+            reason = getattr(error, "strerror", None) or "it is closed"
+            parser.exit(2, f"motoride: error: cannot write to standard output: {reason}\n")
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``motoride`` command's parser, every subcommand with its options."""
     from motoride.roads.options import KINDS
     from motoride.spectral.frequency import DEFAULT_F_RANGE, DEFAULT_POINTS
 
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="motoride",
         description="Ride models of vehicles, derived from their energies, simulated exactly.",
         formatter_class=Formatter,
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    parser.add_argument(
+        "--version", action=_Version, nargs=0, help="print motoride's version and exit"
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     sub.required = True
     model, as_json, grid, contact = (
         _model_options(),
@@ -268,10 +324,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME",
         help="a parameter (repeatable; default: every one that is not zero)",
     )
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p = add("optimize", "optimise a design with exact gradients ([optimize] of a study file)",
             [as_json], "design:optimize")  # fmt: skip
     p.add_argument("study", metavar="STUDY.toml", help="a study file with an [optimize] section")
     p.add_argument("--out", metavar="DIR", help="write the optimum, comparison and figures here")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p = add("sweep", "run a design study from a study file into a Zarr store", [as_json],
             "study:sweep")  # fmt: skip
     p.add_argument("study", metavar="STUDY.toml", help="the study file (see the README)")

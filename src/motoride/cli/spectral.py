@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from motoride.cli.format import emit_json, fixed, number, table
+from motoride.cli.format import emit, emit_json, fixed, number, table
 from motoride.cli.inputs import checked_outputs, model_from_args, road_from_args
 from motoride.errors import MotorideError, check_integer, check_positive
 
@@ -24,8 +24,11 @@ def modes(args: argparse.Namespace) -> int:
     if args.json:
         emit_json(summary)
         return 0
-    found, overdamped = summary["modes"], summary["overdamped"]
-    print(f"# {bike.name}: {len(found)} oscillatory modes, {len(overdamped)} overdamped")
+    found, overdamped = summary["modes"], summary["overdamped_modes"]
+    emit(
+        f"# {bike.name}: {bike.n} degrees of freedom, {len(found)} oscillatory modes, "
+        f"{len(overdamped)} overdamped"
+    )
     rows = [
         [
             mode["name"],
@@ -35,17 +38,28 @@ def modes(args: argparse.Namespace) -> int:
         ]
         for mode in found
     ]
-    print(table(["mode", "f_n, Hz", "f_d, Hz", "zeta"], rows))
-    if overdamped:
-        print("overdamped (real eigenvalues, not oscillating):")
-        rows = [
-            [mode["name"], number(mode["eigenvalue_per_s"]), number(mode["time_constant_s"], 4)]
-            for mode in overdamped
-            if mode["time_constant_s"] is not None
+    rows += [
+        [
+            mode["name"],
+            fixed(mode["natural_frequency_hz"]),
+            "-",
+            "-" if mode["damping_ratio"] is None else fixed(mode["damping_ratio"]),
         ]
-        print(table(["mode", "lambda, 1/s", "time constant, s"], rows))
+        for mode in overdamped
+    ]
+    rows.sort(key=lambda row: float(row[1]))
+    emit(table(["mode", "f_n, Hz", "f_d, Hz", "zeta"], rows))
+    emit("f_n: the undamped natural frequency |lambda| (overdamped: sqrt(lambda_1 lambda_2))")
+    if overdamped:
+        emit("overdamped (real eigenvalues, not oscillating):")
+        rows = [
+            [root["mode"], number(root["eigenvalue_per_s"]), number(root["time_constant_s"], 4)]
+            for root in summary["overdamped"]
+            if root["time_constant_s"] is not None
+        ]
+        emit(table(["mode", "lambda, 1/s", "time constant, s"], rows))
     undamped = ", ".join(f"{m['name']} {fixed(m['frequency_hz'])}" for m in summary["undamped"])
-    print(f"undamped natural frequencies, Hz: {undamped}")
+    emit(f"undamped natural frequencies, Hz: {undamped}")
     return 0
 
 
@@ -74,8 +88,8 @@ def transmissibility(args: argparse.Namespace) -> int:
                 "narrower range"
             )
     if args.plot:
-        dense = frequency_response(bike, np.geomspace(f_min, f_max, max(points, 400)), outputs[:1])
-        figure = plots.transmissibility(dense, outputs[0], speed=speed)
+        dense = frequency_response(bike, np.geomspace(f_min, f_max, max(points, 400)), outputs)
+        figure = plots.transmissibility(dense, list(dense.outputs), speed=speed)
         plots.save(figure, args.plot, overwrite=args.force, option="--plot")
 
     def curve(h: np.ndarray) -> dict[str, list[float]]:
@@ -98,14 +112,14 @@ def transmissibility(args: argparse.Namespace) -> int:
         unit = f"({unit})/m" if "/" in unit else f"{unit}/m"
         heads = [f"|H {u}|" for u in bike.inputs] + (["|H track|"] if track is not None else [])
         along = "" if track is None else f", single track at {number(speed)} m/s"
-        print(f"# {bike.name}: {name} per metre of road, {unit}{along}")
+        emit(f"# {bike.name}: {name} per metre of road, {unit}{along}")
         rows = []
         for i, freq in enumerate(f):
             values = [abs(response.H[i, k, j]) for j in range(len(bike.inputs))]
             if track is not None:
                 values.append(abs(track[i, k]))
             rows.append([number(freq, 4), *(number(v) for v in values)])
-        print(table(["f, Hz", *heads], rows, ">" * (len(heads) + 1)))
+        emit(table(["f, Hz", *heads], rows, ">" * (len(heads) + 1)))
     return 0
 
 
@@ -161,7 +175,7 @@ def random_road(args: argparse.Namespace) -> int:
         emit_json(summary)
         return 0
     band = f"{road.band[0]:g}-{road.band[1]:g} cycles/m"
-    print(
+    emit(
         f"# {bike.name} on an ISO 8608 {road.label} road ({band}, r.m.s. height "
         f"{road.rms_height * 1e3:.3g} mm) at {plain.speed:g} m/s: spectral r.m.s."
     )
@@ -177,8 +191,8 @@ def random_road(args: argparse.Namespace) -> int:
             _percent(left_out_wk),
         ]
     )
-    print(table(["output", "r.m.s.", "unit", "variance outside the band"], rows, "<><>"))
-    print(
+    emit(table(["output", "r.m.s.", "unit", "variance outside the band"], rows, "<><>"))
+    emit(
         "variance outside the band: the share of the mean square the band leaves out, were "
         "the spectrum's power law to go on beyond it (estimated from the integrand's tails)"
     )

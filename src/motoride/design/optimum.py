@@ -115,7 +115,14 @@ def problem(study: Study) -> Problem:
                 f"{where}: [optimize] constraint {shown(text)} is not allowed: "
                 'write "<metric> <= <number>" or ">="'
             )
-        constraints.append((match[1], match[2], float(match[3])))
+        try:
+            bound = float(match[3])
+        except ValueError:
+            raise StudyError(
+                f"{where}: [optimize] constraint {shown(text)} is not allowed: its bound "
+                f"{match[3]!r} is not a number"
+            ) from None
+        constraints.append((match[1], match[2], bound))
     for name, op, bound in constraints:
         if not math.isfinite(bound):
             raise StudyError(
@@ -191,10 +198,12 @@ def _free(table, model, study: Study, where: str):
 class _Evaluator:
     """Metrics and exact gradients at a point, each point computed once, counted."""
 
-    def __init__(self, prob: Problem):
+    def __init__(self, prob: Problem, progress=None):
         self.prob = prob
         self.cache: dict[tuple, tuple[dict, dict]] = {}
         self.count = 0
+        self.progress = progress
+        self.stage = ""
         lo = np.array([b[1] for b in prob.free])
         hi = np.array([b[2] for b in prob.free])
         self.lo, self.span = lo, hi - lo
@@ -210,6 +219,8 @@ class _Evaluator:
             return self.cache[key]
         self.count += 1
         result = evaluate(self.prob, self.parameters(np.array(key)))
+        if self.progress is not None:
+            self.progress.add(1, self.stage)
         values = {m: np.array([r[0][m] for r in result]) for m in self.prob.metrics}
         grads = {
             m: np.array([[r[1][m][n] for n in self.prob.names] for r in result]) * self.span
@@ -235,7 +246,13 @@ def evaluate(prob: Problem, values: dict[str, float]) -> list[tuple[dict, dict]]
             dt=study.dt,
             contact=study.contact,
         )
-        out.append((result.values, result.gradient))
+        # A metric that vanishes where it is not differentiable (an r.m.s. of 0) is at
+        # its least there: 0 is a subgradient, so the search sees a flat point, not NaN.
+        gradient = {
+            m: {p: (0.0 if g is None else g) for p, g in by.items()}
+            for m, by in result.gradient.items()
+        }
+        out.append((result.values, gradient))
     return out
 
 
@@ -431,8 +448,11 @@ def _explain_infeasible(prob: Problem, evaluator: _Evaluator, ends) -> StudyErro
     )
 
 
-def optimize(study: Study | str) -> Optimum:
+def optimize(study: Study | str, progress=None) -> Optimum:
     """Solve the ``[optimize]`` problem of a study (a Study or the path of its file).
+
+    ``progress`` (a :class:`~motoride.progress.Progress`), if given, counts the model
+    evaluations, noting which start (or point of a front) is running.
 
     Raises
     ------
@@ -441,9 +461,11 @@ def optimize(study: Study | str) -> Optimum:
     """
     spec = read(study) if isinstance(study, str) else study
     prob = problem(spec)
-    evaluator = _Evaluator(prob)
+    evaluator = _Evaluator(prob, progress)
     ends = []
-    for z0 in _starts(prob, evaluator):
+    starts = _starts(prob, evaluator)
+    for k, z0 in enumerate(starts):
+        evaluator.stage = f"start {k + 1} of {len(starts)}"
         z, result = _solve(prob, evaluator, z0)
         values, _ = evaluator(z)
         f = _value(prob, values[prob.objectives[0]])
@@ -455,6 +477,7 @@ def optimize(study: Study | str) -> Optimum:
     z = best[0]
     front = []
     if len(prob.objectives) == 2:
+        evaluator.stage = "the Pareto front"
         front = _front(prob, evaluator, z, [e[0] for e in feasible])
     values, _ = evaluator(z)
     reference_z = _starts(prob, evaluator)[0]
@@ -531,12 +554,29 @@ def values_on(prob: Problem, values: dict[str, np.ndarray]) -> dict[str, np.ndar
     return out
 
 
-def elasticities(result: Optimum) -> dict[str, float]:
-    """``(p / f) df/dp`` of the (first) objective at the optimum, by free parameter."""
+def _objective_gradient(result: Optimum) -> tuple[float, np.ndarray]:
     prob = result.problem
     objective = prob.objectives[0]
     evaluated = evaluate(prob, result.parameters)
     values = np.array([r[0][objective] for r in evaluated])
     grads = np.array([[r[1][objective][n] for n in prob.names] for r in evaluated])
-    f, g = _combined(prob, values, grads)
-    return {n: result.parameters[n] / f * g[k] for k, n in enumerate(prob.names)}
+    return _combined(prob, values, grads)
+
+
+def elasticities(result: Optimum) -> dict[str, float | None]:
+    """``(p / f) df/dp`` of the (first) objective at the optimum, by free parameter; None
+    where the objective is 0 there (an elasticity of 0 is undefined)."""
+    f, g = _objective_gradient(result)
+    names = result.problem.names
+    if f == 0.0:
+        return dict.fromkeys(names)
+    return {n: result.parameters[n] / f * g[k] for k, n in enumerate(names)}
+
+
+def most_sensitive(result: Optimum) -> list[str]:
+    """The free parameters, the one the (first) objective is most sensitive to at the
+    optimum first: by ``|p df/dp|``, the order of the elasticities, defined at f = 0 too."""
+    _, g = _objective_gradient(result)
+    names = result.problem.names
+    size = {n: abs(result.parameters[n] * g[k]) for k, n in enumerate(names)}
+    return sorted(names, key=lambda n: -size[n])
