@@ -30,7 +30,8 @@ def test_matrices_json(capsys):
 def test_simulate_json_shape(capsys):
     assert main(["simulate", "--t-end", "2", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert set(data) == {"model", "model_source", "max_abs", "t_peak", "rms", "outputs"}
+    assert set(data) == {"model", "model_source", "max_abs", "t_peak", "rms", "outputs", "start"}
+    assert data["start"]["rule"] == "at rest at zero"  # the paper's sine
     assert data["model"] == "motorcycle"
     assert "deflection:front" in data["outputs"]
     for key in ("max_abs", "t_peak", "rms"):
