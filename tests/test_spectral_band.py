@@ -92,3 +92,15 @@ def test_random_road_reports_the_band_and_what_it_leaves_out():
     assert out["left_out_by_band"]["tyre_load:front"] == pytest.approx(expected, rel=1e-12)
     text = run_cli("random-road", "--class", "C", "--speed", "10").stdout
     assert "0.011-2.83 cycles/m" in text and "variance outside the band" in text
+
+
+def test_sensitivity_states_the_band_of_its_spectral_metrics():
+    import json
+
+    from tests.conftest import run_cli
+
+    args = ["sensitivity", "--road", "iso8608", "--band", "0.02", "5", "--quiet"]
+    text = run_cli(*args).stdout
+    assert "ISO 8608 class C (0.02-5 cycles/m)" in text.splitlines()[0]
+    out = json.loads(run_cli(*args, "--json").stdout)
+    assert out["band_cycles_per_m"] == [0.02, 5.0]

@@ -57,6 +57,7 @@ def sensitivity(args: argparse.Namespace) -> int:
             {
                 "model": model.name,
                 "road": args.road,
+                **({"band_cycles_per_m": list(road.spectrum.band)} if spectral else {}),
                 "speed": road.speed,
                 "parameters": result.parameters,
                 "metrics": {
@@ -75,7 +76,7 @@ def sensitivity(args: argparse.Namespace) -> int:
             }
         )
         return 0
-    where = f"ISO 8608 {road.spectrum.label}" if spectral else args.road
+    where = road.spectrum.described if spectral else args.road
     emit(f"# {model.name} on {where} at {number(road.speed)} m/s: sensitivities")
     for name in metrics:
         unit = result.units[name]

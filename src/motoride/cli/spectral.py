@@ -174,9 +174,8 @@ def random_road(args: argparse.Namespace) -> int:
     if args.json:
         emit_json(summary)
         return 0
-    band = f"{road.band[0]:g}-{road.band[1]:g} cycles/m"
     emit(
-        f"# {bike.name} on an ISO 8608 {road.label} road ({band}, r.m.s. height "
+        f"# {bike.name} on an {road.described} road (r.m.s. height "
         f"{road.rms_height * 1e3:.3g} mm) at {plain.speed:g} m/s: spectral r.m.s."
     )
     rows = [

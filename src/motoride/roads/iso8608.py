@@ -153,6 +153,12 @@ class RoadSpectrum:
             return f"class {self.road_class}"
         return f"Gd(n0) = {self.gd_n0:.4g} m^3, w = {self.waviness:g}"
 
+    @property
+    def described(self) -> str:
+        """``"ISO 8608 class C (0.011-2.83 cycles/m)"``: the spectrum and the band every
+        spectral value integrates over, as reports name it."""
+        return f"ISO 8608 {self.label} ({self.band[0]:g}-{self.band[1]:g} cycles/m)"
+
     def psd(self, n: ArrayLike) -> FloatArray:
         """``Gd(n)``, m^3, at spatial frequencies ``n`` (cycles/m, any shape); 0 off the band."""
         n = np.asarray(n, dtype=float)
