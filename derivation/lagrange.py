@@ -26,7 +26,9 @@ from dataclasses import dataclass
 import sympy as sp
 from sympy.core.function import AppliedUndef
 
-t = sp.Symbol("t")
+from .names import TIME, check_name
+
+t = sp.Symbol(TIME)
 """The time symbol coordinates and inputs depend on: the same as SymPy mechanics'
 ``dynamicsymbols._t``, so that models work with its ``LagrangesMethod`` too."""
 
@@ -34,7 +36,14 @@ t = sp.Symbol("t")
 def dynamicsymbols(names: str, level: int = 0):
     """Functions of time ``f(t)`` named by ``names`` (``"z_s z_u"``), as SymPy
     mechanics' ``dynamicsymbols`` makes them, without importing ``sympy.physics``
-    (a tenth of a second on every derivation).  ``level`` differentiates them."""
+    (a tenth of a second on every derivation).  ``level`` differentiates them.
+
+    Each name must be allowed (:func:`motoride.derivation.names.check_name`): SymPy's
+    range syntax (``"z:3"``) is not taken, as a name with a colon would be read as one."""
+    if not isinstance(names, str):
+        raise DerivationError(f"dynamicsymbols takes names in a string, not {names!r}")
+    for name in names.replace(",", " ").split():
+        check_name("coordinate or input", name, DerivationError)
     functions = sp.symbols(names, cls=sp.Function, seq=True)
     made = [sp.diff(f(t), t, level) if level else f(t) for f in functions]
     return made[0] if len(made) == 1 and "," not in names and " " not in names.strip() else made
@@ -228,6 +237,11 @@ def derive(
 
     rows = []
     for q, eq in zip(coordinates, equations, strict=True):
+        if eq == 0:
+            raise DerivationError(
+                f"coordinate {q.func.__name__} appears in no energy (T, V or R): give it its "
+                "mass or inertia in T, or leave it out of the coordinates"
+            )
         eq_plain = eq.xreplace(dict(pairs))
         _check_leftovers(eq_plain, f"equation for {q.func.__name__}")
         _check_linear(eq_plain, plain, names, f"equation for {q.func.__name__}")

@@ -25,7 +25,6 @@ the vehicle, so that nothing downstream names a coordinate of its own:
 
 from __future__ import annotations
 
-import keyword
 import math
 import numbers
 from collections.abc import Mapping
@@ -34,6 +33,7 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from .lagrange import Derivation, DerivationError, derive, dynamicsymbols, t
+from .names import check_name
 
 KINDS = {
     # kind: (unit, rule the runtime enforces)
@@ -103,10 +103,7 @@ class Parameter:
                 f"parameter {self.symbol}: kind {self.kind!r} is not allowed: must be one of "
                 f"{', '.join(KINDS)}"
             )
-        if not self.name.isidentifier() or keyword.iskeyword(self.name):
-            raise ModelSpecError(
-                f"parameter name {self.name!r} is not allowed: must be a Python identifier"
-            )
+        check_name("parameter", self.name, ModelSpecError)
         default = self.default
         if (
             isinstance(default, bool)
@@ -367,6 +364,8 @@ class Model:
                 if not _is_function_of_time(f):
                     self._fail(f"{group} {f!r} is not allowed: make it with dynamicsymbols")
             names = [_name(f) for f in items]
+            for name in names:
+                check_name(f"model {self.name}: {group}", name, ModelSpecError)
             duplicated = sorted({n for n in names if names.count(n) > 1})
             if duplicated:
                 self._fail(f"{group} names {duplicated} are declared twice")
@@ -389,6 +388,10 @@ class Model:
         duplicated = sorted({n for n in names if names.count(n) > 1})
         if duplicated:
             self._fail(f"parameters {duplicated} are declared twice")
+        for symbol, _ in self.definitions:
+            check_name(
+                f"model {self.name}: definition", getattr(symbol, "name", symbol), ModelSpecError
+            )
         clash = set(names) & {_name(f) for f in self.coordinates + self.inputs}
         if clash:
             self._fail(f"names {sorted(clash)} are both parameters and coordinates or inputs")
