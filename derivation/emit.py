@@ -93,10 +93,88 @@ class Generated:
     markdown: str
 
 
-def _matrix_function(model, key, name, doc, matrix) -> GeneratedFunction:
+@dataclass(frozen=True)
+class _OwnNames:
+    """The generated module's own names, picked apart from every name of the model.
+
+    A model may call a parameter anything Python allows (``numpy``, ``out``, ``float``,
+    ``_x0``): inside a generated function, its arguments are the model's names, so
+    every other name there (numpy, the output array, the common subexpressions) is
+    one the model does not use.  For a model that uses none of them they are
+    ``numpy``, ``out``, ``float`` and ``_x0, _x1, ...``.
+    """
+
+    taken: frozenset[str]
+
+    @functools.cached_property
+    def common(self) -> str:
+        """Prefix of the common subexpressions: no model name starts with it."""
+        prefix = "_x"
+        while any(name.startswith(prefix) for name in self.taken):
+            prefix += "_"
+        return prefix
+
+    def fresh(self, base: str) -> str:
+        """``base``, with underscores appended until no model name is it."""
+        name = base
+        while name in self.taken or name.startswith(self.common):
+            name += "_"
+        return name
+
+    @property
+    def numpy(self) -> str:
+        return self.fresh("numpy")
+
+    @property
+    def out(self) -> str:
+        return self.fresh("out")
+
+    @property
+    def float(self) -> str:
+        return "float" if "float" not in self.taken else f"{self.numpy}.float64"
+
+    def imports(self, modules) -> list[str]:
+        """``import`` lines of numpy and every other module the printed code uses."""
+        lines = []
+        for module in sorted({"numpy", *modules}):
+            alias = self.fresh(module)
+            lines.append(f"import {module}" if alias == module else f"import {module} as {alias}")
+        return lines
+
+
+def _printer(names: _OwnNames, modules: set[str]):
+    """SymPy's numpy printer, naming modules by ``names`` (and noting them in ``modules``)."""
+    from sympy.printing.numpy import NumPyPrinter
+
+    class Printer(NumPyPrinter):
+        def _module_format(self, fqn, register=True):
+            module, dot, rest = fqn.partition(".")
+            if not dot:
+                return super()._module_format(fqn, register)
+            modules.add(module)
+            return f"{names.fresh(module)}.{rest}"
+
+        def _print_Abs(self, expr):  # numpy's, not Python's abs (a model may call a name abs)
+            return f"{self._module_format('numpy.abs')}({self._print(expr.args[0])})"
+
+    return Printer({"fully_qualified_modules": True})
+
+
+def _check_names(code: str, allowed: set[str], names: _OwnNames, where: str) -> None:
+    """Raise unless every name ``code`` reads is ``allowed`` or one no model name hides."""
+    import ast
+
+    for node in ast.walk(ast.parse(code, mode="eval")):
+        if isinstance(node, ast.Name) and node.id not in allowed and node.id in names.taken:
+            raise DerivationError(
+                f"{where}: the generated code would read Python's {node.id}, which a "
+                f"parameter's name hides: rename the parameter {node.id}"
+            )
+
+
+def _matrix_function(model, key, name, doc, matrix, names, modules) -> GeneratedFunction:
     """Code for one matrix: shared subexpressions first, then the nonzero entries."""
     import sympy as sp
-    from sympy.printing.numpy import NumPyPrinter
 
     expanded = matrix.applyfunc(model.expand_definitions)
     order = {p.symbol: i for i, p in enumerate(model.parameters)}
@@ -104,7 +182,7 @@ def _matrix_function(model, key, name, doc, matrix) -> GeneratedFunction:
     cells = [(i, j) for i in range(matrix.rows) for j in range(matrix.cols) if expanded[i, j] != 0]
     replacements, reduced = sp.cse(
         [expanded[i, j] for i, j in cells],
-        symbols=sp.numbered_symbols("_x"),
+        symbols=sp.numbered_symbols(names.common),
         order="canonical",
     )
     # Keep only subexpressions worth a name: a negation or a product of two
@@ -116,10 +194,17 @@ def _matrix_function(model, key, name, doc, matrix) -> GeneratedFunction:
             inline[lhs] = rhs
         else:
             kept.append((lhs, rhs))
-    renumber = {lhs: sp.Symbol(f"_x{k}") for k, (lhs, _) in enumerate(kept)}
+    renumber = {lhs: sp.Symbol(f"{names.common}{k}") for k, (lhs, _) in enumerate(kept)}
     replacements = [(renumber[lhs], rhs.xreplace(renumber)) for lhs, rhs in kept]
     reduced = [expr.xreplace(inline).xreplace(renumber) for expr in reduced]
-    printer = NumPyPrinter({"fully_qualified_modules": True})
+    printer = _printer(names, modules)
+    common = tuple((str(lhs), printer.doprint(rhs)) for lhs, rhs in replacements)
+    entries = tuple(
+        (i, j, printer.doprint(value)) for (i, j), value in zip(cells, reduced, strict=True)
+    )
+    allowed = {s.name for s in used} | {lhs for lhs, _ in common}
+    for code in [rhs for _, rhs in common] + [value for _, _, value in entries]:
+        _check_names(code, allowed, names, f"model {model.name}: {name}")
     return GeneratedFunction(
         key=key,
         name=name,
@@ -127,14 +212,14 @@ def _matrix_function(model, key, name, doc, matrix) -> GeneratedFunction:
         args=tuple(s.name for s in used),
         rows=matrix.rows,
         cols=matrix.cols,
-        common=tuple((str(lhs), printer.doprint(rhs)) for lhs, rhs in replacements),
-        entries=tuple(
-            (i, j, printer.doprint(value)) for (i, j), value in zip(cells, reduced, strict=True)
-        ),
+        common=common,
+        entries=entries,
     )
 
 
-def _derivative_functions(model, matrices: dict) -> list[tuple[str, list[GeneratedFunction]]]:
+def _derivative_functions(
+    model, matrices: dict, names: _OwnNames, modules: set[str]
+) -> list[tuple[str, list[GeneratedFunction]]]:
     """For each parameter, the functions of the matrices' derivatives with respect to it.
 
     ``d(matrix)/d(parameter)`` entry by entry (SymPy's ``diff`` of the expanded
@@ -157,6 +242,8 @@ def _derivative_functions(model, matrices: dict) -> list[tuple[str, list[Generat
                     f"Derivative of {key} with respect to {parameter.name} (per "
                     f"{parameter.unit or 'unit'}).",
                     derivative,
+                    names,
+                    modules,
                 )
             )
         out.append((parameter.name, functions))
@@ -348,11 +435,13 @@ def generate(model: Model, source_name: str, source: bytes) -> Generated:
     parts = _derive(model)
     derivation = parts.derivation
     latex = model_latex(model, derivation)
+    names = _OwnNames(frozenset(p.name for p in model.parameters))
+    modules: set[str] = set()
     functions = [
-        _matrix_function(model, key, name, doc, parts.matrices[key])
+        _matrix_function(model, key, name, doc, parts.matrices[key], names, modules)
         for key, name, doc in MATRIX_FUNCTIONS
     ]
-    derivatives = _derivative_functions(model, parts.matrices)
+    derivatives = _derivative_functions(model, parts.matrices, names, modules)
 
     def name_of(f):
         return None if f is None else (f.func.__name__ if hasattr(f, "func") else str(f))
@@ -403,6 +492,10 @@ def generate(model: Model, source_name: str, source: bytes) -> Generated:
         latex=sorted(latex.items()),
         functions=functions,
         derivatives=derivatives,
+        imports=names.imports(modules),
+        np=names.numpy,
+        out=names.out,
+        float=names.float,
     )
     module = _ruff_format(text, f"{model.name}.py")
     tex, markdown = documents(model, derivation, latex, parts.outputs, source_name)

@@ -739,7 +739,7 @@ def matrices(**parameters):
     }
 
 
-def derivatives(parameter, **parameters):
+def derivatives(parameter, /, **parameters):
     """d(matrix)/d(parameter) of every matrix that depends on ``parameter``, by key.
 
     ``parameters`` must hold every name in ``PARAMETERS``.
