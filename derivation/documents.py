@@ -99,7 +99,7 @@ def model_latex(model, derivation) -> dict[str, str]:
     out["A"] = tex(A)
     out["B"] = tex(B)
     for o in model.all_outputs():
-        label = rf"\text{{{o.quantity.replace('_', ' ')}}}_{{\text{{{o.name}}}}}"
+        label = rf"\text{{{_words(o.quantity)}}}_{{\text{{{_words(o.name)}}}}}"
         out[f"output_{o.quantity}_{o.name}"] = f"{label} = {tex(o.expression)}"
     return out
 
@@ -159,5 +159,29 @@ def documents(model, derivation, latex, outputs, source_name) -> tuple[str, str]
     return "\n".join(tex), "\n".join(md)
 
 
+def _words(name: str) -> str:
+    """An identifier as words for ``\\text{}``: its underscores as spaces (an underscore is
+    a subscript outside text mode and an error inside; ``\\_`` shows as itself in
+    Markdown's MathJax)."""
+    return name.replace("_", " ")
+
+
+_TEX_SPECIAL = {
+    "\\": r"\textbackslash{}",
+    "{": r"\{",
+    "}": r"\}",
+    "$": r"\$",
+    "&": r"\&",
+    "#": r"\#",
+    "%": r"\%",
+    "_": r"\_",
+    "~": r"\textasciitilde{}",
+    "^": r"\textasciicircum{}",
+    "'": r"$'$",
+}
+"""What each character LaTeX treats as its own becomes in running text."""
+
+
 def _tex_escape(text: str) -> str:
-    return text.replace("_", r"\_").replace("'", r"$'$").replace("&", r"\&")
+    """Text for LaTeX's running text (titles): every special character escaped."""
+    return "".join(_TEX_SPECIAL.get(character, character) for character in text)
