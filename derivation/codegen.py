@@ -5,9 +5,10 @@ Usage::
     python -m motoride.derivation.codegen [--out-dir ROOT] [MODEL ...]
         the shipped models of derivation/models/ into ROOT/generated/ and
         ROOT/derivation/out/ (what `make derive` runs)
-    python -m motoride.derivation.codegen --file MODEL.py [--out DIR]
+    python -m motoride.derivation.codegen --file MODEL.py [--out DIR] [--force]
         any model file into DIR (default: beside it): <name>_generated.py,
-        <name>.tex, <name>.md (what `motoride derive` runs)
+        <name>.tex, <name>.md (what `motoride derive` runs, through
+        motoride.models.loading.run_derivation, which limits the model file's time)
 
 The output is a pure function of the model file, this file, the templates and
 the pinned SymPy and ruff versions: the same inputs give the same bytes.  SymPy
@@ -20,6 +21,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import importlib.util
+import json
 import os
 import subprocess
 import sys
@@ -43,6 +45,7 @@ if __name__ == "__main__":  # restart with the fixed seed before importing SymPy
 
 from motoride import files  # noqa: E402 - after the restart above
 from motoride.errors import FileError  # noqa: E402
+from motoride.models.loading import PROTOCOL  # noqa: E402
 
 from .emit import (  # noqa: E402
     DOCUMENT_HEADERS,
@@ -73,23 +76,38 @@ def load_file(path: str | os.PathLike) -> Model:
     Raises
     ------
     ModelFileError
-        A missing or unreadable file, one that fails to run (the error and its
-        line), that defines no ``MODEL`` or no :class:`Model`, or whose model's
-        name differs from the file's name.
+        A missing or unreadable file, one over :data:`motoride.files.READ_LIMIT`
+        bytes, not UTF-8 or holding a NUL byte, one that fails to run (the error
+        and its line), ends the process (``sys.exit``) or is interrupted, that
+        defines no ``MODEL`` or no :class:`Model`, or whose model's name differs
+        from the file's name.
     """
-    file = Path(path)
+    return _load(Path(path))[0]
+
+
+def _read(file: Path) -> str:
+    """The model file's text: a regular file of at most READ_LIMIT bytes of UTF-8, no NUL."""
     if not file.is_file():
         raise ModelFileError(f"{file}: no such model file")
     if file.suffix != ".py":
         raise ModelFileError(f"{file}: a model file is a Python file ending in .py")
     try:
-        source = file.read_bytes()
-    except OSError as error:
-        raise ModelFileError(f"{file}: cannot be read ({error.strerror})") from None
-    if source.startswith(HEADER.encode()):
+        text = files.read_text(file, option="model file")
+    except FileError as error:
+        raise ModelFileError(str(error)) from None
+    if text.startswith(HEADER):
         raise ModelFileError(
             f"{file} is a generated module, not a model file: derive the model file it came from"
         )
+    if "\0" in text:
+        line = text.count("\n", 0, text.index("\0")) + 1
+        raise ModelFileError(f"{file}:{line}: holds a NUL byte: a model file is Python text")
+    return text
+
+
+def _load(file: Path) -> tuple[Model, bytes]:
+    """The model of a model file and the file's bytes (what its module's hash is of)."""
+    text = _read(file)
     module_name = (
         f"_motoride_model_{hashlib.sha256(str(file.resolve()).encode()).hexdigest()[:12]}"
     )
@@ -97,21 +115,32 @@ def load_file(path: str | os.PathLike) -> Model:
     if spec is None or spec.loader is None:  # pragma: no cover - a .py file always has one
         raise ModelFileError(f"{file}: cannot be loaded as a Python module")
     module = importlib.util.module_from_spec(spec)
-    try:
-        spec.loader.exec_module(module)
-    except SyntaxError as error:
-        raise ModelFileError(f"{file}:{error.lineno}: syntax error: {error.msg}") from None
-    except (ModelSpecError, DerivationError) as error:
-        raise ModelFileError(f"{file}: {error}") from None
-    except Exception as error:  # noqa: BLE001 - the user's code: report it in one line
+
+    def where(error: BaseException) -> str:
         line = next(
             (f.lineno for f in reversed(traceback.extract_tb(error.__traceback__))
              if Path(f.filename) == file),
             None,
         )  # fmt: skip
-        where = f"{file}:{line}" if line else str(file)
-        raise ModelFileError(f"{where}: {type(error).__name__}: {error}") from None
-    model = getattr(module, "MODEL", None)
+        return f"{file}:{line}" if line else str(file)
+
+    try:
+        # Not inheriting this module's __future__ imports: the file runs as Python runs it.
+        exec(compile(text, str(file), "exec", dont_inherit=True), module.__dict__)  # noqa: S102
+    except SyntaxError as error:
+        raise ModelFileError(f"{file}:{error.lineno}: syntax error: {error.msg}") from None
+    except (ModelSpecError, DerivationError) as error:
+        raise ModelFileError(f"{where(error)}: {error}") from None
+    except SystemExit as error:
+        raise ModelFileError(
+            f"{where(error)}: calls sys.exit({error.code!r}) while it runs: a model file "
+            "defines MODEL and does not end the process"
+        ) from None
+    except KeyboardInterrupt as error:
+        raise ModelFileError(f"{where(error)}: KeyboardInterrupt while it ran") from None
+    except Exception as error:  # noqa: BLE001 - the user's code: report it in one line
+        raise ModelFileError(f"{where(error)}: {type(error).__name__}: {error}") from None
+    model = module.__dict__.get("MODEL")
     if model is None:
         raise ModelFileError(f"{file}: defines no MODEL (a motoride.derivation.Model)")
     if not isinstance(model, Model):
@@ -123,7 +152,7 @@ def load_file(path: str | os.PathLike) -> Model:
             f"{file}: MODEL.name is {model.name!r} but the file is {file.name}: "
             f"name the file {model.name}.py or the model {file.stem!r}"
         )
-    return model
+    return model, text.encode("utf-8")
 
 
 # ---------------------------------------------------------------------- writing
@@ -169,8 +198,15 @@ def _ours(path: Path, headers: tuple[str, ...]) -> bool:
     return any(first.startswith(h.encode()) for h in headers)
 
 
-def derive_file(model_file: str | os.PathLike, out_dir: str | os.PathLike | None = None) -> dict:
-    """Derive one model file into ``out_dir`` (default: its folder); never replace a user's file.
+def derive_file(
+    model_file: str | os.PathLike,
+    out_dir: str | os.PathLike | None = None,
+    *,
+    force: bool = False,
+) -> dict:
+    """Derive one model file into ``out_dir`` (default: its folder, made if missing).
+
+    An existing output is replaced only with ``force`` (never the model file itself).
 
     Returns
     -------
@@ -180,33 +216,50 @@ def derive_file(model_file: str | os.PathLike, out_dir: str | os.PathLike | None
     Raises
     ------
     ModelFileError
-        For a bad model file, or an output name taken by a file this
-        generator did not write.
+        For a bad model file, an ``out_dir`` that cannot be made, or an output
+        that exists (without ``force``).
     """
-
     file = Path(model_file)
-    model = load_file(file)
+    return _derive_loaded(file, *_load(file), out_dir, force)
+
+
+def _derive_loaded(file: Path, model: Model, source: bytes, out_dir, force: bool) -> dict:
     folder = file.parent if out_dir is None else Path(out_dir)
     if not folder.is_dir():
-        raise ModelFileError(f"--out {folder}: no such folder")
+        if folder.exists() or folder.is_symlink():
+            raise ModelFileError(f"--out {folder} is not a folder")
+        if not folder.parent.is_dir():
+            raise ModelFileError(f"--out {folder}: folder {folder.parent} does not exist")
     targets = outputs_of(file, folder)
     headers = {"module": (HEADER,), "tex": DOCUMENT_HEADERS[1:], "markdown": DOCUMENT_HEADERS[:1]}
     for key, target in targets.items():
         if target.resolve() == file.resolve():
             raise ModelFileError(f"{file}: its output {target} would replace the model file")
-        if (target.exists() or target.is_symlink()) and not _ours(target, headers[key]):
-            raise ModelFileError(
-                f"{target} exists and was not written by motoride: not overwritten "
-                "(move it, or derive into another folder with --out)"
-            )
+        if force or not (target.exists() or target.is_symlink()):
+            continue
+        if _ours(target, headers[key]):
+            raise ModelFileError(f"{target} exists: not overwritten (use --force to replace it)")
+        raise ModelFileError(
+            f"{target} exists and was not written by motoride: not overwritten "
+            "(use --force to replace it, or derive into another folder with --out)"
+        )
     try:
-        result = generate(model, file.name, file.read_bytes())
+        # Where the module finds its source again: the model file's path from its folder.
+        source_name = os.path.relpath(file.resolve(), folder.resolve())
+    except ValueError:  # another drive
+        source_name = str(file.resolve())
+    try:
+        result = generate(model, source_name, source)
     except (ModelSpecError, DerivationError) as error:
         raise ModelFileError(f"{file}: {error}") from None
     texts = {"module": result.module, "tex": result.tex, "markdown": result.markdown}
     try:
+        folder.mkdir(exist_ok=True)
+    except OSError as error:
+        raise ModelFileError(f"--out {folder}: cannot be made ({error.strerror})") from None
+    try:
         for key, target in targets.items():
-            files.write(target, texts[key], overwrite=target.exists(), option="--out")
+            files.write(target, texts[key], overwrite=force, option="--out")
     except FileError as error:
         raise ModelFileError(str(error)) from None
     return {"model": model.name, "written": {k: str(v) for k, v in targets.items()}}
@@ -215,11 +268,54 @@ def derive_file(model_file: str | os.PathLike, out_dir: str | os.PathLike | None
 def module_text(model_file: str | os.PathLike) -> str:
     """The generated module's text for a model file, written nowhere."""
     file = Path(model_file)
-    model = load_file(file)
+    return _module_of(file, *_load(file))
+
+
+def _module_of(file: Path, model: Model, source: bytes) -> str:
     try:
-        return generate(model, file.name, file.read_bytes()).module
+        return generate(model, file.name, source).module
     except (ModelSpecError, DerivationError) as error:
         raise ModelFileError(f"{file}: {error}") from None
+
+
+def _protocol():
+    """This process's standard output, kept for the result; fd 1 itself goes nowhere, so
+    that nothing a model file prints (print, os.write(1, ...)) mixes with the result."""
+    stream = os.fdopen(os.dup(1), "w", encoding="utf-8")
+    sys.stdout.flush()
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 1)
+    os.close(devnull)
+    return stream
+
+
+def _run_file(args) -> int:
+    """``--file``: one model file derived for a parent process
+    (:func:`motoride.models.loading.run_derivation` runs it).
+
+    On standard output: ``start`` when the model file starts running, ``loaded`` once it
+    has, then the length of the result and the result (the module's text, or the paths
+    written as JSON); an error is one line on standard error and status 2.
+    """
+    protocol = _protocol()
+    try:
+        protocol.write(f"{PROTOCOL[0]}\n")
+        protocol.flush()
+        model, source = _load(args.file)
+        protocol.write(f"{PROTOCOL[1]}\n")
+        protocol.flush()
+        if args.print_module:
+            result = _module_of(args.file, model, source)
+        else:
+            written = _derive_loaded(args.file, model, source, args.out, args.force)
+            result = json.dumps(written)
+    except (ModelSpecError, DerivationError) as error:
+        print(f"motoride derive: error: {error}", file=sys.stderr)
+        return 2
+    data = result.encode("utf-8")
+    protocol.buffer.write(f"{len(data)}\n".encode() + data)
+    protocol.flush()
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -241,19 +337,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--print-module", action="store_true", help="with --file: print the module, write nothing"
     )
+    parser.add_argument("--force", action="store_true", help="with --file: replace outputs")
     args = parser.parse_args(arguments)
     if args.file is not None:
-        try:
-            if args.print_module:
-                sys.stdout.write(module_text(args.file))
-                return 0
-            result = derive_file(args.file, args.out)
-        except (ModelSpecError, DerivationError) as error:
-            print(f"motoride derive: error: {error}", file=sys.stderr)
-            return 2
-        for path in result["written"].values():
-            print(path)
-        return 0
+        return _run_file(args)
     names = args.models or available()
     written = write_shipped(names, args.out_dir)
     if not args.models:

@@ -74,8 +74,8 @@ def test_derive_writes_beside_the_file_and_the_module_loads(tmp_path):
     # The quarter car of textbooks: K = [[k_s + k_t, -k_s], [-k_s, k_s]].
     np.testing.assert_array_equal(car.K, [[200000.0, -20000.0], [-20000.0, 20000.0]])
     assert car.static_loads["wheel"] == pytest.approx(285.0 * 9.81)
-    # Deriving again replaces its own output, never the model file.
-    again = run_cli("derive", path, "--out", tmp_path)
+    # Deriving again replaces its own output when asked, never the model file.
+    again = run_cli("derive", path, "--out", tmp_path, "--force")
     assert again.returncode == 0, again.stderr
     assert path.read_text().startswith("import sympy")
 

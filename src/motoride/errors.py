@@ -30,6 +30,7 @@ __all__ = [
     "SimulationError",
     "SolverError",
     "SpectralError",
+    "StaleModelWarning",
     "StudyError",
     "UntrustedResultError",
     "check_choice",
@@ -53,6 +54,10 @@ class ParameterError(MotorideError):
 
 class ModelError(MotorideError):
     """An unknown model, output or formula, or a model file that does not derive."""
+
+
+class StaleModelWarning(UserWarning):
+    """A generated module used while the model file it names has changed since it was derived."""
 
 
 class OutputError(ModelError):

@@ -11,6 +11,7 @@ file as it was; a closed pipe (``motoride ... | head``) ends quietly.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import os
 import signal
@@ -19,7 +20,7 @@ import warnings
 from collections.abc import Sequence
 
 from motoride.cli.parser import build_parser
-from motoride.errors import MotorideError
+from motoride.errors import MotorideError, StaleModelWarning
 
 __all__ = ["build_parser", "main"]
 
@@ -30,6 +31,10 @@ class _Terminated(Exception):
 
 def _on_sigterm(signum, frame):  # noqa: ARG001 - signal handler signature
     raise _Terminated
+
+
+def _one_line(command, message, category, filename, lineno, file=None, line=None):  # noqa: ARG001
+    print(f"motoride {command}: warning: {message}", file=sys.stderr)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -47,6 +52,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore")
+            # A stale generated module is said, in one line, and used.
+            warnings.simplefilter("always", StaleModelWarning)
+            warnings.showwarning = functools.partial(_one_line, args.command)
             run = getattr(importlib.import_module(f"motoride.cli.{module}"), function)
             return run(args)
     except MotorideError as error:

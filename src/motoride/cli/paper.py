@@ -3,34 +3,24 @@
 from __future__ import annotations
 
 import argparse
-import os
-import sys
 
 from motoride.cli.format import emit_json
-from motoride.errors import MotorideError
 
 __all__ = ["derive", "reproduce"]
 
 
 def derive(args: argparse.Namespace) -> int:
-    import importlib.util
-    import subprocess
+    import json
 
-    # Found, not imported: the derivation runs in its own process.
-    if any(importlib.util.find_spec(name) is None for name in ("sympy", "jinja2")):
-        raise MotorideError(
-            "motoride derive needs the derive extra (SymPy, Jinja2, ruff): "
-            "pip install 'motoride[derive]'"
-        )
-    command = [sys.executable, "-m", "motoride.derivation.codegen", "--file", args.model_file]
+    from motoride.models.loading import run_derivation
+
+    command = []
     if args.out is not None:
         command += ["--out", args.out]
-    env = dict(os.environ, PYTHONHASHSEED="0")
-    result = subprocess.run(command, capture_output=True, text=True, env=env, check=False)
-    if result.returncode != 0:
-        lines = result.stderr.strip().splitlines() or [f"status {result.returncode}"]
-        raise MotorideError(lines[-1].removeprefix("motoride derive: error: "))
-    written = result.stdout.split()
+    if args.force:
+        command.append("--force")
+    result = json.loads(run_derivation(args.model_file, command, timeout=args.timeout))
+    written = list(result["written"].values())
     if args.json:
         emit_json({"model_file": args.model_file, "written": written})
     else:

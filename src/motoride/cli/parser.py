@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 
 from motoride.generated import MODELS
+from motoride.models.loading import MODEL_TIMEOUT, TIMEOUT_VARIABLE
 
 __all__ = ["ROAD_FLAGS", "Formatter", "build_parser", "road_flag"]
 
@@ -244,7 +245,16 @@ def build_parser() -> argparse.ArgumentParser:
             "paper:derive")  # fmt: skip
     p.add_argument("model_file", metavar="MODEL.py", help="a model file (see the README)")
     p.add_argument(
-        "--out", metavar="DIR", help="folder to write into (default: beside the model file)"
+        "--out",
+        metavar="DIR",
+        help="folder to write into, made if missing (default: beside the model file)",
+    )
+    p.add_argument("--force", action="store_true", help="replace outputs that exist")
+    p.add_argument(
+        "--timeout",
+        metavar="S",
+        help=f"how long the model file may run, s (default {TIMEOUT_VARIABLE} or "
+        f"{MODEL_TIMEOUT:g})",
     )
     p = add("reproduce", "the paper's castor-angle study (Tables 2, 3, Figures 2-7)", [as_json],
             "paper:reproduce")  # fmt: skip
