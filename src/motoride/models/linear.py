@@ -279,9 +279,10 @@ class LinearModel:
 
     # ------------------------------------------------------------- parameters
 
-    def with_parameters(self, **overrides: object) -> LinearModel:
-        """A copy with some parameters changed (checked like :func:`motoride.model`)."""
-        return model(self.source, params=dict(self.parameters), **overrides)
+    def with_parameters(self, /, **overrides: object) -> LinearModel:
+        """A copy with some parameters changed (checked like :func:`motoride.model`);
+        any parameter name may be given, ``self`` or ``params`` too."""
+        return model(self.source, {**self.parameters, **overrides})
 
     def member(self, index: int | tuple[int, ...]) -> LinearModel:
         """One parameter set of a batch, by its (flat or multi-) index."""
