@@ -30,6 +30,7 @@ __all__ = [
     "SimulationError",
     "SolverError",
     "SpectralError",
+    "StaleModelWarning",
     "StdoutError",
     "StudyError",
     "UntrustedResultError",
@@ -54,6 +55,10 @@ class ParameterError(MotorideError):
 
 class ModelError(MotorideError):
     """An unknown model, output or formula, or a model file that does not derive."""
+
+
+class StaleModelWarning(UserWarning):
+    """A generated module used while the model file it names has changed since it was derived."""
 
 
 class OutputError(ModelError):

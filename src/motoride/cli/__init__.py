@@ -12,6 +12,7 @@ output that is closed or cannot be written (a full disk) is a one-line error, st
 
 from __future__ import annotations
 
+import functools
 import importlib
 import os
 import signal
@@ -20,7 +21,7 @@ import warnings
 from collections.abc import Sequence
 
 from motoride.cli.parser import build_parser
-from motoride.errors import MotorideError, StdoutError
+from motoride.errors import MotorideError, StaleModelWarning, StdoutError
 
 __all__ = ["build_parser", "main"]
 
@@ -43,6 +44,10 @@ def _quiet_stdout() -> None:
         pass
 
 
+def _one_line(command, message, category, filename, lineno, file=None, line=None):  # noqa: ARG001
+    print(f"motoride {command}: warning: {message}", file=sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``motoride`` command; returns the exit status."""
     import numpy as np
@@ -61,6 +66,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore")
             check_stdout()
+            # A stale generated module is said, in one line, and used.
+            warnings.simplefilter("always", StaleModelWarning)
+            warnings.showwarning = functools.partial(_one_line, args.command)
             run = getattr(importlib.import_module(f"motoride.cli.{module}"), function)
             status = run(args)
             flush()
