@@ -272,7 +272,14 @@ def _write_bad(folder: Path, text: str) -> Path:
     return path
 
 
-@pytest.mark.parametrize("case", list(BAD_FILES))
+QUICK_BAD_FILES = ("sys.exit(3)", "NUL byte")
+"""The cases the quick loop runs (each starts a child interpreter); make test runs all."""
+
+
+@pytest.mark.parametrize(
+    "case",
+    [pytest.param(c, marks=() if c in QUICK_BAD_FILES else pytest.mark.slow) for c in BAD_FILES],
+)
 def test_a_model_file_that_misbehaves_is_one_line(tmp_path, case):
     text, message = BAD_FILES[case]
     path = _write_bad(tmp_path, text)
@@ -280,6 +287,7 @@ def test_a_model_file_that_misbehaves_is_one_line(tmp_path, case):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.py"]
 
 
+@pytest.mark.slow
 def test_a_model_file_that_misbehaves_is_a_model_error_from_the_api(tmp_path):
     for case in ("os._exit(0)", "sys.exit(3)", "NUL byte"):
         text, message = BAD_FILES[case]
@@ -290,6 +298,7 @@ def test_a_model_file_that_misbehaves_is_a_model_error_from_the_api(tmp_path):
             motoride.model(str(path))
 
 
+@pytest.mark.slow
 def test_prints_of_a_model_file_disturb_nothing(tmp_path):
     path = write_model(tmp_path, prelude='print("hello")\nimport os\nos.write(1, b"wrote x\\n")\n')
     result = run_cli("derive", path)
@@ -312,7 +321,7 @@ BUSY = "import itertools\nsum(itertools.count())\n"  # a loop in C: no signal is
     ("body", "how", "shown"),
     [
         (ENDLESS, {"env": dict(os.environ, MOTORIDE_MODEL_TIMEOUT="1.5")}, "1.5 s"),
-        (BUSY, {"options": ["--timeout", "1"]}, "1 s"),
+        pytest.param(BUSY, {"options": ["--timeout", "1"]}, "1 s", marks=pytest.mark.slow),
     ],
     ids=["sleeping, by the variable", "busy in C, by the option"],
 )
@@ -340,6 +349,7 @@ def running(path: Path) -> list[str]:
     return found
 
 
+@pytest.mark.slow
 def test_a_model_given_by_path_that_never_ends_is_stopped(tmp_path, monkeypatch):
     path = _write_bad(tmp_path, ENDLESS)
     monkeypatch.setenv("MOTORIDE_MODEL_TIMEOUT", "1")
@@ -397,6 +407,7 @@ def test_derive_makes_its_out_folder(tmp_path):
     assert not (tmp_path / "no").exists()
 
 
+@pytest.mark.slow
 def test_derive_replaces_nothing_without_force(tmp_path):
     path = write_model(tmp_path)
     assert run_cli("derive", path).returncode == 0
@@ -425,6 +436,7 @@ def snapshot(folder: Path) -> dict[str, bytes]:
     return {p.name: p.read_bytes() for p in sorted(folder.iterdir()) if p.is_file()}
 
 
+@pytest.mark.slow
 def test_a_stale_generated_module_is_named(tmp_path):
     path = write_model(tmp_path)
     out = tmp_path / "out"
