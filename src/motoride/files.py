@@ -28,7 +28,15 @@ from pathlib import Path
 
 from motoride.errors import FileError
 
-__all__ = ["build_folder", "folder_target", "read_text", "refresh", "target", "write"]
+__all__ = [
+    "build_folder",
+    "folder_target",
+    "leftovers",
+    "read_text",
+    "refresh",
+    "target",
+    "write",
+]
 
 READ_LIMIT = 1 << 20
 """Largest input file motoride reads (parameter, study files), bytes."""
@@ -280,16 +288,14 @@ def build_folder(
     """
     folder, exists = folder_target(path, option=option, replace_if=replace_if)
     parent = folder.parent
-    fresh = Path(tempfile.mkdtemp(dir=parent, prefix=f".{folder.name[:200]}.", suffix=".part"))
+    fresh = Path(tempfile.mkdtemp(dir=parent, prefix=_aside(folder), suffix=".part"))
     old = None
     try:
         build(fresh)
         os.chmod(fresh, _mode_dir())
         with _signals_blocked():
             if exists:
-                old = Path(
-                    tempfile.mkdtemp(dir=parent, prefix=f".{folder.name[:200]}.", suffix=".old")
-                )
+                old = Path(tempfile.mkdtemp(dir=parent, prefix=_aside(folder), suffix=".old"))
                 os.rmdir(old)
                 os.rename(folder, old)
             os.rename(fresh, folder)
@@ -307,6 +313,38 @@ def build_folder(
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
     return folder
+
+
+def _aside(folder: Path) -> str:
+    """The name prefix of the folders :func:`build_folder` builds aside for ``folder``."""
+    return f".{folder.name[:200]}."
+
+
+def leftovers(path: str | os.PathLike) -> list[Path]:
+    """The half-built folders that a :func:`build_folder` of ``path`` killed midway (by
+    SIGKILL, a power cut) left beside it: real folders named as it names its asides,
+    ``.NAME.XXXXXXXX.part`` (so never the asides of another name).  Only the caller
+    knows whether such a build may still be running; it removes them when it knows none
+    is."""
+    folder = Path(os.fspath(path))
+    prefix = _aside(folder)
+    try:
+        names = os.listdir(folder.parent if str(folder.parent) else ".")
+    except OSError:
+        return []
+    out = []
+    for name in sorted(names):
+        middle = name[len(prefix) : -len(".part")]
+        if (
+            name.startswith(prefix)
+            and name.endswith(".part")
+            and len(middle) == 8  # tempfile's random part: 8 of [a-z0-9_]
+            and all(c.islower() or c.isdigit() or c == "_" for c in middle)
+        ):
+            candidate = folder.parent / name
+            if candidate.is_dir() and not candidate.is_symlink():
+                out.append(candidate)
+    return out
 
 
 def _mode_dir() -> int:

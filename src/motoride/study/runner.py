@@ -2,25 +2,33 @@
 
 Every unit is computed by :func:`motoride.study.work.evaluate` wherever it runs
 and written here, by the one process that owns the store, as soon as it
-arrives: the store is never written by two processes, and what was written
-before a crash is never computed again.
+arrives: the store is never written by two processes (a second run on the same
+store is refused, :mod:`motoride.study.claim`), and what was written before a
+crash is never computed again, once checked (:meth:`~motoride.study.store.Store.trusted`).
+
+A run is sized before it makes anything: its addresses and options are checked,
+the memory of its bookkeeping (and of a random design's table) against the
+memory budget, then its first missing unit is computed here and timed, and the
+whole against the time budget (:mod:`motoride.budget`).  A study that cannot be
+computed or is too large is refused in one line, and a new store is not made.
 """
 
 from __future__ import annotations
 
+import errno
 import os
 import sys
+import threading
 import time
-from collections.abc import Iterator
-from concurrent.futures import FIRST_COMPLETED, Future, wait
-from contextlib import contextmanager
 from dataclasses import dataclass
 
-from motoride import budget
-from motoride.errors import StudyError, optional_import
+from motoride import budget, files
+from motoride.errors import StudyError
+from motoride.study import executors
+from motoride.study.claim import Claim, creating, remove_leftovers
 from motoride.study.definition import Study
-from motoride.study.store import Store
-from motoride.study.work import Unit, evaluate, units
+from motoride.study.store import MARK, Store, target_of
+from motoride.study.work import evaluate, first_unit, unit_count, units
 
 __all__ = ["Summary", "run"]
 
@@ -68,14 +76,22 @@ class Summary:
 
 
 class _Progress:
-    """A bar on a terminal (after a second), a line every few seconds elsewhere."""
+    """A bar on a terminal (after a second), a line every few seconds elsewhere.
 
-    def __init__(self, total: int, done: int, quiet: bool):
+    With ``ticking`` a daemon thread keeps the line (or the bar) coming while a
+    long unit runs, so that a run is never silent for more than :data:`EVERY` s.
+    """
+
+    EVERY = 5.0
+
+    def __init__(self, total: int, done: int, quiet: bool, ticking: bool = False):
         self.total, self.count, self.quiet = total, done, quiet
         self.start = time.monotonic()
         self.first = done
         self.last_line = self.start
         self.bar = None
+        self.lock = threading.Lock()
+        self.stopped = threading.Event()
         if not quiet and sys.stderr.isatty():
             try:
                 from tqdm import tqdm
@@ -91,29 +107,91 @@ class _Progress:
                     dynamic_ncols=True,
                     smoothing=0.1,
                 )
+        if ticking and not quiet:
+            threading.Thread(target=self._tick, daemon=True).start()
 
     def add(self, designs: int) -> None:
-        self.count += designs
-        if self.quiet:
+        with self.lock:
+            self.count += designs
+            if self.quiet:
+                return
+            if self.bar is not None:
+                self.bar.update(designs)
+                return
+            self._line(time.monotonic())
+
+    def _line(self, now: float) -> None:
+        if now - self.last_line < self.EVERY:
             return
-        if self.bar is not None:
-            self.bar.update(designs)
-            return
-        now = time.monotonic()
-        if now - self.last_line >= 5.0:
-            self.last_line = now
-            rate = (self.count - self.first) / max(now - self.start, 1e-9)
-            left = (self.total - self.count) / rate if rate > 0 else float("inf")
+        self.last_line = now
+        done = f"sweep: {self.count}/{self.total} designs ({100 * self.count / self.total:.0f} %)"
+        rate = (self.count - self.first) / max(now - self.start, 1e-9)
+        if rate > 0:
+            left = (self.total - self.count) / rate
+            print(f"{done}, {rate:.0f} designs/s, {left:.0f} s left", file=sys.stderr, flush=True)
+        else:
             print(
-                f"sweep: {self.count}/{self.total} designs ({100 * self.count / self.total:.0f} "
-                f"%), {rate:.0f} designs/s, {left:.0f} s left",
+                f"{done}, the first units running for {now - self.start:.0f} s",
                 file=sys.stderr,
                 flush=True,
             )
 
+    def _tick(self) -> None:
+        while not self.stopped.wait(1.0):
+            with self.lock:
+                if self.bar is not None:
+                    self.bar.refresh()
+                else:
+                    self._line(time.monotonic())
+
     def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
+        self.stopped.set()
+        with self.lock:
+            if self.bar is not None:
+                self.bar.close()
+
+
+_ADVICE = {
+    errno.ENOSPC: "free some space on its disk",
+    errno.EDQUOT: "free some of your disk quota",
+    errno.EFBIG: "lift the file size limit (ulimit -f)",
+    errno.EROFS: "make it writable",
+    errno.EACCES: "make it writable",
+    errno.EPERM: "make it writable",
+}
+
+
+def _unwritable(target, error: OSError) -> StudyError:
+    reason = error.strerror or str(error) or type(error).__name__
+    advice = _ADVICE.get(error.errno, "fix that")
+    return StudyError(
+        f"store {target}: could not be written ({reason}): {advice}, then rerun the same "
+        "command to resume (the units written are kept)"
+    )
+
+
+def _check_workers(workers, scheduler) -> None:
+    if workers is not None and scheduler is not None:
+        raise StudyError("--workers and --scheduler are not allowed together: choose one")
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise StudyError(f"workers = {workers!r} is not allowed: must be a whole number >= 1")
+
+
+def _size(study: Study) -> None:
+    """Refuse a study whose bookkeeping (or drawn design table) exceeds the memory budget."""
+    count = unit_count(study)
+    d = max(1, len(study.axes))
+    nbytes = count * (300.0 + 120.0 * d + 8.0 * len(study.metrics))
+    if study.design != "grid":
+        nbytes += study.n * (d + 1) * 8.0 * 3  # the draw, each axis's column, the index
+    budget.check(
+        f"a study of {study.size} designs in {count} units",
+        nbytes,
+        "draw or grid fewer designs, or give a larger [run] chunk",
+        StudyError,
+    )
 
 
 def run(
@@ -133,144 +211,138 @@ def run(
     store : path
         The Zarr store: made if missing, resumed if it holds this study.
     workers : int, optional
-        Local worker processes; by default the units run in this process, on
-        as many threads as :func:`motoride.budget.threads` allows.
+        Local worker processes, at most one per core this process may use and per
+        unit left (a larger number is capped, and said on stderr); by default the
+        units run in this process, on as many threads as
+        :func:`motoride.budget.threads` allows.
     scheduler : str, optional
         The address of a Dask distributed scheduler (``tcp://host:8786``): the
-        units run on its workers (the ``dask`` extra).
+        units run on its workers (the ``dask`` extra); it must answer within
+        :data:`~motoride.study.executors.CONNECT_TIMEOUT` s.
     quiet : bool
         No progress on stderr.
 
     Returns
     -------
     Summary
+
+    Raises
+    ------
+    StudyError
+        Before anything is made: bad options, an unreachable scheduler, a study too
+        large for the memory or time budget, a design that cannot be computed.  While
+        running: a store that cannot be written (a full disk, a file size limit, a
+        read-only folder), the units written so far kept for a rerun to resume.
     """
-    if workers is not None and scheduler is not None:
-        raise StudyError("--workers and --scheduler are not allowed together: choose one")
-    if workers is not None and (
-        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
-    ):
-        raise StudyError(f"workers = {workers!r} is not allowed: must be a whole number >= 1")
-    opened = Store.open(store, study)
-    every = units(study)
-    done = opened.done()
-    missing = [u for u in every if not done[u.index]]
-    before = len(every) - len(missing)
-    progress = _Progress(study.size, sum(u.size for u in every if done[u.index]), quiet)
-    start = time.monotonic()
-    designs_run = 0
+    _check_workers(workers, scheduler)
+    if scheduler is not None:
+        executors.check_address(scheduler)
+    target = target_of(store)
+    _size(study)
+    client = executors.connect(scheduler) if scheduler is not None else None
     try:
-        if scheduler is not None:
-            where = f"dask scheduler {scheduler}"
-            stream = _on_dask(study, missing, scheduler)
-        elif workers is not None:
-            where = f"{workers} local process{'es' if workers > 1 else ''}"
-            stream = _in_processes(study, missing, workers)
-        else:
-            threads = budget.threads()
-            where = f"this process, {threads} thread{'s' if threads > 1 else ''}"
-            stream = _in_threads(study, missing, threads)
-        for unit, results in stream:
-            opened.write(unit, results)
-            designs_run += unit.size
-            progress.add(unit.size)
-    finally:
-        progress.close()
-    return Summary(
-        store=os.fspath(store),
-        designs=study.size,
-        units=len(every),
-        units_before=before,
-        units_run=len(missing),
-        designs_run=designs_run,
-        seconds=time.monotonic() - start,
-        where=where,
-    )
-
-
-def _bounded(pool_submit, study: Study, pending: list[Unit], width: int) -> Iterator:
-    """Submit units keeping about ``width`` in flight; yield (unit, results) as they end."""
-    queue = list(reversed(pending))
-    flying: dict[Future, Unit] = {}
-    while queue or flying:
-        while queue and len(flying) < width:
-            unit = queue.pop()
-            flying[pool_submit(evaluate, study, unit)] = unit
-        finished, _ = wait(list(flying), return_when=FIRST_COMPLETED)
-        for future in finished:
-            unit = flying.pop(future)
-            yield unit, future.result()
-
-
-def _in_threads(study: Study, pending: list[Unit], threads: int):
-    if threads <= 1 or len(pending) <= 1:
-        for unit in pending:
-            yield unit, evaluate(study, unit)
-        return
-    from concurrent.futures import ThreadPoolExecutor
-
-    with ThreadPoolExecutor(threads) as pool:
-        yield from _bounded(pool.submit, study, pending, 2 * threads)
-
-
-@contextmanager
-def _environment(**values: str):
-    old = {key: os.environ.get(key) for key in values}
-    os.environ.update(values)
-    try:
-        yield
-    finally:
-        for key, value in old.items():
-            if value is None:
-                os.environ.pop(key, None)
-            else:
-                os.environ[key] = value
-
-
-def _in_processes(study: Study, pending: list[Unit], workers: int):
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
-
-    context = multiprocessing.get_context("spawn")
-    # Each process computes on one thread: the processes are the parallelism.
-    with _environment(MOTORIDE_THREADS="1", OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1"):
-        pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_quiet_worker)
-        try:
-            yield from _bounded(pool.submit, study, pending, 2 * workers)
-        except BaseException:
-            # Interrupted or failed: stop the workers now, not after their units.
-            for process in list(getattr(pool, "_processes", {}).values()):
-                process.terminate()
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-        pool.shutdown()
-
-
-def _quiet_worker() -> None:
-    """Workers leave Ctrl-C to the parent, which stops them."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _on_dask(study: Study, pending: list[Unit], address: str):
-    distributed = optional_import("distributed", "--scheduler", "dask")
-    try:
-        client = distributed.Client(address, timeout="10s", set_as_default=False)
+        return _run(study, target, workers, client, scheduler, quiet)
     except OSError as error:
-        raise StudyError(f"--scheduler {address}: cannot connect ({error})") from None
-    try:
-        futures = {
-            client.submit(
-                evaluate,
-                study,
-                unit,
-                pure=False,
-                key=f"motoride-unit-{unit.index}-{os.getpid()}-{time.monotonic_ns()}",
-            ): unit
-            for unit in pending
-        }
-        for future in distributed.as_completed(list(futures), loop=client.loop):
-            yield futures[future], future.result()
+        raise _unwritable(target, error) from None
     finally:
-        client.close()
+        if client is not None:
+            client.close()
+
+
+def _run(study, target, workers, client, scheduler, quiet) -> Summary:
+    start = time.monotonic()
+    hold: Claim | None = None
+    try:
+        opened = None
+        if target.exists():
+            hold = Claim(target)
+            opened = Store.existing(target, study)
+            _tidy(target)
+            trusted = opened.trusted()
+            missing = [u for u in units(study) if not trusted[u.index]]
+            total = len(trusted)
+        else:
+            missing, total = None, unit_count(study)
+        if missing == []:
+            opened.consolidate()
+            return Summary(str(target), study.size, total, total, 0, 0,
+                           time.monotonic() - start, "nothing to compute")  # fmt: skip
+        if client is not None:
+            parallel = executors.cluster_threads(client)
+            where = f"dask scheduler {scheduler}"
+        elif workers is not None:
+            parallel = min(workers, budget.cores())
+        else:
+            parallel = budget.threads()
+        # The first missing unit, here: it checks the study and times a unit.
+        probe = missing[0] if missing is not None else first_unit(study)
+        left = len(missing) if missing is not None else total
+        began = time.monotonic()
+        first = evaluate(study, probe)
+        seconds = time.monotonic() - began
+        budget.check_time(
+            f"a study of {study.size} designs ({left} units to compute, the first took "
+            f"{budget.duration(seconds)}, {parallel} at a time)",
+            seconds * (left - 1) / parallel,
+            "compute fewer designs (or fewer samples each), on more workers (--workers, "
+            "--scheduler), or raise the budget",
+            StudyError,
+        )
+        if opened is None:
+            hold = Store.make(target, study)
+            opened = Store.existing(target, study)
+            trusted = opened.trusted()
+            missing = [u for u in units(study) if not trusted[u.index]]
+        before = total - len(missing)
+        progress = _Progress(study.size, study.size - sum(u.size for u in missing), quiet, True)
+        designs_run = 0
+        try:
+            if any(u.index == probe.index for u in missing):
+                opened.write(probe, first)
+                designs_run += probe.size
+                progress.add(probe.size)
+            rest = [u for u in missing if u.index != probe.index]
+            if client is not None:
+                stream = executors.on_dask(study, rest, client)
+            elif workers is not None:
+                count = max(1, min(parallel, len(rest)))
+                if count < workers and not quiet:
+                    why = (
+                        f"{len(rest)} unit{'s' if len(rest) != 1 else ''} left to compute"
+                        if count == len(rest) and count < parallel
+                        else f"{parallel} core{'s' if parallel > 1 else ''} this process may use"
+                    )
+                    print(f"sweep: --workers {workers} capped to {count}: {why}",
+                          file=sys.stderr, flush=True)  # fmt: skip
+                where = f"{count} local process{'es' if count > 1 else ''}"
+                stream = executors.in_processes(study, rest, count) if rest else iter(())
+            else:
+                where = f"this process, {parallel} thread{'s' if parallel > 1 else ''}"
+                stream = executors.in_threads(study, rest, parallel)
+            for unit, results in stream:
+                opened.write(unit, results)
+                designs_run += unit.size
+                progress.add(unit.size)
+        finally:
+            progress.close()
+        opened.consolidate()
+        return Summary(
+            store=str(target),
+            designs=study.size,
+            units=total,
+            units_before=before,
+            units_run=len(missing),
+            designs_run=designs_run,
+            seconds=time.monotonic() - start,
+            where=where,
+        )
+    finally:
+        if hold is not None:
+            hold.release()
+
+
+def _tidy(target) -> None:
+    """Remove what a killed build of this store left beside it."""
+    if files.leftovers(target):
+        with creating(target.parent):
+            remove_leftovers(target, MARK)

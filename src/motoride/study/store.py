@@ -1,85 +1,151 @@
 """The Zarr store of a study: one array per metric, one dimension per axis.
 
-Layout (Zarr format 3, readable with ``xarray.open_zarr(STORE)``):
+Layout (Zarr format 3, readable with ``xarray.open_zarr(STORE)``; its metadata
+consolidated in the root):
 
 * a coordinate array per axis (its values, with ``units``), or on a random or
   Latin design the dimension ``design`` and one array per axis along it;
 * an array per metric, shape of the design space, chunked as the units of work
   (:func:`motoride.study.work.chunk_shape`), NaN where not yet computed, with
-  ``units`` and ``long_name``;
+  ``units`` and ``long_name`` (the metric as written); the array is named as the
+  metric with ``__`` for each ``:`` (``a_w:rider`` is ``a_w__rider``), a name every
+  file system allows, and :func:`load` names it back;
 * the root's attributes: the study file's text and its canonical form, the
   model, the road and the metrics' units;
-* a group ``motoride`` with ``done`` (one flag per unit, one chunk each),
-  written after the unit's results: a unit is done exactly when its flag is.
+* a group ``motoride`` with ``checksum`` (for each unit, a 64-bit BLAKE2b digest
+  of each metric's values) and ``done`` (one flag per unit), each unit one chunk
+  of both, written after the unit's results: a unit is done when its flag is.
 
 Zarr writes each chunk to a temporary file and renames it into place, so a
 process killed at any moment leaves every chunk either old or new: a unit not
 flagged is simply computed again.  The skeleton itself is built aside and
-renamed into place.
+renamed into place.  A resumed run trusts nothing it does not check
+(:meth:`Store.trusted`): the skeleton's metadata is made again where it is
+missing or wrong, and a flagged unit whose chunks cannot be read or whose values
+no longer match their checksums is computed again.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
+import warnings
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from motoride import files
+from motoride import budget, files
 from motoride.errors import FileError, StudyError, optional_import
+from motoride.study.claim import Claim, creating, remove_leftovers
 from motoride.study.definition import FORMAT, Study
-from motoride.study.work import Unit, chunk_shape, units
+from motoride.study.work import Unit, chunk_shape, drawn, regions, unit_count, units
 
-__all__ = ["Store", "load"]
+__all__ = ["Store", "checksum", "load", "target_of"]
 
 MARK = "motoride_study"
 """Root attribute marking a motoride study store (its format version)."""
+
+_FLAGS, _SUMS = "motoride/done", "motoride/checksum"
 
 
 def _zarr():
     return optional_import("zarr", "a study store", "study")
 
 
-class Store:
-    """An open study store: :meth:`missing` units, :meth:`write` one, :meth:`done`."""
+def checksum(values: np.ndarray) -> int:
+    """The 64-bit digest a unit's values of one metric are checked by (never 0)."""
+    data = np.ascontiguousarray(values, dtype="<f8").tobytes()
+    return int.from_bytes(hashlib.blake2b(data, digest_size=8).digest(), "little") or 1
 
-    def __init__(self, path: Path, group):
-        self.path, self.group = path, group
-        self.flags = group["motoride/done"]
+
+def variable(metric: str) -> str:
+    """The array name of a metric (``peak:tyre_load:front`` -> ``peak__tyre_load__front``)."""
+    return metric.replace(":", "__")
+
+
+def target_of(path: str | os.PathLike) -> Path:
+    """Check that ``path`` may be a study store, before any work, creating nothing.
+
+    Raises
+    ------
+    StudyError
+        An empty name, a link, something that is not a folder, or a missing or
+        unwritable folder to make it in.
+    """
+    text = os.fspath(path)
+    if not text.strip():
+        raise StudyError("--out '' is not allowed: give the path of a store (a folder)")
+    target = Path(text)
+    if target.is_symlink():
+        raise StudyError(f"store {target} is a symbolic link: not written through")
+    if target.exists():
+        if not target.is_dir():
+            raise StudyError(f"store {target} exists and is not a folder: not replaced")
+        return target
+    parent = target.parent if str(target.parent) else Path(".")
+    if not parent.is_dir():
+        raise StudyError(f"store {target}: the folder {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise StudyError(f"store {target}: cannot write in folder {parent}")
+    return target
+
+
+def _not_ours(target: Path) -> StudyError:
+    return StudyError(
+        f"store {target} exists and is not a motoride study store: not touched (give a new path)"
+    )
+
+
+class Store:
+    """An open study store: :meth:`trusted` units, :meth:`write` one, :meth:`consolidate`."""
+
+    def __init__(self, path: Path, group, study: Study):
+        self.path, self.group, self.study = path, group, study
+        self.flags = group[_FLAGS]
+        self.sums = group[_SUMS]
+        self.arrays = {m: group[variable(m)] for m in study.metrics}
 
     @classmethod
     def open(cls, path: str | os.PathLike, study: Study) -> Store:
-        """Open the store of ``study`` at ``path``, made if it does not exist.
+        """Open the store of ``study`` at ``path``, made if it does not exist (without
+        claiming it: :func:`motoride.study.run` claims the stores it writes).
 
         Raises
         ------
         StudyError
             If ``path`` is something else, or the store of another study.
         """
+        target = target_of(path)
+        if not target.exists():
+            hold = cls.make(target, study)
+            hold.release()
+        return cls.existing(target, study)
+
+    @classmethod
+    def make(cls, target: Path, study: Study) -> Claim:
+        """Make the store (unless another run just did) and claim it, holding the lock of
+        its folder meanwhile; first remove what a killed build of it left there."""
+        parent = target.parent if str(target.parent) else Path(".")
+        with creating(parent):
+            remove_leftovers(target, MARK)
+            if not target.exists():
+                _create(target, study)
+            return Claim(target)
+
+    @classmethod
+    def existing(cls, path: str | os.PathLike, study: Study) -> Store:
+        """Open the existing store of ``study``, its skeleton checked and made whole."""
         zarr = _zarr()
         target = Path(os.fspath(path))
-        if not os.fspath(path).strip():
-            raise StudyError("--out '' is not allowed: give the path of a store (a folder)")
-        if target.is_symlink():
-            raise StudyError(f"store {target} is a symbolic link: not written through")
-        if not target.exists():
-            _create(target, study)
-        elif not target.is_dir():
-            raise StudyError(f"store {target} exists and is not a folder: not replaced")
         try:
-            group = zarr.open_group(str(target), mode="r+")
+            group = zarr.open_group(str(target), mode="r+", use_consolidated=False)
         except Exception:  # not a Zarr hierarchy
-            raise StudyError(
-                f"store {target} exists and is not a motoride study store: not touched "
-                "(give a new path)"
-            ) from None
+            raise _not_ours(target) from None
         made = group.attrs.get(MARK)
         if made is None:
-            raise StudyError(
-                f"store {target} exists and is not a motoride study store: not touched "
-                "(give a new path)"
-            )
+            raise _not_ours(target)
         if made != FORMAT:
             raise StudyError(
                 f"store {target} was made in study store format {made}, this motoride writes "
@@ -90,86 +156,249 @@ class Store:
                 f"store {target} holds another study ({group.attrs.get('source', '?')}): its "
                 "results would mix; give a new --out, or rerun the study it was made with"
             )
-        return cls(target, group)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # "not recognized as a component": repaired
+            repaired = _repair(group, study)
+        if repaired:
+            _consolidate(target)
+        return cls(target, group, study)
 
-    def done(self) -> np.ndarray:
-        """One bool per unit: computed and written."""
-        return np.asarray(self.flags[:], dtype=bool)
+    def trusted(self) -> np.ndarray:
+        """One bool per unit: flagged done, and every metric's chunk readable and as
+        written (its checksum; a unit of an older store without one: finite values)."""
+        done, damaged = _verify(self.group, self.study.metrics, units(self.study))
+        for bad in damaged.values():
+            done[bad] = False
+        return done
 
     def write(self, unit: Unit, results: dict[str, np.ndarray]) -> None:
-        """Write one unit's results, then its flag."""
-        for name, values in results.items():
-            self.group[_variable(name)][unit.region] = values
+        """Write one unit's results, then their checksums, then its flag."""
+        for name in self.study.metrics:
+            self.arrays[name][unit.region] = results[name]
+        self.sums[unit.index] = np.array(
+            [checksum(results[name]) for name in self.study.metrics], dtype=np.uint64
+        )
         self.flags[unit.index] = 1
 
+    def consolidate(self) -> None:
+        """Gather the metadata into the root (what ``xarray.open_zarr`` reads first)."""
+        _consolidate(self.path)
 
-def _variable(metric: str) -> str:
-    """The array name of a metric (``peak:tyre_load:front`` -> ``peak__tyre_load__front``)."""
-    return metric.replace(":", "__")
+
+def _consolidate(target: Path) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # "not part of the Zarr format 3 specification"
+        _zarr().consolidate_metadata(str(target))
+
+
+# ------------------------------------------------------------------- skeleton
+
+
+def _layout(study: Study) -> list[tuple[str, dict, dict, Callable | None]]:
+    """Every array of the skeleton: (name, create_array arguments, attributes, values or
+    None); values are a function giving what the array holds from the start."""
+    out = []
+    if study.design == "grid":
+        for axis in study.axes:
+            kind = str if isinstance(axis.values[0], str) else "f8"
+            out.append(
+                (
+                    axis.name,
+                    {"shape": (axis.size,), "dtype": kind, "dimension_names": [axis.name]},
+                    {"units": axis.unit, "section": axis.section},
+                    lambda a=axis, k=kind: np.asarray(a.values, dtype=k if k == "f8" else str),
+                )
+            )
+    else:
+        out.append(
+            (
+                "design",
+                {"shape": (study.n,), "dtype": "i8", "dimension_names": ["design"]},
+                {},
+                lambda: np.arange(study.n),
+            )
+        )
+        for axis in study.axes:
+            string = isinstance(axis.values[0], str) if axis.values else False
+            out.append(
+                (
+                    axis.name,
+                    {
+                        "shape": (study.n,),
+                        "dtype": str if string else "f8",
+                        "dimension_names": ["design"],
+                    },
+                    {"units": axis.unit, "section": axis.section},
+                    lambda a=axis, s=string: drawn(study)[a.name].astype(str if s else "f8"),
+                )
+            )
+    chunks = chunk_shape(study)
+    for metric in study.metrics:
+        out.append(
+            (
+                variable(metric),
+                {
+                    "shape": study.shape,
+                    "chunks": chunks,
+                    "dtype": "f8",
+                    "fill_value": np.nan,
+                    "dimension_names": list(study.dims),
+                },
+                {"units": study.units.get(metric, ""), "long_name": metric},
+                None,
+            )
+        )
+    count = unit_count(study)
+    out.append(
+        (_FLAGS, {"shape": (count,), "chunks": (1,), "dtype": "u1", "fill_value": 0}, {}, None)
+    )
+    width = len(study.metrics)
+    out.append(
+        (
+            _SUMS,
+            {"shape": (count, width), "chunks": (1, width), "dtype": "u8", "fill_value": 0},
+            {"metrics": list(study.metrics), "every_unit": True},
+            None,
+        )
+    )
+    return out
 
 
 def _create(target: Path, study: Study) -> None:
     """Build the skeleton aside and rename it into place (:func:`motoride.files.build_folder`)."""
     zarr = _zarr()
-    parent = target.parent if str(target.parent) else Path(".")
-    if not parent.is_dir():
-        raise StudyError(f"store {target}: the folder {parent} does not exist")
+    attributes = {
+        MARK: FORMAT,
+        "source": study.source,
+        "study": study.text,
+        "canonical": study.canonical(),
+        "title": study.title,
+        "model": study.model,
+        "road": json.dumps({"kind": study.road_kind, **study.road}, default=str),
+        "metrics": json.dumps(study.units),
+    }
 
     def build(aside: Path) -> None:
-        group = zarr.open_group(str(aside), mode="w", zarr_format=3)
-        group.attrs.update(
-            {
-                MARK: FORMAT,
-                "source": study.source,
-                "study": study.text,
-                "canonical": study.canonical(),
-                "title": study.title,
-                "model": study.model,
-                "road": json.dumps({"kind": study.road_kind, **study.road}, default=str),
-                "metrics": json.dumps(study.units),
-            }
-        )
-        dims = study.dims
-        if study.design == "grid":
-            for axis in study.axes:
-                kind = str if isinstance(axis.values[0], str) else "f8"
-                coordinate = group.create_array(
-                    axis.name, shape=(axis.size,), dtype=kind, dimension_names=[axis.name]
-                )
-                coordinate[:] = np.asarray(axis.values, dtype=kind if kind == "f8" else str)
-                coordinate.attrs.update({"units": axis.unit, "section": axis.section})
-        else:
-            design = group.create_array(
-                "design", shape=(study.n,), dtype="i8", dimension_names=["design"]
-            )
-            design[:] = np.arange(study.n)
-            for name, values in study.samples().items():
-                axis = next(a for a in study.axes if a.name == name)
-                kind = "f8" if values.dtype.kind == "f" else str
-                array = group.create_array(
-                    name, shape=(study.n,), dtype=kind, dimension_names=["design"]
-                )
-                array[:] = values.astype(kind if kind == "f8" else str)
-                array.attrs.update({"units": axis.unit, "section": axis.section})
-        chunks = chunk_shape(study)
-        for metric in study.metrics:
-            array = group.create_array(
-                _variable(metric),
-                shape=study.shape,
-                chunks=chunks,
-                dtype="f8",
-                fill_value=np.nan,
-                dimension_names=list(dims),
-            )
-            array.attrs.update({"units": study.units.get(metric, ""), "long_name": metric})
-        count = len(units(study))
-        sub = group.create_group("motoride")
-        sub.create_array("done", shape=(count,), chunks=(1,), dtype="u1", fill_value=0)
+        # The mark is in the root from its first write: a killed build is known as ours.
+        group = zarr.open_group(str(aside), mode="w", zarr_format=3, attributes=attributes)
+        group.create_group("motoride")
+        for name, arguments, attrs, values in _layout(study):
+            array = group.create_array(name, **arguments)
+            array.attrs.update(attrs)
+            if values is not None:
+                array[:] = values()
+        _consolidate(aside)
 
     try:
         files.build_folder(target, build, option="store")
     except FileError as error:
         raise StudyError(str(error)) from None
+
+
+def _repair(group, study: Study) -> bool:
+    """Make again each array of the skeleton whose metadata is missing or wrong (a
+    metric's chunks are kept, and checked by :func:`_verify`), and rewrite coordinates
+    that do not read back as made; whether anything was made again."""
+    changed = False
+    if "motoride" not in group.group_keys():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            group.create_group("motoride")  # over what it held, which is kept
+        changed = True
+    for name, arguments, attrs, values in _layout(study):
+        try:
+            array = group[name]
+            ok = tuple(array.shape) == tuple(arguments["shape"]) and tuple(array.chunks) == tuple(
+                arguments.get("chunks", array.chunks)
+            )
+            if ok and name == _SUMS:
+                ok = list(array.attrs.get("metrics", [])) == list(study.metrics)
+            if ok and values is not None:
+                ok = np.array_equal(np.asarray(array[:]).astype(values().dtype), values())
+        except Exception:  # noqa: BLE001 - any damage: missing, unreadable, malformed
+            ok = False
+        if ok:
+            continue
+        metadata = Path(group.store.root) / name / "zarr.json"
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            # Missing metadata: made again over the chunks; wrong metadata: made anew.
+            array = group.create_array(name, overwrite=metadata.exists(), **arguments)
+        array.attrs.update(attrs if name != _SUMS else {**attrs, "every_unit": False})
+        if values is not None:
+            array[:] = values()
+        changed = True
+    return changed
+
+
+# --------------------------------------------------------------- verification
+
+
+def _rows(array, count: int) -> np.ndarray:
+    """An array read whole, else row by row with unreadable rows as zeros."""
+    try:
+        return np.asarray(array[:])
+    except Exception:  # noqa: BLE001 - a damaged chunk: find which
+        out = np.zeros(array.shape, dtype=array.dtype)
+        for i in range(count):
+            try:
+                out[i] = array[i]
+            except Exception:  # noqa: BLE001
+                pass
+        return out
+
+
+def _verify(group, metrics, every: list[Unit]) -> tuple[np.ndarray, dict[str, list[int]]]:
+    """(the units flagged done, the done units each metric fails on)."""
+    count = len(every)
+    done = _rows(group[_FLAGS], count).astype(bool)
+    try:
+        sums_array = group[_SUMS]
+    except KeyError:  # a store of an earlier motoride: finite values are all it can check
+        sums, strict, columns = np.zeros((count, len(metrics)), np.uint64), False, list(metrics)
+    else:
+        sums = _rows(sums_array, count)
+        strict = bool(sums_array.attrs.get("every_unit", False))
+        columns = list(sums_array.attrs.get("metrics", metrics))
+    damaged: dict[str, list[int]] = {}
+    for metric in metrics:
+        array = group[variable(metric)]
+        j = columns.index(metric) if metric in columns else None
+        whole = None
+        if np.prod(array.shape) * 8.0 <= budget.limit() / 4:
+            try:
+                whole = np.asarray(array[...])
+            except Exception:  # noqa: BLE001 - some chunk is damaged: unit by unit
+                whole = None
+        bad = []
+        for unit in every:
+            if not done[unit.index]:
+                continue
+            try:
+                values = whole[unit.region] if whole is not None else array[unit.region]
+            except Exception:  # noqa: BLE001
+                bad.append(unit.index)
+                continue
+            expected = int(sums[unit.index, j]) if j is not None else 0
+            if expected:
+                ok = checksum(values) == expected
+            else:
+                ok = not strict and bool(np.isfinite(values).all())
+            if not ok:
+                bad.append(unit.index)
+        if bad:
+            damaged[metric] = bad
+    return done, damaged
+
+
+# ----------------------------------------------------------------------- load
+
+
+def _damaged(target: Path, metric: str, why: str) -> StudyError:
+    return StudyError(
+        f"store {target}: variable {metric!r} is damaged ({why}): rerun the sweep that "
+        "made it (the same study file and --out) to repair it"
+    )
 
 
 def load(path: str | os.PathLike):
@@ -178,6 +407,12 @@ def load(path: str | os.PathLike):
     Variables are named by their metrics (``"peak:tyre_load:front"``);
     ``ds.attrs["complete"]`` says whether every unit is done (NaN marks the
     designs not yet computed).  ``ds.to_dataframe()`` is the long table.
+
+    Raises
+    ------
+    StudyError
+        For a path that is not a study store, or a damaged store (naming the first
+        damaged variable: a rerun of its sweep repairs it).
     """
     xarray = optional_import("xarray", "loading a study store", "study")
     zarr = _zarr()
@@ -185,15 +420,38 @@ def load(path: str | os.PathLike):
     if not target.is_dir():
         raise StudyError(f"store {target} does not exist")
     try:
-        group = zarr.open_group(str(target), mode="r")
+        group = zarr.open_group(str(target), mode="r", use_consolidated=False)
     except Exception:
         raise StudyError(f"store {target} is not a motoride study store") from None
     if group.attrs.get(MARK) != FORMAT:
         raise StudyError(f"store {target} is not a motoride study store")
-    done = np.asarray(group["motoride/done"][:], dtype=bool)
-    dataset = xarray.open_zarr(str(target), consolidated=False)
-    dataset = dataset.rename({name: name.replace("__", ":") for name in dataset.data_vars})
-    dataset = dataset.load()
+    try:
+        metrics = list(json.loads(group.attrs.get("metrics", "{}")))
+    except ValueError:
+        raise StudyError(f"store {target} is damaged (its root's metrics)") from None
+    arrays = set(group.array_keys())
+    for metric in metrics:
+        if variable(metric) not in arrays:
+            raise _damaged(target, metric, "its metadata is missing")
+    try:
+        sample = group[variable(metrics[0])]
+        every = regions(tuple(sample.shape), tuple(sample.chunks))
+        done, damaged = _verify(group, metrics, every)
+    except KeyError as error:
+        raise StudyError(f"store {target} is damaged ({error} is missing)") from None
+    for metric in metrics:
+        if metric in damaged:
+            bad = len(damaged[metric])
+            raise _damaged(target, metric, f"{bad} of {len(every)} units unreadable or changed")
+    try:
+        dataset = xarray.open_zarr(str(target), consolidated=False)
+        dataset = dataset.rename({name: name.replace("__", ":") for name in dataset.data_vars})
+        dataset = dataset.load()
+    except Exception as error:  # noqa: BLE001 - a coordinate's damage
+        reason = str(error).splitlines()[0] if str(error) else type(error).__name__
+        raise StudyError(
+            f"store {target} is damaged ({reason[:120]}): rerun its sweep to repair it"
+        ) from None
     dataset.attrs["complete"] = bool(done.all())
     dataset.attrs["units_done"] = int(done.sum())
     dataset.attrs["units_total"] = int(done.size)

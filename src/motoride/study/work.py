@@ -25,7 +25,17 @@ from motoride.simulation.drive import drive
 from motoride.spectral.metrics import spectral_metrics
 from motoride.study.definition import Study, study_road
 
-__all__ = ["MEMBERS", "Unit", "case_metrics", "evaluate", "units"]
+__all__ = [
+    "MEMBERS",
+    "Unit",
+    "case_metrics",
+    "drawn",
+    "evaluate",
+    "first_unit",
+    "regions",
+    "unit_count",
+    "units",
+]
 
 MEMBERS = 32
 """Parameter sets per solver chunk inside a unit: fixed, for reproducible bits."""
@@ -75,9 +85,9 @@ def chunk_shape(study: Study) -> tuple[int, ...]:
     return tuple(out)
 
 
-def units(study: Study) -> list[Unit]:
-    """Every unit of ``study`` in order."""
-    shape, chunks = study.shape, chunk_shape(study)
+def regions(shape: tuple[int, ...], chunks: tuple[int, ...]) -> list[Unit]:
+    """The blocks of an array of ``shape`` chunked by ``chunks``, in C order of the chunk
+    grid: a study's units, read off its store's arrays."""
     counts = [math.ceil(n / c) for n, c in zip(shape, chunks, strict=True)]
     out = []
     for index, position in enumerate(np.ndindex(*counts)):
@@ -87,6 +97,23 @@ def units(study: Study) -> list[Unit]:
         )
         out.append(Unit(index, region))
     return out
+
+
+def units(study: Study) -> list[Unit]:
+    """Every unit of ``study`` in order."""
+    return regions(study.shape, chunk_shape(study))
+
+
+def unit_count(study: Study) -> int:
+    """How many units ``study`` has (without listing them)."""
+    return math.prod(
+        math.ceil(n / c) for n, c in zip(study.shape, chunk_shape(study), strict=True)
+    )
+
+
+def first_unit(study: Study) -> Unit:
+    """Unit 0 (without listing the others)."""
+    return Unit(0, tuple(slice(0, c) for c in chunk_shape(study)))
 
 
 def design_values(study: Study, unit: Unit, samples: dict | None = None) -> dict[str, np.ndarray]:
@@ -102,7 +129,7 @@ def design_values(study: Study, unit: Unit, samples: dict | None = None) -> dict
             for axis, g in zip(study.axes, grids, strict=True)
         }
     if samples is None:
-        samples = _samples(study)
+        samples = drawn(study)
     part = unit.region[0]
     return {name: values[part] for name, values in samples.items()}
 
@@ -110,8 +137,9 @@ def design_values(study: Study, unit: Unit, samples: dict | None = None) -> dict
 _DRAWN: dict[str, dict[str, np.ndarray]] = {}
 
 
-def _samples(study: Study) -> dict[str, np.ndarray]:
-    """The drawn designs of a random or Latin study, drawn once per process."""
+def drawn(study: Study) -> dict[str, np.ndarray]:
+    """The drawn designs of a random or Latin study (:meth:`Study.samples`), drawn once
+    per process."""
     key = study.canonical()
     if key not in _DRAWN:
         if len(_DRAWN) >= 4:

@@ -1,0 +1,283 @@
+"""Where a study's units are computed: this process's threads, local processes, or Dask.
+
+Each executor is a generator of ``(unit, results)`` as units end, in any order.
+All of them stop at once when the run stops (an error, Ctrl-C, SIGTERM): the
+threads are daemon threads, so an interrupted run does not wait for the units
+they hold; the worker processes are terminated, and die with their parent even
+when it is killed outright (on Linux the kernel sends them SIGKILL,
+``PR_SET_PDEATHSIG``; elsewhere each polls its parent's pid every second).
+
+A Dask scheduler's address is checked before anything else (:func:`check_address`),
+then the scheduler must greet within :data:`CONNECT_TIMEOUT` seconds
+(:func:`connect`): a wrong address, a closed port, a server that is not a Dask
+scheduler or a host that does not answer is one line, not a hang.
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import signal
+import socket
+import threading
+import time
+import urllib.parse
+from collections.abc import Callable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, wait
+
+from motoride.errors import StudyError, optional_import
+from motoride.study.definition import Study
+from motoride.study.work import Unit, evaluate
+
+__all__ = [
+    "CONNECT_TIMEOUT",
+    "check_address",
+    "cluster_threads",
+    "connect",
+    "in_processes",
+    "in_threads",
+    "on_dask",
+]
+
+CONNECT_TIMEOUT = 10.0
+"""Seconds a Dask scheduler has to answer before ``--scheduler`` gives up."""
+
+_SCHEMES = ("tcp", "tls")
+
+
+# -------------------------------------------------------------------- threads
+
+
+class _DaemonPool:
+    """A pool of daemon threads: an interrupted run exits without waiting for them."""
+
+    def __init__(self, threads: int):
+        self.tasks: queue.SimpleQueue = queue.SimpleQueue()
+        self.threads = threads
+        for _ in range(threads):
+            threading.Thread(target=self._serve, daemon=True).start()
+
+    def _serve(self) -> None:
+        while (task := self.tasks.get()) is not None:
+            future, function, args = task
+            if not future.set_running_or_notify_cancel():
+                continue
+            try:
+                future.set_result(function(*args))
+            except BaseException as error:  # noqa: BLE001 - handed to the caller
+                future.set_exception(error)
+
+    def submit(self, function: Callable, *args) -> Future:
+        future: Future = Future()
+        self.tasks.put((future, function, args))
+        return future
+
+    def shutdown(self) -> None:
+        for _ in range(self.threads):
+            self.tasks.put(None)
+
+
+def _bounded(submit, study: Study, pending: list[Unit], width: int) -> Iterator:
+    """Submit units keeping about ``width`` in flight; yield (unit, results) as they end."""
+    queued = list(reversed(pending))
+    flying: dict[Future, Unit] = {}
+    while queued or flying:
+        while queued and len(flying) < width:
+            unit = queued.pop()
+            flying[submit(evaluate, study, unit)] = unit
+        finished, _ = wait(list(flying), return_when=FIRST_COMPLETED)
+        for future in finished:
+            unit = flying.pop(future)
+            yield unit, future.result()
+
+
+def in_threads(study: Study, pending: list[Unit], threads: int) -> Iterator:
+    """The units on ``threads`` threads of this process (one: this thread)."""
+    if threads <= 1 or len(pending) <= 1:
+        for unit in pending:
+            yield unit, evaluate(study, unit)
+        return
+    pool = _DaemonPool(threads)
+    try:
+        yield from _bounded(pool.submit, study, pending, 2 * threads)
+    finally:
+        pool.shutdown()
+
+
+# ------------------------------------------------------------------ processes
+
+
+class _environment:
+    def __init__(self, **values: str):
+        self.values = values
+
+    def __enter__(self):
+        self.old = {key: os.environ.get(key) for key in self.values}
+        os.environ.update(self.values)
+
+    def __exit__(self, *exc):
+        for key, value in self.old.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+
+
+def in_processes(study: Study, pending: list[Unit], workers: int) -> Iterator:
+    """The units on ``workers`` local processes, each on one thread."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    context = multiprocessing.get_context("spawn")
+    # Each process computes on one thread: the processes are the parallelism.
+    with _environment(MOTORIDE_THREADS="1", OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1"):
+        pool = ProcessPoolExecutor(
+            workers, mp_context=context, initializer=_worker_start, initargs=(os.getpid(),)
+        )
+        try:
+            yield from _bounded(pool.submit, study, pending, 2 * workers)
+        except BaseException:
+            # Interrupted or failed: stop the workers now, not after their units.
+            for process in list(getattr(pool, "_processes", {}).values()):
+                process.terminate()
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown()
+
+
+def _worker_start(parent: int) -> None:
+    """In each worker: leave Ctrl-C to the parent (which stops the workers), and die
+    with the parent however it dies."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if not _die_with_parent():
+        threading.Thread(target=_watch, args=(parent,), daemon=True).start()
+    if os.getppid() != parent:  # the parent died before the death signal was set
+        os._exit(1)
+
+
+def _die_with_parent() -> bool:
+    """Linux: ask the kernel for SIGKILL when the parent ends; whether it was granted."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(1, int(signal.SIGKILL), 0, 0, 0) == 0  # 1: PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return False
+
+
+def _watch(parent: int) -> None:  # pragma: no cover - the fallback off Linux
+    while os.getppid() == parent:
+        time.sleep(1.0)
+    os._exit(1)
+
+
+# ----------------------------------------------------------------------- Dask
+
+
+def check_address(address: object) -> tuple[str, str, int]:
+    """(scheme, host, port) of a Dask scheduler's address ``tcp://HOST:PORT``, else one line."""
+    wanted = "give a Dask scheduler's address, tcp://HOST:PORT (e.g. tcp://127.0.0.1:8786)"
+    if not isinstance(address, str) or not address.strip():
+        raise StudyError(f"--scheduler {address!r} is not allowed: {wanted}")
+    parts = urllib.parse.urlsplit(address.strip())
+    if parts.scheme not in _SCHEMES or "//" not in address:
+        raise StudyError(
+            f"--scheduler {address!r} is not allowed: the address starts with "
+            f"{' or '.join(s + '://' for s in _SCHEMES)}: {wanted}"
+        )
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if not parts.hostname or port is None or port < 1 or parts.path not in ("", "/"):
+        raise StudyError(f"--scheduler {address!r} is not allowed: {wanted}")
+    if parts.query or parts.fragment or parts.username or parts.password:
+        raise StudyError(f"--scheduler {address!r} is not allowed: {wanted}")
+    return parts.scheme, parts.hostname, port
+
+
+def connect(address: str, timeout: float = CONNECT_TIMEOUT):
+    """A ``distributed.Client`` of the scheduler at ``address``, within ``timeout`` s.
+
+    Raises
+    ------
+    StudyError
+        A malformed address, a missing ``dask`` extra, or a scheduler that does not
+        answer in time (one line naming the address and why).
+    """
+    scheme, host, port = check_address(address)
+    distributed = optional_import("distributed", "--scheduler", "dask")
+    deadline = time.monotonic() + timeout
+
+    def refused(why: str) -> StudyError:
+        return StudyError(f"--scheduler {address}: cannot connect ({why})")
+
+    # A Dask scheduler greets first: its handshake names "pickle-protocol".
+    try:
+        sock = socket.create_connection((host, port), timeout=timeout)
+    except TimeoutError:
+        raise refused(f"no answer within {timeout:g} s") from None
+    except OSError as error:
+        raise refused(error.strerror or type(error).__name__) from None
+    greeting = b""
+    with sock:
+        try:
+            while scheme == "tcp" and b"pickle-protocol" not in greeting:
+                sock.settimeout(max(0.01, deadline - time.monotonic()))
+                data = sock.recv(4096)
+                if not data or len(greeting) > 65536:
+                    break
+                greeting += data
+        except OSError:  # a time-out, or a reset: no greeting either way
+            pass
+    if scheme == "tcp" and b"pickle-protocol" not in greeting:
+        raise refused(
+            f"what listens there is not a Dask scheduler: it did not greet as one "
+            f"within {timeout:g} s"
+        )
+    box: dict = {}
+
+    def start() -> None:
+        try:
+            box["client"] = distributed.Client(
+                address, timeout=f"{timeout}s", set_as_default=False
+            )
+        except Exception as error:  # noqa: BLE001 - reported below, in one line
+            box["error"] = error
+
+    thread = threading.Thread(target=start, daemon=True)
+    thread.start()
+    thread.join(max(0.5, deadline - time.monotonic()))
+    if "client" in box:
+        return box["client"]
+    why = str(box.get("error") or f"no answer within {timeout:g} s").splitlines()[0]
+    raise refused(why[:160])
+
+
+def cluster_threads(client) -> int:
+    """The threads of a cluster's workers (at least 1)."""
+    try:
+        return max(1, sum(client.nthreads().values()))
+    except Exception:  # noqa: BLE001 - a cluster that cannot say: assume one
+        return 1
+
+
+def on_dask(study: Study, pending: list[Unit], client) -> Iterator:
+    """The units on the workers of a Dask ``client``."""
+    distributed = optional_import("distributed", "--scheduler", "dask")
+    futures = {
+        client.submit(
+            evaluate,
+            study,
+            unit,
+            pure=False,
+            key=f"motoride-unit-{unit.index}-{os.getpid()}-{time.monotonic_ns()}",
+        ): unit
+        for unit in pending
+    }
+    try:
+        for future in distributed.as_completed(list(futures), loop=client.loop):
+            yield futures[future], future.result()
+    finally:
+        client.cancel(list(futures))
