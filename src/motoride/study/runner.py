@@ -24,9 +24,16 @@ from dataclasses import dataclass
 
 from motoride import budget, files
 from motoride.errors import StudyError
-from motoride.study import executors
 from motoride.study.claim import Claim, creating, remove_leftovers
 from motoride.study.definition import Study
+from motoride.study.executors import (
+    check_address,
+    cluster_threads,
+    connect,
+    in_processes,
+    in_threads,
+    on_dask,
+)
 from motoride.study.store import MARK, Store, target_of
 from motoride.study.work import evaluate, first_unit, unit_count, units
 
@@ -236,10 +243,10 @@ def run(
     """
     _check_workers(workers, scheduler)
     if scheduler is not None:
-        executors.check_address(scheduler)
+        check_address(scheduler)
     target = target_of(store)
     _size(study)
-    client = executors.connect(scheduler) if scheduler is not None else None
+    client = connect(scheduler) if scheduler is not None else None
     try:
         return _run(study, target, workers, client, scheduler, quiet)
     except OSError as error:
@@ -268,7 +275,7 @@ def _run(study, target, workers, client, scheduler, quiet) -> Summary:
             return Summary(str(target), study.size, total, total, 0, 0,
                            time.monotonic() - start, "nothing to compute")  # fmt: skip
         if client is not None:
-            parallel = executors.cluster_threads(client)
+            parallel = cluster_threads(client)
             where = f"dask scheduler {scheduler}"
         elif workers is not None:
             parallel = min(workers, budget.cores())
@@ -303,7 +310,7 @@ def _run(study, target, workers, client, scheduler, quiet) -> Summary:
                 progress.add(probe.size)
             rest = [u for u in missing if u.index != probe.index]
             if client is not None:
-                stream = executors.on_dask(study, rest, client)
+                stream = on_dask(study, rest, client)
             elif workers is not None:
                 count = max(1, min(parallel, len(rest)))
                 if count < workers and not quiet:
@@ -315,10 +322,10 @@ def _run(study, target, workers, client, scheduler, quiet) -> Summary:
                     print(f"sweep: --workers {workers} capped to {count}: {why}",
                           file=sys.stderr, flush=True)  # fmt: skip
                 where = f"{count} local process{'es' if count > 1 else ''}"
-                stream = executors.in_processes(study, rest, count) if rest else iter(())
+                stream = in_processes(study, rest, count) if rest else iter(())
             else:
                 where = f"this process, {parallel} thread{'s' if parallel > 1 else ''}"
-                stream = executors.in_threads(study, rest, parallel)
+                stream = in_threads(study, rest, parallel)
             for unit, results in stream:
                 opened.write(unit, results)
                 designs_run += unit.size
