@@ -427,3 +427,98 @@ def test_the_dask_extra_missing_is_the_optional_import_line(tmp_path, capsys, mo
     )
     assert "pip install 'motoride[dask]'" in line, line
     assert sorted(p.name for p in tmp_path.iterdir()) == ["study.toml"]
+
+
+# ------------------------------------------------------ 5. work is sized first
+
+BILLION_GRID = """
+model = "quarter_car"
+[parameters]
+k_s = { start = 10000, stop = 40000, num = 100000 }
+c_s = { start = 500, stop = 3000, num = 10000 }
+[road]
+kind = "bump"
+[run]
+t_end = 60.0
+metrics = ["peak:acceleration:z_s"]
+chunk = 256
+"""
+
+BILLION_DRAWN = """
+model = "quarter_car"
+[parameters]
+k_s = { start = 10000, stop = 40000 }
+c_s = { start = 500, stop = 3000 }
+[design]
+kind = "latin"
+n = 1000000000
+[road]
+kind = "bump"
+[run]
+t_end = 1.0
+metrics = ["peak:acceleration:z_s"]
+"""
+
+
+def test_a_billion_design_grid_is_refused_by_its_time_at_once(tmp_path, capsys, monkeypatch):
+    """4 x 10^6 units of 256 designs of 6 x 10^4 samples: 6 x 10^13 solver steps, days
+    here, and far more than an hour on any machine."""
+    monkeypatch.setenv("MOTORIDE_TIME", "1h")
+    path = write(tmp_path, BILLION_GRID)
+    start = time.monotonic()
+    line = main_error(capsys, "sweep", path, "--out", tmp_path / "s.zarr")
+    assert time.monotonic() - start < 30
+    assert "a study of 1000000000 designs (4000000 units to compute" in line, line
+    assert "more than the time budget of 1 h (MOTORIDE_TIME sets it)" in line, line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["study.toml"]
+
+
+def test_a_billion_drawn_designs_are_refused_by_their_memory_at_once(tmp_path, capsys):
+    path = write(tmp_path, BILLION_DRAWN)
+    line = main_error(capsys, "sweep", path, "--out", tmp_path / "s.zarr")
+    assert "a study of 1000000000 designs" in line and "GiB, more than the memory" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["study.toml"]
+
+
+def test_the_time_budget_is_a_setting(tmp_path, capsys, monkeypatch):
+    path = write(tmp_path, LONG)
+    monkeypatch.setenv("MOTORIDE_TIME", "0.001s")  # less than one unit of LONG takes
+    line = main_error(capsys, "sweep", path, "--out", tmp_path / "s.zarr")
+    assert "more than the time budget of 0.001 s" in line, line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["study.toml"]
+    monkeypatch.setenv("MOTORIDE_TIME", "soon")
+    line = main_error(capsys, "sweep", path, "--out", tmp_path / "s.zarr")
+    assert "MOTORIDE_TIME = 'soon' is not allowed" in line, line
+    from motoride import budget
+
+    monkeypatch.setenv("MOTORIDE_TIME", "3d")
+    assert budget.time_limit() == 3 * 86400
+    monkeypatch.setenv("MOTORIDE_TIME", "90m")
+    assert budget.time_limit() == 5400
+
+
+@pytest.mark.parametrize(
+    ("edit", "fragment"),
+    [
+        (("starts = 6", "starts = 100000"), "more than the time budget"),
+        (("starts = 6", "starts = 1000000000"), "more than the memory budget"),
+        (
+            (
+                'objective = "spectral_a_w:rider"',
+                'objective = ["spectral_a_w:rider", '
+                '"spectral_rms:deflection:rear"]\npoints = 1000000000',
+            ),
+            "a front of 1000000000 points would take",
+        ),  # fmt: skip
+    ],
+)
+def test_an_optimisation_is_sized_before_it_starts(tmp_path, capsys, edit, fragment):
+    from tests.conftest import ROOT
+
+    text = (ROOT / "examples" / "suspension_optimum.toml").read_text()
+    assert edit[0] in text
+    path = write(tmp_path, text.replace(*edit))
+    start = time.monotonic()
+    line = main_error(capsys, "optimize", path)
+    assert fragment in line, line
+    assert time.monotonic() - start < 10

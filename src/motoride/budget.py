@@ -132,8 +132,8 @@ def duration(seconds: float) -> str:
     """``seconds`` for people: ``"3.2 h"``."""
     if not math.isfinite(seconds):
         return "without end"
-    for unit, scale in (("days", 86400.0), ("h", 3600.0), ("min", 60.0)):
-        if seconds >= scale:
+    for unit, scale, least in (("days", 86400.0, 2.0), ("h", 3600.0, 1.0), ("min", 60.0, 1.0)):
+        if seconds >= least * scale:
             return f"{seconds / scale:.3g} {unit}"
     return f"{seconds:.3g} s"
 

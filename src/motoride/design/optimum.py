@@ -33,10 +33,12 @@ from __future__ import annotations
 
 import math
 import re
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from motoride import budget
 from motoride.design.sensitivities import sensitivity
 from motoride.errors import MotorideError, StudyError, shown
 from motoride.study.definition import Study, read, study_model, study_road
@@ -48,6 +50,10 @@ _OPTIMIZE_KEYS = {"free", "objective", "constraints", "cases", "starts", "seed",
 _CONSTRAINT = re.compile(r"^\s*([^<>=\s]+)\s*(<=|>=)\s*([-+0-9.eE]+)\s*$")
 _FEASIBLE = 1e-7
 """Relative slack a constraint may be violated by at an accepted optimum."""
+_MAXITER = 200
+"""SLSQP iterations of one solve at most."""
+_EXPLAIN_ITER = 60
+"""L-BFGS-B iterations at most of each constraint minimised alone to explain infeasibility."""
 
 
 @dataclass(frozen=True)
@@ -135,6 +141,12 @@ def problem(study: Study) -> Problem:
                 f"be a whole number >= {low}"
             )
     road_axes = [a for a in study.axes if a.section == "road"]
+    budget.check(
+        f"an optimisation over {math.prod(a.size for a in road_axes)} road cases",
+        math.prod(a.size for a in road_axes) * 500.0 * max(1, len(road_axes)),
+        "give the road axes fewer values",
+        StudyError,
+    )
     cases = tuple(
         dict(zip([a.name for a in road_axes], values, strict=True))
         for values in _product([a.values for a in road_axes])
@@ -362,7 +374,7 @@ def _solve(prob, evaluator, z0, objective_index=0, epsilon=None, scale=None):
         method="SLSQP",
         bounds=[(0.0, 1.0)] * len(z0),
         constraints=constraints,
-        options={"maxiter": 200, "ftol": 1e-10},
+        options={"maxiter": _MAXITER, "ftol": 1e-10},
     )
     return np.clip(result.x, 0.0, 1.0), result
 
@@ -372,14 +384,18 @@ def _feasible(prob, evaluator, z) -> bool:
     return all(v <= _FEASIBLE for v in _violations(prob, values))
 
 
+def _reference(prob: Problem) -> np.ndarray:
+    """The model's default design, clipped into the bounds, in scaled variables."""
+    defaults = study_model(prob.study).parameters
+    return np.array(
+        [(min(max(float(defaults[n]), lo), hi) - lo) / (hi - lo) for n, lo, hi in prob.free]
+    )
+
+
 def _starts(prob: Problem, evaluator: _Evaluator) -> list[np.ndarray]:
     from scipy.stats import qmc
 
-    defaults = study_model(prob.study).parameters
-    first = np.array(
-        [(min(max(float(defaults[n]), lo), hi) - lo) / (hi - lo) for n, lo, hi in prob.free]
-    )
-    out = [first]
+    out = [_reference(prob)]
     if prob.starts > 1:
         sampler = qmc.LatinHypercube(d=len(prob.free), rng=np.random.default_rng(prob.seed))
         out += list(sampler.random(prob.starts - 1))
@@ -414,7 +430,7 @@ def _explain_infeasible(prob: Problem, evaluator: _Evaluator, ends) -> StudyErro
             jac=True,
             method="L-BFGS-B",
             bounds=[(0, 1)] * len(z0),
-            options={"maxiter": 60},
+            options={"maxiter": _EXPLAIN_ITER},
         )
         best = sign * float(result.fun)
         if (op == "<=" and best > bound * (1 + _FEASIBLE)) or (
@@ -442,6 +458,7 @@ def optimize(study: Study | str) -> Optimum:
     spec = read(study) if isinstance(study, str) else study
     prob = problem(spec)
     evaluator = _Evaluator(prob)
+    _size(prob, evaluator)
     ends = []
     for z0 in _starts(prob, evaluator):
         z, result = _solve(prob, evaluator, z0)
@@ -457,7 +474,7 @@ def optimize(study: Study | str) -> Optimum:
     if len(prob.objectives) == 2:
         front = _front(prob, evaluator, z, [e[0] for e in feasible])
     values, _ = evaluator(z)
-    reference_z = _starts(prob, evaluator)[0]
+    reference_z = _reference(prob)
     ref_values, _ = evaluator(reference_z)
     return Optimum(
         problem=prob,
@@ -481,6 +498,36 @@ def optimize(study: Study | str) -> Optimum:
             }
             for e in ends
         ],
+    )
+
+
+def _size(prob: Problem, evaluator: _Evaluator) -> None:
+    """Refuse, before any solve, an optimisation whose starts and front exceed the memory
+    budget, or whose evaluations at most (every solve to its last iteration), at the
+    measured cost of the first, exceed the time budget."""
+    k = len(prob.free)
+    solves = prob.starts * len(prob.objectives) + (prob.points if len(prob.objectives) == 2 else 0)
+    budget.check(
+        f"an optimisation of {prob.starts} starts"
+        + (f" and a front of {prob.points} points" if len(prob.objectives) == 2 else ""),
+        prob.starts * k * 8.0 * 3 + solves * (k * 8.0 * 4 + 2000.0),
+        "ask for fewer starts (or points)",
+        StudyError,
+    )
+    began = time.monotonic()
+    evaluator(_reference(prob))  # the first evaluation, kept: the reference design's
+    seconds = time.monotonic() - began
+    evaluations = solves * (_MAXITER + 1) + len(prob.constraints) * len(prob.cases) * (
+        _EXPLAIN_ITER + 1
+    )
+    budget.check_time(
+        f"an optimisation of {prob.starts} starts"
+        + (f" and {prob.points} front points" if len(prob.objectives) == 2 else "")
+        + f" (up to {evaluations} model evaluations over {len(prob.cases)} cases, the first "
+        f"took {budget.duration(seconds)})",
+        evaluations * seconds,
+        "ask for fewer starts (or points), fewer road cases, or raise the budget",
+        StudyError,
     )
 
 
