@@ -8,6 +8,7 @@ the numbers under test.
 
 from __future__ import annotations
 
+import errno
 import os
 import shutil
 import signal
@@ -22,6 +23,7 @@ import numpy as np
 import pytest
 
 from motoride import study
+from motoride.cli import main
 from motoride.errors import StudyError
 from tests.conftest import assert_user_error, main_error, run_cli
 
@@ -522,3 +524,86 @@ def test_an_optimisation_is_sized_before_it_starts(tmp_path, capsys, edit, fragm
     line = main_error(capsys, "optimize", path)
     assert fragment in line, line
     assert time.monotonic() - start < 10
+
+
+# ------------------------------------------------ 8. disks that refuse the store
+
+WIDE = """
+model = "quarter_car"
+[parameters]
+k_s = { start = 10000, stop = 40000, num = 50 }
+c_s = { start = 500, stop = 3000, num = 60 }
+[road]
+kind = "bump"
+[run]
+t_end = 0.5
+metrics = ["peak:acceleration:z_s"]
+chunk = 2500
+"""
+"""Two units whose chunks hold 2,500 doubles each: 20 kB, over a 16 kB file size limit."""
+
+
+def _limit_files() -> None:
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_FSIZE, (16 * 1024, 16 * 1024))
+
+
+def test_a_file_size_limit_is_one_line_and_the_store_resumes(tmp_path):
+    path = write(tmp_path, WIDE)
+    store = tmp_path / "s.zarr"
+    limited = subprocess.run(
+        [sys.executable, "-m", "motoride", "sweep", str(path), "--out", str(store)],
+        capture_output=True,
+        text=True,
+        preexec_fn=_limit_files,
+        check=False,
+        timeout=300,
+    )
+    assert_user_error(
+        limited, f"store {store}: could not be written (File too large)", "ulimit -f"
+    )
+    assert store.is_dir()  # the skeleton (10 kB) fitted, the first unit's chunk did not
+    result = run_cli("sweep", path, "--out", store, "--quiet")
+    assert result.returncode == 0, result.stderr
+    whole = tmp_path / "whole.zarr"
+    study.run(study.read(path), whole, quiet=True)
+    assert same(study.load(store), study.load(whole))
+
+
+@pytest.mark.parametrize(
+    ("code", "reason", "advice"),
+    [
+        (errno.ENOSPC, "No space left on device", "free some space"),
+        (errno.EROFS, "Read-only file system", "make it writable"),
+        (errno.EACCES, "Permission denied", "make it writable"),
+    ],
+)
+def test_a_disk_that_refuses_midway_is_one_line_and_a_rerun_resumes(
+    tmp_path, reference, capsys, monkeypatch, code, reason, advice
+):
+    """Zarr's writes fail from the second unit's chunks on (the disk fills up, or turns
+    read only), then the disk is freed and the same command resumes."""
+    import zarr.storage._local as local
+
+    path, whole = reference
+    store = tmp_path / "s.zarr"
+    study.run(study.read(path), tmp_path / "warm.zarr", quiet=True)  # imports done
+    real = local._put
+    calls = []
+
+    def put(file, *args, **kwargs):
+        if "rms__deflection__suspension/c" in str(file):
+            calls.append(file)
+            if len(calls) > 1:
+                raise OSError(code, os.strerror(code))
+        return real(file, *args, **kwargs)
+
+    monkeypatch.setattr(local, "_put", put)
+    line = main_error(capsys, "sweep", path, "--out", store)
+    assert f"could not be written ({reason}): {advice}" in line, line
+    assert "rerun the same command to resume" in line
+    assert len(study.load(store).attrs) and study.load(store).attrs["units_done"] == 1
+    monkeypatch.setattr(local, "_put", real)
+    assert main(["sweep", str(path), "--out", str(store), "--quiet"]) == 0
+    assert same(study.load(store), study.load(whole))

@@ -181,8 +181,14 @@ class Store:
         self.flags[unit.index] = 1
 
     def consolidate(self) -> None:
-        """Gather the metadata into the root (what ``xarray.open_zarr`` reads first)."""
-        _consolidate(self.path)
+        """Gather the metadata into the root (what ``xarray.open_zarr`` reads first), unless
+        it is there: a unit's writes never change metadata, and a store read only stays so."""
+        try:
+            root = json.loads((self.path / "zarr.json").read_text())
+        except (OSError, ValueError):
+            root = {}
+        if not root.get("consolidated_metadata"):
+            _consolidate(self.path)
 
 
 def _consolidate(target: Path) -> None:
