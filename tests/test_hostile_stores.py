@@ -607,3 +607,46 @@ def test_a_disk_that_refuses_midway_is_one_line_and_a_rerun_resumes(
     monkeypatch.setattr(local, "_put", real)
     assert main(["sweep", str(path), "--out", str(store), "--quiet"]) == 0
     assert same(study.load(store), study.load(whole))
+
+
+# ------------------------------------------- 9. progress, and a prompt Ctrl-C
+
+
+def test_progress_comes_every_few_seconds_while_a_long_unit_runs(tmp_path, monkeypatch, capsys):
+    """One unit of 1,200 designs (a second or more): lines while it runs, off a terminal."""
+    from motoride.study import runner
+
+    monkeypatch.setattr(runner._Progress, "EVERY", 0.2)
+    path = write(tmp_path, LONG.replace("chunk = 4", "chunk = 1200"))
+    study.run(study.read(path), tmp_path / "s.zarr")
+    lines = capsys.readouterr().err.splitlines()
+    running = [line for line in lines if "0/1200 designs (0 %), the first units running" in line]
+    assert running, lines
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("where", [[], ["--workers", "2"]])
+def test_ctrl_c_stops_a_sweep_at_once_and_a_rerun_resumes(tmp_path, where):
+    path = write(tmp_path, LONG)
+    store = tmp_path / "s.zarr"
+    command = [sys.executable, "-m", "motoride", "sweep", str(path), "--out", str(store), *where]
+    sweep = subprocess.Popen(command, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    flags = store / "motoride" / "done" / "c"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (flags.is_dir() and len(list(flags.iterdir())) > 5):
+        time.sleep(0.05)
+    sent = time.monotonic()
+    sweep.send_signal(signal.SIGINT)
+    out, err = sweep.communicate(timeout=30)
+    assert time.monotonic() - sent < 2.0
+    assert sweep.returncode == 130, err
+    assert err.strip().splitlines()[-1] == (
+        "motoride sweep: interrupted; rerun the same command to resume"
+    )
+    assert "Traceback" not in err and out == ""
+    assert len(list(flags.iterdir())) < 300  # stopped midway
+    result = run_cli("sweep", path, "--out", store, "--quiet")
+    assert result.returncode == 0, result.stderr
+    whole = tmp_path / "whole.zarr"
+    study.run(study.read(path), whole, quiet=True)
+    assert same(study.load(store), study.load(whole))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from motoride import files, plots
 from motoride.cli.format import emit_json
@@ -13,9 +14,14 @@ __all__ = ["plot_study", "sweep"]
 
 def sweep(args: argparse.Namespace) -> int:
     study = read(args.study)
-    summary = run(
-        study, args.out, workers=args.workers, scheduler=args.scheduler, quiet=args.quiet
-    )
+    try:
+        summary = run(
+            study, args.out, workers=args.workers, scheduler=args.scheduler, quiet=args.quiet
+        )
+    except KeyboardInterrupt:
+        # Every unit written is whole and checked on resume: say how to go on.
+        print("motoride sweep: interrupted; rerun the same command to resume", file=sys.stderr)
+        return 130
     if args.json:
         emit_json({**summary.as_dict(), "metrics": study.units})
         return 0

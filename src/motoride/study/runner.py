@@ -276,7 +276,6 @@ def _run(study, target, workers, client, scheduler, quiet) -> Summary:
                            time.monotonic() - start, "nothing to compute")  # fmt: skip
         if client is not None:
             parallel = cluster_threads(client)
-            where = f"dask scheduler {scheduler}"
         elif workers is not None:
             parallel = min(workers, budget.cores())
         else:
@@ -284,48 +283,32 @@ def _run(study, target, workers, client, scheduler, quiet) -> Summary:
         # The first missing unit, here: it checks the study and times a unit.
         probe = missing[0] if missing is not None else first_unit(study)
         left = len(missing) if missing is not None else total
-        began = time.monotonic()
-        first = evaluate(study, probe)
-        seconds = time.monotonic() - began
-        budget.check_time(
-            f"a study of {study.size} designs ({left} units to compute, the first took "
-            f"{budget.duration(seconds)}, {parallel} at a time)",
-            seconds * (left - 1) / parallel,
-            "compute fewer designs (or fewer samples each), on more workers (--workers, "
-            "--scheduler), or raise the budget",
-            StudyError,
-        )
-        if opened is None:
-            hold = Store.make(target, study)
-            opened = Store.existing(target, study)
-            trusted = opened.trusted()
-            missing = [u for u in units(study) if not trusted[u.index]]
-        before = total - len(missing)
-        progress = _Progress(study.size, study.size - sum(u.size for u in missing), quiet, True)
-        designs_run = 0
+        done = study.size - (sum(u.size for u in missing) if missing is not None else study.size)
+        progress = _Progress(study.size, done, quiet, ticking=True)
         try:
+            began = time.monotonic()
+            first = evaluate(study, probe)
+            seconds = time.monotonic() - began
+            budget.check_time(
+                f"a study of {study.size} designs ({left} units to compute, the first took "
+                f"{budget.duration(seconds)}, {parallel} at a time)",
+                seconds * (left - 1) / parallel,
+                "compute fewer designs (or fewer samples each), on more workers (--workers, "
+                "--scheduler), or raise the budget",
+                StudyError,
+            )
+            if opened is None:
+                hold = Store.make(target, study)
+                opened = Store.existing(target, study)
+                trusted = opened.trusted()
+                missing = [u for u in units(study) if not trusted[u.index]]
+            designs_run = 0
             if any(u.index == probe.index for u in missing):
                 opened.write(probe, first)
                 designs_run += probe.size
                 progress.add(probe.size)
             rest = [u for u in missing if u.index != probe.index]
-            if client is not None:
-                stream = on_dask(study, rest, client)
-            elif workers is not None:
-                count = max(1, min(parallel, len(rest)))
-                if count < workers and not quiet:
-                    why = (
-                        f"{len(rest)} unit{'s' if len(rest) != 1 else ''} left to compute"
-                        if count == len(rest) and count < parallel
-                        else f"{parallel} core{'s' if parallel > 1 else ''} this process may use"
-                    )
-                    print(f"sweep: --workers {workers} capped to {count}: {why}",
-                          file=sys.stderr, flush=True)  # fmt: skip
-                where = f"{count} local process{'es' if count > 1 else ''}"
-                stream = in_processes(study, rest, count) if rest else iter(())
-            else:
-                where = f"this process, {parallel} thread{'s' if parallel > 1 else ''}"
-                stream = in_threads(study, rest, parallel)
+            stream, where = _executor(study, rest, workers, client, scheduler, parallel, quiet)
             for unit, results in stream:
                 opened.write(unit, results)
                 designs_run += unit.size
@@ -337,7 +320,7 @@ def _run(study, target, workers, client, scheduler, quiet) -> Summary:
             store=str(target),
             designs=study.size,
             units=total,
-            units_before=before,
+            units_before=total - len(missing),
             units_run=len(missing),
             designs_run=designs_run,
             seconds=time.monotonic() - start,
@@ -346,6 +329,24 @@ def _run(study, target, workers, client, scheduler, quiet) -> Summary:
     finally:
         if hold is not None:
             hold.release()
+
+
+def _executor(study, rest, workers, client, scheduler, parallel, quiet):
+    """The stream of (unit, results) of the units ``rest``, and where it runs."""
+    if client is not None:
+        return on_dask(study, rest, client), f"dask scheduler {scheduler}"
+    if workers is None:
+        where = f"this process, {parallel} thread{'s' if parallel > 1 else ''}"
+        return in_threads(study, rest, parallel), where
+    count = max(1, min(parallel, len(rest)))
+    if count < workers and not quiet:
+        if count == len(rest) and count < parallel:
+            why = f"{len(rest)} unit{'s' if len(rest) != 1 else ''} left to compute"
+        else:
+            why = f"{parallel} core{'s' if parallel > 1 else ''} this process may use"
+        print(f"sweep: --workers {workers} capped to {count}: {why}", file=sys.stderr, flush=True)
+    where = f"{count} local process{'es' if count > 1 else ''}"
+    return (in_processes(study, rest, count) if rest else iter(())), where
 
 
 def _tidy(target) -> None:
