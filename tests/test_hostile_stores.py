@@ -650,3 +650,96 @@ def test_ctrl_c_stops_a_sweep_at_once_and_a_rerun_resumes(tmp_path, where):
     whole = tmp_path / "whole.zarr"
     study.run(study.read(path), whole, quiet=True)
     assert same(study.load(store), study.load(whole))
+
+
+# ------------------------------------------- 10. xarray reads the store as it is
+
+
+def test_xarray_opens_a_store_without_a_warning_and_names_are_mapped(tmp_path, reference):
+    import warnings
+
+    import xarray
+
+    path, whole = reference
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        plain = xarray.open_zarr(whole)  # consolidated metadata: no warning, no guess
+    loaded = study.load(whole)
+    for metric in loaded.data_vars:
+        name = str(metric).replace(":", "__")  # the mapping the store's docs state
+        assert plain[name].attrs["long_name"] == metric
+        np.testing.assert_array_equal(plain[name].values, loaded[metric].values)
+    # A store whose consolidated metadata is gone gets it back on its next run.
+    store = tmp_path / "s.zarr"
+    shutil.copytree(whole, store)
+    import json
+
+    root = json.loads((store / "zarr.json").read_text())
+    root.pop("consolidated_metadata")
+    (store / "zarr.json").write_text(json.dumps(root))
+    study.run(study.read(path), store, quiet=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        xarray.open_zarr(store)
+
+
+# --------------------------------------- 11. outputs checked before the work
+
+
+OPTIMUM = """
+model = "quarter_car"
+[road]
+kind = "iso8608"
+class = "C"
+speed = 20.0
+[optimize]
+objective = "spectral_rms:acceleration:z_s"
+free = { c_s = [500, 4000] }
+starts = 2
+"""
+
+
+def test_optimize_out_is_checked_first_and_replaced_only_with_force(tmp_path, capsys):
+    from motoride.cli import main as cli
+
+    path = write(tmp_path, OPTIMUM)
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("mine")
+    start = time.monotonic()
+    line = main_error(capsys, "optimize", path, "--out", mine)
+    assert "holds files motoride did not write" in line, line
+    assert time.monotonic() - start < 1.0  # before the optimisation, not after it
+    out = tmp_path / "opt"
+    assert cli(["optimize", str(path), "--out", str(out)]) == 0
+    first = (out / "optimum.json").read_text()
+    line = main_error(capsys, "optimize", path, "--out", out)
+    assert "earlier optimize" in line and "--force" in line, line
+    assert cli(["optimize", str(path), "--out", str(out), "--force"]) == 0
+    assert (out / "optimum.json").read_text() == first  # the same optimum, rewritten
+    line = main_error(capsys, "optimize", path, "--out", mine, "--force")
+    assert "holds files motoride did not write" in line, line
+    assert (mine / "notes.txt").read_text() == "mine"
+
+
+def test_plot_study_refuses_too_many_lines_before_reading_values(tmp_path, reference, capsys):
+    """The refusal comes from metadata alone: it holds with every chunk unreadable."""
+    pytest.importorskip("matplotlib")
+    _, whole = reference
+    store = tmp_path / "s.zarr"
+    shutil.copytree(whole, store)
+    for chunk in (store / "peak__acceleration__z_s" / "c").rglob("*"):
+        if chunk.is_file():
+            _zero(chunk)
+    from motoride.plots import study as figures
+
+    figures_max = figures.MAX_LINES
+    try:
+        figures.MAX_LINES = 3  # six lines (two speeds x three springs) are then too many
+        line = main_error(
+            capsys, "plot-study", store, "--metric", "peak:acceleration:z_s", "--x", "c_s",
+            "--out", tmp_path / "f.png",
+        )  # fmt: skip
+    finally:
+        figures.MAX_LINES = figures_max
+    assert "6 lines are too many" in line, line

@@ -12,6 +12,7 @@ from motoride.cli.format import emit_json, number, table
 from motoride.cli.inputs import model_from_args, road_from_args, stops_from_args
 from motoride.design.optimum import optimize as solve
 from motoride.design.sensitivities import sensitivity as compute
+from motoride.errors import FileError
 from motoride.study import read
 
 __all__ = ["optimize", "sensitivity"]
@@ -91,10 +92,49 @@ def sensitivity(args: argparse.Namespace) -> int:
     return 0
 
 
+_WRITTEN = {"optimum.json", "comparison.md", "front.csv", "front.png", "landscape.png"}
+"""What ``optimize --out`` writes: a folder of these (optimum.json among them) is its own."""
+
+
+def _written(folder: Path) -> bool:
+    """Whether ``folder`` holds an earlier ``optimize --out`` and nothing else."""
+    entries = list(folder.iterdir())
+    names = {p.name for p in entries}
+    return (
+        "optimum.json" in names
+        and names <= _WRITTEN
+        and all(p.is_file() and not p.is_symlink() for p in entries)
+    )
+
+
+def _replaceable(force: bool):
+    return lambda folder: force and _written(folder)
+
+
+def _check_out(out: str, force: bool) -> None:
+    """Refuse an --out that would not be written, before the optimisation runs."""
+    folder = Path(out)
+    if (
+        not force
+        and folder.is_dir()
+        and not folder.is_symlink()
+        and any(folder.iterdir())
+        and _written(folder)
+    ):
+        raise FileError(
+            f"--out {out} holds the results of an earlier optimize: not replaced (use "
+            "--force to replace them)"
+        )
+    files.folder_target(out, option="--out", replace_if=_replaceable(force))
+
+
 def optimize(args: argparse.Namespace) -> int:
-    result = solve(read(args.study))
+    spec = read(args.study)
     if args.out is not None:
-        _write(result, args.out)
+        _check_out(args.out, args.force)
+    result = solve(spec)
+    if args.out is not None:
+        _write(result, args.out, args.force)
     if args.json:
         emit_json(result.as_dict())
         return 0
@@ -138,7 +178,7 @@ def _comparison(result) -> str:
     return table(["metric", "case", "default design", "optimum", "change"], rows, "<<>>>")
 
 
-def _write(result, out: str) -> None:
+def _write(result, out: str, force: bool) -> None:
     def build(folder: Path) -> None:
         (folder / "optimum.json").write_text(json.dumps(result.as_dict(), indent=2) + "\n")
         (folder / "comparison.md").write_text(_comparison(result) + "\n")
@@ -158,4 +198,4 @@ def _write(result, out: str) -> None:
                 front_figure(result).savefig(folder / "front.png", dpi=150)
             landscape_figure(result).savefig(folder / "landscape.png", dpi=150)
 
-    files.build_folder(out, build, option="--out")
+    files.build_folder(out, build, option="--out", replace_if=_replaceable(force))

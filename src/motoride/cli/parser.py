@@ -272,6 +272,9 @@ def build_parser() -> argparse.ArgumentParser:
             [as_json], "design:optimize")  # fmt: skip
     p.add_argument("study", metavar="STUDY.toml", help="a study file with an [optimize] section")
     p.add_argument("--out", metavar="DIR", help="write the optimum, comparison and figures here")
+    p.add_argument(
+        "--force", action="store_true", help="replace what an earlier optimize wrote in --out"
+    )
     p = add("sweep", "run a design study from a study file into a Zarr store", [as_json],
             "study:sweep")  # fmt: skip
     p.add_argument("study", metavar="STUDY.toml", help="the study file (see the README)")

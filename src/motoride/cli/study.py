@@ -7,7 +7,9 @@ import sys
 
 from motoride import files, plots
 from motoride.cli.format import emit_json
+from motoride.errors import MotorideError
 from motoride.study import load, read, run
+from motoride.study.store import verify
 
 __all__ = ["plot_study", "sweep"]
 
@@ -40,10 +42,18 @@ def sweep(args: argparse.Namespace) -> int:
 def plot_study(args: argparse.Namespace) -> int:
     plots.require("plot-study")
     files.target(args.out, option="--out", overwrite=args.force, suffixes=plots.FORMATS)
-    dataset = load(args.store)
+    # Metadata and coordinates only: the figure's refusals come before a value is read.
+    dataset = load(args.store, lazy=True)
     from motoride.plots.study import figure  # matplotlib, now known to be there
 
-    fig = figure(dataset, args.metric, args.x, args.y, dict(args.at))
+    try:
+        fig = figure(dataset, args.metric, args.x, args.y, dict(args.at))
+    except MotorideError:
+        raise
+    except Exception:  # a chunk that cannot be read: name the damaged variable
+        verify(args.store)
+        raise
+    verify(args.store)  # a figure of a damaged store is not written
     written = plots.save(fig, args.out, overwrite=args.force, option="--out")
     if args.json:
         emit_json({"written": str(written)})

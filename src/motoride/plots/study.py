@@ -138,12 +138,13 @@ def figure(dataset, metric: str, x: str | None = None, y: str | None = None, at=
         ax.set_ylabel(_label(dataset, y))
         return fig
     others = [d for d in several if d != x]
-    stacked = values.stack(line=others) if others else values.expand_dims(line=[0])
-    if stacked.sizes["line"] > MAX_LINES:
+    lines = math.prod(values.sizes[d] for d in others)  # from the sizes: no value read yet
+    if lines > MAX_LINES:
         raise StudyError(
-            f"{stacked.sizes['line']} lines are too many for one figure (at most {MAX_LINES}): "
+            f"{lines} lines are too many for one figure (at most {MAX_LINES}): "
             f"fix an axis with --at {others[0]}=VALUE"
         )
+    stacked = values.stack(line=others) if others else values.expand_dims(line=[0])
     xs = data[x].values
     for k in range(stacked.sizes["line"]):
         line = stacked.isel(line=k)

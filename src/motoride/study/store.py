@@ -42,7 +42,7 @@ from motoride.study.claim import Claim, creating, remove_leftovers
 from motoride.study.definition import FORMAT, Study
 from motoride.study.work import Unit, chunk_shape, drawn, regions, unit_count, units
 
-__all__ = ["Store", "checksum", "load", "target_of"]
+__all__ = ["Store", "checksum", "load", "target_of", "variable", "verify"]
 
 MARK = "motoride_study"
 """Root attribute marking a motoride study store (its format version)."""
@@ -407,20 +407,8 @@ def _damaged(target: Path, metric: str, why: str) -> StudyError:
     )
 
 
-def load(path: str | os.PathLike):
-    """The study's results as an :class:`xarray.Dataset`, one variable per metric.
-
-    Variables are named by their metrics (``"peak:tyre_load:front"``);
-    ``ds.attrs["complete"]`` says whether every unit is done (NaN marks the
-    designs not yet computed).  ``ds.to_dataframe()`` is the long table.
-
-    Raises
-    ------
-    StudyError
-        For a path that is not a study store, or a damaged store (naming the first
-        damaged variable: a rerun of its sweep repairs it).
-    """
-    xarray = optional_import("xarray", "loading a study store", "study")
+def _opened(path: str | os.PathLike):
+    """(target, group, metrics) of a study store, every metric's metadata there."""
     zarr = _zarr()
     target = Path(os.fspath(path))
     if not target.is_dir():
@@ -439,20 +427,62 @@ def load(path: str | os.PathLike):
     for metric in metrics:
         if variable(metric) not in arrays:
             raise _damaged(target, metric, "its metadata is missing")
+    return target, group, metrics
+
+
+def _checked(target: Path, group, metrics: list[str]) -> np.ndarray:
+    """The done flags of a store whose every done unit checks out, else one line."""
     try:
         sample = group[variable(metrics[0])]
         every = regions(tuple(sample.shape), tuple(sample.chunks))
         done, damaged = _verify(group, metrics, every)
-    except KeyError as error:
+    except (KeyError, IndexError) as error:
         raise StudyError(f"store {target} is damaged ({error} is missing)") from None
     for metric in metrics:
         if metric in damaged:
             bad = len(damaged[metric])
             raise _damaged(target, metric, f"{bad} of {len(every)} units unreadable or changed")
+    return done
+
+
+def verify(path: str | os.PathLike) -> None:
+    """Check every done unit of a study store against its checksums.
+
+    Raises
+    ------
+    StudyError
+        Naming the first damaged variable (a rerun of its sweep repairs it).
+    """
+    _checked(*_opened(path))
+
+
+def load(path: str | os.PathLike, *, lazy: bool = False):
+    """The study's results as an :class:`xarray.Dataset`, one variable per metric.
+
+    Variables are named by their metrics (``"peak:tyre_load:front"``);
+    ``ds.attrs["complete"]`` says whether every unit is done (NaN marks the
+    designs not yet computed).  ``ds.to_dataframe()`` is the long table.  Every
+    done unit is checked first (:func:`verify`); with ``lazy`` nothing is checked
+    or read but the metadata and the coordinates, the values being read as they
+    are used.
+
+    Raises
+    ------
+    StudyError
+        For a path that is not a study store, or a damaged store (naming the first
+        damaged variable: a rerun of its sweep repairs it).
+    """
+    xarray = optional_import("xarray", "loading a study store", "study")
+    target, group, metrics = _opened(path)
+    if lazy:
+        done = _rows(group[_FLAGS], group[_FLAGS].shape[0]).astype(bool)
+    else:
+        done = _checked(target, group, metrics)
     try:
-        dataset = xarray.open_zarr(str(target), consolidated=False)
+        dataset = xarray.open_zarr(str(target), consolidated=False, chunks=None)
         dataset = dataset.rename({name: name.replace("__", ":") for name in dataset.data_vars})
-        dataset = dataset.load()
+        if not lazy:
+            dataset = dataset.load()
     except Exception as error:  # noqa: BLE001 - a coordinate's damage
         reason = str(error).splitlines()[0] if str(error) else type(error).__name__
         raise StudyError(
