@@ -616,7 +616,7 @@ def test_progress_comes_every_few_seconds_while_a_long_unit_runs(tmp_path, monke
     """One unit of 1,200 designs (a second or more): lines while it runs, off a terminal."""
     from motoride.study import runner
 
-    monkeypatch.setattr(runner._Progress, "EVERY", 0.2)
+    monkeypatch.setattr(runner._Progress, "EVERY", 0.1)
     path = write(tmp_path, LONG.replace("chunk = 4", "chunk = 1200"))
     study.run(study.read(path), tmp_path / "s.zarr")
     lines = capsys.readouterr().err.splitlines()

@@ -30,7 +30,9 @@ from motoride.study.definition import Study
 from motoride.study.work import Unit, evaluate
 
 __all__ = [
+    "BEAT",
     "CONNECT_TIMEOUT",
+    "awaited",
     "check_address",
     "cluster_threads",
     "connect",
@@ -77,29 +79,48 @@ class _DaemonPool:
             self.tasks.put(None)
 
 
+BEAT = 0.2
+"""Seconds between the ``None`` heartbeats an executor yields while no unit ends."""
+
+
 def _bounded(submit, study: Study, pending: list[Unit], width: int) -> Iterator:
-    """Submit units keeping about ``width`` in flight; yield (unit, results) as they end."""
+    """Submit units keeping about ``width`` in flight; yield (unit, results) as they end,
+    and None every :data:`BEAT` s while none does."""
     queued = list(reversed(pending))
     flying: dict[Future, Unit] = {}
     while queued or flying:
         while queued and len(flying) < width:
             unit = queued.pop()
             flying[submit(evaluate, study, unit)] = unit
-        finished, _ = wait(list(flying), return_when=FIRST_COMPLETED)
+        finished, _ = wait(list(flying), timeout=BEAT, return_when=FIRST_COMPLETED)
+        if not finished:
+            yield None
         for future in finished:
             unit = flying.pop(future)
             yield unit, future.result()
 
 
 def in_threads(study: Study, pending: list[Unit], threads: int) -> Iterator:
-    """The units on ``threads`` threads of this process (one: this thread)."""
-    if threads <= 1 or len(pending) <= 1:
-        for unit in pending:
-            yield unit, evaluate(study, unit)
-        return
-    pool = _DaemonPool(threads)
+    """The units on ``threads`` daemon threads of this process (the caller's thread only
+    waits, so that it can stop at once)."""
+    pool = _DaemonPool(max(1, threads))
     try:
-        yield from _bounded(pool.submit, study, pending, 2 * threads)
+        yield from _bounded(pool.submit, study, pending, 2 * max(1, threads))
+    finally:
+        pool.shutdown()
+
+
+def awaited(function: Callable, *args, beat: Callable[[], None]):
+    """``function(*args)`` on a daemon thread, calling ``beat()`` every :data:`BEAT` s
+    while it runs (where an interrupt held back is raised)."""
+    pool = _DaemonPool(1)
+    try:
+        future = pool.submit(function, *args)
+        while True:
+            finished, _ = wait([future], timeout=BEAT)
+            if finished:
+                return future.result()
+            beat()
     finally:
         pool.shutdown()
 
@@ -277,7 +298,15 @@ def on_dask(study: Study, pending: list[Unit], client) -> Iterator:
         for unit in pending
     }
     try:
-        for future in distributed.as_completed(list(futures), loop=client.loop):
-            yield futures[future], future.result()
+        flying = list(futures)
+        while flying:
+            try:
+                finished = distributed.wait(flying, timeout=BEAT, return_when="FIRST_COMPLETED")
+            except (TimeoutError, getattr(distributed, "TimeoutError", TimeoutError)):
+                yield None
+                continue
+            flying = list(finished.not_done)
+            for future in finished.done:
+                yield futures[future], future.result()
     finally:
         client.cancel(list(futures))

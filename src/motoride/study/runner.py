@@ -15,8 +15,10 @@ computed or is too large is refused in one line, and a new store is not made.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import os
+import signal
 import sys
 import threading
 import time
@@ -27,6 +29,7 @@ from motoride.errors import StudyError
 from motoride.study.claim import Claim, creating, remove_leftovers
 from motoride.study.definition import Study
 from motoride.study.executors import (
+    awaited,
     check_address,
     cluster_threads,
     connect,
@@ -144,7 +147,7 @@ class _Progress:
             )
 
     def _tick(self) -> None:
-        while not self.stopped.wait(1.0):
+        while not self.stopped.wait(min(1.0, self.EVERY / 2)):
             with self.lock:
                 if self.bar is not None:
                     self.bar.refresh()
@@ -156,6 +159,44 @@ class _Progress:
         with self.lock:
             if self.bar is not None:
                 self.bar.close()
+
+
+class _Held:
+    """SIGINT and SIGTERM held back while a run writes, and handed to their handlers at
+    :meth:`check`, between writes: an interrupt never lands inside a store write.
+
+    Only Python handlers are held (Ctrl-C's, the command's SIGTERM's), and only in the
+    main thread; a signal left at its default still ends the process at once (every
+    chunk is written whole, and a unit not flagged is computed again).
+    """
+
+    def __init__(self):
+        self.pending: int | None = None
+        self.old: dict = {}
+
+    def __enter__(self) -> _Held:
+        if threading.current_thread() is threading.main_thread():
+            for number in (signal.SIGINT, signal.SIGTERM):
+                handler = signal.getsignal(number)
+                if callable(handler):
+                    self.old[number] = handler
+                    signal.signal(number, self._note)
+        return self
+
+    def _note(self, number, frame) -> None:  # noqa: ARG002 - a signal handler
+        if self.pending is None:
+            self.pending = number
+
+    def check(self) -> None:
+        if self.pending is not None:
+            number, self.pending = self.pending, None
+            self.old[number](number, None)
+
+    def __exit__(self, *exc) -> None:
+        for number, handler in self.old.items():
+            signal.signal(number, handler)
+        if exc[0] is None:
+            self.check()
 
 
 _ADVICE = {
@@ -285,9 +326,11 @@ def _run(study, target, workers, client, scheduler, quiet) -> Summary:
         left = len(missing) if missing is not None else total
         done = study.size - (sum(u.size for u in missing) if missing is not None else study.size)
         progress = _Progress(study.size, done, quiet, ticking=True)
+        held = _Held()
         try:
+            held.__enter__()
             began = time.monotonic()
-            first = evaluate(study, probe)
+            first = awaited(evaluate, study, probe, beat=held.check)
             seconds = time.monotonic() - began
             budget.check_time(
                 f"a study of {study.size} designs ({left} units to compute, the first took "
@@ -309,11 +352,18 @@ def _run(study, target, workers, client, scheduler, quiet) -> Summary:
                 progress.add(probe.size)
             rest = [u for u in missing if u.index != probe.index]
             stream, where = _executor(study, rest, workers, client, scheduler, parallel, quiet)
-            for unit, results in stream:
-                opened.write(unit, results)
-                designs_run += unit.size
-                progress.add(unit.size)
+            with contextlib.closing(stream):  # closed, its workers stopped, however it ends
+                for item in stream:
+                    held.check()
+                    if item is None:  # a heartbeat: no unit ended yet
+                        continue
+                    unit, results = item
+                    opened.write(unit, results)
+                    designs_run += unit.size
+                    progress.add(unit.size)
+            held.check()
         finally:
+            _release(held)
             progress.close()
         opened.consolidate()
         return Summary(
@@ -331,6 +381,12 @@ def _run(study, target, workers, client, scheduler, quiet) -> Summary:
             hold.release()
 
 
+def _release(held: _Held) -> None:
+    """Give the handlers back, dropping a signal still held (the run is ending anyway)."""
+    held.pending = None
+    held.__exit__(None, None, None)
+
+
 def _executor(study, rest, workers, client, scheduler, parallel, quiet):
     """The stream of (unit, results) of the units ``rest``, and where it runs."""
     if client is not None:
@@ -346,7 +402,7 @@ def _executor(study, rest, workers, client, scheduler, parallel, quiet):
             why = f"{parallel} core{'s' if parallel > 1 else ''} this process may use"
         print(f"sweep: --workers {workers} capped to {count}: {why}", file=sys.stderr, flush=True)
     where = f"{count} local process{'es' if count > 1 else ''}"
-    return (in_processes(study, rest, count) if rest else iter(())), where
+    return (in_processes(study, rest, count) if rest else _nothing()), where
 
 
 def _tidy(target) -> None:
@@ -354,3 +410,7 @@ def _tidy(target) -> None:
     if files.leftovers(target):
         with creating(target.parent):
             remove_leftovers(target, MARK)
+
+
+def _nothing():
+    yield from ()
