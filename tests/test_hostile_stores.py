@@ -743,3 +743,21 @@ def test_plot_study_refuses_too_many_lines_before_reading_values(tmp_path, refer
     finally:
         figures.MAX_LINES = figures_max
     assert "6 lines are too many" in line, line
+
+
+def test_a_host_that_never_answers_is_one_line_after_the_stated_timeout(monkeypatch):
+    """An unroutable address, as the socket layer reports it (no packet is sent here)."""
+    pytest.importorskip("distributed")
+    from motoride.study import executors
+
+    seen = {}
+
+    def unanswered(address, timeout):
+        seen["timeout"] = timeout
+        raise TimeoutError("timed out")
+
+    monkeypatch.setattr(executors.socket, "create_connection", unanswered)
+    with pytest.raises(StudyError, match=r"^--scheduler tcp://10\.255\.255\.1:8786: cannot connect"
+                       r" \(no answer within 10 s\)$"):  # fmt: skip
+        executors.connect("tcp://10.255.255.1:8786")
+    assert seen["timeout"] == executors.CONNECT_TIMEOUT == 10.0

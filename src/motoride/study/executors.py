@@ -286,7 +286,6 @@ def cluster_threads(client) -> int:
 
 def on_dask(study: Study, pending: list[Unit], client) -> Iterator:
     """The units on the workers of a Dask ``client``."""
-    distributed = optional_import("distributed", "--scheduler", "dask")
     futures = {
         client.submit(
             evaluate,
@@ -298,15 +297,14 @@ def on_dask(study: Study, pending: list[Unit], client) -> Iterator:
         for unit in pending
     }
     try:
-        flying = list(futures)
+        flying = dict(futures)
         while flying:
-            try:
-                finished = distributed.wait(flying, timeout=BEAT, return_when="FIRST_COMPLETED")
-            except (TimeoutError, getattr(distributed, "TimeoutError", TimeoutError)):
+            finished = [future for future in flying if future.done()]
+            if not finished:
+                time.sleep(BEAT)
                 yield None
                 continue
-            flying = list(finished.not_done)
-            for future in finished.done:
-                yield futures[future], future.result()
+            for future in finished:
+                yield flying.pop(future), future.result()
     finally:
         client.cancel(list(futures))

@@ -367,11 +367,14 @@ def _verify(group, metrics, every: list[Unit]) -> tuple[np.ndarray, dict[str, li
         strict = bool(sums_array.attrs.get("every_unit", False))
         columns = list(sums_array.attrs.get("metrics", metrics))
     damaged: dict[str, list[int]] = {}
+    if not done.any():
+        return done, damaged
     for metric in metrics:
         array = group[variable(metric)]
         j = columns.index(metric) if metric in columns else None
         whole = None
-        if np.prod(array.shape) * 8.0 <= budget.limit() / 4:
+        # Read whole when most units are there (one pass), else unit by unit.
+        if 4 * done.sum() >= count and np.prod(array.shape) * 8.0 <= budget.limit() / 4:
             try:
                 whole = np.asarray(array[...])
             except Exception:  # noqa: BLE001 - some chunk is damaged: unit by unit
