@@ -38,7 +38,8 @@ def front_figure(result):
 def landscape_figure(result, points: int = 25):
     """The objective over the two free parameters it is most sensitive to at the optimum
     (the others held there), the optimum and the default design marked."""
-    from motoride.design.optimum import most_sensitive, values_on
+    from motoride.design.optimum import most_sensitive
+    from motoride.design.problem import values_on
 
     Figure = optional_import("matplotlib.figure", "plotting").Figure
     prob = result.problem
