@@ -371,6 +371,7 @@ def test_sensitivity_and_optimize_report_progress_on_stderr_only(capsys, monkeyp
     study.write_text(STUDY.format(xi_0=0.025, bound=0.05))
     assert main(["optimize", str(study)]) == 0
     err = capsys.readouterr().err.splitlines()
-    assert err and err[0].startswith("optimize: 1 model evaluation, ") and "(start 1 of" in err[0]
+    assert err and err[0].startswith("optimize: 1 model evaluation, ")  # the sizing one
+    assert any("(start 1 of" in line for line in err)
     assert main(["optimize", str(study), "--quiet"]) == 0
     assert capsys.readouterr().err == ""
