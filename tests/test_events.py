@@ -264,6 +264,7 @@ def test_a_stop_and_a_lift_off_in_one_sample_interval(car, which):
     assert same_interval(first_two, 1e-3)  # the case sampling merges
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", DTS)
 def test_a_release_and_a_landing_in_one_sample_interval(car, which):
     stops = [(0.021, 2e5)]
@@ -273,6 +274,7 @@ def test_a_release_and_a_landing_in_one_sample_interval(car, which):
     assert same_interval(last_two, 1e-3)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", DTS)
 def test_three_events_of_three_elements_in_one_sample_interval(car, which):
     stops = [(0.025, 2e5), (0.0254, 4e5)]
@@ -282,6 +284,7 @@ def test_three_events_of_three_elements_in_one_sample_interval(car, which):
     assert same_interval(first_three, 1e-3)
 
 
+@pytest.mark.slow
 def test_an_event_exactly_at_a_sample(car):
     """The bump moved along the road so that the stop engages on a sample."""
     stops = [(0.025, 2e5)]
@@ -299,6 +302,7 @@ GRAZE = 0.07205155416866705
 bisection on the reference)."""
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", DTS)
 def test_a_graze_leaves_no_event(car, which):
     road = Bump(height=GRAZE * (1 - 1e-4), length=0.25, speed=15.0)
@@ -310,6 +314,7 @@ def test_a_graze_leaves_no_event(car, which):
     assert np.allclose(response.solution.x, linear.solution.x, rtol=0, atol=1e-12)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", DTS)
 def test_a_double_dip_between_two_samples(car, which):
     """A flight of 0.4 ms, shorter than the coarsest step, begins and ends in one interval."""
@@ -350,6 +355,7 @@ def test_a_stop_that_never_engages_changes_no_metric(contact):
         assert with_stop[name] == pytest.approx(without[name], rel=1e-12, abs=1e-12), name
 
 
+@pytest.mark.slow
 def test_comfort_reports_contact_loss_whatever_stops_are_declared():
     base = ["comfort", "--road", "bump", "--t-end", "3"]
     plain = run_cli(*base)
@@ -363,6 +369,7 @@ def test_comfort_reports_contact_loss_whatever_stops_are_declared():
     assert "tyres glued to the road" in stopped.stdout
 
 
+@pytest.mark.slow
 def test_a_sweep_with_an_idle_declared_stop_loses_contact_as_without(tmp_path):
     """The same study of the quarter car with and without a declared stop that never
     engages: the same designs lose contact, with the same least loads."""
@@ -433,6 +440,7 @@ def test_a_flat_road_leaves_the_car_at_rest(car, road):
     assert np.all(response.solution.x == 0.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["stop and lift-off", "double dip", "landing"])
 def test_peaks_at_an_event_are_taken_on_their_piece(car, case):
     """Every coordinate's peak acceleration, from the history and from the streamed

@@ -17,6 +17,7 @@ PYTHON = [sys.executable, "-m", "motoride"]
 # ------------------------------------------------------------ the package face
 
 
+@pytest.mark.slow
 def test_the_rooms_are_attributes_of_motoride_without_matplotlib_on_import():
     code = (
         "import sys, motoride\n"

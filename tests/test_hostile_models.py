@@ -317,6 +317,7 @@ ENDLESS = "import time\nwhile True:\n    time.sleep(0.01)\n"
 BUSY = "import itertools\nsum(itertools.count())\n"  # a loop in C: no signal is looked at
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("body", "how", "shown"),
     [
@@ -394,6 +395,7 @@ def test_a_huge_model_file_is_refused_unread(tmp_path):
 # ----------------------------------------------------------------- derive's outputs
 
 
+@pytest.mark.slow
 def test_derive_makes_its_out_folder(tmp_path):
     path = write_model(tmp_path)
     result = run_cli("derive", path, "--out", tmp_path / "new")

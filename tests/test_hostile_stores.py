@@ -337,6 +337,7 @@ def test_a_malformed_scheduler_address_is_one_line_at_once(tmp_path, address, ca
     assert sorted(p.name for p in tmp_path.iterdir()) == ["study.toml"]
 
 
+@pytest.mark.slow
 def test_a_server_that_is_not_a_scheduler_times_out_in_one_line():
     """An HTTP server, and a port that accepts but never speaks, on loopback."""
     pytest.importorskip("distributed")

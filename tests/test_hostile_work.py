@@ -156,6 +156,7 @@ def _limit_files() -> None:
     resource.setrlimit(resource.RLIMIT_FSIZE, (16 * 1024, 16 * 1024))
 
 
+@pytest.mark.slow
 def test_a_file_size_limit_is_one_line_and_the_store_resumes(tmp_path):
     path = write(tmp_path, WIDE)
     store = tmp_path / "s.zarr"

@@ -236,6 +236,7 @@ def test_spectral_rms_matches_long_exact_simulations_of_seeded_roads():
         assert abs(z_wrong[names.index(name)]) > 4.0, (name, z_wrong)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("model_name", ["motorcycle", "quarter_car"])
 def test_one_period_of_a_fixed_amplitude_road_matches_the_frequency_response(model_name):
     """A profile of fixed-amplitude harmonics repeats with period L.  In steady state

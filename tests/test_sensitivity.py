@@ -62,7 +62,11 @@ CASES = [
 ]
 
 
-@pytest.mark.parametrize(("name", "parameters"), CASES)
+@pytest.mark.parametrize(
+    ("name", "parameters"),
+    [pytest.param(*CASES[0], marks=pytest.mark.slow), CASES[1]],  # the motorcycle in make test
+    ids=["motorcycle-parameters0", "quarter_car-parameters1"],
+)
 def test_time_domain_sensitivities_equal_central_differences(name, parameters):
     model = motoride.model(name)
     road = Sine(rear_input="delay", speed=15.0) if name == "motorcycle" else Bump(height=0.04)
