@@ -5,7 +5,8 @@ path of a module ``motoride derive`` wrote, or by the path of a model file: its
 up-to-date generated module beside it is used (matched by the file's sha256),
 else it is derived now, in a child process with a fixed hash seed (its output is
 reproducible), in memory: nothing is written.  Modules loaded from files are kept
-by path, modification time and size.
+by path, modification and change times, inode and size.  :func:`content_of` says what
+a model's numbers come from by content (what a study's fingerprint records).
 
 A model file is a Python program: it runs in that child process, for at most
 :data:`MODEL_TIMEOUT` seconds (``MOTORIDE_MODEL_TIMEOUT`` changes it), and must be
@@ -34,6 +35,7 @@ __all__ = [
     "MODEL_TIMEOUT",
     "PROTOCOL",
     "TIMEOUT_VARIABLE",
+    "content_of",
     "generated_module",
     "model_timeout",
     "run_derivation",
@@ -114,13 +116,17 @@ def generated_module(source: str | os.PathLike) -> ModuleType:
         raise ModelError(f"model {text}: no such file") from None
     if not path.is_file():
         raise ModelError(f"model {text}: not a file")
-    key = (str(path.resolve()), info.st_mtime_ns, info.st_size)
+    # ctime and inode too: an edit of the same size within one mtime tick, or a file
+    # renamed over it, is another module.
+    key = (str(path.resolve()), info.st_mtime_ns, info.st_ctime_ns, info.st_ino, info.st_size)
     if key in _LOADED:
         return _LOADED[key]
     with path.open("rb") as stream:
         start = stream.read(len(GENERATED_HEADER))
     if start == GENERATED_HEADER.encode():
-        module = _exec_module(_read(path, GENERATED_LIMIT), path)
+        text = _read(path, GENERATED_LIMIT)
+        module = _exec_module(text, path)
+        module.LOADED_FROM = ("generated module", _sha256(text.encode("utf-8")))
         _warn_if_stale(module, path)
     else:
         module = _from_model_file(path)
@@ -177,15 +183,61 @@ def _exec_module(text: str, path: Path) -> ModuleType:
 def _from_model_file(path: Path) -> ModuleType:
     """The generated module of a model file: the one beside it if current, else derived now."""
     source = _read(path, READ_LIMIT).encode("utf-8")
+    digest = _sha256(source)
     beside = path.with_name(f"{path.stem}_generated.py")
+    module = None
     if beside.is_file():
         text = _read(beside, GENERATED_LIMIT)
-        if text.startswith(GENERATED_HEADER) and _sha256(source) in text[:400]:
-            return _exec_module(text, beside)
-    text = run_derivation(path, ["--print-module"])
-    if not text.startswith(GENERATED_HEADER):
-        raise ModelError(f"{path}: its derivation gave no module")
-    return _exec_module(text, path)
+        if text.startswith(GENERATED_HEADER) and digest in text[:400]:
+            module = _exec_module(text, beside)
+    if module is None:
+        text = run_derivation(path, ["--print-module"])
+        if not text.startswith(GENERATED_HEADER):
+            raise ModelError(f"{path}: its derivation gave no module")
+        module = _exec_module(text, path)
+    # What was derived (the child read the file itself): the sha256 it records.
+    module.LOADED_FROM = ("model file", getattr(module, "SOURCE_SHA256", digest))
+    return module
+
+
+def content_of(source: str | os.PathLike) -> dict[str, str]:
+    """What a model's numbers come from, by content, never by path.
+
+    A model file is known by the sha256 of its text (the module derived from it
+    records the same as ``SOURCE_SHA256``); a generated module named by path by the
+    sha256 of its own text; a shipped model by the sha256 of its shipped generated
+    module.  The name is the file's name (or the shipped name), for messages only.
+
+    Returns
+    -------
+    dict
+        ``{"what": "model file" | "generated module" | "model", "name": str,
+        "sha256": str, "source_sha256": str}``, ``source_sha256`` being the model
+        file the module was derived from, as the module records it.
+
+    Raises
+    ------
+    ModelError
+        As :func:`generated_module`.
+    """
+    module = generated_module(source)
+    recorded = getattr(module, "SOURCE_SHA256", "")
+    if isinstance(source, str) and source in MODELS:
+        digest = _shipped_sha256(module.__file__)
+        return {"what": "model", "name": source, "sha256": digest, "source_sha256": recorded}
+    what, digest = module.LOADED_FROM
+    name = Path(os.fspath(source)).name
+    return {"what": what, "name": name, "sha256": digest, "source_sha256": recorded}
+
+
+_SHIPPED: dict[str, str] = {}
+
+
+def _shipped_sha256(file: str) -> str:
+    """The sha256 of a shipped generated module's text (read once per process)."""
+    if file not in _SHIPPED:
+        _SHIPPED[file] = _sha256(Path(file).read_bytes())
+    return _SHIPPED[file]
 
 
 def model_timeout(seconds: float | str | None = None) -> float:

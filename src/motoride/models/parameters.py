@@ -202,6 +202,12 @@ def load_toml(path: str | Path) -> dict[str, object]:
         text = read_text(path, option="parameter file")
     except FileError as error:
         raise ParameterError(str(error)) from None
+    return parse_toml(text, path)
+
+
+def parse_toml(text: str, path: str | Path) -> dict[str, object]:
+    """The ``name = value`` pairs of the text of a parameter file (:func:`load_toml`);
+    ``path`` names it in messages."""
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:

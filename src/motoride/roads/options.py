@@ -38,7 +38,10 @@ from motoride.roads.iso8608 import (
     iso8608,
 )
 
-__all__ = ["KINDS", "OPTIONS", "Option", "defaults", "make_road", "read_profile"]
+__all__ = ["KINDS", "OPTIONS", "PROFILE_LIMIT", "Option", "defaults", "make_road", "read_profile"]
+
+PROFILE_LIMIT = 64 * 2**20
+"""Largest road profile CSV read, bytes."""
 
 
 @dataclass(frozen=True)
@@ -172,7 +175,7 @@ def read_profile(path: str, option: str = "[road] file") -> tuple[np.ndarray, np
     lines and blank lines too)."""
     from motoride.files import read_text
 
-    text = read_text(path, option=option, limit=64 * 2**20)
+    text = read_text(path, option=option, limit=PROFILE_LIMIT)
     rows, lines = [], []
     for number, line in enumerate(text.splitlines(), 1):
         line = line.strip()
