@@ -353,6 +353,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     where.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler, tcp://HOST:PORT")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument(
+        "--restart",
+        action="store_true",
+        help="start over: replace the study store at --out (never anything else)",
+    )
     p = add("plot-study", "a figure of one metric of a study store", [as_json],
             "study:plot_study")  # fmt: skip
     p.add_argument("store", metavar="STORE", help="the store motoride sweep wrote")

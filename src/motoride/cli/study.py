@@ -18,11 +18,17 @@ def sweep(args: argparse.Namespace) -> int:
     study = read(args.study)
     try:
         summary = run(
-            study, args.out, workers=args.workers, scheduler=args.scheduler, quiet=args.quiet
+            study,
+            args.out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            quiet=args.quiet,
+            restart=args.restart,
         )
     except KeyboardInterrupt:
         # Every unit written is whole and checked on resume: say how to go on.
-        print("motoride sweep: interrupted; rerun the same command to resume", file=sys.stderr)
+        again = "the same command without --restart" if args.restart else "the same command"
+        print(f"motoride sweep: interrupted; rerun {again} to resume", file=sys.stderr)
         return 130
     if args.json:
         emit_json({**summary.as_dict(), "metrics": study.units})

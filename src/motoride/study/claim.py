@@ -23,7 +23,7 @@ from pathlib import Path
 from motoride import files
 from motoride.errors import StudyError
 
-__all__ = ["Claim", "creating", "remove_leftovers"]
+__all__ = ["Claim", "creating", "marked", "remove_leftovers"]
 
 WAIT = 60.0
 """Longest a run waits for another run to finish making a store in the same folder, s."""
@@ -92,18 +92,26 @@ def creating(parent: Path) -> Iterator[None]:
         os.close(fd)
 
 
+def marked(folder: Path, mark: str) -> bool:
+    """Whether the Zarr root of ``folder`` has the attribute ``mark`` (a motoride store's)."""
+    try:
+        data = json.loads((folder / "zarr.json").read_text())
+        return mark in data.get("attributes", {})
+    except (OSError, ValueError, AttributeError, TypeError):
+        return False
+
+
 def remove_leftovers(target: Path, mark: str) -> None:
     """Remove the half-built skeletons of ``target`` a killed run left beside it: those
     holding nothing but Zarr's temporary files, and those whose root says they are
     motoride study stores (``mark``, written with the root itself).  Call it only inside
     :func:`creating`, when no build of ``target`` can be running."""
     for folder in files.leftovers(target):
-        root = folder / "zarr.json"
         try:
-            ours = all(p.name.endswith(".partial") for p in folder.iterdir()) or (
-                root.is_file() and mark in json.loads(root.read_text()).get("attributes", {})
+            ours = all(p.name.endswith(".partial") for p in folder.iterdir()) or marked(
+                folder, mark
             )
-        except (OSError, ValueError, AttributeError):
+        except OSError:
             ours = False
         if ours:
             shutil.rmtree(folder, ignore_errors=True)

@@ -3,6 +3,7 @@
 A study file is TOML::
 
     model = "motorcycle"             # a shipped name, a generated module or a model file
+    params = "bike.toml"             # optional: a parameter file, under [parameters]
     [parameters]                     # a number is fixed; a list or a range is an axis
     castor_deg = { start = 27, stop = 35, num = 9 }
     k_v = [10000, 15000, 20000]
@@ -25,6 +26,12 @@ in the axes' ranges (uniformly, or as a Latin hypercube by
 :class:`scipy.stats.qmc.LatinHypercube`); a list axis is then a set of values
 to draw from.
 
+Paths (``model``, ``params``, ``[road] file``) are relative to the study file.  A
+parameter file gives the values of the parameters [parameters] does not (it holds
+``name = value`` lines, as ``motoride.model(params=...)`` reads), read once with the
+study.  What the study's numbers depend on beyond its text is its fingerprint
+(:mod:`motoride.study.fingerprint`): the content of the files it names.
+
 Everything is checked when the file is read, before any work: unknown keys,
 parameters, road options and metrics, every axis value (against the model's
 rules and the road's), the run's duration and step.  Each problem is one line
@@ -33,6 +40,7 @@ naming it and saying what is allowed.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -44,13 +52,16 @@ from pathlib import Path
 import numpy as np
 
 from motoride.errors import MotorideError, StudyError, shown
-from motoride.files import read_text
+from motoride.files import READ_LIMIT, read_text
 from motoride.generated import MODELS
 from motoride.models.linear import model as make_model
-from motoride.roads.options import make_road
+from motoride.models.loading import content_of
+from motoride.models.parameters import parse_toml, resolve
+from motoride.roads.options import PROFILE_LIMIT, make_road
 from motoride.simulation.metrics import parse as parse_metrics
 from motoride.spectral.metrics import PREFIX as SPECTRAL_PREFIX
 from motoride.spectral.metrics import parse_spectral
+from motoride.study.fingerprint import entry, fingerprint
 from motoride.study.sections import (
     Axis,
     design_section,
@@ -66,7 +77,7 @@ __all__ = ["FORMAT", "Axis", "Study", "parse", "read", "study_model", "study_roa
 FORMAT = 2
 """The study format version, kept in the store (2: chunks hold whole road axes)."""
 
-_SECTIONS = {"model", "title", "parameters", "design", "road", "run", "optimize"}
+_SECTIONS = {"model", "params", "title", "parameters", "design", "road", "run", "optimize"}
 _RUN_KEYS = {"t_end", "dt", "metrics", "chunk", "contact"}
 
 
@@ -84,7 +95,7 @@ class Study:
         The model, as a shipped name or an absolute path.
     title : str
     parameters : dict
-        Fixed parameter values.
+        Fixed parameter values ([parameters]).
     axes : tuple of Axis
         Road axes first, then parameter axes, each in the file's order.
     design : {"grid", "random", "latin"}
@@ -121,6 +132,23 @@ class Study:
     """The [optimize] section as written (read by :mod:`motoride.design.optimum`)."""
     contact: str = "linear"
     """``[run] contact``: ``"linear"`` tyres, or ``"unilateral"`` (wheels may leave the road)."""
+    base: dict = field(default_factory=dict)
+    """The parameter file's values (``params``), under :attr:`parameters` and the axes."""
+    inputs: tuple = ()
+    """What the files the study names held when it was read: the model's
+    :func:`~motoride.models.loading.content_of`, then each file's
+    :func:`~motoride.study.fingerprint.entry`."""
+
+    @property
+    def fixed(self) -> dict:
+        """Every fixed parameter value: the parameter file's, then [parameters]'."""
+        return {**self.base, **self.parameters}
+
+    @property
+    def fingerprint(self) -> dict:
+        """Everything the numbers depend on beyond :meth:`canonical`, by content
+        (:mod:`motoride.study.fingerprint`)."""
+        return fingerprint(self.inputs)
 
     @property
     def time_metrics(self) -> tuple[str, ...]:
@@ -145,14 +173,15 @@ class Study:
         return math.prod(self.shape)
 
     def canonical(self) -> str:
-        """What the results depend on, as JSON: two studies with the same are the same."""
+        """What the results depend on in the study's own text, as JSON, without a path:
+        two studies with the same canonical form and :attr:`fingerprint` are the same."""
+        road = {k: v for k, v in self.road.items() if k != "file"}  # its content: inputs
         data = {
             "format": FORMAT,
-            "model": self.model,
             "parameters": self.parameters,
             "axes": [[a.name, a.section, list(a.values), a.bounds] for a in self.axes],
             "design": [self.design, self.n, self.seed],
-            "road": [self.road_kind, self.road],
+            "road": [self.road_kind, road],
             "run": [self.t_end, self.dt, list(self.metrics), self.chunk, self.contact],
         }
         return json.dumps(data, sort_keys=True, default=str)
@@ -209,6 +238,8 @@ def parse(text: str, source: str = "") -> Study:
     base = Path(source).resolve().parent if source else Path.cwd()
     model_name = _model_source(data.get("model", "motorcycle"), base, where)
     model = _load_model(model_name, where)
+    inputs = [_model_content(model_name, where)]
+    from_file = _params_file(data.get("params"), base, model, where, inputs)
     title = data.get("title", "")
     if not isinstance(title, str):
         raise fail(where, f"title = {shown(title)} is not allowed: must be a string")
@@ -295,9 +326,12 @@ def parse(text: str, source: str = "") -> Study:
         units=units,
         optimize=table_of(data, "optimize", where),
         contact=contact,
+        base=from_file,
     )
     _check_values(study, model, where)
-    return study
+    if "file" in road_fixed:
+        inputs.append(_file_content("[road] file", road_fixed["file"], where))
+    return dataclasses.replace(study, inputs=tuple(inputs))
 
 
 # ------------------------------------------------------------------------ sections
@@ -338,6 +372,54 @@ def _load_model(source: str, where: str):
         raise fail(where, str(error)) from None
 
 
+def _model_content(source: str, where: str) -> dict:
+    try:
+        return content_of(source)
+    except MotorideError as error:
+        raise fail(where, str(error)) from None
+
+
+def _read(option: str, path: str, where: str, limit: int = READ_LIMIT) -> str:
+    try:
+        return read_text(path, option=option, limit=limit)
+    except MotorideError as error:
+        raise fail(where, str(error)) from None
+
+
+def _file_content(what: str, path: str, where: str) -> dict:
+    """The fingerprint entry of a file the study names (read as its reader reads it)."""
+    return entry(what, Path(path).name, _read(what, path, where, limit=PROFILE_LIMIT))
+
+
+def _params_file(value: object, base: Path, model, where: str, inputs: list) -> dict:
+    """The values of the study's parameter file (``params``), checked, read once; its
+    fingerprint entry appended to ``inputs``."""
+    if value is None:
+        return {}
+    if not isinstance(value, str) or not value.strip():
+        raise fail(
+            where,
+            f"params = {shown(value)} is not allowed: give the path of a parameter file "
+            "(TOML of name = value lines)",
+        )
+    path = Path(value) if Path(value).is_absolute() else (base / value).resolve()
+    text = _read("params", str(path), where)
+    try:
+        given = parse_toml(text, path)
+        checked = resolve(model.name, model.parameter_specs, given)
+    except MotorideError as error:
+        raise fail(where, str(error)) from None
+    arrays = [name for name in given if np.ndim(checked[name])]
+    if arrays:
+        raise fail(
+            where,
+            f"params {path.name}: {arrays[0]} is an array, which is not allowed in a study: "
+            "give an axis under [parameters]",
+        )
+    inputs.append(entry("params", path.name, text))
+    return {name: float(checked[name]) for name in given}
+
+
 def _metric_units(model, timed: list[str], spectral: list[str], where: str) -> dict[str, str]:
     units = {}
     try:
@@ -359,7 +441,7 @@ def _check_values(study: Study, model, where: str) -> None:
         values = list(axis.values) + (list(axis.bounds) if axis.bounds else [])
         if axis.section == "parameters":
             try:
-                make_model(study.model, params=study.parameters, **{axis.name: np.array(values)})
+                make_model(study.model, params=study.fixed, **{axis.name: np.array(values)})
             except MotorideError as error:
                 raise fail(where, str(error)) from None
         else:
@@ -370,7 +452,7 @@ def _check_values(study: Study, model, where: str) -> None:
                     raise fail(where, f"[road] {axis.name} = {shown(value)}: {error}") from None
     if not study.axes or all(a.section == "road" for a in study.axes):
         try:
-            make_model(study.model, params=study.parameters)
+            make_model(study.model, params=study.fixed)
         except MotorideError as error:
             raise fail(where, str(error)) from None
     try:
@@ -381,7 +463,7 @@ def _check_values(study: Study, model, where: str) -> None:
 
 def study_model(study: Study, **values):
     """The study's model with its fixed parameters and ``values`` (arrays for a batch)."""
-    return make_model(study.model, params=study.parameters, **values)
+    return make_model(study.model, params=study.fixed, **values)
 
 
 def study_road(study: Study, overrides: dict):

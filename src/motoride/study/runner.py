@@ -11,6 +11,11 @@ the memory of its bookkeeping (and of a random design's table) against the
 memory budget, then its first missing unit is computed here and timed, and the
 whole against the time budget (:mod:`motoride.budget`).  A study that cannot be
 computed or is too large is refused in one line, and a new store is not made.
+
+An existing store is resumed only if it holds the same study (its canonical form and
+its fingerprint, :mod:`motoride.study.fingerprint`); with ``restart`` it is replaced
+instead, once the first unit has been computed: built aside and swapped in, the old
+one kept until then (and never anything but a motoride store replaced).
 """
 
 from __future__ import annotations
@@ -37,7 +42,7 @@ from motoride.study.executors import (
     in_threads,
     on_dask,
 )
-from motoride.study.store import MARK, Store, target_of
+from motoride.study.store import MARK, Store, replaceable, target_of
 from motoride.study.work import evaluate, first_unit, unit_count, units
 
 __all__ = ["Summary", "run"]
@@ -249,6 +254,7 @@ def run(
     workers: int | None = None,
     scheduler: str | None = None,
     quiet: bool = False,
+    restart: bool = False,
 ) -> Summary:
     """Compute what ``store`` lacks of ``study`` and write it there.
 
@@ -269,6 +275,10 @@ def run(
         :data:`~motoride.study.executors.CONNECT_TIMEOUT` s.
     quiet : bool
         No progress on stderr.
+    restart : bool
+        Start over: the motoride store at ``store`` (of this study or another, of any
+        format) is replaced by a new one, built aside and swapped in once the first
+        unit has been computed; a folder that is not a motoride store is refused.
 
     Returns
     -------
@@ -278,7 +288,8 @@ def run(
     ------
     StudyError
         Before anything is made: bad options, an unreachable scheduler, a study too
-        large for the memory or time budget, a design that cannot be computed.  While
+        large for the memory or time budget, a design that cannot be computed, a store
+        of another study or made from other files (its fingerprint).  While
         running: a store that cannot be written (a full disk, a file size limit, a
         read-only folder), the units written so far kept for a rerun to resume.
     """
@@ -289,7 +300,7 @@ def run(
     _size(study)
     client = connect(scheduler) if scheduler is not None else None
     try:
-        return _run(study, target, workers, client, scheduler, quiet)
+        return _run(study, target, workers, client, scheduler, quiet, restart)
     except OSError as error:
         raise _unwritable(target, error) from None
     finally:
@@ -297,12 +308,17 @@ def run(
             client.close()
 
 
-def _run(study, target, workers, client, scheduler, quiet) -> Summary:
+def _run(study, target, workers, client, scheduler, quiet, restart) -> Summary:
     start = time.monotonic()
     hold: Claim | None = None
     try:
         opened = None
-        if target.exists():
+        replace = restart and target.exists()
+        if replace:
+            hold = Claim(target)  # no other run writes it while it is replaced
+            replaceable(target)
+            missing, total = None, unit_count(study)
+        elif target.exists():
             hold = Claim(target)
             opened = Store.existing(target, study)
             _tidy(target)
@@ -341,7 +357,10 @@ def _run(study, target, workers, client, scheduler, quiet) -> Summary:
                 StudyError,
             )
             if opened is None:
-                hold = Store.make(target, study)
+                made = Store.make(target, study, replace=replace)
+                if hold is not None:
+                    hold.release()  # the replaced store's, gone
+                hold = made
                 opened = Store.existing(target, study)
                 trusted = opened.trusted()
                 missing = [u for u in units(study) if not trusted[u.index]]

@@ -10,8 +10,9 @@ consolidated in the root):
   ``units`` and ``long_name`` (the metric as written); the array is named as the
   metric with ``__`` for each ``:`` (``a_w:rider`` is ``a_w__rider``), a name every
   file system allows, and :func:`load` names it back;
-* the root's attributes: the study file's text and its canonical form, the
-  model, the road and the metrics' units;
+* the root's attributes: the study file's text and its canonical form, its
+  fingerprint (the content of the files it names, :mod:`motoride.study.fingerprint`),
+  the model, the road and the metrics' units;
 * a group ``motoride`` with ``checksum`` (for each unit, a 64-bit BLAKE2b digest
   of each metric's values) and ``done`` (one flag per unit), each unit one chunk
   of both, written after the unit's results: a unit is done when its flag is.
@@ -22,7 +23,11 @@ flagged is simply computed again.  The skeleton itself is built aside and
 renamed into place.  A resumed run trusts nothing it does not check
 (:meth:`Store.trusted`): the skeleton's metadata is made again where it is
 missing or wrong, and a flagged unit whose chunks cannot be read or whose values
-no longer match their checksums is computed again.
+no longer match their checksums is computed again.  A store is resumed only by the
+same study: the same canonical form, and the same fingerprint (a model file, a
+profile or a parameter file edited since the store was made is refused, naming it).
+With ``restart`` a new skeleton is built aside and swapped in for a motoride store
+(never for anything else).
 """
 
 from __future__ import annotations
@@ -38,16 +43,29 @@ import numpy as np
 
 from motoride import budget, files
 from motoride.errors import FileError, StudyError, optional_import
-from motoride.study.claim import Claim, creating, remove_leftovers
+from motoride.study.claim import Claim, creating, marked, remove_leftovers
 from motoride.study.definition import FORMAT, Study
+from motoride.study.fingerprint import changed
 from motoride.study.work import Unit, chunk_shape, drawn, regions, unit_count, units
 
-__all__ = ["Store", "checksum", "load", "target_of", "variable", "verify"]
+__all__ = [
+    "RESTART",
+    "Store",
+    "checksum",
+    "load",
+    "replaceable",
+    "target_of",
+    "variable",
+    "verify",
+]
 
 MARK = "motoride_study"
 """Root attribute marking a motoride study store (its format version)."""
 
 _FLAGS, _SUMS = "motoride/done", "motoride/checksum"
+
+RESTART = "rerun with --restart to start over, or write to a new store"
+"""What to do about a store whose study is not the same any more."""
 
 
 def _zarr():
@@ -98,6 +116,30 @@ def _not_ours(target: Path) -> StudyError:
     )
 
 
+def replaceable(target: Path) -> None:
+    """Check that ``--restart`` may replace ``target``: a real folder whose root says it is
+    a motoride study store (of any format), holding nothing at its top but Zarr's root
+    metadata and folders (its arrays and groups).
+
+    Raises
+    ------
+    StudyError
+        Naming what is there instead: it is not touched.
+    """
+    if target.is_symlink() or not target.is_dir() or not marked(target, MARK):
+        raise _not_ours(target)
+    strays = sorted(
+        p.name
+        for p in target.iterdir()
+        if p.name != "zarr.json" and (p.is_symlink() or not p.is_dir())
+    )
+    if strays:
+        raise StudyError(
+            f"store {target} holds {strays[0]!r}, which motoride did not write: not replaced "
+            "(move it out, or give a new path)"
+        )
+
+
 class Store:
     """An open study store: :meth:`trusted` units, :meth:`write` one, :meth:`consolidate`."""
 
@@ -124,12 +166,17 @@ class Store:
         return cls.existing(target, study)
 
     @classmethod
-    def make(cls, target: Path, study: Study) -> Claim:
+    def make(cls, target: Path, study: Study, *, replace: bool = False) -> Claim:
         """Make the store (unless another run just did) and claim it, holding the lock of
-        its folder meanwhile; first remove what a killed build of it left there."""
+        its folder meanwhile; first remove what a killed build of it left there.  With
+        ``replace`` a new store is built aside, claimed, and swapped in for the motoride
+        store at ``target`` (:func:`replaceable`), which the caller has claimed."""
         parent = target.parent if str(target.parent) else Path(".")
         with creating(parent):
             remove_leftovers(target, MARK)
+            if replace and target.exists():
+                replaceable(target)
+                return _create(target, study, replace=True)
             if not target.exists():
                 _create(target, study)
             return Claim(target)
@@ -151,6 +198,14 @@ class Store:
                 f"store {target} was made in study store format {made}, this motoride writes "
                 f"format {FORMAT}: not touched (give a new path)"
             )
+        if "fingerprint" not in group.attrs:
+            raise StudyError(
+                f"store {target} was made by an earlier motoride, which kept no fingerprint "
+                f"of the files its numbers depend on: {RESTART}"
+            )
+        why = changed(group.attrs.get("fingerprint"), study.fingerprint)
+        if why is not None:
+            raise StudyError(f"store {target}: {why}; {RESTART}")
         if group.attrs.get("canonical") != study.canonical():
             raise StudyError(
                 f"store {target} holds another study ({group.attrs.get('source', '?')}): its "
@@ -270,14 +325,18 @@ def _layout(study: Study) -> list[tuple[str, dict, dict, Callable | None]]:
     return out
 
 
-def _create(target: Path, study: Study) -> None:
-    """Build the skeleton aside and rename it into place (:func:`motoride.files.build_folder`)."""
+def _create(target: Path, study: Study, replace: bool = False) -> Claim | None:
+    """Build the skeleton aside and rename it into place (:func:`motoride.files.build_folder`);
+    with ``replace``, in place of the store there, claiming the new one before the swap
+    (the claim, on the folder itself, holds it under its new name: no other run can take
+    it between the swap and this one's first write)."""
     zarr = _zarr()
     attributes = {
         MARK: FORMAT,
         "source": study.source,
         "study": study.text,
         "canonical": study.canonical(),
+        "fingerprint": study.fingerprint,
         "title": study.title,
         "model": study.model,
         "road": json.dumps({"kind": study.road_kind, **study.road}, default=str),
@@ -294,11 +353,24 @@ def _create(target: Path, study: Study) -> None:
             if values is not None:
                 array[:] = values()
         _consolidate(aside)
+        if replace:
+            claims.append(Claim(aside))
 
+    claims: list[Claim] = []
     try:
-        files.build_folder(target, build, option="store")
+        files.build_folder(target, build, option="store", replace_if=lambda folder: replace)
     except FileError as error:
+        for claim in claims:
+            claim.release()
         raise StudyError(str(error)) from None
+    except BaseException:
+        for claim in claims:
+            claim.release()
+        raise
+    if not replace:
+        return None
+    claims[0].target = target
+    return claims[0]
 
 
 def _repair(group, study: Study) -> bool:

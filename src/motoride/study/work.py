@@ -169,7 +169,7 @@ def evaluate(study: Study, unit: Unit, samples: dict | None = None) -> dict[str,
     for key, members in groups.items():
         index = np.array(members)
         overrides = dict(zip(road_axes, key, strict=True))
-        params = dict(study.parameters)
+        params = dict(study.fixed)
         params.update({name: values[name][index].astype(float) for name in parameter_axes})
         same = tuple(params[name].tobytes() for name in parameter_axes)
         try:

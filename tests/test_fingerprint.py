@@ -1,0 +1,483 @@
+"""A resumed study is the same study: the fingerprint of what its numbers depend on.
+
+A store half done (stopped part-way, or killed), then a file the study names edited
+in place: the model file, a generated module named by path, the road's profile CSV,
+the parameter file.  The rerun is one line naming the file, and the store is left as
+it was, bit for bit; ``--restart`` starts over.  A copy of the same content at another
+path resumes.  Expected values are clean runs of the same study (the determinism the
+README promises), never the numbers under test; hashes are ``hashlib``'s of the files.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from motoride import study
+from motoride.errors import StudyError
+from tests.conftest import ROOT, main_error, run_cli
+
+pytest.importorskip("zarr")
+pytest.importorskip("xarray")
+
+from tests.store_cases import same  # noqa: E402
+
+USER_CAR = """\
+import sympy as sp
+from motoride.derivation import Model, Occupant, Output, Parameter, Wheel, d, dynamicsymbols
+
+z_u, z_b = dynamicsymbols("z_u z_b")
+xi = dynamicsymbols("xi")
+m_b, m_u, k_s, c_s, k_t = sp.symbols("m_b m_u k_s c_s k_t", positive=True)
+
+MODEL = Model(
+    name="user_car",
+    title="a quarter car written by a user",
+    conventions="displacements up, from equilibrium",
+    coordinates=(z_u, z_b),
+    coordinate_meanings=("wheel, m", "body, m"),
+    inputs=(xi,),
+    input_meanings=("road, m",),
+    input_positions=(0,),
+    parameters=(
+        Parameter(m_b, "mass", 250.0, "body"),
+        Parameter(m_u, "mass", 35.0, "wheel"),
+        Parameter(k_s, "stiffness", 20000.0, "suspension"),
+        Parameter(c_s, "damping", 1500.0, "damper"),
+        Parameter(k_t, "stiffness", 180000.0, "tyre"),
+    ),
+    T=(m_b * d(z_b) ** 2 + m_u * d(z_u) ** 2) / 2,
+    V=(k_s * (z_b - z_u) ** 2 + k_t * (z_u - xi) ** 2) / 2,
+    R=c_s * (d(z_b) - d(z_u)) ** 2 / 2,
+    wheels=(Wheel("wheel", z_u, xi, k_t, suspension="spring"),),
+    outputs=(Output("deflection", "spring", z_b - z_u, "m", "suspension travel"),),
+    occupants=(Occupant("body", z=z_b),),
+)
+"""
+
+PROFILE = "x,height\n" + "\n".join(
+    f"{float(x)!r},{float(0.01 * np.sin(x))!r}" for x in np.linspace(0.0, 60.0, 601)
+)
+
+STUDY = """
+{head}
+[parameters]
+k_s = [15000, 20000, 30000]
+c_s = [1000, 1500]
+[road]
+{road}
+speed = [8.0, 16.0]
+[run]
+t_end = 1.0
+metrics = [{metrics}]
+chunk = 4
+"""
+"""Twelve designs in three units of four."""
+
+BUMP = 'kind = "bump"\nheight = 0.03'
+QUARTER = '"peak:acceleration:z_s", "rms:deflection:suspension"'
+
+
+@dataclass(frozen=True)
+class Case:
+    files: dict  # name -> text, beside the study file
+    head: str  # the study file's top: model (and params)
+    edit: tuple  # (file, old text, new text): the numbers change
+    says: str  # the refusal names it
+    road: str = BUMP
+    metrics: str = QUARTER
+
+
+def _generated() -> str:
+    return (ROOT / "generated" / "quarter_car.py").read_text()
+
+
+CASES = {
+    "model file": Case(
+        {"user_car.py": USER_CAR},
+        'model = "user_car.py"',
+        ("user_car.py", '250.0, "body"', '400.0, "body"'),
+        "the model file user_car.py changed since the store was made (its content, not its path)",
+        metrics='"peak:acceleration:z_b", "rms:deflection:spring"',
+    ),
+    "generated module": Case(
+        {"quarter_car_generated.py": _generated()},
+        'model = "quarter_car_generated.py"',
+        ("quarter_car_generated.py", '"kg", 96.0,', '"kg", 120.0,'),
+        "the generated module quarter_car_generated.py changed since the store was made",
+    ),
+    "profile": Case(
+        {"road.csv": PROFILE},
+        'model = "quarter_car"',
+        ("road.csv", "\n0.1,", "\n0.1000001,"),
+        "the road profile ([road] file) road.csv changed since the store was made",
+        road='kind = "profile"\nfile = "road.csv"',
+    ),
+    "parameter file": Case(
+        {"car.toml": "m_s = 96.0\nm_u = 40.0\n"},
+        'model = "quarter_car"\nparams = "car.toml"',
+        ("car.toml", "m_s = 96.0", "m_s = 120.0"),
+        "the parameter file (params) car.toml changed since the store was made",
+    ),
+}
+
+
+def lay_out(folder: Path, case: Case) -> Path:
+    """The case's files and its study file in ``folder``; the study file's path."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, text in case.files.items():
+        (folder / name).write_text(text)
+    path = folder / "study.toml"
+    path.write_text(STUDY.format(head=case.head, road=case.road, metrics=case.metrics))
+    return path
+
+
+def part_done(path: Path, store: Path) -> int:
+    """A store of the study at ``path`` with only some units written, as after a crash;
+    how many."""
+    from motoride.study.store import Store
+    from motoride.study.work import evaluate, units
+
+    spec = study.read(path)
+    opened = Store.open(store, spec)
+    written = units(spec)[::2]
+    for unit in written:
+        opened.write(unit, evaluate(spec, unit))
+    return len(written)
+
+
+def edit(folder: Path, case: Case) -> None:
+    name, old, new = case.edit
+    text = (folder / name).read_text()
+    assert old in text, (name, old)
+    (folder / name).write_text(text.replace(old, new, 1))
+
+
+def snapshot(store: Path) -> dict[str, bytes | None]:
+    """Every file and folder of a store with its bytes (None for a folder)."""
+    return {
+        str(p.relative_to(store)): (None if p.is_dir() else p.read_bytes())
+        for p in sorted(store.rglob("*"))
+    }
+
+
+def clean(path: Path, store: Path):
+    """The study at ``path`` run whole into a new store, loaded: the expected values."""
+    study.run(study.read(path), store, quiet=True)
+    return study.load(store)
+
+
+# ------------------------------------------------ an edited file: refused, untouched
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_an_edited_input_is_refused_in_one_line_and_the_store_is_unchanged(tmp_path, capsys, name):
+    case = CASES[name]
+    path = lay_out(tmp_path / "study", case)
+    store = tmp_path / "part.zarr"
+    part_done(path, store)
+    before = clean(path, tmp_path / "before.zarr")
+    edit(path.parent, case)
+    kept = snapshot(store)
+    line = main_error(capsys, "sweep", path, "--out", store)
+    assert case.says in line, line
+    assert "rerun with --restart to start over, or write to a new store" in line, line
+    assert snapshot(store) == kept  # bit for bit, not a file more or less
+    with pytest.raises(StudyError, match="changed since the store was made"):
+        study.run(study.read(path), store, quiet=True)
+    assert snapshot(store) == kept
+    # --restart starts over: the values of a clean run of the edited study.
+    from motoride.cli import main
+
+    assert main(["sweep", str(path), "--out", str(store), "--restart", "--quiet"]) == 0
+    after = clean(path, tmp_path / "after.zarr")
+    assert not same(after, before), "the edit changes the numbers"
+    restarted = study.load(store)
+    assert restarted.attrs["complete"] and same(restarted, after)
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # nothing aside
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_the_same_content_at_another_path_resumes_to_the_clean_bits(tmp_path, name):
+    case = CASES[name]
+    path = lay_out(tmp_path / "first", case)
+    store = tmp_path / "part.zarr"
+    written = part_done(path, store)
+    # The same files copied elsewhere (the model file derived there anew): paths differ.
+    copy = tmp_path / "elsewhere" / "deeper"
+    shutil.copytree(path.parent, copy)
+    shutil.rmtree(path.parent)
+    summary = study.run(study.read(copy / "study.toml"), store, quiet=True)
+    assert summary.units_before == written and summary.units_run == 3 - written
+    assert same(study.load(store), clean(copy / "study.toml", tmp_path / "clean.zarr"))
+    # The store itself moved along with them: still the same study.
+    moved = copy / "moved.zarr"
+    shutil.copytree(store, moved)
+    assert study.run(study.read(copy / "study.toml"), moved, quiet=True).units_run == 0
+
+
+def test_a_shipped_model_is_its_generated_modules_content(tmp_path):
+    """``model = "quarter_car"`` is fingerprinted by the shipped module's text (and the
+    model file it records): the same text named by path is the same model."""
+    spec = study.read(lay_out(tmp_path / "a", Case({}, 'model = "quarter_car"', (), "")))
+    (model,) = spec.fingerprint["inputs"]
+    shipped = (ROOT / "generated" / "quarter_car.py").read_bytes()
+    source = (ROOT / "derivation" / "models" / "quarter_car.py").read_bytes()
+    assert model["what"] == "model" and model["name"] == "quarter_car"
+    assert model["sha256"] == hashlib.sha256(shipped).hexdigest()
+    assert model["source_sha256"] == hashlib.sha256(source).hexdigest()
+    assert spec.fingerprint["motoride"] == _version()
+    store = tmp_path / "part.zarr"
+    written = part_done(tmp_path / "a" / "study.toml", store)
+    by_path = lay_out(tmp_path / "b", CASES["generated module"])
+    summary = study.run(study.read(by_path), store, quiet=True)
+    assert summary.units_before == written
+    assert same(study.load(store), clean(tmp_path / "a" / "study.toml", tmp_path / "c.zarr"))
+
+
+def _version() -> str:
+    import tomllib
+
+    return tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+
+
+def test_the_fingerprint_is_kept_in_the_store_and_names_each_file(tmp_path):
+    case = CASES["parameter file"]
+    path = lay_out(tmp_path, Case({**case.files, **CASES["profile"].files}, case.head,
+                                  (), "", road=CASES["profile"].road))  # fmt: skip
+    store = tmp_path / "s.zarr"
+    study.run(study.read(path), store, quiet=True)
+    import zarr
+
+    recorded = dict(zarr.open_group(str(store), mode="r").attrs)["fingerprint"]
+    kinds = {i["what"]: i for i in recorded["inputs"]}
+    assert set(kinds) == {"model", "params", "[road] file"}
+    for what, name in (("params", "car.toml"), ("[road] file", "road.csv")):
+        assert kinds[what]["name"] == name
+        assert kinds[what]["sha256"] == hashlib.sha256((tmp_path / name).read_bytes()).hexdigest()
+    assert str(tmp_path) not in json.dumps(recorded)  # no path, only contents and names
+
+
+@pytest.mark.slow
+def test_a_killed_sweep_with_an_edited_parameter_file_is_refused_then_restarts(tmp_path):
+    """SIGKILL mid-study, the parameter file edited, the same command: one line, the store
+    as the kill left it; --restart gives a clean run's values."""
+    from tests.store_cases import LONG
+
+    folder = tmp_path / "s"
+    folder.mkdir()
+    (folder / "bike.toml").write_text("m_h = 80.0\n")
+    path = folder / "study.toml"
+    path.write_text(
+        LONG.replace('model = "motorcycle"', 'model = "motorcycle"\nparams = "bike.toml"')
+    )
+    store = tmp_path / "killed.zarr"
+    command = [
+        sys.executable,
+        "-m",
+        "motoride",
+        "sweep",
+        str(path),
+        "--out",
+        str(store),
+        "--quiet",
+    ]
+    process = subprocess.Popen(command, cwd=tmp_path)
+    flags = store / "motoride" / "done" / "c"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (flags.is_dir() and len(list(flags.iterdir())) >= 3):
+        time.sleep(0.02)
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+    assert 3 <= len(list(flags.iterdir())) < 300
+    (folder / "bike.toml").write_text("m_h = 95.0\n")
+    kept = snapshot(store)
+    result = run_cli("sweep", path, "--out", store)
+    assert result.returncode == 2 and result.stdout == "", result
+    (line,) = result.stderr.strip().splitlines()
+    assert "the parameter file (params) bike.toml changed since the store was made" in line
+    assert snapshot(store) == kept
+    result = run_cli("sweep", path, "--out", store, "--restart", "--quiet")
+    assert result.returncode == 0, result.stderr
+    assert same(study.load(store), clean(path, tmp_path / "whole.zarr"))
+
+
+# ------------------------------------------------------------------- --restart
+
+
+def test_restart_replaces_only_a_motoride_store(tmp_path, capsys):
+    case = CASES["parameter file"]
+    path = lay_out(tmp_path / "s", case)
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("mine")
+    line = main_error(capsys, "sweep", path, "--out", mine, "--restart")
+    assert "is not a motoride study store: not touched" in line, line
+    assert [p.name for p in mine.iterdir()] == ["notes.txt"]
+    store = tmp_path / "part.zarr"
+    part_done(path, store)
+    (store / "README.txt").write_text("my notes on this study")
+    kept = snapshot(store)
+    line = main_error(capsys, "sweep", path, "--out", store, "--restart")
+    assert "holds 'README.txt', which motoride did not write: not replaced" in line, line
+    assert snapshot(store) == kept
+    (store / "README.txt").unlink()
+    # A store of another study is a motoride store: --restart replaces it.
+    other = lay_out(tmp_path / "other", case)
+    other.write_text(other.read_text().replace("chunk = 4", "chunk = 3"))
+    with pytest.raises(StudyError, match="holds another study"):
+        study.run(study.read(other), store, quiet=True)
+    summary = study.run(study.read(other), store, quiet=True, restart=True)
+    assert summary.units_before == 0 and summary.units_run == summary.units
+    assert same(study.load(store), clean(other, tmp_path / "clean.zarr"))
+
+
+def test_restart_keeps_the_old_store_until_the_new_study_is_known_to_compute(tmp_path, capsys):
+    """A study refused at its first unit (a design that cannot be computed) does not
+    replace the store it was to restart."""
+    text = """
+model = "motorcycle"
+[parameters]
+k_h = [390000, 400000]
+[run]
+t_end = 1.0
+dt = 1e-3
+metrics = ["peak:acceleration:z_h"]
+chunk = 1
+"""
+    path = tmp_path / "study.toml"
+    path.write_text(text)
+    store = tmp_path / "s.zarr"
+    study.run(study.read(path), store, quiet=True)
+    kept = snapshot(store)
+    path.write_text(text.replace("[390000, 400000]", "[3.9e9, 390000]"))
+    line = main_error(capsys, "sweep", path, "--out", store, "--restart")
+    assert "design {'k_h': 3900000000.0}" in line and "dt = 0.001 s is not allowed" in line
+    assert snapshot(store) == kept
+
+
+def test_an_interrupted_restart_says_to_resume_without_restart(tmp_path, capsys, monkeypatch):
+    from motoride.cli import main
+    from motoride.cli import study as command
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(command, "run", interrupted)
+    path = lay_out(tmp_path, CASES["parameter file"])
+    assert main(["sweep", str(path), "--out", str(tmp_path / "s.zarr"), "--restart"]) == 130
+    assert capsys.readouterr().err.strip() == (
+        "motoride sweep: interrupted; rerun the same command without --restart to resume"
+    )
+
+
+def test_a_store_without_a_fingerprint_or_with_a_damaged_one_is_refused(tmp_path):
+    import zarr
+
+    path = lay_out(tmp_path, CASES["parameter file"])
+    store = tmp_path / "part.zarr"
+    part_done(path, store)
+    group = zarr.open_group(str(store), mode="r+")
+    recorded = group.attrs["fingerprint"]
+    del group.attrs["fingerprint"]  # as an earlier motoride made it
+    kept = snapshot(store)
+    with pytest.raises(StudyError, match="kept no fingerprint .*rerun with --restart"):
+        study.run(study.read(path), store, quiet=True)
+    assert snapshot(store) == kept
+    group.attrs["fingerprint"] = "garbage"
+    with pytest.raises(StudyError, match="its fingerprint is damaged"):
+        study.run(study.read(path), store, quiet=True)
+    group.attrs["fingerprint"] = {**recorded, "motoride": "0.0.1"}
+    with pytest.raises(StudyError, match="made by motoride 0.0.1, this is motoride"):
+        study.run(study.read(path), store, quiet=True)
+    group.attrs["fingerprint"] = recorded
+    assert study.run(study.read(path), store, quiet=True).units_run == 1
+
+
+# --------------------------------------------------------------- params = FILE
+
+
+def test_a_parameter_file_gives_the_values_under_parameters(tmp_path):
+    """``params`` as ``motoride.model(params=...)``; [parameters] and the axes win."""
+    import motoride
+
+    (tmp_path / "car.toml").write_text("m_s = 150.0\nk_s = 1.0\n")
+    head = 'model = "quarter_car"\nparams = "car.toml"'
+    (tmp_path / "s.toml").write_text(STUDY.format(head=head, road=BUMP, metrics=QUARTER))
+    spec = study.read(tmp_path / "s.toml")
+    assert spec.base == {"m_s": 150.0, "k_s": 1.0} and "m_s" not in spec.parameters
+    ds = clean(tmp_path / "s.toml", tmp_path / "s.zarr")
+    road = motoride.Bump(height=0.03, speed=16.0)
+    single = motoride.simulate(
+        motoride.model("quarter_car", params=tmp_path / "car.toml", k_s=20000.0, c_s=1500.0),
+        road,
+        t_end=1.0,
+        metrics=["peak:acceleration:z_s"],
+    )
+    got = ds["peak:acceleration:z_s"].sel(k_s=20000.0, c_s=1500.0, speed=16.0).item()
+    assert got == pytest.approx(single["peak:acceleration:z_s"], rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("params", "file", "fragment"),
+    [
+        ("3", None, "params = 3 is not allowed: give the path of a parameter file"),
+        ('"none.toml"', None, "none.toml does not exist"),
+        ('"car.toml"', "m_x = 1.0\n", "unknown parameter 'm_x' for model quarter_car"),
+        ('"car.toml"', "m_s = -1.0\n", "m_s"),
+        ('"car.toml"', "m_s = [90.0, 100.0]\n", "m_s is an array, which is not allowed in a"),
+        ('"car.toml"', "m_s = \n", "not valid TOML"),
+    ],
+)
+def test_a_bad_parameter_file_is_one_line(tmp_path, capsys, params, file, fragment):
+    if file is not None:
+        (tmp_path / "car.toml").write_text(file)
+    path = lay_out(tmp_path, Case({}, f'model = "quarter_car"\nparams = {params}', (), ""))
+    line = main_error(capsys, "sweep", path, "--out", tmp_path / "s.zarr")
+    assert fragment in line and line.startswith(f"motoride sweep: error: {path}:"), line
+    assert not (tmp_path / "s.zarr").exists()
+
+
+def test_a_model_file_fingerprint_is_its_text(tmp_path):
+    """Independent of how it is derived: the sha256 of the file's bytes."""
+    path = lay_out(tmp_path, CASES["model file"])
+    (model,) = study.read(path).fingerprint["inputs"]
+    expected = hashlib.sha256((tmp_path / "user_car.py").read_bytes()).hexdigest()
+    assert model == {
+        "what": "model file",
+        "name": "user_car.py",
+        "sha256": expected,
+        "source_sha256": expected,
+    }
+
+
+def test_the_fingerprint_module_says_what_changed_in_words():
+    from motoride.study.fingerprint import changed, fingerprint
+
+    model = {"what": "model", "name": "quarter_car", "sha256": "a", "source_sha256": "s"}
+    profile = {"what": "[road] file", "name": "road.csv", "sha256": "b"}
+    old = fingerprint([model, profile])
+    assert changed(old, fingerprint([model, profile])) is None
+    renamed = {**model, "what": "generated module", "name": "copy.py"}
+    assert changed(old, fingerprint([renamed, profile])) is None  # the same content
+    assert changed(old, fingerprint([model])) == (
+        "the study no longer names the road profile ([road] file) road.csv, which it did "
+        "when the store was made"
+    )
+    other = {**profile, "name": "other.csv", "sha256": "c"}
+    assert "other.csv differs in content from road.csv" in changed(
+        old, fingerprint([model, other])
+    )
+    assert changed(old, fingerprint([model, profile], study="x")) == (
+        "the study file's settings changed since the store was made"
+    )
