@@ -448,6 +448,73 @@ def test_a_bad_parameter_file_is_one_line(tmp_path, capsys, params, file, fragme
     assert not (tmp_path / "s.zarr").exists()
 
 
+# ------------------------------------------------------------ optimize --out
+
+
+OPTIMUM = """
+model = "quarter_car"
+params = "car.toml"
+[road]
+kind = "iso8608"
+class = "C"
+speed = 20.0
+[optimize]
+objective = "spectral_rms:acceleration:z_s"
+free = { c_s = [500, 4000] }
+starts = 2
+"""
+
+
+def test_optimize_out_records_its_fingerprint_and_knows_when_it_is_up_to_date(
+    tmp_path, capsys, monkeypatch
+):
+    from motoride.cli import design
+    from motoride.cli import main as cli
+
+    (tmp_path / "car.toml").write_text("m_s = 96.0\n")
+    path = tmp_path / "opt.toml"
+    path.write_text(OPTIMUM)
+    out = tmp_path / "out"
+    assert cli(["optimize", str(path), "--out", str(out), "--json"]) == 0
+    fresh = json.loads(capsys.readouterr().out)
+    written = json.loads((out / "optimum.json").read_text())
+    assert written["fingerprint"] == study.read(path).fingerprint | {
+        "study": written["fingerprint"]["study"]
+    }
+    assert set(written["written"]) == {p.name for p in out.iterdir()}
+    kept = snapshot(out)
+
+    def never(*args, **kwargs):
+        raise AssertionError("an up-to-date optimisation is not computed again")
+
+    monkeypatch.setattr(design, "solve", never)
+    assert cli(["optimize", str(path), "--out", str(out)]) == 0
+    assert capsys.readouterr().out.strip().splitlines() == [
+        f"{out}: the results of this optimisation are already there and up to date "
+        "(--force computes them again)"
+    ]
+    assert cli(["optimize", str(path), "--out", str(out), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == fresh  # what a fresh run prints
+    assert snapshot(out) == kept
+    monkeypatch.undo()
+    # An input edited: refused in one line naming it, the folder as it was.
+    (tmp_path / "car.toml").write_text("m_s = 120.0\n")
+    line = main_error(capsys, "optimize", path, "--out", out)
+    assert "holds the results of an earlier optimize, and the parameter file (params) " in line
+    assert "car.toml changed since they were written" in line and "--force" in line, line
+    assert snapshot(out) == kept
+    # --force computes it again: a clean optimisation's results, nothing else changes.
+    assert cli(["optimize", str(path), "--out", str(out), "--force"]) == 0
+    assert cli(["optimize", str(path), "--out", str(tmp_path / "clean")]) == 0
+    capsys.readouterr()
+    assert (out / "optimum.json").read_text() == (tmp_path / "clean" / "optimum.json").read_text()
+    assert json.loads((out / "optimum.json").read_text())["parameters"] != written["parameters"]
+    # A file of the results lost: not up to date.
+    (out / "comparison.md").unlink()
+    line = main_error(capsys, "optimize", path, "--out", out)
+    assert "comparison.md is missing" in line, line
+
+
 def test_a_model_file_fingerprint_is_its_text(tmp_path):
     """Independent of how it is derived: the sha256 of the file's bytes."""
     path = lay_out(tmp_path, CASES["model file"])

@@ -320,7 +320,8 @@ def test_optimize_out_is_checked_first_and_replaced_only_with_force(tmp_path, ca
     out = tmp_path / "opt"
     assert cli(["optimize", str(path), "--out", str(out)]) == 0
     first = (out / "optimum.json").read_text()
-    line = main_error(capsys, "optimize", path, "--out", out)
+    other = write(tmp_path, OPTIMUM.replace("starts = 2", "starts = 3"), "other.toml")
+    line = main_error(capsys, "optimize", other, "--out", out)
     assert "earlier optimize" in line and "--force" in line, line
     assert cli(["optimize", str(path), "--out", str(out), "--force"]) == 0
     assert (out / "optimum.json").read_text() == first  # the same optimum, rewritten

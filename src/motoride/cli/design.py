@@ -15,6 +15,7 @@ from motoride.design.sensitivities import sensitivity as compute
 from motoride.errors import FileError
 from motoride.progress import Progress
 from motoride.study import read
+from motoride.study.fingerprint import changed, digest, fingerprint
 
 __all__ = ["optimize", "sensitivity"]
 
@@ -119,8 +120,23 @@ def _replaceable(force: bool):
     return lambda folder: force and _written(folder)
 
 
-def _check_out(out: str, force: bool) -> None:
-    """Refuse an --out that would not be written, before the optimisation runs."""
+_LIMIT = 64 * 2**20
+"""Largest ``optimum.json`` read back, bytes."""
+
+
+def _fingerprint(spec) -> dict:
+    """What an optimisation's results depend on: the study's fingerprint (the content of
+    the files it names, the motoride version) and its own settings ([optimize] too)."""
+    settings = json.dumps(
+        [spec.canonical(), spec.optimize, spec.title], sort_keys=True, default=str
+    )
+    return fingerprint(spec.inputs, study=digest(settings))
+
+
+def _check_out(out: str, force: bool, current: dict) -> dict | None:
+    """Refuse an --out that would not be written, before the optimisation runs; without
+    ``force``, the results an earlier optimize wrote there if they are of this very
+    optimisation (its fingerprint, ``current``) and whole, else None."""
     folder = Path(out)
     if (
         not force
@@ -129,21 +145,50 @@ def _check_out(out: str, force: bool) -> None:
         and any(folder.iterdir())
         and _written(folder)
     ):
+        try:
+            text = files.read_text(folder / "optimum.json", option="--out", limit=_LIMIT)
+            recorded = json.loads(text)
+        except (FileError, ValueError):
+            recorded = None
+        if not isinstance(recorded, dict):
+            why = ", whose optimum.json cannot be read"
+        elif "fingerprint" not in recorded:
+            why = " (by an earlier motoride, which kept no fingerprint of what they depend on)"
+        else:
+            why = changed(recorded["fingerprint"], current, since="they were written")
+            written = recorded.get("written")
+            if why is None and isinstance(written, list):
+                lost = [n for n in written if not (folder / str(n)).is_file()]
+                if not lost:
+                    return recorded
+                why = f"{lost[0]} is missing"
+            why = f", and {why or 'they are not whole'}"
         raise FileError(
-            f"--out {out} holds the results of an earlier optimize: not replaced (use "
+            f"--out {out} holds the results of an earlier optimize{why}: not replaced (use "
             "--force to replace them)"
         )
     files.folder_target(out, option="--out", replace_if=_replaceable(force))
+    return None
 
 
 def optimize(args: argparse.Namespace) -> int:
     spec = read(args.study)
+    current = _fingerprint(spec)
     if args.out is not None:
-        _check_out(args.out, args.force)
+        there = _check_out(args.out, args.force, current)
+        if there is not None:
+            if args.json:  # what this optimisation prints, as it was written
+                emit_json({k: v for k, v in there.items() if k not in _BOOKKEEPING})
+            else:
+                emit(
+                    f"{args.out}: the results of this optimisation are already there and up "
+                    "to date (--force computes them again)"
+                )
+            return 0
     with Progress("optimize", None, "model evaluation", quiet=args.quiet) as progress:
         result = solve(spec, progress)
     if args.out is not None:
-        _write(result, args.out, args.force)
+        _write(result, args.out, args.force, current)
     if args.json:
         emit_json(result.as_dict())
         return 0
@@ -215,9 +260,13 @@ def _comparison_markdown(result) -> str:
     )
 
 
-def _write(result, out: str, force: bool) -> None:
+_BOOKKEEPING = ("fingerprint", "written")
+"""What ``optimum.json`` holds beyond the result: what it was computed from, and the files
+written with it (which an up-to-date rerun finds there)."""
+
+
+def _write(result, out: str, force: bool, current: dict) -> None:
     def build(folder: Path) -> None:
-        (folder / "optimum.json").write_text(json.dumps(result.as_dict(), indent=2) + "\n")
         (folder / "comparison.md").write_text(_comparison_markdown(result) + "\n")
         if result.front:
             first, second = result.problem.objectives
@@ -234,5 +283,8 @@ def _write(result, out: str, force: bool) -> None:
             if result.front:
                 front_figure(result).savefig(folder / "front.png", dpi=150)
             landscape_figure(result).savefig(folder / "landscape.png", dpi=150)
+        written = sorted([p.name for p in folder.iterdir()] + ["optimum.json"])
+        record = {**result.as_dict(), "fingerprint": current, "written": written}
+        (folder / "optimum.json").write_text(json.dumps(record, indent=2) + "\n")
 
     files.build_folder(out, build, option="--out", replace_if=_replaceable(force))
