@@ -548,3 +548,42 @@ def test_the_fingerprint_module_says_what_changed_in_words():
     assert changed(old, fingerprint([model, profile], study="x")) == (
         "the study file's settings changed since the store was made"
     )
+
+
+# ------------------------------------------- one progress for every command
+
+
+def test_the_sweep_reports_through_the_shared_progress(monkeypatch):
+    """The sweep's progress is :class:`motoride.progress.Progress`: the same lines as the
+    other commands (a rate, the time left; what runs before a step ends), and its ticking
+    thread keeps them coming while a step runs."""
+    import io
+
+    from motoride import progress as module
+    from motoride.study import runner
+
+    assert issubclass(runner._Progress, module.Progress)
+    clock = iter([0.0, 4.0, 8.0])
+    monkeypatch.setattr(module.time, "monotonic", lambda: next(clock))
+    stream = io.StringIO()
+    slow = module.Progress("sensitivity", 5, "parameter", stream=stream)
+    slow.add(1)  # t = 4: too soon
+    slow.add(1)  # t = 8: 0.25 parameters/s, 12 s left
+    assert (
+        stream.getvalue() == "sensitivity: 2/5 parameters (40 %), 0.25 parameters/s, 12 s left\n"
+    )
+    monkeypatch.undo()
+    stream = io.StringIO()
+
+    class Often(module.Progress):
+        EVERY = 0.05
+
+    ticking = Often("sweep", 10, "design", stream=stream, ticking=True)
+    time.sleep(0.5)  # no step ends: the thread writes
+    ticking.close()
+    lines = stream.getvalue().splitlines()
+    assert lines and lines[0].startswith("sweep: 0/10 designs (0 %), the first design running for")
+    assert len(lines) <= 12
+    after = stream.getvalue()
+    time.sleep(0.2)
+    assert stream.getvalue() == after  # closed: silent

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 from motoride import budget, files
 from motoride.errors import StudyError
+from motoride.progress import Progress
 from motoride.study.claim import Claim, creating, remove_leftovers
 from motoride.study.definition import Study
 from motoride.study.executors import (
@@ -90,80 +91,20 @@ class Summary:
         }
 
 
-class _Progress:
-    """A bar on a terminal (after a second), a line every few seconds elsewhere.
-
-    With ``ticking`` a daemon thread keeps the line (or the bar) coming while a
-    long unit runs, so that a run is never silent for more than :data:`EVERY` s.
-    """
-
-    EVERY = 5.0
+class _Progress(Progress):
+    """A sweep's :class:`~motoride.progress.Progress`: designs, kept coming while a long
+    unit runs (``ticking``)."""
 
     def __init__(self, total: int, done: int, quiet: bool, ticking: bool = False):
-        self.total, self.count, self.quiet = total, done, quiet
-        self.start = time.monotonic()
-        self.first = done
-        self.last_line = self.start
-        self.bar = None
-        self.lock = threading.Lock()
-        self.stopped = threading.Event()
-        if not quiet and sys.stderr.isatty():
-            try:
-                from tqdm import tqdm
-            except ImportError:  # a line every few seconds instead
-                tqdm = None
-            if tqdm is not None:
-                self.bar = tqdm(
-                    total=total,
-                    initial=done,
-                    unit="design",
-                    file=sys.stderr,
-                    delay=1.0,
-                    dynamic_ncols=True,
-                    smoothing=0.1,
-                )
-        if ticking and not quiet:
-            threading.Thread(target=self._tick, daemon=True).start()
-
-    def add(self, designs: int) -> None:
-        with self.lock:
-            self.count += designs
-            if self.quiet:
-                return
-            if self.bar is not None:
-                self.bar.update(designs)
-                return
-            self._line(time.monotonic())
-
-    def _line(self, now: float) -> None:
-        if now - self.last_line < self.EVERY:
-            return
-        self.last_line = now
-        done = f"sweep: {self.count}/{self.total} designs ({100 * self.count / self.total:.0f} %)"
-        rate = (self.count - self.first) / max(now - self.start, 1e-9)
-        if rate > 0:
-            left = (self.total - self.count) / rate
-            print(f"{done}, {rate:.0f} designs/s, {left:.0f} s left", file=sys.stderr, flush=True)
-        else:
-            print(
-                f"{done}, the first units running for {now - self.start:.0f} s",
-                file=sys.stderr,
-                flush=True,
-            )
-
-    def _tick(self) -> None:
-        while not self.stopped.wait(min(1.0, self.EVERY / 2)):
-            with self.lock:
-                if self.bar is not None:
-                    self.bar.refresh()
-                else:
-                    self._line(time.monotonic())
-
-    def close(self) -> None:
-        self.stopped.set()
-        with self.lock:
-            if self.bar is not None:
-                self.bar.close()
+        super().__init__(
+            "sweep",
+            total,
+            "design",
+            quiet=quiet,
+            done=done,
+            ticking=ticking,
+            pending="the first units running",
+        )
 
 
 class _Held:
