@@ -587,3 +587,41 @@ def test_the_sweep_reports_through_the_shared_progress(monkeypatch):
     after = stream.getvalue()
     time.sleep(0.2)
     assert stream.getvalue() == after  # closed: silent
+
+
+# ------------------------------------------- sweep prints through the one printer
+
+
+class _Full:
+    """A standard output on a full disk."""
+
+    closed = False
+
+    def write(self, text):
+        import errno
+
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    def flush(self):
+        pass
+
+
+@pytest.mark.parametrize("again", [False, True])
+def test_a_sweep_whose_result_cannot_be_printed_is_one_line(tmp_path, capsys, monkeypatch, again):
+    """The summary goes through ``motoride.cli.format.emit``: a full standard output is
+    one line and exit 2, the store written whole all the same."""
+    from motoride.cli import main
+
+    path = lay_out(tmp_path, CASES["parameter file"])
+    store = tmp_path / "s.zarr"
+    if again:  # the "already computed" line
+        study.run(study.read(path), store, quiet=True)
+    monkeypatch.setattr(sys, "stdout", _Full())
+    assert main(["sweep", str(path), "--out", str(store), "--quiet"]) == 2
+    monkeypatch.undo()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [
+        "motoride sweep: error: cannot write the results to standard output: "
+        "No space left on device"
+    ]
+    assert study.load(store).attrs["complete"]

@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from motoride import files, plots
-from motoride.cli.format import emit_json
+from motoride.cli.format import emit, emit_json
 from motoride.errors import MotorideError
 from motoride.study import load, read, run
 from motoride.study.store import verify
@@ -34,10 +34,10 @@ def sweep(args: argparse.Namespace) -> int:
         emit_json({**summary.as_dict(), "metrics": study.units})
         return 0
     if summary.units_run == 0:
-        print(f"{args.out}: all {summary.designs} designs were already computed")
+        emit(f"{args.out}: all {summary.designs} designs were already computed")
         return 0
     resumed = f" ({summary.units_before} of {summary.units} units were already there)"
-    print(
+    emit(
         f"wrote {summary.designs_run} of {summary.designs} designs to {args.out} in "
         f"{summary.seconds:.1f} s ({summary.designs_per_second:.0f} designs/s, {summary.where})"
         f"{resumed if summary.units_before else ''}"
@@ -65,5 +65,5 @@ def plot_study(args: argparse.Namespace) -> int:
     if args.json:
         emit_json({"written": str(written)})
     else:
-        print(f"wrote {written}")
+        emit(f"wrote {written}")
     return 0
