@@ -625,3 +625,16 @@ def test_a_sweep_whose_result_cannot_be_printed_is_one_line(tmp_path, capsys, mo
         "No space left on device"
     ]
     assert study.load(store).attrs["complete"]
+
+
+def test_a_spectral_metric_off_an_iso_road_is_the_one_refusal_with_the_files_context(tmp_path):
+    from motoride.simulation.metrics import spectral_road_error
+
+    path = tmp_path / "s.toml"
+    path.write_text(
+        'model = "motorcycle"\n[road]\nkind = "bump"\n[run]\nmetrics = ["spectral_a_w:rider"]\n'
+    )
+    with pytest.raises(StudyError) as caught:
+        study.read(path)
+    one_home = spectral_road_error("spectral_a_w:rider", "[road] kind = 'bump'")
+    assert str(caught.value) == f"{path}: {one_home}"

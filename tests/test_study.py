@@ -185,7 +185,7 @@ def test_a_unit_holds_its_designs_on_every_road():
         ('[road]\nkind = "sine"\ntexture = 3\n', "unknown option 'texture'"),
         ('[road]\nkind = "sine"\nspeed = [10, -5]\n', "speed = -5"),
         ('[run]\nmetrics = ["peak:acceleration:z_q"]\n', "unknown output 'acceleration:z_q'"),
-        ('[run]\nmetrics = ["spectral_a_w:rider"]\n', 'needs kind = "iso8608"'),
+        ('[run]\nmetrics = ["spectral_a_w:rider"]\n', "in a study; not [road] kind = 'sine'"),
         ('[design]\nkind = "random"\n', "needs the number of designs"),
         ('colour = "red"\n', "unknown key 'colour'"),
     ],

@@ -59,6 +59,7 @@ from motoride.models.loading import content_of
 from motoride.models.parameters import parse_toml, resolve
 from motoride.roads.options import PROFILE_LIMIT, make_road
 from motoride.simulation.metrics import parse as parse_metrics
+from motoride.simulation.metrics import spectral_road_error
 from motoride.spectral.metrics import PREFIX as SPECTRAL_PREFIX
 from motoride.spectral.metrics import parse_spectral
 from motoride.study.fingerprint import entry, fingerprint
@@ -277,9 +278,8 @@ def parse(text: str, source: str = "") -> Study:
         raise fail(where, "[run] metrics lists a metric twice")
     spectral = [m for m in metrics if m.startswith(SPECTRAL_PREFIX)]
     if spectral and road_kind != "iso8608":
-        raise fail(
-            where, f'metric {spectral[0]!r} needs kind = "iso8608" in [road], not {road_kind!r}'
-        )
+        error = spectral_road_error(spectral[0], f"[road] kind = {road_kind!r}")
+        raise fail(where, str(error))
     timed = [m for m in metrics if not m.startswith(SPECTRAL_PREFIX)]
     t_end = positive_number(run.get("t_end", 10.0), "[run] t_end", "s", where)
     dt = positive_number(run.get("dt", 1e-3), "[run] dt", "s", where)
