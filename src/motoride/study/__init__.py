@@ -9,8 +9,10 @@
 computes the units of work the store lacks, in this process, in local
 processes or on a Dask cluster (:mod:`motoride.study.runner`), each unit's
 metrics streamed without histories; :func:`load` opens the store as an
-``xarray.Dataset`` (:mod:`motoride.study.store`).  The store needs the
-``study`` extra (xarray, zarr, tqdm), a cluster the ``dask`` extra.
+``xarray.Dataset`` (:mod:`motoride.study.store`).  A store is resumed only by the
+same study, made from the same files (its fingerprint,
+:mod:`motoride.study.fingerprint`); ``run(spec, store, restart=True)`` starts over.
+The store needs the ``study`` extra (xarray, zarr, tqdm), a cluster the ``dask`` extra.
 """
 
 from motoride.errors import StudyError
