@@ -11,6 +11,11 @@ the memory of its bookkeeping (and of a random design's table) against the
 memory budget, then its first missing unit is computed here and timed, and the
 whole against the time budget (:mod:`motoride.budget`).  A study that cannot be
 computed or is too large is refused in one line, and a new store is not made.
+
+An existing store is resumed only if it holds the same study (its canonical form and
+its fingerprint, :mod:`motoride.study.fingerprint`); with ``restart`` it is replaced
+instead, once the first unit has been computed: built aside and swapped in, the old
+one kept until then (and never anything but a motoride store replaced).
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ from dataclasses import dataclass
 
 from motoride import budget, files
 from motoride.errors import StudyError
+from motoride.progress import Progress
 from motoride.study.claim import Claim, creating, remove_leftovers
 from motoride.study.definition import Study
 from motoride.study.executors import (
@@ -37,7 +43,7 @@ from motoride.study.executors import (
     in_threads,
     on_dask,
 )
-from motoride.study.store import MARK, Store, target_of
+from motoride.study.store import MARK, Store, replaceable, target_of
 from motoride.study.work import evaluate, first_unit, unit_count, units
 
 __all__ = ["Summary", "run"]
@@ -85,80 +91,20 @@ class Summary:
         }
 
 
-class _Progress:
-    """A bar on a terminal (after a second), a line every few seconds elsewhere.
-
-    With ``ticking`` a daemon thread keeps the line (or the bar) coming while a
-    long unit runs, so that a run is never silent for more than :data:`EVERY` s.
-    """
-
-    EVERY = 5.0
+class _Progress(Progress):
+    """A sweep's :class:`~motoride.progress.Progress`: designs, kept coming while a long
+    unit runs (``ticking``)."""
 
     def __init__(self, total: int, done: int, quiet: bool, ticking: bool = False):
-        self.total, self.count, self.quiet = total, done, quiet
-        self.start = time.monotonic()
-        self.first = done
-        self.last_line = self.start
-        self.bar = None
-        self.lock = threading.Lock()
-        self.stopped = threading.Event()
-        if not quiet and sys.stderr.isatty():
-            try:
-                from tqdm import tqdm
-            except ImportError:  # a line every few seconds instead
-                tqdm = None
-            if tqdm is not None:
-                self.bar = tqdm(
-                    total=total,
-                    initial=done,
-                    unit="design",
-                    file=sys.stderr,
-                    delay=1.0,
-                    dynamic_ncols=True,
-                    smoothing=0.1,
-                )
-        if ticking and not quiet:
-            threading.Thread(target=self._tick, daemon=True).start()
-
-    def add(self, designs: int) -> None:
-        with self.lock:
-            self.count += designs
-            if self.quiet:
-                return
-            if self.bar is not None:
-                self.bar.update(designs)
-                return
-            self._line(time.monotonic())
-
-    def _line(self, now: float) -> None:
-        if now - self.last_line < self.EVERY:
-            return
-        self.last_line = now
-        done = f"sweep: {self.count}/{self.total} designs ({100 * self.count / self.total:.0f} %)"
-        rate = (self.count - self.first) / max(now - self.start, 1e-9)
-        if rate > 0:
-            left = (self.total - self.count) / rate
-            print(f"{done}, {rate:.0f} designs/s, {left:.0f} s left", file=sys.stderr, flush=True)
-        else:
-            print(
-                f"{done}, the first units running for {now - self.start:.0f} s",
-                file=sys.stderr,
-                flush=True,
-            )
-
-    def _tick(self) -> None:
-        while not self.stopped.wait(min(1.0, self.EVERY / 2)):
-            with self.lock:
-                if self.bar is not None:
-                    self.bar.refresh()
-                else:
-                    self._line(time.monotonic())
-
-    def close(self) -> None:
-        self.stopped.set()
-        with self.lock:
-            if self.bar is not None:
-                self.bar.close()
+        super().__init__(
+            "sweep",
+            total,
+            "design",
+            quiet=quiet,
+            done=done,
+            ticking=ticking,
+            pending="the first units running",
+        )
 
 
 class _Held:
@@ -249,6 +195,7 @@ def run(
     workers: int | None = None,
     scheduler: str | None = None,
     quiet: bool = False,
+    restart: bool = False,
 ) -> Summary:
     """Compute what ``store`` lacks of ``study`` and write it there.
 
@@ -269,6 +216,10 @@ def run(
         :data:`~motoride.study.executors.CONNECT_TIMEOUT` s.
     quiet : bool
         No progress on stderr.
+    restart : bool
+        Start over: the motoride store at ``store`` (of this study or another, of any
+        format) is replaced by a new one, built aside and swapped in once the first
+        unit has been computed; a folder that is not a motoride store is refused.
 
     Returns
     -------
@@ -278,7 +229,8 @@ def run(
     ------
     StudyError
         Before anything is made: bad options, an unreachable scheduler, a study too
-        large for the memory or time budget, a design that cannot be computed.  While
+        large for the memory or time budget, a design that cannot be computed, a store
+        of another study or made from other files (its fingerprint).  While
         running: a store that cannot be written (a full disk, a file size limit, a
         read-only folder), the units written so far kept for a rerun to resume.
     """
@@ -289,7 +241,7 @@ def run(
     _size(study)
     client = connect(scheduler) if scheduler is not None else None
     try:
-        return _run(study, target, workers, client, scheduler, quiet)
+        return _run(study, target, workers, client, scheduler, quiet, restart)
     except OSError as error:
         raise _unwritable(target, error) from None
     finally:
@@ -297,12 +249,17 @@ def run(
             client.close()
 
 
-def _run(study, target, workers, client, scheduler, quiet) -> Summary:
+def _run(study, target, workers, client, scheduler, quiet, restart) -> Summary:
     start = time.monotonic()
     hold: Claim | None = None
     try:
         opened = None
-        if target.exists():
+        replace = restart and target.exists()
+        if replace:
+            hold = Claim(target)  # no other run writes it while it is replaced
+            replaceable(target)
+            missing, total = None, unit_count(study)
+        elif target.exists():
             hold = Claim(target)
             opened = Store.existing(target, study)
             _tidy(target)
@@ -341,7 +298,10 @@ def _run(study, target, workers, client, scheduler, quiet) -> Summary:
                 StudyError,
             )
             if opened is None:
-                hold = Store.make(target, study)
+                made = Store.make(target, study, replace=replace)
+                if hold is not None:
+                    hold.release()  # the replaced store's, gone
+                hold = made
                 opened = Store.existing(target, study)
                 trusted = opened.trusted()
                 missing = [u for u in units(study) if not trusted[u.index]]
