@@ -22,10 +22,17 @@ from contact import bench_contact, bench_unilateral_batches
 from scaling import bench_batch, bench_long_record, bench_sampled_roads, bench_scaling
 from solvers import bench_end_to_end, bench_solvers
 from studies import bench_study, bench_sweeps
-from workflow import bench_derive, bench_readme, bench_reproduce, bench_startup
+from workflow import (
+    bench_blas_threads,
+    bench_derive,
+    bench_readme,
+    bench_reproduce,
+    bench_startup,
+)
 
 SECTIONS = [
     bench_startup,
+    bench_blas_threads,
     bench_derive,
     bench_solvers,
     bench_end_to_end,

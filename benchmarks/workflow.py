@@ -10,7 +10,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from common import ROOT, best_of, run_command, run_python, verdict
+import common
+from common import ROOT, best_of, interleaved, run_command, run_python, verdict
 
 
 def bench_startup() -> list[str]:
@@ -172,5 +173,38 @@ def bench_readme() -> list[str]:
         f"{on_the_fly / sympy_time:.1f} x that import. After `motoride derive "
         f"models/bicycle_car.py` (the README's step 2), the same statement loads the module "
         f"written beside the file in {1000 * derived_first:.0f} ms.",
+        "",
+    ]
+
+
+def bench_blas_threads() -> list[str]:
+    """A command with one BLAS thread (its default) against the threads BLAS starts by
+    itself (one per core: the user's setting, as every command ran before), in turns."""
+    motoride_cli = str(Path(sys.executable).with_name("motoride"))
+    cores = str(os.cpu_count() or 1)
+    args = [motoride_cli, "sensitivity", "--metric", "a_w:rider", "--quiet"]
+    if common.SMOKE:
+        args += ["--t-end", "1"]
+    names = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")
+    quiet = {k: v for k, v in os.environ.items() if k not in names}
+    threaded = {**quiet, **{name: cores for name in names}}
+
+    def run(env):
+        subprocess.run(args, check=True, cwd=ROOT, capture_output=True, env=env)
+
+    before, ours = interleaved(lambda: run(threaded), lambda: run(quiet), rounds=4, each=1)
+    return [
+        "## BLAS threads in a command",
+        "",
+        "`motoride sensitivity --metric a_w:rider` (the paper case, 20 parameters, exact), "
+        "a fresh process each time, in turns. A command sets one BLAS thread unless the "
+        f"user sets another count; the baseline sets {cores} (one per core, what OpenBLAS "
+        "takes by itself). Target: faster than the baseline "
+        f"({verdict(ours < before)}).",
+        "",
+        "| run | wall time (s) | ratio to the baseline |",
+        "|---|---|---|",
+        f"| {cores} BLAS threads (the baseline) | {before:.3f} | 1.00 |",
+        f"| one BLAS thread (the command's default) | {ours:.3f} | {ours / before:.2f} |",
         "",
     ]

@@ -23,7 +23,13 @@ from collections.abc import Sequence
 from motoride.cli.parser import build_parser
 from motoride.errors import MotorideError, StaleModelWarning, StdoutError
 
-__all__ = ["build_parser", "main"]
+__all__ = ["BLAS_THREADS", "build_parser", "main"]
+
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")
+"""The thread counts a command sets to 1 unless the user set them: its matrices are small
+(a few dozen rows), where BLAS threads only contend for the cores (on a busy 2-core
+machine ``sensitivity --metric a_w:rider`` took 2-3x as long with them).  Set before
+numpy loads, so that numpy's and SciPy's BLAS, and a sweep's worker processes, take them."""
 
 
 class _Terminated(Exception):
@@ -50,6 +56,8 @@ def _one_line(command, message, category, filename, lineno, file=None, line=None
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``motoride`` command; returns the exit status."""
+    for name in BLAS_THREADS:
+        os.environ.setdefault(name, "1")
     import numpy as np
 
     from motoride.cli.format import check_stdout, flush
