@@ -27,20 +27,9 @@ from tests.conftest import ROOT, assert_user_error, run_cli
 pytest.importorskip("zarr")
 pytest.importorskip("xarray")
 
+from tests.store_cases import same, write  # noqa: E402
+
 EXAMPLES = ROOT / "examples"
-
-
-def write(folder: Path, text: str, name: str = "study.toml") -> Path:
-    path = folder / name
-    path.write_text(text)
-    return path
-
-
-def same(a, b) -> bool:
-    """Two loaded stores hold the same numbers, bit for bit."""
-    return set(a.data_vars) == set(b.data_vars) and all(
-        np.array_equal(a[v].values, b[v].values, equal_nan=True) for v in a.data_vars
-    )
 
 
 def test_castor_study_file_gives_tables_2_and_3(tmp_path):
