@@ -146,3 +146,53 @@ def test_an_iso8608_study_and_the_command_line_start_the_same(bike, tmp_path):
     study.run(study.read(tmp_path / "s.toml"), tmp_path / "s.zarr", quiet=True)
     stored = float(study.load(tmp_path / "s.zarr")[metric].values.reshape(-1)[0])
     assert stored == pytest.approx(float(direct), rel=1e-12)
+
+
+@pytest.mark.slow
+def test_sensitivities_start_where_the_run_starts(bike):
+    """On a sampled road the exact derivatives (the start's own derivative included)
+    equal central differences of simulate's metrics, and the values simulate's."""
+    from threadpoolctl import threadpool_limits
+
+    from motoride.design.sensitivities import sensitivity
+
+    x = np.linspace(0.0, 12.0, 121)
+    bump = np.where((x > 3.0) & (x < 3.5), 0.025 * (1 - np.cos(2 * np.pi * (x - 3.0) / 0.5)), 0)
+    road = Profile(x, 0.04 + bump + 0.02 * np.minimum(x, 2.0), SPEED)  # a height and a grade
+    metrics = ["rms:acceleration:z_h", "peak:deflection:rear", "a_w:rider"]
+    parameters = ["k_sr", "m_v"]
+    with threadpool_limits(1):  # small matrices
+        result = sensitivity(bike, road, metrics, parameters, t_end=1.0)
+    direct = motoride.simulate(bike, road, t_end=1.0, metrics=metrics)
+    for name in metrics:
+        assert result.values[name] == pytest.approx(float(direct[name]), rel=1e-12)
+    for p in parameters:
+        value = float(bike.parameters[p])
+        h = 1e-5 * value
+        up = motoride.simulate(bike.with_parameters(**{p: value + h}), road, 1.0, metrics=metrics)
+        down = motoride.simulate(
+            bike.with_parameters(**{p: value - h}), road, 1.0, metrics=metrics
+        )
+        for name in metrics:
+            central = (float(up[name]) - float(down[name])) / (2 * h)
+            assert result.gradient[name][p] == pytest.approx(central, rel=1e-5, abs=1e-12)
+
+
+@pytest.mark.parametrize("parameter", ["a", "x_v", "k_sr"])
+def test_the_start_s_derivative_is_its_central_difference(bike, parameter):
+    """d_riding_state against central differences of riding_state: the front rising at a
+    2 % grade and the rear level pitch the body at a rate set by the wheelbase; the
+    springs and dampers only follow (a rigid motion), so k_sr moves nothing."""
+    from motoride.models.statics import d_riding_state
+
+    first = np.array([0.04, 0.04, SPEED * 0.02, 0.0])
+    value = float(bike.parameters[parameter])
+    h = 1e-6 * value
+    up = riding_state(bike.with_parameters(**{parameter: value + h}), first)
+    down = riding_state(bike.with_parameters(**{parameter: value - h}), first)
+    exact = d_riding_state(bike.derivative(parameter), first)
+    assert np.allclose(exact, (up - down) / (2 * h), rtol=1e-6, atol=1e-9)
+    if parameter == "k_sr":
+        assert np.abs(exact).max() < 1e-15
+    else:
+        assert np.abs(exact).max() > 0.1

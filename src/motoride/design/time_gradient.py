@@ -21,6 +21,7 @@ import numpy as np
 
 from motoride.comfort.measures import running_rms
 from motoride.errors import MetricError, MotorideError
+from motoride.models.statics import d_riding_state
 from motoride.roads.basic import Bump, Profile, Sine
 from motoride.simulation.metrics import channels_of, parse
 from motoride.simulation.streaming import Cascade
@@ -62,8 +63,16 @@ def time_gradient(run, names, parameters, progress=None):
     A, B, C, D = base.chunk(0, 1)
     size, p = A.shape[1], C.shape[1]
     weights = trapezoid_weights(t, 0, t.size)
+    # Where the run starts (a sampled road: riding on its first heights and grades) and
+    # how that start moves with each parameter; the weighting filters start at rest.
+    first = run.start(model, excitation)
+    n2 = 2 * model.n
+    start = np.zeros((1, size))
+    if first is not None:
+        start[0, :n2] = np.reshape(first, -1)
+        U0 = excitation.U(np.zeros(1))[0]
     # The metric's own values, from the plain system (the modal closed form).
-    solved = plan(A, B, excitation, t, np.zeros((1, size)), split=2 * model.n)
+    solved = plan(A, B, excitation, t, start, split=n2)
     projection = solved.project(C, D)
     y = projection.block(t)[0]  # (p, T)
     kinds = {"peak": "abs", "max": "max", "min": "min"}
@@ -94,8 +103,11 @@ def time_gradient(run, names, parameters, progress=None):
         CS = np.zeros((1, p, 2 * size))
         CS[:, :, :size] = dC
         CS[:, :, size:] = C
+        both_start = np.concatenate([start, np.zeros((1, size))], axis=1)
+        if first is not None:
+            both_start[0, size : size + n2] = np.reshape(d_riding_state(d, U0), -1)
         with np.errstate(all="ignore"):
-            both = plan(S, BS, excitation, t, np.zeros((1, 2 * size)), exponentials=True)
+            both = plan(S, BS, excitation, t, both_start, exponentials=True)
             sensitivity = both.project(CS, dD)
             dy = sensitivity.block(t)[0]  # (p, T)
         d_peaks = {}

@@ -21,6 +21,7 @@ __all__ = [
     "K_CONDITION",
     "d_static_loads",
     "d_static_outputs",
+    "d_riding_state",
     "d_static_state",
     "needs_gravity",
     "riding_state",
@@ -88,6 +89,29 @@ def riding_state(model, U0: np.ndarray, chunk: int = 4096) -> np.ndarray:
                 "state matrix is singular (is every body held by a spring?); pass x0"
             ) from None
     return out.reshape(model.shape + (n2,))
+
+
+def d_riding_state(derivative, U0: np.ndarray) -> np.ndarray:
+    """d/dp of :func:`riding_state` for the parameter of ``derivative`` (a
+    :class:`~motoride.models.derivatives.Derivative`), shape (..., 2n).
+
+    From ``A x_b = -B (u', 0)`` and ``A x_a = x_b - B (u, u')``:
+    ``A dx_b = -(dA x_b + dB (u', 0))`` and ``A dx_a = dx_b - dB (u, u') - dA x_a``.
+    """
+    ss = derivative.model.state_space()
+    A, B = np.asarray(ss.A, dtype=float), np.asarray(ss.B, dtype=float)
+    dA, dB = np.asarray(derivative.A, dtype=float), np.asarray(derivative.B, dtype=float)
+    U0 = np.asarray(U0, dtype=float)
+    m = U0.size // 2
+    rates = np.concatenate([U0[m:], np.zeros(m)])
+
+    def solve(matrix, vector):
+        return np.linalg.solve(matrix, vector[..., None])[..., 0]
+
+    grade = solve(A, -(B @ rates))
+    start = solve(A, grade - B @ U0)
+    d_grade = solve(A, -(dA @ grade[..., None])[..., 0] - dB @ rates)
+    return solve(A, d_grade - dB @ U0 - (dA @ start[..., None])[..., 0])
 
 
 def static_outputs(model, names: Sequence[str] | str) -> np.ndarray:
