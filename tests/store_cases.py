@@ -3,6 +3,10 @@ and the ways a test damages a store."""
 
 from __future__ import annotations
 
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -80,3 +84,19 @@ def truncate(path: Path) -> None:
 
 def zero(path: Path) -> None:
     path.write_bytes(bytes(path.stat().st_size))
+
+
+def kill_after_units(path: Path, store: Path, cwd: Path, units: int = 3) -> int:
+    """Start ``motoride sweep path --out store`` and SIGKILL it once ``units`` units are
+    flagged done (or after 120 s): the number of units done when it died."""
+    command = [sys.executable, "-m", "motoride", "sweep", str(path), "--out", str(store)]
+    process = subprocess.Popen([*command, "--quiet"], cwd=cwd)
+    flags = store / "motoride" / "done" / "c"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (
+        flags.is_dir() and len(list(flags.iterdir())) >= units
+    ):
+        time.sleep(0.02)
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+    return len(list(flags.iterdir())) if flags.is_dir() else 0

@@ -13,8 +13,6 @@ from __future__ import annotations
 import hashlib
 import json
 import shutil
-import signal
-import subprocess
 import sys
 import time
 
@@ -39,7 +37,7 @@ from tests.fingerprint_cases import (  # noqa: E402
     part_done,
     snapshot,
 )
-from tests.store_cases import same  # noqa: E402
+from tests.store_cases import kill_after_units, same  # noqa: E402
 
 # ------------------------------------------------ an edited file: refused, untouched
 
@@ -146,24 +144,8 @@ def test_a_killed_sweep_with_an_edited_parameter_file_is_refused_then_restarts(t
         LONG.replace('model = "motorcycle"', 'model = "motorcycle"\nparams = "bike.toml"')
     )
     store = tmp_path / "killed.zarr"
-    command = [
-        sys.executable,
-        "-m",
-        "motoride",
-        "sweep",
-        str(path),
-        "--out",
-        str(store),
-        "--quiet",
-    ]
-    process = subprocess.Popen(command, cwd=tmp_path)
-    flags = store / "motoride" / "done" / "c"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not (flags.is_dir() and len(list(flags.iterdir())) >= 3):
-        time.sleep(0.02)
-    process.send_signal(signal.SIGKILL)
-    process.wait()
-    assert 3 <= len(list(flags.iterdir())) < 300
+    done = kill_after_units(path, store, tmp_path)
+    assert 3 <= done < 300
     (folder / "bike.toml").write_text("m_h = 95.0\n")
     kept = snapshot(store)
     result = run_cli("sweep", path, "--out", store)

@@ -27,7 +27,7 @@ from tests.conftest import ROOT, assert_user_error, run_cli
 pytest.importorskip("zarr")
 pytest.importorskip("xarray")
 
-from tests.store_cases import same, write  # noqa: E402
+from tests.store_cases import kill_after_units, same, write  # noqa: E402
 
 EXAMPLES = ROOT / "examples"
 
@@ -409,6 +409,8 @@ chunk = 60
 """
     path = write(tmp_path, text)
     store = tmp_path / "killed.zarr"
+    done_before = kill_after_units(path, store, tmp_path)
+    assert 3 <= done_before < 20, done_before
     command = [
         sys.executable,
         "-m",
@@ -419,17 +421,6 @@ chunk = 60
         str(store),
         "--quiet",
     ]
-    process = subprocess.Popen(command, cwd=tmp_path)
-    flags = store / "motoride" / "done" / "c"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline:
-        if flags.is_dir() and len(list(flags.iterdir())) >= 3:
-            break
-        time.sleep(0.05)
-    process.send_signal(signal.SIGKILL)
-    process.wait()
-    done_before = len(list(flags.iterdir()))
-    assert 3 <= done_before < 20, done_before
     result = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, check=False)
     assert result.returncode == 0, result.stderr
     whole = tmp_path / "whole.zarr"
