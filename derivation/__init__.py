@@ -11,12 +11,15 @@ and ``make derive`` do.
 
 import importlib
 
-_HOME = {"DerivationError": "lagrange"} | dict.fromkeys(
+_HOME = {
+    "DerivationError": "lagrange",
+    "dynamicsymbols": "lagrange",
+    "Model": "spec",
+} | dict.fromkeys(
     [
         "AXES",
         "KINDS",
         "STANDARD_GRAVITY",
-        "Model",
         "ModelSpecError",
         "Occupant",
         "Output",
@@ -24,9 +27,8 @@ _HOME = {"DerivationError": "lagrange"} | dict.fromkeys(
         "Stop",
         "Wheel",
         "d",
-        "dynamicsymbols",
     ],
-    "spec",
+    "parts",
 )
 
 __all__ = sorted(_HOME)

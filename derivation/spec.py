@@ -25,236 +25,27 @@ the vehicle, so that nothing downstream names a coordinate of its own:
 
 from __future__ import annotations
 
-import math
-import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import sympy as sp
 
-from .lagrange import Derivation, DerivationError, derive, dynamicsymbols, t
+from .lagrange import Derivation, derive, dynamicsymbols, t
 from .names import check_name
-
-KINDS = {
-    # kind: (unit, rule the runtime enforces)
-    "mass": ("kg", "positive"),
-    "inertia": ("kg m^2", "positive"),
-    "stiffness": ("N/m", "positive"),
-    "damping": ("N s/m", "non-negative"),
-    "length": ("m", "positive"),
-    "position": ("m", "finite"),
-    "angle_deg": ("deg", "angle in [0, 90)"),
-}
-"""Parameter kinds, their SI unit and the validation rule applied at run time."""
-
-AXES = ("x", "y", "z", "r_x", "r_y", "r_z")
-"""ISO 2631-1 axes of an occupant: translations and the rotations about them."""
-
-STANDARD_GRAVITY = 9.81
-"""Acceleration of gravity used for static loads unless a model says otherwise, m/s^2."""
-
-
-class ModelSpecError(DerivationError):
-    """A model file that does not describe a model: one line naming the problem."""
-
-
-def d(f: sp.Expr) -> sp.Expr:
-    """Time derivative of a coordinate or input (or of an expression in them)."""
-    return sp.diff(f, t)
-
-
-def _name(f) -> str:
-    return f.func.__name__ if isinstance(f, sp.core.function.AppliedUndef) else str(f)
-
-
-def _is_function_of_time(f) -> bool:
-    return isinstance(f, sp.core.function.AppliedUndef) and f.args == (t,)
-
-
-@dataclass(frozen=True)
-class Parameter:
-    """One model parameter.
-
-    Attributes
-    ----------
-    symbol
-        The SymPy symbol used in the energies.
-    kind
-        One of :data:`KINDS`; fixes the unit and the validation rule.
-    default
-        Default value in the unit of ``kind``.
-    meaning
-        One line saying what it is, and where the default comes from.
-    latex
-        How the symbol is written in formulas (default: SymPy's rendering).
-    """
-
-    symbol: sp.Symbol
-    kind: str
-    default: float
-    meaning: str
-    latex: str | None = None
-
-    def __post_init__(self):
-        if not isinstance(self.symbol, sp.Symbol):
-            raise ModelSpecError(f"parameter {self.symbol!r} is not allowed: must be a Symbol")
-        if self.kind not in KINDS:
-            raise ModelSpecError(
-                f"parameter {self.symbol}: kind {self.kind!r} is not allowed: must be one of "
-                f"{', '.join(KINDS)}"
-            )
-        check_name("parameter", self.name, ModelSpecError)
-        default = self.default
-        if (
-            isinstance(default, bool)
-            or not isinstance(default, numbers.Real)
-            or not (math.isfinite(default))
-        ):
-            raise ModelSpecError(
-                f"parameter {self.symbol}: default {default!r} is not allowed: must be a "
-                "finite number"
-            )
-
-    @property
-    def name(self) -> str:
-        return self.symbol.name
-
-    @property
-    def unit(self) -> str:
-        return KINDS[self.kind][0]
-
-
-@dataclass(frozen=True)
-class Wheel:
-    """A wheel: a tyre between a coordinate of the model and the road under it.
-
-    The tyre is a spring of stiffness ``stiffness`` (and a damper of damping
-    ``damping``) between ``coordinate`` (the wheel centre, positive up) and the
-    road input ``input``: its load, positive in compression, is
-    ``k (u - z) + c (u' - z')`` beyond its static load.  The energies must
-    hold exactly this element, ``k (z - u)^2 / 2`` in V and ``c (z' - u')^2 / 2``
-    in R, and the road input must enter through it alone; the generator checks.
-
-    Attributes
-    ----------
-    name
-        The wheel's name in every API and table (``"front"``, ``"rear"``).
-    coordinate, input
-        The wheel centre's coordinate and the road input under the tyre.
-    stiffness, damping
-        Parameter symbols of the tyre; ``damping`` None for an undamped tyre.
-    suspension
-        Name of the ``deflection`` output of the wheel's suspension, if any.
-    meaning
-        One line for people.
-    """
-
-    name: str
-    coordinate: sp.Expr
-    input: sp.Expr
-    stiffness: sp.Symbol
-    damping: sp.Symbol | None = None
-    suspension: str | None = None
-    meaning: str = ""
-
-
-@dataclass(frozen=True)
-class Stop:
-    """A travel limit of a suspension: a spring that engages beyond a gap.
-
-    A bump stop (``side="bump"``) acts once the deflection output
-    ``deflection:<suspension>`` falls below ``-gap`` (compression, in models
-    whose deflections are positive in extension); a top-out stop
-    (``side="rebound"``) once it rises above ``+gap``.  Beyond the gap its
-    force is ``stiffness`` times the excess.  The model stays linear: the
-    stop is solved by motoride's event-driven exact solver whenever the model
-    is simulated.
-
-    Attributes
-    ----------
-    suspension
-        Name of a declared ``deflection`` output (a displacement of the coordinates).
-    side
-        ``"bump"`` or ``"rebound"``.
-    gap, stiffness
-        Parameter symbols (kinds ``length`` and ``stiffness``): the travel from
-        the static position, m, and the stop's stiffness, N/m.
-    meaning
-        One line for people.
-    """
-
-    suspension: str
-    side: str
-    gap: sp.Symbol
-    stiffness: sp.Symbol
-    meaning: str = ""
-
-
-@dataclass(frozen=True)
-class Output:
-    """A named linear output: ``y = C_y x + D_y U`` with x = (q, q'), U = (u, u').
-
-    Attributes
-    ----------
-    quantity
-        What kind of output it is, e.g. ``"deflection"`` (a suspension or seat
-        travel) or ``"force"``; the output is called ``"<quantity>:<name>"``.
-    name
-        Its name within the quantity (``"front"``, ``"seat"``).
-    expression
-        A linear expression in the coordinates, their first time derivatives,
-        the road inputs and their first derivatives (no constant term).
-    unit
-        Its SI unit.
-    meaning
-        One line, with its sign convention.
-    """
-
-    quantity: str
-    name: str
-    expression: sp.Expr
-    unit: str
-    meaning: str
-
-    @property
-    def key(self) -> str:
-        return f"{self.quantity}:{self.name}"
-
-
-@dataclass(frozen=True)
-class Occupant:
-    """A place where a person sits or stands, for ISO 2631-1 comfort.
-
-    Each axis the person feels is given by the coordinate whose acceleration
-    it is: a vertical ``z`` (weighted Wk), horizontal ``x``, ``y`` (Wd) or a
-    rotation ``r_x``, ``r_y``, ``r_z`` (We) about an axis.
-
-    Attributes
-    ----------
-    name
-        ``"seat"``, ``"rider"``, ``"driver"``.
-    z, x, y, r_x, r_y, r_z
-        Coordinates (``dynamicsymbols``) for the axes the model has.
-    posture
-        ``"seated"`` or ``"standing"``: which multiplying factors apply.
-    meaning
-        One line for people.
-    """
-
-    name: str
-    z: sp.Expr | None = None
-    x: sp.Expr | None = None
-    y: sp.Expr | None = None
-    r_x: sp.Expr | None = None
-    r_y: sp.Expr | None = None
-    r_z: sp.Expr | None = None
-    posture: str = "seated"
-    meaning: str = ""
-
-    @property
-    def axes(self) -> tuple[tuple[str, sp.Expr], ...]:
-        """(axis, coordinate) for every axis given, in :data:`AXES` order."""
-        return tuple((a, getattr(self, a)) for a in AXES if getattr(self, a) is not None)
+from .parts import (
+    AXES,
+    KINDS,
+    STANDARD_GRAVITY,
+    ModelSpecError,
+    Occupant,
+    Output,
+    Parameter,
+    Stop,
+    Wheel,
+    _is_function_of_time,
+    _name,
+    d,
+)
 
 
 @dataclass(frozen=True)
