@@ -50,10 +50,10 @@ from motoride.models.loading import PROTOCOL  # noqa: E402
 from .emit import (  # noqa: E402
     DOCUMENT_HEADERS,
     HEADER,
-    generate,
     generate_package_init,
 )
 from .lagrange import DerivationError  # noqa: E402
+from .nonlinear import generate  # noqa: E402
 from .spec import Model, ModelSpecError  # noqa: E402
 
 PACKAGE = Path(__file__).resolve().parent

@@ -368,8 +368,8 @@ def _check_at_defaults(model: Model, matrices: dict) -> None:
 
 
 @functools.cache
-def _template():
-    """The module template, compiled once per process (every model of ``make derive`` uses it)."""
+def _template(name: str = "model.py.j2"):
+    """A module template, compiled once per process (every model of ``make derive`` uses it)."""
     import jinja2
 
     env = jinja2.Environment(
@@ -380,7 +380,7 @@ def _template():
         undefined=jinja2.StrictUndefined,
     )
     env.filters["pyrepr"] = _pyrepr
-    return env.get_template("model.py.j2")
+    return env.get_template(name)
 
 
 def _pyrepr(value) -> str:
@@ -432,6 +432,11 @@ def generate(model: Model, source_name: str, source: bytes) -> Generated:
 
     from .documents import documents, latex_of, model_latex
 
+    if model.nonlinear:
+        raise DerivationError(
+            f"model {model.name} is non-linear: its module comes from "
+            "motoride.derivation.nonlinear.generate"
+        )
     parts = _derive(model)
     derivation = parts.derivation
     latex = model_latex(model, derivation)

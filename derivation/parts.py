@@ -25,6 +25,8 @@ KINDS = {
     "length": ("m", "positive"),
     "position": ("m", "finite"),
     "angle_deg": ("deg", "angle in [0, 90)"),
+    "acceleration": ("m/s^2", "positive"),
+    "force": ("N", "finite"),
 }
 """Parameter kinds, their SI unit and the validation rule applied at run time."""
 

@@ -100,6 +100,11 @@ class Model:
         Acceleration of gravity, m/s^2.
     source
         Where the model comes from (paper, equations).
+    nonlinear
+        True for a non-linear model: T, V and R may then be any smooth expressions
+        (gravity ``m g z`` in V with ``g`` a parameter, angles through sin and cos,
+        preloads); its equations are ``M(q) q'' = f(q, q', u, u')``
+        (:mod:`motoride.derivation.nonlinear`).  Such a model declares no ``gravity``.
     """
 
     name: str
@@ -126,6 +131,7 @@ class Model:
     g: float = STANDARD_GRAVITY
     source: str = ""
     extra_latex: dict[str, str] = field(default_factory=dict)
+    nonlinear: bool = False
 
     def __post_init__(self):
         object.__setattr__(self, "coordinates", tuple(self.coordinates))
@@ -150,6 +156,13 @@ class Model:
                 self._fail(f"{label} = {energy!r} is not a SymPy expression")
         if not self.coordinates:
             self._fail("coordinates are missing: declare at least one")
+        if self.nonlinear not in (True, False):
+            self._fail(f"nonlinear = {self.nonlinear!r} is not allowed: give True or False")
+        if self.nonlinear and self.gravity is not None:
+            self._fail(
+                "a non-linear model declares no gravity=: put its potential m*g*z in V, "
+                "with g a Parameter of kind 'acceleration'"
+            )
         for group, items in (("coordinate", self.coordinates), ("input", self.inputs)):
             for f in items:
                 if not _is_function_of_time(f):

@@ -37,7 +37,8 @@ __version__ = "0.2.0"
 _DEFINED_IN = {
     "LinearModel": "motoride.models.linear",
     "StateSpace": "motoride.models.linear",
-    "model": "motoride.models.linear",
+    "model": "motoride.models.nonlinear",
+    "NonlinearModel": "motoride.models.nonlinear",
     "ParameterSpec": "motoride.models.parameters",
     "rear_equivalent": "motoride.models.parameters",
     "Peak": "motoride.simulation.response",
@@ -100,6 +101,7 @@ __all__ = [
     "LinearModel",
     "ModelError",
     "MotorideError",
+    "NonlinearModel",
     "ParameterError",
     "ParameterSpec",
     "Peak",

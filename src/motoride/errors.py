@@ -19,6 +19,7 @@ from collections.abc import Iterable
 __all__ = [
     "ComfortError",
     "CriteriaError",
+    "EquilibriumError",
     "FileError",
     "MetricError",
     "ModelError",
@@ -55,6 +56,10 @@ class ParameterError(MotorideError):
 
 class ModelError(MotorideError):
     """An unknown model, output or formula, or a model file that does not derive."""
+
+
+class EquilibriumError(ModelError):
+    """A non-linear model with no static equilibrium near its start, or an unstable one."""
 
 
 class StaleModelWarning(UserWarning):

@@ -572,6 +572,11 @@ def model(
     (6, 6)
     """
     module = generated_module(name)
+    if getattr(module, "KIND", "linear") != "linear":
+        raise ModelError(
+            f"model {os.fspath(name)} is non-linear: make it with motoride.model, which "
+            "gives a NonlinearModel"
+        )
     if params is None and not overrides:
         return _single_set(module, os.fspath(name), _defaults(module))
     values = resolve(module.MODEL, specs_of(module.PARAMETERS), params, overrides)

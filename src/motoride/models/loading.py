@@ -70,6 +70,17 @@ _REQUIRED = (
     "LATEX",
     "matrices",
 )
+_REQUIRED_NONLINEAR = (
+    *_REQUIRED[:-1],
+    "mass_matrix",
+    "forcing",
+    "forcing_jacobians",
+    "mass_matrix_jacobian",
+    "outputs",
+    "output_jacobians",
+    "input_positions",
+    "ARGUMENTS",
+)
 _LOADED: dict[tuple, ModuleType] = {}
 
 
@@ -171,7 +182,9 @@ def _exec_module(text: str, path: Path) -> ModuleType:
         exec(compile(text, str(path), "exec"), module.__dict__)  # noqa: S102 - our own output
     except Exception as error:  # noqa: BLE001
         raise ModelError(f"model {path}: the generated module does not load ({error})") from None
-    missing = [attribute for attribute in _REQUIRED if not hasattr(module, attribute)]
+    nonlinear = getattr(module, "KIND", "linear") == "nonlinear"
+    required = _REQUIRED_NONLINEAR if nonlinear else _REQUIRED
+    missing = [attribute for attribute in required if not hasattr(module, attribute)]
     if missing:
         raise ModelError(
             f"model {path}: the generated module lacks {', '.join(missing)}: it was made by an "

@@ -29,6 +29,7 @@ from motoride.errors import OutputError
 __all__ = [
     "QUANTITIES",
     "RATIO",
+    "STATIC",
     "Ratio",
     "check",
     "coordinate_unit",
@@ -36,6 +37,7 @@ __all__ = [
     "names",
     "ratio",
     "rows",
+    "static_base",
     "unit",
 ]
 
@@ -51,6 +53,28 @@ _UNITS = {
 
 RATIO = "tyre_load_ratio"
 """The derived quantity: ``tyre_load_ratio:<wheel>`` = ``tyre_load:<wheel>`` / static load."""
+
+STATIC = "static"
+"""A non-linear model's outputs at its equilibrium: ``static:<output>``, e.g.
+``static:deflection:front`` (the sag, m) or ``static:tyre_load:rear`` (N)."""
+
+
+def static_base(model, name: object) -> str:
+    """The output that ``static:<output>`` is of, checked: the model must have an
+    equilibrium of its own (a non-linear model) and the output a value there."""
+    prefix, _, base = name.partition(":") if isinstance(name, str) else ("", "", "")
+    if prefix != STATIC:
+        raise OutputError(f"output {name!r} is not a static output: write {STATIC}:<output>")
+    if not hasattr(model, "equilibrium"):
+        raise OutputError(
+            f"{name} needs a model with gravity in its energies: model {model.name} is linear "
+            "(its static outputs: model.static_outputs)"
+        )
+    quantity = base.partition(":")[0]
+    if quantity in ("velocity", "acceleration"):
+        raise OutputError(f"{name} is zero at rest: a static output is a displacement or named")
+    check(model, base)
+    return base
 
 
 def names(model) -> tuple[str, ...]:
@@ -82,6 +106,9 @@ def check(model, name: object, *, derived: bool = False) -> str:
     if derived and isinstance(name, str) and name.startswith(f"{RATIO}:"):
         ratio(model, name)  # checks the wheel and the gravity
         return name
+    if derived and isinstance(name, str) and name.startswith(f"{STATIC}:"):
+        static_base(model, name)
+        return name
     quantity, _, target = name.partition(":") if isinstance(name, str) else ("", "", "")
     hint = ""
     if quantity in QUANTITIES and target not in model.coordinates:
@@ -106,6 +133,8 @@ def unit(model, name: str) -> str:
     quantity, _, target = name.partition(":")
     if quantity == RATIO:
         return ""
+    if quantity == STATIC:
+        return unit(model, target)
     if quantity in QUANTITIES:
         return coordinate_unit(model, quantity, target)
     return next(o.unit for o in model.outputs if o.key == name)
@@ -117,6 +146,8 @@ def meaning(model, name: str) -> str:
     quantity, _, target = name.partition(":")
     if quantity == RATIO:
         return f"dynamic load of the {target} tyre over its static load"
+    if quantity == STATIC:
+        return f"at the static equilibrium: {meaning(model, target)}"
     if quantity in QUANTITIES:
         return f"{quantity} of {model.coordinate_meaning(target)}"
     return next(o.meaning for o in model.outputs if o.key == name)

@@ -85,6 +85,8 @@ _RULES = {
     "length": (lambda x: x > 0, "> 0"),
     "position": (lambda x: np.ones_like(x, dtype=bool), ""),
     "angle_deg": (lambda x: (x >= 0) & (x < 90), "in [0, 90)"),
+    "acceleration": (lambda x: x > 0, "> 0"),
+    "force": (lambda x: np.ones_like(x, dtype=bool), ""),
 }
 
 
