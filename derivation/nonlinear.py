@@ -404,6 +404,7 @@ def generate_nonlinear(model, source_name: str, source: bytes):
         np=names.numpy,
         float=names.float,
         shape=f"{names.common}shape",
+        mass_constant=not (M.free_symbols & set(derivation.q + derivation.u)),
         n=n,
         m=m,
     )

@@ -131,8 +131,9 @@ class NonlinearModel:
     size = LinearModel.size
     input_delays = LinearModel.input_delays
 
-    has_gravity = False
-    """A non-linear model's gravity is in its V: its static state is :meth:`equilibrium`."""
+    has_gravity = True
+    """A non-linear model's gravity is in its V: its static state is :meth:`equilibrium`
+    and its static loads the tyres' loads there."""
 
     @property
     def batch_shape(self) -> tuple[int, ...]:
@@ -172,10 +173,23 @@ class NonlinearModel:
 
     def call(self, name: str, *arrays):
         """The generated function ``name`` on ``arrays`` with this model's parameters."""
-        function = self._module.FUNCTIONS[name]
-        wanted = self._module.ARGUMENTS[name]
-        with np.errstate(all="ignore"):
-            return function(*arrays, **{key: self.parameters[key] for key in wanted})
+        bound = self.__dict__.setdefault("_bound", {})
+        if name not in bound:
+            wanted = self._module.ARGUMENTS[name]
+            values = {key: np.asarray(self.parameters[key], dtype=float) for key in wanted}
+            bound[name] = (self._module.FUNCTIONS[name], values)
+        function, values = bound[name]
+        return function(*arrays, **values)
+
+    def _inverse_mass(self) -> np.ndarray | None:
+        """M^-1 (..., n, n) when M is a constant of the parameters, else None."""
+        if not getattr(self._module, "MASS_MATRIX_CONSTANT", False):
+            return None
+        if "_inverse" not in self.__dict__:
+            n, m = self.n, len(self.inputs)
+            mass = self.mass_matrix(np.zeros(n), np.zeros(m))
+            self.__dict__["_inverse"] = np.linalg.inv(mass)
+        return self.__dict__["_inverse"]
 
     def _split(self, x, U):
         n, m = self.n, len(self.inputs)
@@ -190,8 +204,12 @@ class NonlinearModel:
     def accelerations(self, x, U=None) -> np.ndarray:
         """q'' = M^-1 f at states ``x`` (..., 2n) and inputs ``U = (u, u')`` (..., 2m)."""
         q, qd, u, ud = self._split(x, U)
+        inverse = self._inverse_mass()
         with np.errstate(all="ignore"):
-            return _solve(self.mass_matrix(q, u), self.call("forcing", q, qd, u, ud))
+            force = self.call("forcing", q, qd, u, ud)
+            if inverse is not None:
+                return np.einsum("...ij,...j->...i", inverse, force)
+            return _solve(self.mass_matrix(q, u), force)
 
     def state_derivative(self, x, u=None, ud=None) -> np.ndarray:
         """x' = (q', M^-1 f), shape (..., 2n), for x = (q, q') and the inputs u, u'."""
@@ -378,6 +396,12 @@ class NonlinearModel:
 
     def output_meaning(self, name: str) -> str:
         return outputs.meaning(self, name)
+
+    def eigenvalues(self) -> np.ndarray:
+        """Eigenvalues of the linearization about the equilibrium, (..., 2n), 1/s."""
+        if "_eigenvalues" not in self.__dict__:
+            self.__dict__["_eigenvalues"] = self.linearize().eigenvalues()
+        return self.__dict__["_eigenvalues"]
 
     # ----------------------------------------------------------- linearizing
 

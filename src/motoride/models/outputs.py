@@ -238,6 +238,11 @@ def ratio(model, name: str) -> Ratio | None:
     if quantity != RATIO:
         return None
     model.wheel(wheel)
+    if hasattr(model, "equilibrium"):
+        raise OutputError(
+            f"{name} is of linear models: a non-linear model's tyre_load:{wheel} is the whole "
+            f"load (its static value: static:tyre_load:{wheel})"
+        )
     if not model.has_gravity:
         raise OutputError(
             f"{name} needs static tyre loads: model {model.name} declares no gravity"

@@ -35,7 +35,8 @@ from motoride.errors import (
     check_positive,
 )
 from motoride.models.linear import LinearModel
-from motoride.models.linear import model as make_model
+from motoride.models.nonlinear import NonlinearModel
+from motoride.models.nonlinear import model as make_model
 from motoride.models.statics import riding_state
 from motoride.roads.basic import Sine, begins_in_equilibrium
 from motoride.roads.iso8608 import Amplitudes, RandomRoad, RoadSpectrum, random_profile
@@ -58,16 +59,16 @@ PAPER_ROAD = Sine()
 """The paper's sinusoid, eq. (18): the road when none is given (a road never changes)."""
 
 
-def _model(model: object) -> LinearModel:
+def _model(model: object) -> LinearModel | NonlinearModel:
     if model is None:
         return make_model("motorcycle")
-    if isinstance(model, LinearModel):
+    if isinstance(model, LinearModel | NonlinearModel):
         return model
     if isinstance(model, str):
         return make_model(model)
     raise SimulationError(
-        f"model = {type(model).__name__} is not allowed: must be a LinearModel "
-        "(motoride.model(...)) or a model name"
+        f"model = {type(model).__name__} is not allowed: must be a LinearModel or a "
+        "NonlinearModel (motoride.model(...)) or a model name"
     )
 
 
@@ -185,6 +186,8 @@ class Drive:
     def response(self) -> Response | ContactResponse:
         """The time history (a batch in one call; with contact or stops, one set)."""
         model = self.model
+        if isinstance(model, NonlinearModel):
+            return self._nonlinear_response()
         if self.switched:
             if model.shape:
                 why = "declares stops" if self.stops is None else "has unilateral elements"
@@ -221,6 +224,28 @@ class Drive:
             raise self._named(error) from None
         return Response(solution, model)
 
+    def _nonlinear_response(self) -> Response:
+        """A non-linear model's history: SciPy's Radau on its exact Jacobian, a batch as one
+        block system (:mod:`motoride.simulation.nonlinear`)."""
+        from motoride.simulation.nonlinear import solve_nonlinear
+        from motoride.simulation.nonlinear_response import NonlinearResponse
+
+        model = self.model
+        if self.switched:
+            raise SimulationError(
+                f"model {model.name} is non-linear: its tyres stay on the road and stops are "
+                "not solved on it (contact = 'linear', stops = ())"
+            )
+        budget.check(
+            f"a response of {model.size} parameter set(s) x {self.t.size} samples",
+            model.size * self.t.size * 2 * model.n * 8.0 * 3,
+            "shorten t_end, raise dt, or simulate fewer parameter sets at a time",
+            SimulationError,
+        )
+        excitation = self.excitation
+        solution = solve_nonlinear(model, excitation, self.t, self.start(model, excitation))
+        return NonlinearResponse(solution, model)
+
     def metrics(
         self,
         names: Sequence[str],
@@ -238,6 +263,10 @@ class Drive:
         if self.method != "exact":
             raise SimulationError("metrics are computed by the exact solver: use method 'exact'")
         model = self.model
+        if isinstance(model, NonlinearModel):
+            from motoride.simulation.nonlinear_response import response_metrics
+
+            return response_metrics(self.response(), names)
         parts = []
         groups = self.groups()
         whole = len(groups) == 1
@@ -287,6 +316,11 @@ class Drive:
         else None, at rest at zero."""
         if x0 is None:
             x0 = self.x0
+        if isinstance(part, NonlinearModel):  # at rest on the road's first heights
+            if x0 is not None:
+                return x0
+            q = part.equilibrium(excitation.U(np.zeros(1))[0][: len(part.inputs)])
+            return np.concatenate([q, np.zeros_like(q)], axis=-1)
         if x0 is not None or not begins_in_equilibrium(self.road):
             return x0
         first = excitation.U(np.zeros(1))[0]
