@@ -140,7 +140,11 @@ def derive_nonlinear(model, prefix: str = "_s") -> NonlinearDerivation:
             f"model {model.name}: T is not quadratic in the coordinates' rates (its mass "
             "matrix depends on a rate): a kinetic energy is (1/2) q'^T M(q) q'"
         )
-    outputs = sp.Matrix([plain(f"output {o.key}", o.expression) for o in model.all_outputs()])
+    outputs = sp.Matrix(
+        len(model.all_outputs()),
+        1,
+        [plain(f"output {o.key}", o.expression) for o in model.all_outputs()],
+    )
     return NonlinearDerivation(q, qd, u, ud, a, M, f, outputs)
 
 
@@ -213,7 +217,7 @@ def _table(matrix: sp.Matrix, vector: bool = False) -> list:
 
 
 def _jacobian(column: sp.Matrix, symbols) -> sp.Matrix:
-    if not symbols:
+    if not symbols or not column.rows:
         return sp.zeros(column.rows, 0)
     return column.jacobian(list(symbols))
 

@@ -131,8 +131,16 @@ def solve_nonlinear(
     for k in range(edges.size - 1):
         start, end = float(edges[k]), float(edges[k + 1])
 
-        def inputs(s, start=start):
-            return excitation.U_piece(np.asarray([s]), start)[0]
+        recent: dict[float, np.ndarray] = {}
+
+        def inputs(s, start=start, recent=recent):
+            # Radau's Newton iterations ask again and again at its collocation times.
+            U = recent.get(s)
+            if U is None:
+                if len(recent) > 8:
+                    recent.clear()
+                U = recent[s] = excitation.U_piece(np.asarray([s]), start)[0]
+            return U
 
         def rhs(s, state):
             states = state.reshape(nb, n2)

@@ -64,8 +64,11 @@ class NonlinearResponse(Response):
     def output(self, quantity: str, name: str | None = None) -> np.ndarray:
         full = self._name(quantity, name)
         if full not in self._outputs:
+            # Time first, so that the batch's parameters broadcast against the states.
+            x = np.moveaxis(self.solution.x, -2, 0)
+            U = self.solution.U.reshape((self.t.size,) + (1,) * len(self.batch_shape) + (-1,))
             with np.errstate(all="ignore"):
-                values = np.array(self._values(full, self.solution.x, self.solution.U))
+                values = np.moveaxis(np.asarray(self._values(full, x, U)), 0, -1)
             values = np.broadcast_to(values, self.batch_shape + (self.t.size,)).copy()
             if not np.all(np.isfinite(values)):
                 raise ResponseError(

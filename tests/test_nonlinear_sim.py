@@ -1,0 +1,229 @@
+"""The non-linear engine against independent references: a large-amplitude pendulum's
+period (complete elliptic integral), a progressive quarter car's rest (the cubic's root)
+and bump response (solve_ivp on equations written by hand), a quadratic model's
+linearization (the linear derivation of the same file), a batch (its members alone)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from nonlinear_cases import PENDULUM, PROGRESSIVE, derived, quadratic
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+from scipy.special import ellipk
+
+import motoride
+from motoride.errors import EquilibriumError, OutputError
+
+
+@pytest.fixture(scope="module")
+def progressive(tmp_path_factory):
+    return derived(PROGRESSIVE, tmp_path_factory.mktemp("progressive"))[0]
+
+
+@pytest.fixture(scope="module")
+def pendulum(tmp_path_factory):
+    return derived(PENDULUM, tmp_path_factory.mktemp("pendulum"))[0]
+
+
+DEFAULTS = {"m_b": 250.0, "m_u": 35.0, "k_s": 2e4, "k_3": 2e6, "c_s": 1500.0, "k_t": 1.8e5}
+G = 9.81
+
+
+def _rest_by_roots(p):
+    """The rest of the progressive car from the cubic k_3 s^3 + k_s s + m_b g = 0 of its
+    spring (numpy.roots) and the tyre's k_t z_u = -(m_b + m_u) g."""
+    roots = np.roots([p["k_3"], 0.0, p["k_s"], p["m_b"] * G])
+    (sag,) = roots[np.abs(roots.imag) < 1e-9].real
+    z_u = -(p["m_b"] + p["m_u"]) * G / p["k_t"]
+    return np.array([z_u, z_u + sag])
+
+
+def test_the_rest_of_a_progressive_car_is_the_cubic_s_root(progressive):
+    car = motoride.model(progressive)
+    np.testing.assert_allclose(car.equilibrium(), _rest_by_roots(DEFAULTS), rtol=1e-12)
+    sag = _rest_by_roots(DEFAULTS)[1] - _rest_by_roots(DEFAULTS)[0]
+    assert car.static("static:deflection:spring") == pytest.approx(sag, rel=1e-12)
+    assert car.static_loads["wheel"] == pytest.approx((250.0 + 35.0) * G, rel=1e-12)
+    assert car.output_unit("static:deflection:spring") == "m"
+
+
+def test_a_batch_rests_member_by_member(progressive):
+    stiff = [5e5, 2e6, 8e6]
+    car = motoride.model(progressive, k_3=stiff)
+    rest = car.equilibrium()
+    for k, k_3 in enumerate(stiff):
+        np.testing.assert_allclose(rest[k], _rest_by_roots({**DEFAULTS, "k_3": k_3}), rtol=1e-12)
+
+
+def _by_hand(p, bump, t_end):
+    """The progressive car on a cosine bump, written out and solved by solve_ivp (DOP853,
+    rtol 1e-12) in two pieces, on the bump and after it; its state at any time."""
+    length = bump.length / bump.speed
+
+    def road(t):
+        if t > length:
+            return 0.0, 0.0
+        w = 2 * math.pi / length
+        return bump.height / 2 * (1 - math.cos(w * t)), bump.height / 2 * w * math.sin(w * t)
+
+    def rhs(t, x):
+        z_u, z_b, v_u, v_b = x
+        xi, _ = road(t)
+        s = z_b - z_u
+        spring = p["k_s"] * s + p["k_3"] * s**3 + p["c_s"] * (v_b - v_u)
+        a_u = (-p["k_t"] * (z_u - xi) + spring - p["m_u"] * G) / p["m_u"]
+        a_b = (-spring - p["m_b"] * G) / p["m_b"]
+        return [v_u, v_b, a_u, a_b]
+
+    start = np.concatenate([_rest_by_roots(p), [0.0, 0.0]])
+    first = solve_ivp(rhs, (0, length), start, "DOP853", rtol=1e-12, atol=1e-15, dense_output=True)
+    second = solve_ivp(
+        rhs, (length, t_end), first.y[:, -1], "DOP853", rtol=1e-12, atol=1e-15, dense_output=True
+    )
+
+    def state(t):
+        return np.where(t <= length, first.sol(np.minimum(t, length)), second.sol(t))
+
+    return state, rhs
+
+
+def test_a_bump_response_is_solve_ivp_s_on_the_hand_written_equations(progressive):
+    car = motoride.model(progressive)
+    bump = motoride.Bump(height=0.06, length=0.5, speed=10.0)
+    response = motoride.simulate(car, bump, t_end=0.15, dt=1e-3)
+    state, rhs = _by_hand(DEFAULTS, bump, 0.15)
+    x = state(response.t)
+    for k, q in enumerate(("z_u", "z_b")):
+        np.testing.assert_allclose(response.displacement[q], x[k], rtol=0, atol=1e-7 * 0.06)
+    accelerations = np.array([rhs(s, x[:, i])[3] for i, s in enumerate(response.t)])
+    scale = np.abs(accelerations).max()
+    np.testing.assert_allclose(
+        response.acceleration["z_b"], accelerations, rtol=0, atol=1e-7 * scale
+    )
+    peak = response.peak("acceleration", "z_b")
+    assert peak.value >= np.abs(accelerations).max() - 1e-9 * scale
+    assert isinstance(response, motoride.Response)
+    deflection = response.output("deflection:spring")
+    np.testing.assert_allclose(deflection, x[1] - x[0], rtol=0, atol=2e-7 * 0.06)
+
+
+@pytest.mark.slow
+def test_a_long_bump_response_is_solve_ivp_s(progressive):
+    car = motoride.model(progressive, k_3=6e6)
+    bump = motoride.Bump(height=0.08, length=0.4, speed=12.0)
+    response = motoride.simulate(car, bump, t_end=2.0, dt=1e-3)
+    state, _ = _by_hand({**DEFAULTS, "k_3": 6e6}, bump, 2.0)
+    x = state(response.t)
+    for k, q in enumerate(("z_u", "z_b")):
+        np.testing.assert_allclose(response.displacement[q], x[k], rtol=0, atol=1e-7 * 0.08)
+
+
+def test_a_batch_is_its_members_one_by_one(progressive):
+    stiff = np.array([5e5, 4e6])
+    bump = motoride.Bump(height=0.05, length=0.5, speed=10.0)
+    batch = motoride.simulate(motoride.model(progressive, k_3=stiff), bump, t_end=0.06, dt=1e-3)
+    assert batch.solution.stats["njev"] >= 1 and batch.batch_shape == (2,)
+    for k, k_3 in enumerate(stiff):
+        alone = motoride.simulate(motoride.model(progressive, k_3=k_3), bump, t_end=0.06, dt=1e-3)
+        for name in ("acceleration:z_b", "tyre_load:wheel", "displacement:z_u"):
+            y = alone.output(name)
+            np.testing.assert_allclose(
+                batch.output(name)[k], y, rtol=0, atol=1e-8 * np.abs(y).max()
+            )
+        assert batch.peak("acceleration:z_b").value[k] == pytest.approx(
+            alone.peak("acceleration:z_b").value, rel=1e-8
+        )
+
+
+def test_metrics_are_those_of_the_response(progressive):
+    car = motoride.model(progressive)
+    bump = motoride.Bump(height=0.05, length=0.5, speed=10.0)
+    names = ["peak:acceleration:z_b", "rms:deflection:spring", "a_w:body", "min_load:wheel"]
+    metrics = motoride.simulate(car, bump, t_end=0.06, dt=1e-3, metrics=names)
+    response = motoride.simulate(car, bump, t_end=0.06, dt=1e-3)
+    assert metrics["peak:acceleration:z_b"] == response.peak("acceleration:z_b").value
+    assert metrics["rms:deflection:spring"] == pytest.approx(
+        response.rms("deflection:spring"), rel=1e-12
+    )
+    # ISO 2631-1 a_w: the r.m.s. of the Wk-weighted vertical acceleration.
+    from motoride.comfort.filtering import apply_weighting
+
+    weighted = apply_weighting("Wk", response.output("acceleration:z_b"), 1e-3)
+    expected = math.sqrt(np.trapezoid(weighted**2, response.t) / 0.06)
+    assert metrics["a_w:body"] == pytest.approx(expected, rel=1e-12)
+    assert metrics["min_load:wheel"] == pytest.approx(
+        response.output("tyre_load:wheel").min(), rel=1e-6
+    )
+    with pytest.raises(OutputError, match="whole load"):
+        motoride.simulate(car, bump, t_end=0.06, dt=1e-3, metrics=["peak:tyre_load_ratio:wheel"])
+
+
+def test_a_large_pendulum_s_period_is_the_elliptic_integral_s(pendulum):
+    body = motoride.model(pendulum)
+    amplitude = 2.5  # rad: far from the small-angle period
+    omega = math.sqrt(30.0 * G * 0.25 / 12.0)
+    period = 4.0 / omega * ellipk(math.sin(amplitude / 2) ** 2)
+    road = motoride.Bump(height=0.0)
+    response = motoride.simulate(
+        body, road, t_end=0.6 * period, dt=1e-3, x0=np.array([amplitude, 0.0])
+    )
+
+    def rate(s):
+        return response.solution.state(s)[1]
+
+    half = brentq(rate, 0.4 * period, 0.6 * period, xtol=1e-14)
+    assert 2 * half == pytest.approx(period, rel=1e-9)
+    assert response.solution.state(half)[0] == pytest.approx(-amplitude, rel=1e-9)
+
+
+def test_a_quadratic_model_linearizes_into_its_linear_derivation(tmp_path):
+    nonlinear = motoride.model(derived(quadratic(True), tmp_path)[0])
+    linear = motoride.model(derived(quadratic(False), tmp_path)[0])
+    assert isinstance(nonlinear, motoride.NonlinearModel)
+    assert isinstance(linear, motoride.LinearModel)
+    about = nonlinear.linearize()
+    assert isinstance(about, motoride.LinearModel)
+    for key in ("M", "C", "K", "K_u", "C_u"):
+        np.testing.assert_allclose(getattr(about, key), getattr(linear, key), rtol=1e-12, atol=0)
+    names = ["deflection:spring", "tyre_load:wheel", "acceleration:z_b"]
+    for ours, theirs in zip(about.output_matrices(names), linear.output_matrices(names)):
+        np.testing.assert_allclose(ours, theirs, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(
+        np.sort_complex(about.eigenvalues()), np.sort_complex(linear.eigenvalues()), rtol=1e-12
+    )
+    # Its rest is the linear model's static state; the sag the weight over the spring.
+    np.testing.assert_allclose(nonlinear.equilibrium(), linear.static_state, rtol=1e-12)
+    assert nonlinear.static("static:deflection:spring") == pytest.approx(-250.0 * G / 2e4)
+    # Linearized anywhere else, a quadratic model has the same matrices.
+    elsewhere = nonlinear.linearize(np.array([0.01, -0.02, 0.3, -0.1]))
+    np.testing.assert_allclose(elsewhere.K, linear.K, rtol=1e-12)
+
+
+def test_a_linearized_batch_is_its_members(progressive):
+    car = motoride.model(progressive, k_3=[1e6, 3e6])
+    about = car.linearize()
+    for k in range(2):
+        one = motoride.model(progressive, k_3=[1e6, 3e6][k]).linearize()
+        np.testing.assert_allclose(about.K[k], one.K, rtol=1e-14)
+    rest = _rest_by_roots({**DEFAULTS, "k_3": 3e6})
+    stiffness = 2e4 + 3 * 3e6 * (rest[1] - rest[0]) ** 2  # d/ds (k_s s + k_3 s^3)
+    assert about.K[1, 1, 1] == pytest.approx(stiffness, rel=1e-12)
+
+
+def test_an_inverted_pendulum_has_no_stable_rest(tmp_path):
+    text = PENDULUM.replace("V=m * g * l * (1 - sp.cos(th))", "V=m * g * l * sp.cos(th)")
+    body = motoride.model(derived(text, tmp_path)[0])
+    with pytest.raises(EquilibriumError, match="unstable") as error:
+        body.equilibrium()
+    assert "\n" not in str(error.value)
+
+
+def test_a_body_on_no_spring_has_no_rest(tmp_path):
+    text = PROGRESSIVE.replace("+ k_t * (z_u - xi) ** 2 / 2", "+ 0 * k_t")
+    car = motoride.model(derived(text, tmp_path)[0])
+    with pytest.raises(EquilibriumError, match="no static equilibrium") as error:
+        car.equilibrium()
+    assert "\n" not in str(error.value)
