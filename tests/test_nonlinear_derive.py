@@ -74,9 +74,7 @@ def _reference_functions(model):
 
 @settings(max_examples=25, deadline=None)
 @given(
-    st.lists(
-        st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False), min_size=6, max_size=6
-    )
+    st.lists(st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False), min_size=6, max_size=6)
 )
 def test_the_generated_module_evaluates_lagranges_method_s_equations(cart, reference, state):
     path, _ = cart

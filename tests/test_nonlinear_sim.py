@@ -189,7 +189,8 @@ def test_a_quadratic_model_linearizes_into_its_linear_derivation(tmp_path):
     for key in ("M", "C", "K", "K_u", "C_u"):
         np.testing.assert_allclose(getattr(about, key), getattr(linear, key), rtol=1e-12, atol=0)
     names = ["deflection:spring", "tyre_load:wheel", "acceleration:z_b"]
-    for ours, theirs in zip(about.output_matrices(names), linear.output_matrices(names)):
+    pairs = zip(about.output_matrices(names), linear.output_matrices(names), strict=True)
+    for ours, theirs in pairs:
         np.testing.assert_allclose(ours, theirs, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(
         np.sort_complex(about.eigenvalues()), np.sort_complex(linear.eigenvalues()), rtol=1e-12

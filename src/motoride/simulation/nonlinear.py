@@ -179,4 +179,5 @@ def solve_nonlinear(
             x[:, lo:hi] = solved.sol(t[lo:hi]).T.reshape(hi - lo, nb, n2).transpose(1, 0, 2)
         y = solved.y[:, -1].copy()
     U = excitation.U(t)
-    return NonlinearSolution(t, x.reshape(shape + (t.size, n2)), U, excitation, shape, pieces, stats)
+    states = x.reshape(shape + (t.size, n2))
+    return NonlinearSolution(t, states, U, excitation, shape, pieces, stats)

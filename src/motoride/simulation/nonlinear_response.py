@@ -120,7 +120,7 @@ class NonlinearResponse(Response):
 
             if hi > lo:
                 found = minimize_scalar(
-                    lambda s: -sign * value(s),
+                    lambda s, sign=sign, value=value: -sign * value(s),
                     bounds=(lo, hi),
                     method="bounded",
                     options={"xatol": 1e-12 * max(1.0, hi)},
