@@ -228,3 +228,25 @@ def test_a_body_on_no_spring_has_no_rest(tmp_path):
     with pytest.raises(EquilibriumError, match="no static equilibrium") as error:
         car.equilibrium()
     assert "\n" not in str(error.value)
+
+
+@pytest.mark.slow
+def test_the_commands_take_a_non_linear_model_file(tmp_path):
+    import textwrap
+
+    from conftest import run_cli
+
+    path = tmp_path / "progressive_car.py"
+    path.write_text(textwrap.dedent(PROGRESSIVE))
+    result = run_cli("simulate", "--model", path, "--road", "bump", "--t-end", "0.05", "--json")
+    assert result.returncode == 0, result.stderr
+    import json
+
+    report = json.loads(result.stdout)
+    assert report["model"] == "progressive_car"
+    assert report["max_abs"]["displacement"]["z_b"] == pytest.approx(
+        abs(_rest_by_roots(DEFAULTS)[1]), rel=1e-9
+    )
+    comfort = run_cli("comfort", "--model", path, "--road", "bump", "--t-end", "0.05")
+    assert comfort.returncode == 0, comfort.stderr
+    assert "a_w" in comfort.stdout and "non-linear" in comfort.stdout

@@ -32,7 +32,7 @@ def _parse_assignment(text: str) -> tuple[str, float]:
 def model_from_args(args: argparse.Namespace, single: bool = True):
     """The model ``--model``, ``--params``, ``--set`` and ``--castor`` describe (one
     parameter set unless ``single`` is false)."""
-    from motoride.models.linear import model
+    from motoride.models.nonlinear import model
 
     overrides = dict(_parse_assignment(text) for text in args.assignments)
     castor = getattr(args, "castor", None)

@@ -87,6 +87,8 @@ def _named_outputs(bike, response) -> dict[str, dict]:
 
 def _wheels(bike, response) -> dict:
     """The suspension and tyre criteria of each wheel (none without wheels or gravity)."""
+    if getattr(bike, "kind", "linear") == "nonlinear":  # criteria of linear runs only
+        return {}
     return suspension_criteria(response) if bike.wheels and bike.has_gravity else {}
 
 
@@ -275,6 +277,8 @@ def comfort(args: argparse.Namespace) -> int:
             emit("basic method sufficient (crest factor <= 9, MTVV/a_w <= 1.5, VDV ratio <= 1.75)")
     if not wheels:
         why = "declares no wheels" if not bike.wheels else "declares no gravity (static loads)"
+        if bike.wheels and getattr(bike, "kind", "linear") == "nonlinear":
+            why = "is non-linear: its peaks and loads are the outputs of motoride simulate"
         emit(f"suspension and tyre criteria: model {bike.name} {why}")
         return 0
     emit()

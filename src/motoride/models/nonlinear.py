@@ -136,6 +136,15 @@ class NonlinearModel:
     and its static loads the tyres' loads there."""
 
     @property
+    def gravity(self) -> float | None:
+        """The acceleration of gravity, m/s^2: the value of the model's parameter of kind
+        ``acceleration`` (None if it has none)."""
+        for name, spec in self.parameter_specs.items():
+            if spec.kind == "acceleration" and not np.ndim(self.parameters[name]):
+                return float(self.parameters[name])
+        return None
+
+    @property
     def batch_shape(self) -> tuple[int, ...]:
         return self.shape
 
