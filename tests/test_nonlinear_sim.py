@@ -250,3 +250,72 @@ def test_the_commands_take_a_non_linear_model_file(tmp_path):
     comfort = run_cli("comfort", "--model", path, "--road", "bump", "--t-end", "0.05")
     assert comfort.returncode == 0, comfort.stderr
     assert "a_w" in comfort.stdout and "non-linear" in comfort.stdout
+
+
+def _jumping_by_hand(p, bump, t_end):
+    """The progressive car on a tall bump with a tyre that cannot pull, written out:
+    solve_ivp (DOP853, rtol 1e-12) with its own events (load through zero: lift-off;
+    the wheel back at the road: landing), restarting at each and at the bump's end.
+    Returns the event times and the state at any time."""
+    length = bump.length / bump.speed
+    w = 2 * math.pi / length
+
+    def road(t):
+        return bump.height / 2 * (1 - math.cos(w * t)) if t <= length else 0.0
+
+    def rhs(t, x, flying):
+        z_u, z_b, v_u, v_b = x
+        s = z_b - z_u
+        spring = p["k_s"] * s + p["k_3"] * s**3 + p["c_s"] * (v_b - v_u)
+        tyre = 0.0 if flying else p["k_t"] * (road(t) - z_u)
+        return [
+            v_u,
+            v_b,
+            (tyre + spring - p["m_u"] * G) / p["m_u"],
+            (-spring - p["m_b"] * G) / p["m_b"],
+        ]
+
+    def surface(t, x, flying):
+        return road(t) - x[0]
+
+    surface.terminal = True
+    x = np.concatenate([_rest_by_roots(p), [0.0, 0.0]])
+    here, flying, events, pieces = 0.0, False, [], []
+    while here < t_end - 1e-15:
+        stop = length if here < length else t_end
+        surface.direction = 1.0 if flying else -1.0
+        solved = solve_ivp(
+            rhs, (here, stop), x, "DOP853", rtol=1e-12, atol=1e-15, dense_output=True,
+            events=surface, args=(flying,),
+        )  # fmt: skip
+        pieces.append((here, solved.t[-1], solved.sol))
+        x, here = solved.y[:, -1], solved.t[-1]
+        if solved.status == 1:
+            flying = not flying
+            events.append(here)
+
+    def state(times):
+        out = np.empty((4, len(times)))
+        for k, s in enumerate(times):
+            piece = next(p for p in reversed(pieces) if p[0] <= s)
+            out[:, k] = piece[2](min(s, piece[1]))
+        return out
+
+    return events, state
+
+
+def test_a_tyre_that_cannot_pull_leaves_the_road_where_solve_ivp_says(progressive):
+    car = motoride.model(progressive)
+    bump = motoride.Bump(height=0.12, length=0.5, speed=10.0)
+    response = motoride.simulate(car, bump, t_end=0.12, dt=1e-3, contact="unilateral")
+    events, state = _jumping_by_hand(DEFAULTS, bump, 0.12)
+    ours = [time for time, _, _, _ in response.solution.events]
+    assert len(events) >= 2 and len(ours) == len(events)
+    np.testing.assert_allclose(ours, events, rtol=0, atol=1e-8)
+    x = state(response.t)
+    for k, q in enumerate(("z_u", "z_b")):
+        np.testing.assert_allclose(response.displacement[q], x[k], rtol=0, atol=1e-7 * 0.12)
+    load = response.output("tyre_load:wheel")
+    assert load.min() == 0.0 and np.all(load >= 0.0)
+    flying = (response.t > ours[0]) & (response.t < ours[1])
+    np.testing.assert_array_equal(load[flying], 0.0)

@@ -210,12 +210,31 @@ class NonlinearModel:
         """M(q, u), shape (..., n, n)."""
         return self.call("mass_matrix", q, u)
 
-    def accelerations(self, x, U=None) -> np.ndarray:
-        """q'' = M^-1 f at states ``x`` (..., 2n) and inputs ``U = (u, u')`` (..., 2m)."""
+    @property
+    def tyres(self) -> tuple[tuple[int, int], ...]:
+        """(coordinate index, output index) of each wheel's tyre load, in wheel order."""
+        keys = [o.key for o in self.outputs]
+        return tuple((self.index(w.coordinate), keys.index(w.tyre_load)) for w in self.wheels)
+
+    def _without_tyres(self, force, q, qd, u, ud, flying):
+        """``force`` with the load of each flying tyre (``flying`` (..., W) bool) taken off
+        its wheel's coordinate: a tyre off the road pushes on nothing."""
+        if flying is None:
+            return force
+        loads = self.call("outputs", q, qd, u, ud)
+        shape = np.broadcast_shapes(force.shape[:-1], loads.shape[:-1], flying.shape[:-1])
+        force = np.array(np.broadcast_to(force, shape + force.shape[-1:]))
+        for w, (i, k) in enumerate(self.tyres):
+            force[..., i] -= np.where(flying[..., w], loads[..., k], 0.0)
+        return force
+
+    def accelerations(self, x, U=None, flying=None) -> np.ndarray:
+        """q'' = M^-1 f at states ``x`` (..., 2n) and inputs ``U = (u, u')`` (..., 2m);
+        ``flying`` (..., W) bool: the tyres off the road (:meth:`tyres`), none by default."""
         q, qd, u, ud = self._split(x, U)
         inverse = self._inverse_mass()
         with np.errstate(all="ignore"):
-            force = self.call("forcing", q, qd, u, ud)
+            force = self._without_tyres(self.call("forcing", q, qd, u, ud), q, qd, u, ud, flying)
             if inverse is not None:
                 return np.einsum("...ij,...j->...i", inverse, force)
             return _solve(self.mass_matrix(q, u), force)
@@ -235,7 +254,7 @@ class NonlinearModel:
         u, ud = np.broadcast_arrays(u, ud)
         return np.concatenate([u, ud], axis=-1)
 
-    def jacobians(self, x, U=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def jacobians(self, x, U=None, flying=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The exact Jacobians of x' = (q', M^-1 f): ``(q'', A, B)`` with A = dx'/dx
         (..., 2n, 2n) and B = dx'/dU (..., 2n, 2m), U = (u, u').
 
@@ -246,8 +265,21 @@ class NonlinearModel:
         q, qd, u, ud = self._split(x, U)
         mass = self.mass_matrix(q, u)
         with np.errstate(all="ignore"):
-            qdd = _solve(mass, self.call("forcing", q, qd, u, ud))
+            force = self._without_tyres(self.call("forcing", q, qd, u, ud), q, qd, u, ud, flying)
+            qdd = _solve(mass, force)
             df_dq, df_dqd, df_du, df_dud = self.call("forcing_jacobians", q, qd, u, ud)
+            if flying is not None:
+                dy = self.call("output_jacobians", q, qd, u, ud)
+                shape = np.broadcast_shapes(df_dq.shape[:-2], dy[0].shape[:-2], flying.shape[:-1])
+                parts = [
+                    np.array(np.broadcast_to(a, shape + a.shape[-2:]))
+                    for a in (df_dq, df_dqd, df_du, df_dud)
+                ]
+                for w, (i, k) in enumerate(self.tyres):
+                    off = flying[..., w, None]
+                    for part, rows in zip(parts, dy, strict=True):
+                        part[..., i, :] -= np.where(off, rows[..., k, :], 0.0)
+                df_dq, df_dqd, df_du, df_dud = parts
             dMa_dq, dMa_du = self.call("mass_matrix_jacobian", q, u, qdd)
             shape = np.broadcast_shapes(mass.shape[:-2], df_dq.shape[:-2], dMa_dq.shape[:-2])
             lower = np.concatenate(
@@ -267,10 +299,18 @@ class NonlinearModel:
         """dx'/dx, shape (..., 2n, 2n), exact (from the generated Jacobians)."""
         return self.jacobians(x, self._inputs(u, ud))[1]
 
-    def output_values(self, x, U=None) -> np.ndarray:
-        """The model file's named outputs (``self.outputs``) at x and U: (..., p)."""
+    def output_values(self, x, U=None, flying=None) -> np.ndarray:
+        """The model file's named outputs (``self.outputs``) at x and U: (..., p); a flying
+        tyre's load (``flying`` (..., W)) is zero."""
         q, qd, u, ud = self._split(x, U)
-        return self.call("outputs", q, qd, u, ud)
+        values = self.call("outputs", q, qd, u, ud)
+        if flying is None:
+            return values
+        shape = np.broadcast_shapes(values.shape[:-1], flying.shape[:-1])
+        values = np.array(np.broadcast_to(values, shape + values.shape[-1:]))
+        for w, (_, k) in enumerate(self.tyres):
+            values[..., k] = np.where(flying[..., w], 0.0, values[..., k])
+        return values
 
     # ------------------------------------------------------------- statics
 

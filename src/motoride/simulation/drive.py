@@ -231,10 +231,10 @@ class Drive:
         from motoride.simulation.nonlinear_response import NonlinearResponse
 
         model = self.model
-        if self.switched:
+        if self.stops or (self.stops is None and model.stops):
             raise SimulationError(
-                f"model {model.name} is non-linear: its tyres stay on the road and stops are "
-                "not solved on it (contact = 'linear', stops = ())"
+                f"model {model.name} is non-linear: stops are not solved on it yet (write the "
+                "stop's spring into its V, or pass stops=())"
             )
         budget.check(
             f"a response of {model.size} parameter set(s) x {self.t.size} samples",
@@ -243,7 +243,9 @@ class Drive:
             SimulationError,
         )
         excitation = self.excitation
-        solution = solve_nonlinear(model, excitation, self.t, self.start(model, excitation))
+        solution = solve_nonlinear(
+            model, excitation, self.t, self.start(model, excitation), contact=self.contact
+        )
         return NonlinearResponse(solution, model)
 
     def metrics(

@@ -19,7 +19,14 @@ import numpy as np
 
 from motoride.errors import SimulationError, check_choice, check_positive
 
-__all__ = ["IVP_METHODS", "MAX_PIECES", "RTOL", "NonlinearSolution", "solve_nonlinear"]
+__all__ = [
+    "IVP_METHODS",
+    "MAX_EVENTS",
+    "MAX_PIECES",
+    "RTOL",
+    "NonlinearSolution",
+    "solve_nonlinear",
+]
 
 RTOL = 1e-10
 """Relative tolerance of the non-linear engine's integration, by default."""
@@ -29,6 +36,9 @@ ATOL_SCALE = 1e-1
 
 IVP_METHODS = ("Radau", "BDF")
 """The implicit methods of :func:`scipy.integrate.solve_ivp` the engine may use."""
+
+MAX_EVENTS = 10000
+"""Most lift-offs and landings in one run (a wheel bouncing without end is refused)."""
 
 MAX_PIECES = 4096
 """Largest number of smooth pieces integrated one after another; a road with more
@@ -41,6 +51,7 @@ class _Piece:
     end: float
     dense: object  # scipy OdeSolution, or None for an empty piece
     x_start: np.ndarray  # (nb * 2n,)
+    flying: np.ndarray | None  # (nb, W) bool: the tyres off the road in this piece
 
 
 class NonlinearSolution:
@@ -57,28 +68,44 @@ class NonlinearSolution:
         The road's excitation.
     batch_shape : tuple of int
     stats : dict
-        The solver's counts (``nfev``, ``njev``, ``nlu``, pieces).
+        The solver's counts (``nfev``, ``njev``, ``nlu``, pieces, events).
+    flying : ndarray of bool, (..., T, W), or None
+        With unilateral tyres: which tyre is off the road at each sample.
+    events : tuple of (time, member, wheel index, "lift-off" | "landing")
     """
 
-    def __init__(self, t, x, U, excitation, batch_shape, pieces, stats):
+    def __init__(self, t, x, U, excitation, batch_shape, pieces, stats, flying=None, events=()):
         self.t, self.x, self.U = t, x, U
         self.excitation = excitation
         self.batch_shape = batch_shape
         self._pieces = pieces
         self.stats = stats
+        self.flying = flying
+        self.events = tuple(events)
 
     def __repr__(self) -> str:
         return f"NonlinearSolution(T={self.t.size}, batch_shape={self.batch_shape})"
 
-    def state(self, time: float) -> np.ndarray:
-        """Every member's state at one time between 0 and t[-1], (..., 2n), from the
-        solver's dense output."""
+    def _piece(self, time: float) -> _Piece:
         time = float(time)
         for piece in self._pieces:
             if piece.start <= time <= piece.end:
-                value = piece.x_start if piece.dense is None else piece.dense(time)
-                return value.reshape(self.batch_shape + (-1,))
+                return piece
         raise SimulationError(f"time {time!r} s is outside the solution [0, {self.t[-1]:g}] s")
+
+    def state(self, time: float) -> np.ndarray:
+        """Every member's state at one time between 0 and t[-1], (..., 2n), from the
+        solver's dense output."""
+        piece = self._piece(time)
+        value = piece.x_start if piece.dense is None else piece.dense(float(time))
+        return value.reshape(self.batch_shape + (-1,))
+
+    def flying_at(self, time: float) -> np.ndarray | None:
+        """Which tyres are off the road at one time, (..., W) bool (None: tyres glued)."""
+        piece = self._piece(time)
+        if piece.flying is None:
+            return None
+        return piece.flying.reshape(self.batch_shape + (-1,))
 
 
 def _sparse_blocks(blocks: np.ndarray):
@@ -100,13 +127,21 @@ def solve_nonlinear(
     *,
     rtol: float = RTOL,
     method: str = "Radau",
+    contact: str = "linear",
 ) -> NonlinearSolution:
     """Integrate ``model`` (a NonlinearModel, any batch) from ``x0`` (..., 2n) on ``t``.
+
+    With ``contact="unilateral"`` a tyre whose load falls to zero leaves the road (its
+    load, the model's ``tyre_load:<wheel>``, is taken off its wheel) and lands when the
+    wheel meets the road again (``u - z`` back through zero): each event is found by
+    ``solve_ivp``'s event location on the dense output, and the integration restarts
+    there, every member of a batch with its own tyres' states.
 
     Raises
     ------
     SimulationError
-        When the solver fails (a step too small: the motion left the model's reach).
+        When the solver fails (a step too small: the motion left the model's reach), or
+        a run holds more than :data:`MAX_EVENTS` lift-offs and landings.
     """
     from scipy.integrate import solve_ivp
 
@@ -115,6 +150,8 @@ def solve_nonlinear(
     shape = model.shape
     flat = model if len(shape) <= 1 else model.subset(np.arange(model.size))
     nb, n2 = model.size, 2 * model.n
+    n = n2 // 2
+    tyres = flat.tyres if contact == "unilateral" else ()
     x0 = np.broadcast_to(np.asarray(x0, dtype=float), shape + (n2,)).reshape(nb, n2)
     t_end = float(t[-1])
     cuts = np.asarray(excitation.switch_times, dtype=float)
@@ -122,15 +159,13 @@ def solve_nonlinear(
     if cuts.size + 1 > MAX_PIECES:
         cuts = np.zeros(0)
     edges = np.concatenate([[0.0], np.unique(cuts), [t_end]])
-    bounds = np.searchsorted(t, edges, side="left")
-    bounds[-1] = t.size
-    stats = {"nfev": 0, "njev": 0, "nlu": 0, "pieces": edges.size - 1}
-    x = np.empty((nb, t.size, n2))
+    stats = {"nfev": 0, "njev": 0, "nlu": 0, "pieces": 0, "events": 0}
     pieces = []
+    events = []  # (time, member, wheel, "lift-off" | "landing")
+    flying = np.zeros((nb, len(tyres)), dtype=bool)
     y = x0.reshape(-1).copy()
     for k in range(edges.size - 1):
         start, end = float(edges[k]), float(edges[k + 1])
-
         recent: dict[float, np.ndarray] = {}
 
         def inputs(s, start=start, recent=recent):
@@ -142,42 +177,106 @@ def solve_nonlinear(
                 U = recent[s] = excitation.U_piece(np.asarray([s]), start)[0]
             return U
 
-        def rhs(s, state):
-            states = state.reshape(nb, n2)
-            U = inputs(s)
-            qdd = flat.accelerations(states, U)
-            return np.concatenate([states[:, n2 // 2 :], qdd.reshape(nb, -1)], axis=1).reshape(-1)
+        here = start
+        while here < end:
+            mode = flying.copy() if tyres else None
 
-        def jac(s, state):
-            _, A, _ = flat.jacobians(state.reshape(nb, n2), inputs(s))
-            return _sparse_blocks(np.broadcast_to(A, (nb, n2, n2)))
+            def rhs(s, state, mode=mode):
+                states = state.reshape(nb, n2)
+                qdd = flat.accelerations(states, inputs(s), mode)
+                return np.concatenate([states[:, n:], qdd.reshape(nb, n)], axis=1).reshape(-1)
 
-        lo, hi = int(bounds[k]), int(bounds[k + 1])
-        if end <= start:
-            continue
-        with np.errstate(all="ignore"):
-            solved = solve_ivp(
-                rhs,
-                (start, end),
-                y,
-                method=method,
-                jac=jac,
-                rtol=rtol,
-                atol=rtol * ATOL_SCALE,
-                dense_output=True,
-            )
-        if solved.status != 0 or not np.all(np.isfinite(solved.y[:, -1])):
-            raise SimulationError(
-                f"model {model.name}: the non-linear integration failed at t = "
-                f"{solved.t[-1]:.6g} s ({solved.message}): the motion left what the model "
-                "describes (a stop, a tyre that lifts) or its parameters are extreme"
-            )
-        for key in ("nfev", "njev", "nlu"):
-            stats[key] += int(getattr(solved, key))
-        pieces.append(_Piece(start, end, solved.sol, y.copy()))
+            def jac(s, state, mode=mode):
+                _, A, _ = flat.jacobians(state.reshape(nb, n2), inputs(s), mode)
+                return _sparse_blocks(np.broadcast_to(A, (nb, n2, n2)))
+
+            triggers = _contact_events(flat, tyres, mode, inputs) if tyres else None
+            with np.errstate(all="ignore"):
+                solved = solve_ivp(
+                    rhs,
+                    (here, end),
+                    y,
+                    method=method,
+                    jac=jac,
+                    rtol=rtol,
+                    atol=rtol * ATOL_SCALE,
+                    dense_output=True,
+                    events=triggers,
+                )
+            if solved.status < 0 or not np.all(np.isfinite(solved.y[:, -1])):
+                raise SimulationError(
+                    f"model {model.name}: the non-linear integration failed at t = "
+                    f"{solved.t[-1]:.6g} s ({solved.message}): the motion left what the model "
+                    "describes (a stop, a tyre that lifts) or its parameters are extreme"
+                )
+            for key in ("nfev", "njev", "nlu"):
+                stats[key] += int(getattr(solved, key))
+            stats["pieces"] += 1
+            reached = float(solved.t[-1])
+            pieces.append(_Piece(here, reached, solved.sol, y.copy(), mode))
+            y = solved.y[:, -1].copy()
+            if solved.status == 1:  # an event: that tyre changes state
+                which = next(i for i, times in enumerate(solved.t_events) if times.size)
+                member, wheel = divmod(which, len(tyres))
+                flying[member, wheel] = not flying[member, wheel]
+                kind = "lift-off" if flying[member, wheel] else "landing"
+                events.append((reached, member, wheel, kind))
+                stats["events"] += 1
+                if stats["events"] > MAX_EVENTS:
+                    raise SimulationError(
+                        f"model {model.name}: more than {MAX_EVENTS} lift-offs and landings: "
+                        "a tyre bounces without end; raise its damping or pass contact='linear'"
+                    )
+            here = reached
+    x = np.empty((nb, t.size, n2))
+    flights = np.zeros((nb, t.size, len(tyres)), dtype=bool)
+    for piece in pieces:
+        lo, hi = np.searchsorted(t, [piece.start, piece.end], side="left")
+        hi = t.size if piece.end >= t_end else int(np.searchsorted(t, piece.end, side="right"))
         if hi > lo:
-            x[:, lo:hi] = solved.sol(t[lo:hi]).T.reshape(hi - lo, nb, n2).transpose(1, 0, 2)
-        y = solved.y[:, -1].copy()
+            x[:, lo:hi] = piece.dense(t[lo:hi]).T.reshape(hi - lo, nb, n2).transpose(1, 0, 2)
+            if tyres:
+                flights[:, lo:hi] = piece.flying[:, None, :]
     U = excitation.U(t)
     states = x.reshape(shape + (t.size, n2))
-    return NonlinearSolution(t, states, U, excitation, shape, pieces, stats)
+    flights = flights.reshape(shape + (t.size, len(tyres))) if tyres else None
+    return NonlinearSolution(t, states, U, excitation, shape, pieces, stats, flights, events)
+
+
+def _contact_events(model, tyres, flying, inputs):
+    """One terminal event per member and tyre: its load through zero downwards while on
+    the road, ``u - z`` (the wheel below the road's surface) through zero upwards in the
+    air.  The values of every event at one (t, y) are computed once."""
+    nb, count = flying.shape
+    n2 = 2 * model.n
+    wheels = model.wheels
+    coordinate = [model.index(w.coordinate) for w in wheels]
+    road = [model.inputs.index(w.input) for w in wheels]
+    cache: dict = {}
+
+    def values(s, state):
+        key = (s, state.tobytes())
+        if key not in cache:
+            cache.clear()
+            states = state.reshape(nb, n2)
+            U = inputs(s)
+            loads = model.output_values(states, U)
+            out = np.empty((nb, count))
+            for w, (_, k) in enumerate(tyres):
+                gap = U[road[w]] - states[:, coordinate[w]]
+                out[:, w] = np.where(flying[:, w], gap, np.broadcast_to(loads[..., k], (nb,)))
+            cache[key] = out.reshape(-1)
+        return cache[key]
+
+    events = []
+    for member in range(nb):
+        for w in range(count):
+            index = member * count + w
+
+            def event(s, state, index=index):
+                return values(s, state)[index]
+
+            event.terminal = True
+            event.direction = 1.0 if flying[member, w] else -1.0
+            events.append(event)
+    return events

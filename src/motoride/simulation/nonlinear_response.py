@@ -47,9 +47,9 @@ class NonlinearResponse(Response):
             f"t_end={self.t[-1]:g} s{batch})"
         )
 
-    def _values(self, name: str, x: np.ndarray, U: np.ndarray, model=None) -> np.ndarray:
+    def _values(self, name, x, U, model=None, flying=None) -> np.ndarray:
         """Output ``name`` of ``model`` (the response's) at states x (..., 2n) and inputs
-        U (..., 2m): (...)."""
+        U (..., 2m), the tyres ``flying`` (..., W) off the road: (...)."""
         model = self.model if model is None else model
         quantity, _, target = name.partition(":")
         if quantity == "displacement":
@@ -57,9 +57,9 @@ class NonlinearResponse(Response):
         if quantity == "velocity":
             return x[..., model.n + model.index(target)]
         if quantity == "acceleration":
-            return model.accelerations(x, U)[..., model.index(target)]
+            return model.accelerations(x, U, flying)[..., model.index(target)]
         k = [o.key for o in model.outputs].index(name)
-        return model.output_values(x, U)[..., k]
+        return model.output_values(x, U, flying)[..., k]
 
     def output(self, quantity: str, name: str | None = None) -> np.ndarray:
         full = self._name(quantity, name)
@@ -67,8 +67,11 @@ class NonlinearResponse(Response):
             # Time first, so that the batch's parameters broadcast against the states.
             x = np.moveaxis(self.solution.x, -2, 0)
             U = self.solution.U.reshape((self.t.size,) + (1,) * len(self.batch_shape) + (-1,))
+            flying = self.solution.flying
+            if flying is not None:
+                flying = np.moveaxis(flying, -2, 0)
             with np.errstate(all="ignore"):
-                values = np.moveaxis(np.asarray(self._values(full, x, U)), 0, -1)
+                values = np.moveaxis(np.asarray(self._values(full, x, U, None, flying)), 0, -1)
             values = np.broadcast_to(values, self.batch_shape + (self.t.size,)).copy()
             if not np.all(np.isfinite(values)):
                 raise ResponseError(
@@ -116,7 +119,10 @@ class NonlinearResponse(Response):
             def value(s, b=b, member=member):
                 x = self.solution.state(s).reshape(-1, 2 * self.model.n)[b]
                 U = excitation.U(np.asarray([s]))[0]
-                return float(np.reshape(self._values(full, x, U, member), -1)[0])
+                flying = self.solution.flying_at(s)
+                if flying is not None:
+                    flying = flying.reshape(-1, flying.shape[-1])[b]
+                return float(np.reshape(self._values(full, x, U, member, flying), -1)[0])
 
             if hi > lo:
                 found = minimize_scalar(
