@@ -24,6 +24,7 @@ from motoride.errors import EquilibriumError, ModelError, ParameterError
 from motoride.models import outputs
 from motoride.models.linear import LinearModel
 from motoride.models.linear import model as linear_model
+from motoride.models.linearize import linearized_module
 from motoride.models.loading import generated_module
 from motoride.models.parameters import ParameterSpec, resolve, specs_of
 from motoride.models.parts import Occupant, Output, StopSpec, Wheel
@@ -35,28 +36,6 @@ EQUILIBRIUM_TOL = 1e-12
 (1 m or 1 rad, or the coordinate's own size if larger)."""
 _NEWTON_STEPS = 100
 _M_CONDITION = 1e-12
-
-_COPIED = (
-    "MODEL",
-    "TITLE",
-    "SOURCE",
-    "SOURCE_FILE",
-    "SOURCE_SHA256",
-    "COORDINATES",
-    "COORDINATE_MEANINGS",
-    "COORDINATE_LATEX",
-    "ROTATIONS",
-    "INPUTS",
-    "INPUT_MEANINGS",
-    "PARAMETERS",
-    "WHEELS",
-    "STOPS",
-    "OUTPUTS",
-    "OCCUPANTS",
-    "COMFORT_POINT",
-    "MODE_NAMES",
-    "LATEX",
-)
 
 
 def is_nonlinear(module: ModuleType) -> bool:
@@ -200,7 +179,8 @@ class NonlinearModel:
             self.__dict__["_inverse"] = np.linalg.inv(mass)
         return self.__dict__["_inverse"]
 
-    def _split(self, x, U):
+    def split(self, x, U):
+        """(q, q', u, u') of a state x and inputs U = (u, u')."""
         n, m = self.n, len(self.inputs)
         x = np.asarray(x, dtype=float)
         U = np.asarray(U, dtype=float) if U is not None else np.zeros(2 * m)
@@ -231,7 +211,7 @@ class NonlinearModel:
     def accelerations(self, x, U=None, flying=None) -> np.ndarray:
         """q'' = M^-1 f at states ``x`` (..., 2n) and inputs ``U = (u, u')`` (..., 2m);
         ``flying`` (..., W) bool: the tyres off the road (:meth:`tyres`), none by default."""
-        q, qd, u, ud = self._split(x, U)
+        q, qd, u, ud = self.split(x, U)
         inverse = self._inverse_mass()
         with np.errstate(all="ignore"):
             force = self._without_tyres(self.call("forcing", q, qd, u, ud), q, qd, u, ud, flying)
@@ -262,7 +242,7 @@ class NonlinearModel:
         change with the coordinates and inputs included).
         """
         n, m = self.n, len(self.inputs)
-        q, qd, u, ud = self._split(x, U)
+        q, qd, u, ud = self.split(x, U)
         mass = self.mass_matrix(q, u)
         with np.errstate(all="ignore"):
             force = self._without_tyres(self.call("forcing", q, qd, u, ud), q, qd, u, ud, flying)
@@ -302,7 +282,7 @@ class NonlinearModel:
     def output_values(self, x, U=None, flying=None) -> np.ndarray:
         """The model file's named outputs (``self.outputs``) at x and U: (..., p); a flying
         tyre's load (``flying`` (..., W)) is zero."""
-        q, qd, u, ud = self._split(x, U)
+        q, qd, u, ud = self.split(x, U)
         values = self.call("outputs", q, qd, u, ud)
         if flying is None:
             return values
@@ -477,55 +457,13 @@ class NonlinearModel:
                     f"at has shape {point.shape}, which is not allowed: a state (q, q') has "
                     f"{2 * self.n} entries"
                 )
-        module = _linearized_module(self._module, point, u)
-        return LinearModel(self.source, dict(self.parameters), module=module)
+        source, module = self.source, self._module
 
+        def make(parameters):
+            return NonlinearModel(source, parameters, module=module)
 
-def _linearized_module(module: ModuleType, point, u) -> ModuleType:
-    """A linear model module whose matrices are ``module``'s Jacobians at ``point``
-    (None: each parameter set's equilibrium on the heights ``u``)."""
-    linear = ModuleType(f"{module.__name__}_linearized")
-    for name in _COPIED:
-        if hasattr(module, name):
-            setattr(linear, name, getattr(module, name))
-    linear.GRAVITY = None
-    linear.KIND = "linear"
-
-    def matrices(**parameters):
-        nonlinear = NonlinearModel(module.MODEL, parameters, module=module)
-        n, m = nonlinear.n, len(nonlinear.inputs)
-        heights = np.zeros(m) if u is None else np.asarray(u, dtype=float)
-        if point is None:
-            q = nonlinear.equilibrium(heights)
-            x = np.concatenate([q, np.zeros_like(q)], axis=-1)
-        else:
-            x = point
-        U = np.concatenate(np.broadcast_arrays(heights, np.zeros(m)), axis=-1)
-        q, qd, uu, ud = nonlinear._split(x, U)
-        mass = nonlinear.mass_matrix(q, uu)
-        qdd = _solve(mass, nonlinear.call("forcing", q, qd, uu, ud))
-        df_dq, df_dqd, df_du, df_dud = nonlinear.call("forcing_jacobians", q, qd, uu, ud)
-        dMa_dq, dMa_du = nonlinear.call("mass_matrix_jacobian", q, uu, qdd)
-        dy = nonlinear.call("output_jacobians", q, qd, uu, ud)
-        shape = np.broadcast_shapes(mass.shape[:-2], df_dq.shape[:-2], dMa_dq.shape[:-2])
-
-        def full(a):
-            return np.broadcast_to(a, shape + a.shape[-2:])
-
-        return {
-            "M": full(mass),
-            "C": full(-df_dqd),
-            "K": full(-(df_dq - dMa_dq)),
-            "K_u": full(df_du - dMa_du),
-            "C_u": full(df_dud),
-            "x_u": nonlinear.input_positions[..., None, :],
-            "C_y": np.concatenate([full(dy[0]), full(dy[1])], axis=-1),
-            "D_y": np.concatenate([full(dy[2]), full(dy[3])], axis=-1),
-            "F_g": np.zeros(shape + (n, 1)),
-        }
-
-    linear.matrices = matrices
-    return linear
+        linear = linearized_module(module, point, u, make)
+        return LinearModel(self.source, dict(self.parameters), module=linear)
 
 
 def model(
