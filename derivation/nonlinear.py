@@ -170,6 +170,7 @@ class StateFunction:
     args: tuple[str, ...]
     common: tuple[tuple[str, str], ...]
     results: tuple[Result, ...]
+    broadcast: tuple[str, ...] = ()  # what numpy.broadcast takes for the batch shape, if it can
 
 
 def _function(model, name, doc, states, results, names, modules, emit) -> StateFunction:
@@ -194,7 +195,14 @@ def _function(model, name, doc, states, results, names, modules, emit) -> StateF
     allowed = {s.name for s in args} | {lhs for lhs, _ in common} | local
     for code in [rhs for _, rhs in common] + [c for r in by_result.values() for _, c in r]:
         emit._check_names(code, allowed, names, f"model {model.name}: {name}")
+    # numpy.broadcast (one C call) of each state's first entry and the parameters gives the
+    # batch shape; a state without entries has none, and broadcast takes at most 64 arrays.
+    broadcast = tuple(f"{arg}[..., 0]" for arg, symbols in states if symbols)
+    broadcast += tuple(s.name for s in args)
+    if len(broadcast) > 64 or any(not symbols for _, symbols in states):
+        broadcast = ()
     return StateFunction(
+        broadcast=broadcast,
         name=name,
         doc=doc,
         states=tuple(
