@@ -319,3 +319,18 @@ def test_a_tyre_that_cannot_pull_leaves_the_road_where_solve_ivp_says(progressiv
     assert load.min() == 0.0 and np.all(load >= 0.0)
     flying = (response.t > ours[0]) & (response.t < ours[1])
     np.testing.assert_array_equal(load[flying], 0.0)
+
+
+def test_small_bumps_ride_as_the_linearization_does(progressive):
+    """The non-linear response approaches the linear engine's response of its
+    linearization as the bump shrinks: the gap falls with the height, in proportion."""
+    car = motoride.model(progressive)
+    about = car.linearize()
+    gaps = []
+    for height in (1e-3, 1e-4):
+        bump = motoride.Bump(height=height, length=0.5, speed=10.0)
+        ours = motoride.simulate(car, bump, t_end=0.06, dt=1e-3).output("acceleration:z_b")
+        linear = motoride.simulate(about, bump, t_end=0.06, dt=1e-3).output("acceleration:z_b")
+        gaps.append(np.abs(ours - linear).max() / np.abs(linear).max())
+    assert gaps[0] < 1e-2
+    assert 5.0 < gaps[0] / gaps[1] < 20.0
