@@ -334,3 +334,19 @@ def test_small_bumps_ride_as_the_linearization_does(progressive):
         gaps.append(np.abs(ours - linear).max() / np.abs(linear).max())
     assert gaps[0] < 1e-2
     assert 5.0 < gaps[0] / gaps[1] < 20.0
+
+
+def test_a_static_metric_is_the_rest_of_either_kind_of_model(progressive):
+    """``static:<output>`` as a metric, without a simulation: the cubic's root for the
+    non-linear car, the weight over the spring (m_s g / k_s) for the shipped quarter car."""
+    stiff = [1e6, 3e6]
+    cars = motoride.model(progressive, k_3=stiff)
+    values = motoride.simulate(cars, metrics=["static:deflection:spring"], t_end=0.1)
+    for k, k_3 in enumerate(stiff):
+        rest = _rest_by_roots({**DEFAULTS, "k_3": k_3})
+        assert values["static:deflection:spring"][k] == pytest.approx(rest[1] - rest[0])
+    car = motoride.model("quarter_car")
+    sag = motoride.simulate(car, metrics=["static:deflection:suspension"], t_end=0.1)
+    assert sag["static:deflection:suspension"] == pytest.approx(-96.0 * G / 30000.0, rel=1e-12)
+    with pytest.raises(OutputError, match="zero at rest"):
+        motoride.simulate(car, metrics=["static:acceleration:z_s"], t_end=0.1)

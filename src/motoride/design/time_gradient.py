@@ -54,6 +54,11 @@ def time_gradient(run, names, parameters, progress=None):
             raise MetricError(
                 f"metric {metric.name!r} is 0 or 1: it has no derivative (ask for min_load)"
             )
+        if not metric.channels:
+            raise MetricError(
+                f"metric {metric.name!r} is a value at rest: its derivative is not a time "
+                "history's (ask model.derivative for the static outputs')"
+            )
     excitation = run.excitation
     channels = channels_of(metrics)[0]
     plain = [o for o, w in channels if w is None]

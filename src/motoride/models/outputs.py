@@ -55,20 +55,21 @@ RATIO = "tyre_load_ratio"
 """The derived quantity: ``tyre_load_ratio:<wheel>`` = ``tyre_load:<wheel>`` / static load."""
 
 STATIC = "static"
-"""A non-linear model's outputs at its equilibrium: ``static:<output>``, e.g.
-``static:deflection:front`` (the sag, m) or ``static:tyre_load:rear`` (N)."""
+"""An output at rest under gravity: ``static:<output>``, e.g. ``static:deflection:front``
+(the sag, m) or ``static:tyre_load:rear`` (N): a non-linear model's equilibrium, a linear
+one's static state."""
 
 
 def static_base(model, name: object) -> str:
-    """The output that ``static:<output>`` is of, checked: the model must have an
-    equilibrium of its own (a non-linear model) and the output a value there."""
+    """The output that ``static:<output>`` is of, checked: the model must rest under
+    gravity (a linear model's static state, a non-linear one's equilibrium) and the
+    output be a displacement or a named output."""
     prefix, _, base = name.partition(":") if isinstance(name, str) else ("", "", "")
     if prefix != STATIC:
         raise OutputError(f"output {name!r} is not a static output: write {STATIC}:<output>")
-    if not hasattr(model, "equilibrium"):
+    if not model.has_gravity:
         raise OutputError(
-            f"{name} needs a model with gravity in its energies: model {model.name} is linear "
-            "(its static outputs: model.static_outputs)"
+            f"{name} needs a rest under gravity: model {model.name} declares no gravity"
         )
     quantity = base.partition(":")[0]
     if quantity in ("velocity", "acceleration"):

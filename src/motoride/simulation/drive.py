@@ -44,7 +44,7 @@ from motoride.simulation.contact import solve_contact
 from motoride.simulation.contact_response import ContactResponse
 from motoride.simulation.elements import CONTACTS, MIN_FLIGHT, Stop, declared_stops, parse_stop
 from motoride.simulation.grid import DT, T_END, aligned_step, check_step, time_grid
-from motoride.simulation.metrics import Metrics
+from motoride.simulation.metrics import STATIC_KINDS, Metrics, combine, parse
 from motoride.simulation.response import Response
 from motoride.simulation.streaming import stream_metrics
 from motoride.simulation.switched import switched_metrics
@@ -265,6 +265,8 @@ class Drive:
         if self.method != "exact":
             raise SimulationError("metrics are computed by the exact solver: use method 'exact'")
         model = self.model
+        if _only_static(names):  # values at rest: nothing to simulate
+            return combine(model, parse(model, names), {})
         if isinstance(model, NonlinearModel):
             from motoride.simulation.nonlinear_response import response_metrics
 
@@ -343,6 +345,13 @@ class Drive:
             f"{error}{where}; the most extreme parameter: {self.model.extreme_parameters(member)}",
             member,
         )
+
+
+def _only_static(names) -> bool:
+    """Whether every metric of ``names`` is a value at rest (``static:<output>``)."""
+    if isinstance(names, str) or not isinstance(names, Sequence) or not names:
+        return False
+    return all(isinstance(n, str) and n.partition(":")[0] in STATIC_KINDS for n in names)
 
 
 def start_of(road, response: Response) -> dict:

@@ -19,6 +19,8 @@ kind                target                      value
 ``a_v``             an occupant                 the vibration total value over its axes
 ``min_load``        a wheel                     smallest total tyre load (static + dynamic), N
 ``contact_lost``    a wheel                     1 where that load falls below zero, else 0
+``static``          an output (``deflection:    its value at rest under gravity (the sag; a
+                    rear``, ``tyre_load:...``)  tyre's static load), no time history needed
 ==================  ==========================  ===============================================
 
 Outputs are named by :mod:`motoride.models.outputs` (derived ones, such as
@@ -46,6 +48,7 @@ __all__ = [
     "KINDS",
     "OUTPUT_KINDS",
     "SPECTRAL_KINDS",
+    "STATIC_KINDS",
     "WHEEL_KINDS",
     "Metric",
     "Metrics",
@@ -60,10 +63,13 @@ __all__ = [
 OUTPUT_KINDS = ("peak", "max", "min", "rms")
 COMFORT_KINDS = ("a_w", "vdv", "mtvv", "crest", "a_v")
 WHEEL_KINDS = ("min_load", "contact_lost")
+STATIC_KINDS = ("static",)
+"""``static:<output>``: an output at rest under gravity (a deflection's sag, a tyre's
+static load), from the static state (linear) or the equilibrium (non-linear)."""
 SPECTRAL_KINDS = ("spectral_rms", "spectral_a_w")
 """The kinds of the spectral metrics (:mod:`motoride.spectral.metrics`): from the frequency
 response on an ISO 8608 road, never from a time simulation."""
-KINDS = OUTPUT_KINDS + COMFORT_KINDS + WHEEL_KINDS
+KINDS = OUTPUT_KINDS + COMFORT_KINDS + WHEEL_KINDS + STATIC_KINDS
 """Every metric kind."""
 TIMED = ("peak", "max", "min")
 """Kinds whose value has a time (``Metrics.time``)."""
@@ -200,6 +206,9 @@ def parse(model, names: Sequence[str]) -> list[Metric]:
         kind, target = _split(name, KINDS)
         if kind in OUTPUT_KINDS:
             metrics.append(output_metric(model, name, kind, target, kind))
+        elif kind in STATIC_KINDS:
+            base = outputs.static_base(model, name)
+            metrics.append(Metric(name, kind, base, outputs.unit(model, base), ()))
         elif kind == "a_v":
             occupant, axes = occupant_axis(model, target)
             factors = multiplying_factors(occupant.posture)
@@ -332,6 +341,10 @@ def combine(
     out, times, units = {}, {}, {}
     given = given or {}
     for metric in metrics:
+        if metric.kind in STATIC_KINDS:  # no channel: a value of the model itself
+            out[metric.name] = np.reshape(model.static_outputs([metric.target])[..., 0], -1)
+            units[metric.name] = metric.unit
+            continue
         output, weighting, reduction = metric.channels[0]
         values = merged[(output, weighting)]
         if metric.name in given:

@@ -54,8 +54,8 @@ import numpy as np
 from motoride.errors import MotorideError, StudyError, shown
 from motoride.files import READ_LIMIT, read_text
 from motoride.generated import MODELS
-from motoride.models.linear import model as make_model
 from motoride.models.loading import content_of
+from motoride.models.nonlinear import model as make_model
 from motoride.models.parameters import parse_toml, resolve
 from motoride.roads.options import PROFILE_LIMIT, make_road
 from motoride.simulation.metrics import parse as parse_metrics

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from motoride.errors import MotorideError, StudyError
-from motoride.models.linear import model as make_model
+from motoride.models.nonlinear import model as make_model
 from motoride.simulation.drive import drive
 from motoride.spectral.metrics import spectral_metrics
 from motoride.study.definition import Study, study_road
