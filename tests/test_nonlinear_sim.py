@@ -350,3 +350,57 @@ def test_a_static_metric_is_the_rest_of_either_kind_of_model(progressive):
     assert sag["static:deflection:suspension"] == pytest.approx(-96.0 * G / 30000.0, rel=1e-12)
     with pytest.raises(OutputError, match="zero at rest"):
         motoride.simulate(car, metrics=["static:acceleration:z_s"], t_end=0.1)
+
+
+def test_a_bump_stop_engages_where_solve_ivp_says(progressive):
+    """A bump stop 15 mm below the static deflection, against the progressive car written
+    out with the stop's spring and solve_ivp's own events (DOP853, rtol 1e-12)."""
+    from motoride.simulation.elements import Stop
+
+    gap, k_stop = 0.015, 2e5
+    car = motoride.model(progressive)
+    bump = motoride.Bump(height=0.06, length=0.5, speed=10.0)
+    stop = Stop("spring", "bump", gap, k_stop)
+    response = motoride.simulate(car, bump, t_end=0.1, dt=1e-3, stops=[stop])
+    p, rest = DEFAULTS, _rest_by_roots(DEFAULTS)
+    limit = rest[1] - rest[0] - gap
+    length = bump.length / bump.speed
+    w = 2 * math.pi / length
+
+    def rhs(t, x, engaged):
+        z_u, z_b, v_u, v_b = x
+        xi = bump.height / 2 * (1 - math.cos(w * t)) if t <= length else 0.0
+        s = z_b - z_u
+        spring = p["k_s"] * s + p["k_3"] * s**3 + p["c_s"] * (v_b - v_u)
+        spring += k_stop * (s - limit) if engaged else 0.0
+        a_u = (-p["k_t"] * (z_u - xi) + spring - p["m_u"] * G) / p["m_u"]
+        return [v_u, v_b, a_u, (-spring - p["m_b"] * G) / p["m_b"]]
+
+    def past(t, x, engaged):
+        return x[1] - x[0] - limit
+
+    past.terminal = True
+    x = np.concatenate([rest, [0.0, 0.0]])
+    here, engaged, events, pieces = 0.0, False, [], []
+    while here < 0.1 - 1e-15:
+        past.direction = 1.0 if engaged else -1.0
+        solved = solve_ivp(
+            rhs, (here, length if here < length else 0.1), x, "DOP853", rtol=1e-12,
+            atol=1e-15, dense_output=True, events=past, args=(engaged,),
+        )  # fmt: skip
+        pieces.append((here, solved.sol))
+        x, here = solved.y[:, -1], solved.t[-1]
+        if solved.status == 1:
+            engaged = not engaged
+            events.append(here)
+    ours = [time for time, _, _, _ in response.solution.events]
+    assert len(events) == 2 and len(ours) == 2
+    assert "engaged" in response.solution.events[0][3]
+    np.testing.assert_allclose(ours, events, rtol=0, atol=1e-8)
+    expected = np.array([next(s for a, s in reversed(pieces) if a <= t)(t) for t in response.t]).T
+    for k, q in enumerate(("z_u", "z_b")):
+        np.testing.assert_allclose(response.displacement[q], expected[k], rtol=0, atol=1e-7 * 0.06)
+    on = (response.t > ours[0]) & (response.t < ours[1])
+    a_b = np.array([rhs(t, expected[:, i], on[i])[3] for i, t in enumerate(response.t)])
+    scale = np.abs(a_b).max()
+    np.testing.assert_allclose(response.acceleration["z_b"], a_b, rtol=0, atol=1e-6 * scale)

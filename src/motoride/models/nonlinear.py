@@ -208,13 +208,17 @@ class NonlinearModel:
             force[..., i] -= np.where(flying[..., w], loads[..., k], 0.0)
         return force
 
-    def accelerations(self, x, U=None, flying=None) -> np.ndarray:
+    def accelerations(self, x, U=None, flying=None, extra=None) -> np.ndarray:
         """q'' = M^-1 f at states ``x`` (..., 2n) and inputs ``U = (u, u')`` (..., 2m);
-        ``flying`` (..., W) bool: the tyres off the road (:meth:`tyres`), none by default."""
+        ``flying`` (..., W) bool: the tyres off the road (:meth:`tyres`), none by default;
+        ``extra``: ``(force (..., n), its Jacobian d/dq (..., n, n))`` of elements outside
+        the model file (stops), added to f."""
         q, qd, u, ud = self.split(x, U)
         inverse = self._inverse_mass()
         with np.errstate(all="ignore"):
             force = self._without_tyres(self.call("forcing", q, qd, u, ud), q, qd, u, ud, flying)
+            if extra is not None:
+                force = force + extra[0]
             if inverse is not None:
                 return np.einsum("...ij,...j->...i", inverse, force)
             return _solve(self.mass_matrix(q, u), force)
@@ -234,20 +238,27 @@ class NonlinearModel:
         u, ud = np.broadcast_arrays(u, ud)
         return np.concatenate([u, ud], axis=-1)
 
-    def jacobians(self, x, U=None, flying=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def jacobians(
+        self, x, U=None, flying=None, extra=None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The exact Jacobians of x' = (q', M^-1 f): ``(q'', A, B)`` with A = dx'/dx
         (..., 2n, 2n) and B = dx'/dU (..., 2n, 2m), U = (u, u').
 
         ``d(M^-1 f)/dz = M^-1 (df/dz - d(M a)/dz)`` at ``a = q''`` (the mass matrix's own
-        change with the coordinates and inputs included).
+        change with the coordinates and inputs included).  ``flying`` and ``extra`` as for
+        :meth:`accelerations`.
         """
         n, m = self.n, len(self.inputs)
         q, qd, u, ud = self.split(x, U)
         mass = self.mass_matrix(q, u)
         with np.errstate(all="ignore"):
             force = self._without_tyres(self.call("forcing", q, qd, u, ud), q, qd, u, ud, flying)
+            if extra is not None:
+                force = force + extra[0]
             qdd = _solve(mass, force)
             df_dq, df_dqd, df_du, df_dud = self.call("forcing_jacobians", q, qd, u, ud)
+            if extra is not None:
+                df_dq = df_dq + extra[1]
             if flying is not None:
                 dy = self.call("output_jacobians", q, qd, u, ud)
                 shape = np.broadcast_shapes(df_dq.shape[:-2], dy[0].shape[:-2], flying.shape[:-1])

@@ -231,11 +231,14 @@ class Drive:
         from motoride.simulation.nonlinear_response import NonlinearResponse
 
         model = self.model
-        if self.stops or (self.stops is None and model.stops):
-            raise SimulationError(
-                f"model {model.name} is non-linear: stops are not solved on it yet (write the "
-                "stop's spring into its V, or pass stops=())"
-            )
+        stops = self.stops
+        if stops is None:  # the declared ones, at the model's values (one for all members)
+            if model.stops and model.shape:
+                raise SimulationError(
+                    f"model {model.name} declares stops: a batch of it takes them as stops=[...] "
+                    "(one gap and stiffness for every member), or stops=()"
+                )
+            stops = declared_stops(model) if model.stops else ()
         budget.check(
             f"a response of {model.size} parameter set(s) x {self.t.size} samples",
             model.size * self.t.size * 2 * model.n * 8.0 * 3,
@@ -244,7 +247,12 @@ class Drive:
         )
         excitation = self.excitation
         solution = solve_nonlinear(
-            model, excitation, self.t, self.start(model, excitation), contact=self.contact
+            model,
+            excitation,
+            self.t,
+            self.start(model, excitation),
+            contact=self.contact,
+            stops=stops,
         )
         return NonlinearResponse(solution, model)
 

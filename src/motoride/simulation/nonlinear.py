@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from motoride.errors import SimulationError, check_choice, check_positive
+from motoride.simulation.nonlinear_elements import Elements
 
 __all__ = [
     "IVP_METHODS",
@@ -51,7 +52,7 @@ class _Piece:
     end: float
     dense: object  # scipy OdeSolution, or None for an empty piece
     x_start: np.ndarray  # (nb * 2n,)
-    flying: np.ndarray | None  # (nb, W) bool: the tyres off the road in this piece
+    flying: np.ndarray | None  # (nb, W + S) bool: the elements' states in this piece
 
 
 class NonlinearSolution:
@@ -69,12 +70,29 @@ class NonlinearSolution:
     batch_shape : tuple of int
     stats : dict
         The solver's counts (``nfev``, ``njev``, ``nlu``, pieces, events).
-    flying : ndarray of bool, (..., T, W), or None
-        With unilateral tyres: which tyre is off the road at each sample.
-    events : tuple of (time, member, wheel index, "lift-off" | "landing")
+    flying : ndarray of bool, (..., T, W + S), or None
+        Each element's state at each sample (a tyre off the road, a stop engaged:
+        :mod:`motoride.simulation.nonlinear_elements`), None without elements.
+    events : tuple of (time, member, element index, what happened)
+    stops : tuple of Stop
+    unilateral : bool
+        Whether the tyres could leave the road.
     """
 
-    def __init__(self, t, x, U, excitation, batch_shape, pieces, stats, flying=None, events=()):
+    def __init__(
+        self,
+        t,
+        x,
+        U,
+        excitation,
+        batch_shape,
+        pieces,
+        stats,
+        flying=None,
+        events=(),
+        stops=(),
+        unilateral=False,
+    ):
         self.t, self.x, self.U = t, x, U
         self.excitation = excitation
         self.batch_shape = batch_shape
@@ -82,6 +100,8 @@ class NonlinearSolution:
         self.stats = stats
         self.flying = flying
         self.events = tuple(events)
+        self.stops = tuple(stops)
+        self.unilateral = unilateral
 
     def __repr__(self) -> str:
         return f"NonlinearSolution(T={self.t.size}, batch_shape={self.batch_shape})"
@@ -101,7 +121,7 @@ class NonlinearSolution:
         return value.reshape(self.batch_shape + (-1,))
 
     def flying_at(self, time: float) -> np.ndarray | None:
-        """Which tyres are off the road at one time, (..., W) bool (None: tyres glued)."""
+        """Each element's state at one time, (..., W + S) bool (None without elements)."""
         piece = self._piece(time)
         if piece.flying is None:
             return None
@@ -128,6 +148,7 @@ def solve_nonlinear(
     rtol: float = RTOL,
     method: str = "Radau",
     contact: str = "linear",
+    stops=(),
 ) -> NonlinearSolution:
     """Integrate ``model`` (a NonlinearModel, any batch) from ``x0`` (..., 2n) on ``t``.
 
@@ -135,7 +156,9 @@ def solve_nonlinear(
     load, the model's ``tyre_load:<wheel>``, is taken off its wheel) and lands when the
     wheel meets the road again (``u - z`` back through zero): each event is found by
     ``solve_ivp``'s event location on the dense output, and the integration restarts
-    there, every member of a batch with its own tyres' states.
+    there, every member of a batch with its own tyres' states.  ``stops``
+    (:class:`~motoride.simulation.elements.Stop` s) act the same way
+    (:mod:`motoride.simulation.nonlinear_elements`).
 
     Raises
     ------
@@ -151,7 +174,7 @@ def solve_nonlinear(
     flat = model if len(shape) <= 1 else model.subset(np.arange(model.size))
     nb, n2 = model.size, 2 * model.n
     n = n2 // 2
-    tyres = flat.tyres if contact == "unilateral" else ()
+    elements = Elements(flat, contact == "unilateral", stops)
     x0 = np.broadcast_to(np.asarray(x0, dtype=float), shape + (n2,)).reshape(nb, n2)
     t_end = float(t[-1])
     cuts = np.asarray(excitation.switch_times, dtype=float)
@@ -161,8 +184,8 @@ def solve_nonlinear(
     edges = np.concatenate([[0.0], np.unique(cuts), [t_end]])
     stats = {"nfev": 0, "njev": 0, "nlu": 0, "pieces": 0, "events": 0}
     pieces = []
-    events = []  # (time, member, wheel, "lift-off" | "landing")
-    flying = np.zeros((nb, len(tyres)), dtype=bool)
+    events = []  # (time, member, element, what happened)
+    modes = np.zeros((nb, elements.count), dtype=bool)
     y = x0.reshape(-1).copy()
     for k in range(edges.size - 1):
         start, end = float(edges[k]), float(edges[k + 1])
@@ -179,18 +202,23 @@ def solve_nonlinear(
 
         here = start
         while here < end:
-            mode = flying.copy() if tyres else None
+            mode = modes.copy() if elements else None
+            flying = elements.flying(mode)
 
-            def rhs(s, state, mode=mode):
+            def rhs(s, state, mode=mode, flying=flying):
                 states = state.reshape(nb, n2)
-                qdd = flat.accelerations(states, inputs(s), mode)
+                U = inputs(s)
+                extra = elements.extra(states, U, mode)
+                qdd = flat.accelerations(states, U, flying, extra)
                 return np.concatenate([states[:, n:], qdd.reshape(nb, n)], axis=1).reshape(-1)
 
-            def jac(s, state, mode=mode):
-                _, A, _ = flat.jacobians(state.reshape(nb, n2), inputs(s), mode)
+            def jac(s, state, mode=mode, flying=flying):
+                states, U = state.reshape(nb, n2), inputs(s)
+                extra = elements.extra(states, U, mode)
+                _, A, _ = flat.jacobians(states, U, flying, extra)
                 return _sparse_blocks(np.broadcast_to(A, (nb, n2, n2)))
 
-            triggers = _contact_events(flat, tyres, mode, inputs) if tyres else None
+            triggers = _events(elements, mode, inputs, nb, n2) if elements else None
             with np.errstate(all="ignore"):
                 solved = solve_ivp(
                     rhs,
@@ -215,68 +243,67 @@ def solve_nonlinear(
             reached = float(solved.t[-1])
             pieces.append(_Piece(here, reached, solved.sol, y.copy(), mode))
             y = solved.y[:, -1].copy()
-            if solved.status == 1:  # an event: that tyre changes state
+            if solved.status == 1:  # an event: that element changes state
                 which = next(i for i, times in enumerate(solved.t_events) if times.size)
-                member, wheel = divmod(which, len(tyres))
-                flying[member, wheel] = not flying[member, wheel]
-                kind = "lift-off" if flying[member, wheel] else "landing"
-                events.append((reached, member, wheel, kind))
+                member, element = divmod(which, elements.count)
+                modes[member, element] = not modes[member, element]
+                events.append(
+                    (reached, member, element, elements.describe(element, modes[member, element]))
+                )
                 stats["events"] += 1
                 if stats["events"] > MAX_EVENTS:
                     raise SimulationError(
-                        f"model {model.name}: more than {MAX_EVENTS} lift-offs and landings: "
-                        "a tyre bounces without end; raise its damping or pass contact='linear'"
+                        f"model {model.name}: more than {MAX_EVENTS} events (lift-offs, "
+                        "landings, stops): an element chatters without end; raise its damping"
                     )
             here = reached
     x = np.empty((nb, t.size, n2))
-    flights = np.zeros((nb, t.size, len(tyres)), dtype=bool)
+    flights = np.zeros((nb, t.size, elements.count), dtype=bool)
     for piece in pieces:
         lo, hi = np.searchsorted(t, [piece.start, piece.end], side="left")
         hi = t.size if piece.end >= t_end else int(np.searchsorted(t, piece.end, side="right"))
         if hi > lo:
             x[:, lo:hi] = piece.dense(t[lo:hi]).T.reshape(hi - lo, nb, n2).transpose(1, 0, 2)
-            if tyres:
+            if elements:
                 flights[:, lo:hi] = piece.flying[:, None, :]
     U = excitation.U(t)
     states = x.reshape(shape + (t.size, n2))
-    flights = flights.reshape(shape + (t.size, len(tyres))) if tyres else None
-    return NonlinearSolution(t, states, U, excitation, shape, pieces, stats, flights, events)
+    flights = flights.reshape(shape + (t.size, elements.count)) if elements else None
+    return NonlinearSolution(
+        t,
+        states,
+        U,
+        excitation,
+        shape,
+        pieces,
+        stats,
+        flights,
+        events,
+        elements.stops,
+        bool(elements.tyres),
+    )
 
 
-def _contact_events(model, tyres, flying, inputs):
-    """One terminal event per member and tyre: its load through zero downwards while on
-    the road, ``u - z`` (the wheel below the road's surface) through zero upwards in the
-    air.  The values of every event at one (t, y) are computed once."""
-    nb, count = flying.shape
-    n2 = 2 * model.n
-    wheels = model.wheels
-    coordinate = [model.index(w.coordinate) for w in wheels]
-    road = [model.inputs.index(w.input) for w in wheels]
+def _events(elements, mode, inputs, nb, n2):
+    """One terminal event per member and element (:class:`Elements`); the values of
+    every event at one (t, y) are computed once."""
     cache: dict = {}
+    directions = elements.directions(mode).reshape(-1)
 
     def values(s, state):
         key = (s, state.tobytes())
         if key not in cache:
             cache.clear()
-            states = state.reshape(nb, n2)
-            U = inputs(s)
-            loads = model.output_values(states, U)
-            out = np.empty((nb, count))
-            for w, (_, k) in enumerate(tyres):
-                gap = U[road[w]] - states[:, coordinate[w]]
-                out[:, w] = np.where(flying[:, w], gap, np.broadcast_to(loads[..., k], (nb,)))
-            cache[key] = out.reshape(-1)
+            cache[key] = elements.values(state.reshape(nb, n2), inputs(s), mode).reshape(-1)
         return cache[key]
 
     events = []
-    for member in range(nb):
-        for w in range(count):
-            index = member * count + w
+    for index, direction in enumerate(directions):
 
-            def event(s, state, index=index):
-                return values(s, state)[index]
+        def event(s, state, index=index):
+            return values(s, state)[index]
 
-            event.terminal = True
-            event.direction = 1.0 if flying[member, w] else -1.0
-            events.append(event)
+        event.terminal = True
+        event.direction = float(direction)
+        events.append(event)
     return events

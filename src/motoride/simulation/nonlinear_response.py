@@ -17,6 +17,7 @@ from motoride.comfort.filtering import apply_weighting
 from motoride.comfort.weighting import weighting_parameters
 from motoride.errors import ResponseError, check_choice
 from motoride.models.outputs import QUANTITIES
+from motoride.simulation.nonlinear_elements import Elements
 from motoride.simulation.response import PEAK_KINDS, Peak, Response, _scalar, _Signals
 
 __all__ = ["NonlinearResponse"]
@@ -39,6 +40,7 @@ class NonlinearResponse(Response):
         self.acceleration = _Signals(self, "acceleration")
         self._outputs = {}
         self._road = None
+        self._elements = Elements(model, solution.unilateral, solution.stops)
 
     def __repr__(self) -> str:
         batch = f", batch_shape={self.batch_shape}" if self.batch_shape else ""
@@ -56,10 +58,17 @@ class NonlinearResponse(Response):
             return x[..., model.index(target)]
         if quantity == "velocity":
             return x[..., model.n + model.index(target)]
+        elements = (
+            self._elements
+            if model is self.model
+            else Elements(model, self.solution.unilateral, self.solution.stops)
+        )
+        tyres = elements.flying(flying)
         if quantity == "acceleration":
-            return model.accelerations(x, U, flying)[..., model.index(target)]
+            extra = elements.extra(x, U, flying)
+            return model.accelerations(x, U, tyres, extra)[..., model.index(target)]
         k = [o.key for o in model.outputs].index(name)
-        return model.output_values(x, U, flying)[..., k]
+        return model.output_values(x, U, tyres)[..., k]
 
     def output(self, quantity: str, name: str | None = None) -> np.ndarray:
         full = self._name(quantity, name)
