@@ -14,7 +14,10 @@ place that
 * chooses the solver: the exact linear solver for histories
   (:meth:`Drive.response`), the streamed one for metrics
   (:meth:`Drive.metrics`), or the exact event-driven one
-  (:mod:`motoride.simulation.contact`) whenever a tyre may lift or a stop act.
+  (:mod:`motoride.simulation.contact`) whenever a tyre may lift or a stop act;
+  for a :class:`~motoride.models.nonlinear.NonlinearModel`, the non-linear engine
+  (:mod:`motoride.simulation.nonlinear`: Radau on the generated Jacobian, events
+  for tyres and stops), whose metrics come from its response.
 
 :func:`simulate` is ``drive(...).response()`` or ``drive(...).metrics(names)``.
 """
@@ -111,7 +114,7 @@ class Drive:
 
     Attributes
     ----------
-    model : LinearModel
+    model : LinearModel or NonlinearModel
         Any batch shape.
     road
         A road of :mod:`motoride.roads`.
@@ -434,8 +437,10 @@ def simulate(
     ----------
     model
         A :class:`~motoride.LinearModel` (a batch of parameter sets is
-        solved in one call), a model name, or None for the paper's motorcycle
-        (Table 1, castor 27 degrees).
+        solved in one call), a :class:`~motoride.NonlinearModel` (SciPy's Radau on its
+        generated Jacobian at rtol 1e-10, from its equilibrium on the road's first
+        heights, a batch as one block system: :mod:`motoride.simulation.nonlinear`), a
+        model name, or None for the paper's motorcycle (Table 1, castor 27 degrees).
     road
         A road of :mod:`motoride.roads` (a :class:`~motoride.roads.RandomRoad`
         too: its profile is drawn long enough for the run); None for the

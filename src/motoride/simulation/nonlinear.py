@@ -8,7 +8,9 @@ Jacobian is block diagonal (``scipy.sparse``), factorised once per Newton matrix
 SuperLU, so a batch costs one integration, not a loop.  Between the road's switch
 times (a bump's edges, a profile's knots) the inputs are smooth, and the integration
 restarts at each, as the linear engine's cross-check does; samples come from the
-solver's dense output.
+solver's dense output.  Tyres that may leave the road and stops
+(:mod:`motoride.simulation.nonlinear_elements`) switch at events that ``solve_ivp``
+locates, the integration restarting at each.
 """
 
 from __future__ import annotations
