@@ -478,6 +478,24 @@ def generate(model: Model, source_name: str, source: bytes) -> Generated:
         stops=[
             (s.suspension, s.side, s.gap.name, s.stiffness.name, s.meaning) for s in model.stops
         ],
+        dampers=[
+            (
+                e.suspension,
+                e.coefficient.name,
+                e.bump.name,
+                e.rebound.name,
+                *(
+                    None if x is None else x.name
+                    for x in (e.knee, e.bump_blowoff, e.rebound_blowoff)
+                ),
+                e.meaning,
+            )
+            for e in model.dampers
+        ],
+        springs=[
+            (e.suspension, e.stiffness.name, e.preload.name, e.top_out.name, e.meaning)
+            for e in model.springs
+        ],
         occupants=[
             (o.name, o.posture, tuple((axis, name_of(f)) for axis, f in o.axes), o.meaning)
             for o in model.occupants

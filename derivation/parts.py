@@ -1,5 +1,5 @@
-"""What a model file declares beside its energies: parameters, wheels, stops, outputs,
-occupants.
+"""What a model file declares beside its energies: parameters, wheels, stops, dampers,
+preloaded springs, outputs, occupants.
 
 Each is a frozen dataclass holding SymPy symbols and expressions;
 :class:`motoride.derivation.spec.Model` checks how they fit together.
@@ -25,6 +25,8 @@ KINDS = {
     "length": ("m", "positive"),
     "position": ("m", "finite"),
     "angle_deg": ("deg", "angle in [0, 90)"),
+    "speed": ("m/s", "positive"),
+    "force": ("N", "non-negative"),
 }
 """Parameter kinds, their SI unit and the validation rule applied at run time."""
 
@@ -172,6 +174,84 @@ class Stop:
 
 
 @dataclass(frozen=True)
+class Damper:
+    """A suspension damper whose force is piecewise linear in its deflection's rate.
+
+    The Rayleigh function holds the damper as a linear element of coefficient
+    ``coefficient`` on ``deflection:<suspension>`` (the linear model's, which the
+    frequency-domain analyses see); in the time domain its coefficient is ``bump``
+    while the deflection's rate is negative (compression, in models whose deflections
+    are positive in extension) and ``rebound`` while it is positive.  Beyond a rate of
+    ``knee`` (m/s, of the deflection output) the slope becomes ``bump_blowoff`` in
+    compression and ``rebound_blowoff`` in extension (a blow-off valve), the force
+    staying continuous.  At run time a ``bump`` or ``rebound`` the caller does not
+    give takes the value of ``coefficient``, and a ``coefficient`` the caller does not
+    give, with ``bump`` or ``rebound`` given, is their mean: the linear damper that
+    dissipates as much in a symmetric oscillation below the knee.  When every piece
+    has the linear coefficient the model is solved as the linear model it is.
+
+    Attributes
+    ----------
+    suspension
+        Name of a declared ``deflection`` output (a displacement of the coordinates).
+    coefficient
+        The damping parameter the Rayleigh function holds, on that deflection alone.
+    bump, rebound
+        Damping parameters: the coefficients in compression and in extension.
+    knee
+        A speed parameter (m/s), or None for no blow-off.
+    bump_blowoff, rebound_blowoff
+        Damping parameters, the slopes beyond the knee (None: that side has none).
+    meaning
+        One line for people.
+    """
+
+    suspension: str
+    coefficient: sp.Symbol
+    bump: sp.Symbol
+    rebound: sp.Symbol
+    knee: sp.Symbol | None = None
+    bump_blowoff: sp.Symbol | None = None
+    rebound_blowoff: sp.Symbol | None = None
+    meaning: str = ""
+
+
+@dataclass(frozen=True)
+class PreloadSpring:
+    """A preloaded suspension spring that tops out at full extension.
+
+    The potential energy holds the spring as a linear element of stiffness
+    ``stiffness`` on ``deflection:<suspension>`` (``k_d``: the stiffness it gives
+    that deflection, ``k_d = lambda k`` when V holds ``lambda k d^2 / 2``); it is
+    assembled with a preload ``preload`` (N, a force on that deflection), so it
+    reaches full extension where its force falls to the preload, ``-d_s - F_p / k_d``
+    beyond its static position (``d_s`` its static deflection under gravity).  Beyond
+    full extension a top-out spring of stiffness ``top_out`` (N/m, on the deflection)
+    holds it, as a top-out :class:`Stop` would.  The model stays linear between
+    events; the event-driven solver runs it.
+
+    Attributes
+    ----------
+    suspension
+        Name of a declared ``deflection`` output (a displacement of the coordinates).
+    stiffness
+        The stiffness parameter the potential energy holds, on that deflection alone.
+    preload
+        A force parameter: the spring's force at full extension, N.
+    top_out
+        A stiffness parameter: the top-out's stiffness, N/m.
+    meaning
+        One line for people.
+    """
+
+    suspension: str
+    stiffness: sp.Symbol
+    preload: sp.Symbol
+    top_out: sp.Symbol
+    meaning: str = ""
+
+
+@dataclass(frozen=True)
 class Output:
     """A named linear output: ``y = C_y x + D_y U`` with x = (q, q'), U = (u, u').
 
@@ -241,11 +321,13 @@ class Occupant:
 __all__ = [
     "AXES",
     "KINDS",
+    "Damper",
     "STANDARD_GRAVITY",
     "ModelSpecError",
     "Occupant",
     "Output",
     "Parameter",
+    "PreloadSpring",
     "Stop",
     "Wheel",
     "d",

@@ -36,10 +36,12 @@ from .parts import (
     AXES,
     KINDS,
     STANDARD_GRAVITY,
+    Damper,
     ModelSpecError,
     Occupant,
     Output,
     Parameter,
+    PreloadSpring,
     Stop,
     Wheel,
     _is_function_of_time,
@@ -84,6 +86,9 @@ class Model:
         The model's :class:`Wheel` s.
     stops
         Its :class:`Stop` s (bump and top-out), if any.
+    dampers, springs
+        Its :class:`Damper` s (bump and rebound coefficients, blow-off) and
+        :class:`PreloadSpring` s (preload and top-out), if any.
     outputs
         Named :class:`Output` s besides the coordinates and the tyre loads.
     occupants
@@ -119,6 +124,8 @@ class Model:
     wheels: tuple[Wheel, ...] = ()
     outputs: tuple[Output, ...] = ()
     stops: tuple[Stop, ...] = ()
+    dampers: tuple[Damper, ...] = ()
+    springs: tuple[PreloadSpring, ...] = ()
     occupants: tuple[Occupant, ...] = ()
     comfort_point: str | None = None
     mode_names: Mapping = field(default_factory=dict)
@@ -207,6 +214,7 @@ class Model:
                     "motoride itself (coordinates and wheels)"
                 )
         self._check_stops()
+        self._check_elements()
         occupant_names = [o.name for o in self.occupants]
         if len(set(occupant_names)) != len(occupant_names):
             self._fail(f"occupant names {occupant_names} repeat")
@@ -258,17 +266,92 @@ class Model:
             seen.add((stop.suspension, stop.side))
             if stop.suspension not in deflections:
                 self._fail(f"{label}: {stop.suspension!r} is not a deflection output")
-            expression = sp.sympify(deflections[stop.suspension].expression)
-            if any(expression.has(d(f)) or expression.has(f) for f in self.inputs) or any(
-                expression.has(d(q)) for q in self.coordinates
-            ):
-                self._fail(f"{label}: its deflection must be a displacement of the coordinates")
+            self._displacement(label, deflections[stop.suspension])
             for what, symbol, kind in (
                 ("gap", stop.gap, "length"),
                 ("stiffness", stop.stiffness, "stiffness"),
             ):
                 if kinds.get(symbol) != kind:
                     self._fail(f"{label}: {what} {symbol} is not a declared {kind} parameter")
+
+    def _displacement(self, label: str, output: Output) -> sp.Expr:
+        expression = sp.sympify(output.expression)
+        if any(expression.has(d(f)) or expression.has(f) for f in self.inputs) or any(
+            expression.has(d(q)) for q in self.coordinates
+        ):
+            self._fail(f"{label}: its deflection must be a displacement of the coordinates")
+        return expression
+
+    def _check_elements(self) -> None:
+        """Dampers and preloaded springs: each on a displacement deflection, its linear
+        coefficient held by R (V) on that deflection alone, its other parameters of the
+        right kind and out of the energies."""
+        kinds = {p.symbol: p.kind for p in self.parameters}
+        deflections = {o.name: o for o in self.outputs if o.quantity == "deflection"}
+        energies = (self.T, self.V, self.R)
+        for group, items in (("damper", self.dampers), ("spring", self.springs)):
+            names = [e.suspension for e in items]
+            if len(set(names)) != len(names):
+                self._fail(f"{group}s {names}: one {group} per suspension")
+        checks = []
+        for e in self.dampers:
+            label = f"damper {e.suspension}"
+            if (e.knee is None) != (e.bump_blowoff is None and e.rebound_blowoff is None):
+                self._fail(f"{label}: give a knee with a blow-off slope, and one with the other")
+            fields = [("bump", e.bump, "damping"), ("rebound", e.rebound, "damping")]
+            fields += [("knee", e.knee, "speed")] if e.knee is not None else []
+            fields += [
+                (what, symbol, "damping")
+                for what, symbol in (
+                    ("bump_blowoff", e.bump_blowoff),
+                    ("rebound_blowoff", e.rebound_blowoff),
+                )
+                if symbol is not None
+            ]
+            checks.append(
+                (
+                    label,
+                    e.suspension,
+                    ("coefficient", e.coefficient, "damping"),
+                    fields,
+                    self.R,
+                    True,
+                )
+            )
+        for e in self.springs:
+            label = f"spring {e.suspension}"
+            if self.gravity is None:
+                self._fail(f"{label}: a preload tops out against the static load: give gravity")
+            fields = [("preload", e.preload, "force"), ("top_out", e.top_out, "stiffness")]
+            checks.append(
+                (
+                    label,
+                    e.suspension,
+                    ("stiffness", e.stiffness, "stiffness"),
+                    fields,
+                    self.V,
+                    False,
+                )
+            )
+        for label, suspension, linear, fields, energy, rate in checks:
+            if suspension not in deflections:
+                self._fail(f"{label}: {suspension!r} is not a deflection output")
+            expression = self._displacement(label, deflections[suspension])
+            for what, symbol, kind in (linear, *fields):
+                if kinds.get(symbol) != kind:
+                    self._fail(f"{label}: {what} {symbol} is not a declared {kind} parameter")
+            for what, symbol, _ in fields:
+                if any(sp.sympify(x).has(symbol) for x in energies):
+                    self._fail(f"{label}: {what} {symbol} must not appear in T, V or R")
+            signal = d(expression) if rate else expression
+            share = sp.diff(self.expand_definitions(energy), linear[1])
+            factor = sp.cancel(2 * share / self.expand_definitions(signal) ** 2)
+            if factor == 0 or factor.atoms(sp.core.function.AppliedUndef, sp.Derivative):
+                self._fail(
+                    f"{label}: {linear[0]} {linear[1]} must enter "
+                    f"{'R' if rate else 'V'} as lambda {linear[1]} "
+                    f"({'d/dt ' if rate else ''}deflection:{suspension})^2 / 2 alone"
+                )
 
     # ---------------------------------------------------------------- queries
 

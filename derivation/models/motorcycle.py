@@ -31,7 +31,16 @@ applies eq. (5) to the spring-damper's own values when they are known.
 
 import sympy as sp
 
-from motoride.derivation import Model, Occupant, Output, Parameter, Wheel, d, dynamicsymbols
+from motoride.derivation import (
+    Damper,
+    Model,
+    Occupant,
+    Output,
+    Parameter,
+    Wheel,
+    d,
+    dynamicsymbols,
+)
 
 z_usf, z_usr, z_v, z_s, theta, z_h = dynamicsymbols("z_usf z_usr z_v z_s theta z_h")
 xi_f, xi_r = dynamicsymbols("xi_f xi_r")
@@ -45,6 +54,9 @@ k_tf, k_tr, c_tf, c_tr, k_v, c_v, m_h, k_h, c_h = sp.symbols(
 x_v = sp.Symbol("x_v", real=True)
 eps = sp.Symbol("varepsilon", positive=True)
 k_sf, c_sf = sp.symbols("k_sf c_sf", positive=True)
+c_1_bump, c_1_rebound, c_sr_bump, c_sr_rebound, c_v_bump, c_v_rebound = sp.symbols(
+    "c_1_bump c_1_rebound c_sr_bump c_sr_rebound c_v_bump c_v_rebound", positive=True
+)
 
 
 # Vertical displacement of the body at the front and rear suspension mounts and
@@ -135,6 +147,14 @@ MODEL = Model(
             "seat position ahead of the centre of mass (Table 1's l = 0.25 m, "
             "behind the centre of mass as the printed matrices (16) place it)",
         ),
+        Parameter(c_1_bump, "damping", 800.0, "front fork damping in compression (Table 1's c_1)"),
+        Parameter(
+            c_1_rebound, "damping", 800.0, "front fork damping in extension (Table 1's c_1)"
+        ),
+        Parameter(c_sr_bump, "damping", 1490.0, "rear damping in compression (Table 1's c_sr)"),
+        Parameter(c_sr_rebound, "damping", 1490.0, "rear damping in extension (Table 1's c_sr)"),
+        Parameter(c_v_bump, "damping", 200.0, "seat damping in compression (Table 1's c_v)"),
+        Parameter(c_v_rebound, "damping", 200.0, "seat damping in extension (Table 1's c_v)"),
     ),
     definitions=(
         (eps, castor_deg * sp.pi / 180),
@@ -149,13 +169,18 @@ MODEL = Model(
         Wheel("front", z_usf, xi_f, k_tf, c_tf, suspension="front", meaning="front wheel"),
         Wheel("rear", z_usr, xi_r, k_tr, c_tr, suspension="rear", meaning="rear wheel"),
     ),
+    dampers=(
+        Damper("front", c_1, c_1_bump, c_1_rebound, meaning="fork damper, along the fork"),
+        Damper("rear", c_sr, c_sr_bump, c_sr_rebound, meaning="rear damper, vertical"),
+        Damper("seat", c_v, c_v_bump, c_v_rebound, meaning="seat cushion's damping"),
+    ),
     outputs=(
         Output(
             "deflection",
             "front",
             front_mount - z_usf,
             "m",
-            "front suspension deflection, vertical (along the fork: cos(castor) times it), m, "
+            "front suspension deflection, vertical (along the fork: it over cos(castor)), m, "
             "positive in extension",
         ),
         Output(

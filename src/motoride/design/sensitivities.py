@@ -103,6 +103,18 @@ class Sensitivity:
         )
 
 
+def piece_parameters(model) -> set[str]:
+    """The parameters of a model's dampers' pieces (bump, rebound, knee, blow-off): the
+    time domain sees them through the event-driven runs, so their derivatives there are
+    central differences."""
+    return {
+        name
+        for spec in model.dampers
+        for name in (spec.bump, spec.rebound, spec.knee, spec.bump_blowoff, spec.rebound_blowoff)
+        if name is not None
+    }
+
+
 def free_parameters(model) -> list[str]:
     """Every parameter except those at zero (a zero damping or position has no elasticity,
     and one-sided differences only)."""
@@ -187,7 +199,7 @@ def sensitivity(
                     f"metric {metric.name!r} is 0 or 1: it has no derivative (ask for min_load)"
                 )
         run = drive(model, road, t_end, dt, contact=contact, stops=stops, min_flight=min_flight)
-        if run.switched:
+        if run.switched or any(n in piece_parameters(model) for n in names):
             v, g, u = central_differences(run, timed, names)
             how = "central differences"
             if progress is not None:
@@ -271,15 +283,17 @@ def central_differences(run, names, parameters):
     values, gradient, units : dicts of floats, as :func:`time_gradient`
     """
     model = run.model
-    k = len(parameters)
     steps = []
-    values = {name: np.full(2 * k + 1, float(v)) for name, v in model.parameters.items()}
-    for i, name in enumerate(parameters):
+    members = [model]
+    for name in parameters:
         p = float(model.parameters[name])
         h = STEP * abs(p)
         steps.append(h)
-        values[name][2 * i + 1] = p + h
-        values[name][2 * i + 2] = p - h
+        # Each perturbed set as with_parameters makes it: what follows p moves with it.
+        members += [model.with_parameters(**{name: p + h}), model.with_parameters(**{name: p - h})]
+    values = {
+        name: np.array([float(m.parameters[name]) for m in members]) for name in model.parameters
+    }
     batch = model.with_parameters(**values)
     t = run.t
     perturbed = drive(

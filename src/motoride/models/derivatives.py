@@ -14,7 +14,9 @@ shape in front:
 * :meth:`Derivative.static_outputs`: of the outputs at rest under gravity,
   ``dq_s = K^-1 (dF_g - dK q_s)``.
 
-Units: per unit of the parameter (per degree for ``castor_deg``).
+Units: per unit of the parameter (per degree for ``castor_deg``).  A damper's bump or
+rebound coefficient moves the linear model through its linear coefficient, the mean of
+the two (:func:`motoride.models.parameters.follow`): half that coefficient's derivative.
 """
 
 from __future__ import annotations
@@ -101,6 +103,13 @@ def derivative(model, parameter: str) -> Derivative:
             f"{', '.join(model.parameter_specs)}"
         )
     module = model._module
+    for row in getattr(module, "DAMPERS", ()):
+        coefficient, sides = row[1], row[2:4]
+        if parameter in sides and _is_mean(model.parameters, coefficient, sides):
+            # The linear coefficient follows the mean of bump and rebound.
+            whole = derivative(model, coefficient)
+            halves = {key: 0.5 * getattr(whole, key) for key in (*_KEYS, "A", "B")}
+            return Derivative(model, parameter, **halves)
     table = getattr(module, "DERIVATIVES", None)
     if table is None:
         raise ParameterError(
@@ -131,3 +140,8 @@ def derivative(model, parameter: str) -> Derivative:
     B[..., n:, :m] = d_solved[..., 2 * n : 2 * n + m]
     B[..., n:, m:] = d_solved[..., 2 * n + m :]
     return Derivative(model, parameter, A=A, B=B, **out)
+
+
+def _is_mean(values, coefficient: str, sides) -> bool:
+    mean = 0.5 * (np.asarray(values[sides[0]]) + np.asarray(values[sides[1]]))
+    return bool(np.all(np.asarray(values[coefficient]) == mean))

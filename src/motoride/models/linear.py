@@ -28,8 +28,16 @@ from motoride.errors import ModelError, ParameterError, check_positive
 from motoride.models import outputs, statics
 from motoride.models.derivatives import Derivative, derivative
 from motoride.models.loading import generated_module
-from motoride.models.parameters import ParameterSpec, resolve, specs_of
-from motoride.models.parts import Occupant, Output, StateSpace, StopSpec, Wheel
+from motoride.models.parameters import ParameterSpec, followers, resolve, specs_of
+from motoride.models.parts import (
+    DamperSpec,
+    Occupant,
+    Output,
+    SpringSpec,
+    StateSpace,
+    StopSpec,
+    Wheel,
+)
 
 __all__ = [
     "LinearModel",
@@ -110,6 +118,12 @@ class LinearModel:
         self.outputs: tuple[Output, ...] = tuple(Output(*row) for row in module.OUTPUTS)
         self.stops: tuple[StopSpec, ...] = tuple(
             StopSpec(*row) for row in getattr(module, "STOPS", ())
+        )
+        self.dampers: tuple[DamperSpec, ...] = tuple(
+            DamperSpec(*row) for row in getattr(module, "DAMPERS", ())
+        )
+        self.springs: tuple[SpringSpec, ...] = tuple(
+            SpringSpec(*row) for row in getattr(module, "SPRINGS", ())
         )
         self.occupants: tuple[Occupant, ...] = tuple(Occupant(*row) for row in module.OCCUPANTS)
         self.comfort_point: str | None = module.COMFORT_POINT
@@ -282,7 +296,9 @@ class LinearModel:
     def with_parameters(self, /, **overrides: object) -> LinearModel:
         """A copy with some parameters changed (checked like :func:`motoride.model`);
         any parameter name may be given, ``self`` or ``params`` too."""
-        return model(self.source, {**self.parameters, **overrides})
+        keep = followers(self.parameters, overrides, getattr(self._module, "DAMPERS", ()))
+        base = {k: v for k, v in self.parameters.items() if k not in keep}
+        return model(self.source, {**base, **overrides})
 
     def member(self, index: int | tuple[int, ...]) -> LinearModel:
         """One parameter set of a batch, by its (flat or multi-) index."""
@@ -574,7 +590,8 @@ def model(
     module = generated_module(name)
     if params is None and not overrides:
         return _single_set(module, os.fspath(name), _defaults(module))
-    values = resolve(module.MODEL, specs_of(module.PARAMETERS), params, overrides)
+    dampers = getattr(module, "DAMPERS", ())
+    values = resolve(module.MODEL, specs_of(module.PARAMETERS), params, overrides, dampers)
     if all(np.ndim(value) == 0 for value in values.values()):
         return _single_set(module, os.fspath(name), tuple(values.items()))
     return LinearModel(os.fspath(name), values, module=module)
@@ -583,7 +600,8 @@ def model(
 @functools.lru_cache(maxsize=16)
 def _defaults(module: ModuleType) -> tuple:
     """A model module's default parameter set, checked, as ``(name, value)`` pairs."""
-    return tuple(resolve(module.MODEL, specs_of(module.PARAMETERS), None, None).items())
+    dampers = getattr(module, "DAMPERS", ())
+    return tuple(resolve(module.MODEL, specs_of(module.PARAMETERS), None, None, dampers).items())
 
 
 @functools.lru_cache(maxsize=16)

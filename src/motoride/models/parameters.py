@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import numbers
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -126,8 +126,13 @@ def resolve(
     specs: Mapping[str, ParameterSpec],
     params: Mapping[str, object] | str | Path | None = None,
     overrides: Mapping[str, object] | None = None,
+    dampers: Sequence[Sequence] = (),
 ) -> dict[str, float | np.ndarray]:
     """The full, checked parameter set: defaults, then ``params``, then ``overrides``.
+
+    A damper's bump and rebound coefficients the caller does not give follow its linear
+    coefficient; its linear coefficient, when the caller gives bump or rebound but not
+    it, is their mean (:func:`follow`).
 
     Parameters
     ----------
@@ -140,6 +145,8 @@ def resolve(
         lines (optionally inside a ``[parameters]`` table).
     overrides
         Values that take precedence over ``params``.
+    dampers
+        The generated module's ``DAMPERS`` rows (linear coefficient, bump, rebound first).
 
     Raises
     ------
@@ -168,8 +175,43 @@ def resolve(
                     f"allowed are {', '.join(specs)}"
                 )
             values[name] = specs[name].check(value, where)
+    given = {name for _, source in sources for name in source}
+    follow(values, given, dampers)
     _check_broadcast(values)
     return values
+
+
+def follow(
+    values: dict[str, float | np.ndarray], given: set[str], dampers: Sequence[Sequence]
+) -> None:
+    """Set in ``values`` the damper coefficients the caller did not give (``given``):
+    bump and rebound follow the linear coefficient, or, when bump or rebound is given and
+    the linear coefficient is not, the linear coefficient is their mean (the linear damper
+    dissipating as much in a symmetric oscillation)."""
+    for row in dampers:
+        coefficient, bump, rebound = row[1], row[2], row[3]
+        for side in (bump, rebound):
+            if side not in given:
+                values[side] = values[coefficient]
+        if coefficient not in given and (bump in given or rebound in given):
+            values[coefficient] = 0.5 * (values[bump] + values[rebound])
+
+
+def followers(parameters: Mapping[str, object], overrides: Mapping[str, object], dampers):
+    """The names of ``parameters`` that follow another under ``overrides`` (see
+    :func:`follow`): a bump or rebound equal to its linear coefficient when that changes,
+    a linear coefficient equal to the mean of bump and rebound when one of them does."""
+    out = set()
+    for row in dampers:
+        coefficient, bump, rebound = row[1], row[2], row[3]
+        c, b, r = (np.asarray(parameters[k]) for k in (coefficient, bump, rebound))
+        if coefficient in overrides:
+            out |= {
+                s for s, v in ((bump, b), (rebound, r)) if s not in overrides and np.all(v == c)
+            }
+        elif (bump in overrides or rebound in overrides) and np.all(c == 0.5 * (b + r)):
+            out.add(coefficient)
+    return out
 
 
 def _check_broadcast(values: Mapping[str, float | np.ndarray]) -> None:

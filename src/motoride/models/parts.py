@@ -64,6 +64,37 @@ class StopSpec:
 
 
 @dataclass(frozen=True)
+class DamperSpec:
+    """A damper a model file declares on ``deflection:<suspension>``: the linear model's
+    coefficient ``coefficient`` (the parameter its Rayleigh function holds), ``bump`` and
+    ``rebound`` in compression and extension, and, beyond the rate ``knee`` (m/s), the
+    slopes ``bump_blowoff`` and ``rebound_blowoff`` (parameter names; None: none).
+    See :mod:`motoride.simulation.elements`."""
+
+    suspension: str
+    coefficient: str
+    bump: str
+    rebound: str
+    knee: str | None
+    bump_blowoff: str | None
+    rebound_blowoff: str | None
+    meaning: str
+
+
+@dataclass(frozen=True)
+class SpringSpec:
+    """A preloaded spring a model file declares on ``deflection:<suspension>``: the
+    stiffness parameter its potential energy holds, its preload (N, on the deflection)
+    and its top-out's stiffness (N/m).  See :mod:`motoride.simulation.elements`."""
+
+    suspension: str
+    stiffness: str
+    preload: str
+    top_out: str
+    meaning: str
+
+
+@dataclass(frozen=True)
 class Output:
     """A named linear output of a model (``"<quantity>:<name>"``)."""
 

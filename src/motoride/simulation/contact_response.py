@@ -452,7 +452,7 @@ class ContactResponse(Response):
                     )
                 if open_hold is not None:
                     held[wheel.name].append((open_hold, t_end))
-            else:
+            elif element - W < len(el.stops):
                 stop = el.stops[element - W]
                 start = None
                 for e in mine:

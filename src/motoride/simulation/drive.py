@@ -42,6 +42,7 @@ from motoride.roads.iso8608 import Amplitudes, RandomRoad, RoadSpectrum, random_
 from motoride.simulation.contact import solve_contact
 from motoride.simulation.contact_response import ContactResponse
 from motoride.simulation.elements import CONTACTS, MIN_FLIGHT, Stop, declared_stops, parse_stop
+from motoride.simulation.pieces import has_pieces
 from motoride.simulation.grid import DT, T_END, aligned_step, check_step, time_grid
 from motoride.simulation.metrics import Metrics
 from motoride.simulation.response import Response
@@ -137,7 +138,7 @@ class Drive:
     @property
     def switched(self) -> bool:
         """Whether a tyre may lift or a stop act: the event-driven solver's runs."""
-        if self.contact == "unilateral":
+        if self.contact == "unilateral" or has_pieces(self.model):
             return True
         return bool(self.model.stops) if self.stops is None else bool(self.stops)
 
@@ -187,7 +188,11 @@ class Drive:
         model = self.model
         if self.switched:
             if model.shape:
-                why = "declares stops" if self.stops is None else "has unilateral elements"
+                why = (
+                    "has unilateral or piecewise-linear elements"
+                    if self.stops is not None or has_pieces(model)
+                    else "declares stops"
+                )
                 raise SimulationError(
                     f"model {model.name} {why}: its histories are solved one parameter "
                     "set at a time: simulate model.member(i), ask for metrics, or pass stops=()"

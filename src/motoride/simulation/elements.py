@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from motoride.errors import SimulationError, check_choice, check_positive
+from motoride.simulation.pieces import base_change, has_pieces, piecewise  # noqa: F401
 
 __all__ = [
     "CONTACTS",
@@ -46,6 +47,7 @@ __all__ = [
     "MemberElements",
     "Stop",
     "declared_stops",
+    "has_pieces",
     "parse_stop",
 ]
 
@@ -191,7 +193,18 @@ class Elements:
             self.tyre_k[:, i] = k
             self.tyre_b[:, i] = self.B[:, :, j] / k[:, None]
         self._stops(model, stops)
-        self.count = W + len(self.stops)
+        hinges = piecewise(model)
+        self.hinges = tuple(h[0] for h in hinges)
+        H = len(hinges)
+
+        def stacked(k, shape):
+            return np.stack([h[k] for h in hinges], 1) if H else np.zeros((nb, 0) + shape)
+
+        self.hinge_low = tuple(h[1] for h in hinges)
+        self.hinge_c, self.hinge_b = stacked(2, (2 * n,)), stacked(3, (2 * n,))
+        self.hinge_k, self.hinge_th = stacked(4, ()), stacked(5, ())
+        self.A = self.A - base_change(model)
+        self.count = W + len(self.stops) + H
         self.last: dict[tuple[int, int], float] = {}
         self.flight_start: dict[tuple[int, int], float] = {}
 
@@ -247,6 +260,8 @@ class Elements:
     def element_name(self, element: int) -> str:
         if element < len(self.wheels):
             return f"{self.wheels[element].name} tyre"
+        if element - len(self.wheels) >= len(self.stops):
+            return self.hinges[element - len(self.wheels) - len(self.stops)]
         suspension, side = self.stops[element - len(self.wheels)]
         return f"{suspension} {side} stop"
 
@@ -298,6 +313,12 @@ class Elements:
                 d0 = -self.stop_gap[:, s, None] if side == "bump" else self.stop_gap[:, s, None]
                 A -= np.einsum("bi,bj->bij", k * b, self.stop_c[:, s])
                 g += k * d0 * b
+        first = W + len(self.stops)
+        for h in range(len(self.hinges)):
+            if state[first + h] == "engaged":
+                k, b = self.hinge_k[:, h, None], self.hinge_b[:, h]
+                A -= np.einsum("bi,bj->bij", k * b, self.hinge_c[:, h])
+                g += k * self.hinge_th[:, h, None] * b
         return A, B, g
 
     def rows(self, state: tuple[str, ...]):
@@ -325,6 +346,14 @@ class Elements:
             offset = direction * sign * self.stop_gap[:, s, None]
             row = np.concatenate([direction * self.stop_c[:, s], zero, offset], axis=1)
             out.append((W + s, row[:, None, :]))
+        first = W + len(self.stops)
+        for h, low in enumerate(self.hinge_low):
+            # Engaged below the threshold (low) or above it: the row is positive until
+            # the signal crosses it.
+            sign = (1.0 if low else -1.0) * (-1.0 if state[first + h] == "engaged" else 1.0)
+            th = self.hinge_th[:, h, None]
+            row = np.concatenate([sign * self.hinge_c[:, h], zero, -sign * th], axis=1)
+            out.append((first + h, row[:, None, :]))
         return out
 
     def transition(self, b: int, state, element: int, t: float):
@@ -353,6 +382,11 @@ class Elements:
         total = self.static + np.einsum("bwi,bi->bw", self.tyre_c, x0) + self.tyre_d @ U0
         spring = self.static + np.einsum("bwi,bi->bw", self.spring_c, x0) + self.spring_d @ U0
         d = np.einsum("bsi,bi->bs", self.stop_c, x0)
+        signal = np.einsum("bhi,bi->bh", self.hinge_c, x0)
+        # On a threshold, the side the signal is heading to (the hinge's force is 0 there).
+        rate = np.einsum(
+            "bhi,bi->bh", self.hinge_c, np.einsum("bij,bj->bi", self.A, x0) + self.B @ U0
+        )
         states = []
         for b in range(self.nb):
             state = []
@@ -363,6 +397,10 @@ class Elements:
                 gap = self.stop_gap[b, s]
                 beyond = d[b, s] < -gap if side == "bump" else d[b, s] > gap
                 state.append("engaged" if beyond else "free")
+            for h, low in enumerate(self.hinge_low):
+                ahead = signal[b, h] - self.hinge_th[b, h]
+                ahead = ahead if ahead != 0.0 else rate[b, h]
+                state.append("engaged" if (ahead < 0.0 if low else ahead > 0.0) else "free")
             states.append(tuple(state))
         return states
 
