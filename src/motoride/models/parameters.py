@@ -85,6 +85,8 @@ _RULES = {
     "length": (lambda x: x > 0, "> 0"),
     "position": (lambda x: np.ones_like(x, dtype=bool), ""),
     "angle_deg": (lambda x: (x >= 0) & (x < 90), "in [0, 90)"),
+    "speed": (lambda x: x > 0, "> 0"),
+    "force": (lambda x: x >= 0, ">= 0"),
 }
 
 
@@ -181,36 +183,48 @@ def resolve(
     return values
 
 
+def _chains(row) -> list[tuple[str, str]]:
+    """(leader, follower) pairs of a ``DAMPERS`` row, leaders first: bump and rebound
+    follow the linear coefficient, each blow-off slope its side's coefficient."""
+    coefficient, bump, rebound = row[1], row[2], row[3]
+    pairs = [(coefficient, bump), (coefficient, rebound)]
+    blowoffs = row[5:7] if len(row) > 6 else (None, None)
+    return pairs + [(side, b) for side, b in zip((bump, rebound), blowoffs) if b is not None]
+
+
 def follow(
     values: dict[str, float | np.ndarray], given: set[str], dampers: Sequence[Sequence]
 ) -> None:
     """Set in ``values`` the damper coefficients the caller did not give (``given``):
-    bump and rebound follow the linear coefficient, or, when bump or rebound is given and
-    the linear coefficient is not, the linear coefficient is their mean (the linear damper
-    dissipating as much in a symmetric oscillation)."""
+    bump and rebound follow the linear coefficient and each blow-off slope its side's
+    coefficient, or, when bump or rebound is given and the linear coefficient is not, the
+    linear coefficient is their mean (the linear damper dissipating as much in a
+    symmetric oscillation below the knee)."""
     for row in dampers:
         coefficient, bump, rebound = row[1], row[2], row[3]
-        for side in (bump, rebound):
-            if side not in given:
-                values[side] = values[coefficient]
+        for leader, follower in _chains(row):
+            if follower not in given:
+                values[follower] = values[leader]
         if coefficient not in given and (bump in given or rebound in given):
             values[coefficient] = 0.5 * (values[bump] + values[rebound])
 
 
 def followers(parameters: Mapping[str, object], overrides: Mapping[str, object], dampers):
     """The names of ``parameters`` that follow another under ``overrides`` (see
-    :func:`follow`): a bump or rebound equal to its linear coefficient when that changes,
-    a linear coefficient equal to the mean of bump and rebound when one of them does."""
+    :func:`follow`): one equal to its leader when the leader changes, a linear
+    coefficient equal to the mean of bump and rebound when one of them changes."""
     out = set()
     for row in dampers:
         coefficient, bump, rebound = row[1], row[2], row[3]
-        c, b, r = (np.asarray(parameters[k]) for k in (coefficient, bump, rebound))
-        if coefficient in overrides:
-            out |= {
-                s for s, v in ((bump, b), (rebound, r)) if s not in overrides and np.all(v == c)
-            }
-        elif (bump in overrides or rebound in overrides) and np.all(c == 0.5 * (b + r)):
-            out.add(coefficient)
+        moved = set(overrides)
+        b, r = np.asarray(parameters[bump]), np.asarray(parameters[rebound])
+        if coefficient not in moved and (bump in moved or rebound in moved):
+            if np.all(np.asarray(parameters[coefficient]) == 0.5 * (b + r)):
+                out.add(coefficient)
+        for leader, follower in _chains(row):
+            same = np.all(np.asarray(parameters[follower]) == np.asarray(parameters[leader]))
+            if (leader in moved or leader in out) and follower not in moved and same:
+                out.add(follower)
     return out
 
 

@@ -42,9 +42,9 @@ from motoride.roads.iso8608 import Amplitudes, RandomRoad, RoadSpectrum, random_
 from motoride.simulation.contact import solve_contact
 from motoride.simulation.contact_response import ContactResponse
 from motoride.simulation.elements import CONTACTS, MIN_FLIGHT, Stop, declared_stops, parse_stop
-from motoride.simulation.pieces import has_pieces
 from motoride.simulation.grid import DT, T_END, aligned_step, check_step, time_grid
 from motoride.simulation.metrics import Metrics
+from motoride.simulation.pieces import has_pieces
 from motoride.simulation.response import Response
 from motoride.simulation.streaming import stream_metrics
 from motoride.simulation.switched import switched_metrics
