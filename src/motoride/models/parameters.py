@@ -189,7 +189,9 @@ def _chains(row) -> list[tuple[str, str]]:
     coefficient, bump, rebound = row[1], row[2], row[3]
     pairs = [(coefficient, bump), (coefficient, rebound)]
     blowoffs = row[5:7] if len(row) > 6 else (None, None)
-    return pairs + [(side, b) for side, b in zip((bump, rebound), blowoffs) if b is not None]
+    return pairs + [
+        (side, b) for side, b in zip((bump, rebound), blowoffs, strict=True) if b is not None
+    ]
 
 
 def follow(
@@ -223,8 +225,9 @@ def followers(parameters: Mapping[str, object], overrides: Mapping[str, object],
                 out.add(coefficient)
         for leader, follower in _chains(row):
             same = np.all(np.asarray(parameters[follower]) == np.asarray(parameters[leader]))
-            if (leader in moved or leader in out) and follower not in moved and same:
+            if leader in moved and follower not in moved and same:
                 out.add(follower)
+                moved.add(follower)  # and what follows it
     return out
 
 
