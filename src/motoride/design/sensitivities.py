@@ -33,6 +33,10 @@ import numpy as np
 
 from motoride.design.time_gradient import time_gradient
 from motoride.errors import MetricError, MotorideError
+from motoride.models.outputs import is_static
+from motoride.models.outputs import static as static_output
+from motoride.models.outputs import unit as output_unit
+from motoride.models.statics import static_gradient, static_metrics
 from motoride.roads.iso8608 import RandomRoad, RoadSpectrum
 from motoride.simulation.drive import drive
 from motoride.simulation.grid import DT, T_END
@@ -174,14 +178,22 @@ def sensitivity(
         if speed is None:
             raise MotorideError("a road spectrum needs a speed")
         road = RandomRoad(road, speed)
+    at_rest = [m for m in metrics if is_static(m)]
     spectral = [m for m in metrics if is_spectral(m)]
-    timed = [m for m in metrics if m not in spectral]
+    timed = [m for m in metrics if m not in spectral and m not in at_rest]
     if timed:
         parse(model, timed)  # every name checked before any work
     values: dict = {}
     gradient: dict = {}
     units: dict = {}
     method: dict = {}
+    if at_rest:
+        v = static_metrics(model, at_rest)
+        values.update({k: float(x) for k, x in v.items()})
+        g = static_gradient(model, at_rest, names)
+        gradient.update({k: {p: float(x) for p, x in by.items()} for k, by in g.items()})
+        units.update({m: output_unit(model, static_output(model, m)) for m in at_rest})
+        method.update(dict.fromkeys(at_rest, "exact"))
     if spectral:
         if not isinstance(road, RandomRoad):
             raise spectral_road_error(spectral[0], road)

@@ -12,6 +12,13 @@ One derived quantity is a linear output divided by a constant of the model:
 * ``tyre_load_ratio:<wheel>``: the dynamic tyre load over the wheel's static load
   (dimensionless), for a model that declares gravity.
 
+And one of the model at rest:
+
+* ``static:<output>``: a displacement or named output's value at rest under gravity
+  (``static:deflection:<suspension>``: the suspension's sag, m, negative in compression
+  in models whose deflections are positive in extension), for a model that declares
+  gravity.
+
 This module is the one place that knows these names, their units and meanings,
 the rows ``(C_y, D_y)`` of each, and the one error for a name a model does not
 have (:class:`~motoride.errors.OutputError`, listing the names it has).
@@ -29,13 +36,16 @@ from motoride.errors import OutputError
 __all__ = [
     "QUANTITIES",
     "RATIO",
+    "STATIC",
     "Ratio",
     "check",
     "coordinate_unit",
+    "is_static",
     "meaning",
     "names",
     "ratio",
     "rows",
+    "static",
     "unit",
 ]
 
@@ -51,6 +61,31 @@ _UNITS = {
 
 RATIO = "tyre_load_ratio"
 """The derived quantity: ``tyre_load_ratio:<wheel>`` = ``tyre_load:<wheel>`` / static load."""
+
+
+STATIC = "static"
+"""The prefix of an output at rest under gravity: ``static:<output>``."""
+
+
+def is_static(name: object) -> bool:
+    """Whether ``name`` is a ``static:<output>``."""
+    return isinstance(name, str) and name.startswith(f"{STATIC}:")
+
+
+def static(model, name: str) -> str:
+    """The linear output a ``static:<output>`` is of, checked: a displacement or a named
+    output (a rate at rest is 0) of a model that declares gravity; else one
+    :class:`OutputError` line."""
+    base = name[len(STATIC) + 1 :] if is_static(name) else ""
+    quantity = base.partition(":")[0]
+    if not base or quantity in ("velocity", "acceleration") or base not in names(model):
+        raise OutputError(
+            f"unknown output {name!r} for model {model.name}: allowed are static:<output> "
+            f"with output displacement:<coordinate> or {', '.join(o.key for o in model.outputs)}"
+        )
+    if not model.has_gravity:
+        raise OutputError(f"{name} is at rest under gravity: model {model.name} declares none")
+    return base
 
 
 def names(model) -> tuple[str, ...]:

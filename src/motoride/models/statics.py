@@ -16,6 +16,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from motoride.errors import ModelError
+from motoride.models import outputs
 
 __all__ = [
     "K_CONDITION",
@@ -25,7 +26,9 @@ __all__ = [
     "d_static_state",
     "needs_gravity",
     "riding_state",
+    "static_gradient",
     "static_loads",
+    "static_metrics",
     "static_outputs",
     "static_state",
 ]
@@ -155,3 +158,23 @@ def d_static_loads(derivative) -> dict[str, np.ndarray]:
     model = derivative.model
     values = d_static_outputs(derivative, [w.tyre_load for w in model.wheels])
     return {w.name: values[..., k] for k, w in enumerate(model.wheels)}
+
+
+def static_metrics(model, names: Sequence[str]) -> dict[str, np.ndarray]:
+    """``static:<output>`` metrics (:func:`motoride.models.outputs.static`) of every
+    parameter set, by name, with the batch shape."""
+    base = [outputs.static(model, name) for name in names]
+    values = static_outputs(model, base)
+    return {name: values[..., k] for k, name in enumerate(names)}
+
+
+def static_gradient(model, names: Sequence[str], parameters: Sequence[str]) -> dict:
+    """d(``static:<output>``)/dp for each metric and parameter: ``{metric: {p: (...)}}``,
+    exact (:func:`d_static_outputs`)."""
+    base = [outputs.static(model, name) for name in names]
+    out: dict = {name: {} for name in names}
+    for p in parameters:
+        values = d_static_outputs(model.derivative(p), base)
+        for k, name in enumerate(names):
+            out[name][p] = values[..., k]
+    return out

@@ -56,6 +56,9 @@ from motoride.files import READ_LIMIT, read_text
 from motoride.generated import MODELS
 from motoride.models.linear import model as make_model
 from motoride.models.loading import content_of
+from motoride.models.outputs import is_static
+from motoride.models.outputs import static as static_output
+from motoride.models.outputs import unit as unit_of
 from motoride.models.parameters import parse_toml, resolve
 from motoride.roads.options import PROFILE_LIMIT, make_road
 from motoride.simulation.metrics import parse as parse_metrics
@@ -153,7 +156,14 @@ class Study:
 
     @property
     def time_metrics(self) -> tuple[str, ...]:
-        return tuple(m for m in self.metrics if not m.startswith(SPECTRAL_PREFIX))
+        return tuple(
+            m for m in self.metrics if not m.startswith(SPECTRAL_PREFIX) and not is_static(m)
+        )
+
+    @property
+    def static_metrics(self) -> tuple[str, ...]:
+        """``static:<output>``: of the model at rest, whatever the road."""
+        return tuple(m for m in self.metrics if is_static(m))
 
     @property
     def spectral_metrics(self) -> tuple[str, ...]:
@@ -280,7 +290,8 @@ def parse(text: str, source: str = "") -> Study:
     if spectral and road_kind != "iso8608":
         error = spectral_road_error(spectral[0], f"[road] kind = {road_kind!r}")
         raise fail(where, str(error))
-    timed = [m for m in metrics if not m.startswith(SPECTRAL_PREFIX)]
+    at_rest = [m for m in metrics if is_static(m)]
+    timed = [m for m in metrics if not m.startswith(SPECTRAL_PREFIX) and not is_static(m)]
     t_end = positive_number(run.get("t_end", 10.0), "[run] t_end", "s", where)
     dt = positive_number(run.get("dt", 1e-3), "[run] dt", "s", where)
     if timed and not dt < t_end:
@@ -288,6 +299,10 @@ def parse(text: str, source: str = "") -> Study:
             where, f"[run] dt = {dt!r} s is not allowed with t_end = {t_end!r} s: must be < t_end"
         )
     units = _metric_units(model, timed, spectral, where)
+    try:
+        units.update({m: unit_of(model, static_output(model, m)) for m in at_rest})
+    except MotorideError as error:
+        raise fail(where, str(error)) from None
     chunk = run.get("chunk", 1024 if timed else 2048)
     if isinstance(chunk, bool) or not isinstance(chunk, int) or not 1 <= chunk <= 10**6:
         raise fail(

@@ -21,6 +21,7 @@ import numpy as np
 
 from motoride.errors import MotorideError, StudyError
 from motoride.models.linear import model as make_model
+from motoride.models.statics import static_metrics
 from motoride.simulation.drive import drive
 from motoride.spectral.metrics import spectral_metrics
 from motoride.study.definition import Study, study_road
@@ -209,6 +210,14 @@ def case_metrics(study: Study, model, overrides: dict) -> dict[str, np.ndarray]:
     if study.spectral_metrics:
         metrics = spectral_metrics(model, road.spectrum, road.speed, study.spectral_metrics)
         out.update({name: np.reshape(metrics[name], -1) for name in study.spectral_metrics})
+    if study.static_metrics:
+        metrics = static_metrics(model, study.static_metrics)
+        out.update(
+            {
+                name: np.reshape(np.broadcast_to(metrics[name], model.shape), -1)
+                for name in study.static_metrics
+            }
+        )
     if study.time_metrics:
         run = drive(model, road, study.t_end, study.dt, contact=study.contact)
         metrics = run.metrics(study.time_metrics, members_per_chunk=MEMBERS, threads=1)
