@@ -29,15 +29,7 @@ from motoride.models import outputs, statics
 from motoride.models.derivatives import Derivative, derivative
 from motoride.models.loading import generated_module
 from motoride.models.parameters import ParameterSpec, followers, resolve, specs_of
-from motoride.models.parts import (
-    DamperSpec,
-    Occupant,
-    Output,
-    SpringSpec,
-    StateSpace,
-    StopSpec,
-    Wheel,
-)
+from motoride.models.parts import Occupant, Output, StateSpace, Wheel, declared
 
 __all__ = [
     "LinearModel",
@@ -77,8 +69,9 @@ class LinearModel:
     rotations : tuple of str
         The coordinates that are angles (rad).
     wheels : tuple of Wheel
-    stops : tuple of StopSpec
-        Bump and top-out stops the model file declares (none in the shipped models).
+    stops, dampers, springs : tuples of StopSpec, DamperSpec, SpringSpec
+        Bump and top-out stops, dampers with bump and rebound coefficients, preloaded
+        springs that top out (:mod:`motoride.simulation.elements`), as declared.
     outputs : tuple of Output
         The named outputs (tyre loads first, then the model's own).
     occupants : tuple of Occupant
@@ -116,15 +109,7 @@ class LinearModel:
         self.rotations: tuple[str, ...] = tuple(module.ROTATIONS)
         self.wheels: tuple[Wheel, ...] = tuple(Wheel(*row) for row in module.WHEELS)
         self.outputs: tuple[Output, ...] = tuple(Output(*row) for row in module.OUTPUTS)
-        self.stops: tuple[StopSpec, ...] = tuple(
-            StopSpec(*row) for row in getattr(module, "STOPS", ())
-        )
-        self.dampers: tuple[DamperSpec, ...] = tuple(
-            DamperSpec(*row) for row in getattr(module, "DAMPERS", ())
-        )
-        self.springs: tuple[SpringSpec, ...] = tuple(
-            SpringSpec(*row) for row in getattr(module, "SPRINGS", ())
-        )
+        self.stops, self.dampers, self.springs = declared(module)
         self.occupants: tuple[Occupant, ...] = tuple(Occupant(*row) for row in module.OCCUPANTS)
         self.comfort_point: str | None = module.COMFORT_POINT
         self.mode_names: Mapping[str, str] = MappingProxyType(dict(module.MODE_NAMES))

@@ -94,6 +94,12 @@ class SpringSpec:
     meaning: str
 
 
+def declared(module) -> tuple[tuple[StopSpec, ...], tuple[DamperSpec, ...], tuple]:
+    """A generated module's stops, dampers and springs (its optional tables)."""
+    tables = (("STOPS", StopSpec), ("DAMPERS", DamperSpec), ("SPRINGS", SpringSpec))
+    return tuple(tuple(kind(*row) for row in getattr(module, name, ())) for name, kind in tables)
+
+
 @dataclass(frozen=True)
 class Output:
     """A named linear output of a model (``"<quantity>:<name>"``)."""
