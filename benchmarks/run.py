@@ -6,7 +6,7 @@ is the best of several repeats.  ``python benchmarks/run.py --smoke`` runs every
 section at a small size, without writing the results (CI's smoke test: the
 benchmarks keep working; the targets are checked by ``make bench``).
 
-The sections live by theme beside this file (``solvers``, ``scaling``, ``contact``,
+The sections live by theme beside this file (``solvers``, ``scaling``, ``contact``, ``elements``,
 ``studies``, ``workflow``), their shared helpers in ``common``.
 """
 
@@ -19,6 +19,7 @@ import time
 
 import common
 from contact import bench_contact, bench_unilateral_batches
+from elements import bench_piecewise_dampers
 from scaling import bench_batch, bench_long_record, bench_sampled_roads, bench_scaling
 from solvers import bench_end_to_end, bench_solvers
 from studies import bench_study, bench_sweeps
@@ -42,6 +43,7 @@ SECTIONS = [
     bench_scaling,
     bench_contact,
     bench_unilateral_batches,
+    bench_piecewise_dampers,
     bench_study,
     bench_sweeps,
     bench_reproduce,
