@@ -178,3 +178,59 @@ def test_a_bump_coefficient_moves_the_linear_model_by_half_the_mean_s_derivative
     up = bike.with_parameters(c_1_bump=800.0 + h)
     assert up.parameters["c_1"] == 800.5 and up.parameters["c_1_rebound"] == 800.0
     np.testing.assert_allclose((up.C - bike.C) / h, half, rtol=1e-9, atol=1e-9)
+
+
+def test_bump_and_rebound_derivatives_add_up_to_the_linear_coefficient_s():
+    from motoride.design.sensitivities import free_parameters, sensitivity
+
+    bike = motoride.model()
+    metric = "rms:deflection:rear"
+    s = sensitivity(bike, ROAD, [metric], ["c_sr", "c_sr_bump", "c_sr_rebound"], t_end=1.0)
+    g = s.gradient[metric]
+    assert s.method[metric] == "exact and central differences"
+    assert g["c_sr_bump"] + g["c_sr_rebound"] == pytest.approx(g["c_sr"], rel=1e-6)
+    assert g["c_sr_bump"] != pytest.approx(g["c_sr_rebound"], rel=1e-2)  # not one half each
+    assert "c_sr_bump" not in free_parameters(bike)
+
+
+BAD = """
+import sympy as sp
+from motoride.derivation import Damper, Model, Output, Parameter, Wheel, d, dynamicsymbols
+z_us, z_s = dynamicsymbols("z_us z_s")
+xi = dynamicsymbols("xi")
+m_s, m_u, k_s, c_s, k_t, c_b, c_r = sp.symbols("m_s m_u k_s c_s k_t c_b c_r", positive=True)
+MODEL = Model(
+    name="bad_damper", title="t", conventions="c",
+    coordinates=(z_us, z_s), coordinate_meanings=("w", "b"),
+    inputs=(xi,), input_meanings=("r",), input_positions=(sp.Integer(0),),
+    parameters=tuple(
+        Parameter(s, kind, 1.0, "p")
+        for s, kind in ((m_s, "mass"), (m_u, "mass"), (k_s, "stiffness"), (c_s, "damping"),
+                        (k_t, "stiffness"), (c_b, "damping"), (c_r, "damping"))
+    ),
+    T=(m_s * d(z_s) ** 2 + m_u * d(z_us) ** 2) / 2,
+    V=(k_s * (z_s - z_us) ** 2 + k_t * (z_us - xi) ** 2) / 2,
+    R=c_s * (d(z_s) - d(z_us)) ** 2 / 2 + c_s * d(z_s) ** 2 / 2,
+    wheels=(Wheel("wheel", z_us, xi, k_t, suspension="suspension"),),
+    dampers=(Damper("suspension", c_s, c_b, c_r),),
+    outputs=(Output("deflection", "suspension", z_s - z_us, "m", "extension"),),
+)
+"""
+
+
+def test_a_damper_whose_coefficient_acts_elsewhere_too_is_refused(tmp_path):
+    from motoride.errors import ModelError
+
+    path = tmp_path / "bad_damper.py"
+    path.write_text(BAD)
+    with pytest.raises(ModelError, match="damper suspension: coefficient c_s must enter R"):
+        motoride.model(path)
+
+
+def test_an_undamped_top_out_keeps_the_energy():
+    model = motoride.model(SPRING, c_s=0.0)
+    x0 = np.array([0.0, 0.014, 0.0, 0.0])  # 14 mm up: beyond full extension (11.4 mm)
+    response = motoride.simulate(model, Sine(xi_0=0.0), t_end=0.5, dt=1e-3, x0=x0)
+    assert len(response.solution.events) >= 4
+    energy = response.energy()
+    np.testing.assert_allclose(energy, energy[0], rtol=1e-9)

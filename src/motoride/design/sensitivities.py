@@ -121,8 +121,14 @@ def piece_parameters(model) -> set[str]:
 
 def free_parameters(model) -> list[str]:
     """Every parameter except those at zero (a zero damping or position has no elasticity,
-    and one-sided differences only)."""
-    return [name for name, value in model.parameters.items() if float(value) != 0.0]
+    and one-sided differences only) and the dampers' pieces (:func:`piece_parameters`:
+    asked for by name, they move the linear model only through its coefficients)."""
+    pieces = piece_parameters(model)
+    return [
+        name
+        for name, value in model.parameters.items()
+        if float(value) != 0.0 and name not in pieces
+    ]
 
 
 def sensitivity(
@@ -211,14 +217,24 @@ def sensitivity(
                     f"metric {metric.name!r} is 0 or 1: it has no derivative (ask for min_load)"
                 )
         run = drive(model, road, t_end, dt, contact=contact, stops=stops, min_flight=min_flight)
-        if run.switched or any(n in piece_parameters(model) for n in names):
+        pieces = [] if run.switched else [n for n in names if n in piece_parameters(model)]
+        if run.switched:
             v, g, u = central_differences(run, timed, names)
             how = "central differences"
             if progress is not None:
                 progress.add(len(names))
         else:
-            v, g, u = time_gradient(run, timed, names, progress)
+            exact = [n for n in names if n not in pieces]
+            v, g, u = time_gradient(run, timed, exact, progress)
             how = "exact"
+        if pieces:  # their pieces switch on the event engine: differences of its runs
+            _, by, _ = central_differences(run, timed, pieces)
+            for metric in timed:
+                g[metric].update(by[metric])
+            how = "exact" if len(pieces) == len(names) else "exact and central differences"
+            how = "central differences" if len(pieces) == len(names) else how
+            if progress is not None:
+                progress.add(len(pieces))
         values.update(v)
         gradient.update(g)
         units.update(u)

@@ -382,6 +382,11 @@ class ContactResponse(Response):
                 else np.maximum(d - stop.gap, 0.0)
             )
             potential += 0.5 * stop.stiffness * beyond**2
+        for h, low in enumerate(el.hinge_low):  # a spring's top-out (a damper stores none)
+            if not np.any(el.hinge_c[h, n:]):
+                s = x @ el.hinge_c[h] - el.hinge_th[h]
+                beyond = np.minimum(s, 0.0) if low else np.maximum(s, 0.0)
+                potential += 0.5 * el.hinge_k[h] * beyond**2
         return kinetic + potential
 
     # -- the report -----------------------------------------------------------

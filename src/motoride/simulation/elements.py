@@ -418,6 +418,9 @@ class MemberElements:
         self.static, self.tyre_k = elements.static[b], elements.tyre_k[b]
         self.spring_c, self.spring_d = elements.spring_c[b], elements.spring_d[b]
         self.stop_c = elements.stop_c[b]
+        self.hinge_low = elements.hinge_low
+        self.hinge_c, self.hinge_k = elements.hinge_c[b], elements.hinge_k[b]
+        self.hinge_th = elements.hinge_th[b]
         self.stops = tuple(
             Stop(suspension, side, float(elements.stop_gap[b, s]), float(elements.stop_k[b, s]))
             for s, (suspension, side) in enumerate(elements.stops)
