@@ -37,7 +37,7 @@ __version__ = "0.2.0"
 _DEFINED_IN = {
     "LinearModel": "motoride.models.linear",
     "StateSpace": "motoride.models.linear",
-    "model": "motoride.models.nonlinear",
+    "model": "motoride.models.make",
     "NonlinearModel": "motoride.models.nonlinear",
     "ParameterSpec": "motoride.models.parameters",
     "rear_equivalent": "motoride.models.parameters",

@@ -33,6 +33,9 @@ import numpy as np
 
 from motoride.design.time_gradient import time_gradient
 from motoride.errors import MetricError, MotorideError
+from motoride.models.outputs import is_static, static_base
+from motoride.models.outputs import unit as output_unit
+from motoride.models.statics import static_gradient, static_metrics
 from motoride.roads.iso8608 import RandomRoad, RoadSpectrum
 from motoride.simulation.drive import drive
 from motoride.simulation.grid import DT, T_END
@@ -103,10 +106,28 @@ class Sensitivity:
         )
 
 
+def piece_parameters(model) -> set[str]:
+    """The parameters of a model's dampers' pieces (bump, rebound, knee, blow-off): the
+    time domain sees them through the event-driven runs, so their derivatives there are
+    central differences."""
+    return {
+        name
+        for spec in model.dampers
+        for name in (spec.bump, spec.rebound, spec.knee, spec.bump_blowoff, spec.rebound_blowoff)
+        if name is not None
+    }
+
+
 def free_parameters(model) -> list[str]:
     """Every parameter except those at zero (a zero damping or position has no elasticity,
-    and one-sided differences only)."""
-    return [name for name, value in model.parameters.items() if float(value) != 0.0]
+    and one-sided differences only) and the dampers' pieces (:func:`piece_parameters`:
+    asked for by name, they move the linear model only through its coefficients)."""
+    pieces = piece_parameters(model)
+    return [
+        name
+        for name, value in model.parameters.items()
+        if float(value) != 0.0 and name not in pieces
+    ]
 
 
 def sensitivity(
@@ -162,14 +183,22 @@ def sensitivity(
         if speed is None:
             raise MotorideError("a road spectrum needs a speed")
         road = RandomRoad(road, speed)
+    at_rest = [m for m in metrics if is_static(m)]
     spectral = [m for m in metrics if is_spectral(m)]
-    timed = [m for m in metrics if m not in spectral]
+    timed = [m for m in metrics if m not in spectral and m not in at_rest]
     if timed:
         parse(model, timed)  # every name checked before any work
     values: dict = {}
     gradient: dict = {}
     units: dict = {}
     method: dict = {}
+    if at_rest:
+        v = static_metrics(model, at_rest)
+        values.update({k: float(x) for k, x in v.items()})
+        g = static_gradient(model, at_rest, names)
+        gradient.update({k: {p: float(x) for p, x in by.items()} for k, by in g.items()})
+        units.update({m: output_unit(model, static_base(model, m)) for m in at_rest})
+        method.update(dict.fromkeys(at_rest, "exact"))
     if spectral:
         if not isinstance(road, RandomRoad):
             raise spectral_road_error(spectral[0], road)
@@ -187,14 +216,24 @@ def sensitivity(
                     f"metric {metric.name!r} is 0 or 1: it has no derivative (ask for min_load)"
                 )
         run = drive(model, road, t_end, dt, contact=contact, stops=stops, min_flight=min_flight)
+        pieces = [] if run.switched else [n for n in names if n in piece_parameters(model)]
         if run.switched:
             v, g, u = central_differences(run, timed, names)
             how = "central differences"
             if progress is not None:
                 progress.add(len(names))
         else:
-            v, g, u = time_gradient(run, timed, names, progress)
+            exact = [n for n in names if n not in pieces]
+            v, g, u = time_gradient(run, timed, exact, progress)
             how = "exact"
+        if pieces:  # their pieces switch on the event engine: differences of its runs
+            _, by, _ = central_differences(run, timed, pieces)
+            for metric in timed:
+                g[metric].update(by[metric])
+            how = "exact" if len(pieces) == len(names) else "exact and central differences"
+            how = "central differences" if len(pieces) == len(names) else how
+            if progress is not None:
+                progress.add(len(pieces))
         values.update(v)
         gradient.update(g)
         units.update(u)
@@ -271,15 +310,17 @@ def central_differences(run, names, parameters):
     values, gradient, units : dicts of floats, as :func:`time_gradient`
     """
     model = run.model
-    k = len(parameters)
     steps = []
-    values = {name: np.full(2 * k + 1, float(v)) for name, v in model.parameters.items()}
-    for i, name in enumerate(parameters):
+    members = [model]
+    for name in parameters:
         p = float(model.parameters[name])
         h = STEP * abs(p)
         steps.append(h)
-        values[name][2 * i + 1] = p + h
-        values[name][2 * i + 2] = p - h
+        # Each perturbed set as with_parameters makes it: what follows p moves with it.
+        members += [model.with_parameters(**{name: p + h}), model.with_parameters(**{name: p - h})]
+    values = {
+        name: np.array([float(m.parameters[name]) for m in members]) for name in model.parameters
+    }
     batch = model.with_parameters(**values)
     t = run.t
     perturbed = drive(

@@ -28,8 +28,8 @@ from motoride.errors import ModelError, ParameterError, check_positive
 from motoride.models import outputs, statics
 from motoride.models.derivatives import Derivative, derivative
 from motoride.models.loading import generated_module
-from motoride.models.parameters import ParameterSpec, resolve, specs_of
-from motoride.models.parts import Occupant, Output, StateSpace, StopSpec, Wheel
+from motoride.models.parameters import ParameterSpec, followers, resolve, specs_of
+from motoride.models.parts import Occupant, Output, StateSpace, Wheel, declared
 
 __all__ = [
     "LinearModel",
@@ -38,7 +38,8 @@ __all__ = [
     "StateSpace",
     "Wheel",
     "generated_module",
-    "model",
+    "of_module",
+    "remade",
 ]
 
 _M_CONDITION = 1e-12
@@ -69,8 +70,9 @@ class LinearModel:
     rotations : tuple of str
         The coordinates that are angles (rad).
     wheels : tuple of Wheel
-    stops : tuple of StopSpec
-        Bump and top-out stops the model file declares (none in the shipped models).
+    stops, dampers, springs : tuples of StopSpec, DamperSpec, SpringSpec
+        Bump and top-out stops, dampers with bump and rebound coefficients, preloaded
+        springs that top out (:mod:`motoride.simulation.elements`), as declared.
     outputs : tuple of Output
         The named outputs (tyre loads first, then the model's own).
     occupants : tuple of Occupant
@@ -108,9 +110,7 @@ class LinearModel:
         self.rotations: tuple[str, ...] = tuple(module.ROTATIONS)
         self.wheels: tuple[Wheel, ...] = tuple(Wheel(*row) for row in module.WHEELS)
         self.outputs: tuple[Output, ...] = tuple(Output(*row) for row in module.OUTPUTS)
-        self.stops: tuple[StopSpec, ...] = tuple(
-            StopSpec(*row) for row in getattr(module, "STOPS", ())
-        )
+        self.stops, self.dampers, self.springs = declared(module)
         self.occupants: tuple[Occupant, ...] = tuple(Occupant(*row) for row in module.OCCUPANTS)
         self.comfort_point: str | None = module.COMFORT_POINT
         self.mode_names: Mapping[str, str] = MappingProxyType(dict(module.MODE_NAMES))
@@ -212,7 +212,7 @@ class LinearModel:
         return f"LinearModel({self.source!r}{', ' if shown else ''}{shown})"
 
     def __reduce__(self):
-        return (model, (self.source, dict(self.parameters)))
+        return (remade, (self.source, dict(self.parameters)))
 
     # ------------------------------------------------------------ descriptions
 
@@ -282,7 +282,9 @@ class LinearModel:
     def with_parameters(self, /, **overrides: object) -> LinearModel:
         """A copy with some parameters changed (checked like :func:`motoride.model`);
         any parameter name may be given, ``self`` or ``params`` too."""
-        return model(self.source, {**self.parameters, **overrides})
+        keep = followers(self.parameters, overrides, getattr(self._module, "DAMPERS", ()))
+        base = {k: v for k, v in self.parameters.items() if k not in keep}
+        return of_module(self._module, self.source, {**base, **overrides})
 
     def member(self, index: int | tuple[int, ...]) -> LinearModel:
         """One parameter set of a batch, by its (flat or multi-) index."""
@@ -535,60 +537,33 @@ def _short(value: float | np.ndarray) -> str:
     return f"{value:g}"
 
 
-def model(
-    name: str | os.PathLike = "motorcycle",
+def of_module(
+    module: ModuleType,
+    source: str,
     params: Mapping[str, object] | str | Path | None = None,
-    **overrides: object,
+    overrides: Mapping[str, object] | None = None,
 ) -> LinearModel:
-    """Make a model with its parameters set.
-
-    Parameters
-    ----------
-    name
-        A shipped model (``motorcycle``, the default, ``half_car``,
-        ``quarter_car``, ... of :data:`motoride.generated.MODELS`), the path of
-        a module ``motoride derive`` wrote, or the path of a model file.
-    params
-        Parameter values: a mapping of name to value, or the path of a TOML file
-        of ``name = value`` lines.  Missing names take their defaults.
-    **overrides
-        Parameter values that take precedence over ``params``, e.g.
-        ``castor_deg=31``.  Arrays broadcast into a batch of models.
-
-    Raises
-    ------
-    ModelError
-        For an unknown model name or a model file that does not derive.
-    ParameterError
-        For an unknown parameter or a value it does not allow (a non-number, a
-        non-finite value, a non-positive mass, inertia, stiffness or length, a
-        negative damping, a castor angle outside [0, 90) degrees).
-
-    Examples
-    --------
-    >>> import motoride
-    >>> bike = motoride.model(castor_deg=31)
-    >>> bike.M.shape
-    (6, 6)
-    """
-    module = generated_module(name)
-    if getattr(module, "KIND", "linear") != "linear":
-        raise ModelError(
-            f"model {os.fspath(name)} is non-linear: make it with motoride.model, which "
-            "gives a NonlinearModel"
-        )
+    """The linear model of a generated module with its parameters set and checked
+    (:func:`motoride.models.make.model` takes the same ``params`` and overrides)."""
     if params is None and not overrides:
-        return _single_set(module, os.fspath(name), _defaults(module))
-    values = resolve(module.MODEL, specs_of(module.PARAMETERS), params, overrides)
+        return _single_set(module, source, _defaults(module))
+    dampers = getattr(module, "DAMPERS", ())
+    values = resolve(module.MODEL, specs_of(module.PARAMETERS), params, overrides, dampers)
     if all(np.ndim(value) == 0 for value in values.values()):
-        return _single_set(module, os.fspath(name), tuple(values.items()))
-    return LinearModel(os.fspath(name), values, module=module)
+        return _single_set(module, source, tuple(values.items()))
+    return LinearModel(source, values, module=module)
+
+
+def remade(source: str, params: Mapping[str, object]) -> LinearModel:
+    """The model ``source`` names, with ``params``: how a pickled model comes back."""
+    return of_module(generated_module(source), source, params)
 
 
 @functools.lru_cache(maxsize=16)
 def _defaults(module: ModuleType) -> tuple:
     """A model module's default parameter set, checked, as ``(name, value)`` pairs."""
-    return tuple(resolve(module.MODEL, specs_of(module.PARAMETERS), None, None).items())
+    dampers = getattr(module, "DAMPERS", ())
+    return tuple(resolve(module.MODEL, specs_of(module.PARAMETERS), None, None, dampers).items())
 
 
 @functools.lru_cache(maxsize=16)

@@ -7,12 +7,12 @@ coordinates may be measured from the unloaded configuration, gravity being in V:
 generated Jacobian, every member of a batch at once), and
 :meth:`NonlinearModel.linearize` gives the :class:`~motoride.models.linear.LinearModel`
 about it, from the generated Jacobians (exact, no differencing), so that every
-linear analysis applies.  :func:`model` makes either kind of model from a name.
+linear analysis applies.  :func:`motoride.models.make.model` makes either kind of
+model from a name.
 """
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -20,16 +20,15 @@ from types import MappingProxyType, ModuleType
 
 import numpy as np
 
-from motoride.errors import EquilibriumError, ModelError, ParameterError
+from motoride.errors import EquilibriumError, ModelError
 from motoride.models import outputs
 from motoride.models.linear import LinearModel
-from motoride.models.linear import model as linear_model
 from motoride.models.linearize import linearized_module
 from motoride.models.loading import generated_module
 from motoride.models.parameters import ParameterSpec, resolve, specs_of
 from motoride.models.parts import Occupant, Output, StopSpec, Wheel
 
-__all__ = ["EQUILIBRIUM_TOL", "NonlinearModel", "is_nonlinear", "model"]
+__all__ = ["EQUILIBRIUM_TOL", "NonlinearModel", "is_nonlinear", "of_module", "remade"]
 
 EQUILIBRIUM_TOL = 1e-12
 """Newton's method stops when no coordinate moves by more than this times its scale
@@ -76,6 +75,8 @@ class NonlinearModel:
         self.wheels = tuple(Wheel(*row) for row in module.WHEELS)
         self.outputs = tuple(Output(*row) for row in module.OUTPUTS)
         self.stops = tuple(StopSpec(*row) for row in getattr(module, "STOPS", ()))
+        self.dampers: tuple = ()  # a non-linear model's dampers are smooth: in its R
+        self.springs: tuple = ()
         self.occupants = tuple(Occupant(*row) for row in module.OCCUPANTS)
         self.comfort_point = module.COMFORT_POINT
         self.mode_names = MappingProxyType(dict(module.MODE_NAMES))
@@ -131,13 +132,13 @@ class NonlinearModel:
         return f"NonlinearModel({self.source!r})"
 
     def __reduce__(self):
-        return (model, (self.source, dict(self.parameters)))
+        return (remade, (self.source, dict(self.parameters)))
 
     # ------------------------------------------------------------ parameters
 
     def with_parameters(self, /, **overrides: object) -> NonlinearModel:
         """A copy with some parameters changed (checked like :func:`motoride.model`)."""
-        return model(self.source, {**self.parameters, **overrides})
+        return of_module(self._module, self.source, {**self.parameters, **overrides})
 
     def subset(self, members) -> NonlinearModel:
         """The parameter sets at flat indices ``members``, as a 1-D batch."""
@@ -477,19 +478,18 @@ class NonlinearModel:
         return LinearModel(self.source, dict(self.parameters), module=linear)
 
 
-def model(
-    name: str | os.PathLike = "motorcycle",
+def of_module(
+    module: ModuleType,
+    source: str,
     params: Mapping[str, object] | str | Path | None = None,
-    **overrides: object,
-) -> LinearModel | NonlinearModel:
-    """Make a model with its parameters set: a :class:`NonlinearModel` for a non-linear
-    module, else a :class:`~motoride.models.linear.LinearModel`
-    (:func:`motoride.models.linear.model`, whose arguments these are)."""
-    module = generated_module(name)
-    if not is_nonlinear(module):
-        return linear_model(name, params, **overrides)
+    overrides: Mapping[str, object] | None = None,
+) -> NonlinearModel:
+    """The non-linear model of a generated module with its parameters set and checked
+    (:func:`motoride.models.make.model` takes the same ``params`` and overrides)."""
     values = resolve(module.MODEL, specs_of(module.PARAMETERS), params, overrides)
-    result = NonlinearModel(os.fspath(name), values, module=module)
-    if not math.prod(result.shape) >= 1:  # pragma: no cover - resolve refuses empty arrays
-        raise ParameterError(f"model {result.name}: an empty batch")
-    return result
+    return NonlinearModel(source, values, module=module)
+
+
+def remade(source: str, params: Mapping[str, object]) -> NonlinearModel:
+    """The model ``source`` names, with ``params``: how a pickled model comes back."""
+    return of_module(generated_module(source), source, params)

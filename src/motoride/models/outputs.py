@@ -12,6 +12,13 @@ One derived quantity is a linear output divided by a constant of the model:
 * ``tyre_load_ratio:<wheel>``: the dynamic tyre load over the wheel's static load
   (dimensionless), for a model that declares gravity.
 
+And one of the model at rest:
+
+* ``static:<output>``: a displacement or named output's value at rest under gravity
+  (``static:deflection:<suspension>``: the suspension's sag, m, negative in compression
+  in models whose deflections are positive in extension), for a model that declares
+  gravity.
+
 This module is the one place that knows these names, their units and meanings,
 the rows ``(C_y, D_y)`` of each, and the one error for a name a model does not
 have (:class:`~motoride.errors.OutputError`, listing the names it has).
@@ -33,6 +40,7 @@ __all__ = [
     "Ratio",
     "check",
     "coordinate_unit",
+    "is_static",
     "meaning",
     "names",
     "ratio",
@@ -63,19 +71,28 @@ one's static state."""
 def static_base(model, name: object) -> str:
     """The output that ``static:<output>`` is of, checked: the model must rest under
     gravity (a linear model's static state, a non-linear one's equilibrium) and the
-    output be a displacement or a named output."""
+    output be a displacement or a named output (a rate at rest is 0); else one
+    :class:`OutputError` line."""
     prefix, _, base = name.partition(":") if isinstance(name, str) else ("", "", "")
-    if prefix != STATIC:
-        raise OutputError(f"output {name!r} is not a static output: write {STATIC}:<output>")
+    quantity = base.partition(":")[0]
+    if prefix != STATIC or quantity in ("velocity", "acceleration") or base not in names(model):
+        rate = quantity in ("velocity", "acceleration")
+        raise OutputError(
+            f"unknown output {name!r} for model {model.name}"
+            + (f" ({quantity} is zero at rest)" if rate else "")
+            + ": allowed are static:<output> "
+            f"with output displacement:<coordinate> or {', '.join(o.key for o in model.outputs)}"
+        )
     if not model.has_gravity:
         raise OutputError(
             f"{name} needs a rest under gravity: model {model.name} declares no gravity"
         )
-    quantity = base.partition(":")[0]
-    if quantity in ("velocity", "acceleration"):
-        raise OutputError(f"{name} is zero at rest: a static output is a displacement or named")
-    check(model, base)
     return base
+
+
+def is_static(name: object) -> bool:
+    """Whether ``name`` is a ``static:<output>``."""
+    return isinstance(name, str) and name.startswith(f"{STATIC}:")
 
 
 def names(model) -> tuple[str, ...]:

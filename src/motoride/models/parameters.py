@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import numbers
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -86,6 +86,7 @@ _RULES = {
     "position": (lambda x: np.ones_like(x, dtype=bool), ""),
     "angle_deg": (lambda x: (x >= 0) & (x < 90), "in [0, 90)"),
     "acceleration": (lambda x: x > 0, "> 0"),
+    "speed": (lambda x: x > 0, "> 0"),
     "force": (lambda x: np.ones_like(x, dtype=bool), ""),
 }
 
@@ -128,8 +129,13 @@ def resolve(
     specs: Mapping[str, ParameterSpec],
     params: Mapping[str, object] | str | Path | None = None,
     overrides: Mapping[str, object] | None = None,
+    dampers: Sequence[Sequence] = (),
 ) -> dict[str, float | np.ndarray]:
     """The full, checked parameter set: defaults, then ``params``, then ``overrides``.
+
+    A damper's bump and rebound coefficients the caller does not give follow its linear
+    coefficient; its linear coefficient, when the caller gives bump or rebound but not
+    it, is their mean (:func:`follow`).
 
     Parameters
     ----------
@@ -142,6 +148,8 @@ def resolve(
         lines (optionally inside a ``[parameters]`` table).
     overrides
         Values that take precedence over ``params``.
+    dampers
+        The generated module's ``DAMPERS`` rows (linear coefficient, bump, rebound first).
 
     Raises
     ------
@@ -170,8 +178,58 @@ def resolve(
                     f"allowed are {', '.join(specs)}"
                 )
             values[name] = specs[name].check(value, where)
+    given = {name for _, source in sources for name in source}
+    follow(values, given, dampers)
     _check_broadcast(values)
     return values
+
+
+def _chains(row) -> list[tuple[str, str]]:
+    """(leader, follower) pairs of a ``DAMPERS`` row, leaders first: bump and rebound
+    follow the linear coefficient, each blow-off slope its side's coefficient."""
+    coefficient, bump, rebound = row[1], row[2], row[3]
+    pairs = [(coefficient, bump), (coefficient, rebound)]
+    blowoffs = row[5:7] if len(row) > 6 else (None, None)
+    return pairs + [
+        (side, b) for side, b in zip((bump, rebound), blowoffs, strict=True) if b is not None
+    ]
+
+
+def follow(
+    values: dict[str, float | np.ndarray], given: set[str], dampers: Sequence[Sequence]
+) -> None:
+    """Set in ``values`` the damper coefficients the caller did not give (``given``):
+    bump and rebound follow the linear coefficient and each blow-off slope its side's
+    coefficient, or, when bump or rebound is given and the linear coefficient is not, the
+    linear coefficient is their mean (the linear damper dissipating as much in a
+    symmetric oscillation below the knee)."""
+    for row in dampers:
+        coefficient, bump, rebound = row[1], row[2], row[3]
+        for leader, follower in _chains(row):
+            if follower not in given:
+                values[follower] = values[leader]
+        if coefficient not in given and (bump in given or rebound in given):
+            values[coefficient] = 0.5 * (values[bump] + values[rebound])
+
+
+def followers(parameters: Mapping[str, object], overrides: Mapping[str, object], dampers):
+    """The names of ``parameters`` that follow another under ``overrides`` (see
+    :func:`follow`): one equal to its leader when the leader changes, a linear
+    coefficient equal to the mean of bump and rebound when one of them changes."""
+    out = set()
+    for row in dampers:
+        coefficient, bump, rebound = row[1], row[2], row[3]
+        moved = set(overrides)
+        b, r = np.asarray(parameters[bump]), np.asarray(parameters[rebound])
+        if coefficient not in moved and (bump in moved or rebound in moved):
+            if np.all(np.asarray(parameters[coefficient]) == 0.5 * (b + r)):
+                out.add(coefficient)
+        for leader, follower in _chains(row):
+            same = np.all(np.asarray(parameters[follower]) == np.asarray(parameters[leader]))
+            if leader in moved and follower not in moved and same:
+                out.add(follower)
+                moved.add(follower)  # and what follows it
+    return out
 
 
 def _check_broadcast(values: Mapping[str, float | np.ndarray]) -> None:

@@ -34,7 +34,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from motoride.models.linear import LinearModel
-from motoride.models.linear import model as make_model
+from motoride.models.make import model as make_model
 from motoride.models.parameters import rear_equivalent
 from motoride.paper.tables import CASTOR_DEG, TABLE2, TABLE2_COLUMNS, TABLE3
 from motoride.roads import Sine

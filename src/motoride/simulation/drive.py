@@ -38,8 +38,8 @@ from motoride.errors import (
     check_positive,
 )
 from motoride.models.linear import LinearModel
+from motoride.models.make import model as make_model
 from motoride.models.nonlinear import NonlinearModel
-from motoride.models.nonlinear import model as make_model
 from motoride.models.statics import riding_state
 from motoride.roads.basic import Sine, begins_in_equilibrium
 from motoride.roads.iso8608 import Amplitudes, RandomRoad, RoadSpectrum, random_profile
@@ -48,6 +48,7 @@ from motoride.simulation.contact_response import ContactResponse
 from motoride.simulation.elements import CONTACTS, MIN_FLIGHT, Stop, declared_stops, parse_stop
 from motoride.simulation.grid import DT, T_END, aligned_step, check_step, time_grid
 from motoride.simulation.metrics import STATIC_KINDS, Metrics, combine, parse
+from motoride.simulation.pieces import has_pieces
 from motoride.simulation.response import Response
 from motoride.simulation.streaming import stream_metrics
 from motoride.simulation.switched import switched_metrics
@@ -141,7 +142,7 @@ class Drive:
     @property
     def switched(self) -> bool:
         """Whether a tyre may lift or a stop act: the event-driven solver's runs."""
-        if self.contact == "unilateral":
+        if self.contact == "unilateral" or has_pieces(self.model):
             return True
         return bool(self.model.stops) if self.stops is None else bool(self.stops)
 
@@ -193,7 +194,11 @@ class Drive:
             return self._nonlinear_response()
         if self.switched:
             if model.shape:
-                why = "declares stops" if self.stops is None else "has unilateral elements"
+                why = (
+                    "has unilateral or piecewise-linear elements"
+                    if self.stops is not None or has_pieces(model)
+                    else "declares stops"
+                )
                 raise SimulationError(
                     f"model {model.name} {why}: its histories are solved one parameter "
                     "set at a time: simulate model.member(i), ask for metrics, or pass stops=()"

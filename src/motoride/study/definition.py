@@ -55,7 +55,7 @@ from motoride.errors import MotorideError, StudyError, shown
 from motoride.files import READ_LIMIT, read_text
 from motoride.generated import MODELS
 from motoride.models.loading import content_of
-from motoride.models.nonlinear import model as make_model
+from motoride.models.make import model as make_model
 from motoride.models.parameters import parse_toml, resolve
 from motoride.roads.options import PROFILE_LIMIT, make_road
 from motoride.simulation.metrics import parse as parse_metrics
