@@ -25,6 +25,7 @@ KINDS = {
     "length": ("m", "positive"),
     "position": ("m", "finite"),
     "angle_deg": ("deg", "angle in [0, 90)"),
+    "ratio": ("1", "non-negative"),
 }
 """Parameter kinds, their SI unit and the validation rule applied at run time."""
 

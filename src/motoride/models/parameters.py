@@ -85,6 +85,7 @@ _RULES = {
     "length": (lambda x: x > 0, "> 0"),
     "position": (lambda x: np.ones_like(x, dtype=bool), ""),
     "angle_deg": (lambda x: (x >= 0) & (x < 90), "in [0, 90)"),
+    "ratio": (lambda x: x >= 0, ">= 0"),
 }
 
 
