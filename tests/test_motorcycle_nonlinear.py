@@ -54,7 +54,7 @@ def symbolic():
     place = {**{x: 0 for x in u + q}}
 
     def at_rest(matrix):
-        matrix = matrix.subs(rest).subs(place)
+        matrix = matrix.xreplace(rest).xreplace(place)
         for symbol, definition in reversed(model.definitions):
             matrix = matrix.xreplace({symbol: definition})
         return matrix
@@ -149,7 +149,6 @@ def test_the_rear_progression_changes_nothing_at_static(symbolic, linear):
     _check(symbolic, linear, {**defaults, "progression_sr": 2.5, "travel_sr": 0.07})
 
 
-@pytest.mark.slow
 def test_random_parameter_sets(symbolic, linear):
     _, names, defaults = symbolic
     rng = np.random.default_rng(20261220)
