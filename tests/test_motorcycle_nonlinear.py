@@ -161,3 +161,98 @@ def test_random_parameter_sets(symbolic, linear):
         values["x_v"] = float(rng.uniform(-0.6, 0.6))
         values["progression_sr"] = float(rng.uniform(0.0, 3.0))
         _check(symbolic, linear, values)
+
+
+# ---------------------------------------------------------------- the runtime
+
+
+@pytest.fixture(scope="module")
+def motoride():
+    import motoride
+
+    return motoride
+
+
+def _runtime_matrices(bike):
+    return {key: np.asarray(getattr(bike, key)) for key in ("M", "C", "K", "K_u", "C_u")}
+
+
+def test_the_equilibrium_is_the_reference(motoride):
+    bike = motoride.model("motorcycle_nonlinear", castor_deg=np.array([0.0, 27.0, 45.0]))
+    np.testing.assert_allclose(bike.equilibrium(), 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("castor_deg", [0.0, 27.0, 35.0])
+def test_linearize_is_the_linear_motorcycle(motoride, symbolic, castor_deg):
+    _, _, defaults = symbolic
+    values = {**defaults, "castor_deg": castor_deg}
+    linearised = _runtime_matrices(
+        motoride.model("motorcycle_nonlinear", castor_deg=castor_deg).linearize()
+    )
+    paper = _runtime_matrices(motoride.model("motorcycle", castor_deg=castor_deg))
+    paper["K"] = paper["K"] + _fork_geometric_stiffness(values)
+    for key in paper:
+        _close(linearised[key], paper[key], key)
+    if castor_deg == 0.0:
+        assert np.abs(_fork_geometric_stiffness(values)).max() == 0.0
+
+
+def test_linearize_a_batch_of_random_designs(motoride, symbolic):
+    _, _, defaults = symbolic
+    rng = np.random.default_rng(7)
+    varied = {
+        "k_1": rng.uniform(1e4, 3e4, 8),
+        "c_sr": rng.uniform(500, 3000, 8),
+        "m_s": rng.uniform(120, 260, 8),
+        "a": rng.uniform(0.5, 0.9, 8),
+        "x_v": rng.uniform(-0.5, 0.5, 8),
+        "castor_deg": rng.uniform(0, 40, 8),
+        "progression_sr": rng.uniform(0, 2, 8),
+    }
+    linearised = _runtime_matrices(motoride.model("motorcycle_nonlinear", **varied).linearize())
+    linear_args = {k: v for k, v in varied.items() if k != "progression_sr"}
+    paper = _runtime_matrices(motoride.model("motorcycle", **linear_args))
+    for k in range(8):
+        values = {**defaults, **{name: float(v[k]) for name, v in varied.items()}}
+        expected = dict(paper)
+        for key in ("M", "C", "K_u", "C_u"):
+            _close(linearised[key][k], expected[key][k], key)
+        _close(linearised["K"][k], expected["K"][k] + _fork_geometric_stiffness(values), "K")
+
+
+def _bump_difference(motoride, nonlinear, linear, height):
+    from motoride.roads import Bump
+
+    road = Bump(height=height, length=1.0)
+    a = motoride.simulate(nonlinear, road, t_end=0.6, dt=2e-3)
+    b = motoride.simulate(linear, road, t_end=0.6, dt=2e-3)
+    names = ("z_h", "z_s", "theta", "z_usf")
+    return max(
+        float(np.abs(a.acceleration[q] - b.acceleration[q]).max() / np.abs(b.acceleration[q]).max())
+        for q in names
+    )
+
+
+def test_small_bumps_approach_the_linear_motorcycle_as_height_squared(motoride):
+    """Without rake the linearisation is the paper's: the relative difference of the
+    histories falls like the height (the absolute one like its square)."""
+    nonlinear = motoride.model("motorcycle_nonlinear", castor_deg=0.0)
+    linear = motoride.model("motorcycle", castor_deg=0.0)
+    heights = (4e-3, 2e-3, 1e-3)
+    gaps = [_bump_difference(motoride, nonlinear, linear, h) for h in heights]
+    assert gaps[0] < 0.05
+    for big, small in zip(gaps, gaps[1:], strict=False):
+        assert 1.8 < big / small < 2.2, gaps
+
+
+@pytest.mark.slow
+def test_at_the_papers_castor_they_approach_the_linearisation(motoride):
+    nonlinear = motoride.model("motorcycle_nonlinear")
+    gaps = [
+        _bump_difference(motoride, nonlinear, nonlinear.linearize(), h) for h in (4e-3, 1e-3)
+    ]
+    assert 3.6 < gaps[0] / gaps[1] < 4.4, gaps
+    # ... and not the paper's linear model: the fork's rake stays at every height.
+    paper = motoride.model("motorcycle")
+    tiny = _bump_difference(motoride, nonlinear, paper, 1e-4)
+    assert tiny > 1e-3

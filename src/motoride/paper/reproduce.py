@@ -10,6 +10,7 @@ import numpy as np
 
 from motoride import files
 from motoride.paper import castor as paper
+from motoride.paper import nonlinear
 from motoride.paper.tables import TABLE2, TABLE2_COLUMNS, TABLE3, TEXT_UNITS, TEXT_VALUES
 from motoride.simulation import simulate
 
@@ -104,9 +105,15 @@ def reproduce(out_dir: str | Path = "results") -> dict:
     ode45_steps = paper.rerun_with_ode45(output="steps")
     ode45_grid = paper.rerun_with_ode45(output="grid")
     report = _report(result, physical, scores, ode45_steps, ode45_grid, draw)
+    # The non-linear motorcycle beside the linear one, when it is shipped.
+    section = nonlinear.compute() if nonlinear.available() else None
+    if section is not None:
+        report += "\n".join(nonlinear.report_lines(section, result)) + "\n"
 
     def build(out: Path) -> None:
         _write_tables(out, result, scores)
+        if section is not None:
+            _write_csv(out / "nonlinear.csv", *nonlinear.csv_rows(section, result))
         if draw:
             _draw(out, result, physical)
         (out / "report.md").write_text(report)

@@ -1,0 +1,256 @@
+"""The non-linear motorcycle against PyDy's route: SymPy's LagrangesMethod, PyDy's
+generated right-hand side (``generate_ode_function``) and ``solve_ivp``.
+
+Three figures, each beside its peer in the same run: the paper's case (10 s of the
+sinusoid) through ``motoride.simulate`` against ``solve_ivp`` on PyDy's function and
+against the linear exact engine; the right-hand side and its Jacobian for 1,000
+designs at once against a loop of PyDy's function; and deriving the non-linear
+motorcycle (``motoride.derivation.codegen motorcycle_nonlinear``) against
+``import sympy``.
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+
+import common
+from common import best_of, run_command, run_python, verdict
+
+MODEL = "motorcycle_nonlinear"
+
+
+def _pydy_function():
+    """PyDy's right-hand side of the model file's equations, and what it takes.
+
+    Returns ``(rhs, constants, road)``: ``rhs(x, t, r, p)`` as PyDy makes it, the
+    parameter values in its order (Table 1) and ``road(t) -> (u, u')`` of the
+    paper's sinusoid, the same the drive path gives motoride.
+    """
+    import importlib.util
+
+    import numpy as np
+    import sympy as sp
+    from pydy.codegen.ode_function_generators import generate_ode_function
+    from sympy.physics.mechanics import LagrangesMethod, dynamicsymbols
+
+    import motoride
+    from motoride.roads import Sine
+    from motoride.simulation.drive import drive
+
+    path = common.ROOT / "derivation" / "models" / f"{MODEL}.py"
+    spec = importlib.util.spec_from_file_location("bench_model_file", path)
+    source = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(source)
+    model = source.MODEL
+    t = dynamicsymbols._t
+    q = list(model.coordinates)
+    inputs = list(model.inputs)
+    method = LagrangesMethod(source.T - source.V, q)
+    method.form_lagranges_equations()
+    forcing = method.forcing - sp.Matrix([sp.diff(source.R, x.diff(t)) for x in q])
+    mass = method.mass_matrix
+    speeds = dynamicsymbols(" ".join(f"w_{k}" for k in range(len(q))))
+    rates = dynamicsymbols(" ".join(f"r_{k}" for k in range(len(inputs))))
+    swap = {x.diff(t): w for x, w in zip(q, speeds, strict=True)}
+    swap.update({u.diff(t): r for u, r in zip(inputs, rates, strict=True)})
+
+    def closed(expr):
+        expr = expr.xreplace(swap)
+        for symbol, definition in reversed(model.definitions):
+            expr = expr.xreplace({symbol: definition})
+        return expr
+
+    constants = [p.symbol for p in model.parameters]
+    rhs = generate_ode_function(
+        closed(forcing),
+        q,
+        speeds,
+        constants,
+        mass_matrix=closed(mass),
+        coordinate_derivatives=sp.Matrix(speeds),
+        specifieds=inputs + rates,
+        generator="lambdify",
+    )
+    values = np.array([float(p.default) for p in model.parameters])
+    excitation = drive(motoride.model("motorcycle"), Sine()).excitation  # the same wheelbase
+
+    def road(time):
+        return excitation.U(np.atleast_1d(time))[0]
+
+    return rhs, values, road
+
+
+def bench_nonlinear() -> list[str]:
+    """The non-linear paper case, batch evaluation and derivation against PyDy and SymPy."""
+    import time
+
+    import numpy as np
+    from scipy.integrate import solve_ivp
+
+    import motoride
+    from motoride.roads import Sine
+
+    start = time.perf_counter()
+    rhs, values, road = _pydy_function()
+    pydy_build = time.perf_counter() - start
+
+    t_end = 1.0 if common.SMOKE else 10.0
+    dt = 1e-3
+    grid = np.linspace(0.0, t_end, round(t_end / dt) + 1)
+    bike = motoride.model(MODEL)
+    linear = motoride.model("motorcycle")
+    n = bike.n
+
+    def ours():
+        return motoride.simulate(bike, Sine(), t_end=t_end, dt=dt)
+
+    def exact_linear():
+        return motoride.simulate(linear, Sine(), t_end=t_end, dt=dt)
+
+    def pydy(rtol):
+        def run():
+            return solve_ivp(
+                lambda s, x: rhs(x, s, road(s), values),
+                (0.0, t_end),
+                np.zeros(2 * n),
+                method="Radau",
+                t_eval=grid,
+                rtol=rtol,
+                atol=rtol * 1e-3,
+            )
+
+        return run
+
+    # Accuracy against one tight reference on PyDy's function (LSODA at 1e-12).
+    reference = solve_ivp(
+        lambda s, x: rhs(x, s, road(s), values),
+        (0.0, t_end),
+        np.zeros(2 * n),
+        method="LSODA",
+        t_eval=grid,
+        rtol=1e-12,
+        atol=1e-15,
+    ).y.T
+    scale = np.abs(reference).max(axis=0)
+
+    def error(x):
+        return float((np.abs(x - reference).max(axis=0) / scale).max())
+
+    repeats = 1 if common.SMOKE else 3
+    ours_time = best_of(ours, repeats)
+    linear_time = best_of(exact_linear, 5)
+    response = ours()
+    ours_x = np.concatenate(
+        [
+            np.stack([response.displacement[c] for c in bike.coordinates], axis=-1),
+            np.stack([response.velocity[c] for c in bike.coordinates], axis=-1),
+        ],
+        axis=-1,
+    )
+    ours_error = error(ours_x)
+    rtol_pydy = 1e-10
+    pydy_time = best_of(pydy(rtol_pydy), 1 if common.SMOKE else 2)
+    pydy_error = error(pydy(rtol_pydy)().y.T)
+
+    # RHS and Jacobian for many designs at once against a loop of PyDy's function.
+    designs = 20 if common.SMOKE else 1000
+    rng = np.random.default_rng(1)
+    names = [p for p in bike.parameters]
+    spread = {name: float(bike.parameters[name]) for name in names}
+    batch = motoride.model(
+        MODEL,
+        k_1=spread["k_1"] * rng.uniform(0.7, 1.3, designs),
+        c_1=spread["c_1"] * rng.uniform(0.7, 1.3, designs),
+        k_sr=spread["k_sr"] * rng.uniform(0.7, 1.3, designs),
+        castor_deg=rng.uniform(22.0, 32.0, designs),
+    )
+    order = list(bike.parameters)
+    table = np.tile(values, (designs, 1))
+    for key in ("k_1", "c_1", "k_sr", "castor_deg"):
+        table[:, order.index(key)] = np.asarray(batch.parameters[key])
+    x = np.concatenate([rng.normal(0, 0.01, n), rng.normal(0, 0.1, n)])
+    U = road(0.3)
+    u, ud = U[: len(bike.inputs)], U[len(bike.inputs) :]
+    xs = np.broadcast_to(x, (designs, 2 * n))
+
+    def ours_batch():
+        return batch.state_derivative(xs, u, ud), batch.state_jacobian(xs, u, ud)
+
+    step = 1e-7
+
+    def pydy_loop():
+        out = []
+        for row in table:
+            f0 = rhs(x, 0.3, U, row)
+            jac = np.empty((2 * n, 2 * n))
+            for k in range(2 * n):
+                shifted = x.copy()
+                shifted[k] += step
+                jac[:, k] = (rhs(shifted, 0.3, U, row) - f0) / step
+            out.append((f0, jac))
+        return out
+
+    def pydy_rhs_loop():
+        return [rhs(x, 0.3, U, row) for row in table]
+
+    def ours_rhs():
+        return batch.state_derivative(xs, u, ud)
+
+    batch_time = best_of(ours_batch, 3)
+    loop_time = best_of(pydy_loop, 1 if common.SMOKE else 2)
+    rhs_time = best_of(ours_rhs, 3)
+    rhs_loop_time = best_of(pydy_rhs_loop, 1 if common.SMOKE else 2)
+    ours_f, ours_J = ours_batch()
+    pydy_f = np.array(pydy_rhs_loop())
+    rhs_gap = float(np.abs(ours_f - pydy_f).max() / np.abs(pydy_f).max())
+
+    # Deriving the model, each in a fresh interpreter.
+    sympy_time = best_of(lambda: run_python("import sympy"), 3)
+    with tempfile.TemporaryDirectory() as folder:
+        command = [sys.executable, "-m", "motoride.derivation.codegen", MODEL, "--out-dir", folder]
+        derive_time = best_of(lambda: run_command(*command), 1 if common.SMOKE else 3)
+
+    within = ours_time < 50 * linear_time
+    faster = ours_time < pydy_time
+    batched = loop_time > 20 * batch_time
+    return [
+        "## The non-linear motorcycle",
+        "",
+        f"The paper's case ({t_end:g} s of the sinusoid, {grid.size} samples) on the non-linear "
+        "motorcycle through `motoride.simulate` (Radau on the generated Jacobian) against "
+        "`solve_ivp` (Radau, its own finite-difference Jacobian) on PyDy's generated "
+        "right-hand side of the same energies (SymPy's LagrangesMethod, "
+        f"`generate_ode_function`, lambdify; built in {pydy_build:.1f} s), and against the "
+        "linear model's exact engine. Errors: largest over the states of |x - x_ref| / "
+        "max|x_ref|, the reference LSODA at rtol 1e-12 on PyDy's function. Targets: within "
+        f"50x the linear exact engine ({verdict(within)}), faster than the PyDy route "
+        f"({verdict(faster)}).",
+        "",
+        "| route | wall time (s) | ratio to motoride | error |",
+        "|---|---|---|---|",
+        f"| motoride, non-linear | {ours_time:.3f} | 1.0 | {ours_error:.1e} |",
+        f"| solve_ivp Radau (rtol {rtol_pydy:g}) on PyDy's function | {pydy_time:.3f} | "
+        f"{pydy_time / ours_time:.1f} | {pydy_error:.1e} |",
+        f"| motoride, linear model, exact engine | {linear_time:.4f} | "
+        f"{linear_time / ours_time:.3f} | - |",
+        "",
+        f"The right-hand side x' and its Jacobian for {designs} designs (fork, rear and castor "
+        "varied) in one call of the generated module, against a loop of PyDy's function "
+        "(its right-hand side and a forward-difference Jacobian, as solve_ivp would form "
+        f"it). Target: at least 20x faster ({verdict(batched)}). The two right-hand sides "
+        f"agree to {rhs_gap:.1e}.",
+        "",
+        "| evaluation | motoride, batched (s) | PyDy, loop (s) | ratio |",
+        "|---|---|---|---|",
+        f"| x' and its Jacobian | {batch_time:.4f} | {loop_time:.3f} | "
+        f"{loop_time / batch_time:.0f} |",
+        f"| x' alone | {rhs_time:.4f} | {rhs_loop_time:.3f} | {rhs_loop_time / rhs_time:.0f} |",
+        "",
+        "| derivation, fresh process | wall time (s) | ratio to `import sympy` |",
+        "|---|---|---|",
+        f"| `python -c 'import sympy'` | {sympy_time:.2f} | 1.0 |",
+        f"| `python -m motoride.derivation.codegen {MODEL}` | {derive_time:.2f} | "
+        f"{derive_time / sympy_time:.1f} |",
+        "",
+    ]

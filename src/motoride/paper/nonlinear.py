@@ -1,0 +1,259 @@
+"""The castor-angle study on the non-linear motorcycle: how far the paper's linearisation holds.
+
+``motorcycle_nonlinear`` is the paper's machine at finite motion (exact pitch, the
+fork sliding along the raked steering axis, gravity and preloads, a rear whose rate
+may rise with travel).  This module puts it beside the linear ``motorcycle``:
+
+* the peak accelerations of both over single bumps of rising height (the paper's
+  speed, a 0.5 m cosine bump), so that the height where they part is seen;
+* Tables 2 and 3 of the non-linear model, on the paper's road and reading;
+* a 50 mm bump in detail, with a rising-rate rear beside the linear one;
+* the one term by which the linearisation differs (the fork's geometric stiffness).
+
+It runs only when the non-linear model is shipped (:func:`available`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from motoride.paper import castor as paper
+from motoride.paper.tables import TABLE2, TABLE2_COLUMNS, TABLE3
+from motoride.roads import Bump
+from motoride.simulation import simulate
+
+MODEL = "motorcycle_nonlinear"
+BUMP_HEIGHTS_MM = (5, 10, 25, 50, 75, 100)
+"""Heights of the bumps of the sweep, mm (0.5 m long, at the paper's 13.88 m/s)."""
+BUMP_T_END = 2.0
+"""Seconds after the front wheel meets a bump: the ride has settled."""
+PROGRESSIVE = {"progression_sr": 1.0, "travel_sr": 0.1}
+"""A rising-rate rear for the 50 mm bump: the rate doubles over 100 mm of bump."""
+BUMP_ROWS = (
+    # label, quantity, name, kind, unit
+    ("rider, largest |acceleration|", "acceleration", "z_h", "abs", "m/s^2"),
+    ("seat, largest |acceleration|", "acceleration", "z_v", "abs", "m/s^2"),
+    ("body pitch, largest |acceleration|", "acceleration", "theta", "abs", "rad/s^2"),
+    ("front deflection, most compressed", "deflection", "front", "min", "m"),
+    ("rear deflection, most compressed", "deflection", "rear", "min", "m"),
+    ("front tyre, largest load change", "tyre_load", "front", "abs", "N"),
+)
+
+
+def available() -> bool:
+    """True when the non-linear motorcycle's generated module is shipped."""
+    from motoride.models.loading import MODELS
+
+    return MODEL in MODELS
+
+
+def _model(**overrides):
+    from motoride.models.nonlinear import model
+
+    return model(MODEL, x_v=paper.SEAT_POSITIONS["matrices"], **overrides)
+
+
+def _linear(**overrides):
+    from motoride.models.linear import model
+
+    return model("motorcycle", x_v=paper.SEAT_POSITIONS["matrices"], **overrides)
+
+
+def _peak(response, quantity: str, name: str, kind: str) -> float:
+    return float(np.atleast_1d(response.peak(quantity, name, kind=kind).value)[0])
+
+
+def bump_sweep(heights_mm=BUMP_HEIGHTS_MM) -> dict[str, np.ndarray]:
+    """Largest |acceleration| of the rider, seat and pitch over each bump, both models.
+
+    Returns ``{"height_mm", "<q>_linear", "<q>_nonlinear"}`` for q in z_h, z_v, theta,
+    each of shape (len(heights_mm),).
+    """
+    nonlinear, linear = _model(), _linear()
+    names = ("z_h", "z_v", "theta")
+    out = {f"{q}_{kind}": [] for q in names for kind in ("linear", "nonlinear")}
+    for height in heights_mm:
+        road = Bump(height=height / 1000.0)
+        for kind, bike in (("linear", linear), ("nonlinear", nonlinear)):
+            response = simulate(bike, road, t_end=BUMP_T_END, dt=paper.DT)
+            for q in names:
+                out[f"{q}_{kind}"].append(_peak(response, "acceleration", q, "abs"))
+    result = {key: np.array(values) for key, values in out.items()}
+    result["height_mm"] = np.array(heights_mm, dtype=float)
+    return result
+
+
+def tables(castor_deg=paper.CASTOR_DEG) -> dict[str, np.ndarray]:
+    """Tables 2 and 3 of the non-linear model, the paper's road and reading, one batch."""
+    from motoride.comfort import weighted_rms
+
+    castor = np.asarray(castor_deg, dtype=float)
+    reading = paper.PAPER_READING
+    response = simulate(_model(castor_deg=castor), reading.road(), t_end=paper.T_END, dt=paper.DT)
+    result = {c: paper.peak_values(response, c, reading.peak) for c in TABLE2_COLUMNS}
+    a_h = response.acceleration["z_h"]
+    result["z_h_rms"] = np.atleast_1d(np.sqrt(np.mean(a_h**2, axis=-1)))
+    result["wk_rms"] = np.atleast_1d(weighted_rms("Wk", a_h, paper.DT))
+    return result
+
+
+def bump_detail() -> dict[str, list[float]]:
+    """The 50 mm bump: each of :data:`BUMP_ROWS` for the linear model, the non-linear one
+    and the non-linear one with the rising-rate rear of :data:`PROGRESSIVE`."""
+    road = Bump(height=0.05)
+    bikes = {"linear": _linear(), "nonlinear": _model(), "progressive": _model(**PROGRESSIVE)}
+    out = {}
+    for key, bike in bikes.items():
+        response = simulate(bike, road, t_end=BUMP_T_END, dt=paper.DT)
+        out[key] = [_peak(response, q, name, kind) for _, q, name, kind, _ in BUMP_ROWS]
+    return out
+
+
+def geometric_stiffness() -> dict[str, float]:
+    """The linearisation's stiffness against the paper's, and the pitch and bounce
+    frequencies each gives (Hz), at Table 1 and 27 degrees."""
+    linearised, linear = _model().linearize(), _linear()
+    dK = np.asarray(linearised.K) - np.asarray(linear.K)
+    frequencies = {}
+    for key, bike in (("linearised", linearised), ("paper", linear)):
+        eigenvalues = np.linalg.eigvals(bike.state_space().A)
+        frequencies[key] = np.sort(np.abs(eigenvalues[eigenvalues.imag > 0]) / (2 * np.pi))
+    z_s, theta = linear.index("z_s"), linear.index("theta")
+    return {
+        "dK_z_s_theta": float(dK[z_s, theta]),
+        "K_z_s_theta": float(np.asarray(linear.K)[z_s, theta]),
+        "dK_theta_theta": float(dK[theta, theta]),
+        "K_theta_theta": float(np.asarray(linear.K)[theta, theta]),
+        "frequency_shift": float(np.abs(frequencies["linearised"] / frequencies["paper"] - 1).max()),
+    }
+
+
+def compute() -> dict:
+    """Everything the section reports (about the time of one more study)."""
+    return {
+        "sweep": bump_sweep(),
+        "tables": tables(),
+        "bump": bump_detail(),
+        "stiffness": geometric_stiffness(),
+    }
+
+
+def csv_rows(section: dict, linear: paper.StudyResult) -> tuple[list[str], list[list]]:
+    """``nonlinear.csv``: Tables 2 and 3 of both models, by castor angle."""
+    header = ["castor_deg"]
+    for column in (*TABLE2_COLUMNS, "z_h_rms"):
+        header += [f"linear_{column}", f"nonlinear_{column}"]
+    rows = []
+    linear_values = {**linear.table2, "z_h_rms": linear.plain_rms}
+    for k, castor in enumerate(int(c) for c in linear.castor_deg):
+        row = [castor]
+        for column in (*TABLE2_COLUMNS, "z_h_rms"):
+            row += [f"{linear_values[column][k]:.6f}", f"{section['tables'][column][k]:.6f}"]
+        rows.append(row)
+    return header, rows
+
+
+def report_lines(section: dict, linear: paper.StudyResult) -> list[str]:
+    """The report's section on the non-linear motorcycle."""
+    sweep, nonlinear, bump, stiffness = (
+        section[key] for key in ("sweep", "tables", "bump", "stiffness")
+    )
+    castor = [int(c) for c in linear.castor_deg]
+    ratio = sweep["z_h_nonlinear"] / sweep["z_h_linear"] - 1
+    lines = [
+        "",
+        "## The non-linear motorcycle: how far the linearisation holds",
+        "",
+        "`motorcycle_nonlinear` is the same machine (Table 1) at finite motion: the body "
+        "pitches through sin and cos, the front wheel slides along the steering axis raked at "
+        "the castor angle, gravity and the springs' preloads are in V, and the rear's rate may "
+        "rise with travel (here it does not, unless said). Its equilibrium is the paper's "
+        "reference, level; its linearisation there has the paper's M, C, K_u and C_u exactly "
+        "and the paper's K but for the fork's geometric stiffness: the fork carries the front's "
+        "static load along an axis that pitches with the body, which adds "
+        f"{stiffness['dK_z_s_theta']:.0f} N/rad to K[z_s, theta] "
+        f"({_pct(stiffness['dK_z_s_theta'] / stiffness['K_z_s_theta'])}) and "
+        f"{stiffness['dK_theta_theta']:.0f} N m/rad to K[theta, theta] "
+        f"({_pct(stiffness['dK_theta_theta'] / stiffness['K_theta_theta'])}); the natural "
+        f"frequencies move by at most {100 * stiffness['frequency_shift']:.2f} %.",
+        "",
+        "Single cosine bumps 0.5 m long at the paper's 13.88 m/s, 2 s each, both models; "
+        "largest |acceleration| (the tyres are kept on the road by both):",
+        "",
+        "| bump, mm | rider linear m/s^2 | rider non-linear | diff | seat linear | seat "
+        "non-linear | pitch linear rad/s^2 | pitch non-linear |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for k, height in enumerate(sweep["height_mm"]):
+        lines.append(
+            f"| {height:g} | {sweep['z_h_linear'][k]:.4f} | {sweep['z_h_nonlinear'][k]:.4f} | "
+            f"{_pct(ratio[k])} | {sweep['z_v_linear'][k]:.4f} | "
+            f"{sweep['z_v_nonlinear'][k]:.4f} | {sweep['theta_linear'][k]:.4f} | "
+            f"{sweep['theta_nonlinear'][k]:.4f} |"
+        )
+    small = np.abs(ratio[:2])
+    lines += [
+        "",
+        f"Over the smallest bumps the two differ by {_pct(small.max())} at most, the "
+        "linearisation's own difference (the fork's geometric stiffness); the difference "
+        f"grows to {_pct(ratio[-1])} at {sweep['height_mm'][-1]:g} mm.",
+        "",
+        "Tables 2 and 3 on the non-linear model (the paper's 25 mm sinusoid and reading):",
+        "",
+        "| castor, deg | z_s linear | non-linear | z_v linear | non-linear | z_h linear | "
+        "non-linear | theta linear | non-linear | r.m.s. linear | non-linear | paper's r.m.s. |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for k, c in enumerate(castor):
+        cells = [str(c)]
+        for column in TABLE2_COLUMNS:
+            cells += [f"{linear.table2[column][k]:.4f}", f"{nonlinear[column][k]:.4f}"]
+        cells += [
+            f"{linear.plain_rms[k]:.4f}",
+            f"{nonlinear['z_h_rms'][k]:.4f}",
+            f"{TABLE3[c]:.3f}",
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    worst = max(
+        float(np.abs(nonlinear[c] / linear.table2[c] - 1).max()) for c in TABLE2_COLUMNS
+    )
+    worst_rms = float(np.abs(nonlinear["z_h_rms"] / linear.plain_rms - 1).max())
+    printed = float(
+        max(abs(nonlinear[c][k] / TABLE2[castor[k]][j] - 1) for j, c in enumerate(TABLE2_COLUMNS)
+            for k in range(len(castor)))
+    )
+    lines += [
+        "",
+        f"On the paper's road the non-linear peaks differ from the linear ones by at most "
+        f"{100 * worst:.2f} % and the r.m.s. by {100 * worst_rms:.2f} % (from the printed "
+        f"Table 2 by {100 * printed:.2f} %): at 25 mm the paper's linearisation holds.",
+        "",
+        "The 50 mm bump in detail (largest values over 2 s; a rising-rate rear: the rate "
+        "doubles over 100 mm of bump):",
+        "",
+        "| quantity | unit | linear | non-linear | non-linear, rising-rate rear |",
+        "|---|---|---|---|---|",
+    ]
+    for k, (label, _, _, _, unit) in enumerate(BUMP_ROWS):
+        lines.append(
+            f"| {label} | {unit} | {bump['linear'][k]:.4g} | {bump['nonlinear'][k]:.4g} | "
+            f"{bump['progressive'][k]:.4g} |"
+        )
+    return lines
+
+
+def _pct(value: float) -> str:
+    return f"{100 * value:+.2f} %"
+
+
+__all__ = [
+    "BUMP_HEIGHTS_MM",
+    "available",
+    "bump_detail",
+    "bump_sweep",
+    "compute",
+    "csv_rows",
+    "geometric_stiffness",
+    "report_lines",
+    "tables",
+]
