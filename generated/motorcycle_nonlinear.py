@@ -275,6 +275,9 @@ MODE_NAMES = {
 }
 """Name of a mode by the coordinate holding most of its kinetic energy."""
 
+MASS_MATRIX_CONSTANT = False
+"""Whether M depends on the parameters alone (not on q or u)."""
+
 GRAVITY = None
 """A non-linear model holds its gravity in V (no separate ``gravity_force``)."""
 

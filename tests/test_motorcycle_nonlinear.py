@@ -40,7 +40,9 @@ def linear():
 @pytest.fixture(scope="module")
 def symbolic():
     """The equilibrium's matrices as functions of the parameters, from SymPy alone."""
-    source = _load(ROOT / "derivation" / "models" / "motorcycle_nonlinear.py", "nl_motorcycle_file")
+    source = _load(
+        ROOT / "derivation" / "models" / "motorcycle_nonlinear.py", "nl_motorcycle_file"
+    )
     model = source.MODEL
     q = list(model.coordinates)
     u = list(model.inputs)
@@ -94,9 +96,14 @@ def _linear_matrices(linear, values):
 
 
 def _fork_geometric_stiffness(values):
-    """-F_1 d2(s_f)/dq2 at the equilibrium, by hand: s_f = (z_s + a sin th - z_usf)/cos(eps + th)."""
+    """-F_1 d2(s_f)/dq2 at the equilibrium, by hand.
+
+    From s_f = (z_s + a sin(theta) - z_usf) / cos(eps + theta) and F_1 = W_f cos(eps).
+    """
     g, a, b, x_v = values["g"], values["a"], values["b"], values["x_v"]
-    front_load = (values["m_s"] * g * b + (values["m_v"] + values["m_h"]) * g * (b + x_v)) / (a + b)
+    front_load = (values["m_s"] * g * b + (values["m_v"] + values["m_h"]) * g * (b + x_v)) / (
+        a + b
+    )
     rake = front_load * np.tan(np.radians(values["castor_deg"]))
     dK = np.zeros((6, 6))
     z_usf, z_s, theta = 0, 3, 4
@@ -228,7 +235,9 @@ def _bump_difference(motoride, nonlinear, linear, height):
     b = motoride.simulate(linear, road, t_end=0.6, dt=2e-3)
     names = ("z_h", "z_s", "theta", "z_usf")
     return max(
-        float(np.abs(a.acceleration[q] - b.acceleration[q]).max() / np.abs(b.acceleration[q]).max())
+        float(
+            np.abs(a.acceleration[q] - b.acceleration[q]).max() / np.abs(b.acceleration[q]).max()
+        )
         for q in names
     )
 
@@ -248,9 +257,7 @@ def test_small_bumps_approach_the_linear_motorcycle_as_height_squared(motoride):
 @pytest.mark.slow
 def test_at_the_papers_castor_they_approach_the_linearisation(motoride):
     nonlinear = motoride.model("motorcycle_nonlinear")
-    gaps = [
-        _bump_difference(motoride, nonlinear, nonlinear.linearize(), h) for h in (4e-3, 1e-3)
-    ]
+    gaps = [_bump_difference(motoride, nonlinear, nonlinear.linearize(), h) for h in (4e-3, 1e-3)]
     assert 3.6 < gaps[0] / gaps[1] < 4.4, gaps
     # ... and not the paper's linear model: the fork's rake stays at every height.
     paper = motoride.model("motorcycle")

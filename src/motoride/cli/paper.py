@@ -32,11 +32,12 @@ def derive(args: argparse.Namespace) -> int:
 def reproduce(args: argparse.Namespace) -> int:
     from motoride.paper.reproduce import reproduce as run
 
-    result = run(args.out)
+    result = run(args.out, nonlinear_section=args.nonlinear)
     if args.json:
         emit_json(result["tables"])
     else:
         what = "Tables 2 and 3, the report"
         what += ", Figures 2-7" if result["figures"] else " (no figures: matplotlib is missing)"
+        what += ", the non-linear motorcycle beside them" if result["nonlinear"] else ""
         emit(f"wrote {what} to {args.out}/")
     return 0

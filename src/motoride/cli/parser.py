@@ -315,6 +315,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = add("reproduce", "the paper's castor-angle study (Tables 2, 3, Figures 2-7)", [as_json],
             "paper:reproduce")  # fmt: skip
     p.add_argument("--out", default="results", metavar="DIR", help="output folder")
+    p.add_argument(
+        "--nonlinear",
+        action="store_true",
+        help="add the non-linear motorcycle beside the linear one (bumps, Tables 2-3; "
+        "about a minute more)",
+    )
     p = add("sensitivity", "exact derivatives of metrics with respect to every parameter",
             [model, road, grid, contact, as_json], "design:sensitivity")  # fmt: skip
     p.add_argument(

@@ -23,10 +23,10 @@ from motoride.roads import Bump
 from motoride.simulation import simulate
 
 MODEL = "motorcycle_nonlinear"
-BUMP_HEIGHTS_MM = (5, 10, 25, 50, 75, 100)
+BUMP_HEIGHTS_MM = (5, 10, 25, 50, 100)
 """Heights of the bumps of the sweep, mm (0.5 m long, at the paper's 13.88 m/s)."""
-BUMP_T_END = 2.0
-"""Seconds after the front wheel meets a bump: the ride has settled."""
+BUMP_T_END = 1.0
+"""Seconds from the front wheel meeting a bump: every peak has passed."""
 PROGRESSIVE = {"progression_sr": 1.0, "travel_sr": 0.1}
 """A rising-rate rear for the 50 mm bump: the rate doubles over 100 mm of bump."""
 BUMP_ROWS = (
@@ -63,24 +63,38 @@ def _peak(response, quantity: str, name: str, kind: str) -> float:
     return float(np.atleast_1d(response.peak(quantity, name, kind=kind).value)[0])
 
 
-def bump_sweep(heights_mm=BUMP_HEIGHTS_MM) -> dict[str, np.ndarray]:
-    """Largest |acceleration| of the rider, seat and pitch over each bump, both models.
+def bumps(heights_mm=BUMP_HEIGHTS_MM) -> dict:
+    """Both models over single bumps of each height, and the rising-rate rear over 50 mm.
 
-    Returns ``{"height_mm", "<q>_linear", "<q>_nonlinear"}`` for q in z_h, z_v, theta,
-    each of shape (len(heights_mm),).
+    Returns ``{"sweep": {...}, "detail": {...}}``: in ``sweep``, ``height_mm`` and the
+    largest |acceleration| ``<q>_linear``, ``<q>_nonlinear`` of q in z_h, z_v, theta,
+    each of shape (len(heights_mm),); in ``detail`` each of :data:`BUMP_ROWS` for the
+    50 mm bump on the linear model, the non-linear one and the non-linear one with the
+    rear of :data:`PROGRESSIVE` (the 50 mm runs of the sweep are reused).
     """
-    nonlinear, linear = _model(), _linear()
+    bikes = {"linear": _linear(), "nonlinear": _model()}
     names = ("z_h", "z_v", "theta")
-    out = {f"{q}_{kind}": [] for q in names for kind in ("linear", "nonlinear")}
+    sweep = {f"{q}_{kind}": [] for q in names for kind in bikes}
+    detail = {}
     for height in heights_mm:
         road = Bump(height=height / 1000.0)
-        for kind, bike in (("linear", linear), ("nonlinear", nonlinear)):
+        for kind, bike in bikes.items():
             response = simulate(bike, road, t_end=BUMP_T_END, dt=paper.DT)
             for q in names:
-                out[f"{q}_{kind}"].append(_peak(response, "acceleration", q, "abs"))
-    result = {key: np.array(values) for key, values in out.items()}
+                sweep[f"{q}_{kind}"].append(_peak(response, "acceleration", q, "abs"))
+            if height == 50:
+                detail[kind] = _rows(response)
+    if "linear" not in detail:
+        raise ValueError("the bump heights must include 50 mm")
+    response = simulate(_model(**PROGRESSIVE), Bump(height=0.05), t_end=BUMP_T_END, dt=paper.DT)
+    detail["progressive"] = _rows(response)
+    result = {key: np.array(values) for key, values in sweep.items()}
     result["height_mm"] = np.array(heights_mm, dtype=float)
-    return result
+    return {"sweep": result, "detail": detail}
+
+
+def _rows(response) -> list[float]:
+    return [_peak(response, q, name, kind) for _, q, name, kind, _ in BUMP_ROWS]
 
 
 def tables(castor_deg=paper.CASTOR_DEG) -> dict[str, np.ndarray]:
@@ -95,18 +109,6 @@ def tables(castor_deg=paper.CASTOR_DEG) -> dict[str, np.ndarray]:
     result["z_h_rms"] = np.atleast_1d(np.sqrt(np.mean(a_h**2, axis=-1)))
     result["wk_rms"] = np.atleast_1d(weighted_rms("Wk", a_h, paper.DT))
     return result
-
-
-def bump_detail() -> dict[str, list[float]]:
-    """The 50 mm bump: each of :data:`BUMP_ROWS` for the linear model, the non-linear one
-    and the non-linear one with the rising-rate rear of :data:`PROGRESSIVE`."""
-    road = Bump(height=0.05)
-    bikes = {"linear": _linear(), "nonlinear": _model(), "progressive": _model(**PROGRESSIVE)}
-    out = {}
-    for key, bike in bikes.items():
-        response = simulate(bike, road, t_end=BUMP_T_END, dt=paper.DT)
-        out[key] = [_peak(response, q, name, kind) for _, q, name, kind, _ in BUMP_ROWS]
-    return out
 
 
 def geometric_stiffness() -> dict[str, float]:
@@ -124,16 +126,19 @@ def geometric_stiffness() -> dict[str, float]:
         "K_z_s_theta": float(np.asarray(linear.K)[z_s, theta]),
         "dK_theta_theta": float(dK[theta, theta]),
         "K_theta_theta": float(np.asarray(linear.K)[theta, theta]),
-        "frequency_shift": float(np.abs(frequencies["linearised"] / frequencies["paper"] - 1).max()),
+        "frequency_shift": float(
+            np.abs(frequencies["linearised"] / frequencies["paper"] - 1).max()
+        ),
     }
 
 
 def compute() -> dict:
-    """Everything the section reports (about the time of one more study)."""
+    """Everything the section reports: seven non-linear runs (about a minute)."""
+    ridden = bumps()
     return {
-        "sweep": bump_sweep(),
+        "sweep": ridden["sweep"],
         "tables": tables(),
-        "bump": bump_detail(),
+        "bump": ridden["detail"],
         "stiffness": geometric_stiffness(),
     }
 
@@ -177,7 +182,7 @@ def report_lines(section: dict, linear: paper.StudyResult) -> list[str]:
         f"({_pct(stiffness['dK_theta_theta'] / stiffness['K_theta_theta'])}); the natural "
         f"frequencies move by at most {100 * stiffness['frequency_shift']:.2f} %.",
         "",
-        "Single cosine bumps 0.5 m long at the paper's 13.88 m/s, 2 s each, both models; "
+        "Single cosine bumps 0.5 m long at the paper's 13.88 m/s, 1 s each, both models; "
         "largest |acceleration| (the tyres are kept on the road by both):",
         "",
         "| bump, mm | rider linear m/s^2 | rider non-linear | diff | seat linear | seat "
@@ -214,13 +219,14 @@ def report_lines(section: dict, linear: paper.StudyResult) -> list[str]:
             f"{TABLE3[c]:.3f}",
         ]
         lines.append("| " + " | ".join(cells) + " |")
-    worst = max(
-        float(np.abs(nonlinear[c] / linear.table2[c] - 1).max()) for c in TABLE2_COLUMNS
-    )
+    worst = max(float(np.abs(nonlinear[c] / linear.table2[c] - 1).max()) for c in TABLE2_COLUMNS)
     worst_rms = float(np.abs(nonlinear["z_h_rms"] / linear.plain_rms - 1).max())
     printed = float(
-        max(abs(nonlinear[c][k] / TABLE2[castor[k]][j] - 1) for j, c in enumerate(TABLE2_COLUMNS)
-            for k in range(len(castor)))
+        max(
+            abs(nonlinear[c][k] / TABLE2[castor[k]][j] - 1)
+            for j, c in enumerate(TABLE2_COLUMNS)
+            for k in range(len(castor))
+        )
     )
     lines += [
         "",
@@ -228,7 +234,7 @@ def report_lines(section: dict, linear: paper.StudyResult) -> list[str]:
         f"{100 * worst:.2f} % and the r.m.s. by {100 * worst_rms:.2f} % (from the printed "
         f"Table 2 by {100 * printed:.2f} %): at 25 mm the paper's linearisation holds.",
         "",
-        "The 50 mm bump in detail (largest values over 2 s; a rising-rate rear: the rate "
+        "The 50 mm bump in detail (largest values over 1 s; a rising-rate rear: the rate "
         "doubles over 100 mm of bump):",
         "",
         "| quantity | unit | linear | non-linear | non-linear, rising-rate rear |",
@@ -249,8 +255,7 @@ def _pct(value: float) -> str:
 __all__ = [
     "BUMP_HEIGHTS_MM",
     "available",
-    "bump_detail",
-    "bump_sweep",
+    "bumps",
     "compute",
     "csv_rows",
     "geometric_stiffness",

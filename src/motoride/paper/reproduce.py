@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from motoride import files
+from motoride.errors import ModelError
 from motoride.paper import castor as paper
 from motoride.paper import nonlinear
 from motoride.paper.tables import TABLE2, TABLE2_COLUMNS, TABLE3, TEXT_UNITS, TEXT_VALUES
@@ -75,13 +76,15 @@ def json_tables(result: paper.StudyResult) -> dict:
     return {"table2": table2, "table3": table3}
 
 
-def reproduce(out_dir: str | Path = "results") -> dict:
+def reproduce(out_dir: str | Path = "results", nonlinear_section: bool = False) -> dict:
     """Run the study and write every output into ``out_dir``, replacing it whole.
 
     The folder is built aside and swapped in when complete, so an interrupt
     leaves the previous one as it was.  ``out_dir`` may be new, empty, or a
     folder this function wrote before; anything else is refused before any
-    work.  Without matplotlib the tables and the report are written, the
+    work.  With ``nonlinear_section`` the report adds the non-linear motorcycle beside
+    the linear one (:mod:`motoride.paper.nonlinear`) and ``nonlinear.csv`` is written.
+    Without matplotlib the tables and the report are written, the
     figures are not, and the report says so.
 
     Returns
@@ -93,12 +96,19 @@ def reproduce(out_dir: str | Path = "results") -> dict:
     ------
     motoride.FileError
         A target that is a file, a link, someone else's folder, or unwritable.
+    motoride.ModelError
+        ``nonlinear_section`` without the non-linear motorcycle shipped.
     """
     from motoride import plots
 
     draw = plots.available()
     # Check the target first: refuse before spending any time on the study.
     files.folder_target(out_dir, replace_if=_ours)
+    if nonlinear_section and not nonlinear.available():
+        raise ModelError(
+            f"the non-linear section needs the model {nonlinear.MODEL}, which is not "
+            "shipped: run `make derive`, or reproduce without it"
+        )
     scores = paper.search()
     result = paper.run(paper.PAPER_READING)
     physical = paper.run(paper.PHYSICAL_READING)
@@ -106,7 +116,7 @@ def reproduce(out_dir: str | Path = "results") -> dict:
     ode45_grid = paper.rerun_with_ode45(output="grid")
     report = _report(result, physical, scores, ode45_steps, ode45_grid, draw)
     # The non-linear motorcycle beside the linear one, when it is shipped.
-    section = nonlinear.compute() if nonlinear.available() else None
+    section = nonlinear.compute() if nonlinear_section else None
     if section is not None:
         report += "\n".join(nonlinear.report_lines(section, result)) + "\n"
 
@@ -120,7 +130,7 @@ def reproduce(out_dir: str | Path = "results") -> dict:
         (out / MARKER).write_text("written by motoride reproduce; its files are refreshed\n")
 
     files.build_folder(out_dir, build, replace_if=_ours)
-    return {"tables": json_tables(result), "figures": draw}
+    return {"tables": json_tables(result), "figures": draw, "nonlinear": section is not None}
 
 
 def _write_tables(out: Path, result, scores) -> None:
