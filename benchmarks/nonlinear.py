@@ -95,7 +95,7 @@ def bench_nonlinear() -> list[str]:
     rhs, values, road = _pydy_function()
     pydy_build = time.perf_counter() - start
 
-    t_end = 1.0 if common.SMOKE else 10.0
+    t_end = 0.2 if common.SMOKE else 10.0
     dt = 1e-3
     grid = np.linspace(0.0, t_end, round(t_end / dt) + 1)
     bike = motoride.model(MODEL)
@@ -137,8 +137,7 @@ def bench_nonlinear() -> list[str]:
     def error(x):
         return float((np.abs(x - reference).max(axis=0) / scale).max())
 
-    repeats = 1 if common.SMOKE else 3
-    ours_time = best_of(ours, repeats)
+    ours_time = best_of(ours, 1)
     linear_time = best_of(exact_linear, 5)
     response = ours()
     ours_x = np.concatenate(
@@ -150,7 +149,7 @@ def bench_nonlinear() -> list[str]:
     )
     ours_error = error(ours_x)
     rtol_pydy = 1e-10
-    pydy_time = best_of(pydy(rtol_pydy), 1 if common.SMOKE else 2)
+    pydy_time = best_of(pydy(rtol_pydy), 1)
     pydy_error = error(pydy(rtol_pydy)().y.T)
 
     # RHS and Jacobian for many designs at once against a loop of PyDy's function.

@@ -19,6 +19,7 @@ import time
 
 import common
 from contact import bench_contact, bench_unilateral_batches
+from nonlinear import bench_nonlinear
 from scaling import bench_batch, bench_long_record, bench_sampled_roads, bench_scaling
 from solvers import bench_end_to_end, bench_solvers
 from studies import bench_study, bench_sweeps
@@ -44,6 +45,7 @@ SECTIONS = [
     bench_unilateral_batches,
     bench_study,
     bench_sweeps,
+    bench_nonlinear,
     bench_reproduce,
     bench_readme,
 ]

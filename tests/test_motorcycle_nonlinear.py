@@ -227,12 +227,12 @@ def test_linearize_a_batch_of_random_designs(motoride, symbolic):
         _close(linearised["K"][k], expected["K"][k] + _fork_geometric_stiffness(values), "K")
 
 
-def _bump_difference(motoride, nonlinear, linear, height):
+def _bump_difference(motoride, nonlinear, linear, height, t_end=0.6):
     from motoride.roads import Bump
 
     road = Bump(height=height, length=1.0)
-    a = motoride.simulate(nonlinear, road, t_end=0.6, dt=2e-3)
-    b = motoride.simulate(linear, road, t_end=0.6, dt=2e-3)
+    a = motoride.simulate(nonlinear, road, t_end=t_end, dt=2e-3)
+    b = motoride.simulate(linear, road, t_end=t_end, dt=2e-3)
     names = ("z_h", "z_s", "theta", "z_usf")
     return max(
         float(
@@ -244,12 +244,20 @@ def _bump_difference(motoride, nonlinear, linear, height):
 
 def test_small_bumps_approach_the_linear_motorcycle_as_height_squared(motoride):
     """Without rake the linearisation is the paper's: the relative difference of the
-    histories falls like the height (the absolute one like its square)."""
+    histories falls like the height (the absolute one like its square).  The front
+    wheel's first 0.05 s on a 1 m bump."""
     nonlinear = motoride.model("motorcycle_nonlinear", castor_deg=0.0)
     linear = motoride.model("motorcycle", castor_deg=0.0)
-    heights = (4e-3, 2e-3, 1e-3)
-    gaps = [_bump_difference(motoride, nonlinear, linear, h) for h in heights]
+    gaps = [_bump_difference(motoride, nonlinear, linear, h, 0.05) for h in (4e-3, 2e-3)]
     assert gaps[0] < 0.05
+    assert 1.8 < gaps[0] / gaps[1] < 2.2, gaps
+
+
+@pytest.mark.slow
+def test_whole_bumps_approach_the_linear_motorcycle_as_height_squared(motoride):
+    nonlinear = motoride.model("motorcycle_nonlinear", castor_deg=0.0)
+    linear = motoride.model("motorcycle", castor_deg=0.0)
+    gaps = [_bump_difference(motoride, nonlinear, linear, h) for h in (4e-3, 2e-3, 1e-3)]
     for big, small in zip(gaps, gaps[1:], strict=False):
         assert 1.8 < big / small < 2.2, gaps
 

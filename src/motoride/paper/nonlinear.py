@@ -27,13 +27,15 @@ BUMP_HEIGHTS_MM = (5, 10, 25, 50, 100)
 """Heights of the bumps of the sweep, mm (0.5 m long, at the paper's 13.88 m/s)."""
 BUMP_T_END = 1.0
 """Seconds from the front wheel meeting a bump: every peak has passed."""
+TABLE_CASTOR_DEG = (27,)
+"""The castor angles of the non-linear Tables 2 and 3: the paper's case (a 10 s run each)."""
 PROGRESSIVE = {"progression_sr": 1.0, "travel_sr": 0.1}
 """A rising-rate rear for the 50 mm bump: the rate doubles over 100 mm of bump."""
 BUMP_ROWS = (
     # label, quantity, name, kind, unit
-    ("rider, largest |acceleration|", "acceleration", "z_h", "abs", "m/s^2"),
-    ("seat, largest |acceleration|", "acceleration", "z_v", "abs", "m/s^2"),
-    ("body pitch, largest |acceleration|", "acceleration", "theta", "abs", "rad/s^2"),
+    ("rider, largest acceleration (either sign)", "acceleration", "z_h", "abs", "m/s^2"),
+    ("seat, largest acceleration (either sign)", "acceleration", "z_v", "abs", "m/s^2"),
+    ("body pitch, largest acceleration (either sign)", "acceleration", "theta", "abs", "rad/s^2"),
     ("front deflection, most compressed", "deflection", "front", "min", "m"),
     ("rear deflection, most compressed", "deflection", "rear", "min", "m"),
     ("front tyre, largest load change", "tyre_load", "front", "abs", "N"),
@@ -97,17 +99,28 @@ def _rows(response) -> list[float]:
     return [_peak(response, q, name, kind) for _, q, name, kind, _ in BUMP_ROWS]
 
 
-def tables(castor_deg=paper.CASTOR_DEG) -> dict[str, np.ndarray]:
-    """Tables 2 and 3 of the non-linear model, the paper's road and reading, one batch."""
+def tables(castor_deg=TABLE_CASTOR_DEG, t_end: float = paper.T_END) -> dict[str, np.ndarray]:
+    """Tables 2 and 3 of the non-linear model on the paper's road and reading.
+
+    One run per castor angle (each 10 s of the sinusoid): the rows of Table 2 (peaks as
+    the paper reads them) and Table 3 (the rider's plain and Wk-weighted r.m.s.), each
+    of shape (len(castor_deg),).
+    """
     from motoride.comfort import weighted_rms
 
-    castor = np.asarray(castor_deg, dtype=float)
     reading = paper.PAPER_READING
-    response = simulate(_model(castor_deg=castor), reading.road(), t_end=paper.T_END, dt=paper.DT)
-    result = {c: paper.peak_values(response, c, reading.peak) for c in TABLE2_COLUMNS}
-    a_h = response.acceleration["z_h"]
-    result["z_h_rms"] = np.atleast_1d(np.sqrt(np.mean(a_h**2, axis=-1)))
-    result["wk_rms"] = np.atleast_1d(weighted_rms("Wk", a_h, paper.DT))
+    rows = []
+    for castor in np.atleast_1d(np.asarray(castor_deg, dtype=float)):
+        response = simulate(
+            _model(castor_deg=float(castor)), reading.road(), t_end=t_end, dt=paper.DT
+        )
+        row = {c: float(paper.peak_values(response, c, reading.peak)[0]) for c in TABLE2_COLUMNS}
+        a_h = response.acceleration["z_h"]
+        row["z_h_rms"] = float(np.sqrt(np.mean(a_h**2)))
+        row["wk_rms"] = float(np.atleast_1d(weighted_rms("Wk", a_h, paper.DT))[0])
+        rows.append(row)
+    result = {key: np.array([row[key] for row in rows]) for key in rows[0]}
+    result["castor_deg"] = np.atleast_1d(np.asarray(castor_deg, dtype=float))
     return result
 
 
@@ -150,10 +163,12 @@ def csv_rows(section: dict, linear: paper.StudyResult) -> tuple[list[str], list[
         header += [f"linear_{column}", f"nonlinear_{column}"]
     rows = []
     linear_values = {**linear.table2, "z_h_rms": linear.plain_rms}
-    for k, castor in enumerate(int(c) for c in linear.castor_deg):
+    angles = [int(c) for c in linear.castor_deg]
+    for j, castor in enumerate(int(c) for c in section["tables"]["castor_deg"]):
+        k = angles.index(castor)
         row = [castor]
         for column in (*TABLE2_COLUMNS, "z_h_rms"):
-            row += [f"{linear_values[column][k]:.6f}", f"{section['tables'][column][k]:.6f}"]
+            row += [f"{linear_values[column][k]:.6f}", f"{section['tables'][column][j]:.6f}"]
         rows.append(row)
     return header, rows
 
@@ -163,7 +178,9 @@ def report_lines(section: dict, linear: paper.StudyResult) -> list[str]:
     sweep, nonlinear, bump, stiffness = (
         section[key] for key in ("sweep", "tables", "bump", "stiffness")
     )
-    castor = [int(c) for c in linear.castor_deg]
+    angles = [int(c) for c in linear.castor_deg]
+    castor = [int(c) for c in nonlinear["castor_deg"]]
+    at = [angles.index(c) for c in castor]
     ratio = sweep["z_h_nonlinear"] / sweep["z_h_linear"] - 1
     lines = [
         "",
@@ -183,7 +200,7 @@ def report_lines(section: dict, linear: paper.StudyResult) -> list[str]:
         f"frequencies move by at most {100 * stiffness['frequency_shift']:.2f} %.",
         "",
         "Single cosine bumps 0.5 m long at the paper's 13.88 m/s, 1 s each, both models; "
-        "largest |acceleration| (the tyres are kept on the road by both):",
+        "largest acceleration of either sign (the tyres are kept on the road by both):",
         "",
         "| bump, mm | rider linear m/s^2 | rider non-linear | diff | seat linear | seat "
         "non-linear | pitch linear rad/s^2 | pitch non-linear |",
@@ -196,12 +213,11 @@ def report_lines(section: dict, linear: paper.StudyResult) -> list[str]:
             f"{sweep['z_v_nonlinear'][k]:.4f} | {sweep['theta_linear'][k]:.4f} | "
             f"{sweep['theta_nonlinear'][k]:.4f} |"
         )
-    small = np.abs(ratio[:2])
     lines += [
         "",
-        f"Over the smallest bumps the two differ by {_pct(small.max())} at most, the "
-        "linearisation's own difference (the fork's geometric stiffness); the difference "
-        f"grows to {_pct(ratio[-1])} at {sweep['height_mm'][-1]:g} mm.",
+        f"At {sweep['height_mm'][0]:g} mm the rider's peaks differ by {_pct(ratio[0])}: the "
+        "linearisation's own difference (the fork's geometric stiffness), which no amplitude "
+        f"removes; at {sweep['height_mm'][-1]:g} mm by {_pct(ratio[-1])}.",
         "",
         "Tables 2 and 3 on the non-linear model (the paper's 25 mm sinusoid and reading):",
         "",
@@ -209,30 +225,31 @@ def report_lines(section: dict, linear: paper.StudyResult) -> list[str]:
         "non-linear | theta linear | non-linear | r.m.s. linear | non-linear | paper's r.m.s. |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for k, c in enumerate(castor):
+    for j, (k, c) in enumerate(zip(at, castor, strict=True)):
         cells = [str(c)]
         for column in TABLE2_COLUMNS:
-            cells += [f"{linear.table2[column][k]:.4f}", f"{nonlinear[column][k]:.4f}"]
+            cells += [f"{linear.table2[column][k]:.4f}", f"{nonlinear[column][j]:.4f}"]
         cells += [
             f"{linear.plain_rms[k]:.4f}",
-            f"{nonlinear['z_h_rms'][k]:.4f}",
+            f"{nonlinear['z_h_rms'][j]:.4f}",
             f"{TABLE3[c]:.3f}",
         ]
         lines.append("| " + " | ".join(cells) + " |")
-    worst = max(float(np.abs(nonlinear[c] / linear.table2[c] - 1).max()) for c in TABLE2_COLUMNS)
-    worst_rms = float(np.abs(nonlinear["z_h_rms"] / linear.plain_rms - 1).max())
-    printed = float(
-        max(
-            abs(nonlinear[c][k] / TABLE2[castor[k]][j] - 1)
-            for j, c in enumerate(TABLE2_COLUMNS)
-            for k in range(len(castor))
-        )
+    worst = max(
+        float(np.abs(nonlinear[c] / linear.table2[c][at] - 1).max()) for c in TABLE2_COLUMNS
+    )
+    worst_rms = float(np.abs(nonlinear["z_h_rms"] / linear.plain_rms[at] - 1).max())
+    printed = max(
+        abs(nonlinear[column][j] / TABLE2[c][i] - 1)
+        for i, column in enumerate(TABLE2_COLUMNS)
+        for j, c in enumerate(castor)
     )
     lines += [
         "",
         f"On the paper's road the non-linear peaks differ from the linear ones by at most "
         f"{100 * worst:.2f} % and the r.m.s. by {100 * worst_rms:.2f} % (from the printed "
-        f"Table 2 by {100 * printed:.2f} %): at 25 mm the paper's linearisation holds.",
+        f"Table 2 by {100 * printed:.2f} %)"
+        + (": at 25 mm the paper's linearisation holds." if worst < 0.01 else "."),
         "",
         "The 50 mm bump in detail (largest values over 1 s; a rising-rate rear: the rate "
         "doubles over 100 mm of bump):",
