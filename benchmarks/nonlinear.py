@@ -62,7 +62,7 @@ def _pydy_function():
         return expr
 
     constants = [p.symbol for p in model.parameters]
-    rhs = generate_ode_function(
+    generated = generate_ode_function(
         closed(forcing),
         q,
         speeds,
@@ -71,14 +71,27 @@ def _pydy_function():
         coordinate_derivatives=sp.Matrix(speeds),
         specifieds=inputs + rates,
         generator="lambdify",
+        constants_arg_type="array",
+        specifieds_arg_type="array",
     )
     values = np.array([float(p.default) for p in model.parameters])
+
+    def rhs(x, time, r, p):
+        # PyDy's function returns the same output array at every call: a copy of it.
+        return generated(x, time, r, p).copy()
+
     excitation = drive(motoride.model("motorcycle"), Sine()).excitation  # the same wheelbase
 
     def road(time):
         return excitation.U(np.atleast_1d(time))[0]
 
     return rhs, values, road
+
+
+def response_stats(response) -> str:
+    """The solver's counts of a non-linear response, in words."""
+    stats = getattr(getattr(response, "solution", None), "stats", None) or {}
+    return ", ".join(f"{key} {value}" for key, value in stats.items()) or "no counts"
 
 
 def bench_nonlinear() -> list[str]:
@@ -102,19 +115,21 @@ def bench_nonlinear() -> list[str]:
     linear = motoride.model("motorcycle")
     n = bike.n
 
+    x_start = np.zeros(2 * n)  # the paper's initial state, for both routes
+
     def ours():
-        return motoride.simulate(bike, Sine(), t_end=t_end, dt=dt)
+        return motoride.simulate(bike, Sine(), t_end=t_end, dt=dt, x0=x_start)
 
     def exact_linear():
         return motoride.simulate(linear, Sine(), t_end=t_end, dt=dt)
 
-    def pydy(rtol):
+    def pydy(method, rtol):
         def run():
             return solve_ivp(
                 lambda s, x: rhs(x, s, road(s), values),
                 (0.0, t_end),
-                np.zeros(2 * n),
-                method="Radau",
+                x_start,
+                method=method,
                 t_eval=grid,
                 rtol=rtol,
                 atol=rtol * 1e-3,
@@ -122,16 +137,17 @@ def bench_nonlinear() -> list[str]:
 
         return run
 
-    # Accuracy against one tight reference on PyDy's function (LSODA at 1e-12).
+    # Accuracy against one tight reference on PyDy's function (LSODA at 1e-13).
     reference = solve_ivp(
         lambda s, x: rhs(x, s, road(s), values),
         (0.0, t_end),
-        np.zeros(2 * n),
+        x_start,
         method="LSODA",
         t_eval=grid,
-        rtol=1e-12,
-        atol=1e-15,
+        rtol=1e-13,
+        atol=1e-16,
     ).y.T
+
     scale = np.abs(reference).max(axis=0)
 
     def error(x):
@@ -149,8 +165,13 @@ def bench_nonlinear() -> list[str]:
     )
     ours_error = error(ours_x)
     rtol_pydy = 1e-10
-    pydy_time = best_of(pydy(rtol_pydy), 1)
-    pydy_error = error(pydy(rtol_pydy)().y.T)
+    pydy_runs = {}
+    for method in ("LSODA", "Radau"):
+        begun = time.perf_counter()
+        solved = pydy(method, rtol_pydy)()
+        pydy_runs[method] = (time.perf_counter() - begun, error(solved.y.T), solved.nfev)
+    peer = min(pydy_runs, key=lambda m: pydy_runs[m][0])
+    pydy_time = pydy_runs[peer][0]
 
     # RHS and Jacobian for many designs at once against a loop of PyDy's function.
     designs = 20 if common.SMOKE else 1000
@@ -218,21 +239,28 @@ def bench_nonlinear() -> list[str]:
         "",
         f"The paper's case ({t_end:g} s of the sinusoid, {grid.size} samples) on the non-linear "
         "motorcycle through `motoride.simulate` (Radau on the generated Jacobian) against "
-        "`solve_ivp` (Radau, its own finite-difference Jacobian) on PyDy's generated "
+        "`solve_ivp` (LSODA and Radau) on PyDy's generated "
         "right-hand side of the same energies (SymPy's LagrangesMethod, "
         f"`generate_ode_function`, lambdify; built in {pydy_build:.1f} s), and against the "
         "linear model's exact engine. Errors: largest over the states of |x - x_ref| / "
-        "max|x_ref|, the reference LSODA at rtol 1e-12 on PyDy's function. Targets: within "
+        "max|x_ref|, the reference LSODA at rtol 1e-13 on PyDy's function; every run starts "
+        "from rest at the reference (the paper's initial state). Targets: within "
         f"50x the linear exact engine ({verdict(within)}), faster than the PyDy route "
         f"({verdict(faster)}).",
         "",
         "| route | wall time (s) | ratio to motoride | error |",
         "|---|---|---|---|",
         f"| motoride, non-linear | {ours_time:.3f} | 1.0 | {ours_error:.1e} |",
-        f"| solve_ivp Radau (rtol {rtol_pydy:g}) on PyDy's function | {pydy_time:.3f} | "
-        f"{pydy_time / ours_time:.1f} | {pydy_error:.1e} |",
+        *(
+            f"| solve_ivp {m} (rtol {rtol_pydy:g}) on PyDy's function, {runs[2]} evaluations "
+            f"| {runs[0]:.3f} | {runs[0] / ours_time:.2f} | {runs[1]:.1e} |"
+            for m, runs in pydy_runs.items()
+        ),
         f"| motoride, linear model, exact engine | {linear_time:.4f} | "
         f"{linear_time / ours_time:.3f} | - |",
+        "",
+        f"The peer is the faster of the two, {peer} (Radau forms its Jacobian by finite "
+        f"differences). motoride's run: {response_stats(response)}.",
         "",
         f"The right-hand side x' and its Jacobian for {designs} designs (fork, rear and castor "
         "varied) in one call of the generated module, against a loop of PyDy's function "

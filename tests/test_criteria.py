@@ -36,7 +36,10 @@ GRAVITY = 9.81
 
 @pytest.mark.parametrize("name", motoride.MODELS)
 def test_every_shipped_model_uses_the_same_gravity(name):
-    assert motoride.model(name).gravity == GRAVITY
+    model = motoride.model(name)
+    # A non-linear model's gravity is its parameter g (in V).
+    gravity = model.parameters["g"] if "g" in model.parameters else model.gravity
+    assert gravity == GRAVITY
 
 
 @pytest.mark.parametrize(

@@ -30,6 +30,8 @@ RANGES = {
 @pytest.fixture(scope="module", params=available())
 def symbolic(request):
     model = load(request.param)
+    if model.nonlinear:
+        pytest.skip(f"{model.name} is non-linear: its own tests check it")
     derivation = model.derive()
     matrices = {
         key: getattr(derivation, key).applyfunc(model.expand_definitions)

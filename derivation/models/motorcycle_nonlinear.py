@@ -28,7 +28,11 @@ nose up, the seat at ``x_v`` (default -0.25 m, behind the centre of mass).  Ever
 coordinate is measured from the static equilibrium: the preloads are the
 static loads, given by the definitions below, so that the reference
 configuration (all coordinates zero, zero pitch) is the equilibrium for every
-parameter set.  Deflections are positive in extension and zero at static.
+parameter set.  Deflections are positive in extension and zero at static, and the
+tyre loads are the changes beyond the static loads, as in ``motorcycle``: so the
+model's ``static:deflection:*`` and static tyre loads read 0.  The sags themselves are
+``W_f/k_sf`` (front, vertical) and ``W_r/k_sr`` (rear), the tyres' static loads
+``W_f + m_usf*g`` and ``W_r + m_usr*g``.
 
 When the linearisation is the paper's
 -------------------------------------
