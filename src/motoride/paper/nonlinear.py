@@ -111,9 +111,10 @@ def tables(castor_deg=TABLE_CASTOR_DEG, t_end: float = paper.T_END) -> dict[str,
     reading = paper.PAPER_READING
     rows = []
     for castor in np.atleast_1d(np.asarray(castor_deg, dtype=float)):
-        response = simulate(
-            _model(castor_deg=float(castor)), reading.road(), t_end=t_end, dt=paper.DT
-        )
+        bike = _model(castor_deg=float(castor))
+        # From rest at the reference, the paper's initial state (as the linear study).
+        start = np.zeros(2 * bike.n)
+        response = simulate(bike, reading.road(), t_end=t_end, dt=paper.DT, x0=start)
         row = {c: float(paper.peak_values(response, c, reading.peak)[0]) for c in TABLE2_COLUMNS}
         a_h = response.acceleration["z_h"]
         row["z_h_rms"] = float(np.sqrt(np.mean(a_h**2)))
