@@ -104,6 +104,8 @@ def test_state_space_derivatives_against_central_differences():
 @pytest.mark.parametrize("name", motoride.MODELS)
 def test_table1_matrices_symmetric_and_definite(name):
     bike = motoride.model(name)
+    if hasattr(bike, "linearize"):  # a non-linear model: its linearisation at rest
+        bike = bike.linearize()
     for key in ("M", "C", "K"):
         np.testing.assert_array_equal(getattr(bike, key), getattr(bike, key).T)
     assert np.linalg.eigvalsh(bike.M).min() > 0

@@ -151,6 +151,8 @@ def test_motorcycle_equals_lagranges_method_with_damper_forces(motorcycle):
 @pytest.mark.parametrize("name", available())
 def test_matrices_are_hessians_of_the_energies(name):
     model = load(name)
+    if model.nonlinear:
+        pytest.skip(f"{name} is non-linear: tests/test_motorcycle_nonlinear.py checks it")
     d = model.derive()
     qd = [q.diff(t) for q in d.coordinates]
     T_plain, subs = _plain(model.T, d.coordinates)
@@ -165,7 +167,10 @@ def test_matrices_are_hessians_of_the_energies(name):
 
 @pytest.mark.parametrize("name", available())
 def test_every_model_is_symmetric(name):
-    d = load(name).derive()
+    model = load(name)
+    if model.nonlinear:
+        pytest.skip(f"{name} is non-linear: tests/test_motorcycle_nonlinear.py checks it")
+    d = model.derive()
     for key in ("M", "C", "K"):
         matrix = getattr(d, key)
         assert (matrix - matrix.T).applyfunc(sp.simplify) == sp.zeros(*matrix.shape)
