@@ -121,7 +121,9 @@ def bench_nonlinear() -> list[str]:
         return motoride.simulate(bike, Sine(), t_end=t_end, dt=dt, x0=x_start)
 
     def exact_linear():
-        return motoride.simulate(linear, Sine(), t_end=t_end, dt=dt)
+        # The states on the grid, as the non-linear run gives them (a Response is lazy).
+        response = motoride.simulate(linear, Sine(), t_end=t_end, dt=dt)
+        return response.displacement["z_h"], response.velocity["z_h"]
 
     def pydy(method, rtol):
         def run():
