@@ -1,285 +1,62 @@
-"""The non-linear motorcycle against PyDy's route: SymPy's LagrangesMethod, PyDy's
-generated right-hand side (``generate_ode_function``) and ``solve_ivp``.
-
-Three figures, each beside its peer in the same run: the paper's case (10 s of the
-sinusoid) through ``motoride.simulate`` against ``solve_ivp`` on PyDy's function and
-against the linear exact engine; the right-hand side and its Jacobian for 1,000
-designs at once against a loop of PyDy's function; and deriving the non-linear
-motorcycle (``motoride.derivation.codegen motorcycle_nonlinear``) against
-``import sympy``.
-"""
+"""The non-linear engine: a batch of designs as one block system against a loop."""
 
 from __future__ import annotations
 
-import sys
-import tempfile
+import math
 
 import common
-from common import best_of, run_command, run_python, verdict
+from common import interleaved, verdict
 
-MODEL = "motorcycle_nonlinear"
-
-
-def _pydy_function():
-    """PyDy's right-hand side of the model file's equations, and what it takes.
-
-    Returns ``(rhs, constants, road)``: ``rhs(x, t, r, p)`` as PyDy makes it, the
-    parameter values in its order (Table 1) and ``road(t) -> (u, u')`` of the
-    paper's sinusoid, the same the drive path gives motoride.
-    """
-    import importlib.util
-
-    import numpy as np
-    import sympy as sp
-    from pydy.codegen.ode_function_generators import generate_ode_function
-    from sympy.physics.mechanics import LagrangesMethod, dynamicsymbols
-
-    import motoride
-    from motoride.roads import Sine
-    from motoride.simulation.drive import drive
-
-    path = common.ROOT / "derivation" / "models" / f"{MODEL}.py"
-    spec = importlib.util.spec_from_file_location("bench_model_file", path)
-    source = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(source)
-    model = source.MODEL
-    t = dynamicsymbols._t
-    q = list(model.coordinates)
-    inputs = list(model.inputs)
-    method = LagrangesMethod(source.T - source.V, q)
-    method.form_lagranges_equations()
-    forcing = method.forcing - sp.Matrix([sp.diff(source.R, x.diff(t)) for x in q])
-    mass = method.mass_matrix
-    speeds = dynamicsymbols(" ".join(f"w_{k}" for k in range(len(q))))
-    rates = dynamicsymbols(" ".join(f"r_{k}" for k in range(len(inputs))))
-    swap = {x.diff(t): w for x, w in zip(q, speeds, strict=True)}
-    swap.update({u.diff(t): r for u, r in zip(inputs, rates, strict=True)})
-
-    def closed(expr):
-        expr = expr.xreplace(swap)
-        for symbol, definition in reversed(model.definitions):
-            expr = expr.xreplace({symbol: definition})
-        return expr
-
-    constants = [p.symbol for p in model.parameters]
-    generated = generate_ode_function(
-        closed(forcing),
-        q,
-        speeds,
-        constants,
-        mass_matrix=closed(mass),
-        coordinate_derivatives=sp.Matrix(speeds),
-        specifieds=inputs + rates,
-        generator="lambdify",
-        constants_arg_type="array",
-        specifieds_arg_type="array",
-    )
-    values = np.array([float(p.default) for p in model.parameters])
-
-    def rhs(x, time, r, p):
-        # PyDy's function returns the same output array at every call: a copy of it.
-        return generated(x, time, r, p).copy()
-
-    excitation = drive(motoride.model("motorcycle"), Sine()).excitation  # the same wheelbase
-
-    def road(time):
-        return excitation.U(np.atleast_1d(time))[0]
-
-    return rhs, values, road
+MODEL_FILE = common.ROOT / "examples" / "progressive_car.py"
 
 
-def response_stats(response) -> str:
-    """The solver's counts of a non-linear response, in words."""
-    stats = getattr(getattr(response, "solution", None), "stats", None) or {}
-    return ", ".join(f"{key} {value}" for key, value in stats.items()) or "no counts"
-
-
-def bench_nonlinear() -> list[str]:
-    """The non-linear paper case, batch evaluation and derivation against PyDy and SymPy."""
-    import time
-
+def bench_nonlinear_batch() -> list[str]:
+    """A batch of progressive quarter cars integrated as one block system (Radau on the
+    generated, block-diagonal sparse Jacobian) against SciPy's Radau on the same
+    equations written by hand, one design after another, at the same tolerances."""
     import numpy as np
     from scipy.integrate import solve_ivp
 
     import motoride
-    from motoride.roads import Sine
 
-    start = time.perf_counter()
-    rhs, values, road = _pydy_function()
-    pydy_build = time.perf_counter() - start
+    size = 8 if common.SMOKE else 64
+    t_end = 0.05 if common.SMOKE else 0.3
+    stiff = np.linspace(5e5, 5e6, size)
+    road = motoride.Bump(height=0.05, length=0.5, speed=10.0)
+    cars = motoride.model(str(MODEL_FILE), k_3=stiff)
+    p = {k: cars.parameters[k] for k in ("m_b", "m_u", "k_s", "c_s", "k_t", "g")}
+    rests = cars.equilibrium()
+    length = road.length / road.speed
+    w = 2 * math.pi / length
 
-    t_end = 0.2 if common.SMOKE else 10.0
-    dt = 1e-3
-    grid = np.linspace(0.0, t_end, round(t_end / dt) + 1)
-    bike = motoride.model(MODEL)
-    linear = motoride.model("motorcycle")
-    n = bike.n
+    def by_hand():
+        for k_3, rest in zip(stiff, rests, strict=True):
 
-    x_start = np.zeros(2 * n)  # the paper's initial state, for both routes
+            def rhs(t, x, k_3=k_3):
+                z_u, z_b, v_u, v_b = x
+                xi = road.height / 2 * (1 - math.cos(w * t)) if t <= length else 0.0
+                s = z_b - z_u
+                spring = p["k_s"] * s + k_3 * s**3 + p["c_s"] * (v_b - v_u)
+                a_u = (-p["k_t"] * (z_u - xi) + spring - p["m_u"] * p["g"]) / p["m_u"]
+                return [v_u, v_b, a_u, (-spring - p["m_b"] * p["g"]) / p["m_b"]]
+
+            y = np.concatenate([rest, [0.0, 0.0]])
+            for span in ((0.0, length), (length, t_end)):
+                y = solve_ivp(rhs, span, y, "Radau", rtol=1e-10, atol=1e-11).y[:, -1]
 
     def ours():
-        return motoride.simulate(bike, Sine(), t_end=t_end, dt=dt, x0=x_start)
+        motoride.simulate(cars, road, t_end=t_end, dt=1e-3)
 
-    def exact_linear():
-        # The states on the grid, as the non-linear run gives them (a Response is lazy).
-        response = motoride.simulate(linear, Sine(), t_end=t_end, dt=dt)
-        return response.displacement["z_h"], response.velocity["z_h"]
-
-    def pydy(method, rtol):
-        def run():
-            return solve_ivp(
-                lambda s, x: rhs(x, s, road(s), values),
-                (0.0, t_end),
-                x_start,
-                method=method,
-                t_eval=grid,
-                rtol=rtol,
-                atol=rtol * 1e-3,
-            )
-
-        return run
-
-    # Accuracy against one tight reference on PyDy's function (LSODA at 1e-13).
-    reference = solve_ivp(
-        lambda s, x: rhs(x, s, road(s), values),
-        (0.0, t_end),
-        x_start,
-        method="LSODA",
-        t_eval=grid,
-        rtol=1e-13,
-        atol=1e-16,
-    ).y.T
-
-    scale = np.abs(reference).max(axis=0)
-
-    def error(x):
-        return float((np.abs(x - reference).max(axis=0) / scale).max())
-
-    ours_time = best_of(ours, 1)
-    linear_time = best_of(exact_linear, 5)
-    response = ours()
-    ours_x = np.concatenate(
-        [
-            np.stack([response.displacement[c] for c in bike.coordinates], axis=-1),
-            np.stack([response.velocity[c] for c in bike.coordinates], axis=-1),
-        ],
-        axis=-1,
-    )
-    ours_error = error(ours_x)
-    rtol_pydy = 1e-10
-    pydy_runs = {}
-    for method in ("LSODA", "Radau"):
-        begun = time.perf_counter()
-        solved = pydy(method, rtol_pydy)()
-        pydy_runs[method] = (time.perf_counter() - begun, error(solved.y.T), solved.nfev)
-    peer = min(pydy_runs, key=lambda m: pydy_runs[m][0])
-    pydy_time = pydy_runs[peer][0]
-
-    # RHS and Jacobian for many designs at once against a loop of PyDy's function.
-    designs = 20 if common.SMOKE else 1000
-    rng = np.random.default_rng(1)
-    names = [p for p in bike.parameters]
-    spread = {name: float(bike.parameters[name]) for name in names}
-    batch = motoride.model(
-        MODEL,
-        k_1=spread["k_1"] * rng.uniform(0.7, 1.3, designs),
-        c_1=spread["c_1"] * rng.uniform(0.7, 1.3, designs),
-        k_sr=spread["k_sr"] * rng.uniform(0.7, 1.3, designs),
-        castor_deg=rng.uniform(22.0, 32.0, designs),
-    )
-    order = list(bike.parameters)
-    table = np.tile(values, (designs, 1))
-    for key in ("k_1", "c_1", "k_sr", "castor_deg"):
-        table[:, order.index(key)] = np.asarray(batch.parameters[key])
-    x = np.concatenate([rng.normal(0, 0.01, n), rng.normal(0, 0.1, n)])
-    U = road(0.3)
-    u, ud = U[: len(bike.inputs)], U[len(bike.inputs) :]
-    xs = np.broadcast_to(x, (designs, 2 * n))
-
-    def ours_batch():
-        return batch.state_derivative(xs, u, ud), batch.state_jacobian(xs, u, ud)
-
-    step = 1e-7
-
-    def pydy_loop():
-        out = []
-        for row in table:
-            f0 = rhs(x, 0.3, U, row)
-            jac = np.empty((2 * n, 2 * n))
-            for k in range(2 * n):
-                shifted = x.copy()
-                shifted[k] += step
-                jac[:, k] = (rhs(shifted, 0.3, U, row) - f0) / step
-            out.append((f0, jac))
-        return out
-
-    def pydy_rhs_loop():
-        return [rhs(x, 0.3, U, row) for row in table]
-
-    def ours_rhs():
-        return batch.state_derivative(xs, u, ud)
-
-    batch_time = best_of(ours_batch, 3)
-    loop_time = best_of(pydy_loop, 1 if common.SMOKE else 2)
-    rhs_time = best_of(ours_rhs, 3)
-    rhs_loop_time = best_of(pydy_rhs_loop, 1 if common.SMOKE else 2)
-    ours_f, ours_J = ours_batch()
-    pydy_f = np.array(pydy_rhs_loop())
-    rhs_gap = float(np.abs(ours_f - pydy_f).max() / np.abs(pydy_f).max())
-
-    # Deriving the model, each in a fresh interpreter.
-    sympy_time = best_of(lambda: run_python("import sympy"), 3)
-    with tempfile.TemporaryDirectory() as folder:
-        command = [sys.executable, "-m", "motoride.derivation.codegen", MODEL, "--out-dir", folder]
-        derive_time = best_of(lambda: run_command(*command), 1 if common.SMOKE else 3)
-
-    within = ours_time < 50 * linear_time
-    faster = ours_time < pydy_time
-    batched = loop_time > 20 * batch_time
+    baseline, block = interleaved(by_hand, ours, 2, 1)
+    ratio = baseline / block
     return [
-        "## The non-linear motorcycle",
+        "## Non-linear batches",
         "",
-        f"The paper's case ({t_end:g} s of the sinusoid, {grid.size} samples) on the non-linear "
-        "motorcycle through `motoride.simulate` (Radau on the generated Jacobian) against "
-        "`solve_ivp` (LSODA and Radau) on PyDy's generated "
-        "right-hand side of the same energies (SymPy's LagrangesMethod, "
-        f"`generate_ode_function`, lambdify; built in {pydy_build:.1f} s), and against the "
-        "linear model's exact engine. Errors: largest over the states of |x - x_ref| / "
-        "max|x_ref|, the reference LSODA at rtol 1e-13 on PyDy's function; every run starts "
-        "from rest at the reference (the paper's initial state). Targets: within "
-        f"50x the linear exact engine ({verdict(within)}), faster than the PyDy route "
-        f"({verdict(faster)}).",
-        "",
-        "| route | wall time (s) | ratio to motoride | error |",
-        "|---|---|---|---|",
-        f"| motoride, non-linear | {ours_time:.3f} | 1.0 | {ours_error:.1e} |",
-        *(
-            f"| solve_ivp {m} (rtol {rtol_pydy:g}) on PyDy's function, {runs[2]} evaluations "
-            f"| {runs[0]:.3f} | {runs[0] / ours_time:.2f} | {runs[1]:.1e} |"
-            for m, runs in pydy_runs.items()
-        ),
-        f"| motoride, linear model, exact engine | {linear_time:.4f} | "
-        f"{linear_time / ours_time:.3f} | - |",
-        "",
-        f"The peer is the faster of the two, {peer} (Radau forms its Jacobian by finite "
-        f"differences). motoride's run: {response_stats(response)}.",
-        "",
-        f"The right-hand side x' and its Jacobian for {designs} designs (fork, rear and castor "
-        "varied) in one call of the generated module, against a loop of PyDy's function "
-        "(its right-hand side and a forward-difference Jacobian, as solve_ivp would form "
-        f"it). Target: at least 20x faster ({verdict(batched)}). The two right-hand sides "
-        f"agree to {rhs_gap:.1e}.",
-        "",
-        "| evaluation | motoride, batched (s) | PyDy, loop (s) | ratio |",
-        "|---|---|---|---|",
-        f"| x' and its Jacobian | {batch_time:.4f} | {loop_time:.3f} | "
-        f"{loop_time / batch_time:.0f} |",
-        f"| x' alone | {rhs_time:.4f} | {rhs_loop_time:.3f} | {rhs_loop_time / rhs_time:.0f} |",
-        "",
-        "| derivation, fresh process | wall time (s) | ratio to `import sympy` |",
-        "|---|---|---|",
-        f"| `python -c 'import sympy'` | {sympy_time:.2f} | 1.0 |",
-        f"| `python -m motoride.derivation.codegen {MODEL}` | {derive_time:.2f} | "
-        f"{derive_time / sympy_time:.1f} |",
+        f"{size} progressive quarter cars (cubic spring stiffness) over a cosine bump for "
+        f"{t_end:g} s, Radau at rtol 1e-10: the batch as one block system (the generated "
+        "Jacobian, block diagonal, sparse) against SciPy's Radau on the same equations "
+        "written by hand in plain Python, one design after another (its Jacobian by "
+        f"differences). Block {block:.2f} s, by hand {baseline:.2f} s: {ratio:.1f} x "
+        f"faster. Target: faster than the loop ({verdict(ratio > 1.0)}).",
         "",
     ]

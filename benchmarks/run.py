@@ -19,7 +19,8 @@ import time
 
 import common
 from contact import bench_contact, bench_unilateral_batches
-from nonlinear import bench_nonlinear
+from nonlinear import bench_nonlinear_batch
+from nonlinear_motorcycle import bench_nonlinear_motorcycle
 from scaling import bench_batch, bench_long_record, bench_sampled_roads, bench_scaling
 from solvers import bench_end_to_end, bench_solvers
 from studies import bench_study, bench_sweeps
@@ -43,9 +44,10 @@ SECTIONS = [
     bench_scaling,
     bench_contact,
     bench_unilateral_batches,
+    bench_nonlinear_batch,
     bench_study,
     bench_sweeps,
-    bench_nonlinear,
+    bench_nonlinear_motorcycle,
     bench_reproduce,
     bench_readme,
 ]

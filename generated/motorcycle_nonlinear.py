@@ -319,17 +319,17 @@ def mass_matrix(q, u, *, m_usf, m_usr, m_s, m_v, I_yg, m_h, x_v):
     I_yg = numpy.asarray(I_yg, dtype=float)
     m_h = numpy.asarray(m_h, dtype=float)
     x_v = numpy.asarray(x_v, dtype=float)
-    _xshape = numpy.broadcast_shapes(
-        q.shape[:-1],
-        u.shape[:-1],
-        m_usf.shape,
-        m_usr.shape,
-        m_s.shape,
-        m_v.shape,
-        I_yg.shape,
-        m_h.shape,
-        x_v.shape,
-    )
+    _xshape = numpy.broadcast(
+        q[..., 0],
+        u[..., 0],
+        m_usf,
+        m_usr,
+        m_s,
+        m_v,
+        I_yg,
+        m_h,
+        x_v,
+    ).shape
     _xsq4 = q[..., 4]
     _x0 = x_v**2 * numpy.sin(_xsq4) ** 2
     _xmass = numpy.zeros(_xshape + (6, 6))
@@ -398,34 +398,34 @@ def forcing(
     g = numpy.asarray(g, dtype=float)
     progression_sr = numpy.asarray(progression_sr, dtype=float)
     travel_sr = numpy.asarray(travel_sr, dtype=float)
-    _xshape = numpy.broadcast_shapes(
-        q.shape[:-1],
-        qd.shape[:-1],
-        u.shape[:-1],
-        ud.shape[:-1],
-        m_s.shape,
-        m_v.shape,
-        k_1.shape,
-        c_1.shape,
-        castor_deg.shape,
-        k_sr.shape,
-        c_sr.shape,
-        a.shape,
-        b.shape,
-        k_tf.shape,
-        k_tr.shape,
-        c_tf.shape,
-        c_tr.shape,
-        k_v.shape,
-        c_v.shape,
-        m_h.shape,
-        k_h.shape,
-        c_h.shape,
-        x_v.shape,
-        g.shape,
-        progression_sr.shape,
-        travel_sr.shape,
-    )
+    _xshape = numpy.broadcast(
+        q[..., 0],
+        qd[..., 0],
+        u[..., 0],
+        ud[..., 0],
+        m_s,
+        m_v,
+        k_1,
+        c_1,
+        castor_deg,
+        k_sr,
+        c_sr,
+        a,
+        b,
+        k_tf,
+        k_tr,
+        c_tf,
+        c_tr,
+        k_v,
+        c_v,
+        m_h,
+        k_h,
+        c_h,
+        x_v,
+        g,
+        progression_sr,
+        travel_sr,
+    ).shape
     _xsq0 = q[..., 0]
     _xsq1 = q[..., 1]
     _xsq2 = q[..., 2]
@@ -605,34 +605,34 @@ def forcing_jacobians(
     g = numpy.asarray(g, dtype=float)
     progression_sr = numpy.asarray(progression_sr, dtype=float)
     travel_sr = numpy.asarray(travel_sr, dtype=float)
-    _xshape = numpy.broadcast_shapes(
-        q.shape[:-1],
-        qd.shape[:-1],
-        u.shape[:-1],
-        ud.shape[:-1],
-        m_s.shape,
-        m_v.shape,
-        k_1.shape,
-        c_1.shape,
-        castor_deg.shape,
-        k_sr.shape,
-        c_sr.shape,
-        a.shape,
-        b.shape,
-        k_tf.shape,
-        k_tr.shape,
-        c_tf.shape,
-        c_tr.shape,
-        k_v.shape,
-        c_v.shape,
-        m_h.shape,
-        k_h.shape,
-        c_h.shape,
-        x_v.shape,
-        g.shape,
-        progression_sr.shape,
-        travel_sr.shape,
-    )
+    _xshape = numpy.broadcast(
+        q[..., 0],
+        qd[..., 0],
+        u[..., 0],
+        ud[..., 0],
+        m_s,
+        m_v,
+        k_1,
+        c_1,
+        castor_deg,
+        k_sr,
+        c_sr,
+        a,
+        b,
+        k_tf,
+        k_tr,
+        c_tf,
+        c_tr,
+        k_v,
+        c_v,
+        m_h,
+        k_h,
+        c_h,
+        x_v,
+        g,
+        progression_sr,
+        travel_sr,
+    ).shape
     _xsq0 = q[..., 0]
     _xsq1 = q[..., 1]
     _xsq2 = q[..., 2]
@@ -835,14 +835,14 @@ def mass_matrix_jacobian(q, u, a_, *, m_v, m_h, x_v):
     m_v = numpy.asarray(m_v, dtype=float)
     m_h = numpy.asarray(m_h, dtype=float)
     x_v = numpy.asarray(x_v, dtype=float)
-    _xshape = numpy.broadcast_shapes(
-        q.shape[:-1],
-        u.shape[:-1],
-        a_.shape[:-1],
-        m_v.shape,
-        m_h.shape,
-        x_v.shape,
-    )
+    _xshape = numpy.broadcast(
+        q[..., 0],
+        u[..., 0],
+        a_[..., 0],
+        m_v,
+        m_h,
+        x_v,
+    ).shape
     _xsq4 = q[..., 4]
     _xsa4 = a_[..., 4]
     _x0 = 2 * x_v**2 * numpy.sin(_xsq4) * numpy.cos(_xsq4)
@@ -866,20 +866,20 @@ def outputs(q, qd, u, ud, *, castor_deg, a, b, k_tf, k_tr, c_tf, c_tr, x_v):
     c_tf = numpy.asarray(c_tf, dtype=float)
     c_tr = numpy.asarray(c_tr, dtype=float)
     x_v = numpy.asarray(x_v, dtype=float)
-    _xshape = numpy.broadcast_shapes(
-        q.shape[:-1],
-        qd.shape[:-1],
-        u.shape[:-1],
-        ud.shape[:-1],
-        castor_deg.shape,
-        a.shape,
-        b.shape,
-        k_tf.shape,
-        k_tr.shape,
-        c_tf.shape,
-        c_tr.shape,
-        x_v.shape,
-    )
+    _xshape = numpy.broadcast(
+        q[..., 0],
+        qd[..., 0],
+        u[..., 0],
+        ud[..., 0],
+        castor_deg,
+        a,
+        b,
+        k_tf,
+        k_tr,
+        c_tf,
+        c_tr,
+        x_v,
+    ).shape
     _xsq0 = q[..., 0]
     _xsq1 = q[..., 1]
     _xsq2 = q[..., 2]
@@ -920,20 +920,20 @@ def output_jacobians(q, qd, u, ud, *, castor_deg, a, b, k_tf, k_tr, c_tf, c_tr, 
     c_tf = numpy.asarray(c_tf, dtype=float)
     c_tr = numpy.asarray(c_tr, dtype=float)
     x_v = numpy.asarray(x_v, dtype=float)
-    _xshape = numpy.broadcast_shapes(
-        q.shape[:-1],
-        qd.shape[:-1],
-        u.shape[:-1],
-        ud.shape[:-1],
-        castor_deg.shape,
-        a.shape,
-        b.shape,
-        k_tf.shape,
-        k_tr.shape,
-        c_tf.shape,
-        c_tr.shape,
-        x_v.shape,
-    )
+    _xshape = numpy.broadcast(
+        q[..., 0],
+        qd[..., 0],
+        u[..., 0],
+        ud[..., 0],
+        castor_deg,
+        a,
+        b,
+        k_tf,
+        k_tr,
+        c_tf,
+        c_tr,
+        x_v,
+    ).shape
     _xsq0 = q[..., 0]
     _xsq3 = q[..., 3]
     _xsq4 = q[..., 4]
@@ -979,10 +979,10 @@ def input_positions(*, a, b):
     """Signed longitudinal position of each road input, m, positive ahead of the centre of mass: (..., m)."""
     a = numpy.asarray(a, dtype=float)
     b = numpy.asarray(b, dtype=float)
-    _xshape = numpy.broadcast_shapes(
-        a.shape,
-        b.shape,
-    )
+    _xshape = numpy.broadcast(
+        a,
+        b,
+    ).shape
     _xpositions = numpy.zeros(_xshape + (2,))
     _xpositions[..., 0] = a
     _xpositions[..., 1] = -b

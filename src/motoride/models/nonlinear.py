@@ -24,6 +24,7 @@ from motoride.errors import EquilibriumError, ModelError, ParameterError
 from motoride.models import outputs
 from motoride.models.linear import LinearModel
 from motoride.models.linear import model as linear_model
+from motoride.models.linearize import linearized_module
 from motoride.models.loading import generated_module
 from motoride.models.parameters import ParameterSpec, resolve, specs_of
 from motoride.models.parts import Occupant, Output, StopSpec, Wheel
@@ -35,28 +36,6 @@ EQUILIBRIUM_TOL = 1e-12
 (1 m or 1 rad, or the coordinate's own size if larger)."""
 _NEWTON_STEPS = 100
 _M_CONDITION = 1e-12
-
-_COPIED = (
-    "MODEL",
-    "TITLE",
-    "SOURCE",
-    "SOURCE_FILE",
-    "SOURCE_SHA256",
-    "COORDINATES",
-    "COORDINATE_MEANINGS",
-    "COORDINATE_LATEX",
-    "ROTATIONS",
-    "INPUTS",
-    "INPUT_MEANINGS",
-    "PARAMETERS",
-    "WHEELS",
-    "STOPS",
-    "OUTPUTS",
-    "OCCUPANTS",
-    "COMFORT_POINT",
-    "MODE_NAMES",
-    "LATEX",
-)
 
 
 def is_nonlinear(module: ModuleType) -> bool:
@@ -136,6 +115,15 @@ class NonlinearModel:
     and its static loads the tyres' loads there."""
 
     @property
+    def gravity(self) -> float | None:
+        """The acceleration of gravity, m/s^2: the value of the model's parameter of kind
+        ``acceleration`` (None if it has none)."""
+        for name, spec in self.parameter_specs.items():
+            if spec.kind == "acceleration" and not np.ndim(self.parameters[name]):
+                return float(self.parameters[name])
+        return None
+
+    @property
     def batch_shape(self) -> tuple[int, ...]:
         return self.shape
 
@@ -191,7 +179,8 @@ class NonlinearModel:
             self.__dict__["_inverse"] = np.linalg.inv(mass)
         return self.__dict__["_inverse"]
 
-    def _split(self, x, U):
+    def split(self, x, U):
+        """(q, q', u, u') of a state x and inputs U = (u, u')."""
         n, m = self.n, len(self.inputs)
         x = np.asarray(x, dtype=float)
         U = np.asarray(U, dtype=float) if U is not None else np.zeros(2 * m)
@@ -201,12 +190,35 @@ class NonlinearModel:
         """M(q, u), shape (..., n, n)."""
         return self.call("mass_matrix", q, u)
 
-    def accelerations(self, x, U=None) -> np.ndarray:
-        """q'' = M^-1 f at states ``x`` (..., 2n) and inputs ``U = (u, u')`` (..., 2m)."""
-        q, qd, u, ud = self._split(x, U)
+    @property
+    def tyres(self) -> tuple[tuple[int, int], ...]:
+        """(coordinate index, output index) of each wheel's tyre load, in wheel order."""
+        keys = [o.key for o in self.outputs]
+        return tuple((self.index(w.coordinate), keys.index(w.tyre_load)) for w in self.wheels)
+
+    def _without_tyres(self, force, q, qd, u, ud, flying):
+        """``force`` with the load of each flying tyre (``flying`` (..., W) bool) taken off
+        its wheel's coordinate: a tyre off the road pushes on nothing."""
+        if flying is None:
+            return force
+        loads = self.call("outputs", q, qd, u, ud)
+        shape = np.broadcast_shapes(force.shape[:-1], loads.shape[:-1], flying.shape[:-1])
+        force = np.array(np.broadcast_to(force, shape + force.shape[-1:]))
+        for w, (i, k) in enumerate(self.tyres):
+            force[..., i] -= np.where(flying[..., w], loads[..., k], 0.0)
+        return force
+
+    def accelerations(self, x, U=None, flying=None, extra=None) -> np.ndarray:
+        """q'' = M^-1 f at states ``x`` (..., 2n) and inputs ``U = (u, u')`` (..., 2m);
+        ``flying`` (..., W) bool: the tyres off the road (:meth:`tyres`), none by default;
+        ``extra``: ``(force (..., n), its Jacobian d/dq (..., n, n))`` of elements outside
+        the model file (stops), added to f."""
+        q, qd, u, ud = self.split(x, U)
         inverse = self._inverse_mass()
         with np.errstate(all="ignore"):
-            force = self.call("forcing", q, qd, u, ud)
+            force = self._without_tyres(self.call("forcing", q, qd, u, ud), q, qd, u, ud, flying)
+            if extra is not None:
+                force = force + extra[0]
             if inverse is not None:
                 return np.einsum("...ij,...j->...i", inverse, force)
             return _solve(self.mass_matrix(q, u), force)
@@ -226,19 +238,39 @@ class NonlinearModel:
         u, ud = np.broadcast_arrays(u, ud)
         return np.concatenate([u, ud], axis=-1)
 
-    def jacobians(self, x, U=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def jacobians(
+        self, x, U=None, flying=None, extra=None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The exact Jacobians of x' = (q', M^-1 f): ``(q'', A, B)`` with A = dx'/dx
         (..., 2n, 2n) and B = dx'/dU (..., 2n, 2m), U = (u, u').
 
         ``d(M^-1 f)/dz = M^-1 (df/dz - d(M a)/dz)`` at ``a = q''`` (the mass matrix's own
-        change with the coordinates and inputs included).
+        change with the coordinates and inputs included).  ``flying`` and ``extra`` as for
+        :meth:`accelerations`.
         """
         n, m = self.n, len(self.inputs)
-        q, qd, u, ud = self._split(x, U)
+        q, qd, u, ud = self.split(x, U)
         mass = self.mass_matrix(q, u)
         with np.errstate(all="ignore"):
-            qdd = _solve(mass, self.call("forcing", q, qd, u, ud))
+            force = self._without_tyres(self.call("forcing", q, qd, u, ud), q, qd, u, ud, flying)
+            if extra is not None:
+                force = force + extra[0]
+            qdd = _solve(mass, force)
             df_dq, df_dqd, df_du, df_dud = self.call("forcing_jacobians", q, qd, u, ud)
+            if extra is not None:
+                df_dq = df_dq + extra[1]
+            if flying is not None:
+                dy = self.call("output_jacobians", q, qd, u, ud)
+                shape = np.broadcast_shapes(df_dq.shape[:-2], dy[0].shape[:-2], flying.shape[:-1])
+                parts = [
+                    np.array(np.broadcast_to(a, shape + a.shape[-2:]))
+                    for a in (df_dq, df_dqd, df_du, df_dud)
+                ]
+                for w, (i, k) in enumerate(self.tyres):
+                    off = flying[..., w, None]
+                    for part, rows in zip(parts, dy, strict=True):
+                        part[..., i, :] -= np.where(off, rows[..., k, :], 0.0)
+                df_dq, df_dqd, df_du, df_dud = parts
             dMa_dq, dMa_du = self.call("mass_matrix_jacobian", q, u, qdd)
             shape = np.broadcast_shapes(mass.shape[:-2], df_dq.shape[:-2], dMa_dq.shape[:-2])
             lower = np.concatenate(
@@ -258,10 +290,18 @@ class NonlinearModel:
         """dx'/dx, shape (..., 2n, 2n), exact (from the generated Jacobians)."""
         return self.jacobians(x, self._inputs(u, ud))[1]
 
-    def output_values(self, x, U=None) -> np.ndarray:
-        """The model file's named outputs (``self.outputs``) at x and U: (..., p)."""
-        q, qd, u, ud = self._split(x, U)
-        return self.call("outputs", q, qd, u, ud)
+    def output_values(self, x, U=None, flying=None) -> np.ndarray:
+        """The model file's named outputs (``self.outputs``) at x and U: (..., p); a flying
+        tyre's load (``flying`` (..., W)) is zero."""
+        q, qd, u, ud = self.split(x, U)
+        values = self.call("outputs", q, qd, u, ud)
+        if flying is None:
+            return values
+        shape = np.broadcast_shapes(values.shape[:-1], flying.shape[:-1])
+        values = np.array(np.broadcast_to(values, shape + values.shape[-1:]))
+        for w, (_, k) in enumerate(self.tyres):
+            values[..., k] = np.where(flying[..., w], 0.0, values[..., k])
+        return values
 
     # ------------------------------------------------------------- statics
 
@@ -428,55 +468,13 @@ class NonlinearModel:
                     f"at has shape {point.shape}, which is not allowed: a state (q, q') has "
                     f"{2 * self.n} entries"
                 )
-        module = _linearized_module(self._module, point, u)
-        return LinearModel(self.source, dict(self.parameters), module=module)
+        source, module = self.source, self._module
 
+        def make(parameters):
+            return NonlinearModel(source, parameters, module=module)
 
-def _linearized_module(module: ModuleType, point, u) -> ModuleType:
-    """A linear model module whose matrices are ``module``'s Jacobians at ``point``
-    (None: each parameter set's equilibrium on the heights ``u``)."""
-    linear = ModuleType(f"{module.__name__}_linearized")
-    for name in _COPIED:
-        if hasattr(module, name):
-            setattr(linear, name, getattr(module, name))
-    linear.GRAVITY = None
-    linear.KIND = "linear"
-
-    def matrices(**parameters):
-        nonlinear = NonlinearModel(module.MODEL, parameters, module=module)
-        n, m = nonlinear.n, len(nonlinear.inputs)
-        heights = np.zeros(m) if u is None else np.asarray(u, dtype=float)
-        if point is None:
-            q = nonlinear.equilibrium(heights)
-            x = np.concatenate([q, np.zeros_like(q)], axis=-1)
-        else:
-            x = point
-        U = np.concatenate(np.broadcast_arrays(heights, np.zeros(m)), axis=-1)
-        q, qd, uu, ud = nonlinear._split(x, U)
-        mass = nonlinear.mass_matrix(q, uu)
-        qdd = _solve(mass, nonlinear.call("forcing", q, qd, uu, ud))
-        df_dq, df_dqd, df_du, df_dud = nonlinear.call("forcing_jacobians", q, qd, uu, ud)
-        dMa_dq, dMa_du = nonlinear.call("mass_matrix_jacobian", q, uu, qdd)
-        dy = nonlinear.call("output_jacobians", q, qd, uu, ud)
-        shape = np.broadcast_shapes(mass.shape[:-2], df_dq.shape[:-2], dMa_dq.shape[:-2])
-
-        def full(a):
-            return np.broadcast_to(a, shape + a.shape[-2:])
-
-        return {
-            "M": full(mass),
-            "C": full(-df_dqd),
-            "K": full(-(df_dq - dMa_dq)),
-            "K_u": full(df_du - dMa_du),
-            "C_u": full(df_dud),
-            "x_u": nonlinear.input_positions[..., None, :],
-            "C_y": np.concatenate([full(dy[0]), full(dy[1])], axis=-1),
-            "D_y": np.concatenate([full(dy[2]), full(dy[3])], axis=-1),
-            "F_g": np.zeros(shape + (n, 1)),
-        }
-
-    linear.matrices = matrices
-    return linear
+        linear = linearized_module(module, point, u, make)
+        return LinearModel(self.source, dict(self.parameters), module=linear)
 
 
 def model(

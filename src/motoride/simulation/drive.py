@@ -44,7 +44,7 @@ from motoride.simulation.contact import solve_contact
 from motoride.simulation.contact_response import ContactResponse
 from motoride.simulation.elements import CONTACTS, MIN_FLIGHT, Stop, declared_stops, parse_stop
 from motoride.simulation.grid import DT, T_END, aligned_step, check_step, time_grid
-from motoride.simulation.metrics import Metrics
+from motoride.simulation.metrics import STATIC_KINDS, Metrics, combine, parse
 from motoride.simulation.response import Response
 from motoride.simulation.streaming import stream_metrics
 from motoride.simulation.switched import switched_metrics
@@ -231,11 +231,14 @@ class Drive:
         from motoride.simulation.nonlinear_response import NonlinearResponse
 
         model = self.model
-        if self.switched:
-            raise SimulationError(
-                f"model {model.name} is non-linear: its tyres stay on the road and stops are "
-                "not solved on it (contact = 'linear', stops = ())"
-            )
+        stops = self.stops
+        if stops is None:  # the declared ones, at the model's values (one for all members)
+            if model.stops and model.shape:
+                raise SimulationError(
+                    f"model {model.name} declares stops: a batch of it takes them as stops=[...] "
+                    "(one gap and stiffness for every member), or stops=()"
+                )
+            stops = declared_stops(model) if model.stops else ()
         budget.check(
             f"a response of {model.size} parameter set(s) x {self.t.size} samples",
             model.size * self.t.size * 2 * model.n * 8.0 * 3,
@@ -243,7 +246,14 @@ class Drive:
             SimulationError,
         )
         excitation = self.excitation
-        solution = solve_nonlinear(model, excitation, self.t, self.start(model, excitation))
+        solution = solve_nonlinear(
+            model,
+            excitation,
+            self.t,
+            self.start(model, excitation),
+            contact=self.contact,
+            stops=stops,
+        )
         return NonlinearResponse(solution, model)
 
     def metrics(
@@ -263,6 +273,8 @@ class Drive:
         if self.method != "exact":
             raise SimulationError("metrics are computed by the exact solver: use method 'exact'")
         model = self.model
+        if _only_static(names):  # values at rest: nothing to simulate
+            return combine(model, parse(model, names), {})
         if isinstance(model, NonlinearModel):
             from motoride.simulation.nonlinear_response import response_metrics
 
@@ -341,6 +353,13 @@ class Drive:
             f"{error}{where}; the most extreme parameter: {self.model.extreme_parameters(member)}",
             member,
         )
+
+
+def _only_static(names) -> bool:
+    """Whether every metric of ``names`` is a value at rest (``static:<output>``)."""
+    if isinstance(names, str) or not isinstance(names, Sequence) or not names:
+        return False
+    return all(isinstance(n, str) and n.partition(":")[0] in STATIC_KINDS for n in names)
 
 
 def start_of(road, response: Response) -> dict:

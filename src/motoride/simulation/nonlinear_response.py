@@ -17,6 +17,7 @@ from motoride.comfort.filtering import apply_weighting
 from motoride.comfort.weighting import weighting_parameters
 from motoride.errors import ResponseError, check_choice
 from motoride.models.outputs import QUANTITIES
+from motoride.simulation.nonlinear_elements import Elements
 from motoride.simulation.response import PEAK_KINDS, Peak, Response, _scalar, _Signals
 
 __all__ = ["NonlinearResponse"]
@@ -39,6 +40,7 @@ class NonlinearResponse(Response):
         self.acceleration = _Signals(self, "acceleration")
         self._outputs = {}
         self._road = None
+        self._elements = Elements(model, solution.unilateral, solution.stops)
 
     def __repr__(self) -> str:
         batch = f", batch_shape={self.batch_shape}" if self.batch_shape else ""
@@ -47,25 +49,38 @@ class NonlinearResponse(Response):
             f"t_end={self.t[-1]:g} s{batch})"
         )
 
-    def _values(self, name: str, x: np.ndarray, U: np.ndarray, model=None) -> np.ndarray:
+    def _values(self, name, x, U, model=None, flying=None) -> np.ndarray:
         """Output ``name`` of ``model`` (the response's) at states x (..., 2n) and inputs
-        U (..., 2m): (...)."""
+        U (..., 2m), the tyres ``flying`` (..., W) off the road: (...)."""
         model = self.model if model is None else model
         quantity, _, target = name.partition(":")
         if quantity == "displacement":
             return x[..., model.index(target)]
         if quantity == "velocity":
             return x[..., model.n + model.index(target)]
+        elements = (
+            self._elements
+            if model is self.model
+            else Elements(model, self.solution.unilateral, self.solution.stops)
+        )
+        tyres = elements.flying(flying)
         if quantity == "acceleration":
-            return model.accelerations(x, U)[..., model.index(target)]
+            extra = elements.extra(x, U, flying)
+            return model.accelerations(x, U, tyres, extra)[..., model.index(target)]
         k = [o.key for o in model.outputs].index(name)
-        return model.output_values(x, U)[..., k]
+        return model.output_values(x, U, tyres)[..., k]
 
     def output(self, quantity: str, name: str | None = None) -> np.ndarray:
         full = self._name(quantity, name)
         if full not in self._outputs:
+            # Time first, so that the batch's parameters broadcast against the states.
+            x = np.moveaxis(self.solution.x, -2, 0)
+            U = self.solution.U.reshape((self.t.size,) + (1,) * len(self.batch_shape) + (-1,))
+            flying = self.solution.flying
+            if flying is not None:
+                flying = np.moveaxis(flying, -2, 0)
             with np.errstate(all="ignore"):
-                values = np.array(self._values(full, self.solution.x, self.solution.U))
+                values = np.moveaxis(np.asarray(self._values(full, x, U, None, flying)), 0, -1)
             values = np.broadcast_to(values, self.batch_shape + (self.t.size,)).copy()
             if not np.all(np.isfinite(values)):
                 raise ResponseError(
@@ -113,11 +128,14 @@ class NonlinearResponse(Response):
             def value(s, b=b, member=member):
                 x = self.solution.state(s).reshape(-1, 2 * self.model.n)[b]
                 U = excitation.U(np.asarray([s]))[0]
-                return float(np.reshape(self._values(full, x, U, member), -1)[0])
+                flying = self.solution.flying_at(s)
+                if flying is not None:
+                    flying = flying.reshape(-1, flying.shape[-1])[b]
+                return float(np.reshape(self._values(full, x, U, member, flying), -1)[0])
 
             if hi > lo:
                 found = minimize_scalar(
-                    lambda s: -sign * value(s),
+                    lambda s, sign=sign, value=value: -sign * value(s),
                     bounds=(lo, hi),
                     method="bounded",
                     options={"xatol": 1e-12 * max(1.0, hi)},
