@@ -21,6 +21,7 @@ import common
 from contact import bench_contact, bench_unilateral_batches
 from elements import bench_piecewise_dampers
 from nonlinear import bench_nonlinear_batch
+from nonlinear_motorcycle import bench_nonlinear_motorcycle
 from scaling import bench_batch, bench_long_record, bench_sampled_roads, bench_scaling
 from solvers import bench_end_to_end, bench_solvers
 from studies import bench_study, bench_sweeps
@@ -48,6 +49,7 @@ SECTIONS = [
     bench_piecewise_dampers,
     bench_study,
     bench_sweeps,
+    bench_nonlinear_motorcycle,
     bench_reproduce,
     bench_readme,
 ]

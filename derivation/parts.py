@@ -28,6 +28,7 @@ KINDS = {
     "acceleration": ("m/s^2", "positive"),
     "speed": ("m/s", "positive"),
     "force": ("N", "finite"),
+    "ratio": ("1", "non-negative"),
 }
 """Parameter kinds, their SI unit and the validation rule applied at run time."""
 

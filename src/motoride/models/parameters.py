@@ -88,6 +88,7 @@ _RULES = {
     "acceleration": (lambda x: x > 0, "> 0"),
     "speed": (lambda x: x > 0, "> 0"),
     "force": (lambda x: np.ones_like(x, dtype=bool), ""),
+    "ratio": (lambda x: x >= 0, ">= 0"),
 }
 
 
