@@ -17,6 +17,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from motoride.comfort import weighted_rms
+from motoride.models.loading import MODELS
+from motoride.models.make import model as make_model
 from motoride.paper import castor as paper
 from motoride.paper.tables import TABLE2, TABLE2_COLUMNS, TABLE3
 from motoride.roads import Bump
@@ -44,21 +47,15 @@ BUMP_ROWS = (
 
 def available() -> bool:
     """True when the non-linear motorcycle's generated module is shipped."""
-    from motoride.models.loading import MODELS
-
     return MODEL in MODELS
 
 
 def _model(**overrides):
-    from motoride.models.nonlinear import model
-
-    return model(MODEL, x_v=paper.SEAT_POSITIONS["matrices"], **overrides)
+    return make_model(MODEL, x_v=paper.SEAT_POSITIONS["matrices"], **overrides)
 
 
 def _linear(**overrides):
-    from motoride.models.linear import model
-
-    return model("motorcycle", x_v=paper.SEAT_POSITIONS["matrices"], **overrides)
+    return make_model("motorcycle", x_v=paper.SEAT_POSITIONS["matrices"], **overrides)
 
 
 def _peak(response, quantity: str, name: str, kind: str) -> float:
@@ -106,7 +103,6 @@ def tables(castor_deg=TABLE_CASTOR_DEG, t_end: float = paper.T_END) -> dict[str,
     the paper reads them) and Table 3 (the rider's plain and Wk-weighted r.m.s.), each
     of shape (len(castor_deg),).
     """
-    from motoride.comfort import weighted_rms
 
     reading = paper.PAPER_READING
     rows = []
