@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from motoride import budget
+from motoride.design.front import adaptive_front
 from motoride.design.problem import (
     Problem,
     _combined,
@@ -118,6 +119,14 @@ def _violations(prob: Problem, values: dict) -> list[float]:
     return out
 
 
+def _constraint_rows(prob: Problem):
+    """Sign, bound and scale of each (constraint, case) row, constraint by constraint."""
+    cases = len(prob.cases)
+    signs = np.repeat([1.0 if op == "<=" else -1.0 for _, op, _ in prob.constraints], cases)
+    bounds = np.repeat([b for _, _, b in prob.constraints], cases)
+    return signs, bounds, np.maximum(np.abs(bounds), 1e-12)
+
+
 def _solve(prob, evaluator, z0, objective_index=0, epsilon=None, scale=None):
     """One SLSQP run from ``z0``; returns (z, result)."""
     from scipy.optimize import minimize
@@ -132,21 +141,20 @@ def _solve(prob, evaluator, z0, objective_index=0, epsilon=None, scale=None):
         return f / f_scale, g / f_scale
 
     constraints = []
-    for metric, op, bound in prob.constraints:
-        sign = 1.0 if op == "<=" else -1.0
-        c_scale = max(abs(bound), 1e-12)
-        for case in range(len(prob.cases)):
-            constraints.append(
-                {
-                    "type": "ineq",
-                    "fun": lambda z, m=metric, s=sign, b=bound, c=case, k=c_scale: (
-                        s * (b - evaluator(z)[0][m][c]) / k
-                    ),
-                    "jac": lambda z, m=metric, s=sign, c=case, k=c_scale: (
-                        -s * evaluator(z)[1][m][c] / k
-                    ),
-                }
-            )
+    if prob.constraints:
+        signs, bounds, scales = _constraint_rows(prob)
+
+        def c_fun(z):
+            values, _ = evaluator(z)
+            rows = np.concatenate([values[m] for m, _, _ in prob.constraints])
+            return signs * (bounds - rows) / scales
+
+        def c_jac(z):
+            _, grads = evaluator(z)
+            rows = np.concatenate([grads[m] for m, _, _ in prob.constraints])
+            return -(signs / scales)[:, None] * rows
+
+        constraints.append({"type": "ineq", "fun": c_fun, "jac": c_jac})
     if epsilon is not None:
         other = prob.objectives[1 - objective_index]
         e_scale = max(abs(epsilon), 1e-12)
@@ -330,7 +338,8 @@ def _size(prob: Problem, evaluator: _Evaluator) -> None:
 
 
 def _front(prob: Problem, evaluator: _Evaluator, z1, candidates) -> list[dict]:
-    """The Pareto front by the epsilon-constraint method, from f1's optimum to f2's."""
+    """The Pareto front from f1's optimum to f2's, each next point in its widest gap
+    (:func:`motoride.design.front.adaptive_front`)."""
     first, second = prob.objectives
 
     def objectives(z):
@@ -338,7 +347,7 @@ def _front(prob: Problem, evaluator: _Evaluator, z1, candidates) -> list[dict]:
         return _value(prob, values[first]), _value(prob, values[second])
 
     best2 = None
-    for z0 in candidates:
+    for z0 in _distinct(candidates):
         z, _ = _solve(prob, evaluator, z0, objective_index=1)
         if _feasible(prob, evaluator, z) and (
             best2 is None or objectives(z)[1] < objectives(best2)[1]
@@ -346,19 +355,29 @@ def _front(prob: Problem, evaluator: _Evaluator, z1, candidates) -> list[dict]:
             best2 = z
     if best2 is None:
         best2 = z1
-    low, high = objectives(best2)[1], objectives(z1)[1]
-    points = [z1]
-    z = z1
-    for epsilon in np.linspace(high, low, prob.points)[1:-1]:
-        z, _ = _solve(prob, evaluator, z, epsilon=float(epsilon))
-        if _feasible(prob, evaluator, z):
-            points.append(z)
-    points.append(best2)
+
+    def solve(z0, index, epsilon):
+        z, _ = _solve(prob, evaluator, z0, objective_index=index, epsilon=epsilon)
+        other = objectives(z)[1 - index]
+        if not _feasible(prob, evaluator, z) or other > epsilon + _FEASIBLE * abs(epsilon):
+            return None
+        return z
+
     out = []
-    for z in points:
+    for z in adaptive_front(objectives, solve, z1, best2, prob.points):
         f1, f2 = objectives(z)
         out.append({"parameters": evaluator.parameters(z), first: f1, second: f2})
     return out
+
+
+def _distinct(points, apart: float = 1e-3) -> list[np.ndarray]:
+    """``points`` less those within ``apart`` (scaled variables, largest component) of
+    one kept before: the multi-start's ends that reached the same optimum."""
+    kept: list[np.ndarray] = []
+    for z in points:
+        if all(np.max(np.abs(z - k)) > apart for k in kept):
+            kept.append(z)
+    return kept
 
 
 def _objective_gradient(result: Optimum) -> tuple[float, np.ndarray]:

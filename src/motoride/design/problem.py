@@ -17,10 +17,12 @@ import numpy as np
 from motoride import budget
 from motoride.design.sensitivities import sensitivity
 from motoride.errors import MotorideError, StudyError, shown
+from motoride.roads.iso8608 import RandomRoad
+from motoride.spectral.metrics import is_spectral, road_metrics
 from motoride.study.definition import Study, study_model, study_road
 from motoride.study.work import case_metrics
 
-__all__ = ["Problem", "evaluate", "problem", "values_on"]
+__all__ = ["Problem", "case_roads", "design_metrics", "evaluate", "problem", "values_on"]
 
 _OPTIMIZE_KEYS = {"free", "objective", "constraints", "cases", "starts", "seed", "points"}
 _CONSTRAINT = re.compile(r"^\s*([^<>=\s]+)\s*(<=|>=)\s*([-+0-9.eE]+)\s*$")
@@ -189,6 +191,7 @@ class _Evaluator:
         lo = np.array([b[1] for b in prob.free])
         hi = np.array([b[2] for b in prob.free])
         self.lo, self.span = lo, hi - lo
+        self.roads = case_roads(prob)
 
     def parameters(self, z: np.ndarray) -> dict[str, float]:
         p = self.lo + np.clip(z, 0.0, 1.0) * self.span
@@ -200,42 +203,89 @@ class _Evaluator:
         if key in self.cache:
             return self.cache[key]
         self.count += 1
-        result = evaluate(self.prob, self.parameters(np.array(key)))
+        values, grads = design_metrics(self.prob, self.parameters(np.array(key)), self.roads)
         if self.progress is not None:
             self.progress.add(1, self.stage)
-        values = {m: np.array([r[0][m] for r in result]) for m in self.prob.metrics}
-        grads = {
-            m: np.array([[r[1][m][n] for n in self.prob.names] for r in result]) * self.span
-            for m in self.prob.metrics
-        }
+        grads = {m: g * self.span for m, g in grads.items()}
         self.cache[key] = (values, grads)
         return values, grads
 
 
-def evaluate(prob: Problem, values: dict[str, float]) -> list[tuple[dict, dict]]:
-    """(metric values, gradients) of the design ``values`` in each case: the study's own
-    road, grid and contact, the model's declared stops (:func:`sensitivity`)."""
+def case_roads(prob: Problem) -> list:
+    """The road of each case, made once for a problem."""
+    return [study_road(prob.study, case) for case in prob.cases]
+
+
+def design_metrics(
+    prob: Problem, values: dict[str, float], roads: list | None = None
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Every metric of the design ``values`` in each case, (cases,), and its gradient
+    with respect to the free parameters, (cases, k), in parameter units.
+
+    The model, its derivatives and its static state are made once for the design, not
+    once per case.  Spectral metrics on ISO 8608 roads come from one modal
+    decomposition for every case (:func:`motoride.spectral.metrics.road_metrics`: the
+    cases at one speed share their frequency responses); any other metric from
+    :func:`sensitivity` in each case, with the study's own road, grid and contact and
+    the model's declared stops.
+    """
     model = study_model(prob.study, **values)
     study = prob.study
-    out = []
-    for case in prob.cases:
-        result = sensitivity(
-            model,
-            study_road(study, case),
-            prob.metrics,
-            prob.names,
-            t_end=study.t_end,
-            dt=study.dt,
-            contact=study.contact,
+    roads = case_roads(prob) if roads is None else roads
+    names = prob.names
+    spectral = [m for m in prob.metrics if is_spectral(m)]
+    if not all(isinstance(road, RandomRoad) for road in roads):
+        spectral = []  # sensitivity says which metric needs which road
+    out_values: dict[str, np.ndarray] = {}
+    out_grads: dict[str, np.ndarray] = {}
+    if spectral:
+        derivatives = [model.derivative(p) for p in names]
+        v, g, _ = road_metrics(
+            model, [(road.spectrum, road.speed) for road in roads], spectral, derivatives
         )
+        for m in spectral:
+            out_values[m], out_grads[m] = v[m][0], g[m][0]
+    timed = [m for m in prob.metrics if m not in out_values]
+    if timed:
+        per_case = [
+            sensitivity(
+                model,
+                road,
+                timed,
+                names,
+                t_end=study.t_end,
+                dt=study.dt,
+                contact=study.contact,
+            )
+            for road in roads
+        ]
+        for m in timed:
+            out_values[m] = np.array([r.values[m] for r in per_case])
+            out_grads[m] = np.array(
+                [
+                    [np.nan if r.gradient[m][p] is None else r.gradient[m][p] for p in names]
+                    for r in per_case
+                ]
+            )
+    for m in prob.metrics:
         # A metric that vanishes where it is not differentiable (an r.m.s. of 0) is at
         # its least there: 0 is a subgradient, so the search sees a flat point, not NaN.
-        gradient = {
-            m: {p: (0.0 if g is None else g) for p, g in by.items()}
-            for m, by in result.gradient.items()
-        }
-        out.append((result.values, gradient))
-    return out
+        vanished = (out_values[m] == 0.0)[:, None] & ~np.isfinite(out_grads[m])
+        out_grads[m] = np.where(vanished, 0.0, out_grads[m])
+    return out_values, out_grads
+
+
+def evaluate(prob: Problem, values: dict[str, float]) -> list[tuple[dict, dict]]:
+    """(metric values, gradients) of the design ``values`` in each case, as dicts:
+    ``[(values[metric], gradient[metric][parameter]), ...]`` (:func:`design_metrics`)."""
+    v, g = design_metrics(prob, values)
+    return [
+        (
+            {m: float(v[m][c]) for m in prob.metrics},
+            {m: dict(zip(prob.names, map(float, g[m][c]), strict=True)) for m in prob.metrics},
+        )
+        for c in range(len(prob.cases))
+    ]
 
 
 def _value(prob: Problem, values: np.ndarray) -> float:

@@ -444,8 +444,13 @@ class LinearModel:
     @property
     def static_state(self) -> np.ndarray:
         """The coordinates at rest under gravity, ``K q = F_g``, shape (..., n) (m, rad)
-        (:mod:`motoride.models.statics`)."""
-        return statics.static_state(self)
+        (:mod:`motoride.models.statics`); worked out once (a model never changes)."""
+        found = self.__dict__.get("_static_state")
+        if found is None:
+            found = statics.static_state(self)
+            found.setflags(write=False)
+            self.__dict__["_static_state"] = found
+        return found
 
     def static_outputs(self, names: Sequence[str] | str) -> np.ndarray:
         """Value of named outputs at rest under gravity, shape (..., p).

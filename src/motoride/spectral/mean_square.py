@@ -43,7 +43,7 @@ from motoride.errors import SpectralError
 from motoride.models.linear import LinearModel
 from motoride.roads.iso8608 import RoadSpectrum
 
-__all__ = ["band_left_out", "band_mean_square", "quadrature"]
+__all__ = ["band_left_out", "band_mean_square", "quadrature", "road_mean_squares"]
 
 PANELS_PER_DECADE = 12
 NODES_PER_PANEL = 12
@@ -290,69 +290,206 @@ def band_mean_square_gradient(
     """Mean squares (nb, p) of :func:`band_mean_square` and their derivatives (nb, p, k)
     with respect to the parameters of ``derivatives``
     (:func:`motoride.models.derivatives.derivative` of the same model), at the same
-    quadrature nodes.
+    quadrature nodes: :func:`road_mean_squares` on the one road."""
+    square, d_square = road_mean_squares(model, [(road, speed)], outputs, weightings, derivatives)
+    return square[:, 0], d_square[:, 0]
 
-    ``dy = dC x + C (sI - A)^-1 (dA x + dB U + B dU) + dD U + D dU`` at each node,
-    with ``dU = -s dtau U`` from the wheels' delays.
+
+def road_mean_squares(
+    model: LinearModel,
+    roads: Sequence[tuple[RoadSpectrum, float]],
+    outputs: Sequence[str],
+    weightings: Sequence[str | None] | None = None,
+    derivatives: Sequence = (),
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Mean squares of ``outputs`` of every member on each of several roads, and their
+    exact derivatives with respect to the parameters of ``derivatives``, from one modal
+    decomposition per member (the one :func:`band_mean_square` keeps on the model).
+
+    Roads driven at the same speed over the same band share their quadrature nodes
+    and frequency responses, and roads whose spectra differ in their level only (ISO
+    8608 classes of one waviness) one adjoint: each is the other's mean squares scaled.  With
+    ``y = C x + D U`` and ``x = (sI - A)^-1 B U`` at each node,
+    ``dy = dC x + C (sI - A)^-1 (dA x + dB U + B dU) + dD U + D dU`` and
+    ``dU = -s dtau U``; the derivative of ``sum_f a_f |y_f|^2`` is
+    ``2 Re sum_f a_f conj(y_f) dy_f``, taken through the adjoint
+    ``w_f = (sI - A)^-T C^T a_f conj(y_f)``: sums over the nodes of ``w x^T``, ``w U^T``
+    and ``s w U^T`` then give every parameter's derivative by a contraction with its
+    ``dA``, ``dB``, ``dtau`` (no solve per parameter).
+
+    Parameters
+    ----------
+    model : LinearModel
+        Any batch shape (flattened here to nb members).
+    roads : sequence of (RoadSpectrum, float)
+        R roads and their speeds, m/s.
+    outputs, weightings
+        As for :func:`band_mean_square` (p outputs).
+    derivatives : sequence of Derivative
+        k of :meth:`LinearModel.derivative`, of the same model.
+
+    Returns
+    -------
+    square : ndarray, shape (nb, R, p)
+    d_square : ndarray, shape (nb, R, p, k)
     """
     from motoride.comfort import frequency_weighting
 
     outputs = list(outputs)
     weightings = [None] * len(outputs) if weightings is None else list(weightings)
-    band = road.band_hz(speed)
-    C_y, D_y = model.output_matrices(outputs)
-    nb, n, m, p = model.size, model.n, len(model.inputs), len(outputs)
-    A, B, C, D, tau = _flat_system(model, C_y, D_y, speed)
-    parts = []
-    for d in derivatives:
-        dC, dD = d.output_matrices(outputs)
-        parts.append(
-            (
-                np.broadcast_to(d.A, A.shape[:0] + model.shape + A.shape[1:]).reshape(A.shape),
-                np.broadcast_to(d.B, model.shape + B.shape[1:]).reshape(B.shape),
-                np.broadcast_to(dC, model.shape + C.shape[1:]).reshape(C.shape),
-                np.broadcast_to(dD, model.shape + D.shape[1:]).reshape(D.shape),
-                np.broadcast_to(d.input_delays(speed), model.shape + (m,)).reshape(nb, m),
-            )
-        )
-    lam, V = np.linalg.eig(A)
-    lam, V = lam.astype(complex), V.astype(complex)
-    f, weights = quadrature(band, lam)
-    s = 2j * math.pi * f  # (nb, F)
-    phase = np.exp(-s[:, :, None] * tau[:, None, :])
-    U = np.concatenate([phase, s[:, :, None] * phase], axis=2)  # (nb, F, 2m)
-    factor = road.psd_time(f, speed)[:, :, None] * np.ones(p)
-    for j, name in enumerate(weightings):
-        if name is not None:
-            factor[:, :, j] *= np.abs(frequency_weighting(name, f)) ** 2
-    factor = factor * weights[:, :, None]
+    for road, _ in roads:
+        if not isinstance(road, RoadSpectrum):
+            raise SpectralError(f"road = {road!r} is not allowed: must be a RoadSpectrum")
+    groups: dict[tuple, list[int]] = {}
+    for r, (road, speed) in enumerate(roads):
+        groups.setdefault((road.band_hz(speed), float(speed)), []).append(r)
+    try:
+        C_y, D_y = model.output_matrices(outputs)
+    except Exception as error:  # a ModelError names the output
+        raise SpectralError(str(error)) from None
+    nb, m, p, k = model.size, len(model.inputs), len(outputs), len(derivatives)
+    A, B, C, D, _ = _flat_system(model, C_y, D_y, roads[0][1] if roads else 1.0)
+    modes = _modes(model, A, 0, nb)
+    parts = _derivative_stacks(model, derivatives, outputs) if k else None
+    square = np.empty((nb, len(roads), p))
+    d_square = np.empty((nb, len(roads), p, k))
     with np.errstate(all="ignore"):
-        resolvent = np.linalg.inv(s[:, :, None, None] * np.eye(2 * n) - A[:, None])  # (nb,F,N,N)
-        x = np.einsum("bfij,bjk,bfk->bfi", resolvent, B, U)
-        y = np.einsum("bpi,bfi->bfp", C, x) + np.einsum("bpk,bfk->bfp", D, U)
-        square = np.einsum("bfp,bfp->bp", factor, y.real**2 + y.imag**2)
-        d_square = np.empty((nb, p, len(parts)))
-        for k, (dA, dB, dC, dD, dtau) in enumerate(parts):
-            dU = U * np.concatenate([-s[:, :, None] * dtau[:, None, :]] * 2, axis=2)
-            rhs = (
-                np.einsum("bij,bfj->bfi", dA, x)
-                + np.einsum("bij,bfj->bfi", dB, U)
-                + np.einsum("bij,bfj->bfi", B, dU)
-            )
-            dx = np.einsum("bfij,bfj->bfi", resolvent, rhs)
-            dy = (
-                np.einsum("bpi,bfi->bfp", dC, x)
-                + np.einsum("bpi,bfi->bfp", C, dx)
-                + np.einsum("bpk,bfk->bfp", dD, U)
-                + np.einsum("bpk,bfk->bfp", D, dU)
-            )
-            d_square[:, :, k] = np.einsum("bfp,bfp->bp", factor, 2.0 * (y.conj() * dy).real)
+        for (band, speed), members in groups.items():
+            f, weights = quadrature(band, modes[0])  # (nb, F)
+            s = 2j * math.pi * f
+            tau = model.input_delays(speed).reshape(nb, m)
+            phase = np.exp(-s[:, :, None] * tau[:, None, :])
+            U = np.concatenate([phase, s[:, :, None] * phase], axis=2)  # (nb, F, 2m)
+            factor = weights[:, :, None] * np.ones(p)
+            for j, name in enumerate(weightings):
+                if name is not None:
+                    factor[:, :, j] *= np.abs(frequency_weighting(name, f)) ** 2
+            psd, family, scale = _levels([roads[r][0].psd_time(f, speed) for r in members])
+            factor = psd[..., None] * factor[:, None]  # (nb, families, F, p)
+            x, y, adjoint = _responses(A, B, C, D, s, U, modes)
+            each = np.einsum("brfp,bfp->brp", factor, y.real**2 + y.imag**2)
+            square[:, members] = each[:, family] * scale[:, None]
+            if k:
+                a = factor * y.conj()[:, None]
+                each = _contracted(a, adjoint, x, U, s, B, D, parts, speed)
+                d_square[:, members] = each[:, family] * scale[:, None, None]
     if not (np.all(np.isfinite(square)) and np.all(np.isfinite(d_square))):
         raise SpectralError(
             "a mean square or its derivative is not finite in double precision: the model's "
             "parameters are too extreme"
         )
     return square, d_square
+
+
+def _derivative_stacks(model, derivatives, outputs):
+    """``dA`` (nb, k, N, N), ``dB`` (nb, k, N, 2m), ``dC`` (nb, k, p, N), ``dD``
+    (nb, k, p, 2m) and the input positions' derivatives ``dx`` (nb, k, m), each
+    parameter's relative to the foremost input's (the delays' numerator)."""
+    nb, shape = model.size, model.shape
+    front = np.argmax(np.asarray(model.input_positions), axis=-1)
+
+    def flat(array, tail):
+        return np.broadcast_to(array, shape + tail).reshape((nb,) + tail)
+
+    stacks: list[list] = [[], [], [], [], []]
+    for d in derivatives:
+        dC, dD = d.output_matrices(outputs)
+        dx = d.input_positions
+        dx = np.take_along_axis(dx, np.asarray(front)[..., None], axis=-1) - dx
+        for stack, array in zip(stacks, (d.A, d.B, dC, dD, dx), strict=True):
+            stack.append(flat(array, np.shape(array)[len(shape) :]))
+    return [np.stack(stack, axis=1) for stack in stacks]
+
+
+def _responses(A, B, C, D, s, U, modes):
+    """At every node: the state x (nb, F, N), the outputs y (nb, F, p), and a function
+    giving the adjoint ``w = (sI - A)^-T C^T a`` (nb, F, q, N) of weights a (nb, F, q)
+    for outputs tiled over q / p roads: modal where the eigenvectors are well
+    conditioned, by a solve per node elsewhere."""
+    lam, V, Vinv, good = modes
+    nb, F = s.shape
+    N = A.shape[-1]
+    x = np.empty((nb, F, N), dtype=complex)
+    inverse = 1.0 / (s[:, :, None] - lam[:, None, :])  # (nb, F, N), modal resolvent
+    if np.any(good):
+        P = np.matmul(Vinv[good], B[good])  # V^-1 B
+        x[good] = np.matmul(
+            np.matmul(U[good], P.transpose(0, 2, 1)) * inverse[good], np.swapaxes(V[good], 1, 2)
+        )
+    bad = np.flatnonzero(~good)
+    resolvents = {}
+    for i in bad:
+        Z = s[i][:, None, None] * np.eye(N) - A[i]
+        resolvents[i] = Z
+        x[i] = np.linalg.solve(Z, (U[i] @ B[i].T)[:, :, None])[:, :, 0]
+    y = np.matmul(x, np.swapaxes(C, 1, 2)) + np.matmul(U, np.swapaxes(D, 1, 2))
+    CV = np.matmul(C.astype(complex), V)  # (nb, p, N)
+
+    def adjoint(a, Y):
+        """``sum_f w_f Y_f^T`` (nb, q, N, L) for weights a (nb, F, q) and Y (nb, F, L)."""
+        q, L = a.shape[-1], Y.shape[-1]
+        sums = np.empty((nb, q, N, L), dtype=complex)
+        if np.any(good):
+            # In modal coordinates w = V^-T diag(CV) (sI - Lambda)^-1 a: the sums over the
+            # nodes first, the change of basis after.
+            g = slice(None) if good.all() else good
+            scaled = (a[g][..., None] * inverse[g][:, :, None, :]).reshape(-1, F, q * N)
+            modal = np.matmul(scaled.transpose(0, 2, 1), Y[g]).reshape(-1, q, N, L)
+            modal *= np.tile(CV[g], (1, q // C.shape[1], 1))[..., None]
+            sums[g] = np.matmul(np.swapaxes(Vinv[g], 1, 2)[:, None], modal)
+        for i in bad:
+            rhs = np.tile(C[i], (q // C.shape[1], 1)).T[None] * a[i][:, None, :]  # (F, N, q)
+            w = np.linalg.solve(np.swapaxes(resolvents[i], 1, 2), rhs)  # (F, N, q)
+            sums[i] = np.matmul(w.reshape(F, N * q).T, Y[i]).reshape(N, q, L).transpose(1, 0, 2)
+        return sums
+
+    return x, y, adjoint
+
+
+def _levels(psds):
+    """The distinct spectra of roads ``psds`` (each (nb, F)) up to a level, (nb, families,
+    F), and for each road its family (R,) and its level in it (R,)."""
+    kept: list = []
+    family = np.empty(len(psds), dtype=np.intp)
+    scale = np.ones(len(psds))
+    for r, psd in enumerate(psds):
+        for j, ref in enumerate(kept):
+            level = float(np.sum(psd) / np.sum(ref))
+            if np.allclose(psd, level * ref, rtol=1e-13, atol=0.0):
+                family[r], scale[r] = j, level
+                break
+        else:
+            family[r] = len(kept)
+            kept.append(psd)
+    return np.stack(kept, axis=1), family, scale
+
+
+def _contracted(a, adjoint, x, U, s, B, D, parts, speed):
+    """``sum_f 2 Re(a dy)`` (nb, Rg, p, k) for weights a (nb, Rg, F, p)
+    (:func:`road_mean_squares`)."""
+    dA, dB, dC, dD, dx = parts
+    nb, Rg, F, p = a.shape
+    N = x.shape[-1]
+    a2 = a.transpose(0, 2, 1, 3).reshape(nb, F, Rg * p)
+    Y = np.concatenate([x, U, s[:, :, None] * U], axis=2)  # (nb, F, N + 4m)
+    L = Y.shape[-1]
+    two_m = U.shape[-1]
+    sums = adjoint(a2, Y)  # (nb, q, N, L)
+    G, H, S = sums[..., :N], sums[..., N : N + two_m], sums[..., N + two_m :]
+    dtau = np.concatenate([dx, dx], axis=-1) / speed  # (nb, k, 2m)
+    total = (
+        np.einsum("bkij,bqij->bqk", dA, G)
+        + np.einsum("bkij,bqij->bqk", dB, H)
+        - np.einsum("bkj,bqj->bqk", dtau, np.einsum("bij,bqij->bqj", B, S))
+    ).reshape(nb, Rg, p, -1)
+    direct = np.matmul(a2.transpose(0, 2, 1), Y).reshape(nb, Rg, p, L)
+    E, Fd, Q = direct[..., :N], direct[..., N : N + two_m], direct[..., N + two_m :]
+    total = total + (
+        np.einsum("bkpi,brpi->brpk", dC, E)
+        + np.einsum("bkpj,brpj->brpk", dD, Fd)
+        - np.einsum("bkj,brpj->brpk", dtau, D[:, None] * Q)
+    )
+    return 2.0 * total.real
 
 
 def _flat_system(model, C_y: np.ndarray, D_y: np.ndarray, speed: float):

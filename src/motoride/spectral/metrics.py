@@ -22,9 +22,16 @@ from motoride.simulation.metrics import (
     occupant_axis,
     output_metric,
 )
-from motoride.spectral.mean_square import band_mean_square
+from motoride.spectral.mean_square import band_mean_square, road_mean_squares
 
-__all__ = ["PREFIX", "SPECTRAL_KINDS", "is_spectral", "parse_spectral", "spectral_metrics"]
+__all__ = [
+    "PREFIX",
+    "SPECTRAL_KINDS",
+    "is_spectral",
+    "parse_spectral",
+    "road_metrics",
+    "spectral_metrics",
+]
 
 PREFIX = "spectral_"
 """What every spectral metric's name begins with."""
@@ -93,3 +100,56 @@ def spectral_metrics(model, spectrum, speed: float, names: Sequence[str]) -> Met
         values[metric.name] = value
         units[metric.name] = metric.unit
     return Metrics(values, {}, units, model.shape)
+
+
+def road_metrics(model, roads, names: Sequence[str], derivatives: Sequence = ()):
+    """Spectral metrics of every member on each of several roads, and their exact
+    derivatives, from one modal decomposition per member and one static state
+    (:func:`~motoride.spectral.mean_square.road_mean_squares`).
+
+    Parameters
+    ----------
+    model : LinearModel
+        Any batch shape (nb members, flattened).
+    roads : sequence of (RoadSpectrum, float)
+        R roads and their speeds, m/s.
+    names : sequence of str
+        Spectral metrics (:data:`SPECTRAL_KINDS`).
+    derivatives : sequence of Derivative
+        k of :meth:`~motoride.LinearModel.derivative`, of the same model.
+
+    Returns
+    -------
+    values : dict of str to ndarray (nb, R)
+    gradient : dict of str to ndarray (nb, R, k)
+        NaN where an r.m.s. of 0 has no derivative.
+    units : dict of str to str
+    """
+    metrics = parse_spectral(model, names)
+    pairs = channels(metrics)
+    square, d_square = road_mean_squares(
+        model, roads, [o for o, _ in pairs], [w for _, w in pairs], derivatives
+    )  # (nb, R, c), (nb, R, c, k)
+    values, gradient, units = {}, {}, {}
+    statics: dict = {}
+    for metric in metrics:
+        output, weighting, _ = metric.channels[0]
+        j = pairs.index((output, weighting))
+        rms = np.sqrt(square[:, :, j])
+        with np.errstate(divide="ignore", invalid="ignore"):  # 0 / 0 where rms is 0
+            d_rms = d_square[:, :, j, :] / (2.0 * rms[..., None])
+        if metric.ratio is not None:
+            if metric.ratio.wheel not in statics:
+                statics[metric.ratio.wheel] = (
+                    metric.ratio.static(model)[:, None],
+                    np.stack([metric.ratio.d_static(d) for d in derivatives], axis=-1)[:, None]
+                    if derivatives
+                    else np.zeros((model.size, 1, 0)),
+                )
+            static, d_static = statics[metric.ratio.wheel]
+            d_rms = metric.ratio.derivative(rms[..., None], d_rms, static[..., None], d_static)
+            rms = metric.ratio.apply(rms, static)
+        values[metric.name] = rms
+        gradient[metric.name] = d_rms
+        units[metric.name] = metric.unit
+    return values, gradient, units
