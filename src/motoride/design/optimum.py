@@ -193,10 +193,10 @@ def _reference(prob: Problem) -> np.ndarray:
 
 
 def _starts(prob: Problem, evaluator: _Evaluator) -> list[np.ndarray]:
-    from scipy.stats import qmc
-
     out = [_reference(prob)]
     if prob.starts > 1:
+        from scipy.stats import qmc  # a second import of SciPy's statistics: only here
+
         sampler = qmc.LatinHypercube(d=len(prob.free), rng=np.random.default_rng(prob.seed))
         out += list(sampler.random(prob.starts - 1))
     return out
