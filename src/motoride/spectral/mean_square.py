@@ -340,7 +340,7 @@ def road_mean_squares(
     for road, _ in roads:
         if not isinstance(road, RoadSpectrum):
             raise SpectralError(f"road = {road!r} is not allowed: must be a RoadSpectrum")
-    groups: dict[tuple, list[int]] = {}
+    groups: dict[tuple, list[int]] = {}  # (band, speed): the roads of the group
     for r, (road, speed) in enumerate(roads):
         groups.setdefault((road.band_hz(speed), float(speed)), []).append(r)
     try:
@@ -350,29 +350,56 @@ def road_mean_squares(
     nb, m, p, k = model.size, len(model.inputs), len(outputs), len(derivatives)
     A, B, C, D, _ = _flat_system(model, C_y, D_y, roads[0][1] if roads else 1.0)
     modes = _modes(model, A, 0, nb)
-    parts = _derivative_stacks(model, derivatives, outputs) if k else None
-    square = np.empty((nb, len(roads), p))
-    d_square = np.empty((nb, len(roads), p, k))
+    parts = _derivative_stacks(model, derivatives, outputs) if k else []
+    # Every (member, group) pair is one member of a flat batch (member-major), the groups'
+    # nodes padded to one count with nodes of zero weight at their bands' tops.
+    G = len(groups)
     with np.errstate(all="ignore"):
-        for (band, speed), members in groups.items():
-            f, weights = quadrature(band, modes[0])  # (nb, F)
-            s = 2j * math.pi * f
-            tau = model.input_delays(speed).reshape(nb, m)
-            phase = np.exp(-s[:, :, None] * tau[:, None, :])
-            U = np.concatenate([phase, s[:, :, None] * phase], axis=2)  # (nb, F, 2m)
-            factor = weights[:, :, None] * np.ones(p)
-            for j, name in enumerate(weightings):
-                if name is not None:
-                    factor[:, :, j] *= np.abs(frequency_weighting(name, f)) ** 2
-            psd, family, scale = _levels([roads[r][0].psd_time(f, speed) for r in members])
-            factor = psd[..., None] * factor[:, None]  # (nb, families, F, p)
-            x, y, adjoint = _responses(A, B, C, D, s, U, modes)
-            each = np.einsum("brfp,bfp->brp", factor, y.real**2 + y.imag**2)
-            square[:, members] = each[:, family] * scale[:, None]
-            if k:
-                a = factor * y.conj()[:, None]
-                each = _contracted(a, adjoint, x, U, s, B, D, parts, speed)
-                d_square[:, members] = each[:, family] * scale[:, None, None]
+        nodes = [quadrature(band, modes[0]) for band, _ in groups]  # (nb, F_g) each
+        F = max(f.shape[1] for f, _ in nodes)
+        f = np.stack([np.pad(f, ((0, 0), (0, F - f.shape[1])), mode="edge") for f, _ in nodes], 1)
+        weights = np.stack([np.pad(w, ((0, 0), (0, F - w.shape[1]))) for _, w in nodes], 1)
+        speeds = np.array([speed for _, speed in groups])
+        tau = np.stack([model.input_delays(v).reshape(nb, m) for v in speeds], 1)
+        psd, family, scale = [], [], []
+        for g, ((_, speed), members) in enumerate(groups.items()):
+            levels = _levels([roads[r][0].psd_time(f[:, g], speed) for r in members])
+            psd.append(levels[0])
+            family += [(g, j) for j in levels[1]]
+            scale += list(levels[2])
+        most = max(x.shape[1] for x in psd)
+        psd = np.stack([np.pad(x, ((0, 0), (0, most - x.shape[1]), (0, 0))) for x in psd], 1)
+        f, weights = f.reshape(nb * G, F), weights.reshape(nb * G, F)
+        s = 2j * math.pi * f
+        phase = np.exp(-s[:, :, None] * tau.reshape(nb * G, 1, m))
+        U = np.concatenate([phase, s[:, :, None] * phase], axis=2)  # (nb G, F, 2m)
+        factor = weights[:, :, None] * np.ones(p)
+        for j, name in enumerate(weightings):
+            if name is not None:
+                factor[:, :, j] *= np.abs(frequency_weighting(name, f)) ** 2
+        factor = psd.reshape(nb * G, most, F, 1) * factor[:, None]  # (nb G, families, F, p)
+
+        def spread(array):
+            return np.repeat(array, G, axis=0)
+
+        flat = [spread(X) for X in (A, B, C, D)]
+        x, y, adjoint = _responses(*flat, s, U, tuple(spread(X) for X in modes))
+        order = [r for members in groups.values() for r in members]
+        where = tuple(np.array(family).T)
+        each = np.einsum("brfp,bfp->brp", factor, y.real**2 + y.imag**2)
+        square = np.empty((nb, len(roads), p))
+        square[:, order] = (
+            each.reshape(nb, G, most, p)[:, where[0], where[1]] * np.array(scale)[:, None]
+        )
+        d_square = np.empty((nb, len(roads), p, k))
+        if k:
+            a = factor * y.conj()[:, None]
+            parts = [spread(X) for X in parts]
+            each = _contracted(a, adjoint, x, U, s, flat[1], flat[3], parts, np.tile(speeds, nb))
+            d_square[:, order] = (
+                each.reshape(nb, G, most, p, k)[:, where[0], where[1]]
+                * np.array(scale)[:, None, None]
+            )
     if not (np.all(np.isfinite(square)) and np.all(np.isfinite(d_square))):
         raise SpectralError(
             "a mean square or its derivative is not finite in double precision: the model's "
@@ -465,8 +492,8 @@ def _levels(psds):
 
 
 def _contracted(a, adjoint, x, U, s, B, D, parts, speed):
-    """``sum_f 2 Re(a dy)`` (nb, Rg, p, k) for weights a (nb, Rg, F, p)
-    (:func:`road_mean_squares`)."""
+    """``sum_f 2 Re(a dy)`` (nb, Rg, p, k) for weights a (nb, Rg, F, p), each member at
+    its speed (nb,), m/s (:func:`road_mean_squares`)."""
     dA, dB, dC, dD, dx = parts
     nb, Rg, F, p = a.shape
     N = x.shape[-1]
@@ -476,7 +503,7 @@ def _contracted(a, adjoint, x, U, s, B, D, parts, speed):
     two_m = U.shape[-1]
     sums = adjoint(a2, Y)  # (nb, q, N, L)
     G, H, S = sums[..., :N], sums[..., N : N + two_m], sums[..., N + two_m :]
-    dtau = np.concatenate([dx, dx], axis=-1) / speed  # (nb, k, 2m)
+    dtau = np.concatenate([dx, dx], axis=-1) / speed[:, None, None]  # (nb, k, 2m)
     total = (
         np.einsum("bkij,bqij->bqk", dA, G)
         + np.einsum("bkij,bqij->bqk", dB, H)

@@ -131,7 +131,7 @@ def road_metrics(model, roads, names: Sequence[str], derivatives: Sequence = ())
         model, roads, [o for o, _ in pairs], [w for _, w in pairs], derivatives
     )  # (nb, R, c), (nb, R, c, k)
     values, gradient, units = {}, {}, {}
-    statics: dict = {}
+    loads = None  # every wheel's static load's derivatives, once for the design
     for metric in metrics:
         output, weighting, _ = metric.channels[0]
         j = pairs.index((output, weighting))
@@ -139,14 +139,12 @@ def road_metrics(model, roads, names: Sequence[str], derivatives: Sequence = ())
         with np.errstate(divide="ignore", invalid="ignore"):  # 0 / 0 where rms is 0
             d_rms = d_square[:, :, j, :] / (2.0 * rms[..., None])
         if metric.ratio is not None:
-            if metric.ratio.wheel not in statics:
-                statics[metric.ratio.wheel] = (
-                    metric.ratio.static(model)[:, None],
-                    np.stack([metric.ratio.d_static(d) for d in derivatives], axis=-1)[:, None]
-                    if derivatives
-                    else np.zeros((model.size, 1, 0)),
-                )
-            static, d_static = statics[metric.ratio.wheel]
+            if loads is None:
+                loads = [d.static_loads() for d in derivatives]
+            static = metric.ratio.static(model)[:, None]  # (nb, 1)
+            d_static = np.zeros((model.size, 1, len(derivatives)))
+            for k, load in enumerate(loads):
+                d_static[:, 0, k] = np.reshape(load[metric.ratio.wheel], -1)
             d_rms = metric.ratio.derivative(rms[..., None], d_rms, static[..., None], d_static)
             rms = metric.ratio.apply(rms, static)
         values[metric.name] = rms
