@@ -229,7 +229,8 @@ def bench_optimize() -> list[str]:
         "| run | wall time (s) | designs evaluated | ratio to SLSQP + central differences |",
         "|---|---|---|---|",
         f"| SLSQP, batched central differences | {peer:.2f} | {last['peer_n']} | 1.00 |",
-        f"| `optimize` (exact gradients) | {ours:.2f} | {last['ours_n']} | "
+        f"| `optimize` (exact gradients, each design with its gradients) | {ours:.2f} | "
+        f"{last['ours_n']} | "
         f"{ours / peer:.2f} ({ratio:.1f}x faster) |",
         "",
     ]
@@ -243,7 +244,7 @@ def _free():
 
 def bench_fronts() -> list[str]:
     """The two-objective front against NSGA-II given the same wall time."""
-    starts, points = (2, 6) if common.SMOKE else (None, 40)
+    starts, points, few = (2, 6, 4) if common.SMOKE else (None, 40, 15)
     seeds = (1,) if common.SMOKE else (1, 2, 3)
     code = _CHILD + (
         "from motoride.design.front import hypervolume, normalised\n"
@@ -253,14 +254,20 @@ def bench_fronts() -> list[str]:
         "began = time.perf_counter(); ours = optimize(spec)\n"
         "seconds = time.perf_counter() - began\n"
         "first, second = prob.objectives\n"
-        "F = np.array([[p[first], p[second]] for p in ours.front])\n"
+        "def objectives(result):\n"
+        "    return np.array([[p[first], p[second]] for p in result.front])\n"
+        "F = objectives(ours)\n"
         "ideal, nadir = F.min(axis=0), F.max(axis=0)\n"
         "reference = (1.1, 1.1)\n"
         "def hv(points):\n"
         "    return hypervolume(normalised(points, ideal, nadir), reference) / 1.21\n"
         f"peers = [hv(bench.nsga2_front(prob, seconds, seed)) for seed in {seeds!r}]\n"
+        f"few = bench.example(starts={starts!r}, second={SECOND!r}, points={few})\n"
+        "began = time.perf_counter(); short = optimize(few)\n"
+        "short_s = time.perf_counter() - began\n"
         "result = {'seconds': seconds, 'points': len(F), 'evaluations': ours.evaluations,\n"
-        "          'ours': hv(F), 'peers': peers}\n"
+        "          'ours': hv(F), 'peers': peers, 'few': hv(objectives(short)),\n"
+        "          'few_points': len(short.front), 'few_seconds': short_s}\n"
     )
     run = child(code)
     ours, peers = run["ours"], run["peers"]
@@ -268,13 +275,15 @@ def bench_fronts() -> list[str]:
         "## Pareto fronts of two objectives",
         "",
         f"`optimize` on `{EXAMPLE}` with the front tyre's load ratio as a second objective "
-        f"(`{SECOND}`): the front of {run['points']} points, each next one bisecting the "
-        "widest gap in normalised objective space, warm-started from its neighbour; "
+        f"(`{SECOND}`; the file's other constraints kept): the front of {run['points']} "
+        "points, each next one in the gap whose box (between its neighbours, in objective "
+        "space normalised by the front's ends) is largest, by an epsilon constraint "
+        "warm-started halfway between the neighbours; "
         f"{run['seconds']:.1f} s and {run['evaluations']} evaluations, the single-objective "
         "multi-start included. Against pymoo's NSGA-II (its defaults, whole generations "
         "as one batch through the value path) given the same wall time, seeds "
-        f"{', '.join(map(str, seeds))}. Hypervolume in objective space normalised by the "
-        "front's ends (ideal 0, nadir 1), reference point (1.1, 1.1), as a share of the "
+        f"{', '.join(map(str, seeds))}, in the same process. Hypervolume in that normalised "
+        "space (ideal 0, nadir 1), reference point (1.1, 1.1), as a share of the "
         f"reference box. Target: at least NSGA-II's ({verdict(ours >= max(peers))}).",
         "",
         "| method | hypervolume | ratio to the best NSGA-II seed |",
@@ -283,6 +292,9 @@ def bench_fronts() -> list[str]:
             f"| NSGA-II, seed {seed} | {hv:.4f} | {hv / max(peers):.3f} |"
             for seed, hv in zip(seeds, peers, strict=True)
         ],
-        f"| `optimize`, adaptive epsilon levels | {ours:.4f} | {ours / max(peers):.3f} |",
+        f"| `optimize`, {run['few_points']} points ({run['few_seconds']:.1f} s) | "
+        f"{run['few']:.4f} | {run['few'] / max(peers):.3f} |",
+        f"| `optimize`, {run['points']} points ({run['seconds']:.1f} s) | {ours:.4f} | "
+        f"{ours / max(peers):.3f} |",
         "",
     ]

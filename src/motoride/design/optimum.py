@@ -18,13 +18,16 @@ A study file with an ``[optimize]`` section::
     points = 15                     # of the Pareto front (two objectives)
 
 Constraints hold in every case.  One objective: SLSQP (:func:`scipy.optimize.minimize`)
-from each start, in variables scaled to the bounds, with the exact gradients of
-:mod:`motoride.design.sensitivities`; the best feasible end wins.  Two objectives: the
-epsilon-constraint method, the first objective minimised with the second bounded
-at evenly spaced levels between its values at the two single-objective optima,
-each solve started from the last.  Exact gradients make each point a few dozen
-model evaluations; an evolutionary method (pymoo's NSGA-II) would spend
-thousands without using them, so pymoo is not needed.
+from each start, in variables scaled to the bounds, with exact gradients; the best
+feasible end wins.  Each design is evaluated once, with its gradients, for every case
+together (:func:`motoride.design.problem.design_metrics`): one model, its derivatives
+and static state, and for spectral metrics one modal decomposition shared by the values
+and their derivatives.  Two objectives: the front's ends are the two single-objective
+optima, and each next point bisects the front's widest gap in normalised objective
+space by an epsilon constraint, warm-started between its neighbours
+(:mod:`motoride.design.front`).  Exact gradients make each point a few model
+evaluations; on the example's two-objective variant the front covers at least the
+hypervolume pymoo's NSGA-II reaches in the same wall time (``make bench``).
 
 :func:`optimize` returns an :class:`Optimum`; ``motoride optimize`` writes it.
 """

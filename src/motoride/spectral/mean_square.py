@@ -25,6 +25,9 @@ it for a whole batch of parameter sets at once:
   damping and fails on lightly damped modes.  About 1,200 frequencies.
 * :func:`band_left_out` estimates the share of the mean square that lies outside
   the road's band, from the integrand's tails.
+* :func:`road_mean_squares` gives the mean squares on several roads at once and their
+  exact derivatives with respect to parameters, from the same decomposition and
+  nodes, through the adjoint of the modal response (no solve per parameter).
 
 A member whose eigenvectors are ill-conditioned (defective A) is evaluated by
 solving ``(K + s C + s^2 M) Q = K_u + s C_u`` at the same nodes instead.
