@@ -95,7 +95,7 @@ def adaptive_front(
         if area <= _SAME**2:
             break
         attempts += 1
-        (z_a, f_a), (z_b, f_b) = front[i], front[i + 1]
+        (left, f_a), (right, f_b) = front[i], front[i + 1]
         wide = normalised([f_a, f_b], ideal, nadir)
         if abs(wide[1, 0] - wide[0, 0]) >= abs(wide[0, 1] - wide[1, 1]):
             # Wider in the first objective: bound it at the gap's middle, minimise the
@@ -103,7 +103,7 @@ def adaptive_front(
             index, epsilon = 1, 0.5 * (f_a[0] + f_b[0])
         else:
             index, epsilon = 0, 0.5 * (f_a[1] + f_b[1])
-        z = solve(0.5 * (z_a + z_b), index, float(epsilon))
+        z = solve(0.5 * (left + right), index, float(epsilon))
         found = None if z is None else objectives(z)
         if found is None or not _inside(found, f_a, f_b, ideal, nadir):
             closed.add(_key(front[i], front[i + 1]))
