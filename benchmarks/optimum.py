@@ -244,7 +244,7 @@ def _free():
 
 def bench_fronts() -> list[str]:
     """The two-objective front against NSGA-II given the same wall time."""
-    starts, points, few = (2, 6, 4) if common.SMOKE else (None, 40, 15)
+    starts, points, few = (2, 6, 4) if common.SMOKE else (None, 50, 15)
     seeds = (1,) if common.SMOKE else (1, 2, 3)
     code = _CHILD + (
         "from motoride.design.front import hypervolume, normalised\n"

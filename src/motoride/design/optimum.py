@@ -56,6 +56,10 @@ __all__ = ["Optimum", "Problem", "optimize", "problem"]
 
 _FEASIBLE = 1e-7
 """Relative slack a constraint may be violated by at an accepted optimum."""
+_FRONT_FTOL = 1e-8
+"""SLSQP's tolerance on the scaled objective for a point inside a front (1e-10 for the
+ends and a single objective): the point's objectives move by about as much, far below
+any gap between points, in fewer iterations."""
 _MAXITER = 200
 """SLSQP iterations of one solve at most."""
 _EXPLAIN_ITER = 60
@@ -130,7 +134,7 @@ def _constraint_rows(prob: Problem):
     return signs, bounds, np.maximum(np.abs(bounds), 1e-12)
 
 
-def _solve(prob, evaluator, z0, objective_index=0, epsilon=None, scale=None):
+def _solve(prob, evaluator, z0, objective_index=0, epsilon=None, scale=None, ftol=1e-10):
     """One SLSQP run from ``z0``; returns (z, result)."""
     from scipy.optimize import minimize
 
@@ -177,7 +181,7 @@ def _solve(prob, evaluator, z0, objective_index=0, epsilon=None, scale=None):
         method="SLSQP",
         bounds=[(0.0, 1.0)] * len(z0),
         constraints=constraints,
-        options={"maxiter": _MAXITER, "ftol": 1e-10},
+        options={"maxiter": _MAXITER, "ftol": ftol},
     )
     return np.clip(result.x, 0.0, 1.0), result
 
@@ -360,7 +364,9 @@ def _front(prob: Problem, evaluator: _Evaluator, z1, candidates) -> list[dict]:
         best2 = z1
 
     def solve(z0, index, epsilon):
-        z, _ = _solve(prob, evaluator, z0, objective_index=index, epsilon=epsilon)
+        z, _ = _solve(
+            prob, evaluator, z0, objective_index=index, epsilon=epsilon, ftol=_FRONT_FTOL
+        )
         other = objectives(z)[1 - index]
         if not _feasible(prob, evaluator, z) or other > epsilon + _FEASIBLE * abs(epsilon):
             return None
