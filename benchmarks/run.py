@@ -6,8 +6,9 @@ is the best of several repeats.  ``python benchmarks/run.py --smoke`` runs every
 section at a small size, without writing the results (CI's smoke test: the
 benchmarks keep working; the targets are checked by ``make bench``).
 
-The sections live by theme beside this file (``solvers``, ``scaling``, ``contact``, ``elements``,
-``studies``, ``workflow``), their shared helpers in ``common``.
+The sections live by theme beside this file (``solvers``, ``scaling``, ``contact``,
+``elements``, ``nonlinear``, ``studies``, ``optimum``, ``workflow``, ...), their shared
+helpers in ``common``.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from contact import bench_contact, bench_unilateral_batches
 from elements import bench_piecewise_dampers
 from nonlinear import bench_nonlinear_batch
 from nonlinear_motorcycle import bench_nonlinear_motorcycle
+from optimum import bench_fronts, bench_optimize
 from scaling import bench_batch, bench_long_record, bench_sampled_roads, bench_scaling
 from solvers import bench_end_to_end, bench_solvers
 from studies import bench_study, bench_sweeps
@@ -50,6 +52,8 @@ SECTIONS = [
     bench_study,
     bench_sweeps,
     bench_nonlinear_motorcycle,
+    bench_optimize,
+    bench_fronts,
     bench_reproduce,
     bench_readme,
 ]
