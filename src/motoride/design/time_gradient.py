@@ -27,8 +27,10 @@ from motoride.simulation.metrics import channels_of, parse
 from motoride.simulation.streaming import Cascade
 from motoride.solve.excitation import AnalyticExcitation, PiecewiseLinearExcitation, SwitchedTerm
 from motoride.solve.peaks import grid_extremes, refine
+from motoride.solve.sensitivity import functionals
 from motoride.solve.solution import plan
 from motoride.solve.stream import trapezoid_weights
+from motoride.solve.threads import blas_limited
 
 __all__ = ["time_gradient"]
 
@@ -36,6 +38,7 @@ _ROOTS = ("rms", "a_w", "vdv", "mtvv", "a_v")
 """Metrics that are a root of a mean: not differentiable where they vanish."""
 
 
+@blas_limited
 def time_gradient(run, names, parameters, progress=None):
     """Time-domain metrics of one parameter set and their exact derivatives (floats).
 
@@ -61,7 +64,7 @@ def time_gradient(run, names, parameters, progress=None):
     order = [(o, None) for o in plain] + weighted
     base = Cascade(model, plain, weighted)
     A, B, C, D = base.chunk(0, 1)
-    size, p = A.shape[1], C.shape[1]
+    size = A.shape[1]
     weights = trapezoid_weights(t, 0, t.size)
     # Where the run starts (a sampled road: riding on its first heights and grades) and
     # how that start moves with each parameter; the weighting filters start at rest.
@@ -89,12 +92,60 @@ def time_gradient(run, names, parameters, progress=None):
         )
         for q, (j, kind) in enumerate(wanted):
             peaks[(j, kind)] = (float(value[0, q]), float(time[0, q]), float(signed[0, q]))
-    values, units = _metric_values(model, metrics, order, y, t, weights, peaks)
-    gradient = {m.name: {} for m in metrics}
+    mtvv = {order.index(m.channels[0][:2]) for m in metrics if m.kind == "mtvv"}
+    stats = _channel_stats(order, y, t, weights, mtvv)
+    values, units = _metric_values(model, metrics, order, y, stats, peaks)
+    linear = _Functionals(metrics, order, y, t, weights, stats, peaks, values)
+    derivatives = [model.derivative(parameter) for parameter in parameters]
+    chunks = [base.derivative(d).chunk(0, 1) for d in derivatives]
+    dA, dB, dC, dD = (np.concatenate(part) for part in zip(*chunks, strict=True))
+    d_start = np.zeros((len(parameters), size))
+    if first is not None:
+        for k, d in enumerate(derivatives):
+            d_start[k, :n2] = np.reshape(d_riding_state(d, U0), -1)
+    with np.errstate(all="ignore"):
+        closed = functionals(
+            A[0], B[0], C[0], D[0], (dA, dB, dC, dD), excitation, start[0], d_start, t,
+            linear.weights, linear.channels, linear.point_times, linear.point_channels, n2,
+        )  # fmt: skip
+    if closed is None:
+        closed = _block_system(
+            (A, B, C, D), (dA, dB, dC, dD), excitation, t, start, d_start, linear, progress
+        )
+    elif progress is not None:
+        progress.add(len(parameters))
+    grid, points = closed
+    # Through the wheels' delays (a wheelbase parameter moves when the rear wheel
+    # meets the road): dy += sum_j dtau_j/dp dy/dtau_j.
     delay_terms: dict = {}
-    for parameter in parameters:
-        d = model.derivative(parameter)
-        dA, dB, dC, dD = base.derivative(d).chunk(0, 1)
+    for k, d in enumerate(derivatives):
+        d_tau = np.reshape(d.input_delays(road.speed), -1)
+        for wheel in np.flatnonzero(d_tau):
+            if wheel not in delay_terms:
+                grid_part, peak_part = _delay_response(
+                    road, model, (A, B, C, D), excitation, t, int(wheel), peaks
+                )
+                delay_terms[wheel] = linear.apply(grid_part, peak_part)
+            grid[k] += d_tau[wheel] * delay_terms[wheel][0]
+            points[k] += d_tau[wheel] * delay_terms[wheel][1]
+    gradient = {m.name: {} for m in metrics}
+    for k, (parameter, d) in enumerate(zip(parameters, derivatives, strict=True)):
+        for name, g in linear.derivatives(model, d, grid[k], points[k]).items():
+            gradient[name][parameter] = g
+    return values, gradient, units
+
+
+def _block_system(matrices, derivatives, excitation, t, start, d_start, linear, progress):
+    """The functionals of dy/dp from the block system ``[[A, 0], [dA, A]]`` itself, by
+    matrix exponentials, parameter by parameter: where its closed form by A's modes is
+    not exact (:func:`motoride.solve.sensitivity.functionals` gave None)."""
+    A, B, C, D = matrices
+    size, p = A.shape[1], C.shape[1]
+    K = derivatives[0].shape[0]
+    grid = np.zeros((K, linear.weights.shape[0]))
+    points = np.zeros((K, linear.point_times.size))
+    for k in range(K):
+        dA, dB, dC, dD = (part[k : k + 1] for part in derivatives)
         S = np.zeros((1, 2 * size, 2 * size))
         S[:, :size, :size] = A
         S[:, size:, :size] = dA
@@ -103,37 +154,20 @@ def time_gradient(run, names, parameters, progress=None):
         CS = np.zeros((1, p, 2 * size))
         CS[:, :, :size] = dC
         CS[:, :, size:] = C
-        both_start = np.concatenate([start, np.zeros((1, size))], axis=1)
-        if first is not None:
-            both_start[0, size : size + n2] = np.reshape(d_riding_state(d, U0), -1)
+        both_start = np.concatenate([start, d_start[k : k + 1]], axis=1)
         with np.errstate(all="ignore"):
             both = plan(S, BS, excitation, t, both_start, exponentials=True)
             sensitivity = both.project(CS, dD)
             dy = sensitivity.block(t)[0]  # (p, T)
-        d_peaks = {}
-        for (j, kind), (_, time, _) in peaks.items():
-            at_peak = sensitivity.pointwise(np.array([[time]]), np.array([0]), np.array([j]))[0]
-            d_peaks[(j, kind)] = float(at_peak[0, 0])
-        # Through the wheels' delays (a wheelbase parameter moves when the rear wheel
-        # meets the road): dy += sum_j dtau_j/dp dy/dtau_j.
-        d_tau = np.reshape(d.input_delays(road.speed), -1)
-        for wheel in np.flatnonzero(d_tau):
-            if wheel not in delay_terms:
-                delay_terms[wheel] = _delay_response(
-                    road, model, (A, B, C, D), excitation, t, int(wheel), peaks
-                )
-            grid_part, peak_part = delay_terms[wheel]
-            dy = dy + d_tau[wheel] * grid_part
-            for key in d_peaks:
-                d_peaks[key] += d_tau[wheel] * peak_part[key]
-        derivative = _metric_derivatives(
-            model, d, metrics, order, y, dy, t, weights, peaks, d_peaks, values
-        )
-        for name, g in derivative.items():
-            gradient[name][parameter] = g
+            member = np.array([0])
+            at_peaks = [
+                float(sensitivity.pointwise(np.array([[tp]]), member, np.array([j]))[0][0, 0])
+                for tp, j in zip(linear.point_times, linear.point_channels, strict=True)
+            ]
+        grid[k], points[k] = linear.apply(dy, at_peaks)
         if progress is not None:
-            progress.add(1, parameter)
-    return values, gradient, units
+            progress.add(1)
+    return grid, points
 
 
 def _wheel_alone(excitation, wheel: int):
@@ -203,40 +237,44 @@ class _Picked:
         return self.projection.pointwise(times, members, self.columns)
 
 
-def _window(sequence: np.ndarray, t: np.ndarray, k: int, tau: float) -> float:
-    """``(1/tau) * integral over [t_k - tau, t_k]`` of the sequence, linear between samples
-    and zero before the record (the running r.m.s.'s window, ISO 2631-1 eq. 2)."""
-    cumulative = np.concatenate(
-        [[0.0], np.cumsum(0.5 * (sequence[1:] + sequence[:-1]) * np.diff(t))]
-    )
-    start = t[k] - tau
-    if start <= t[0]:
-        return cumulative[k] / tau
-    j = int(np.searchsorted(t, start, side="right")) - 1
-    h = t[j + 1] - t[j]
-    s = (start - t[j]) / h
-    partial = h * (sequence[j] * s + 0.5 * (sequence[j + 1] - sequence[j]) * s * s)
-    return (cumulative[k] - cumulative[j] - partial) / tau
+def _window_weights(t: np.ndarray, k: int, tau: float) -> np.ndarray:
+    """w (T,) with ``w @ sequence = (1/tau) * integral over [t_k - tau, t_k]`` of the
+    sequence, linear between samples and zero before the record (the running r.m.s.'s
+    window, ISO 2631-1 eq. 2)."""
+    w = np.zeros(t.size)
+    if k == 0:
+        return w
+    begin = t[k] - tau
+    j = 0 if begin <= t[0] else int(np.searchsorted(t, begin, side="right")) - 1
+    w[j : k + 1] = trapezoid_weights(t[j : k + 1], 0, k + 1 - j)
+    if begin > t[0]:
+        h = t[j + 1] - t[j]
+        s = (begin - t[j]) / h
+        w[j] -= h * (s - 0.5 * s * s)
+        w[j + 1] -= h * 0.5 * s * s
+    return w / tau
 
 
-def _channel_stats(order, y, t, weights):
-    """Per channel: mean square, fourth-power integral, running r.m.s. argmax and value."""
+def _channel_stats(order, y, t, weights, mtvv=()):
+    """Per channel: mean square, fourth-power integral, largest sample; and for the
+    channels in ``mtvv`` the running r.m.s.'s argmax and value."""
     duration = t[-1] - t[0]
     out = []
     for j in range(len(order)):
         yj = y[j]
-        ms = float(weights @ (yj * yj)) / duration
-        fourth = float(weights @ (yj**4))
-        running = running_rms(yj, float(t[1] - t[0]))
-        k = int(np.argmax(running))
+        square = yj * yj
         sample = int(np.argmax(np.abs(yj)))
-        out.append({"ms": ms, "fourth": fourth, "mtvv": float(running[k]), "mtvv_at": k,
-                    "sample": sample})  # fmt: skip
+        st = {"ms": float(weights @ square) / duration, "fourth": float(weights @ (square**2)),
+              "sample": sample, "sample_value": abs(float(yj[sample]))}  # fmt: skip
+        if j in mtvv:
+            running = running_rms(yj, float(t[1] - t[0]))
+            st["mtvv_at"] = int(np.argmax(running))
+            st["mtvv"] = float(running[st["mtvv_at"]])
+        out.append(st)
     return out
 
 
-def _metric_values(model, metrics, order, y, t, weights, peaks):
-    stats = _channel_stats(order, y, t, weights)
+def _metric_values(model, metrics, order, y, stats, peaks):
     values, units = {}, {}
     for metric in metrics:
         output, weighting, reduction = metric.channels[0]
@@ -274,55 +312,103 @@ def _metric_values(model, metrics, order, y, t, weights, peaks):
     return values, units
 
 
-def _metric_derivatives(model, d, metrics, order, y, dy, t, weights, peaks, d_peaks, values):
-    duration = t[-1] - t[0]
-    stats = _channel_stats(order, y, t, weights)
-    out = {}
-    for metric in metrics:
-        output, weighting, _ = metric.channels[0]
-        j = order.index((output, weighting))
-        st = stats[j]
-        yj, dyj = y[j], dy[j]
-        rms = math.sqrt(st["ms"])
-        d_ms = 2.0 * float(weights @ (yj * dyj)) / duration
-        if metric.kind in _ROOTS and values[metric.name] == 0.0:
-            # A root of a mean (r.m.s., VDV, MTVV, a_v) that vanishes is not
-            # differentiable there: undefined, which the caller reports as such.
-            out[metric.name] = math.nan
-            continue
-        if metric.kind in ("peak", "max", "min"):
-            kind = {"peak": "abs", "max": "max", "min": "min"}[metric.kind]
-            _, _, signed = peaks[(j, kind)]
-            sign = math.copysign(1.0, signed) if metric.kind == "peak" else 1.0
-            g = sign * d_peaks[(j, kind)]
-            base = peaks[(j, kind)][0]
-        elif metric.kind in ("rms", "a_w"):
-            g, base = d_ms / (2.0 * rms), rms
-        elif metric.kind == "vdv":
-            g = st["fourth"] ** -0.75 * float(weights @ (yj**3 * dyj))
-            base = st["fourth"] ** 0.25
-        elif metric.kind == "mtvv":
-            k = st["mtvv_at"]
-            g = _window(2.0 * yj * dyj, t, k, 1.0) / (2.0 * st["mtvv"])
-            base = st["mtvv"]
-        elif metric.kind == "crest":
-            k = st["sample"]
-            peak = abs(float(yj[k]))
-            g = math.copysign(1.0, yj[k]) * float(dyj[k]) / rms - peak / rms**2 * d_ms / (2 * rms)
-            base = peak / rms
-        elif metric.kind == "a_v":
-            total = 0.0
-            for (o, w, _), k in zip(metric.channels, metric.factors, strict=True):
-                i = order.index((o, w))
-                total += k**2 * float(weights @ (y[i] * dy[i])) / duration
-            base = values[metric.name]
-            g = total / base
-        else:  # min_load
-            g = d_peaks[(j, "min")] + float(np.reshape(d.static_loads()[metric.wheel], -1)[0])
-            base = values[metric.name]
-        if metric.ratio is not None:
-            static = float(metric.ratio.static(model)[0])
-            d_static = float(metric.ratio.d_static(d)[0])
-            g = metric.ratio.derivative(base, g, static, d_static)
-        out[metric.name] = float(g)
-    return out
+class _Functionals:
+    """What each metric's derivative needs of dy/dp: it is linear in dy, a weighted sum
+    over the grid (``weights[f] @ dy[channels[f]]``) plus values at peaks' times
+    (``dy[point_channels[q]](point_times[q])``).
+
+    An r.m.s. ``sum w y dy / (T rms)`` (the trapezoid of the metric itself), a VDV
+    ``(sum w y^4)^(-3/4) sum w y^3 dy``, an MTVV the running r.m.s.'s at its largest
+    window, a peak ``sign(y) dy`` at the peak's time (the peak is a maximum over time:
+    its derivative is the derivative of y there).
+    """
+
+    def __init__(self, metrics, order, y, t, weights, stats, peaks, values):
+        duration = t[-1] - t[0]
+        self.metrics, self.order, self.stats, self.peaks, self.values = (
+            metrics, order, stats, peaks, values,
+        )  # fmt: skip
+        self.keys = list(peaks)
+        self.point_times = np.array([peaks[key][1] for key in self.keys], dtype=float)
+        self.point_channels = np.array([j for j, _ in self.keys], dtype=np.intp)
+        rows, channels = [], []
+        self.recipes = {}
+        for metric in metrics:
+            output, weighting, _ = metric.channels[0]
+            j = order.index((output, weighting))
+            st = stats[j]
+            yj = y[j]
+            terms: list[tuple[int, np.ndarray]] = []
+            if metric.kind in ("rms", "a_w") and st["ms"] > 0.0:
+                terms.append((j, weights * yj / (duration * math.sqrt(st["ms"]))))
+            elif metric.kind == "vdv" and st["fourth"] > 0.0:
+                terms.append((j, st["fourth"] ** -0.75 * weights * yj**3))
+            elif metric.kind == "mtvv" and st["mtvv"] > 0.0:
+                terms.append((j, _window_weights(t, st["mtvv_at"], 1.0) * yj / st["mtvv"]))
+            elif metric.kind == "crest":
+                k, rms = st["sample"], math.sqrt(st["ms"])
+                peak = abs(float(yj[k]))
+                row = -peak / rms**3 * weights * yj / duration
+                row[k] += math.copysign(1.0, yj[k]) / rms
+                terms.append((j, row))
+            elif metric.kind == "a_v" and values[metric.name] > 0.0:
+                for (o, w, _), factor in zip(metric.channels, metric.factors, strict=True):
+                    i = order.index((o, w))
+                    base = values[metric.name]
+                    terms.append((i, factor**2 * weights * y[i] / (duration * base)))
+            first = len(rows)
+            for i, row in terms:
+                rows.append(row)
+                channels.append(i)
+            self.recipes[metric.name] = (j, first, len(rows))
+        self.weights = np.array(rows).reshape(len(rows), t.size)
+        self.channels = np.array(channels, dtype=np.intp)
+
+    def apply(self, dy, at_points):
+        """The functionals (F,) and point values (Q,) of one dy (p, T) given on the grid,
+        with ``at_points`` its values at the points (a sequence, or a dict by peak)."""
+        grid = np.einsum("ft,ft->f", self.weights, dy[self.channels])
+        if isinstance(at_points, dict):
+            at_points = [at_points[key] for key in self.keys]
+        return grid, np.asarray(at_points, dtype=float).reshape(len(self.keys))
+
+    def derivatives(self, model, d, grid, points):
+        """Each metric's derivative from the functionals ``grid`` (F,) and ``points`` (Q,)
+        of dy/dp for one parameter (its model derivative ``d``)."""
+        out = {}
+        kinds = {"peak": "abs", "max": "max", "min": "min"}
+        for metric in self.metrics:
+            j, lo, hi = self.recipes[metric.name]
+            if metric.kind in _ROOTS and self.values[metric.name] == 0.0:
+                # A root of a mean (r.m.s., VDV, MTVV, a_v) that vanishes is not
+                # differentiable there: undefined, which the caller reports as such.
+                out[metric.name] = math.nan
+                continue
+            st = self.stats[j]
+            g = float(np.sum(grid[lo:hi]))
+            if metric.kind in ("peak", "max", "min"):
+                key = (j, kinds[metric.kind])
+                signed = self.peaks[key][2]
+                sign = math.copysign(1.0, signed) if metric.kind == "peak" else 1.0
+                g = sign * float(points[self.keys.index(key)])
+                base = self.peaks[key][0]
+            elif metric.kind in ("rms", "a_w"):
+                base = math.sqrt(st["ms"])
+            elif metric.kind == "vdv":
+                base = st["fourth"] ** 0.25
+            elif metric.kind == "mtvv":
+                base = st["mtvv"]
+            elif metric.kind == "crest":
+                base = st["sample_value"] / math.sqrt(st["ms"])
+            elif metric.kind == "a_v":
+                base = self.values[metric.name]
+            else:  # min_load
+                g = float(points[self.keys.index((j, "min"))])
+                g += float(np.reshape(d.static_loads()[metric.wheel], -1)[0])
+                base = self.values[metric.name]
+            if metric.ratio is not None:
+                static = float(metric.ratio.static(model)[0])
+                d_static = float(metric.ratio.d_static(d)[0])
+                g = metric.ratio.derivative(base, g, static, d_static)
+            out[metric.name] = float(g)
+        return out
