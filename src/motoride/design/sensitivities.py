@@ -37,6 +37,7 @@ from motoride.roads.iso8608 import RandomRoad, RoadSpectrum
 from motoride.simulation.drive import drive
 from motoride.simulation.grid import DT, T_END
 from motoride.simulation.metrics import parse, spectral_road_error
+from motoride.solve.threads import blas_limited
 from motoride.spectral.mean_square import band_mean_square_gradient
 from motoride.spectral.metrics import channels, is_spectral, parse_spectral
 
@@ -109,6 +110,7 @@ def free_parameters(model) -> list[str]:
     return [name for name, value in model.parameters.items() if float(value) != 0.0]
 
 
+@blas_limited
 def sensitivity(
     model,
     road,
@@ -260,6 +262,7 @@ def spectral_gradient(model, spectrum, speed: float, names, parameters):
 # --------------------------------------------------------- event-driven runs
 
 
+@blas_limited
 def central_differences(run, names, parameters):
     """Metrics of one parameter set and their central differences, for a run whose
     tyres may lift or whose stops may act: every perturbed set (two per parameter) and

@@ -22,6 +22,7 @@ from motoride.models.outputs import QUANTITIES
 from motoride.simulation.response import PEAK_KINDS, Peak, Response
 from motoride.solve.events import Mode, joint_map
 from motoride.solve.stream import Reducer
+from motoride.solve.threads import blas_limited
 
 if TYPE_CHECKING:
     from motoride.simulation.elements import MemberElements, Stop
@@ -209,6 +210,7 @@ class ContactResponse(Response):
         xu1 = np.concatenate([z[:n], sol.exo.E @ z[n:-1], [1.0]])
         return float(xu1 @ self._row(full, state))
 
+    @blas_limited
     def output(self, quantity: str, name: str | None = None) -> np.ndarray:
         full = self._name(quantity, name)
         if full not in self._outputs:
@@ -217,6 +219,7 @@ class ContactResponse(Response):
             self._outputs[full] = values
         return self._outputs[full]
 
+    @blas_limited
     def peak(self, quantity: str, name: str | None = None, kind: str = "abs"):
         full = self._name(quantity, name)
         check_choice("kind", kind, PEAK_KINDS, SimulationError)
@@ -228,6 +231,7 @@ class ContactResponse(Response):
         high = float(result["max"][0][0])
         return Peak(value, time, high if value == abs(high) else -value)
 
+    @blas_limited
     def reductions(self, channels, wants, tau: float = 1.0) -> dict:
         """The reductions of outputs over the run, as :func:`motoride.solve.stream.reduce`
         gives them for one member: ``channels`` (output, weighting or None), ``wants``
@@ -285,6 +289,7 @@ class ContactResponse(Response):
                 out[2][b, q] = r @ (G @ rate)
         return tuple(out)
 
+    @blas_limited
     def summary(self, kind: str = "abs") -> dict[str, dict[str, dict[str, float]]]:
         out: dict[str, dict[str, dict[str, float]]] = {"max_abs": {}, "t_peak": {}, "rms": {}}
         for quantity in QUANTITIES:
@@ -295,6 +300,7 @@ class ContactResponse(Response):
                 out["rms"].setdefault(quantity, {})[q] = float(self.rms(quantity, q))
         return out
 
+    @blas_limited
     def weighted(self, output: str, weighting: str) -> np.ndarray:
         """``output`` weighted by an ISO 2631-1 weighting, exact: the filter's states are
         solved with each piece's closed form."""

@@ -48,6 +48,7 @@ from motoride.simulation.response import Response
 from motoride.simulation.streaming import stream_metrics
 from motoride.simulation.switched import switched_metrics
 from motoride.solve import solve
+from motoride.solve.threads import blas_limited
 
 __all__ = ["METHODS", "Drive", "drive", "simulate", "simulate_random_road", "start_of"]
 
@@ -182,6 +183,7 @@ class Drive:
 
     # ------------------------------------------------------------------ solve
 
+    @blas_limited
     def response(self) -> Response | ContactResponse:
         """The time history (a batch in one call; with contact or stops, one set)."""
         model = self.model
@@ -221,6 +223,7 @@ class Drive:
             raise self._named(error) from None
         return Response(solution, model)
 
+    @blas_limited
     def metrics(
         self,
         names: Sequence[str],
@@ -363,6 +366,7 @@ def drive(
     return chosen
 
 
+@blas_limited
 def simulate(
     model: LinearModel | str | None = None,
     road=None,
@@ -437,6 +441,7 @@ def simulate(
     return run.response() if metrics is None else run.metrics(metrics)
 
 
+@blas_limited
 def simulate_random_road(
     model: LinearModel,
     road: RoadSpectrum,

@@ -23,6 +23,7 @@ from motoride.models.outputs import QUANTITIES
 from motoride.simulation.streaming import weighted_signal
 from motoride.solve.peaks import refine_peak, refined_rows
 from motoride.solve.stream import trapezoid_weights
+from motoride.solve.threads import blas_limited
 
 if TYPE_CHECKING:
     from motoride.solve import Solution
@@ -145,6 +146,7 @@ class Response:
         C, D = self.model.output_matrices([name])
         return C[..., 0, :], D[..., 0, :]
 
+    @blas_limited
     def output(self, quantity: str, name: str | None = None) -> np.ndarray:
         """Any output of the model at ``t``, shape (..., T).
 
@@ -172,6 +174,7 @@ class Response:
             self._outputs[full] = values
         return self._outputs[full]
 
+    @blas_limited
     def weighted(self, output: str, weighting: str) -> np.ndarray:
         """``output`` weighted by an ISO 2631-1 weighting (``"Wk"``, ``"We"``, ...), exact.
 
@@ -195,6 +198,7 @@ class Response:
         """Same as :meth:`output`."""
         return self.output(quantity, coordinate)
 
+    @blas_limited
     def peak(self, quantity: str, name: str | None = None, kind: str = "abs") -> Peak:
         """Peak of an output of the continuous solution, refined between samples.
 
@@ -213,6 +217,7 @@ class Response:
         value, time, signed = refine_peak(self.solution, c, d, kind=kind, signed=True)
         return Peak(_scalar(value), _scalar(time), _scalar(signed))
 
+    @blas_limited
     def rms(
         self,
         quantity: str,
@@ -244,6 +249,7 @@ class Response:
         mean_square = np.trapezoid(y[..., inside] ** 2, t, axis=-1) / (t[-1] - t[0])
         return _scalar(np.sqrt(mean_square))
 
+    @blas_limited
     def summary(self, kind: str = "abs") -> dict[str, dict[str, dict[str, float]]]:
         """Peaks, their times and r.m.s. of every coordinate's signals, as plain floats.
 

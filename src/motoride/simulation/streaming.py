@@ -19,6 +19,7 @@ from motoride.errors import UntrustedResultError
 from motoride.simulation.metrics import Metrics, channels_of, combine, parse
 from motoride.solve.solution import plan
 from motoride.solve.stream import reduce
+from motoride.solve.threads import blas_limited
 
 __all__ = ["Cascade", "stream_metrics", "weighted_signal"]
 
@@ -128,6 +129,7 @@ class Cascade:
         return A2, B2, np.concatenate(rows_C, axis=1), np.concatenate(rows_D, axis=1)
 
 
+@blas_limited
 def stream_metrics(
     model,
     excitation,
@@ -232,6 +234,7 @@ def stream_metrics(
     return combine(model, metrics, merged)
 
 
+@blas_limited
 def weighted_signal(
     model, excitation, t: np.ndarray, output: str, weighting: str, x0=None
 ) -> np.ndarray:

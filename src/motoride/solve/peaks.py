@@ -31,6 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from motoride.errors import SolverError
 from motoride.solve._kernels import FloatArray
 from motoride.solve.solution import Solution, _real_array
+from motoride.solve.threads import blas_limited
 
 __all__ = ["KINDS", "grid_extremes", "refine", "refine_peak", "refine_peaks", "refined_rows"]
 
@@ -203,6 +204,7 @@ def refine(
 # ------------------------------------------------------------------ peaks of a Solution
 
 
+@blas_limited
 def refine_peak(
     solution: Solution,
     c: ArrayLike,
@@ -250,6 +252,7 @@ def refine_peak(
     return out if signed else out[:2]
 
 
+@blas_limited
 def refine_peaks(
     solution: Solution,
     C: ArrayLike,  # noqa: N803 - output matrices

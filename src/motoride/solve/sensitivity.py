@@ -129,7 +129,7 @@ def functionals(
     CV = C @ V  # (p, N)
     dCV = dC @ V  # (K, p, N)
     CVR = CV @ R  # (K, p, N)
-    moments = _Moments(t, weights, point_times, lam)
+    moments = _Moments(t, weights, point_times, lam, groups)
     K, F, Q = dA.shape[0], weights.shape[0], point_times.size
     grid = np.zeros((K, F))
     points = np.zeros((K, Q))
@@ -178,62 +178,72 @@ def functionals(
 
 class _Moments:
     """``sum_k w[f, k] sigma_k^j e^{e sigma_k}`` over the samples at or after tau (sigma =
-    t - tau), and the basis at the point times, kept by tau."""
+    t - tau), and the basis at the point times, for A's eigenvalues and the input rates
+    switched on at tau, kept by (tau, j)."""
 
-    def __init__(self, t, weights, point_times, lam):
-        self.t, self.weights, self.point_times, self.lam = t, weights, point_times, lam
+    def __init__(self, t, weights, point_times, lam, groups):
+        self.t, self.weights, self.point_times = t, weights, point_times
         self.scale = float(abs(t[-1]))
+        self.n = lam.size
+        self.rates: dict[float, NDArray] = {}
+        for g in groups:
+            kept = self.rates.get(g.tau, lam)
+            if not np.any(kept[self.n :] == g.rate):
+                self.rates[g.tau] = np.append(kept, g.rate)
+        self.rates.setdefault(0.0, lam)
         self._kept: dict = {}
-
-    def _part(self, tau: float):
-        part = self._kept.get(tau)
-        if part is None:
-            lo = int(np.searchsorted(self.t, tau, side="left"))
-            sigma = self.t[lo:] - tau
-            part = (lo, sigma, _uniform_step(self.t[lo:], self.scale))
-            self._kept[tau] = part
-        return part
 
     def _sums(self, tau: float, power: int, rates: NDArray) -> NDArray:
         """(F, len(rates)): the grid moments."""
-        lo, sigma, step = self._part(tau)
+        lo = int(np.searchsorted(self.t, tau, side="left"))
+        sigma = self.t[lo:] - tau
         w = self.weights[:, lo:]
         if power:
             w = w * sigma**power
         if sigma.size == 0:
             return np.zeros((w.shape[0], rates.size), dtype=complex)
-        if step is None or sigma.size < 256:
+        step = _uniform_step(self.t[lo:], self.scale) if sigma.size >= 256 else None
+        if step is None:
             return w @ np.exp(sigma[:, None] * rates[None, :])
         # sigma = sigma_0 + step (width i + j): e^{e sigma} = e^{e sigma_0} e^{e step j}
-        # e^{e step width i}; the sum over j is one product per block i.
+        # e^{e step width i}; the sum over j is one real product per block i.
         count = sigma.size
         width = math.isqrt(count - 1) + 1
         blocks = -(-count // width)
-        padded = np.zeros((w.shape[0], blocks * width))
-        padded[:, :count] = w
+        padded = np.zeros((w.shape[0], blocks, width))
+        padded.reshape(w.shape[0], -1)[:, :count] = w
         inner = np.exp((sigma[0] + step * np.arange(width))[:, None] * rates[None, :])
         outer = np.exp((step * width * np.arange(blocks))[:, None] * rates[None, :])
-        per_block = padded.reshape(-1, blocks, width) @ inner  # (F, blocks, n)
+        per_block = np.matmul(padded, inner.view(float)).view(complex)  # (F, blocks, n)
         return np.einsum("fbn,bn->fn", per_block, outer)
 
     def _at_points(self, tau: float, power: int, rates: NDArray) -> NDArray:
         sigma = self.point_times - tau
         on = sigma >= 0.0
-        values = np.exp(np.where(on, sigma, 0.0)[:, None] * rates[None, :])
+        sigma = np.where(on, sigma, 0.0)
+        values = np.exp(sigma[:, None] * rates[None, :])
         if power:
-            values = values * (np.where(on, sigma, 0.0) ** power)[:, None]
+            values = values * (sigma**power)[:, None]
         return np.where(on[:, None], values, 0.0)
 
-    def modes(self, tau: float, power: int):
-        key = ("modes", tau, power)
+    def _get(self, tau: float, power: int):
+        key = (tau, power)
         kept = self._kept.get(key)
         if kept is None:
+            rates = self.rates[tau]
             kept = self._kept[key] = (
-                self._sums(tau, power, self.lam),
-                self._at_points(tau, power, self.lam),
+                self._sums(tau, power, rates),
+                self._at_points(tau, power, rates),
             )
         return kept
 
+    def modes(self, tau: float, power: int):
+        """(F, n), (Q, n): the moments of ``sigma^power e^{lam sigma}``."""
+        grid, points = self._get(tau, power)
+        return grid[:, : self.n], points[:, : self.n]
+
     def rate(self, tau: float, rate: complex, power: int):
-        rates = np.array([rate], dtype=complex)
-        return self._sums(tau, power, rates)[:, 0], self._at_points(tau, power, rates)[:, 0]
+        """(F,), (Q,): the moments of ``sigma^power e^{rate sigma}``."""
+        grid, points = self._get(tau, power)
+        column = self.n + int(np.flatnonzero(self.rates[tau][self.n :] == rate)[0])
+        return grid[:, column], points[:, column]

@@ -56,6 +56,7 @@ from motoride.solve.analytic import _AnalyticPlan
 from motoride.solve.excitation import AnalyticExcitation, PiecewiseLinearExcitation
 from motoride.solve.ivp import _IvpPlan
 from motoride.solve.piecewise import _PiecewisePlan
+from motoride.solve.threads import blas_limited
 
 __all__ = ["METHODS", "Solution", "SolverError", "plan", "solve"]
 
@@ -235,6 +236,7 @@ class Solution:
         )
 
     @property
+    @blas_limited
     def x(self) -> FloatArray:
         """State at ``t``, shape (..., T, N); evaluated on first use (outputs and peaks
         are evaluated from the closed form without it)."""
@@ -289,6 +291,7 @@ class Solution:
     def _member_shape(self, times: ArrayLike, tail: int) -> tuple[int, ...]:
         return self.batch_shape + np.shape(times) + (tail,)
 
+    @blas_limited
     def evaluate(self, times: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """State and inputs of the continuous solution at any times in [0, t_end].
 
@@ -312,6 +315,7 @@ class Solution:
         inputs = self.plan.inputs(flat).reshape(np.shape(times) + (self.n_inputs,))
         return x, np.broadcast_to(inputs, self.batch_shape + inputs.shape)
 
+    @blas_limited
     def rates(self, times: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Time derivatives ``x' = A x + B U`` and ``U' = (u', u'')`` at ``times`` (s).
 
@@ -337,6 +341,7 @@ class Solution:
         udot = udot.reshape(np.shape(times) + (udot.shape[-1],))
         return xdot, np.broadcast_to(udot, self.batch_shape + udot.shape)
 
+    @blas_limited
     def output(self, Cy: ArrayLike, Dy: ArrayLike | None = None) -> FloatArray:  # noqa: N803
         """Outputs ``y = Cy x + Dy U`` on the grid.
 
@@ -413,6 +418,7 @@ def _untrusted(x: FloatArray, x_check: FloatArray) -> NDArray[np.bool_]:
     return ~(estimate <= _TRUSTED)
 
 
+@blas_limited
 def plan(
     A: FloatArray,  # noqa: N803
     B: FloatArray,  # noqa: N803
@@ -493,6 +499,7 @@ def plan(
     return again
 
 
+@blas_limited
 def solve(
     A: ArrayLike,  # noqa: N803 - the model's names
     B: ArrayLike,  # noqa: N803

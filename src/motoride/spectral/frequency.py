@@ -37,6 +37,7 @@ from motoride import budget
 from motoride.errors import SpectralError, check_integer, check_positive, check_vector
 from motoride.models.linear import LinearModel
 from motoride.roads.iso8608 import DEFAULT_BAND, WAVINESS, RoadSpectrum, iso8608
+from motoride.solve.threads import blas_limited
 
 __all__ = [
     "FrequencyResponse",
@@ -150,6 +151,7 @@ class FrequencyResponse:
         return np.einsum("...fpm,...fm->...fp", self.H, phase)
 
 
+@blas_limited
 def frequency_response(
     model: LinearModel, f: ArrayLike, outputs: Sequence[str] | str | None = None
 ) -> FrequencyResponse:
@@ -248,6 +250,7 @@ def _log_grid(n1: float, n2: float, n_points: int) -> FloatArray:
     return np.geomspace(n1, n2, n_points)
 
 
+@blas_limited
 def response_psd(
     model: LinearModel,
     road: RoadSpectrum,
@@ -351,6 +354,7 @@ class SpectralResponse:
         return np.trapezoid(self.psd**2, self.f, axis=-2) / duration
 
 
+@blas_limited
 def spectral_response(
     model: LinearModel,
     road: RoadSpectrum,
@@ -453,6 +457,7 @@ class SpeedStudy:
     parameters: Mapping[str, FloatArray]
 
 
+@blas_limited
 def speed_study(
     model: LinearModel,
     speeds: ArrayLike,

@@ -42,6 +42,7 @@ from numpy.typing import NDArray
 from motoride.errors import SpectralError
 from motoride.models.linear import LinearModel
 from motoride.roads.iso8608 import RoadSpectrum
+from motoride.solve.threads import blas_limited
 
 __all__ = ["band_left_out", "band_mean_square", "quadrature"]
 
@@ -100,6 +101,7 @@ def quadrature(
     return f, weights
 
 
+@blas_limited
 def band_mean_square(
     model: LinearModel,
     road: RoadSpectrum,
@@ -279,6 +281,7 @@ def _direct(model: LinearModel, member: int, s, C, D, U):
     return x @ C[:, : 2 * n].T.astype(complex) + U @ D.T.astype(complex)
 
 
+@blas_limited
 def band_mean_square_gradient(
     model: LinearModel,
     road: RoadSpectrum,

@@ -22,6 +22,7 @@ from motoride.simulation.metrics import (
     occupant_axis,
     output_metric,
 )
+from motoride.solve.threads import blas_limited
 from motoride.spectral.mean_square import band_mean_square
 
 __all__ = ["PREFIX", "SPECTRAL_KINDS", "is_spectral", "parse_spectral", "spectral_metrics"]
@@ -63,6 +64,7 @@ def channels(metrics: Sequence[Metric]) -> list[tuple[str, str | None]]:
     return list(dict.fromkeys((o, w) for m in metrics for o, w, _ in m.channels))
 
 
+@blas_limited
 def spectral_metrics(model, spectrum, speed: float, names: Sequence[str]) -> Metrics:
     """Spectral metrics (:data:`SPECTRAL_KINDS`) of every member on an ISO 8608 road.
 

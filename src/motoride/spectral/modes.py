@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from motoride.errors import SpectralError
 from motoride.models.linear import LinearModel
+from motoride.solve.threads import blas_limited
 
 __all__ = ["DampedModes", "UndampedModes", "damped_modes", "mode_summary", "undamped_modes"]
 
@@ -93,6 +94,7 @@ class UndampedModes:
     names: NDArray[np.str_]
 
 
+@blas_limited
 def undamped_modes(model: LinearModel) -> UndampedModes:
     """Natural frequencies and mode shapes of the undamped model (M, K).
 
@@ -244,6 +246,7 @@ def _pairs(lam: FloatArray, dominant: NDArray[np.intp]) -> list[tuple[int, int]]
     return [(g[i], g[-1 - i]) for g in chunks for i in range(len(g) // 2)]
 
 
+@blas_limited
 def damped_modes(model: LinearModel) -> DampedModes:
     """Damped modes from the eigenvalues of the state matrix A, one per degree of freedom
     (see :class:`DampedModes` for the convention).
