@@ -318,8 +318,12 @@ def band_mean_square_gradient(
                 np.broadcast_to(d.input_delays(speed), model.shape + (m,)).reshape(nb, m),
             )
         )
-    lam, V = np.linalg.eig(A)
-    lam, V = lam.astype(complex), V.astype(complex)
+    if not parts:
+        return band_mean_square(model, road, speed, outputs, weightings).reshape(nb, p), np.zeros(
+            (nb, p, 0)
+        )
+    dA, dB, dC, dD, dtau = (np.stack(part, axis=1) for part in zip(*parts, strict=True))
+    lam, V, Vinv, good = _modes(model, A, 0, nb)
     f, weights = quadrature(band, lam)
     s = 2j * math.pi * f  # (nb, F)
     phase = np.exp(-s[:, :, None] * tau[:, None, :])
@@ -329,27 +333,55 @@ def band_mean_square_gradient(
         if name is not None:
             factor[:, :, j] *= np.abs(frequency_weighting(name, f)) ** 2
     factor = factor * weights[:, :, None]
+    N, F, K = 2 * n, f.shape[1], dA.shape[1]
     with np.errstate(all="ignore"):
-        resolvent = np.linalg.inv(s[:, :, None, None] * np.eye(2 * n) - A[:, None])  # (nb,F,N,N)
-        x = np.einsum("bfij,bjk,bfk->bfi", resolvent, B, U)
-        y = np.einsum("bpi,bfi->bfp", C, x) + np.einsum("bpk,bfk->bfp", D, U)
+        # x = (sI - A)^-1 B U and the adjoint columns (sI - A)^-T C_p^T at each node (by
+        # the modes, or solved for a member whose eigenvectors are ill-conditioned).
+        x = np.empty((nb, F, N), dtype=complex)
+        adjoint = np.empty((nb, F, N, p), dtype=complex)
+        if good.any():
+            inverse = 1.0 / (s[good][:, :, None] - lam[good][:, None, :])  # (g, F, N)
+            modal = np.matmul(U[good], np.matmul(Vinv[good], B[good]).transpose(0, 2, 1))
+            x[good] = np.matmul(modal * inverse, V[good].transpose(0, 2, 1))
+            CV = np.matmul(C[good], V[good]).transpose(0, 2, 1)  # (g, N, p)
+            adjoint[good] = np.matmul(
+                Vinv[good].transpose(0, 2, 1)[:, None], inverse[..., None] * CV[:, None]
+            )
+        if not good.all():
+            Z = s[~good][:, :, None, None] * np.eye(N) - A[~good][:, None]  # (., F, N, N)
+            x[~good] = np.linalg.solve(Z, np.matmul(B[~good][:, None], U[~good][..., None]))[
+                ..., 0
+            ]
+            rows = np.broadcast_to(C[~good].transpose(0, 2, 1)[:, None], Z.shape[:3] + (p,))
+            adjoint[~good] = np.linalg.solve(Z.transpose(0, 1, 3, 2), rows)
+        y = np.matmul(x, C.transpose(0, 2, 1)) + np.matmul(U, D.transpose(0, 2, 1))  # (nb,F,p)
         square = np.einsum("bfp,bfp->bp", factor, y.real**2 + y.imag**2)
-        d_square = np.empty((nb, p, len(parts)))
-        for k, (dA, dB, dC, dD, dtau) in enumerate(parts):
-            dU = U * np.concatenate([-s[:, :, None] * dtau[:, None, :]] * 2, axis=2)
-            rhs = (
-                np.einsum("bij,bfj->bfi", dA, x)
-                + np.einsum("bij,bfj->bfi", dB, U)
-                + np.einsum("bij,bfj->bfi", B, dU)
-            )
-            dx = np.einsum("bfij,bfj->bfi", resolvent, rhs)
-            dy = (
-                np.einsum("bpi,bfi->bfp", dC, x)
-                + np.einsum("bpi,bfi->bfp", C, dx)
-                + np.einsum("bpk,bfk->bfp", dD, U)
-                + np.einsum("bpk,bfk->bfp", D, dU)
-            )
-            d_square[:, :, k] = np.einsum("bfp,bfp->bp", factor, 2.0 * (y.conj() * dy).real)
+        # w_p = 2 factor_p conj(y_p), a_p = w_p C_p (sI - A)^-1: every parameter's
+        # d(mean square) is a sum of products of its matrices with a few tables summed
+        # over the nodes (no solve per parameter).
+        w = 2.0 * factor * y.conj()  # (nb, F, p)
+        a = (adjoint * w[:, :, None, :]).reshape(nb, F, N * p).transpose(0, 2, 1)
+        wt = w.transpose(0, 2, 1)  # (nb, p, F)
+        X = np.matmul(wt, x)  # (nb, p, N): sum_f w x
+        Uw = np.matmul(wt, U)  # (nb, p, P)
+        Q = np.matmul(a, x).reshape(nb, N, p, N).transpose(0, 2, 1, 3)  # sum_f a x^T
+        QU = np.matmul(a, U).reshape(nb, N, p, -1).transpose(0, 2, 1, 3)  # sum_f a U^T
+        # Through the wheels' delays, dU = -s dtau U: B dU into the adjoint, D dU directly.
+        rated = -s[:, :, None] * U  # (nb, F, P)
+        aB = np.matmul(a.reshape(nb, N, p, F).transpose(0, 2, 3, 1), B[:, None])  # (nb,p,F,P)
+        Zd = np.einsum("bpfk,bfk->bpk", aB, rated) + np.matmul(wt, rated) * D
+        expand = np.concatenate([dtau, dtau], axis=2)  # (nb, K, 2m)
+
+        def contract(d, table):  # sum over the matrix entries: (nb, K, p)
+            return np.matmul(d.reshape(nb, K, -1), table.reshape(nb, p, -1).transpose(0, 2, 1))
+
+        d_square = (
+            np.einsum("bkpi,bpi->bkp", dC, X)
+            + np.einsum("bkpu,bpu->bkp", dD, Uw)
+            + contract(dA, Q)
+            + contract(dB, QU)
+            + np.matmul(expand, Zd.transpose(0, 2, 1))
+        ).real.transpose(0, 2, 1)
     if not (np.all(np.isfinite(square)) and np.all(np.isfinite(d_square))):
         raise SpectralError(
             "a mean square or its derivative is not finite in double precision: the model's "
