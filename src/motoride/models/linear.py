@@ -444,8 +444,14 @@ class LinearModel:
     @property
     def static_state(self) -> np.ndarray:
         """The coordinates at rest under gravity, ``K q = F_g``, shape (..., n) (m, rad)
-        (:mod:`motoride.models.statics`)."""
-        return statics.static_state(self)
+        (:mod:`motoride.models.statics`); computed once (read only: each parameter's
+        derivative of a static output starts from it)."""
+        kept = self.__dict__.get("_static_state")
+        if kept is None:
+            kept = statics.static_state(self)
+            kept.setflags(write=False)
+            self.__dict__["_static_state"] = kept
+        return kept
 
     def static_outputs(self, names: Sequence[str] | str) -> np.ndarray:
         """Value of named outputs at rest under gravity, shape (..., p).

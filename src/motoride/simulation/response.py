@@ -21,7 +21,7 @@ from motoride.models import outputs
 from motoride.models.linear import LinearModel
 from motoride.models.outputs import QUANTITIES
 from motoride.simulation.streaming import weighted_signal
-from motoride.solve.peaks import refine_peak, refined_rows
+from motoride.solve.peaks import refined_rows
 from motoride.solve.stream import trapezoid_weights
 from motoride.solve.threads import blas_limited
 
@@ -114,6 +114,7 @@ class Response:
         self.velocity: Mapping[str, np.ndarray] = _Signals(self, "velocity")
         self.acceleration: Mapping[str, np.ndarray] = _Signals(self, "acceleration")
         self._outputs: dict[str, np.ndarray] = {}
+        self._peaks: dict[tuple[str, str], Peak] = {}
         self._road: Mapping[str, np.ndarray] | None = None
 
     def __repr__(self) -> str:
@@ -213,9 +214,16 @@ class Response:
         """
         full = self._name(quantity, name)
         check_choice("kind", kind, PEAK_KINDS, ResponseError)
-        c, d = self._rows(full)
-        value, time, signed = refine_peak(self.solution, c, d, kind=kind, signed=True)
-        return Peak(_scalar(value), _scalar(time), _scalar(signed))
+        key = (full, kind)
+        if key not in self._peaks:
+            C, D = self.model.output_matrices([full])  # checked rows: (..., 1, N), (..., 1, P)
+            nb = self.solution.plan.n_members
+            rows = C.reshape(nb, 1, -1), D.reshape(nb, 1, -1)
+            value, time, signed = (
+                a.reshape(self.batch_shape) for a in refined_rows(self.solution, *rows, [kind])
+            )
+            self._peaks[key] = Peak(_scalar(value), _scalar(time), _scalar(signed))
+        return self._peaks[key]
 
     @blas_limited
     def rms(

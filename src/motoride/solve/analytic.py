@@ -195,15 +195,27 @@ class _ModalProjection:
             + np.matmul(seg.inputs, D.transpose(0, 2, 1))
             for seg in modal.segments
         ]
-        self._tables: dict[int, tuple[bytes, float, FloatArray, NDArray[np.intp] | None]] = {}
+        # The tables of e^{lambda step j} depend on the modes and the step, not on C and D:
+        # kept on the plan, every projection of it (each peak asked for) shares them.
+        self._tables: dict[int, tuple[bytes, float, FloatArray, NDArray[np.intp] | None]] = (
+            modal.__dict__.setdefault("tables", {})
+        )
         self._picked: dict[tuple, tuple] = {}
 
     def block(self, times: FloatArray, sel: NDArray[np.intp]) -> FloatArray:
         """y at sorted ``times`` (L,) for the modal members ``sel``: (len(sel), p, L)."""
         modal = self.modal
         p = self.coeffs[0].shape[2]
-        # Only blocks of FEW samples or more use a uniform step (factored tables).
-        step = _uniform_step(times, modal.scale) if times.size >= FEW else None
+        # Only blocks of FEW samples or more use a uniform step (factored tables); the
+        # step of the grid asked for last is kept (every projection asks for the same).
+        step = None
+        if times.size >= FEW:
+            last = modal.__dict__.get("last_grid")
+            if last is not None and last[0] is times and last[1] == (times[0], times[-1]):
+                step = last[2]
+            else:
+                step = _uniform_step(times, modal.scale)
+                modal.__dict__["last_grid"] = (times, (times[0], times[-1]), step)
         bounds = np.append(np.searchsorted(times, modal.taus, side="left"), times.size)
         if bounds[1] == times.size:  # one segment holds every time: no copy
             seg = modal.segments[0]
@@ -236,9 +248,9 @@ class _ModalProjection:
     ) -> FloatArray:
         """y of segment i at ``start + step k`` after its switch time, k < count: (nb, p, count).
 
-        The table of ``e^{lambda step j}`` is kept for the next blocks of a stream
-        (whose step differs from this one's by rounding at most; the last block,
-        shorter, uses it too).
+        The table of ``e^{lambda step j}`` is kept on the plan for the next blocks of a
+        stream (whose step differs from this one's by rounding at most; the last block,
+        shorter, uses it too) and for the plan's other projections.
         """
         seg = self.modal.segments[i]
         members = sel.tobytes()

@@ -32,8 +32,8 @@ BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")
 
 _LOCK = threading.RLock()
 _depth = 0
-_applied: list[tuple[tuple[bool, ...], Any]] = []
-"""(which libraries were loaded, the limiter that gives their counts back), in order."""
+_applied: list[tuple[tuple[bool, ...], list[tuple[Any, int]] | None]] = []
+"""(which libraries were loaded, each library limited and its count before), in order."""
 _controllers: dict[tuple[bool, ...], Any] = {}
 """A controller per set of loaded libraries (finding them takes a millisecond or two)."""
 
@@ -59,7 +59,15 @@ def _limit() -> None:
         from threadpoolctl import ThreadpoolController
 
         controller = _controllers.setdefault(loaded, ThreadpoolController())
-    _applied.append((loaded, controller.limit(limits=1, user_api="blas")))
+    before = []
+    for library in controller.lib_controllers:
+        if library.user_api != "blas":
+            continue
+        count = library.get_num_threads()
+        if count != 1:
+            library.set_num_threads(1)
+            before.append((library, count))
+    _applied.append((loaded, before))
 
 
 @contextmanager
@@ -81,9 +89,8 @@ def one_blas_thread() -> Iterator[None]:
             _depth -= 1
             if _depth == 0:
                 while _applied:
-                    limiter = _applied.pop()[1]
-                    if limiter is not None:
-                        limiter.restore_original_limits()
+                    for library, count in reversed(_applied.pop()[1] or ()):
+                        library.set_num_threads(count)
 
 
 def blas_limited(function: _Function) -> _Function:
