@@ -7,7 +7,7 @@ section at a small size, without writing the results (CI's smoke test: the
 benchmarks keep working; the targets are checked by ``make bench``).
 
 The sections live by theme beside this file (``solvers``, ``scaling``, ``contact``,
-``studies``, ``workflow``), their shared helpers in ``common``.
+``sensitivity``, ``studies``, ``workflow``), their shared helpers in ``common``.
 """
 
 from __future__ import annotations
@@ -20,6 +20,12 @@ import time
 import common
 from contact import bench_contact, bench_unilateral_batches
 from scaling import bench_batch, bench_long_record, bench_sampled_roads, bench_scaling
+from sensitivity import (
+    bench_library_threads,
+    bench_single_peak,
+    bench_spectral_sensitivity,
+    bench_time_sensitivity,
+)
 from solvers import bench_end_to_end, bench_solvers
 from studies import bench_study, bench_sweeps
 from workflow import (
@@ -42,6 +48,10 @@ SECTIONS = [
     bench_scaling,
     bench_contact,
     bench_unilateral_batches,
+    bench_time_sensitivity,
+    bench_spectral_sensitivity,
+    bench_library_threads,
+    bench_single_peak,
     bench_study,
     bench_sweeps,
     bench_reproduce,

@@ -119,10 +119,14 @@ def derivative(model, parameter: str) -> Derivative:
                 args = {name: values[name] for name in module.ARGUMENTS[function.__name__]}
                 out[key] = np.broadcast_to(function(**args), shapes[key]).copy()
     n, m = model.n, len(model.inputs)
-    stacked = np.concatenate([model.K, model.C, model.K_u, model.C_u], axis=-1)
     d_stacked = np.concatenate([out["K"], out["C"], out["K_u"], out["C_u"]], axis=-1)
+    solved = model.__dict__.get("_solved_stack")  # M^-1 [K C K_u C_u], the same for every p
     with np.errstate(all="ignore"):
-        solved = np.linalg.solve(model.M, stacked)  # M^-1 [K C K_u C_u]
+        if solved is None:
+            stacked = np.concatenate([model.K, model.C, model.K_u, model.C_u], axis=-1)
+            solved = np.linalg.solve(model.M, stacked)
+            solved.setflags(write=False)
+            model.__dict__["_solved_stack"] = solved
         d_solved = np.linalg.solve(model.M, d_stacked - out["M"] @ solved)
     A = np.zeros(model.shape + (2 * n, 2 * n))
     A[..., n:, :n] = -d_solved[..., :n]

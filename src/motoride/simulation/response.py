@@ -114,7 +114,6 @@ class Response:
         self.velocity: Mapping[str, np.ndarray] = _Signals(self, "velocity")
         self.acceleration: Mapping[str, np.ndarray] = _Signals(self, "acceleration")
         self._outputs: dict[str, np.ndarray] = {}
-        self._peaks: dict[tuple[str, str], Peak] = {}
         self._road: Mapping[str, np.ndarray] | None = None
 
     def __repr__(self) -> str:
@@ -214,16 +213,13 @@ class Response:
         """
         full = self._name(quantity, name)
         check_choice("kind", kind, PEAK_KINDS, ResponseError)
-        key = (full, kind)
-        if key not in self._peaks:
-            C, D = self.model.output_matrices([full])  # checked rows: (..., 1, N), (..., 1, P)
-            nb = self.solution.plan.n_members
-            rows = C.reshape(nb, 1, -1), D.reshape(nb, 1, -1)
-            value, time, signed = (
-                a.reshape(self.batch_shape) for a in refined_rows(self.solution, *rows, [kind])
-            )
-            self._peaks[key] = Peak(_scalar(value), _scalar(time), _scalar(signed))
-        return self._peaks[key]
+        C, D = self.model.output_matrices([full])  # checked rows: (..., 1, N), (..., 1, P)
+        nb = self.solution.plan.n_members
+        rows = C.reshape(nb, 1, -1), D.reshape(nb, 1, -1)
+        value, time, signed = (
+            a.reshape(self.batch_shape) for a in refined_rows(self.solution, *rows, [kind])
+        )
+        return Peak(_scalar(value), _scalar(time), _scalar(signed))
 
     @blas_limited
     def rms(

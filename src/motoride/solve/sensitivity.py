@@ -38,6 +38,7 @@ from numpy.typing import NDArray
 
 from motoride.solve._kernels import _eig_cascade, _uniform_step
 from motoride.solve.excitation import AnalyticExcitation
+from motoride.solve.tables import _exp_flushed
 
 __all__ = ["functionals"]
 
@@ -204,7 +205,7 @@ class _Moments:
             return np.zeros((w.shape[0], rates.size), dtype=complex)
         step = _uniform_step(self.t[lo:], self.scale) if sigma.size >= 256 else None
         if step is None:
-            return w @ np.exp(sigma[:, None] * rates[None, :])
+            return w @ _exp_flushed(sigma[:, None] * rates[None, :])
         # sigma = sigma_0 + step (width i + j): e^{e sigma} = e^{e sigma_0} e^{e step j}
         # e^{e step width i}; the sum over j is one real product per block i.
         count = sigma.size
@@ -212,8 +213,10 @@ class _Moments:
         blocks = -(-count // width)
         padded = np.zeros((w.shape[0], blocks, width))
         padded.reshape(w.shape[0], -1)[:, :count] = w
-        inner = np.exp((sigma[0] + step * np.arange(width))[:, None] * rates[None, :])
-        outer = np.exp((step * width * np.arange(blocks))[:, None] * rates[None, :])
+        # Flushed to zero below 1e-120: a decayed stiff mode is then exactly zero, not the
+        # subnormal numbers on which every product is many times slower.
+        inner = _exp_flushed((sigma[0] + step * np.arange(width))[:, None] * rates[None, :])
+        outer = _exp_flushed((step * width * np.arange(blocks))[:, None] * rates[None, :])
         per_block = np.matmul(padded, inner.view(float)).view(complex)  # (F, blocks, n)
         return np.einsum("fbn,bn->fn", per_block, outer)
 
@@ -221,7 +224,7 @@ class _Moments:
         sigma = self.point_times - tau
         on = sigma >= 0.0
         sigma = np.where(on, sigma, 0.0)
-        values = np.exp(sigma[:, None] * rates[None, :])
+        values = _exp_flushed(sigma[:, None] * rates[None, :])
         if power:
             values = values * (sigma**power)[:, None]
         return np.where(on[:, None], values, 0.0)
