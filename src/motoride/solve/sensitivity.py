@@ -201,7 +201,7 @@ class _Moments:
         w = self.weights[:, lo:]
         if power:
             w = w * sigma**power
-        if sigma.size == 0:
+        if sigma.size == 0 or w.shape[0] == 0:
             return np.zeros((w.shape[0], rates.size), dtype=complex)
         step = _uniform_step(self.t[lo:], self.scale) if sigma.size >= 256 else None
         if step is None:
