@@ -127,6 +127,8 @@ def refine(
     if members is None:
         members = np.arange(nb)
     kinds = list(kinds)
+    if at.size == 1 and around is not None:  # one peak: the same steps on plain floats
+        return _refine_one(projection, t, at, kinds[0], members, index, xatol, around)
     abs_kind = np.array([k == "abs" for k in kinds])
     sign_kind = np.array([{"abs": 1.0, "max": 1.0, "min": -1.0}[k] for k in kinds])
     sign = np.where(abs_kind & (at < 0.0), -1.0, sign_kind)
@@ -199,6 +201,69 @@ def refine(
     best = np.where(better, found, best)
     signed = sign * best
     return np.where(abs_kind, best, signed), best_t, signed
+
+
+def _refine_one(projection, t, at, kind, members, index, xatol, around):
+    """:func:`refine` of one output of one member, started at the parabola's vertex: the
+    same bracketed Newton steps on floats (a peak asked for alone costs its evaluations,
+    not a dozen array operations a step)."""
+    T = t.size
+    k = int(index[0, 0])
+    y_k = float(at[0, 0])
+    sign = -1.0 if (kind == "abs" and y_k < 0.0) or kind == "min" else 1.0
+    t_k = float(t[k])
+    best_t, best = t_k, sign * y_k
+    a, b = float(t[max(k - 1, 0)]), float(t[min(k + 1, T - 1)])
+    bracket = b > a
+    if not bracket:
+        found, found_t = best, best_t
+    else:
+        g_a, g_b = sign * float(around[0, 0, 0]), sign * float(around[0, 0, 1])
+        x = t_k
+        with np.errstate(divide="ignore", invalid="ignore"):
+            if t_k > a and b > t_k:
+                slope = (best - g_a) / (t_k - a)
+                curvature = ((g_b - best) / (b - t_k) - slope) / (b - a)
+                if curvature < 0.0:
+                    vertex = 0.5 * (a + t_k) - slope / (2.0 * curvature)
+                    if a < vertex < b:
+                        x = vertex
+        prev = 0.0
+        cell = np.empty((1, 1))
+        for _ in range(_ITERATIONS):
+            cell[0, 0] = x
+            value, d, dd = (float(v[0, 0]) for v in projection.pointwise(cell, members))
+            g1 = sign * d
+            if g1 > 0.0:
+                a = x
+            if g1 < 0.0:
+                b = x
+            delta = -d / dd if dd != 0.0 else math.nan
+            step = x + delta
+            newton = sign * dd < 0.0 and a <= step <= b
+            if not newton:
+                step = 0.5 * (a + b)
+            length = abs(step - x)
+            if (
+                length <= xatol
+                or b - a <= xatol
+                or g1 == 0.0
+                or (newton and 100.0 * length**3 <= xatol * prev * prev)
+            ):
+                found = sign * value + (0.5 * g1 * delta if newton else 0.0)
+                found_t = step
+                break
+            prev = length if newton else 0.0
+            x = step
+        else:
+            cell[0, 0] = x
+            found = sign * float(projection.pointwise(cell, members)[0][0, 0])
+            found_t = x
+    if bracket and found > best:
+        best_t, best = found_t, found
+    signed = sign * best
+    value = best if kind == "abs" else signed
+    return np.array([[value]]), np.array([[best_t]]), np.array([[signed]])
 
 
 # ------------------------------------------------------------------ peaks of a Solution
