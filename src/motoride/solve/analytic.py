@@ -41,10 +41,13 @@ from motoride.solve.tables import (
     basis_table,
     factored_outputs,
     inner_table,
+    outer_table,
     real_product,
     table_width,
 )
 
+_KEPT_OUTER = 1 << 16
+"""Largest outer table (entries) a plan keeps for its next projections."""
 _RESONANCE_RTOL = 1e-8
 """``s I - A`` counts as singular in mode n when ``|s - lambda_n| <= 1e-8 (|s| + |lambda_n|)``."""
 
@@ -197,9 +200,7 @@ class _ModalProjection:
         ]
         # The tables of e^{lambda step j} depend on the modes and the step, not on C and D:
         # kept on the plan, every projection of it (each peak asked for) shares them.
-        self._tables: dict[int, tuple[bytes, float, FloatArray, NDArray[np.intp] | None]] = (
-            modal.__dict__.setdefault("tables", {})
-        )
+        self._tables: dict[int, tuple] = modal.__dict__.setdefault("tables", {})
         self._picked: dict[tuple, tuple] = {}
 
     def block(self, times: FloatArray, sel: NDArray[np.intp]) -> FloatArray:
@@ -263,10 +264,20 @@ class _ModalProjection:
             or kept[2].shape[2] > count
             or abs(kept[1] - step) * kept[2].shape[2] > tolerance
         ):
-            kept = (members, step, *inner_table(seg.exps[sel], step, table_width(count)))
+            kept = (members, step, *inner_table(seg.exps[sel], step, table_width(count)), {})
             self._tables[i] = kept
+        # The outer factors of the grid asked for, the same for every projection: kept when
+        # small (a few members: each peak asked for alone), a few at a time.
+        outers = kept[4]
+        outer = outers.get((start, count, step))
+        if outer is None:
+            outer = outer_table(seg.exps[sel], start, count, step, kept[2].shape[2])
+            if outer.size <= _KEPT_OUTER:
+                if len(outers) >= 4:
+                    outers.clear()
+                outers[(start, count, step)] = outer
         return factored_outputs(
-            seg.exps[sel], self.coeffs[i][sel], start, count, step, kept[2], kept[3]
+            seg.exps[sel], self.coeffs[i][sel], start, count, step, kept[2], kept[3], outer
         )
 
     def pointwise(self, times: FloatArray, sel: NDArray[np.intp], columns: NDArray[np.intp]):

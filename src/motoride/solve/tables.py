@@ -149,6 +149,16 @@ def inner_table(
     return table[:, rows], rows
 
 
+def outer_table(
+    exps: ComplexArray, start: float, count: int, step: float, width: int
+) -> ComplexArray:
+    """``e^{exps_c (start + step W i)}`` for the blocks i of :func:`factored_outputs`:
+    (nb, blocks, c)."""
+    blocks = -(-count // width)
+    offsets = start + step * width * np.arange(blocks)
+    return _exp_flushed(exps[:, None, :] * offsets[None, :, None])
+
+
 def factored_outputs(
     exps: ComplexArray,
     coeffs: ComplexArray,
@@ -157,6 +167,7 @@ def factored_outputs(
     step: float,
     inner: FloatArray,
     inner_rows: NDArray[np.intp] | None = None,
+    outer: ComplexArray | None = None,
 ) -> FloatArray:
     """``Re(sum_c e^{exps_c s} coeffs_c)`` at ``s = start + step k``, k < count, as (nb, p, count).
 
@@ -166,7 +177,8 @@ def factored_outputs(
     real product per member for all its outputs and blocks (the complex left
     factor read as interleaved real and imaginary parts), and no table of all
     count x c exponentials.  ``inner_rows``: the rows of the 2c that ``inner``
-    keeps, if not all (:func:`inner_table`).
+    keeps, if not all (:func:`inner_table`).  ``outer``: :func:`outer_table` of the same
+    exps, start, count and step, if kept.
     """
     nb, c = exps.shape
     p = coeffs.shape[2]
@@ -174,8 +186,8 @@ def factored_outputs(
     blocks = -(-count // width)
     size = np.abs(coeffs)
     kept = np.where(size >= _TINY * np.max(size, axis=1, keepdims=True), coeffs, 0.0)
-    offsets = start + step * width * np.arange(blocks)
-    outer = _exp_flushed(exps[:, None, :] * offsets[None, :, None])  # (nb, blocks, c)
+    if outer is None:
+        outer = outer_table(exps, start, count, step, width)  # (nb, blocks, c)
     # scaled[b, k, i, c] = outer[b, i, c] coeffs[b, c, k]: (nb, p, blocks, c), contiguous
     scaled = np.empty((nb, p, blocks, c), dtype=complex)
     np.multiply(outer[:, None, :, :], kept.transpose(0, 2, 1)[:, :, None, :], out=scaled)
