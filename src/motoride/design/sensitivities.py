@@ -7,10 +7,11 @@ Spectral metrics on an ISO 8608 road (``spectral_rms:<output>``, ``spectral_a_w:
     nodes (:mod:`motoride.spectral.mean_square`), so its derivative is
     ``sum_f w_f |W|^2 G 2 Re(conj(y) dy/dp)`` with
     ``dy/dp = dC x + C (sI - A)^-1 (dA x + dB U + B dU) + dD U + D dU``: the
-    derivative of the frequency response, ``dU`` from the wheels' delays.  Exact.
+    derivative of the frequency response, ``dU`` from the wheels' delays, taken for
+    every parameter at once through the adjoint ``C (sI - A)^-1``.  Exact.
 Time-domain metrics of the linear model
-    The sensitivity equations solved with the state by the exact solver
-    (:mod:`motoride.design.time_gradient`).  Exact.
+    The sensitivity equations solved with the state, every parameter at once in closed
+    form by the model's modes (:mod:`motoride.design.time_gradient`).  Exact.
 Time-domain metrics of a run with unilateral tyres or stops
     Central differences ``(m(p + h) - m(p - h)) / 2h`` with ``h = 1e-6 |p|`` of the
     exact event-driven solution, every perturbed set in one batch through the same

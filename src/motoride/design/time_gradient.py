@@ -1,16 +1,22 @@
 """Exact time-domain sensitivities: the sensitivity equations solved with the state.
 
 For one parameter p the state's derivative s = dx/dp obeys ``s' = A s + dA x + dB U``,
-so ``[x; s]' = [[A, 0], [dA, A]] [x; s] + [B; dB] U`` is one linear system, solved
-by the same exact solver (with the ISO 2631-1 weighting filters cascaded, for
-weighted metrics) by matrix exponentials: its A repeats the model's, so it has no
-modal basis.  A metric's derivative then follows from y and dy/dp on the grid: an
+so ``[x; s]' = [[A, 0], [dA, A]] [x; s] + [B; dB] U`` is one linear system (with the
+ISO 2631-1 weighting filters cascaded, for weighted metrics).  Its eigenvalues are A's
+twice, so it has no modal basis of its own; its solution has one in A's modes, with
+the resonant terms ``t e^{lambda t}`` of the equal eigenvalues, and every parameter is
+solved at once in that closed form (:func:`motoride.solve.sensitivity.functionals`).
+Where that form is not exact to rounding (a defective A, an input at an eigenvalue, a
+sampled road) the block system is solved by matrix exponentials, parameter by parameter.
+
+A metric's derivative is a linear functional of dy/dp (:class:`_Functionals`): an
 r.m.s. ``sum w y dy / (T rms)`` (the trapezoid of the metric itself), a VDV
 ``(sum w y^4)^(-3/4) sum w y^3 dy``, an MTVV the running r.m.s.'s at its largest
 window, and a peak ``sign(y) dy`` at the peak's time (the peak is a maximum over
-time: its derivative is the derivative of y there).  A parameter that moves the
-wheels (a wheelbase) also moves when each wheel meets the road: that term is the
-response to the road shifted in time (:func:`_delay_response`).
+time: its derivative is the derivative of y there); so only those functionals of dy
+are formed, never dy itself.  A parameter that moves the wheels (a wheelbase) also
+moves when each wheel meets the road: that term is the response to the road shifted
+in time (:func:`_delay_response`).
 """
 
 from __future__ import annotations

@@ -296,7 +296,11 @@ def band_mean_square_gradient(
     quadrature nodes.
 
     ``dy = dC x + C (sI - A)^-1 (dA x + dB U + B dU) + dD U + D dU`` at each node,
-    with ``dU = -s dtau U`` from the wheels' delays.
+    with ``dU = -s dtau U`` from the wheels' delays.  By the adjoint: with
+    ``w = 2 factor conj(y)`` and ``a = w C (sI - A)^-1`` (from the modes, or solved for a
+    member with ill-conditioned eigenvectors) the derivative is ``Re(<dC, sum w x> +
+    <dD, sum w U> + <dA, sum a x^T> + <dB, sum a U^T> + ...)``: a few tables summed over
+    the nodes once, then one product per parameter.
     """
     from motoride.comfort import frequency_weighting
 
