@@ -143,7 +143,7 @@ print(json.dumps(min(best)))
 def bench_library_threads() -> list[str]:
     """A library call in the default environment against the same call with
     OPENBLAS_NUM_THREADS=1 set before numpy loads (fresh processes, in turns)."""
-    from motoride.solve.threads import BLAS_THREADS
+    from motoride.threads import BLAS_THREADS
 
     t_end = "2" if common.SMOKE else "10"
     repeats = "1" if common.SMOKE else "5"

@@ -24,6 +24,7 @@ LAYERS = (
         "motoride.files",
         "motoride.generated",
         "motoride.progress",
+        "motoride.threads",
     ),
     ("motoride.models",),
     ("motoride.solve",),

@@ -11,7 +11,7 @@ import sys
 
 import pytest
 
-from motoride.solve.threads import BLAS_THREADS
+from motoride.threads import BLAS_THREADS
 
 pytestmark = pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="one core: one thread anyway")
 
@@ -35,7 +35,7 @@ class Watch:
 sensitivity(motoride.model(), Sine(), ["a_w:rider"], ["k_sr"], t_end=0.5, progress=Watch())
 seen["after"] = counts()
 
-from motoride.solve.threads import one_blas_thread
+from motoride.threads import one_blas_thread
 with one_blas_thread():
     import scipy.linalg  # a second BLAS, loaded inside the block
     with one_blas_thread():

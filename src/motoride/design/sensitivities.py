@@ -38,9 +38,9 @@ from motoride.roads.iso8608 import RandomRoad, RoadSpectrum
 from motoride.simulation.drive import drive
 from motoride.simulation.grid import DT, T_END
 from motoride.simulation.metrics import parse, spectral_road_error
-from motoride.solve.threads import blas_limited
 from motoride.spectral.mean_square import band_mean_square_gradient
 from motoride.spectral.metrics import channels, is_spectral, parse_spectral
+from motoride.threads import blas_limited
 
 __all__ = [
     "METHODS",

@@ -36,7 +36,7 @@ from motoride.solve.peaks import grid_extremes, refine
 from motoride.solve.sensitivity import functionals
 from motoride.solve.solution import plan
 from motoride.solve.stream import trapezoid_weights
-from motoride.solve.threads import blas_limited
+from motoride.threads import blas_limited
 
 __all__ = ["time_gradient"]
 

@@ -22,7 +22,7 @@ from motoride.models.outputs import QUANTITIES
 from motoride.simulation.response import PEAK_KINDS, Peak, Response
 from motoride.solve.events import Mode, joint_map
 from motoride.solve.stream import Reducer
-from motoride.solve.threads import blas_limited
+from motoride.threads import blas_limited
 
 if TYPE_CHECKING:
     from motoride.simulation.elements import MemberElements, Stop

@@ -48,7 +48,7 @@ from motoride.simulation.response import Response
 from motoride.simulation.streaming import stream_metrics
 from motoride.simulation.switched import switched_metrics
 from motoride.solve import solve
-from motoride.solve.threads import blas_limited
+from motoride.threads import blas_limited
 
 __all__ = ["METHODS", "Drive", "drive", "simulate", "simulate_random_road", "start_of"]
 

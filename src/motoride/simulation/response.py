@@ -23,7 +23,7 @@ from motoride.models.outputs import QUANTITIES
 from motoride.simulation.streaming import weighted_signal
 from motoride.solve.peaks import refined_rows
 from motoride.solve.stream import trapezoid_weights
-from motoride.solve.threads import blas_limited
+from motoride.threads import blas_limited
 
 if TYPE_CHECKING:
     from motoride.solve import Solution

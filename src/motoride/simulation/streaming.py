@@ -19,7 +19,7 @@ from motoride.errors import UntrustedResultError
 from motoride.simulation.metrics import Metrics, channels_of, combine, parse
 from motoride.solve.solution import plan
 from motoride.solve.stream import reduce
-from motoride.solve.threads import blas_limited
+from motoride.threads import blas_limited
 
 __all__ = ["Cascade", "stream_metrics", "weighted_signal"]
 

@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from motoride.errors import SolverError
 from motoride.solve._kernels import FloatArray
 from motoride.solve.solution import Solution, _real_array
-from motoride.solve.threads import blas_limited
+from motoride.threads import blas_limited
 
 __all__ = ["KINDS", "grid_extremes", "refine", "refine_peak", "refine_peaks", "refined_rows"]
 

@@ -56,7 +56,7 @@ from motoride.solve.analytic import _AnalyticPlan
 from motoride.solve.excitation import AnalyticExcitation, PiecewiseLinearExcitation
 from motoride.solve.ivp import _IvpPlan
 from motoride.solve.piecewise import _PiecewisePlan
-from motoride.solve.threads import blas_limited
+from motoride.threads import blas_limited
 
 __all__ = ["METHODS", "Solution", "SolverError", "plan", "solve"]
 

@@ -37,7 +37,7 @@ from motoride import budget
 from motoride.errors import SpectralError, check_integer, check_positive, check_vector
 from motoride.models.linear import LinearModel
 from motoride.roads.iso8608 import DEFAULT_BAND, WAVINESS, RoadSpectrum, iso8608
-from motoride.solve.threads import blas_limited
+from motoride.threads import blas_limited
 
 __all__ = [
     "FrequencyResponse",

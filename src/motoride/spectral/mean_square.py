@@ -42,7 +42,7 @@ from numpy.typing import NDArray
 from motoride.errors import SpectralError
 from motoride.models.linear import LinearModel
 from motoride.roads.iso8608 import RoadSpectrum
-from motoride.solve.threads import blas_limited
+from motoride.threads import blas_limited
 
 __all__ = ["band_left_out", "band_mean_square", "quadrature"]
 

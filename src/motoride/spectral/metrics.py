@@ -22,8 +22,8 @@ from motoride.simulation.metrics import (
     occupant_axis,
     output_metric,
 )
-from motoride.solve.threads import blas_limited
 from motoride.spectral.mean_square import band_mean_square
+from motoride.threads import blas_limited
 
 __all__ = ["PREFIX", "SPECTRAL_KINDS", "is_spectral", "parse_spectral", "spectral_metrics"]
 

@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from motoride.errors import SpectralError
 from motoride.models.linear import LinearModel
-from motoride.solve.threads import blas_limited
+from motoride.threads import blas_limited
 
 __all__ = ["DampedModes", "UndampedModes", "damped_modes", "mode_summary", "undamped_modes"]
 

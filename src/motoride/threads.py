@@ -28,7 +28,8 @@ from typing import Any, TypeVar
 __all__ = ["BLAS_THREADS", "blas_limited", "one_blas_thread"]
 
 BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")
-"""The environment variables that set BLAS's thread count; any one set leaves it alone."""
+"""The environment variables that set BLAS's thread count; any one set leaves it alone
+(a command sets them to 1 before numpy loads unless the user did: motoride.cli)."""
 
 _LOCK = threading.RLock()
 _depth = 0
