@@ -7,8 +7,8 @@ section at a small size, without writing the results (CI's smoke test: the
 benchmarks keep working; the targets are checked by ``make bench``).
 
 The sections live by theme beside this file (``solvers``, ``scaling``, ``contact``,
-``elements``, ``nonlinear``, ``studies``, ``optimum``, ``workflow``, ...), their shared
-helpers in ``common``.
+``elements``, ``nonlinear``, ``sensitivity``, ``studies``, ``optimum``, ``workflow``, ...),
+their shared helpers in ``common``.
 """
 
 from __future__ import annotations
@@ -25,6 +25,12 @@ from nonlinear import bench_nonlinear_batch
 from nonlinear_motorcycle import bench_nonlinear_motorcycle
 from optimum import bench_fronts, bench_optimize
 from scaling import bench_batch, bench_long_record, bench_sampled_roads, bench_scaling
+from sensitivity import (
+    bench_library_threads,
+    bench_single_peak,
+    bench_spectral_sensitivity,
+    bench_time_sensitivity,
+)
 from solvers import bench_end_to_end, bench_solvers
 from studies import bench_study, bench_sweeps
 from workflow import (
@@ -49,6 +55,10 @@ SECTIONS = [
     bench_unilateral_batches,
     bench_nonlinear_batch,
     bench_piecewise_dampers,
+    bench_time_sensitivity,
+    bench_spectral_sensitivity,
+    bench_library_threads,
+    bench_single_peak,
     bench_study,
     bench_sweeps,
     bench_nonlinear_motorcycle,

@@ -53,6 +53,7 @@ from motoride.simulation.response import Response
 from motoride.simulation.streaming import stream_metrics
 from motoride.simulation.switched import switched_metrics
 from motoride.solve import solve
+from motoride.threads import blas_limited
 
 __all__ = ["METHODS", "Drive", "drive", "simulate", "simulate_random_road", "start_of"]
 
@@ -187,6 +188,7 @@ class Drive:
 
     # ------------------------------------------------------------------ solve
 
+    @blas_limited
     def response(self) -> Response | ContactResponse:
         """The time history (a batch in one call; with contact or stops, one set)."""
         model = self.model
@@ -264,6 +266,7 @@ class Drive:
         )
         return NonlinearResponse(solution, model)
 
+    @blas_limited
     def metrics(
         self,
         names: Sequence[str],
@@ -424,6 +427,7 @@ def drive(
     return chosen
 
 
+@blas_limited
 def simulate(
     model: LinearModel | str | None = None,
     road=None,
@@ -500,6 +504,7 @@ def simulate(
     return run.response() if metrics is None else run.metrics(metrics)
 
 
+@blas_limited
 def simulate_random_road(
     model: LinearModel,
     road: RoadSpectrum,

@@ -21,8 +21,9 @@ from motoride.models import outputs
 from motoride.models.linear import LinearModel
 from motoride.models.outputs import QUANTITIES
 from motoride.simulation.streaming import weighted_signal
-from motoride.solve.peaks import refine_peak, refined_rows
+from motoride.solve.peaks import refined_rows
 from motoride.solve.stream import trapezoid_weights
+from motoride.threads import blas_limited
 
 if TYPE_CHECKING:
     from motoride.solve import Solution
@@ -145,6 +146,7 @@ class Response:
         C, D = self.model.output_matrices([name])
         return C[..., 0, :], D[..., 0, :]
 
+    @blas_limited
     def output(self, quantity: str, name: str | None = None) -> np.ndarray:
         """Any output of the model at ``t``, shape (..., T).
 
@@ -172,6 +174,7 @@ class Response:
             self._outputs[full] = values
         return self._outputs[full]
 
+    @blas_limited
     def weighted(self, output: str, weighting: str) -> np.ndarray:
         """``output`` weighted by an ISO 2631-1 weighting (``"Wk"``, ``"We"``, ...), exact.
 
@@ -195,6 +198,7 @@ class Response:
         """Same as :meth:`output`."""
         return self.output(quantity, coordinate)
 
+    @blas_limited
     def peak(self, quantity: str, name: str | None = None, kind: str = "abs") -> Peak:
         """Peak of an output of the continuous solution, refined between samples.
 
@@ -209,10 +213,15 @@ class Response:
         """
         full = self._name(quantity, name)
         check_choice("kind", kind, PEAK_KINDS, ResponseError)
-        c, d = self._rows(full)
-        value, time, signed = refine_peak(self.solution, c, d, kind=kind, signed=True)
+        C, D = self.model.output_matrices([full])  # checked rows: (..., 1, N), (..., 1, P)
+        nb = self.solution.plan.n_members
+        rows = C.reshape(nb, 1, -1), D.reshape(nb, 1, -1)
+        value, time, signed = (
+            a.reshape(self.batch_shape) for a in refined_rows(self.solution, *rows, [kind])
+        )
         return Peak(_scalar(value), _scalar(time), _scalar(signed))
 
+    @blas_limited
     def rms(
         self,
         quantity: str,
@@ -244,6 +253,7 @@ class Response:
         mean_square = np.trapezoid(y[..., inside] ** 2, t, axis=-1) / (t[-1] - t[0])
         return _scalar(np.sqrt(mean_square))
 
+    @blas_limited
     def summary(self, kind: str = "abs") -> dict[str, dict[str, dict[str, float]]]:
         """Peaks, their times and r.m.s. of every coordinate's signals, as plain floats.
 

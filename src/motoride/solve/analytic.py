@@ -41,10 +41,13 @@ from motoride.solve.tables import (
     basis_table,
     factored_outputs,
     inner_table,
+    outer_table,
     real_product,
     table_width,
 )
 
+_KEPT_OUTER = 1 << 16
+"""Largest outer table (entries) a plan keeps for its next projections."""
 _RESONANCE_RTOL = 1e-8
 """``s I - A`` counts as singular in mode n when ``|s - lambda_n| <= 1e-8 (|s| + |lambda_n|)``."""
 
@@ -195,15 +198,25 @@ class _ModalProjection:
             + np.matmul(seg.inputs, D.transpose(0, 2, 1))
             for seg in modal.segments
         ]
-        self._tables: dict[int, tuple[bytes, float, FloatArray, NDArray[np.intp] | None]] = {}
+        # The tables of e^{lambda step j} depend on the modes and the step, not on C and D:
+        # kept on the plan, every projection of it (each peak asked for) shares them.
+        self._tables: dict[int, tuple] = modal.__dict__.setdefault("tables", {})
         self._picked: dict[tuple, tuple] = {}
 
     def block(self, times: FloatArray, sel: NDArray[np.intp]) -> FloatArray:
         """y at sorted ``times`` (L,) for the modal members ``sel``: (len(sel), p, L)."""
         modal = self.modal
         p = self.coeffs[0].shape[2]
-        # Only blocks of FEW samples or more use a uniform step (factored tables).
-        step = _uniform_step(times, modal.scale) if times.size >= FEW else None
+        # Only blocks of FEW samples or more use a uniform step (factored tables); the
+        # step of the grid asked for last is kept (every projection asks for the same).
+        step = None
+        if times.size >= FEW:
+            last = modal.__dict__.get("last_grid")
+            if last is not None and last[0] is times and last[1] == (times[0], times[-1]):
+                step = last[2]
+            else:
+                step = _uniform_step(times, modal.scale)
+                modal.__dict__["last_grid"] = (times, (times[0], times[-1]), step)
         bounds = np.append(np.searchsorted(times, modal.taus, side="left"), times.size)
         if bounds[1] == times.size:  # one segment holds every time: no copy
             seg = modal.segments[0]
@@ -236,9 +249,9 @@ class _ModalProjection:
     ) -> FloatArray:
         """y of segment i at ``start + step k`` after its switch time, k < count: (nb, p, count).
 
-        The table of ``e^{lambda step j}`` is kept for the next blocks of a stream
-        (whose step differs from this one's by rounding at most; the last block,
-        shorter, uses it too).
+        The table of ``e^{lambda step j}`` is kept on the plan for the next blocks of a
+        stream (whose step differs from this one's by rounding at most; the last block,
+        shorter, uses it too) and for the plan's other projections.
         """
         seg = self.modal.segments[i]
         members = sel.tobytes()
@@ -251,10 +264,20 @@ class _ModalProjection:
             or kept[2].shape[2] > count
             or abs(kept[1] - step) * kept[2].shape[2] > tolerance
         ):
-            kept = (members, step, *inner_table(seg.exps[sel], step, table_width(count)))
+            kept = (members, step, *inner_table(seg.exps[sel], step, table_width(count)), {})
             self._tables[i] = kept
+        # The outer factors of the grid asked for, the same for every projection: kept when
+        # small (a few members: each peak asked for alone), a few at a time.
+        outers = kept[4]
+        outer = outers.get((start, count, step))
+        if outer is None:
+            outer = outer_table(seg.exps[sel], start, count, step, kept[2].shape[2])
+            if outer.size <= _KEPT_OUTER:
+                if len(outers) >= 4:
+                    outers.clear()
+                outers[(start, count, step)] = outer
         return factored_outputs(
-            seg.exps[sel], self.coeffs[i][sel], start, count, step, kept[2], kept[3]
+            seg.exps[sel], self.coeffs[i][sel], start, count, step, kept[2], kept[3], outer
         )
 
     def pointwise(self, times: FloatArray, sel: NDArray[np.intp], columns: NDArray[np.intp]):

@@ -45,6 +45,7 @@ from numpy.typing import NDArray
 from motoride.errors import SpectralError
 from motoride.models.linear import LinearModel
 from motoride.roads.iso8608 import RoadSpectrum
+from motoride.threads import blas_limited
 
 __all__ = ["band_left_out", "band_mean_square", "quadrature", "road_mean_squares"]
 
@@ -103,6 +104,7 @@ def quadrature(
     return f, weights
 
 
+@blas_limited
 def band_mean_square(
     model: LinearModel,
     road: RoadSpectrum,
@@ -282,6 +284,7 @@ def _direct(model: LinearModel, member: int, s, C, D, U):
     return x @ C[:, : 2 * n].T.astype(complex) + U @ D.T.astype(complex)
 
 
+@blas_limited
 def band_mean_square_gradient(
     model: LinearModel,
     road: RoadSpectrum,
@@ -298,6 +301,7 @@ def band_mean_square_gradient(
     return square[:, 0], d_square[:, 0]
 
 
+@blas_limited
 def road_mean_squares(
     model: LinearModel,
     roads: Sequence[tuple[RoadSpectrum, float]],

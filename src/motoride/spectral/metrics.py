@@ -23,6 +23,7 @@ from motoride.simulation.metrics import (
     output_metric,
 )
 from motoride.spectral.mean_square import band_mean_square, road_mean_squares
+from motoride.threads import blas_limited
 
 __all__ = [
     "PREFIX",
@@ -70,6 +71,7 @@ def channels(metrics: Sequence[Metric]) -> list[tuple[str, str | None]]:
     return list(dict.fromkeys((o, w) for m in metrics for o, w, _ in m.channels))
 
 
+@blas_limited
 def spectral_metrics(model, spectrum, speed: float, names: Sequence[str]) -> Metrics:
     """Spectral metrics (:data:`SPECTRAL_KINDS`) of every member on an ISO 8608 road.
 
