@@ -18,6 +18,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from .definite import eigenvalues_above
 from .lagrange import DerivationError, is_zero
 from .spec import Model, ModelSpecError
 
@@ -179,7 +180,9 @@ def _matrix_function(model, key, name, doc, matrix, names, modules) -> Generated
     expanded = matrix.applyfunc(model.expand_definitions)
     order = {p.symbol: i for i, p in enumerate(model.parameters)}
     used = sorted(expanded.free_symbols, key=lambda s: order[s])
-    cells = [(i, j) for i in range(matrix.rows) for j in range(matrix.cols) if expanded[i, j] != 0]
+    cells = [
+        (i, j) for i, row in enumerate(expanded.tolist()) for j, x in enumerate(row) if x != 0
+    ]
     replacements, reduced = sp.cse(
         [expanded[i, j] for i, j in cells],
         symbols=sp.numbered_symbols(names.common),
@@ -226,14 +229,27 @@ def _derivative_functions(
     entries, definitions such as ``k_sf = k_1 / cos^2(castor)`` substituted);
     matrices that do not depend on a parameter have no function for it.
     """
+    import sympy as sp
+
+    # Each matrix expanded once, and differentiated only where an entry holds the
+    # parameter (what Matrix.diff gives, without differentiating every zero).
+    held = {}
+    for key, _, _ in MATRIX_FUNCTIONS:
+        expanded = matrices[key].applyfunc(model.expand_definitions)
+        held[key] = (expanded.shape, [(i, j, x) for (i, j), x in expanded.todok().items()])
     out = []
     for parameter in model.parameters:
         functions = []
         for key, name, _ in MATRIX_FUNCTIONS:
-            expanded = matrices[key].applyfunc(model.expand_definitions)
-            derivative = expanded.diff(parameter.symbol)
-            if derivative.is_zero_matrix:
+            shape, entries = held[key]
+            changed = {
+                (i, j): x.diff(parameter.symbol)
+                for i, j, x in entries
+                if parameter.symbol in x.free_symbols
+            }
+            if all(x.is_zero for x in changed.values()):  # Matrix.is_zero_matrix's test
                 continue
+            derivative = sp.Matrix(*shape, lambda i, j: changed.get((i, j), sp.S.Zero))
             functions.append(
                 _matrix_function(
                     model,
@@ -350,8 +366,13 @@ def _check_at_defaults(model: Model, matrices: dict) -> None:
     tiny = mpmath.mpf("1e-300")
     with mpmath.workdps(30):
         M = at_defaults("M")
-        smallest, vector, largest = smallest_eigenvalue(M)
-        if smallest <= mpmath.mpf("1e-12") * max(largest, tiny):
+        # The row sums bound every |eigenvalue|: above 1e-12 of them, M passes
+        # without its eigenvalues (eigenvalues_above, far cheaper than eigsy).
+        bound = max(max(sum(abs(M[i, j]) for j in range(M.cols)) for i in range(M.rows)), tiny)
+        if not eigenvalues_above(M, mpmath.mpf("1e-12") * bound) and (
+            (found := smallest_eigenvalue(M))[0] <= mpmath.mpf("1e-12") * max(found[2], tiny)
+        ):
+            smallest, vector, largest = found
             weakest = names[max(range(M.rows), key=lambda i: abs(vector[i]))]
             raise DerivationError(
                 f"model {model.name}: M is not positive definite at the default parameters "
@@ -360,7 +381,8 @@ def _check_at_defaults(model: Model, matrices: dict) -> None:
         for key, what in (("K", "stiffness"), ("C", "damping")):
             matrix = at_defaults(key)
             largest_entry = max(max(abs(x) for x in matrix), tiny)
-            if smallest_eigenvalue(matrix)[0] < -mpmath.mpf("1e-9") * largest_entry:
+            allowed = -mpmath.mpf("1e-9") * largest_entry
+            if not eigenvalues_above(matrix, allowed) and smallest_eigenvalue(matrix)[0] < allowed:
                 raise DerivationError(
                     f"model {model.name}: {key} has a negative eigenvalue at the default "
                     f"parameters: a {what} is negative"

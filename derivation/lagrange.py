@@ -129,8 +129,7 @@ def lagrange_equations(
         # The usual case: as polynomials in the symbols, the energies differentiate
         # without SymPy's assumptions on every intermediate product.  (Not with a
         # float in them: one float would make every coefficient of the shared domain one.)
-        T, V, R = (sp.Poly(energy, *symbols) for energy in (T, V, R))
-        rates = {symbol: sp.Poly(change, *symbols) for symbol, change in rates.items()}
+        return _polynomial_equations(coordinates, (T, V, R), to_symbols, rates, back)
 
     def rate(expr):
         """d/dt of an expression (or polynomial) in the plain symbols."""
@@ -141,9 +140,39 @@ def lagrange_equations(
     for q in coordinates:
         position, velocity = to_symbols[q], to_symbols[q.diff(t)]
         eq = rate(T.diff(velocity)) - T.diff(position) + V.diff(position) + R.diff(velocity)
-        if isinstance(eq, sp.Poly):
-            eq = eq.as_expr()
         equations.append(sp.expand(eq.xreplace(back)))
+    return tuple(equations)
+
+
+def _polynomial_equations(coordinates, energies, to_symbols, rates, back):
+    """Lagrange's equations of energies that are polynomials in the plain symbols.
+
+    The energies become sparse polynomials of one ring (SymPy's ``sring``: the
+    symbols its generators, the parameters in its domain), so that each
+    derivative touches only the few terms that hold its symbol and d/dt runs
+    over the symbols a term holds, not over every symbol of the model: the cost
+    grows with the size of the energies, not with the number of coordinates
+    times it.
+    """
+    symbols = tuple(to_symbols.values())
+    ring, (T, V, R) = sp.polys.rings.sring(list(energies), *symbols)
+    generator = dict(zip(symbols, ring.gens, strict=True))
+    following = {k: generator[rates[s]] for k, s in enumerate(symbols) if s in rates}
+
+    def rate(poly):
+        """d/dt of a polynomial of the ring: the chain rule over the symbols it holds."""
+        held = {k for monomial in poly for k, power in enumerate(monomial) if power}
+        total = ring.zero
+        for k in sorted(held):
+            if k in following:
+                total += poly.diff(ring.gens[k]) * following[k]
+        return total
+
+    equations = []
+    for q in coordinates:
+        position, velocity = generator[to_symbols[q]], generator[to_symbols[q.diff(t)]]
+        eq = rate(T.diff(velocity)) - T.diff(position) + V.diff(position) + R.diff(velocity)
+        equations.append(sp.expand(eq.as_expr().xreplace(back)))
     return tuple(equations)
 
 
