@@ -40,7 +40,7 @@ MODEL = Model(
     input_positions=(sp.Integer(0),),
     parameters=tuple(
         [Parameter(s, "mass", 10.0 + i, f"mass {{i + 1}}") for i, s in enumerate(m)]
-        + [Parameter(s, "stiffness", 1.0e4 * (i + 2), f"spring {{i + 1}}") for i, s in enumerate(k)]
+        + [Parameter(s, "stiffness", 1e4 * (i + 2), f"spring {{i + 1}}") for i, s in enumerate(k)]
         + [Parameter(s, "damping", 100.0 + i, f"damper {{i + 1}}") for i, s in enumerate(c)]
     ),
     T=sum(m[i] * d(z[i]) ** 2 for i in range({n})) / 2,

@@ -249,7 +249,9 @@ def _derivative_functions(
             }
             if all(x.is_zero for x in changed.values()):  # Matrix.is_zero_matrix's test
                 continue
-            derivative = sp.Matrix(*shape, lambda i, j: changed.get((i, j), sp.S.Zero))
+            derivative = sp.zeros(*shape)
+            for cell, x in changed.items():
+                derivative[cell] = x
             functions.append(
                 _matrix_function(
                     model,

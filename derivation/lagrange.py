@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 from sympy.core.function import AppliedUndef
+from sympy.polys.polyerrors import BasePolynomialError
 
 from .names import TIME, check_name
 
@@ -155,8 +156,16 @@ def _polynomial_equations(coordinates, energies, to_symbols, rates, back):
     times it.
     """
     symbols = tuple(to_symbols.values())
-    ring, (T, V, R) = sp.polys.rings.sring(list(energies), *symbols)
-    generator = dict(zip(symbols, ring.gens, strict=True))
+    others = set().union(*(energy.free_symbols for energy in energies)) - set(symbols)
+    try:  # the parameters generators too, over the rationals: no domain to construct
+        ring, (T, V, R) = sp.polys.rings.sring(
+            list(energies), *symbols, *sorted(others, key=sp.default_sort_key), domain=sp.QQ
+        )
+        expanded = True  # each equation comes out of the ring as a sum of monomials
+    except BasePolynomialError:  # a coefficient such as cos(castor) or sqrt(2)
+        ring, (T, V, R) = sp.polys.rings.sring(list(energies), *symbols)
+        expanded = False
+    generator = dict(zip(symbols, ring.gens, strict=False))
     following = {k: generator[rates[s]] for k, s in enumerate(symbols) if s in rates}
 
     def rate(poly):
@@ -172,7 +181,8 @@ def _polynomial_equations(coordinates, energies, to_symbols, rates, back):
     for q in coordinates:
         position, velocity = generator[to_symbols[q]], generator[to_symbols[q.diff(t)]]
         eq = rate(T.diff(velocity)) - T.diff(position) + V.diff(position) + R.diff(velocity)
-        equations.append(sp.expand(eq.as_expr().xreplace(back)))
+        eq = eq.as_expr().xreplace(back)
+        equations.append(eq if expanded else sp.expand(eq))
     return tuple(equations)
 
 
@@ -277,8 +287,20 @@ def derive(
         rows.append(eq_plain)
 
     def jacobian(pairs_subset):
+        """``Matrix(rows).jacobian(symbols)``, each entry the sum of its row's terms
+        differentiated, as SymPy's Add differentiates; only the terms that hold a
+        symbol are differentiated, not every row by every symbol."""
         symbols = [symbol for _, symbol in pairs_subset]
-        return sp.Matrix(rows).jacobian(symbols) if symbols else sp.zeros(len(rows), 0)
+        column = {symbol: k for k, symbol in enumerate(symbols)}
+        matrix = sp.zeros(len(rows), len(symbols))
+        for i, row in enumerate(rows):
+            parts: dict = {}
+            for term in sp.Add.make_args(row):
+                for symbol in term.free_symbols & column.keys():
+                    parts.setdefault(symbol, []).append(term.diff(symbol))
+            for symbol, derivatives in parts.items():
+                matrix[i, column[symbol]] = sp.Add(*derivatives)
+        return matrix
 
     n, m = len(coordinates), len(inputs)
     qdd, qd, q0 = q_pairs[:n], q_pairs[n : 2 * n], q_pairs[2 * n :]
@@ -344,13 +366,13 @@ def _check_linear(expr: sp.Expr, variables, names, label: str) -> None:
                 f"{label} has a term that depends on no coordinate or input: "
                 f"{term} (constant forces such as preload or gravity are not allowed)"
             )
-        readable = term.subs({symbol: names[symbol] for symbol in present})
         poly_ok = True
         try:
             degree = sp.Poly(term, *sorted(present, key=str)).total_degree()
         except sp.PolynomialError:
             poly_ok = False
         if not poly_ok or degree != 1:
+            readable = term.subs({symbol: names[symbol] for symbol in present})
             raise DerivationError(f"{label} is not linear in q, q', q'', u, u': term {readable}")
 
 
