@@ -23,6 +23,7 @@ import os
 from motoride.errors import MotorideError
 
 __all__ = [
+    "BLAS_THREADS",
     "ENVIRONMENT",
     "THREADS",
     "TIME",
@@ -41,6 +42,12 @@ ENVIRONMENT = "MOTORIDE_MEMORY"
 
 THREADS = "MOTORIDE_THREADS"
 """The environment variable that sets how many threads a batch may use."""
+
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")
+"""The thread counts a command sets to 1 unless the user set them: its matrices are small
+(a few dozen rows), where BLAS threads only contend for the cores (on a busy 2-core
+machine ``sensitivity --metric a_w:rider`` took 2-3x as long with them).  Set before
+numpy loads, so that numpy's and SciPy's BLAS, and a sweep's worker processes, take them."""
 
 TIME = "MOTORIDE_TIME"
 """The environment variable that sets the time budget."""

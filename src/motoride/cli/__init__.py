@@ -20,16 +20,11 @@ import sys
 import warnings
 from collections.abc import Sequence
 
+from motoride.budget import BLAS_THREADS
 from motoride.cli.parser import build_parser
 from motoride.errors import MotorideError, StaleModelWarning, StdoutError
 
 __all__ = ["BLAS_THREADS", "build_parser", "main"]
-
-BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")
-"""The thread counts a command sets to 1 unless the user set them: its matrices are small
-(a few dozen rows), where BLAS threads only contend for the cores (on a busy 2-core
-machine ``sensitivity --metric a_w:rider`` took 2-3x as long with them).  Set before
-numpy loads, so that numpy's and SciPy's BLAS, and a sweep's worker processes, take them."""
 
 
 class _Terminated(Exception):

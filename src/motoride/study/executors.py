@@ -15,6 +15,7 @@ scheduler or a host that does not answer is one line, not a hang.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import queue
 import signal
@@ -25,7 +26,9 @@ import urllib.parse
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, wait
 
-from motoride.errors import StudyError, optional_import
+from motoride.budget import BLAS_THREADS, THREADS
+from motoride.errors import MotorideError, StudyError, optional_import
+from motoride.models.linear import model as make_model
 from motoride.study.definition import Study
 from motoride.study.work import Unit, evaluate
 
@@ -39,6 +42,8 @@ __all__ = [
     "in_processes",
     "in_threads",
     "on_dask",
+    "start_processes",
+    "stop_processes",
 ]
 
 CONNECT_TIMEOUT = 10.0
@@ -144,36 +149,61 @@ class _environment:
                 os.environ[key] = value
 
 
-def in_processes(study: Study, pending: list[Unit], workers: int) -> Iterator:
-    """The units on ``workers`` local processes, each on one thread."""
+def start_processes(workers: int, model: str):
+    """A pool of ``workers`` local processes, each on one thread, started now.
+
+    The processes start (an interpreter each, numpy, the model's module) while the
+    caller goes on, the first unit for one: a pool made when the units are ready would
+    have them wait for its start-up.  Give it to :func:`in_processes`, or call its
+    ``shutdown`` (:func:`stop_processes` when the run fails before).
+    """
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
     context = multiprocessing.get_context("spawn")
     # Each process computes on one thread: the processes are the parallelism.
-    with _environment(MOTORIDE_THREADS="1", OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1"):
+    one = {name: "1" for name in (THREADS, *BLAS_THREADS)}
+    with _environment(**one):
         pool = ProcessPoolExecutor(
-            workers, mp_context=context, initializer=_worker_start, initargs=(os.getpid(),)
+            workers, mp_context=context, initializer=_worker_start, initargs=(os.getpid(), model)
         )
-        try:
-            yield from _bounded(pool.submit, study, pending, 2 * workers)
-        except BaseException:
-            # Interrupted or failed: stop the workers now, not after their units.
-            for process in list(getattr(pool, "_processes", {}).values()):
-                process.terminate()
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-        pool.shutdown()
+        for _ in range(workers):  # a task each, so that every process starts now
+            pool.submit(int)
+    return pool
 
 
-def _worker_start(parent: int) -> None:
-    """In each worker: leave Ctrl-C to the parent (which stops the workers), and die
-    with the parent however it dies."""
+def stop_processes(pool) -> None:
+    """Stop a pool's processes now, not after the units they hold."""
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        process.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
+def in_processes(study: Study, pending: list[Unit], workers: int, pool=None) -> Iterator:
+    """The units on ``workers`` local processes, each on one thread (``pool``, from
+    :func:`start_processes`, or one started here)."""
+    if pool is None:
+        pool = start_processes(workers, study.model)
+    try:
+        yield from _bounded(pool.submit, study, pending, 2 * workers)
+    except BaseException:
+        # Interrupted or failed: stop the workers now, not after their units.
+        stop_processes(pool)
+        raise
+    pool.shutdown()
+
+
+def _worker_start(parent: int, model: str | None = None) -> None:
+    """In each worker: leave Ctrl-C to the parent (which stops the workers), die with
+    the parent however it dies, and load what every unit needs (the model's module)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if not _die_with_parent():
         threading.Thread(target=_watch, args=(parent,), daemon=True).start()
     if os.getppid() != parent:  # the parent died before the death signal was set
         os._exit(1)
+    if model is not None:
+        with contextlib.suppress(MotorideError):  # a bad model is the first unit's to say
+            make_model(model)
 
 
 def _die_with_parent() -> bool:
@@ -284,27 +314,57 @@ def cluster_threads(client) -> int:
         return 1
 
 
-def on_dask(study: Study, pending: list[Unit], client) -> Iterator:
-    """The units on the workers of a Dask ``client``."""
+def _on_worker(study: Study, unit: Unit) -> tuple[dict, float]:
+    """One unit on a Dask worker, its BLAS on one thread (the worker's threads are the
+    parallelism: a worker whose BLAS takes every core oversubscribes them); the results
+    and the seconds it took there."""
+    from threadpoolctl import threadpool_limits
+
+    began = time.perf_counter()
+    with threadpool_limits(limits=1):
+        results = evaluate(study, unit)
+    return results, time.perf_counter() - began
+
+
+def on_dask(study: Study, pending: list[Unit], client, seconds: dict | None = None) -> Iterator:
+    """The units on the workers of a Dask ``client``, in their order as far as the workers
+    allow (a unit's priority is its place).
+
+    The study goes to the workers once (scattered to every worker), not with each unit;
+    the caller's thread only waits, woken as a unit ends (or every :data:`BEAT` s, to
+    yield None).  ``seconds``, if given, receives each unit's time on its worker, by
+    the unit's index.
+    """
+    shared = client.scatter(study, broadcast=True, hash=False)
+    stamp = f"{os.getpid()}-{time.monotonic_ns()}"
     futures = {
         client.submit(
-            evaluate,
-            study,
+            _on_worker,
+            shared,
             unit,
             pure=False,
-            key=f"motoride-unit-{unit.index}-{os.getpid()}-{time.monotonic_ns()}",
+            priority=-place,
+            key=f"motoride-unit-{unit.index}-{stamp}",
         ): unit
-        for unit in pending
+        for place, unit in enumerate(pending)
     }
+    ended: queue.SimpleQueue = queue.SimpleQueue()
+    for future in futures:
+        future.add_done_callback(ended.put)  # called on the client's own thread
     try:
         flying = dict(futures)
         while flying:
-            finished = [future for future in flying if future.done()]
-            if not finished:
-                time.sleep(BEAT)
+            try:
+                future = ended.get(timeout=BEAT)
+            except queue.Empty:
                 yield None
                 continue
-            for future in finished:
-                yield flying.pop(future), future.result()
+            unit = flying.pop(future, None)
+            if unit is None:  # pragma: no cover - a future reported twice
+                continue
+            results, took = future.result()
+            if seconds is not None:
+                seconds[unit.index] = took
+            yield unit, results
     finally:
-        client.cancel(list(futures))
+        client.cancel([*futures, shared])

@@ -42,6 +42,8 @@ from motoride.study.executors import (
     in_processes,
     in_threads,
     on_dask,
+    start_processes,
+    stop_processes,
 )
 from motoride.study.store import MARK, Store, replaceable, target_of
 from motoride.study.work import evaluate, first_unit, unit_count, units
@@ -284,11 +286,23 @@ def _run(study, target, workers, client, scheduler, quiet, restart) -> Summary:
         done = study.size - (sum(u.size for u in missing) if missing is not None else study.size)
         progress = _Progress(study.size, done, quiet, ticking=True)
         held = _Held()
+        stream = pool = None
         try:
             held.__enter__()
+            if client is None and workers is not None and left > 1:
+                # The processes start while the first unit is computed here.
+                pool = start_processes(_process_count(parallel, left - 1), study.model)
             began = time.monotonic()
-            first = awaited(evaluate, study, probe, beat=held.check)
-            seconds = time.monotonic() - began
+            if client is not None:
+                # On a cluster the first unit is computed there too, beside the others:
+                # the first to end checks the study, and is timed on its worker.
+                seconds_on = {}
+                stream = on_dask(study, missing or units(study), client, seconds_on)
+                probe, first = _first(stream, held)
+                seconds = seconds_on[probe.index]
+            else:
+                first = awaited(evaluate, study, probe, beat=held.check)
+                seconds = time.monotonic() - began
             budget.check_time(
                 f"a study of {study.size} designs ({left} units to compute, the first took "
                 f"{budget.duration(seconds)}, {parallel} at a time)",
@@ -311,7 +325,11 @@ def _run(study, target, workers, client, scheduler, quiet, restart) -> Summary:
                 designs_run += probe.size
                 progress.add(probe.size)
             rest = [u for u in missing if u.index != probe.index]
-            stream, where = _executor(study, rest, workers, client, scheduler, parallel, quiet)
+            if stream is None:
+                stream, where = _executor(study, rest, workers, parallel, quiet, pool)
+                pool = None  # the stream's now, stopped when it is closed
+            else:
+                where = f"dask scheduler {scheduler}"
             with contextlib.closing(stream):  # closed, its workers stopped, however it ends
                 for item in stream:
                     held.check()
@@ -323,6 +341,10 @@ def _run(study, target, workers, client, scheduler, quiet, restart) -> Summary:
                     progress.add(unit.size)
             held.check()
         finally:
+            if stream is not None:
+                stream.close()  # a run refused after its first unit: the cluster's stopped
+            if pool is not None:
+                stop_processes(pool)
             _release(held)
             progress.close()
         opened.consolidate()
@@ -347,14 +369,26 @@ def _release(held: _Held) -> None:
     held.__exit__(None, None, None)
 
 
-def _executor(study, rest, workers, client, scheduler, parallel, quiet):
-    """The stream of (unit, results) of the units ``rest``, and where it runs."""
-    if client is not None:
-        return on_dask(study, rest, client), f"dask scheduler {scheduler}"
+def _first(stream, held: _Held):
+    """The first (unit, results) of a stream, checking for an interrupt at every beat."""
+    for item in stream:
+        held.check()
+        if item is not None:
+            return item
+    raise StudyError("the cluster computed no unit")  # pragma: no cover - units were given
+
+
+def _process_count(parallel: int, rest: int) -> int:
+    return max(1, min(parallel, rest))
+
+
+def _executor(study, rest, workers, parallel, quiet, pool=None):
+    """The stream of (unit, results) of the units ``rest`` in this process or on local
+    processes (``pool``, if started already), and where it runs."""
     if workers is None:
         where = f"this process, {parallel} thread{'s' if parallel > 1 else ''}"
         return in_threads(study, rest, parallel), where
-    count = max(1, min(parallel, len(rest)))
+    count = _process_count(parallel, len(rest))
     if count < workers and not quiet:
         if count == len(rest) and count < parallel:
             why = f"{len(rest)} unit{'s' if len(rest) != 1 else ''} left to compute"
@@ -362,7 +396,11 @@ def _executor(study, rest, workers, client, scheduler, parallel, quiet):
             why = f"{parallel} core{'s' if parallel > 1 else ''} this process may use"
         print(f"sweep: --workers {workers} capped to {count}: {why}", file=sys.stderr, flush=True)
     where = f"{count} local process{'es' if count > 1 else ''}"
-    return (in_processes(study, rest, count) if rest else _nothing()), where
+    if not rest:
+        if pool is not None:
+            pool.shutdown(wait=False, cancel_futures=True)
+        return _nothing(), where
+    return in_processes(study, rest, count, pool), where
 
 
 def _tidy(target) -> None:
