@@ -7,7 +7,7 @@ section at a small size, without writing the results (CI's smoke test: the
 benchmarks keep working; the targets are checked by ``make bench``).
 
 The sections live by theme beside this file (``solvers``, ``scaling``, ``contact``,
-``studies``, ``workflow``), their shared helpers in ``common``.
+``studies``, ``parallel``, ``workflow``, ``growth``), their shared helpers in ``common``.
 """
 
 from __future__ import annotations
@@ -19,6 +19,8 @@ import time
 
 import common
 from contact import bench_contact, bench_unilateral_batches
+from growth import bench_derive_scaling
+from parallel import bench_parallel_sweep
 from scaling import bench_batch, bench_long_record, bench_sampled_roads, bench_scaling
 from solvers import bench_end_to_end, bench_solvers
 from studies import bench_study, bench_sweeps
@@ -34,6 +36,7 @@ SECTIONS = [
     bench_startup,
     bench_blas_threads,
     bench_derive,
+    bench_derive_scaling,
     bench_solvers,
     bench_end_to_end,
     bench_batch,
@@ -44,6 +47,7 @@ SECTIONS = [
     bench_unilateral_batches,
     bench_study,
     bench_sweeps,
+    bench_parallel_sweep,
     bench_reproduce,
     bench_readme,
 ]
