@@ -4,13 +4,13 @@ and a design that cannot be computed on a cluster is refused before a store is m
 from __future__ import annotations
 
 import pytest
-from store_cases import same
 
 import motoride.study as study
 from motoride.budget import BLAS_THREADS
 from motoride.errors import StudyError
 from motoride.study.executors import in_processes, start_processes, stop_processes
 from motoride.study.work import evaluate, units
+from tests.store_cases import same
 
 SPECTRAL = """
 model = "quarter_car"

@@ -8,8 +8,9 @@ crash is never computed again, once checked (:meth:`~motoride.study.store.Store.
 
 A run is sized before it makes anything: its addresses and options are checked,
 the memory of its bookkeeping (and of a random design's table) against the
-memory budget, then its first missing unit is computed here and timed, and the
-whole against the time budget (:mod:`motoride.budget`).  A study that cannot be
+memory budget, then its first missing unit is computed here and timed (on a Dask
+cluster, the first unit to end there, beside the others; local processes start
+meanwhile), and the whole against the time budget (:mod:`motoride.budget`).  A study that cannot be
 computed or is too large is refused in one line, and a new store is not made.
 
 An existing store is resumed only if it holds the same study (its canonical form and
