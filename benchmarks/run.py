@@ -7,8 +7,8 @@ section at a small size, without writing the results (CI's smoke test: the
 benchmarks keep working; the targets are checked by ``make bench``).
 
 The sections live by theme beside this file (``solvers``, ``scaling``, ``contact``,
-``elements``, ``nonlinear``, ``sensitivity``, ``studies``, ``optimum``, ``workflow``, ...),
-their shared helpers in ``common``.
+``elements``, ``nonlinear``, ``sensitivity``, ``studies``, ``parallel``, ``optimum``,
+``growth``, ``workflow``, ...), their shared helpers in ``common``.
 """
 
 from __future__ import annotations
@@ -21,9 +21,11 @@ import time
 import common
 from contact import bench_contact, bench_unilateral_batches
 from elements import bench_piecewise_dampers
+from growth import bench_derive_scaling
 from nonlinear import bench_nonlinear_batch
 from nonlinear_motorcycle import bench_nonlinear_motorcycle
 from optimum import bench_fronts, bench_optimize
+from parallel import bench_parallel_sweep
 from scaling import bench_batch, bench_long_record, bench_sampled_roads, bench_scaling
 from sensitivity import (
     bench_library_threads,
@@ -45,6 +47,7 @@ SECTIONS = [
     bench_startup,
     bench_blas_threads,
     bench_derive,
+    bench_derive_scaling,
     bench_solvers,
     bench_end_to_end,
     bench_batch,
@@ -64,6 +67,7 @@ SECTIONS = [
     bench_nonlinear_motorcycle,
     bench_optimize,
     bench_fronts,
+    bench_parallel_sweep,
     bench_reproduce,
     bench_readme,
 ]
