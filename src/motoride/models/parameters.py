@@ -41,6 +41,12 @@ class ParameterSpec:
     meaning: str
 
     @property
+    def bounds(self) -> tuple[float, bool, float, bool]:
+        """``(lower, lower excluded, upper, upper excluded)``: the values it may take
+        (:data:`BOUNDS` of its kind)."""
+        return BOUNDS[self.kind]
+
+    @property
     def allowed(self) -> str:
         """The rule a value must follow, in words, e.g. ``finite and > 0 N/m``."""
         rule = _RULES[self.kind][1]
@@ -77,15 +83,39 @@ class ParameterSpec:
         return float(array) if array.ndim == 0 else array
 
 
-_RULES = {
-    "mass": (lambda x: x > 0, "> 0"),
-    "inertia": (lambda x: x > 0, "> 0"),
-    "stiffness": (lambda x: x > 0, "> 0"),
-    "damping": (lambda x: x >= 0, ">= 0"),
-    "length": (lambda x: x > 0, "> 0"),
-    "position": (lambda x: np.ones_like(x, dtype=bool), ""),
-    "angle_deg": (lambda x: (x >= 0) & (x < 90), "in [0, 90)"),
+BOUNDS: dict[str, tuple[float, bool, float, bool]] = {
+    "mass": (0.0, True, math.inf, True),
+    "inertia": (0.0, True, math.inf, True),
+    "stiffness": (0.0, True, math.inf, True),
+    "damping": (0.0, False, math.inf, True),
+    "length": (0.0, True, math.inf, True),
+    "position": (-math.inf, True, math.inf, True),
+    "angle_deg": (0.0, False, 90.0, True),
 }
+"""The values a parameter of each kind may take: ``(lower, lower excluded, upper, upper
+excluded)`` (an infinite bound is excluded); every value must also be finite."""
+
+
+def _rule(lower: float, lower_open: bool, upper: float, upper_open: bool):
+    """The test and the words of one kind's :data:`BOUNDS`."""
+
+    def test(x):
+        above = x > lower if lower_open else x >= lower
+        below = x < upper if upper_open else x <= upper
+        return above & below
+
+    if math.isfinite(lower) and math.isfinite(upper):
+        words = f"in {'(' if lower_open else '['}{lower:g}, {upper:g}{')' if upper_open else ']'}"
+    elif math.isfinite(lower):
+        words = f"{'>' if lower_open else '>='} {lower:g}"
+    elif math.isfinite(upper):
+        words = f"{'<' if upper_open else '<='} {upper:g}"
+    else:
+        words = ""
+    return test, words
+
+
+_RULES = {kind: _rule(*bounds) for kind, bounds in BOUNDS.items()}
 
 
 _LARGEST = float(np.finfo(float).max)

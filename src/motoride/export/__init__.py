@@ -1,0 +1,1 @@
+"""Exporting a linear model to other tools: the FMI target (:mod:`motoride.export.fmu`)."""

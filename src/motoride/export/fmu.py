@@ -1,0 +1,485 @@
+"""The FMI target: a linear model as an FMU (FMI 2.0, Model Exchange and Co-Simulation).
+
+:func:`write_fmu` writes ``<name>.fmu``: ``modelDescription.xml``, the C sources
+(``sources/``: the model's C target, its glue ``model.h`` and the FMI functions
+``fmi2.c``) and the shared library built from them with the system C compiler for this
+platform (``binaries/linux64/<name>.so``), against the FMI headers fmpy ships.
+
+The FMU's variables, in value-reference order:
+
+* every parameter: ``causality="parameter" variability="tunable"``, its default as the
+  start value, its unit, meaning and allowed range (checked again in C when it is set);
+* the road inputs ``U = (u, u')``: each wheel's height and its rate (``xi_f``,
+  ``xi_f_dot``, ...), inputs;
+* the states ``x = (q, q')`` (``z_h``, ``z_h_dot``, ...), 0 at the start (static
+  equilibrium), and their derivatives (``der(z_h)``, ``der(z_h_dot)``);
+* every output the model has (:meth:`~motoride.models.LinearModel.output_names`:
+  ``displacement:z_h``, ..., ``tyre_load:front``, ``deflection:front``, ...);
+* with gravity, each wheel's static tyre load (``static_load:front``), a calculated
+  parameter.
+
+Model Exchange gives ``x' = A x + B U`` and ``y = C_y x + D_y U``.  Co-Simulation steps
+exactly for a linear model: over each communication step h the inputs are held to first
+order (their values at the step's start and the slopes ``fmi2SetRealInputDerivatives``
+gives: ``canInterpolateInputs``), and ``x(t + h) = Phi x + G0 U + G1 U'`` with Phi, G0 and
+G1 from the matrix exponential of an augmented matrix, worked out in C (scaling and
+squaring of a Pade approximant) when a parameter or the step changes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import platform
+import re
+import shutil
+import subprocess
+import tempfile
+import zipfile
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+from motoride import __version__
+from motoride.errors import MotorideError, optional_import
+from motoride.files import write
+from motoride.models.linear import LinearModel
+
+__all__ = ["PLATFORM", "Variable", "missing_tools", "model_description", "variables", "write_fmu"]
+
+PLATFORM = "linux64"
+"""The FMI platform folder of the binary this builder makes."""
+
+COMPILE_TIMEOUT = 120.0
+"""Longest a compilation may take, s."""
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One variable of the FMU, as modelDescription.xml lists it."""
+
+    name: str
+    causality: str
+    variability: str
+    unit: str
+    description: str
+    start: float | None = None
+    initial: str | None = None
+    derivative: int | None = None  # 1-based index of the state this is the derivative of
+    bounds: tuple[float, float] | None = None
+
+
+def identifier(model: LinearModel) -> str:
+    """The model's C identifier (the FMU's modelIdentifier)."""
+    name = re.sub(r"\W", "_", model.name, flags=re.ASCII)
+    return name if re.match(r"[A-Za-z_]", name) else f"model_{name}"
+
+
+def variables(model: LinearModel) -> tuple[Variable, ...]:
+    """Every variable of the FMU of ``model``, in value-reference order (the value
+    reference of each is its position)."""
+    if model.shape:
+        raise MotorideError(
+            f"an FMU is made of one parameter set, not a batch of shape {model.shape}: "
+            "pick one member (model.member(i))"
+        )
+    found: list[Variable] = []
+    for name, spec in model.parameter_specs.items():
+        lower, _, upper, _ = spec.bounds
+        found.append(
+            Variable(
+                name,
+                "parameter",
+                "tunable",
+                spec.unit,
+                f"{spec.meaning}; allowed: {spec.allowed}",
+                float(model.parameters[name]),
+                "exact",
+                bounds=(lower, upper),
+            )
+        )
+    for rate in (False, True):
+        for u in model.inputs:
+            meaning = model.input_meaning(u)
+            found.append(
+                Variable(
+                    f"{u}_dot" if rate else u,
+                    "input",
+                    "continuous",
+                    "m/s" if rate else "m",
+                    f"rate of the {meaning}" if rate else meaning,
+                    0.0,
+                )
+            )
+    states = model.state_space().states
+    n = model.n
+    for k, name in enumerate(states):
+        quantity = "velocity" if k >= n else "displacement"
+        q = model.coordinates[k % n]
+        found.append(
+            Variable(
+                name,
+                "local",
+                "continuous",
+                model.unit(quantity, q),
+                f"{quantity} of {model.coordinate_meaning(q)} (a state)",
+                0.0,
+                "exact",
+            )
+        )
+    first_state = len(found) - 2 * n
+    for k, name in enumerate(states):
+        quantity = "acceleration" if k >= n else "velocity"
+        q = model.coordinates[k % n]
+        found.append(
+            Variable(
+                f"der({name})",
+                "local",
+                "continuous",
+                model.unit(quantity, q),
+                f"derivative of {name}",
+                initial="calculated",
+                derivative=first_state + k + 1,
+            )
+        )
+    for name in model.output_names():
+        found.append(
+            Variable(
+                name,
+                "output",
+                "continuous",
+                model.output_unit(name),
+                model.output_meaning(name),
+                initial="calculated",
+            )
+        )
+    if model.has_gravity:
+        for wheel in model.wheels:
+            found.append(
+                Variable(
+                    f"static_load:{wheel.name}",
+                    "calculatedParameter",
+                    "tunable",
+                    "N",
+                    f"static load of the {wheel.name} tyre under gravity, N",
+                    initial="calculated",
+                )
+            )
+    names = [v.name for v in found]
+    if len(set(names)) != len(names):
+        twice = sorted({name for name in names if names.count(name) > 1})
+        raise MotorideError(
+            f"model {model.name} cannot be an FMU: the variable name(s) {', '.join(twice)} "
+            "would appear twice (a parameter named like a coordinate or an input)"
+        )
+    return tuple(found)
+
+
+def _number(value: float) -> str:
+    return repr(float(value))
+
+
+def model_description(model: LinearModel, guid: str) -> str:
+    """The text of modelDescription.xml of the FMU of ``model`` (FMI 2.0)."""
+    name = identifier(model)
+    listed = variables(model)
+    units = sorted({v.unit for v in listed if v.unit})
+    lines = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        "<fmiModelDescription",
+        '  fmiVersion="2.0"',
+        f"  modelName={quoteattr(model.name)}",
+        f"  guid={quoteattr(guid)}",
+        f"  description={quoteattr(model.title)}",
+        f'  generationTool="motoride {__version__}"',
+        '  variableNamingConvention="flat"',
+        '  numberOfEventIndicators="0">',
+        f"  <ModelExchange modelIdentifier={quoteattr(name)}"
+        ' completedIntegratorStepNotNeeded="true" canGetAndSetFMUstate="false"'
+        ' canSerializeFMUstate="false" providesDirectionalDerivative="false">',
+        "    <SourceFiles>",
+        '      <File name="fmi2.c"/>',
+        "    </SourceFiles>",
+        "  </ModelExchange>",
+        f"  <CoSimulation modelIdentifier={quoteattr(name)}"
+        ' canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true"'
+        ' maxOutputDerivativeOrder="0" canGetAndSetFMUstate="false"'
+        ' canSerializeFMUstate="false" providesDirectionalDerivative="false">',
+        "    <SourceFiles>",
+        '      <File name="fmi2.c"/>',
+        "    </SourceFiles>",
+        "  </CoSimulation>",
+        "  <UnitDefinitions>",
+        *(f"    <Unit name={quoteattr(unit)}/>" for unit in units),
+        "  </UnitDefinitions>",
+        "  <LogCategories>",
+        '    <Category name="logStatusError" description="a call that failed, and why"/>',
+        '    <Category name="logAll" description="everything"/>',
+        "  </LogCategories>",
+        '  <DefaultExperiment startTime="0.0" stopTime="10.0"/>',
+        "  <ModelVariables>",
+    ]
+    for vr, v in enumerate(listed):
+        attributes = [
+            f"name={quoteattr(v.name)}",
+            f'valueReference="{vr}"',
+            f"description={quoteattr(v.description)}",
+            f'causality="{v.causality}"',
+            f'variability="{v.variability}"',
+        ]
+        if v.initial is not None:
+            attributes.append(f'initial="{v.initial}"')
+        real = []
+        if v.unit:
+            real.append(f"unit={quoteattr(v.unit)}")
+        if v.start is not None:
+            real.append(f'start="{_number(v.start)}"')
+        if v.derivative is not None:
+            real.append(f'derivative="{v.derivative}"')
+        if v.bounds is not None:
+            lower, upper = v.bounds
+            if math.isfinite(lower):
+                real.append(f'min="{_number(lower)}"')
+            if math.isfinite(upper):
+                real.append(f'max="{_number(upper)}"')
+        lines.append(f"    <!-- index {vr + 1} -->")
+        lines.append(f"    <ScalarVariable {' '.join(attributes)}>")
+        lines.append(f"      <Real {' '.join(real)}/>".replace(" />", "/>"))
+        lines.append("    </ScalarVariable>")
+    lines.append("  </ModelVariables>")
+    index = {v.name: k + 1 for k, v in enumerate(listed)}
+    outputs = [index[v.name] for v in listed if v.causality == "output"]
+    derivatives = [index[v.name] for v in listed if v.derivative is not None]
+    unknown = sorted(
+        outputs
+        + derivatives
+        + [index[v.name] for v in listed if v.causality == "calculatedParameter"]
+    )
+    lines.append("  <ModelStructure>")
+    for tag, indices in (
+        ("Outputs", outputs),
+        ("Derivatives", derivatives),
+        ("InitialUnknowns", unknown),
+    ):
+        lines.append(f"    <{tag}>")
+        lines.extend(f'      <Unknown index="{k}"/>' for k in indices)
+        lines.append(f"    </{tag}>")
+    lines.append("  </ModelStructure>")
+    lines.append("</fmiModelDescription>")
+    return "\n".join(lines) + "\n"
+
+
+def _c_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _c_number(value: float) -> str:
+    if math.isinf(value):
+        return "HUGE_VAL" if value > 0 else "-HUGE_VAL"
+    return repr(float(value))
+
+
+def model_header(model: LinearModel, guid: str) -> str:
+    """The text of ``model.h``: the glue between ``fmi2.c`` and the model's C target
+    (``<name>.h``: its parameter struct, ``<name>_state_space``, output matrices and
+    static loads)."""
+    name = model.name
+    upper = name.upper()
+    specs = list(model.parameter_specs.values())
+    loads = len(model.wheels) if model.has_gravity else 0
+    named = len(model.outputs)
+
+    def table(kind: str, name_: str, values) -> str:
+        return f"static const {kind} {name_}[MR_NP] = {{{', '.join(values)}}};"
+
+    bounds = [spec.bounds for spec in specs]
+    lines = [
+        f"/* Glue of the FMU of {name}: written by motoride; see fmi2.c. */",
+        "#include <math.h>",
+        "#include <string.h>",
+        f'#include "{name}.h"',
+        "",
+        f"#define MR_GUID {_c_string(guid)}",
+        f"#define MR_NP {upper}_PARAMETERS",
+        f"#define MR_NX (2 * {upper}_N)",
+        f"#define MR_NU (2 * {upper}_M)",
+        f"#define MR_NY (3 * {upper}_N + {upper}_P)",
+        f"#define MR_NS {loads}",
+        "",
+        table("double", "mr_start", (_c_number(model.parameters[s.name]) for s in specs)),
+        table("char *const", "mr_names", (_c_string(s.name) for s in specs)),
+        table("char *const", "mr_units", (_c_string(s.unit) for s in specs)),
+        table("double", "mr_lower", (_c_number(b[0]) for b in bounds)),
+        table("int", "mr_lower_open", (str(int(b[1])) for b in bounds)),
+        table("double", "mr_upper", (_c_number(b[2]) for b in bounds)),
+        table("int", "mr_upper_open", (str(int(b[3])) for b in bounds)),
+        "",
+        "/* The first-order form and every output, y = (q, q', q'', named), row major. */",
+        "static int mr_matrices(const double *values, double *A, double *B, double *Cy,",
+        "                       double *Dy, double *loads) {",
+        f"    enum {{ N = {upper}_N, NX = MR_NX, NU = MR_NU }};",
+        f"    {name}_parameters p;",
+        "    int i;",
+        *(f"    p.{s.name} = values[{k}];" for k, s in enumerate(specs)),
+        f"    if ({name}_state_space(&p, A, B)) return 1;",
+        "    memset(Cy, 0, sizeof(double) * MR_NY * NX);",
+        "    memset(Dy, 0, sizeof(double) * MR_NY * NU);",
+        "    for (i = 0; i < 2 * N; i++) Cy[i * NX + i] = 1.0;",
+        "    memcpy(Cy + 2 * N * NX, A + N * NX, sizeof(double) * N * NX);",
+        "    memcpy(Dy + 2 * N * NU, B + N * NU, sizeof(double) * N * NU);",
+    ]
+    if named:
+        lines += [
+            f"    {name}_output_state_matrix(&p, Cy + 3 * N * NX);",
+            f"    {name}_output_input_matrix(&p, Dy + 3 * N * NU);",
+        ]
+    lines.append(
+        f"    if ({name}_static_loads(&p, loads)) return 1;" if loads else "    (void)loads;"
+    )
+    lines += ["    return 0;", "}", ""]
+    return "\n".join(lines)
+
+
+def missing_tools() -> str | None:
+    """What building an FMU here lacks, in one line, or None: fmpy (its FMI headers), a C
+    compiler, or a platform the FMU's binary folder can name."""
+    try:
+        import fmpy  # noqa: F401
+    except ImportError:
+        return (
+            "motoride export --to fmu needs fmpy (its FMI headers), which is not installed: "
+            "pip install 'motoride[fmu]'"
+        )
+    if _compiler() is None:
+        return (
+            f"motoride export --to fmu needs a C compiler, and {os.environ.get('CC') or 'cc'} "
+            "is not on PATH: install one (gcc or clang) or name it in CC"
+        )
+    if platform.system() != "Linux" or platform.machine() not in ("x86_64", "AMD64"):
+        return (
+            f"motoride export --to fmu builds for {PLATFORM} (Linux on x86_64), not "
+            f"{platform.system()} on {platform.machine()}: the sources are in the FMU's "
+            "sources/ to build elsewhere"
+        )
+    return None
+
+
+def _compiler() -> str | None:
+    return shutil.which(os.environ.get("CC") or "cc")
+
+
+def _headers() -> Path:
+    fmpy = optional_import("fmpy", "motoride export --to fmu", extra="fmu")
+    return Path(fmpy.__file__).parent / "c-code"
+
+
+def _guid(*texts: str) -> str:
+    digest = hashlib.sha256("\0".join(texts).encode()).hexdigest()
+    return (
+        "{" + f"{digest[:8]}-{digest[8:12]}-{digest[12:16]}-{digest[16:20]}-{digest[20:32]}" + "}"
+    )
+
+
+def fmu_files(model: LinearModel, c_files: dict[str, str]) -> dict[str, str]:
+    """The text files of the FMU of ``model`` by their path in it: modelDescription.xml
+    and ``sources/`` (the C target's ``c_files``, ``model.h`` and ``fmi2.c``)."""
+    fmi2 = resources.files("motoride.export").joinpath("fmi2.c").read_text(encoding="utf-8")
+    numbers = repr(sorted((k, float(v)) for k, v in model.parameters.items()))
+    guid = _guid(model.name, numbers, fmi2, *(c_files[k] for k in sorted(c_files)))
+    files = {"modelDescription.xml": model_description(model, guid)}
+    for file_name in sorted(c_files):
+        files[f"sources/{file_name}"] = c_files[file_name]
+    files["sources/model.h"] = model_header(model, guid)
+    files["sources/fmi2.c"] = fmi2
+    return files
+
+
+def build(model: LinearModel, c_files: dict[str, str]) -> dict[str, bytes]:
+    """Every file of the FMU of ``model`` by its path in it, the shared library compiled.
+
+    Raises
+    ------
+    MotorideError
+        One line naming what is missing (fmpy, a compiler) or the compiler's first error.
+    """
+    missing = missing_tools()
+    if missing:
+        raise MotorideError(missing)
+    texts = fmu_files(model, c_files)
+    library = f"binaries/{PLATFORM}/{identifier(model)}.so"
+    with tempfile.TemporaryDirectory(prefix="motoride-fmu-") as folder:
+        root = Path(folder)
+        for path, text in texts.items():
+            (root / path).parent.mkdir(parents=True, exist_ok=True)
+            (root / path).write_text(text, encoding="utf-8")
+        (root / library).parent.mkdir(parents=True)
+        sources = [str(root / "sources" / "fmi2.c")] + [
+            str(root / "sources" / f) for f in sorted(c_files) if f.endswith(".c")
+        ]
+        command = [
+            _compiler(),
+            "-std=c99",
+            "-O2",
+            "-fPIC",
+            "-shared",
+            "-Wall",
+            f"-I{_headers()}",
+            f"-I{root / 'sources'}",
+            "-o",
+            str(root / library),
+            *sources,
+            "-lm",
+        ]
+        try:
+            done = subprocess.run(
+                command, capture_output=True, text=True, timeout=COMPILE_TIMEOUT, check=False
+            )
+        except subprocess.TimeoutExpired:
+            raise MotorideError(
+                f"the C compiler took more than {COMPILE_TIMEOUT:g} s on the FMU of {model.name}"
+            ) from None
+        if done.returncode != 0:
+            first = next(
+                (line for line in done.stderr.splitlines() if "error" in line),
+                done.stderr.strip().splitlines()[-1] if done.stderr.strip() else "no message",
+            )
+            raise MotorideError(
+                f"the C compiler failed on the FMU of {model.name}: {first.strip()}"
+            )
+        binary = (root / library).read_bytes()
+    files = {path: text.encode() for path, text in texts.items()}
+    files[library] = binary
+    return files
+
+
+def _zip(files: dict[str, bytes], path: Path) -> None:
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        for name in sorted(files):
+            info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
+            info.external_attr = 0o644 << 16
+            info.compress_type = zipfile.ZIP_DEFLATED
+            archive.writestr(info, files[name])
+
+
+def write_fmu(
+    model: LinearModel,
+    path: str | os.PathLike,
+    c_files: dict[str, str],
+    *,
+    overwrite: bool = False,
+) -> Path:
+    """Build the FMU of ``model`` and write it to ``path`` atomically.
+
+    Parameters
+    ----------
+    model
+        One parameter set (its values are the parameters' start values).
+    path
+        The ``.fmu`` file; an existing one is replaced only with ``overwrite``.
+    c_files
+        The model's C target: file name -> text (``<name>.h``, ``<name>.c``).
+    """
+    files = build(model, c_files)
+    return write(path, lambda temporary: _zip(files, temporary), overwrite=overwrite)
