@@ -100,16 +100,18 @@ def variables(model: LinearModel) -> tuple[Variable, ...]:
                 bounds=(lower, upper),
             )
         )
+    under = {wheel.input: wheel.meaning for wheel in model.wheels}  # "front wheel"
     for rate in (False, True):
         for u in model.inputs:
-            meaning = model.input_meaning(u)
+            where = under.get(u, f"input {u}").removeprefix("the ")
+            meaning = f"road height under the {where}, m"
             found.append(
                 Variable(
                     f"{u}_dot" if rate else u,
                     "input",
                     "continuous",
                     "m/s" if rate else "m",
-                    f"rate of the {meaning}" if rate else meaning,
+                    f"rate of the {meaning[:-3]}, m/s" if rate else meaning,
                     0.0,
                 )
             )

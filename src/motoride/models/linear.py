@@ -240,15 +240,6 @@ class LinearModel:
         self.index(coordinate)
         return self._module.COORDINATE_MEANINGS.get(coordinate, coordinate)
 
-    def input_meaning(self, name: str) -> str:
-        """What road input ``name`` is, in words."""
-        if name not in self.inputs:
-            raise ModelError(
-                f"unknown input {name!r} for model {self.name}: "
-                f"allowed are {', '.join(self.inputs)}"
-            )
-        return getattr(self._module, "INPUT_MEANINGS", {}).get(name, name)
-
     def wheel(self, name: str) -> Wheel:
         """The wheel called ``name``."""
         for wheel in self.wheels:
