@@ -16,7 +16,9 @@
  * static loads, in that order.
  *
  * Co-Simulation steps exactly for inputs linear over the step (first-order hold: the value
- * set at the step's start and its slope from fmi2SetRealInputDerivatives, 0 if none):
+ * set at the step's start and its slope: the derivative fmi2SetRealInputDerivatives gave,
+ * else for a road height the road's rate input, else 0; so a sampled road, linear between
+ * samples at the communication points with its rates the slopes ahead, is exact):
  * x(t + h) = Phi x + G0 U + G1 U', with [[Phi, G0, G1], [0, I, hI], [0, 0, I]] the matrix
  * exponential of h [[A, B, 0], [0, 0, I], [0, 0, 0]] (scaling and squaring of a degree-13
  * Pade approximant), worked out again only when a parameter or the step changes. */
@@ -53,6 +55,7 @@ typedef struct {
     double u[MR_NU];      /* inputs as last set */
     double du[MR_NU];     /* their slopes (Co-Simulation) */
     double tu[MR_NU];     /* the time each was set */
+    int given[MR_NU];     /* whether its slope came from fmi2SetRealInputDerivatives */
     int stale;            /* a parameter changed since the matrices were made */
     double A[MR_NX * MR_NX], B[MR_NX * MR_NU];
     double Cy[MR_NY > 0 ? MR_NY * MR_NX : 1], Dy[MR_NY > 0 ? MR_NY * MR_NU : 1];
@@ -207,8 +210,18 @@ static fmi2Status refresh(Instance *c) {
     return fmi2OK;
 }
 
+/* The slope input j moves with from the time it was set until it is set again: the
+ * derivative fmi2SetRealInputDerivatives gave (Co-Simulation), else for a road height the
+ * road's rate (the input MR_NU / 2 later), else 0.  A master that sets the inputs at every
+ * time it asks for derivatives sees them as set; one that sets them only at communication
+ * points or events (fmpy's) gets each height held to first order with its rate. */
+static double slope(const Instance *c, int j) {
+    if (c->given[j]) return c->du[j];
+    return j < MR_NU / 2 ? c->u[MR_NU / 2 + j] : 0.0;
+}
+
 static double input_at(const Instance *c, int j, double t) {
-    return c->u[j] + (t - c->tu[j]) * c->du[j];
+    return c->u[j] + (t - c->tu[j]) * slope(c, j);
 }
 
 static double derivative(const Instance *c, int k) {
@@ -256,7 +269,10 @@ static void reset(Instance *c) {
     c->time = 0.0;
     memcpy(c->p, mr_start, sizeof c->p);
     memset(c->x, 0, sizeof c->x);
-    for (i = 0; i < MR_NU; i++) c->u[i] = c->du[i] = c->tu[i] = 0.0;
+    for (i = 0; i < MR_NU; i++) {
+        c->u[i] = c->du[i] = c->tu[i] = 0.0;
+        c->given[i] = 0;
+    }
     c->stale = 1;
     c->h = 0.0;
 }
@@ -344,7 +360,10 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
         else if (r < VR_OUTPUT) value[i] = derivative(s, (int)(r - VR_DERIVATIVE));
         else if (r < VR_LOAD) value[i] = output(s, (int)(r - VR_OUTPUT));
         else if (r < VR_END) value[i] = s->loads[r - VR_LOAD];
-        else return fail(s, "value reference %s is not a Real of this FMU", "");
+        else {
+            say(s, fmi2Error, "value reference %u is not a Real of this FMU", (unsigned)r);
+            return fmi2Error;
+        }
     }
     return fmi2OK;
 }
@@ -364,11 +383,13 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
             s->u[j] = value[i];
             s->du[j] = 0.0;
             s->tu[j] = s->time;
+            s->given[j] = 0;
         } else if (r < VR_DERIVATIVE && s->phase != RUNNING) {
             s->x[r - VR_STATE] = value[i];
         } else {
-            return fail(s, "value reference %s cannot be set now: only parameters, inputs, and "
-                           "states before the run starts", "");
+            say(s, fmi2Error, "value reference %u cannot be set now: only parameters, inputs, "
+                "and states before the run starts", (unsigned)r);
+            return fmi2Error;
         }
     }
     return fmi2OK;
@@ -507,6 +528,7 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
         s->u[j] = input_at(s, j, s->time);
         s->tu[j] = s->time;
         s->du[j] = value[i];
+        s->given[j] = 1;
     }
     return fmi2OK;
 }
@@ -519,7 +541,7 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
     Instance *s = c;
-    double x[MR_NX], u0[MR_NU];
+    double x[MR_NX], u0[MR_NU], du[MR_NU];
     int i, j;
     (void)noSetPrior;
     if (s->phase != RUNNING) return fail(s, "%s: fmi2DoStep before the run starts", s->name);
@@ -527,12 +549,15 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     if (fabs(t - s->time) > 1e-9 * (fabs(t) + fabs(h)))
         return fail(s, "%s: fmi2DoStep from a time that is not the FMU's", s->name);
     if (refresh(s) != fmi2OK || discretise(s, h) != fmi2OK) return fmi2Error;
-    for (j = 0; j < MR_NU; j++) u0[j] = input_at(s, j, t);
+    for (j = 0; j < MR_NU; j++) {
+        u0[j] = input_at(s, j, t);
+        du[j] = slope(s, j);
+    }
     for (i = 0; i < MR_NX; i++) {
         double sum = 0.0;
         for (j = 0; j < MR_NX; j++) sum += s->Phi[i * MR_NX + j] * s->x[j];
         for (j = 0; j < MR_NU; j++)
-            sum += s->G0[i * MR_NU + j] * u0[j] + s->G1[i * MR_NU + j] * s->du[j];
+            sum += s->G0[i * MR_NU + j] * u0[j] + s->G1[i * MR_NU + j] * du[j];
         x[i] = sum;
     }
     memcpy(s->x, x, sizeof x);
@@ -545,8 +570,9 @@ fmi2Status fmi2CancelStep(fmi2Component c) {
 }
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Status *value) {
-    (void)kind;
-    return fail(c, "%s has no asynchronous step to report on", "this FMU"), (*value = fmi2OK), fmi2Discard;
+    (void)c, (void)kind;
+    *value = fmi2OK;
+    return fmi2Discard;
 }
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Real *value) {
     Instance *s = c;
