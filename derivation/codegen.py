@@ -9,6 +9,9 @@ Usage::
         any model file into DIR (default: beside it): <name>_generated.py,
         <name>.tex, <name>.md (what `motoride derive` runs, through
         motoride.models.loading.run_derivation, which limits the model file's time)
+    python -m motoride.derivation.codegen --file MODEL.py --target c|matlab --out DIR [--force]
+        the C or MATLAB/Octave code of a model file into DIR (what `motoride export`
+        runs; :mod:`motoride.derivation.targets`)
 
 The output is a pure function of the model file, this file, the templates and
 the pinned SymPy and ruff versions: the same inputs give the same bytes.  SymPy
@@ -265,6 +268,54 @@ def _derive_loaded(file: Path, model: Model, source: bytes, out_dir, force: bool
     return {"model": model.name, "written": {k: str(v) for k, v in targets.items()}}
 
 
+def derive_target(
+    file: Path, model: Model, source: bytes, target: str, out_dir, force: bool
+) -> dict:
+    """Write the code of ``target`` (:data:`motoride.derivation.targets.TARGETS`) for a
+    model into ``out_dir`` (made if missing), each file atomically; an existing file is
+    replaced only with ``force``, and none is written unless all may be.
+
+    Returns
+    -------
+    dict
+        ``{"model": name, "target": target, "written": {file name: path}}``.
+    """
+    from .targets import generate as generate_target
+
+    folder = Path(out_dir)
+    if (folder.exists() or folder.is_symlink()) and not folder.is_dir():
+        raise ModelFileError(f"--out {folder} is not a folder")
+    try:
+        source_name = os.path.relpath(file.resolve(), folder.resolve())
+    except ValueError:  # another drive
+        source_name = str(file.resolve())
+    try:
+        texts = generate_target(target, model, source_name, source)
+    except (ModelSpecError, DerivationError) as error:
+        raise ModelFileError(f"{file}: {error}") from None
+    targets = {name: folder / name for name in texts}
+    for target_path in targets.values():
+        if not force and (target_path.exists() or target_path.is_symlink()):
+            raise ModelFileError(
+                f"{target_path} exists: not overwritten (use --force to replace it, or "
+                "export into another folder with --out)"
+            )
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise ModelFileError(f"--out {folder}: cannot be made ({error.strerror})") from None
+    try:
+        for name, target_path in targets.items():
+            files.write(target_path, texts[name], overwrite=force, option="--out")
+    except FileError as error:
+        raise ModelFileError(str(error)) from None
+    return {
+        "model": model.name,
+        "target": target,
+        "written": {name: str(path) for name, path in targets.items()},
+    }
+
+
 def module_text(model_file: str | os.PathLike) -> str:
     """The generated module's text for a model file, written nowhere."""
     file = Path(model_file)
@@ -306,6 +357,10 @@ def _run_file(args) -> int:
         protocol.flush()
         if args.print_module:
             result = _module_of(args.file, model, source)
+        elif args.target is not None:
+            out = Path(".") if args.out is None else args.out
+            written = derive_target(args.file, model, source, args.target, out, args.force)
+            result = json.dumps(written)
         else:
             written = _derive_loaded(args.file, model, source, args.out, args.force)
             result = json.dumps(written)
@@ -338,6 +393,9 @@ def main(argv: list[str] | None = None) -> int:
         "--print-module", action="store_true", help="with --file: print the module, write nothing"
     )
     parser.add_argument("--force", action="store_true", help="with --file: replace outputs")
+    parser.add_argument(
+        "--target", help="with --file: write this target's code (c, matlab) into --out"
+    )
     args = parser.parse_args(arguments)
     if args.file is not None:
         return _run_file(args)

@@ -172,8 +172,24 @@ def _check_names(code: str, allowed: set[str], names: _OwnNames, where: str) -> 
             )
 
 
-def _matrix_function(model, key, name, doc, matrix, names, modules) -> GeneratedFunction:
-    """Code for one matrix: shared subexpressions first, then the nonzero entries."""
+def common_subexpressions(model, matrix, prefix: str):
+    """A matrix as shared subexpressions and its nonzero entries, what every target prints.
+
+    Definitions (``k_sf = k_1 / cos^2(castor)``) are expanded into parameters, then
+    SymPy's ``cse`` (canonical order) names the shared parts ``<prefix>0``,
+    ``<prefix>1``, ...; a subexpression of at most one operation is put back inline.
+
+    Returns
+    -------
+    used : list of Symbol
+        The parameters the matrix depends on, in the model's order.
+    cells : list of (int, int)
+        Row and column of each nonzero entry, row by row.
+    replacements : list of (Symbol, Expr)
+        The named subexpressions, in the order they must be computed.
+    reduced : list of Expr
+        Each nonzero entry in terms of the parameters and the named subexpressions.
+    """
     import sympy as sp
 
     expanded = matrix.applyfunc(model.expand_definitions)
@@ -182,7 +198,7 @@ def _matrix_function(model, key, name, doc, matrix, names, modules) -> Generated
     cells = [(i, j) for i in range(matrix.rows) for j in range(matrix.cols) if expanded[i, j] != 0]
     replacements, reduced = sp.cse(
         [expanded[i, j] for i, j in cells],
-        symbols=sp.numbered_symbols(names.common),
+        symbols=sp.numbered_symbols(prefix),
         order="canonical",
     )
     # Keep only subexpressions worth a name: a negation or a product of two
@@ -194,9 +210,15 @@ def _matrix_function(model, key, name, doc, matrix, names, modules) -> Generated
             inline[lhs] = rhs
         else:
             kept.append((lhs, rhs))
-    renumber = {lhs: sp.Symbol(f"{names.common}{k}") for k, (lhs, _) in enumerate(kept)}
+    renumber = {lhs: sp.Symbol(f"{prefix}{k}") for k, (lhs, _) in enumerate(kept)}
     replacements = [(renumber[lhs], rhs.xreplace(renumber)) for lhs, rhs in kept]
     reduced = [expr.xreplace(inline).xreplace(renumber) for expr in reduced]
+    return used, cells, replacements, reduced
+
+
+def _matrix_function(model, key, name, doc, matrix, names, modules) -> GeneratedFunction:
+    """Code for one matrix: shared subexpressions first, then the nonzero entries."""
+    used, cells, replacements, reduced = common_subexpressions(model, matrix, names.common)
     printer = _printer(names, modules)
     common = tuple((str(lhs), printer.doprint(rhs)) for lhs, rhs in replacements)
     entries = tuple(
@@ -251,7 +273,7 @@ def _derivative_functions(
 
 
 @dataclass(frozen=True)
-class _Parts:
+class Parts:
     """Everything derived from a model that the templates print."""
 
     derivation: object
@@ -259,8 +281,9 @@ class _Parts:
     outputs: tuple
 
 
-def _derive(model: Model) -> _Parts:
-    """Equations, matrices, outputs and gravity of ``model``, all checked."""
+def derive_parts(model: Model) -> Parts:
+    """Equations, matrices, outputs and gravity of ``model``, all checked: what every
+    target (this module's numpy, :mod:`motoride.derivation.targets`) prints."""
     import sympy as sp
 
     from .lagrange import output_matrices
@@ -290,7 +313,7 @@ def _derive(model: Model) -> _Parts:
     matrices["D_y"] = D_y
     matrices["F_g"] = F_g
     _check_at_defaults(model, matrices)
-    return _Parts(derivation, matrices, outputs)
+    return Parts(derivation, matrices, outputs)
 
 
 def _check_wheels(model: Model, derivation) -> None:
@@ -432,7 +455,7 @@ def generate(model: Model, source_name: str, source: bytes) -> Generated:
 
     from .documents import documents, latex_of, model_latex
 
-    parts = _derive(model)
+    parts = derive_parts(model)
     derivation = parts.derivation
     latex = model_latex(model, derivation)
     names = _OwnNames(frozenset(p.name for p in model.parameters))

@@ -34,6 +34,7 @@ LAYERS = (
     ("motoride.design",),
     ("motoride.plots",),
     ("motoride.paper",),
+    ("motoride.export",),
     ("motoride.cli", "motoride.__main__"),
 )
 """The rooms from the bottom up: a module imports its own room and the rooms below."""

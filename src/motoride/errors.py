@@ -19,6 +19,7 @@ from collections.abc import Iterable
 __all__ = [
     "ComfortError",
     "CriteriaError",
+    "ExportError",
     "FileError",
     "MetricError",
     "ModelError",
@@ -111,6 +112,10 @@ class CriteriaError(MotorideError):
 
 class SpectralError(MotorideError):
     """A bad argument of a frequency-domain function."""
+
+
+class ExportError(MotorideError):
+    """A model, target or option of an export (python-control, C, MATLAB, FMU) not allowed."""
 
 
 class FileError(MotorideError):

@@ -1,0 +1,104 @@
+"""The C and MATLAB/Octave code of a model, derived again from its model file.
+
+Code in another language comes from the same derivation and the same shared
+subexpressions as the numpy module (``motoride.derivation.targets``), so it needs
+the model file and the ``derive`` extra: a shipped model's file ships with
+motoride, a model file is its own, and a module ``motoride derive`` wrote names
+the file it came from (which must still be the one it was derived from).  The
+derivation runs in a child process, as ``motoride derive`` does
+(:func:`motoride.models.loading.run_derivation`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from pathlib import Path
+
+from motoride.errors import ExportError, check_choice
+from motoride.generated import MODELS
+from motoride.models.loading import GENERATED_HEADER, generated_module, run_derivation
+
+__all__ = ["CODE_TARGETS", "model_file", "write_code"]
+
+CODE_TARGETS = ("c", "matlab")
+"""The languages :func:`write_code` writes."""
+
+
+def model_file(source: str | os.PathLike) -> Path:
+    """The model file a model comes from (see the module docstring).
+
+    Raises
+    ------
+    ExportError
+        For a generated module whose model file is missing or has changed since.
+    ModelError
+        For an unknown name or a path that is no file.
+    """
+    if isinstance(source, str) and source in MODELS:
+        module = generated_module(source)
+        # In a checkout and installed alike, derivation/ sits beside generated/.
+        return Path(module.__file__).resolve().parent.parent / module.SOURCE_FILE
+    path = Path(os.fspath(source))
+    if path.is_file():
+        with path.open("rb") as stream:
+            generated = stream.read(len(GENERATED_HEADER)) == GENERATED_HEADER.encode()
+        if not generated:
+            return path
+    module = generated_module(source)  # any other problem is a ModelError here
+    named = path.parent / str(getattr(module, "SOURCE_FILE", ""))
+    recorded = getattr(module, "SOURCE_SHA256", None)
+    if not named.is_file():
+        raise ExportError(
+            f"{path} was derived from {named}, which is not there: C and MATLAB code is "
+            "derived from the model file; give its path"
+        )
+    if hashlib.sha256(named.read_bytes()).hexdigest() != recorded:
+        raise ExportError(
+            f"{path} was derived from {named}, which has changed since: export the model "
+            f"file itself ({named})"
+        )
+    return named
+
+
+def write_code(
+    source: str | os.PathLike,
+    target: str,
+    out_dir: str | os.PathLike = ".",
+    *,
+    force: bool = False,
+    timeout: float | str | None = None,
+) -> dict:
+    """Write the ``target`` code of a model into ``out_dir`` (made if missing).
+
+    Parameters
+    ----------
+    source
+        A shipped model's name, a model file, or a module ``motoride derive`` wrote.
+    target : {"c", "matlab"}
+        ``c``: ``<model>.h`` and ``<model>.c``; ``matlab``: one ``.m`` function per
+        matrix, ``<model>_parameters.m``, ``<model>_state_space.m`` and the runner
+        ``<model>_simulate.m``.
+    force
+        Replace files that exist (else none is written).
+    timeout
+        How long the model file may run, s (:func:`motoride.models.loading.model_timeout`).
+
+    Returns
+    -------
+    dict
+        ``{"model": name, "target": target, "written": {file name: path}}``.
+
+    Raises
+    ------
+    ExportError, ModelError
+        One line: an unknown target, a model that cannot be derived, a file that
+        exists (without ``force``), a folder that cannot be made.
+    """
+    check_choice("--to", target, CODE_TARGETS, ExportError)
+    file = model_file(source)
+    arguments = ["--target", target, "--out", os.fspath(out_dir)]
+    if force:
+        arguments.append("--force")
+    return json.loads(run_derivation(file, arguments, timeout))
