@@ -43,11 +43,20 @@ from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 from motoride import __version__
-from motoride.errors import MotorideError, optional_import
-from motoride.files import write
-from motoride.models.linear import LinearModel
+from motoride.errors import ExportError, optional_import
+from motoride.export.code import write_code
+from motoride.files import target, write
+from motoride.models.linear import LinearModel, model
 
-__all__ = ["PLATFORM", "Variable", "missing_tools", "model_description", "variables", "write_fmu"]
+__all__ = [
+    "PLATFORM",
+    "Variable",
+    "build_fmu",
+    "missing_tools",
+    "model_description",
+    "variables",
+    "write_fmu",
+]
 
 PLATFORM = "linux64"
 """The FMI platform folder of the binary this builder makes."""
@@ -81,7 +90,7 @@ def variables(model: LinearModel) -> tuple[Variable, ...]:
     """Every variable of the FMU of ``model``, in value-reference order (the value
     reference of each is its position)."""
     if model.shape:
-        raise MotorideError(
+        raise ExportError(
             f"an FMU is made of one parameter set, not a batch of shape {model.shape}: "
             "pick one member (model.member(i))"
         )
@@ -172,7 +181,7 @@ def variables(model: LinearModel) -> tuple[Variable, ...]:
     names = [v.name for v in found]
     if len(set(names)) != len(names):
         twice = sorted({name for name in names if names.count(name) > 1})
-        raise MotorideError(
+        raise ExportError(
             f"model {model.name} cannot be an FMU: the variable name(s) {', '.join(twice)} "
             "would appear twice (a parameter named like a coordinate or an input)"
         )
@@ -403,12 +412,12 @@ def build(model: LinearModel, c_files: dict[str, str]) -> dict[str, bytes]:
 
     Raises
     ------
-    MotorideError
+    ExportError
         One line naming what is missing (fmpy, a compiler) or the compiler's first error.
     """
     missing = missing_tools()
     if missing:
-        raise MotorideError(missing)
+        raise ExportError(missing)
     texts = fmu_files(model, c_files)
     library = f"binaries/{PLATFORM}/{identifier(model)}.so"
     with tempfile.TemporaryDirectory(prefix="motoride-fmu-") as folder:
@@ -439,7 +448,7 @@ def build(model: LinearModel, c_files: dict[str, str]) -> dict[str, bytes]:
                 command, capture_output=True, text=True, timeout=COMPILE_TIMEOUT, check=False
             )
         except subprocess.TimeoutExpired:
-            raise MotorideError(
+            raise ExportError(
                 f"the C compiler took more than {COMPILE_TIMEOUT:g} s on the FMU of {model.name}"
             ) from None
         if done.returncode != 0:
@@ -447,9 +456,7 @@ def build(model: LinearModel, c_files: dict[str, str]) -> dict[str, bytes]:
                 (line for line in done.stderr.splitlines() if "error" in line),
                 done.stderr.strip().splitlines()[-1] if done.stderr.strip() else "no message",
             )
-            raise MotorideError(
-                f"the C compiler failed on the FMU of {model.name}: {first.strip()}"
-            )
+            raise ExportError(f"the C compiler failed on the FMU of {model.name}: {first.strip()}")
         binary = (root / library).read_bytes()
     files = {path: text.encode() for path, text in texts.items()}
     files[library] = binary
@@ -465,14 +472,14 @@ def _zip(files: dict[str, bytes], path: Path) -> None:
             archive.writestr(info, files[name])
 
 
-def write_fmu(
+def build_fmu(
     model: LinearModel,
     path: str | os.PathLike,
     c_files: dict[str, str],
     *,
     overwrite: bool = False,
 ) -> Path:
-    """Build the FMU of ``model`` and write it to ``path`` atomically.
+    """Build the FMU of ``model`` from its C target and write it to ``path`` atomically.
 
     Parameters
     ----------
@@ -485,3 +492,55 @@ def write_fmu(
     """
     files = build(model, c_files)
     return write(path, lambda temporary: _zip(files, temporary), overwrite=overwrite)
+
+
+def write_fmu(
+    source: str | os.PathLike | LinearModel,
+    out_dir: str | os.PathLike = ".",
+    *,
+    force: bool = False,
+    timeout: float | str | None = None,
+) -> dict:
+    """Write ``<model>.fmu`` into ``out_dir`` (made if missing): what ``motoride export
+    MODEL --to fmu`` does.
+
+    Parameters
+    ----------
+    source
+        A shipped model's name, a model file, a module ``motoride derive`` wrote, or a
+        :class:`~motoride.LinearModel` (its parameter values become the start values;
+        otherwise the defaults).
+    force
+        Replace an FMU that exists.
+    timeout
+        How long the model file may run, s, when its C code is derived.
+
+    Returns
+    -------
+    dict
+        ``{"model": name, "target": "fmu", "written": {"<model>.fmu": path}}``.
+
+    Raises
+    ------
+    ExportError, ModelError
+        One line: fmpy or a C compiler missing, a model that cannot be derived, an FMU
+        that exists (without ``force``), a compiler error.
+    """
+    missing = missing_tools()
+    if missing:
+        raise ExportError(missing)
+    chosen = source if isinstance(source, LinearModel) else model(source)
+    if chosen.shape:
+        variables(chosen)  # which refuses a batch in one line
+    folder = Path(os.fspath(out_dir))
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise ExportError(f"--out {folder}: cannot make the folder ({error.strerror})") from None
+    name = f"{chosen.name}.fmu"
+    path = target(folder / name, option="--out", overwrite=force)
+    with tempfile.TemporaryDirectory(prefix="motoride-c-") as scratch:
+        write_code(chosen.source, "c", scratch, timeout=timeout)
+        c_files = {f.name: f.read_text(encoding="utf-8") for f in sorted(Path(scratch).iterdir())}
+    written = build_fmu(chosen, path, c_files, overwrite=force)
+    return {"model": chosen.name, "target": "fmu", "written": {name: str(written)}}
