@@ -7,7 +7,8 @@
  *                                       outputs y, static loads
  *   MR_GUID                             the guid of modelDescription.xml
  *   mr_start[MR_NP], mr_names[MR_NP], mr_units[MR_NP], mr_lower[MR_NP], mr_upper[MR_NP],
- *   mr_lower_open[MR_NP], mr_upper_open[MR_NP]  each parameter's default and allowed range
+ *   mr_lower_open[MR_NP], mr_upper_open[MR_NP], mr_rules[MR_NP]  each parameter's default,
+ *                                       allowed range and its rule in words
  *   int mr_matrices(const double *p, double *A, double *B, double *Cy, double *Dy,
  *                   double *loads)      x' = A x + B U, y = Cy x + Dy U (row major), and the
  *                                       static loads; nonzero when M is singular
@@ -189,9 +190,8 @@ static int check_parameter(Instance *c, int k, double value) {
     int below = mr_lower_open[k] ? !(value > mr_lower[k]) : !(value >= mr_lower[k]);
     int above = mr_upper_open[k] ? !(value < mr_upper[k]) : !(value <= mr_upper[k]);
     if (isfinite(value) && !below && !above) return 1;
-    say(c, fmi2Error, "parameter %s = %.17g %s is not allowed: must be finite, %s %.17g and %s %.17g",
-        mr_names[k], value, mr_units[k], mr_lower_open[k] ? ">" : ">=", mr_lower[k],
-        mr_upper_open[k] ? "<" : "<=", mr_upper[k]);
+    say(c, fmi2Error, "parameter %s = %.17g %s is not allowed: %s", mr_names[k], value,
+        mr_units[k], mr_rules[k]);
     return 0;
 }
 

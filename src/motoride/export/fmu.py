@@ -322,6 +322,11 @@ def model_header(model: LinearModel, guid: str) -> str:
         table("double", "mr_start", (_c_number(model.parameters[s.name]) for s in specs)),
         table("char *const", "mr_names", (_c_string(s.name) for s in specs)),
         table("char *const", "mr_units", (_c_string(s.unit) for s in specs)),
+        table(
+            "char *const",
+            "mr_rules",
+            (_c_string(f"{s.kind.replace('_deg', '')} must be {s.allowed}") for s in specs),
+        ),
         table("double", "mr_lower", (_c_number(b[0]) for b in bounds)),
         table("int", "mr_lower_open", (str(int(b[1])) for b in bounds)),
         table("double", "mr_upper", (_c_number(b[2]) for b in bounds)),
