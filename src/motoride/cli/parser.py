@@ -69,15 +69,18 @@ def road_flag(option: str) -> str:
     return ROAD_FLAGS.get(option, "--" + option.replace("_", "-"))
 
 
-def _model_options() -> argparse.ArgumentParser:
+def _model_options(positional: bool = False) -> argparse.ArgumentParser:
+    """The model and its parameters; ``positional``: the model is the argument ``MODEL``."""
     parser = argparse.ArgumentParser(add_help=False)
     group = parser.add_argument_group("model")
-    group.add_argument(
-        "--model",
-        default="motorcycle",
-        help=f"one of {', '.join(MODELS)}, or the path of a model file or of a module "
-        "motoride derive wrote",
+    what = (
+        f"one of {', '.join(MODELS)}, or the path of a model file or of a module "
+        "motoride derive wrote"
     )
+    if positional:
+        parser.add_argument("model", metavar="MODEL", help=what)
+    else:
+        group.add_argument("--model", default="motorcycle", help=what)
     group.add_argument("--params", metavar="FILE", help="TOML file of NAME = VALUE lines")
     group.add_argument(
         "--set",
@@ -236,6 +239,9 @@ class _Version(argparse.Action):
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``motoride`` command's parser, every subcommand with its options."""
+    from motoride.export.code import EXPORTS as EXPORT_TARGETS
+    from motoride.export.systems import INPUTS as SYSTEM_INPUTS
+    from motoride.export.systems import PADE_ORDER
     from motoride.roads.options import KINDS
     from motoride.spectral.frequency import DEFAULT_F_RANGE, DEFAULT_POINTS
 
@@ -311,6 +317,39 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="S",
         help=f"how long the model file may run, s (default {TIMEOUT_VARIABLE} or "
         f"{MODEL_TIMEOUT:g})",
+    )
+    p = add("export", "a model for python-control, C, MATLAB/Octave or as an FMU",
+            [_model_options(positional=True), as_json], "export:export")  # fmt: skip
+    p.add_argument(
+        "--to",
+        required=True,
+        choices=EXPORT_TARGETS,
+        help="control: the state-space system's numbers and names as MODEL.npz; c: MODEL.h "
+        "and MODEL.c; matlab: .m functions and a runner; fmu: an FMU",
+    )
+    p.add_argument(
+        "--out", default=".", metavar="DIR", help="folder to write into, made if missing"
+    )
+    p.add_argument("--force", action="store_true", help="replace files that exist")
+    p.add_argument(
+        "--inputs",
+        choices=SYSTEM_INPUTS,
+        default="road",
+        help="--to control: road: each wheel's road height and rate; track: one road at "
+        "--speed, the wheelbase delays as Pade approximants",
+    )
+    p.add_argument("--speed", type=float, metavar="M/S", help="--inputs track: the speed")
+    p.add_argument(
+        "--pade-order",
+        type=int,
+        default=PADE_ORDER,
+        metavar="N",
+        help="--inputs track: order of each delay's Pade approximant",
+    )
+    p.add_argument(
+        "--timeout",
+        metavar="S",
+        help=f"how long a model file may run, s (default {TIMEOUT_VARIABLE} or {MODEL_TIMEOUT:g})",
     )
     p = add("reproduce", "the paper's castor-angle study (Tables 2, 3, Figures 2-7)", [as_json],
             "paper:reproduce")  # fmt: skip

@@ -7,7 +7,7 @@ a model, derived again from its model file (:mod:`.code`); :func:`write_fmu` an
 FMU (:mod:`.fmu`).  ``motoride export`` is each of them from the command line.
 """
 
-from motoride.export.code import CODE_TARGETS, model_file, write_code
+from motoride.export.code import CODE_TARGETS, EXPORTS, model_file, write_code
 from motoride.export.fmu import write_fmu
 from motoride.export.saved import read_system, write_system
 from motoride.export.systems import (
@@ -23,6 +23,7 @@ from motoride.export.systems import (
 
 __all__ = [
     "CODE_TARGETS",
+    "EXPORTS",
     "INPUTS",
     "PADE_ORDER",
     "NamedSystem",

@@ -20,10 +20,12 @@ from motoride.errors import ExportError, check_choice
 from motoride.generated import MODELS
 from motoride.models.loading import GENERATED_HEADER, generated_module, run_derivation
 
-__all__ = ["CODE_TARGETS", "model_file", "write_code"]
+__all__ = ["CODE_TARGETS", "EXPORTS", "model_file", "write_code"]
 
 CODE_TARGETS = ("c", "matlab")
 """The languages :func:`write_code` writes."""
+EXPORTS = ("control", *CODE_TARGETS, "fmu")
+"""Everything ``motoride export --to`` writes: a system's numbers, code, an FMU."""
 
 
 def model_file(source: str | os.PathLike) -> Path:
@@ -37,9 +39,7 @@ def model_file(source: str | os.PathLike) -> Path:
         For an unknown name or a path that is no file.
     """
     if isinstance(source, str) and source in MODELS:
-        module = generated_module(source)
-        # In a checkout and installed alike, derivation/ sits beside generated/.
-        return Path(module.__file__).resolve().parent.parent / module.SOURCE_FILE
+        return _shipped(source)
     path = Path(os.fspath(source))
     if path.is_file():
         with path.open("rb") as stream:
@@ -47,6 +47,8 @@ def model_file(source: str | os.PathLike) -> Path:
         if not generated:
             return path
     module = generated_module(source)  # any other problem is a ModelError here
+    if module.MODEL in MODELS and path.resolve() == Path(_shipped_module(module.MODEL)):
+        return _shipped(module.MODEL)
     named = path.parent / str(getattr(module, "SOURCE_FILE", ""))
     recorded = getattr(module, "SOURCE_SHA256", None)
     if not named.is_file():
@@ -60,6 +62,17 @@ def model_file(source: str | os.PathLike) -> Path:
             f"file itself ({named})"
         )
     return named
+
+
+def _shipped_module(name: str) -> str:
+    return generated_module(name).__file__
+
+
+def _shipped(name: str) -> Path:
+    """A shipped model's file: in a checkout and installed alike, derivation/ sits beside
+    generated/, and the module names its file from there."""
+    module = generated_module(name)
+    return Path(module.__file__).resolve().parent.parent / module.SOURCE_FILE
 
 
 def write_code(

@@ -164,14 +164,16 @@ def system(
     if inputs == "road":
         if speed is not None:
             raise ExportError(
-                "speed is not allowed with inputs='road': the wheels' inputs are separate; "
-                "give inputs='track' for one road travelled at a speed"
+                "a speed is not allowed with inputs 'road': each wheel's road is an input of "
+                "its own; give inputs 'track' for one road travelled at a speed"
             )
         return NamedSystem(
             np.array(ss.A), np.array(ss.B), C, D, ss.states, ss.inputs, names, units, model.name
         )
     if speed is None:
-        raise ExportError("inputs='track' needs speed (m/s): the wheelbase delays depend on it")
+        raise ExportError(
+            "inputs 'track' needs a speed (m/s, --speed): the wheelbase delays depend on it"
+        )
     speed = check_positive("speed", speed, "m/s", ExportError)
     order = check_integer("pade_order", pade_order, 1, 20, ExportError)
     delays = model.input_delays(speed)
