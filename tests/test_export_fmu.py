@@ -4,10 +4,13 @@ motoride's exact solution on a sampled sine road."""
 
 from __future__ import annotations
 
+import os
+import sys
 import textwrap
 
 import numpy as np
 import pytest
+from conftest import assert_user_error, run_cli
 
 import motoride
 from motoride.errors import ExportError
@@ -287,3 +290,34 @@ def test_motorcycle_fmu_is_the_exact_solution_both_ways(tmp_path):
     )
     assert_close(me[np.r_[0, np.arange(1, len(me), 2)]], before, names, "before")
     assert_close(me[np.arange(0, len(me), 2)], after, names, "after")
+
+
+def test_no_fmpy_is_one_line(monkeypatch):
+    monkeypatch.setitem(sys.modules, "fmpy", None)  # import fmpy now fails
+    said = missing_tools()
+    assert said.startswith("motoride export --to fmu needs fmpy") and "motoride[fmu]" in said
+
+
+def test_the_command_without_a_compiler_says_so_in_one_line(tmp_path):
+    result = run_cli(
+        "export",
+        "quarter_car",
+        "--to",
+        "fmu",
+        "--out",
+        tmp_path,
+        env={**os.environ, "CC": "no-such-compiler-here"},
+    )
+    assert_user_error(result, "needs a C compiler", "no-such-compiler-here")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.slow
+def test_the_command_writes_an_fmu_and_keeps_it(tmp_path):
+    result = run_cli("export", "quarter_car", "--to", "fmu", "--out", tmp_path)
+    assert result.returncode == 0, result.stderr
+    path = tmp_path / "quarter_car.fmu"
+    assert result.stdout.strip() == f"wrote {path}"
+    assert validate_fmu(str(path)) == []
+    again = run_cli("export", "quarter_car", "--to", "fmu", "--out", tmp_path)
+    assert_user_error(again, "exists", "--force")
