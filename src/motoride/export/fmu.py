@@ -1,7 +1,8 @@
 """The FMI target: a linear model as an FMU (FMI 2.0, Model Exchange and Co-Simulation).
 
-:func:`write_fmu` writes ``<name>.fmu``: ``modelDescription.xml``, the C sources
-(``sources/``: the model's C target, its glue ``model.h`` and the FMI functions
+:func:`write_fmu` writes ``<name>.fmu``: ``modelDescription.xml``
+(:mod:`.fmu_description`), the C sources (``sources/``: the model's C target, its glue
+``model.h``, the model's core ``fmu_core.h`` and the FMI 2.0 functions over it,
 ``fmi2.c``) and the shared library built from them with the system C compiler for this
 platform (``binaries/linux64/<name>.so``), against the FMI headers fmpy ships.
 
@@ -65,7 +66,7 @@ def _c_number(value: float) -> str:
 
 
 def model_header(model: LinearModel, guid: str) -> str:
-    """The text of ``model.h``: the glue between ``fmi2.c`` and the model's C target
+    """The text of ``model.h``: the glue between ``fmu_core.h`` and the model's C target
     (``<name>.h``: its parameter struct, ``<name>_state_space``, output matrices and
     static loads)."""
     name = model.name
@@ -79,7 +80,7 @@ def model_header(model: LinearModel, guid: str) -> str:
 
     bounds = [spec.bounds for spec in specs]
     lines = [
-        f"/* Glue of the FMU of {name}: written by motoride; see fmi2.c. */",
+        f"/* Glue of the FMU of {name}: written by motoride; see fmu_core.h. */",
         "#include <math.h>",
         "#include <string.h>",
         f'#include "{name}.h"',
@@ -170,18 +171,26 @@ def _guid(*texts: str) -> str:
     )
 
 
+LAYER = ("fmu_core.h", "fmi2.c")
+"""The FMI functions of every FMU (package data of motoride.export): the model's core and
+the FMI 2.0 layer over it."""
+
+
 def fmu_files(model: LinearModel, c_files: dict[str, str]) -> dict[str, str]:
     """The text files of the FMU of ``model`` by their path in it: modelDescription.xml
-    and ``sources/`` (the C target's ``c_files``, ``model.h`` and ``fmi2.c``)."""
-    fmi2 = resources.files("motoride.export").joinpath("fmi2.c").read_text(encoding="utf-8")
+    and ``sources/`` (the C target's ``c_files``, ``model.h`` and :data:`LAYER`)."""
+    here = resources.files("motoride.export")
+    layer = {name: here.joinpath(name).read_text(encoding="utf-8") for name in LAYER}
     numbers = repr(sorted((k, float(v)) for k, v in model.parameters.items()))
-    guid = _guid(model.name, numbers, fmi2, *(c_files[k] for k in sorted(c_files)))
+    texts = [layer[k] for k in LAYER] + [c_files[k] for k in sorted(c_files)]
+    guid = _guid(model.name, numbers, *texts)
     sources = ["fmi2.c", *(name for name in sorted(c_files) if name.endswith(".c"))]
     files = {"modelDescription.xml": model_description(model, guid, sources)}
     for file_name in sorted(c_files):
         files[f"sources/{file_name}"] = c_files[file_name]
     files["sources/model.h"] = model_header(model, guid)
-    files["sources/fmi2.c"] = fmi2
+    for file_name in LAYER:
+        files[f"sources/{file_name}"] = layer[file_name]
     return files
 
 
