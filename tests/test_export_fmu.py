@@ -75,14 +75,19 @@ MODEL = Model(
 
 
 @pytest.fixture(scope="module")
-def user_fmu(tmp_path_factory):
-    """The model file above, its model (two parameters changed), and its FMU."""
+def user_model(tmp_path_factory):
+    """The model file above and its model (two parameters changed)."""
     folder = tmp_path_factory.mktemp("user_model")
     path = folder / "damped_tyre_car.py"
     path.write_text(textwrap.dedent(MODEL_FILE))
-    car = motoride.model(str(path), c_t=450.0, k_p=55000.0)
-    written = write_fmu(car, folder / "out")["written"]["damped_tyre_car.fmu"]
-    return car, written
+    return motoride.model(str(path), c_t=450.0, k_p=55000.0), folder
+
+
+@pytest.fixture(scope="module")
+def user_fmu(user_model):
+    """The model of the model file above and its FMU (FMI 2.0)."""
+    car, folder = user_model
+    return car, write_fmu(car, folder / "fmi2")["written"]["damped_tyre_car.fmu"]
 
 
 def sampled_sine(car, step: float, t_end: float, delay_steps: int = 0, finer: int = 1):
@@ -321,3 +326,39 @@ def test_the_command_writes_an_fmu_and_keeps_it(tmp_path):
     assert validate_fmu(str(path)) == []
     again = run_cli("export", "quarter_car", "--to", "fmu", "--out", tmp_path)
     assert_user_error(again, "exists", "--force")
+
+
+@pytest.mark.slow
+def test_fmi3_fmu_is_valid_and_the_exact_solution_both_ways(user_model):
+    """FMI 3.0 (no input derivatives): each road height moves with its rate input over a
+    step, so the sampled road is exact in Co-Simulation and under CVode alike."""
+    car, folder = user_model
+    path = write_fmu(car, folder / "fmi3", fmi_version="3.0")["written"]["damped_tyre_car.fmu"]
+    assert validate_fmu(path) == []
+    description = read_model_description(path)
+    assert description.fmiVersion == "3.0"
+    found = {v.name: v for v in description.modelVariables}
+    assert found["time"].causality == "independent"
+    assert found["der(z_b_dot)"].derivative is found["z_b_dot"]
+    assert float(found["c_t"].start) == 450.0
+    state, table, left, right, t_end, h = sampled_sine(car, 0.008, 1.5)
+    names, before, after = limits(car, state, left, right)
+    common = dict(stop_time=t_end, output_interval=h, input=table, output=list(names))
+    cs = simulate_fmu(path, fmi_type="CoSimulation", **common)
+    assert_close(cs, before, names, "FMI 3.0 co-simulation")
+    me = simulate_fmu(
+        path,
+        fmi_type="ModelExchange",
+        solver="CVode",
+        relative_tolerance=1e-12,
+        record_events=True,
+        **common,
+    )
+    assert_close(me[np.r_[0, np.arange(1, len(me), 2)]], before, names, "FMI 3.0 before")
+    assert_close(me[np.arange(0, len(me), 2)], after, names, "FMI 3.0 after")
+
+
+def test_an_fmi_version_it_does_not_know_is_one_line(tmp_path):
+    with pytest.raises(ExportError, match="fmi_version = '1.0' is not allowed"):
+        write_fmu("quarter_car", tmp_path, fmi_version="1.0")
+    assert list(tmp_path.iterdir()) == []

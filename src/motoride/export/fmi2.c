@@ -6,6 +6,7 @@
 #include <stdarg.h>
 
 #include "fmi2Functions.h"
+#define MR_INPUT_SLOPES 1 /* fmi2SetRealInputDerivatives */
 #include "fmu_core.h"
 
 typedef struct {

@@ -1,10 +1,12 @@
-"""The FMI target: a linear model as an FMU (FMI 2.0, Model Exchange and Co-Simulation).
+"""The FMI target: a linear model as an FMU, Model Exchange and Co-Simulation in one.
 
-:func:`write_fmu` writes ``<name>.fmu``: ``modelDescription.xml``
-(:mod:`.fmu_description`), the C sources (``sources/``: the model's C target, its glue
-``model.h``, the model's core ``fmu_core.h`` and the FMI 2.0 functions over it,
-``fmi2.c``) and the shared library built from them with the system C compiler for this
-platform (``binaries/linux64/<name>.so``), against the FMI headers fmpy ships.
+:func:`write_fmu` writes ``<name>.fmu`` for FMI 2.0 (what ``motoride export --to fmu``
+writes) or FMI 3.0: ``modelDescription.xml`` (:mod:`.fmu_description`), the C sources
+(``sources/``: the model's C target, its glue ``model.h``, the model's core
+``fmu_core.h`` and the FMI functions over it, ``fmi2.c`` or ``fmi3.c``) and the shared
+library built from them with the system C compiler for this platform
+(``binaries/linux64/<name>.so``; ``binaries/x86_64-linux`` for FMI 3.0), against the FMI
+headers fmpy ships.
 
 The FMU's variables, in value-reference order:
 
@@ -21,10 +23,15 @@ The FMU's variables, in value-reference order:
 
 Model Exchange gives ``x' = A x + B U`` and ``y = C_y x + D_y U``.  Co-Simulation steps
 exactly for a linear model: over each communication step h the inputs are held to first
-order (their values at the step's start and the slopes ``fmi2SetRealInputDerivatives``
-gives: ``canInterpolateInputs``), and ``x(t + h) = Phi x + G0 U + G1 U'`` with Phi, G0 and
+order (their values at the step's start and their slopes: those
+``fmi2SetRealInputDerivatives`` gives, ``canInterpolateInputs``; else each road height
+moves with its rate input, so a road linear between samples at the communication points
+is exact in FMI 3.0 too), and ``x(t + h) = Phi x + G0 U + G1 U'`` with Phi, G0 and
 G1 from the matrix exponential of an augmented matrix, worked out in C (scaling and
-squaring of a Pade approximant) when a parameter or the step changes.
+squaring of a Pade approximant) when a parameter or the step changes.  In Model Exchange
+too a road height moves with its rate from the time it was set: a master that sets the
+inputs whenever it asks for derivatives sees them as set, and one that sets them only at
+communication points and events (fmpy) integrates the sampled road exactly.
 """
 
 from __future__ import annotations
@@ -40,16 +47,22 @@ import zipfile
 from importlib import resources
 from pathlib import Path
 
-from motoride.errors import ExportError, optional_import
+from motoride.errors import ExportError, check_choice, optional_import
 from motoride.export.code import write_code
-from motoride.export.fmu_description import identifier, model_description, variables
+from motoride.export.fmu_description import (
+    VERSIONS,
+    identifier,
+    model_description,
+    model_description_3,
+    variables,
+)
 from motoride.files import target, write
 from motoride.models.linear import LinearModel, model
 
-__all__ = ["PLATFORM", "build_fmu", "fmu_files", "missing_tools", "model_header", "write_fmu"]
+__all__ = ["PLATFORMS", "build_fmu", "fmu_files", "missing_tools", "model_header", "write_fmu"]
 
-PLATFORM = "linux64"
-"""The FMI platform folder of the binary this builder makes."""
+PLATFORMS = {"2.0": "linux64", "3.0": "x86_64-linux"}
+"""The folder under ``binaries/`` of the binary this builder makes, by FMI version."""
 
 COMPILE_TIMEOUT = 120.0
 """Longest a compilation may take, s."""
@@ -148,7 +161,7 @@ def missing_tools() -> str | None:
         )
     if platform.system() != "Linux" or platform.machine() not in ("x86_64", "AMD64"):
         return (
-            f"motoride export --to fmu builds for {PLATFORM} (Linux on x86_64), not "
+            "motoride export --to fmu builds for Linux on x86_64, not "
             f"{platform.system()} on {platform.machine()}: the sources are in the FMU's "
             "sources/ to build elsewhere"
         )
@@ -171,30 +184,38 @@ def _guid(*texts: str) -> str:
     )
 
 
-LAYER = ("fmu_core.h", "fmi2.c")
-"""The FMI functions of every FMU (package data of motoride.export): the model's core and
-the FMI 2.0 layer over it."""
+LAYERS = {"2.0": ("fmu_core.h", "fmi2.c"), "3.0": ("fmu_core.h", "fmi3.c")}
+"""The FMI functions of an FMU of each version (package data of motoride.export): the
+model's core and the layer of that version over it, the C file last."""
 
 
-def fmu_files(model: LinearModel, c_files: dict[str, str]) -> dict[str, str]:
+def fmu_files(
+    model: LinearModel, c_files: dict[str, str], fmi_version: str = "2.0"
+) -> dict[str, str]:
     """The text files of the FMU of ``model`` by their path in it: modelDescription.xml
-    and ``sources/`` (the C target's ``c_files``, ``model.h`` and :data:`LAYER`)."""
+    and ``sources/`` (the C target's ``c_files``, ``model.h`` and the :data:`LAYERS`)."""
+    check_choice("fmi_version", fmi_version, VERSIONS, ExportError)
     here = resources.files("motoride.export")
-    layer = {name: here.joinpath(name).read_text(encoding="utf-8") for name in LAYER}
+    layer = {name: here.joinpath(name).read_text(encoding="utf-8") for name in LAYERS[fmi_version]}
     numbers = repr(sorted((k, float(v)) for k, v in model.parameters.items()))
-    texts = [layer[k] for k in LAYER] + [c_files[k] for k in sorted(c_files)]
-    guid = _guid(model.name, numbers, *texts)
-    sources = ["fmi2.c", *(name for name in sorted(c_files) if name.endswith(".c"))]
-    files = {"modelDescription.xml": model_description(model, guid, sources)}
+    texts = [layer[k] for k in LAYERS[fmi_version]] + [c_files[k] for k in sorted(c_files)]
+    guid = _guid(model.name, fmi_version, numbers, *texts)
+    sources = [LAYERS[fmi_version][-1], *(n for n in sorted(c_files) if n.endswith(".c"))]
+    if fmi_version == "2.0":
+        files = {"modelDescription.xml": model_description(model, guid, sources)}
+    else:
+        files = {"modelDescription.xml": model_description_3(model, guid)}
     for file_name in sorted(c_files):
         files[f"sources/{file_name}"] = c_files[file_name]
     files["sources/model.h"] = model_header(model, guid)
-    for file_name in LAYER:
+    for file_name in layer:
         files[f"sources/{file_name}"] = layer[file_name]
     return files
 
 
-def build(model: LinearModel, c_files: dict[str, str]) -> dict[str, bytes]:
+def build(
+    model: LinearModel, c_files: dict[str, str], fmi_version: str = "2.0"
+) -> dict[str, bytes]:
     """Every file of the FMU of ``model`` by its path in it, the shared library compiled.
 
     Raises
@@ -205,15 +226,15 @@ def build(model: LinearModel, c_files: dict[str, str]) -> dict[str, bytes]:
     missing = missing_tools()
     if missing:
         raise ExportError(missing)
-    texts = fmu_files(model, c_files)
-    library = f"binaries/{PLATFORM}/{identifier(model)}.so"
+    texts = fmu_files(model, c_files, fmi_version)
+    library = f"binaries/{PLATFORMS[fmi_version]}/{identifier(model)}.so"
     with tempfile.TemporaryDirectory(prefix="motoride-fmu-") as folder:
         root = Path(folder)
         for path, text in texts.items():
             (root / path).parent.mkdir(parents=True, exist_ok=True)
             (root / path).write_text(text, encoding="utf-8")
         (root / library).parent.mkdir(parents=True)
-        sources = [str(root / "sources" / "fmi2.c")] + [
+        sources = [str(root / "sources" / LAYERS[fmi_version][-1])] + [
             str(root / "sources" / f) for f in sorted(c_files) if f.endswith(".c")
         ]
         command = [
@@ -265,6 +286,7 @@ def build_fmu(
     c_files: dict[str, str],
     *,
     overwrite: bool = False,
+    fmi_version: str = "2.0",
 ) -> Path:
     """Build the FMU of ``model`` from its C target and write it to ``path`` atomically.
 
@@ -276,8 +298,9 @@ def build_fmu(
         The ``.fmu`` file; an existing one is replaced only with ``overwrite``.
     c_files
         The model's C target: file name -> text (``<name>.h``, ``<name>.c``).
+    fmi_version : {"2.0", "3.0"}
     """
-    files = build(model, c_files)
+    files = build(model, c_files, fmi_version)
     return write(path, lambda temporary: _zip(files, temporary), overwrite=overwrite)
 
 
@@ -287,6 +310,7 @@ def write_fmu(
     *,
     force: bool = False,
     timeout: float | str | None = None,
+    fmi_version: str = "2.0",
 ) -> dict:
     """Write ``<model>.fmu`` into ``out_dir`` (made if missing): what ``motoride export
     MODEL --to fmu`` does.
@@ -301,6 +325,8 @@ def write_fmu(
         Replace an FMU that exists.
     timeout
         How long the model file may run, s, when its C code is derived.
+    fmi_version : {"2.0", "3.0"}
+        The FMI standard it follows (``motoride export`` writes 2.0).
 
     Returns
     -------
@@ -313,6 +339,7 @@ def write_fmu(
         One line: fmpy or a C compiler missing, a model that cannot be derived, an FMU
         that exists (without ``force``), a compiler error.
     """
+    check_choice("fmi_version", fmi_version, VERSIONS, ExportError)
     missing = missing_tools()
     if missing:
         raise ExportError(missing)
@@ -329,5 +356,5 @@ def write_fmu(
     with tempfile.TemporaryDirectory(prefix="motoride-c-") as scratch:
         write_code(chosen.source, "c", scratch, timeout=timeout)
         c_files = {f.name: f.read_text(encoding="utf-8") for f in sorted(Path(scratch).iterdir())}
-    written = build_fmu(chosen, path, c_files, overwrite=force)
+    written = build_fmu(chosen, path, c_files, overwrite=force, fmi_version=fmi_version)
     return {"model": chosen.name, "target": "fmu", "written": {name: str(written)}}

@@ -1,7 +1,7 @@
 /* The model behind an FMU of a linear motoride ride model, whatever the FMI version.
  *
  * Written by motoride (motoride export MODEL --to fmu) and included by the FMI layer
- * (fmi2.c); the model's own numbers come from "model.h", which defines
+ * (fmi2.c, fmi3.c); the model's own numbers come from "model.h", which defines
  *
  *   MR_NP, MR_NX, MR_NU, MR_NY, MR_NS   parameters, states x = (q, q'), inputs U = (u, u'),
  *                                       outputs y, static loads
@@ -272,7 +272,8 @@ static int mr_set(Model *m, unsigned vr, double value) {
     return 1;
 }
 
-/* The master's slope of input vr (first order only). */
+#ifdef MR_INPUT_SLOPES
+/* The master's slope of input vr (first order only): FMI 2.0's input derivatives. */
 static int mr_set_slope(Model *m, unsigned vr, int order, double value) {
     int j = (int)vr - VR_INPUT;
     if (j < 0 || j >= MR_NU) return mr_failed(m, "input derivatives are of inputs only");
@@ -283,6 +284,7 @@ static int mr_set_slope(Model *m, unsigned vr, int order, double value) {
     m->given[j] = 1;
     return 1;
 }
+#endif
 
 /* Phi, G0, G1 of step h. */
 static int mr_discretise(Model *m, double h) {

@@ -17,7 +17,17 @@ from motoride import __version__
 from motoride.errors import ExportError
 from motoride.models.linear import LinearModel
 
-__all__ = ["Variable", "identifier", "model_description", "variables"]
+__all__ = [
+    "VERSIONS",
+    "Variable",
+    "identifier",
+    "model_description",
+    "model_description_3",
+    "variables",
+]
+
+VERSIONS = ("2.0", "3.0")
+"""The FMI versions an FMU is written for."""
 
 
 @dataclass(frozen=True)
@@ -179,15 +189,7 @@ def model_description(model: LinearModel, guid: str, sources: Sequence[str] = ("
         ' canSerializeFMUstate="false" providesDirectionalDerivative="false">',
         *files,
         "  </CoSimulation>",
-        "  <UnitDefinitions>",
-        *(f"    <Unit name={quoteattr(unit)}/>" for unit in units),
-        "  </UnitDefinitions>",
-        "  <LogCategories>",
-        '    <Category name="logStatusError" description="a call that failed, and why"/>',
-        '    <Category name="logAll" description="everything"/>',
-        "  </LogCategories>",
-        '  <DefaultExperiment startTime="0.0" stopTime="10.0"/>',
-        "  <ModelVariables>",
+        *_common(units),
     ]
     for vr, v in enumerate(listed):
         attributes = [
@@ -234,6 +236,87 @@ def model_description(model: LinearModel, guid: str, sources: Sequence[str] = ("
         lines.append(f"    <{tag}>")
         lines.extend(f'      <Unknown index="{k}"/>' for k in indices)
         lines.append(f"    </{tag}>")
+    lines.append("  </ModelStructure>")
+    lines.append("</fmiModelDescription>")
+    return "\n".join(lines) + "\n"
+
+
+def _common(units: Sequence[str]) -> list[str]:
+    """The unit definitions, log categories and default experiment (either version)."""
+    return [
+        "  <UnitDefinitions>",
+        *(f"    <Unit name={quoteattr(unit)}/>" for unit in units),
+        "  </UnitDefinitions>",
+        "  <LogCategories>",
+        '    <Category name="logStatusError" description="a call that failed, and why"/>',
+        '    <Category name="logAll" description="everything"/>',
+        "  </LogCategories>",
+        '  <DefaultExperiment startTime="0.0" stopTime="10.0"/>',
+        "  <ModelVariables>",
+    ]
+
+
+def model_description_3(model: LinearModel, guid: str) -> str:
+    """The text of modelDescription.xml of the FMU of ``model`` for FMI 3.0: the same
+    variables and value references, and the independent variable ``time`` after them."""
+    name = identifier(model)
+    listed = variables(model)
+    units = sorted({v.unit for v in listed if v.unit} | {"s"})
+    lines = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        "<fmiModelDescription",
+        '  fmiVersion="3.0"',
+        f"  modelName={quoteattr(model.name)}",
+        f"  instantiationToken={quoteattr(guid)}",
+        f"  description={quoteattr(model.title)}",
+        f'  generationTool="motoride {__version__}"',
+        '  variableNamingConvention="flat">',
+        f"  <ModelExchange modelIdentifier={quoteattr(name)}"
+        ' needsCompletedIntegratorStep="false" canGetAndSetFMUState="false"'
+        ' canSerializeFMUState="false"/>',
+        f"  <CoSimulation modelIdentifier={quoteattr(name)}"
+        ' canHandleVariableCommunicationStepSize="true" canGetAndSetFMUState="false"'
+        ' canSerializeFMUState="false"/>',
+        *_common(units),
+    ]
+    for vr, v in enumerate(listed):
+        attributes = [
+            f"name={quoteattr(v.name)}",
+            f'valueReference="{vr}"',
+            f"description={quoteattr(v.description)}",
+            f'causality="{v.causality}"',
+            f'variability="{v.variability}"',
+        ]
+        if v.initial is not None:
+            attributes.append(f'initial="{v.initial}"')
+        if v.unit:
+            attributes.append(f"unit={quoteattr(v.unit)}")
+        if v.start is not None:
+            attributes.append(f'start="{_number(v.start)}"')
+        if v.derivative is not None:
+            attributes.append(f'derivative="{v.derivative - 1}"')  # the state's reference
+        if v.bounds is not None:
+            lower, upper = v.bounds
+            if math.isfinite(lower):
+                attributes.append(f'min="{_number(lower)}"')
+            if math.isfinite(upper):
+                attributes.append(f'max="{_number(upper)}"')
+        lines.append(f"    <Float64 {' '.join(attributes)}/>")
+    lines.append(
+        f'    <Float64 name="time" valueReference="{len(listed)}" causality="independent"'
+        ' variability="continuous" unit="s" description="simulation time"/>'
+    )
+    lines.append("  </ModelVariables>")
+    outputs = [vr for vr, v in enumerate(listed) if v.causality == "output"]
+    derivatives = [vr for vr, v in enumerate(listed) if v.derivative is not None]
+    calculated = [vr for vr, v in enumerate(listed) if v.causality == "calculatedParameter"]
+    lines.append("  <ModelStructure>")
+    lines.extend(f'    <Output valueReference="{vr}"/>' for vr in outputs)
+    lines.extend(f'    <ContinuousStateDerivative valueReference="{vr}"/>' for vr in derivatives)
+    lines.extend(
+        f'    <InitialUnknown valueReference="{vr}"/>'
+        for vr in sorted(outputs + derivatives + calculated)
+    )
     lines.append("  </ModelStructure>")
     lines.append("</fmiModelDescription>")
     return "\n".join(lines) + "\n"
