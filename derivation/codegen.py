@@ -285,10 +285,13 @@ def derive_target(
     folder = Path(out_dir)
     if (folder.exists() or folder.is_symlink()) and not folder.is_dir():
         raise ModelFileError(f"--out {folder} is not a folder")
-    try:
-        source_name = os.path.relpath(file.resolve(), folder.resolve())
-    except ValueError:  # another drive
-        source_name = str(file.resolve())
+    if file.resolve().parent == (PACKAGE / "models").resolve():
+        source_name = f"derivation/models/{file.name}"  # a shipped model, named as its module does
+    else:
+        try:
+            source_name = os.path.relpath(file.resolve(), folder.resolve())
+        except ValueError:  # another drive
+            source_name = str(file.resolve())
     try:
         texts = generate_target(target, model, source_name, source)
     except (ModelSpecError, DerivationError) as error:

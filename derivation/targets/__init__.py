@@ -11,8 +11,9 @@ only: a model file's energies must give ``M q'' + C q' + K q = K_u u + C_u u'``.
 
 from .base import Source, Target, TargetError, source_of
 from .c import C
+from .matlab import Matlab
 
-TARGETS: dict[str, Target] = {"c": C()}
+TARGETS: dict[str, Target] = {"c": C(), "matlab": Matlab()}
 """Every target by the name ``motoride export --to`` gives it."""
 
 __all__ = ["TARGETS", "Source", "Target", "TargetError", "generate", "source_of"]
