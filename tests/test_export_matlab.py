@@ -131,15 +131,18 @@ def test_table3_from_the_runner(folder):
             "odeset('RelTol', 1e-9, 'AbsTol', 1e-12));",
             "a = y(:, strcmp(names, 'acceleration:z_h'));",
             "rms(end + 1) = sqrt(trapz(tt, a.^2) / (tt(end) - tt(1)));",
-            "U = cell2mat(arrayfun(@(s) road(s).', t, 'UniformOutput', false));",
-            "[y, tt] = motorcycle_simulate(p, t, U, 'lsim');",
-            "a = y(:, strcmp(names, 'acceleration:z_h'));",
-            "held(end + 1) = sqrt(trapz(tt, a.^2) / (tt(end) - tt(1)));",
         ]
+        if castor == CASTOR_DEG[0]:  # lsim once: it is the first-order hold's accuracy
+            script += [
+                "U = cell2mat(arrayfun(@(s) road(s).', t, 'UniformOutput', false));",
+                "[y, tt] = motorcycle_simulate(p, t, U, 'lsim');",
+                "a = y(:, strcmp(names, 'acceleration:z_h'));",
+                "held(end + 1) = sqrt(trapz(tt, a.^2) / (tt(end) - tt(1)));",
+            ]
     script += [_show("rms", "rms"), _show("held", "held")]
     ours = _octave(folder, "\n".join(script))
     np.testing.assert_allclose(ours["rms"], expected, rtol=0, atol=1e-9)
     # A first-order hold of the sine's samples: second order in the step, (omega dt)^2 / 12
     # of the signal at most, and not exact.
-    error = np.abs(ours["held"] / expected - 1)
-    assert np.all(error < (road.omega * DT) ** 2) and np.all(error > 1e-9)
+    error = np.abs(ours["held"] / expected[0] - 1)
+    assert error.shape == (1,) and 1e-9 < error[0] < (road.omega * DT) ** 2

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import venv
@@ -66,7 +67,8 @@ def test_the_wheel_holds_every_package():
         for p in (ROOT / "src" / "motoride").rglob("__init__.py")
     )
     packages += ["motoride.generated", "motoride.derivation", "motoride.derivation.models"]
-    packages += ["motoride.derivation.paper", "motoride.derivation.templates"]  # data only
+    packages += ["motoride.derivation.paper", "motoride.derivation.targets"]
+    packages += ["motoride.derivation.templates"]  # data only
     from tomllib import loads
 
     listed = loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
@@ -127,7 +129,14 @@ def test_what_needs_an_extra_says_so_and_writes_nothing(env):
     on_the_fly = _run([env["motoride"], "simulate", "--model", model], work, check=False)
     assert on_the_fly.returncode == 2 and "pip install 'motoride[derive]'" in on_the_fly.stderr
     assert len(on_the_fly.stderr.strip().splitlines()) == 1
+    code = _run([env["motoride"], "export", "motorcycle", "--to", "c"], work, check=False)
+    assert code.returncode == 2 and "pip install 'motoride[derive]'" in code.stderr
+    assert len(code.stderr.strip().splitlines()) == 1
     assert sorted(p.name for p in work.iterdir()) == ["mine.py"]
+    # A system's numbers need numpy alone.
+    _run([env["motoride"], "export", "motorcycle", "--to", "control", "--out", "sys"], work)
+    assert [p.name for p in (work / "sys").iterdir()] == ["motorcycle.npz"]
+    shutil.rmtree(work / "sys")
     model.unlink()
 
 
@@ -217,6 +226,9 @@ def test_with_derive_a_users_model_gets_every_analysis(env, wheel):
         "b = motoride.model('quarter_car'); print(numpy.array_equal(a.K, b.K))"
     )
     assert _run([env["python"], "-c", code], work).stdout.strip() == "True"
+    # Code of a shipped model: its model file ships in the wheel.
+    _run([env["motoride"], "export", "motorcycle", "--to", "c", "--out", "c"], work)
+    assert "motorcycle_parameters" in (work / "c" / "motorcycle.h").read_text()
 
 
 def readme_python_blocks() -> list[str]:

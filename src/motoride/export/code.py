@@ -12,6 +12,7 @@ derivation runs in a child process, as ``motoride derive`` does
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import json
 import os
 from pathlib import Path
@@ -110,7 +111,15 @@ def write_code(
         exists (without ``force``), a folder that cannot be made.
     """
     check_choice("--to", target, CODE_TARGETS, ExportError)
+    folder = Path(os.fspath(out_dir))
+    if (folder.exists() or folder.is_symlink()) and not folder.is_dir():
+        raise ExportError(f"--out {folder} is not a folder")
     file = model_file(source)
+    if any(importlib.util.find_spec(name) is None for name in ("sympy", "jinja2")):
+        raise ExportError(
+            f"--to {target} derives the model again from {file.name}: it needs the derive "
+            "extra (SymPy, Jinja2, ruff: pip install 'motoride[derive]')"
+        )
     arguments = ["--target", target, "--out", os.fspath(out_dir)]
     if force:
         arguments.append("--force")
