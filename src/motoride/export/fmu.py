@@ -12,13 +12,13 @@ The FMU's variables, in value-reference order:
 
 * every parameter: ``causality="parameter" variability="tunable"``, its default as the
   start value, its unit, meaning and allowed range (checked again in C when it is set);
-* the road inputs ``U = (u, u')``: each wheel's height and its rate (``xi_f``,
-  ``xi_f_dot``, ...), inputs;
-* the states ``x = (q, q')`` (``z_h``, ``z_h_dot``, ...), 0 at the start (static
-  equilibrium), and their derivatives (``der(z_h)``, ``der(z_h_dot)``);
+* the road inputs ``U = (u, u')``: each wheel's height and its rate (``<u>`` and
+  ``<u>_dot`` for each road input u), inputs;
+* the states ``x = (q, q')`` (``<q>`` and ``<q>_dot`` for each coordinate q), 0 at the
+  start (static equilibrium), and their derivatives (``der(<q>)``, ``der(<q>_dot)``);
 * every output the model has (:meth:`~motoride.models.LinearModel.output_names`:
-  ``displacement:z_h``, ..., ``tyre_load:front``, ``deflection:front``, ...);
-* with gravity, each wheel's static tyre load (``static_load:front``), a calculated
+  ``displacement:<q>``, ..., ``tyre_load:<wheel>``, ``deflection:<suspension>``, ...);
+* with gravity, each wheel's static tyre load (``static_load:<wheel>``), a calculated
   parameter.
 
 Model Exchange gives ``x' = A x + B U`` and ``y = C_y x + D_y U``.  Co-Simulation steps
