@@ -303,6 +303,7 @@ def test_no_fmpy_is_one_line(monkeypatch):
     assert said.startswith("motoride export --to fmu needs fmpy") and "motoride[fmu]" in said
 
 
+@pytest.mark.slow
 def test_the_command_without_a_compiler_says_so_in_one_line(tmp_path):
     result = run_cli(
         "export",
