@@ -161,9 +161,8 @@ def missing_tools() -> str | None:
         )
     if platform.system() != "Linux" or platform.machine() not in ("x86_64", "AMD64"):
         return (
-            "motoride export --to fmu builds for Linux on x86_64, not "
-            f"{platform.system()} on {platform.machine()}: the sources are in the FMU's "
-            "sources/ to build elsewhere"
+            "motoride export --to fmu builds FMUs on Linux on x86_64 only, not on "
+            f"{platform.system()} on {platform.machine()}: export --to c gives the C code"
         )
     return None
 
