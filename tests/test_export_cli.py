@@ -80,7 +80,7 @@ def test_shipped_code_names_its_model_file(capsys, tmp_path):
 @pytest.mark.parametrize(
     ("args", "fragment"),
     [
-        (["motorcycle", "--to", "fmu"], "--to fmu is not available"),
+        (["motorcycle", "--to", "fmu", "--set", "k_1=2"], "--set is not allowed with --to fmu"),
         (["motorcycle", "--to", "c", "--castor", "30"], "--castor is not allowed with --to c"),
         (["motorcycle", "--to", "matlab", "--speed", "9"], "--speed is not allowed"),
         (["motorcycle", "--to", "control", "--inputs", "track"], "needs a speed"),
