@@ -7,7 +7,7 @@ section at a small size, without writing the results (CI's smoke test: the
 benchmarks keep working; the targets are checked by ``make bench``).
 
 The sections live by theme beside this file (``solvers``, ``scaling``, ``contact``,
-``studies``, ``workflow``), their shared helpers in ``common``.
+``studies``, ``workflow``, ``export``), their shared helpers in ``common``.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ import time
 
 import common
 from contact import bench_contact, bench_unilateral_batches
+from export import bench_export
 from scaling import bench_batch, bench_long_record, bench_sampled_roads, bench_scaling
 from solvers import bench_end_to_end, bench_solvers
 from studies import bench_study, bench_sweeps
@@ -45,6 +46,7 @@ SECTIONS = [
     bench_study,
     bench_sweeps,
     bench_reproduce,
+    bench_export,
     bench_readme,
 ]
 

@@ -59,6 +59,8 @@ def test_code_of_a_model_file_and_of_its_generated_module(capsys, tmp_path):
     generated = tmp_path / "engine_car_generated.py"
     result = _export(capsys, generated, "--to", "matlab", "--out", tmp_path / "m")
     assert str(tmp_path / "m" / "engine_car_simulate.m") in result["written"]
+    result = _export(capsys, model_file, "--to", "control", "--set", "m_e=150", "--out", tmp_path)
+    assert "acceleration:z_e" in read_system(tmp_path / "engine_car.npz").outputs
     # Once the model file changes, its old module no longer stands for it.
     model_file.write_text(model_file.read_text() + "\n# changed\n")
     line = main_error(capsys, "export", generated, "--to", "c", "--out", tmp_path / "c2")
@@ -83,6 +85,7 @@ def test_shipped_code_names_its_model_file(capsys, tmp_path):
         (["motorcycle", "--to", "fmu"], "--to fmu is not available"),
         (["motorcycle", "--to", "c", "--castor", "30"], "--castor is not allowed with --to c"),
         (["motorcycle", "--to", "matlab", "--speed", "9"], "--speed is not allowed"),
+        (["motorcycle", "--to", "c", "--pade-order", "3"], "--pade-order is not allowed"),
         (["motorcycle", "--to", "control", "--inputs", "track"], "needs a speed"),
         (["motorcycle", "--to", "control", "--set", "k_1=-3"], "k_1"),
         (["bicycle", "--to", "c"], "unknown model 'bicycle'"),

@@ -43,8 +43,9 @@ def _refuse_system_options(args: argparse.Namespace) -> None:
             ("--set", args.assignments),
             ("--castor", args.castor),
             ("--speed", args.speed),
+            ("--pade-order", args.pade_order),
         )
-        if value
+        if value is not None and value != []
     ]
     if args.inputs != "road":
         given.append("--inputs")
@@ -58,10 +59,11 @@ def _refuse_system_options(args: argparse.Namespace) -> None:
 def _control(args: argparse.Namespace) -> dict:
     from motoride import files
     from motoride.cli.inputs import model_from_args
-    from motoride.export import system, write_system
+    from motoride.export import PADE_ORDER, system, write_system
 
     model = model_from_args(args)
-    named = system(model, args.inputs, speed=args.speed, pade_order=args.pade_order)
+    order = PADE_ORDER if args.pade_order is None else args.pade_order
+    named = system(model, args.inputs, speed=args.speed, pade_order=order)
     folder = Path(args.out)
     target = folder / f"{model.name}.npz"
     if folder.is_dir():

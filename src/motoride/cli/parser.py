@@ -342,9 +342,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--pade-order",
         type=int,
-        default=PADE_ORDER,
         metavar="N",
-        help="--inputs track: order of each delay's Pade approximant",
+        help=f"--inputs track: order of each delay's Pade approximant (default {PADE_ORDER})",
     )
     p.add_argument(
         "--timeout",
