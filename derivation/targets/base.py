@@ -80,9 +80,6 @@ class Source:
     def p(self) -> int:
         return len(self.outputs)
 
-    def function(self, key: str) -> Function:
-        return next(f for f in self.functions if f.key == key)
-
 
 class Target:
     """A language generated code is written in; subclasses fill in the class attributes."""
@@ -100,8 +97,7 @@ class Target:
 
     def number(self, value: float) -> str:
         """A default value as the language writes it (round-trips to the same double)."""
-        text = repr(float(value))
-        return text if ("e" in text or "." in text or "n" in text) else text + ".0"
+        return repr(float(value))  # a finite float's repr always has a "." or an "e"
 
     def files(self, source: Source) -> dict[str, str]:
         """File name -> text of everything the target writes for ``source``."""

@@ -15,9 +15,9 @@ __all__ = ["C"]
 KEYWORDS = frozenset(
     """auto break case char const continue default do double else enum extern float for goto
     if inline int long register restrict return short signed sizeof static struct switch
-    typedef union unsigned void volatile while _Bool _Complex _Imaginary p out""".split()
+    typedef union unsigned void volatile while _Bool _Complex _Imaginary""".split()
 )
-"""C99's keywords, and the names the generated functions use for their own arguments."""
+"""C99's keywords: no field of the parameter struct may be named so."""
 
 
 class C(Target):

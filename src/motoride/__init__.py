@@ -55,6 +55,7 @@ _DEFINED_IN = {
 _ROOMS = (
     "comfort",
     "design",
+    "export",
     "files",
     "models",
     "paper",
