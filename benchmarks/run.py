@@ -7,7 +7,7 @@ section at a small size, without writing the results (CI's smoke test: the
 benchmarks keep working; the targets are checked by ``make bench``).
 
 The sections live by theme beside this file (``solvers``, ``scaling``, ``contact``,
-``studies``, ``workflow``, ``export``), their shared helpers in ``common``.
+``studies``, ``workflow``, ``export``, ``export_fmu``), their shared helpers in ``common``.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import time
 import common
 from contact import bench_contact, bench_unilateral_batches
 from export import bench_export
+from export_fmu import bench_export_fmu
 from scaling import bench_batch, bench_long_record, bench_sampled_roads, bench_scaling
 from solvers import bench_end_to_end, bench_solvers
 from studies import bench_study, bench_sweeps
@@ -47,6 +48,7 @@ SECTIONS = [
     bench_sweeps,
     bench_reproduce,
     bench_export,
+    bench_export_fmu,
     bench_readme,
 ]
 
