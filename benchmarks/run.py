@@ -8,7 +8,7 @@ benchmarks keep working; the targets are checked by ``make bench``).
 
 The sections live by theme beside this file (``solvers``, ``scaling``, ``contact``,
 ``elements``, ``nonlinear``, ``sensitivity``, ``studies``, ``parallel``, ``optimum``,
-``growth``, ``workflow``, ...), their shared helpers in ``common``.
+``growth``, ``export``, ``export_fmu``, ``workflow``), their shared helpers in ``common``.
 """
 
 from __future__ import annotations
@@ -21,6 +21,8 @@ import time
 import common
 from contact import bench_contact, bench_unilateral_batches
 from elements import bench_piecewise_dampers
+from export import bench_export
+from export_fmu import bench_export_fmu
 from growth import bench_derive_scaling
 from nonlinear import bench_nonlinear_batch
 from nonlinear_motorcycle import bench_nonlinear_motorcycle
@@ -69,6 +71,8 @@ SECTIONS = [
     bench_fronts,
     bench_parallel_sweep,
     bench_reproduce,
+    bench_export,
+    bench_export_fmu,
     bench_readme,
 ]
 

@@ -56,6 +56,7 @@ _DEFINED_IN = {
 _ROOMS = (
     "comfort",
     "design",
+    "export",
     "files",
     "models",
     "paper",

@@ -20,6 +20,7 @@ __all__ = [
     "ComfortError",
     "CriteriaError",
     "EquilibriumError",
+    "ExportError",
     "FileError",
     "MetricError",
     "ModelError",
@@ -116,6 +117,10 @@ class CriteriaError(MotorideError):
 
 class SpectralError(MotorideError):
     """A bad argument of a frequency-domain function."""
+
+
+class ExportError(MotorideError):
+    """A model, target or option of an export (python-control, C, MATLAB, FMU) not allowed."""
 
 
 class FileError(MotorideError):
