@@ -103,13 +103,16 @@ def _printer_cases():
 
     for name in available():
         model = load(name)
-        derivation = model.derive()
         names = model.latex_names
-        for expr in (model.T, model.V, model.R, *derivation.equations):
+        for expr in (model.T, model.V, model.R):
             yield expr, names
+        yield sp.Matrix(model.coordinates), names
+        if model.nonlinear:  # its equations are M(q) q'' = f: no M, C, K
+            continue
+        derivation = model.derive()
+        yield from ((expr, names) for expr in derivation.equations)
         for key in ("M", "C", "K", "K_u", "C_u"):
             yield getattr(derivation, key), names
-        yield sp.Matrix(model.coordinates), names
     q, theta_r = dynamicsymbols("q theta_r")
     a = sp.Symbol("alpha_1")
     edge = [

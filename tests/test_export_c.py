@@ -17,7 +17,12 @@ import pytest
 
 import motoride
 from motoride.export import write_code
-from motoride.generated import MODELS
+from motoride.generated import MODELS as SHIPPED
+from motoride.models.loading import generated_module
+from motoride.models.nonlinear import is_nonlinear
+
+MODELS = tuple(n for n in SHIPPED if not is_nonlinear(generated_module(n)))
+"""The shipped linear models: the code targets refuse a non-linear one (tested apart)."""
 
 CC = shutil.which("cc")
 pytestmark = pytest.mark.skipif(CC is None, reason="no C compiler (cc) on this machine")

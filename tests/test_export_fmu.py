@@ -15,7 +15,9 @@ from conftest import assert_user_error, run_cli
 import motoride
 from motoride.errors import ExportError
 from motoride.export.fmu import missing_tools, write_fmu
-from motoride.generated import MODELS
+from motoride.generated import MODELS as SHIPPED
+from motoride.models.loading import generated_module
+from motoride.models.nonlinear import is_nonlinear
 
 fmpy = pytest.importorskip("fmpy")
 from fmpy import read_model_description, simulate_fmu  # noqa: E402
@@ -25,6 +27,9 @@ from fmpy.validation import validate_fmu  # noqa: E402
 if missing_tools():
     pytest.skip(missing_tools(), allow_module_level=True)
 
+MODELS = tuple(n for n in SHIPPED if not is_nonlinear(generated_module(n)))
+"""The shipped linear models: the code targets refuse a non-linear one (tested apart)."""
+
 TOLERANCE = 1e-8
 """Largest difference from the exact solution, as a fraction of the output's peak."""
 
@@ -32,6 +37,7 @@ TOLERANCE = 1e-8
 MODEL_FILE = """\
 import sympy as sp
 from motoride.derivation import Model, Occupant, Output, Parameter, Wheel, d, dynamicsymbols
+
 
 z_u, z_b, z_p = dynamicsymbols("z_u z_b z_p")
 xi = dynamicsymbols("xi")

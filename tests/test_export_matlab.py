@@ -106,19 +106,21 @@ def test_matrices_state_space_and_loads(folder):
 
 @pytest.mark.slow
 def test_table3_from_the_runner(folder):
-    """Table 3 (every castor angle) from motorcycle_simulate's ode45, and its lsim's first-
-    order hold, against motoride's exact solution."""
+    """Table 3 at its first, middle and last castor angle (Octave's ode45 takes about a
+    minute for each) from motorcycle_simulate's ode45, and its lsim's first-order hold,
+    against motoride's exact solution."""
     from motoride.paper.castor import DT, PAPER_READING, T_END, run
     from motoride.paper.tables import CASTOR_DEG
 
-    expected = run(PAPER_READING).table3
+    rows = [0, len(CASTOR_DEG) // 2, len(CASTOR_DEG) - 1]
+    expected = np.asarray(run(PAPER_READING).table3)[rows]
     road = PAPER_READING.road()
     script = [
         f"t = (0:{DT!r}:{T_END!r})';",
         f"w = {road.omega!r}; xi0 = {road.xi_0!r};",
         "rms = zeros(1, 0); held = zeros(1, 0);",
     ]
-    for castor in CASTOR_DEG:
+    for castor in [CASTOR_DEG[i] for i in rows]:
         bike = PAPER_READING.model(castor)
         assert road.rear_input == "paper"  # the rear's phase is its delay, as eq. (18) prints
         delay = float(bike.input_delays(road.speed)[1])

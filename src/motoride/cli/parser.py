@@ -357,7 +357,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--nonlinear",
         action="store_true",
         help="add the non-linear motorcycle beside the linear one (bumps, Tables 2-3; "
-        "about a minute more)",
+        "a few minutes more)",
     )
     p = add("sensitivity", "exact derivatives of metrics with respect to every parameter",
             [model, road, grid, contact, as_json], "design:sensitivity")  # fmt: skip
