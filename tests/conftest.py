@@ -18,6 +18,17 @@ from pathlib import Path
 import pytest
 from hypothesis import settings
 
+from motoride.threads import BLAS_THREADS
+
+# The tests run their small matrices on one BLAS thread, as every command does: tests
+# that reach below the library's own limit (a solution evaluated by hand) would otherwise
+# spin BLAS threads against whatever else the machine runs (20x slower on a busy 2-core
+# machine).  Set before numpy loads; the tests of the default environment start fresh
+# interpreters without these variables.
+for _name in BLAS_THREADS:
+    os.environ.setdefault(_name, "1")
+
+
 settings.register_profile("reproducible", derandomize=True)
 settings.register_profile("explore", derandomize=False)
 settings.load_profile(os.environ.get("MOTORIDE_HYPOTHESIS", "reproducible"))

@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from motoride.errors import SimulationError
 from motoride.solve.excitation import AnalyticExcitation, PiecewiseLinearExcitation
+from motoride.threads import blas_limited
 
 __all__ = [
     "Event",
@@ -327,6 +328,7 @@ class SwitchedSolution:
             base_t, base_z = piece.t, piece.z
         return self.modes[piece.state].propagate(time - base_t, base_z), piece.state
 
+    @blas_limited
     def evaluate(self, times) -> tuple[FloatArray, FloatArray]:
         """State x (..., N) and inputs U (..., P) at any times in [0, t_end] (s)."""
         flat = np.asarray(times, dtype=float).reshape(-1)

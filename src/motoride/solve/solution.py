@@ -292,6 +292,7 @@ class Solution:
         return self.batch_shape + np.shape(times) + (tail,)
 
     @blas_limited
+    @blas_limited
     def evaluate(self, times: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """State and inputs of the continuous solution at any times in [0, t_end].
 
