@@ -203,6 +203,7 @@ class Elements:
         self.hinge_low = tuple(h[1] for h in hinges)
         self.hinge_c, self.hinge_b = stacked(2, (2 * n,)), stacked(3, (2 * n,))
         self.hinge_k, self.hinge_th = stacked(4, ()), stacked(5, ())
+        self.hinge_band = tuple(h[6] for h in hinges)
         self.A = self.A - base_change(model)
         self.count = W + len(self.stops) + H
         self.last: dict[tuple[int, int], float] = {}
@@ -349,10 +350,11 @@ class Elements:
         first = W + len(self.stops)
         for h, low in enumerate(self.hinge_low):
             # Engaged below the threshold (low) or above it: the row is positive until
-            # the signal crosses it.
+            # the signal is the hinge's band past it (a damper's, pieces.RATE_BAND).
             sign = (1.0 if low else -1.0) * (-1.0 if state[first + h] == "engaged" else 1.0)
             th = self.hinge_th[:, h, None]
-            row = np.concatenate([sign * self.hinge_c[:, h], zero, -sign * th], axis=1)
+            offset = self.hinge_band[h] - sign * th
+            row = np.concatenate([sign * self.hinge_c[:, h], zero, offset], axis=1)
             out.append((first + h, row[:, None, :]))
         return out
 

@@ -19,6 +19,16 @@ so the linear model changes by ``c_r - c0`` everywhere (:func:`base_change`) and
 hinge at 0 and one at each knee.  A preloaded spring of stiffness ``k_d = lambda k`` on
 its deflection reaches full extension at ``-d_s - F_p / k_d`` from its static position
 (``d_s`` its static deflection): one hinge there, of the top-out's stiffness.
+
+A damper's hinge changes its piece once the rate is :data:`RATE_BAND` past its
+threshold, on either side (a band of twice that where it keeps the piece it has).  A
+vehicle at rest sits exactly on its bump/rebound threshold, and a road that starts to
+move it (a bump's cosine, whose second derivative jumps) moves every rate away from
+zero only as the third power of time or slower: below the closed form's rounding for
+the first microsecond and far below its curvature bound for milliseconds, so no
+crossing there can be proved or refuted, and the threshold taken exactly makes the
+solver chatter on it or give up.  The force is continuous at every threshold, so the
+band changes it by at most ``|c_b - c_r| RATE_BAND`` at any time.
 """
 
 from __future__ import annotations
@@ -27,7 +37,11 @@ import numpy as np
 
 from motoride.errors import SimulationError
 
-__all__ = ["base_change", "has_pieces", "piecewise"]
+__all__ = ["RATE_BAND", "base_change", "has_pieces", "piecewise"]
+
+RATE_BAND = 1e-7
+"""How far past a damper's threshold its rate goes before the damper changes piece,
+in the deflection's unit per second (m/s): ``|c_b - c_r| * RATE_BAND`` N at most."""
 
 
 def _per_set(model, value) -> np.ndarray:
@@ -74,9 +88,10 @@ def base_change(model) -> np.ndarray:
 
 
 def piecewise(model) -> list[tuple]:
-    """Every hinge of ``model``'s dampers and springs: ``(name, low, c, b, k, s_0)`` with
-    c and b of shape (nb, 2n), k and s_0 (nb,); a damper's hinge whose slope changes by
-    nothing in every set is left out."""
+    """Every hinge of ``model``'s dampers and springs: ``(name, low, c, b, k, s_0, band)``
+    with c and b of shape (nb, 2n), k and s_0 (nb,), band the signal's distance past
+    s_0 at which the hinge switches (:data:`RATE_BAND` for a damper, 0 for a spring); a
+    damper's hinge whose slope changes by nothing in every set is left out."""
     n, nb = model.n, model.size
     minv = None
     out = []
@@ -109,7 +124,8 @@ def piecewise(model) -> list[tuple]:
         c = np.zeros((nb, 2 * n))
         c[:, n:] = G
         for what, low, threshold, k in hinges:
-            out.append((f"{spec.suspension} damper {what}", low, c, b, k, threshold))
+            name = f"{spec.suspension} damper {what}"
+            out.append((name, low, c, b, k, threshold, RATE_BAND))
     for spec in model.springs:
         k, preload, top_out = _values(model, (spec.stiffness, spec.preload, spec.top_out))
         G = _row(model, spec.suspension)
@@ -130,7 +146,7 @@ def piecewise(model) -> list[tuple]:
         b[:, n:] = np.einsum("bij,bj->bi", minv, G)
         c = np.zeros((nb, 2 * n))
         c[:, :n] = G
-        out.append((f"{spec.suspension} spring top-out", False, c, b, top_out, gap))
+        out.append((f"{spec.suspension} spring top-out", False, c, b, top_out, gap, 0.0))
     return out
 
 
