@@ -20,7 +20,7 @@ import time
 
 import common
 from contact import bench_contact, bench_unilateral_batches
-from elements import bench_piecewise_dampers
+from elements import bench_dampers_over_a_bump, bench_piecewise_dampers
 from nonlinear import bench_nonlinear_batch
 from nonlinear_motorcycle import bench_nonlinear_motorcycle
 from optimum import bench_fronts, bench_optimize
@@ -55,6 +55,7 @@ SECTIONS = [
     bench_unilateral_batches,
     bench_nonlinear_batch,
     bench_piecewise_dampers,
+    bench_dampers_over_a_bump,
     bench_time_sensitivity,
     bench_spectral_sensitivity,
     bench_library_threads,
