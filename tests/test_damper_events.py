@@ -182,3 +182,36 @@ def test_a_blow_off_knee_over_a_bump_equals_solve_ivp():
     force, edges = _force(p, "c_s", "c_b", "c_r", "v_k", "c_bb", "c_rb")
     ref = reference(car, road, t_end, [("suspension", "c_s", force, edges, 1)])
     np.testing.assert_allclose(_states(response, car), ref[:, : car.n], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("k", [50, 95, 96])
+def test_an_event_exactly_on_a_sample_gives_that_sample_its_right_limit(k):
+    """x' = v, v' = -v + 1 (v = 1, x = t) until x reaches t[k] exactly, on a sample
+    (t[95] ends the first window), then v' = -v - 1: the sample there is the event's
+    state, not left at zero, and the run goes on past a window's last point."""
+    from motoride.solve import switched
+
+    t = np.arange(201) * 0.01
+    th = float(t[k])
+
+    def matrices(state):
+        A = np.array([[[0.0, 1.0], [0.0, -1.0]]])
+        return A, np.zeros((1, 2, 2)), np.array([[0.0, 1.0 if state == "up" else -1.0]])
+
+    def events(state):  # up: positive until x reaches th; down: never crosses
+        row = [-1.0, 0.0, 0.0, 0.0, th] if state == "up" else [0.0, 0.0, 0.0, 0.0, 1.0]
+        return [(0, np.array([[row]]))]
+
+    system = switched.System(
+        matrices,
+        events,
+        lambda state: np.array([[[1.0, 0.0, 0.0, 0.0, 0.0]]]),
+        lambda b, state, element, time: "down",
+        np.array([[0.0, 1.0]]),
+        ["up"],
+    )
+    out = switched.run(system, Bump(height=0.01).excitation((0.0,)), t, [{"max"}], record=True)
+    assert [e[0] for e in out.events[0]] == [th]
+    s = np.maximum(t - th, 0.0)
+    want = np.where(t <= th, t, th - s + 2.0 * (1.0 - np.exp(-s)))
+    np.testing.assert_allclose(out.states[0, :, 0], want, rtol=0, atol=1e-12)

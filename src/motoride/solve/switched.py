@@ -174,8 +174,31 @@ class _Solver:
             switching = np.flatnonzero(~quiet)
             switched = switched or bool(switching.size)
             pending = self._switch(idx, switching, time[switching], element[switching], window, a)
+            self._at_restart(pending, whole, out)
+            # A member restarted at the window's last point has no point left in it.
+            pending = pending[self.t_ref[pending] < whole.points[-1]]
         self.reducer.add(out, whole.lo, whole.hi)
         return switched
+
+    def _at_restart(self, members, whole: Window, out) -> None:
+        """The outputs (and states) of members restarted exactly at a sample, there: the
+        right limits.  No window after the restart holds that sample (its points are
+        those after the restart), and the one before it stops short of it."""
+        samples = whole.samples
+        if not members.size or not samples.size:
+            return
+        t_on = self.t_ref[members]
+        at = np.minimum(np.searchsorted(samples, t_on), samples.size - 1)
+        exact = samples[at] == t_on
+        if not exact.any():
+            return
+        b, at, t_on = members[exact], at[exact], t_on[exact]
+        a_on = self.a_ref[b]
+        out[b, :, at] = self.batch.rows(b, self.rows_out, t_on[:, None], a_on[:, None, :])[0][
+            ..., 0
+        ]
+        if self.record:
+            self.states_at[b, whole.lo + at] = self.batch.state(b, t_on, a_on)
 
     def _record(self, idx, window, a, keep) -> None:
         """The states at the window's samples of each member's current piece."""
