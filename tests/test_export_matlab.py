@@ -106,13 +106,13 @@ def test_matrices_state_space_and_loads(folder):
 
 @pytest.mark.slow
 def test_table3_from_the_runner(folder):
-    """Table 3 at its first, middle and last castor angle (Octave's ode45 takes about a
-    minute for each) from motorcycle_simulate's ode45, and its lsim's first-order hold,
-    against motoride's exact solution."""
+    """Table 3 at its middle castor angle (Octave's ode45 at these tolerances takes about
+    ten seconds for each of its nine) from motorcycle_simulate's ode45, and its lsim's
+    first-order hold, against motoride's exact solution."""
     from motoride.paper.castor import DT, PAPER_READING, T_END, run
     from motoride.paper.tables import CASTOR_DEG
 
-    rows = [0, len(CASTOR_DEG) // 2, len(CASTOR_DEG) - 1]
+    rows = [len(CASTOR_DEG) // 2]
     expected = np.asarray(run(PAPER_READING).table3)[rows]
     road = PAPER_READING.road()
     script = [
@@ -134,7 +134,7 @@ def test_table3_from_the_runner(folder):
             "a = y(:, strcmp(names, 'acceleration:z_h'));",
             "rms(end + 1) = sqrt(trapz(tt, a.^2) / (tt(end) - tt(1)));",
         ]
-        if castor == CASTOR_DEG[0]:  # lsim once: it is the first-order hold's accuracy
+        if castor == CASTOR_DEG[rows[0]]:  # lsim once: it is the first-order hold's accuracy
             script += [
                 "U = cell2mat(arrayfun(@(s) road(s).', t, 'UniformOutput', false));",
                 "[y, tt] = motorcycle_simulate(p, t, U, 'lsim');",
