@@ -80,22 +80,57 @@ the equations and a damping at rest that is the mean of the two, so it is not
 offered: the coefficients here are the paper's, in both directions.
 """
 
+from dataclasses import replace
+
 import sympy as sp
 
 from motoride.derivation import Model, Occupant, Output, Parameter, Wheel, d, dynamicsymbols
+from motoride.derivation.models import motorcycle
+from motoride.derivation.models.motorcycle import (
+    I_yg,
+    a,
+    b,
+    c_1,
+    c_h,
+    c_sr,
+    c_tf,
+    c_tr,
+    c_v,
+    castor_deg,
+    k_1,
+    k_h,
+    k_sr,
+    k_tf,
+    k_tr,
+    k_v,
+    m_h,
+    m_s,
+    m_usf,
+    m_usr,
+    m_v,
+    x_v,
+)
 
 z_usf, z_usr, z_v, z_s, theta, z_h = dynamicsymbols("z_usf z_usr z_v z_s theta z_h")
 xi_f, xi_r = dynamicsymbols("xi_f xi_r")
 
-(m_usf, m_usr, m_s, m_v, I_yg, k_1, c_1, castor_deg, k_sr, c_sr, a, b) = sp.symbols(
-    "m_usf m_usr m_s m_v I_yg k_1 c_1 castor_deg k_sr c_sr a b", positive=True
+# Table 1 and the seat's place are declared once, in motorcycle.py (symbol, unit, default,
+# meaning), so that the two models cannot disagree; here two meanings say what the same
+# number is in this model.
+_LINEAR = {parameter.symbol: parameter for parameter in motorcycle.MODEL.parameters}
+_AS_HERE = {
+    m_usf: "front unsprung mass, vertical equivalent (Table 1)",
+    k_sr: "rear wheel rate at the static sag (Table 1)",
+}
+TABLE_1 = tuple(
+    replace(_LINEAR[s], meaning=_AS_HERE.get(s, _LINEAR[s].meaning))
+    for s in (m_usf, m_usr, m_s, m_v, I_yg, k_1, c_1, castor_deg, k_sr, c_sr, a, b)
+    + (k_tf, k_tr, c_tf, c_tr, k_v, c_v, m_h, k_h, c_h, x_v)
 )
-k_tf, k_tr, c_tf, c_tr, k_v, c_v, m_h, k_h, c_h = sp.symbols(
-    "k_tf k_tr c_tf c_tr k_v c_v m_h k_h c_h", positive=True
-)
+"""The motorcycle's parameters this model shares with ``motorcycle``, in its order."""
+
 g, travel_sr = sp.symbols("g travel_sr", positive=True)
 progression_sr = sp.Symbol("progression_sr", nonnegative=True)
-x_v = sp.Symbol("x_v", real=True)
 eps = sp.Symbol("varepsilon", positive=True)
 W_v, W_h, W_f, W_r, F_1 = sp.symbols("W_v W_h W_f W_r F_1", real=True)
 
@@ -168,40 +203,7 @@ MODEL = Model(
     ),
     input_positions=(a, -b),
     parameters=(
-        Parameter(m_usf, "mass", 18.0, "front unsprung mass, vertical equivalent (Table 1)"),
-        Parameter(m_usr, "mass", 20.0, "rear unsprung mass (Table 1)"),
-        Parameter(m_s, "mass", 192.0, "sprung mass (Table 1)"),
-        Parameter(m_v, "mass", 5.0, "mass of the seat (Table 1)"),
-        Parameter(I_yg, "inertia", 63.125, "sprung body pitch moment of inertia (Table 1)"),
-        Parameter(k_1, "stiffness", 18000.0, "front fork stiffness along the fork (Table 1)"),
-        Parameter(c_1, "damping", 800.0, "front fork damping along the fork (Table 1)"),
-        Parameter(
-            castor_deg,
-            "angle_deg",
-            27.0,
-            "castor angle of the fork (the paper's case; its study spans 27-35)",
-            latex=r"\varepsilon_{\deg}",
-        ),
-        Parameter(k_sr, "stiffness", 30000.0, "rear wheel rate at the static sag (Table 1)"),
-        Parameter(c_sr, "damping", 1490.0, "rear suspension vertical damping (Table 1)"),
-        Parameter(a, "length", 0.755, "centre of mass to front axle (Table 1)"),
-        Parameter(b, "length", 0.755, "centre of mass to rear axle (Table 1)"),
-        Parameter(k_tf, "stiffness", 130000.0, "front tyre stiffness (Table 1)"),
-        Parameter(k_tr, "stiffness", 141000.0, "rear tyre stiffness (Table 1)"),
-        Parameter(c_tf, "damping", 0.0, "front tyre damping (0: the paper's assumption)"),
-        Parameter(c_tr, "damping", 0.0, "rear tyre damping (0: the paper's assumption)"),
-        Parameter(k_v, "stiffness", 15000.0, "seat stiffness (Table 1)"),
-        Parameter(c_v, "damping", 200.0, "seat damping (Table 1)"),
-        Parameter(m_h, "mass", 70.0, "rider mass (Table 1)"),
-        Parameter(k_h, "stiffness", 390000.0, "rider stiffness (Table 1)"),
-        Parameter(c_h, "damping", 4224.0, "rider damping (Table 1)"),
-        Parameter(
-            x_v,
-            "position",
-            -0.25,
-            "seat position ahead of the centre of mass (Table 1's l = 0.25 m, "
-            "behind the centre of mass as the printed matrices (16) place it)",
-        ),
+        *TABLE_1,
         Parameter(g, "acceleration", 9.81, "acceleration of gravity"),
         Parameter(
             progression_sr,
