@@ -13,13 +13,22 @@ __all__ = ["export"]
 
 def export(args: argparse.Namespace) -> int:
     from motoride.export import write_code, write_fmu
+    from motoride.export.fmu_description import VERSION
 
+    if args.fmi_version is not None and args.to != "fmu":
+        raise ExportError(f"--fmi-version is not allowed with --to {args.to}: it is for --to fmu")
     if args.to == "control":
         result = _control(args)
     else:
         _refuse_system_options(args)
         if args.to == "fmu":
-            result = write_fmu(args.model, args.out, force=args.force, timeout=args.timeout)
+            result = write_fmu(
+                args.model,
+                args.out,
+                force=args.force,
+                timeout=args.timeout,
+                fmi_version=VERSION if args.fmi_version is None else args.fmi_version,
+            )
         else:
             result = write_code(
                 args.model, args.to, args.out, force=args.force, timeout=args.timeout

@@ -240,6 +240,7 @@ class _Version(argparse.Action):
 def build_parser() -> argparse.ArgumentParser:
     """The ``motoride`` command's parser, every subcommand with its options."""
     from motoride.export.code import EXPORTS as EXPORT_TARGETS
+    from motoride.export.fmu_description import VERSIONS as FMI_VERSIONS
     from motoride.export.systems import INPUTS as SYSTEM_INPUTS
     from motoride.export.systems import PADE_ORDER
     from motoride.roads.options import KINDS
@@ -344,6 +345,11 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         metavar="N",
         help=f"--inputs track: order of each delay's Pade approximant (default {PADE_ORDER})",
+    )
+    p.add_argument(
+        "--fmi-version",
+        choices=FMI_VERSIONS,
+        help="--to fmu: the FMI standard the FMU follows (default 2.0)",
     )
     p.add_argument(
         "--timeout",

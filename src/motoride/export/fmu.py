@@ -1,12 +1,12 @@
 """The FMI target: a linear model as an FMU, Model Exchange and Co-Simulation in one.
 
-:func:`write_fmu` writes ``<name>.fmu`` for FMI 2.0 (what ``motoride export --to fmu``
-writes) or FMI 3.0: ``modelDescription.xml`` (:mod:`.fmu_description`), the C sources
-(``sources/``: the model's C target, its glue ``model.h``, the model's core
-``fmu_core.h`` and the FMI functions over it, ``fmi2.c`` or ``fmi3.c``) and the shared
-library built from them with the system C compiler for this platform
-(``binaries/linux64/<name>.so``; ``binaries/x86_64-linux`` for FMI 3.0), against the FMI
-headers fmpy ships.
+:func:`write_fmu` writes ``<name>.fmu`` for FMI 2.0 (the default) or FMI 3.0 (what
+``motoride export --to fmu --fmi-version 3.0`` calls): ``modelDescription.xml``
+(:mod:`.fmu_description`), the C sources (``sources/``: the model's C target, its glue
+``model.h``, the model's core ``fmu_core.h`` and the FMI functions over it, ``fmi2.c`` or
+``fmi3.c``) and the shared library built from them with the system C compiler for this
+platform (``binaries/linux64/<name>.so``; ``binaries/x86_64-linux`` for FMI 3.0), against
+the FMI headers fmpy ships.
 
 The FMU's variables, in value-reference order:
 
@@ -50,6 +50,7 @@ from pathlib import Path
 from motoride.errors import ExportError, check_choice, optional_import
 from motoride.export.code import write_code
 from motoride.export.fmu_description import (
+    VERSION,
     VERSIONS,
     identifier,
     model_description,
@@ -190,7 +191,7 @@ model's core and the layer of that version over it, the C file last."""
 
 
 def fmu_files(
-    model: LinearModel, c_files: dict[str, str], fmi_version: str = "2.0"
+    model: LinearModel, c_files: dict[str, str], fmi_version: str = VERSION
 ) -> dict[str, str]:
     """The text files of the FMU of ``model`` by their path in it: modelDescription.xml
     and ``sources/`` (the C target's ``c_files``, ``model.h`` and the :data:`LAYERS`)."""
@@ -214,7 +215,7 @@ def fmu_files(
 
 
 def build(
-    model: LinearModel, c_files: dict[str, str], fmi_version: str = "2.0"
+    model: LinearModel, c_files: dict[str, str], fmi_version: str = VERSION
 ) -> dict[str, bytes]:
     """Every file of the FMU of ``model`` by its path in it, the shared library compiled.
 
@@ -286,7 +287,7 @@ def build_fmu(
     c_files: dict[str, str],
     *,
     overwrite: bool = False,
-    fmi_version: str = "2.0",
+    fmi_version: str = VERSION,
 ) -> Path:
     """Build the FMU of ``model`` from its C target and write it to ``path`` atomically.
 
@@ -310,7 +311,7 @@ def write_fmu(
     *,
     force: bool = False,
     timeout: float | str | None = None,
-    fmi_version: str = "2.0",
+    fmi_version: str = VERSION,
 ) -> dict:
     """Write ``<model>.fmu`` into ``out_dir`` (made if missing): what ``motoride export
     MODEL --to fmu`` does.
@@ -326,7 +327,8 @@ def write_fmu(
     timeout
         How long the model file may run, s, when its C code is derived.
     fmi_version : {"2.0", "3.0"}
-        The FMI standard it follows (``motoride export`` writes 2.0).
+        The FMI standard it follows (``motoride export --fmi-version``; default
+        :data:`~motoride.export.fmu_description.VERSION`, 2.0).
 
     Returns
     -------

@@ -18,6 +18,7 @@ from motoride.errors import ExportError
 from motoride.models.linear import LinearModel
 
 __all__ = [
+    "VERSION",
     "VERSIONS",
     "Variable",
     "identifier",
@@ -28,6 +29,9 @@ __all__ = [
 
 VERSIONS = ("2.0", "3.0")
 """The FMI versions an FMU is written for."""
+
+VERSION = "2.0"
+"""The FMI version written unless another is asked for (Python and ``motoride export``)."""
 
 
 @dataclass(frozen=True)
