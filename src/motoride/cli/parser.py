@@ -240,6 +240,7 @@ class _Version(argparse.Action):
 def build_parser() -> argparse.ArgumentParser:
     """The ``motoride`` command's parser, every subcommand with its options."""
     from motoride.export.code import EXPORTS as EXPORT_TARGETS
+    from motoride.export.fmu_description import VERSION as FMI_VERSION
     from motoride.export.fmu_description import VERSIONS as FMI_VERSIONS
     from motoride.export.systems import INPUTS as SYSTEM_INPUTS
     from motoride.export.systems import PADE_ORDER
@@ -349,7 +350,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--fmi-version",
         choices=FMI_VERSIONS,
-        help="--to fmu: the FMI standard the FMU follows (default 2.0)",
+        help=f"--to fmu: the FMI standard the FMU follows (default {FMI_VERSION})",
     )
     p.add_argument(
         "--timeout",
