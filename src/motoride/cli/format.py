@@ -68,21 +68,20 @@ def flush() -> None:
 
 def number(value: float, digits: int = 6) -> str:
     """``value`` in ``digits`` significant digits, never ``-0``; NaN and inf refused."""
-    x = float(value)
-    if not math.isfinite(x):
-        raise MotorideError(f"a result is {x}, which motoride does not print: please report it")
-    text = f"{x:.{digits}g}"
-    if text.startswith("-") and float(text) == 0.0:
-        text = text[1:]
-    return text
+    return _printed(value, f".{digits}g")
 
 
 def fixed(value: float, decimals: int = 4) -> str:
     """``value`` with ``decimals`` decimals, never ``-0.0000``; NaN and inf refused."""
+    return _printed(value, f".{decimals}f")
+
+
+def _printed(value: float, spec: str) -> str:
+    """``value`` in the format ``spec``, without the sign of a zero it rounds to."""
     x = float(value)
     if not math.isfinite(x):
         raise MotorideError(f"a result is {x}, which motoride does not print: please report it")
-    text = f"{x:.{decimals}f}"
+    text = format(x, spec)
     if text.startswith("-") and float(text) == 0.0:
         text = text[1:]
     return text
