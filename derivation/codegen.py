@@ -247,17 +247,28 @@ def _derive_loaded(file: Path, model: Model, source: bytes, out_dir, force: bool
             "(use --force to replace it, or derive into another folder with --out)"
         )
     try:
-        # Where the module finds its source again: the model file's path from its folder.
-        source_name = os.path.relpath(file.resolve(), folder.resolve())
-    except ValueError:  # another drive
-        source_name = str(file.resolve())
-    try:
-        result = generate(model, source_name, source)
+        result = generate(model, _source_name(file, folder), source)
     except (ModelSpecError, DerivationError) as error:
         raise ModelFileError(f"{file}: {error}") from None
     texts = {"module": result.module, "tex": result.tex, "markdown": result.markdown}
+    _write_all(folder, targets, texts, force)
+    return {"model": model.name, "written": {k: str(v) for k, v in targets.items()}}
+
+
+def _source_name(file: Path, folder: Path) -> str:
+    """Where a module written into ``folder`` finds its model file again: the file's path
+    from that folder (its absolute path when it is on another drive)."""
     try:
-        folder.mkdir(exist_ok=True)
+        return os.path.relpath(file.resolve(), folder.resolve())
+    except ValueError:  # another drive
+        return str(file.resolve())
+
+
+def _write_all(folder: Path, targets: dict, texts: dict, force: bool) -> None:
+    """Make ``folder`` if missing and write ``texts[key]`` to ``targets[key]``, each
+    atomically; a file that exists is replaced only with ``force``."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise ModelFileError(f"--out {folder}: cannot be made ({error.strerror})") from None
     try:
@@ -265,7 +276,6 @@ def _derive_loaded(file: Path, model: Model, source: bytes, out_dir, force: bool
             files.write(target, texts[key], overwrite=force, option="--out")
     except FileError as error:
         raise ModelFileError(str(error)) from None
-    return {"model": model.name, "written": {k: str(v) for k, v in targets.items()}}
 
 
 def derive_target(
@@ -288,10 +298,7 @@ def derive_target(
     if file.resolve().parent == (PACKAGE / "models").resolve():
         source_name = f"derivation/models/{file.name}"  # a shipped model, named as its module does
     else:
-        try:
-            source_name = os.path.relpath(file.resolve(), folder.resolve())
-        except ValueError:  # another drive
-            source_name = str(file.resolve())
+        source_name = _source_name(file, folder)
     try:
         texts = generate_target(target, model, source_name, source)
     except (ModelSpecError, DerivationError) as error:
@@ -303,15 +310,7 @@ def derive_target(
                 f"{target_path} exists: not overwritten (use --force to replace it, or "
                 "export into another folder with --out)"
             )
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise ModelFileError(f"--out {folder}: cannot be made ({error.strerror})") from None
-    try:
-        for name, target_path in targets.items():
-            files.write(target_path, texts[name], overwrite=force, option="--out")
-    except FileError as error:
-        raise ModelFileError(str(error)) from None
+    _write_all(folder, targets, texts, force)
     return {
         "model": model.name,
         "target": target,
