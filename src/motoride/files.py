@@ -93,15 +93,8 @@ def target(
     if not folder.is_dir():
         what = "is not a folder" if folder.exists() else "does not exist"
         raise FileError(f"{option} {text}: folder {folder} {what}")
-    try:
-        info = os.lstat(file)
-    except FileNotFoundError:
-        info = None
-    except OSError as error:
-        raise FileError(f"{option} {text}: cannot be checked ({error.strerror})") from None
+    info = _not_a_link(file, option, text)
     if info is not None:
-        if stat.S_ISLNK(info.st_mode):
-            raise FileError(f"{option} {text} is a link: links are not written through")
         if stat.S_ISDIR(info.st_mode):
             raise FileError(f"{option} {text} is a folder: give a file name")
         if not stat.S_ISREG(info.st_mode):
@@ -111,6 +104,20 @@ def target(
     if not os.access(folder, os.W_OK | os.X_OK):
         raise FileError(f"{option} {text}: cannot write in folder {folder}")
     return file
+
+
+def _not_a_link(path: Path, option: str, text: str) -> os.stat_result | None:
+    """What is at ``path`` (not followed), None for nothing; a link is refused, since
+    links are never written through."""
+    try:
+        info = os.lstat(path)
+    except FileNotFoundError:
+        return None
+    except OSError as error:
+        raise FileError(f"{option} {text}: cannot be checked ({error.strerror})") from None
+    if stat.S_ISLNK(info.st_mode):
+        raise FileError(f"{option} {text} is a link: links are not written through")
+    return info
 
 
 @contextlib.contextmanager
@@ -249,15 +256,8 @@ def folder_target(
     if not parent.is_dir():
         what = "is not a folder" if parent.exists() else "does not exist"
         raise FileError(f"{option} {text}: {parent} {what}")
-    try:
-        info = os.lstat(folder)
-    except FileNotFoundError:
-        info = None
-    except OSError as error:
-        raise FileError(f"{option} {text}: cannot be checked ({error.strerror})") from None
+    info = _not_a_link(folder, option, text)
     if info is not None:
-        if stat.S_ISLNK(info.st_mode):
-            raise FileError(f"{option} {text} is a link: links are not written through")
         if not stat.S_ISDIR(info.st_mode):
             raise FileError(f"{option} {text} is a file: give a folder")
         if any(folder.iterdir()) and not replace_if(folder):
