@@ -196,30 +196,9 @@ def model_description(model: LinearModel, guid: str, sources: Sequence[str] = ("
         *_common(units),
     ]
     for vr, v in enumerate(listed):
-        attributes = [
-            f"name={quoteattr(v.name)}",
-            f'valueReference="{vr}"',
-            f"description={quoteattr(v.description)}",
-            f'causality="{v.causality}"',
-            f'variability="{v.variability}"',
-        ]
-        if v.initial is not None:
-            attributes.append(f'initial="{v.initial}"')
-        real = []
-        if v.unit:
-            real.append(f"unit={quoteattr(v.unit)}")
-        if v.start is not None:
-            real.append(f'start="{_number(v.start)}"')
-        if v.derivative is not None:
-            real.append(f'derivative="{v.derivative}"')
-        if v.bounds is not None:
-            lower, upper = v.bounds
-            if math.isfinite(lower):
-                real.append(f'min="{_number(lower)}"')
-            if math.isfinite(upper):
-                real.append(f'max="{_number(upper)}"')
+        real = _value_attributes(v, v.derivative)  # the state's index (from 1)
         lines.append(f"    <!-- index {vr + 1} -->")
-        lines.append(f"    <ScalarVariable {' '.join(attributes)}>")
+        lines.append(f"    <ScalarVariable {' '.join(_attributes(vr, v))}>")
         lines.append(f"      <Real {' '.join(real)}/>".replace(" />", "/>"))
         lines.append("    </ScalarVariable>")
     lines.append("  </ModelVariables>")
@@ -243,6 +222,40 @@ def model_description(model: LinearModel, guid: str, sources: Sequence[str] = ("
     lines.append("  </ModelStructure>")
     lines.append("</fmiModelDescription>")
     return "\n".join(lines) + "\n"
+
+
+def _attributes(vr: int, v: Variable) -> list[str]:
+    """A variable's name, value reference, description, causality, variability and
+    initial, as either version writes them."""
+    attributes = [
+        f"name={quoteattr(v.name)}",
+        f'valueReference="{vr}"',
+        f"description={quoteattr(v.description)}",
+        f'causality="{v.causality}"',
+        f'variability="{v.variability}"',
+    ]
+    if v.initial is not None:
+        attributes.append(f'initial="{v.initial}"')
+    return attributes
+
+
+def _value_attributes(v: Variable, derivative: int | None) -> list[str]:
+    """A real variable's unit, start, ``derivative`` (the state it is the derivative of,
+    as the version names it) and bounds."""
+    attributes = []
+    if v.unit:
+        attributes.append(f"unit={quoteattr(v.unit)}")
+    if v.start is not None:
+        attributes.append(f'start="{_number(v.start)}"')
+    if derivative is not None:
+        attributes.append(f'derivative="{derivative}"')
+    if v.bounds is not None:
+        lower, upper = v.bounds
+        if math.isfinite(lower):
+            attributes.append(f'min="{_number(lower)}"')
+        if math.isfinite(upper):
+            attributes.append(f'max="{_number(upper)}"')
+    return attributes
 
 
 def _common(units: Sequence[str]) -> list[str]:
@@ -284,27 +297,8 @@ def model_description_3(model: LinearModel, guid: str) -> str:
         *_common(units),
     ]
     for vr, v in enumerate(listed):
-        attributes = [
-            f"name={quoteattr(v.name)}",
-            f'valueReference="{vr}"',
-            f"description={quoteattr(v.description)}",
-            f'causality="{v.causality}"',
-            f'variability="{v.variability}"',
-        ]
-        if v.initial is not None:
-            attributes.append(f'initial="{v.initial}"')
-        if v.unit:
-            attributes.append(f"unit={quoteattr(v.unit)}")
-        if v.start is not None:
-            attributes.append(f'start="{_number(v.start)}"')
-        if v.derivative is not None:
-            attributes.append(f'derivative="{v.derivative - 1}"')  # the state's reference
-        if v.bounds is not None:
-            lower, upper = v.bounds
-            if math.isfinite(lower):
-                attributes.append(f'min="{_number(lower)}"')
-            if math.isfinite(upper):
-                attributes.append(f'max="{_number(upper)}"')
+        state = None if v.derivative is None else v.derivative - 1  # the state's reference
+        attributes = _attributes(vr, v) + _value_attributes(v, state)
         lines.append(f"    <Float64 {' '.join(attributes)}/>")
     lines.append(
         f'    <Float64 name="time" valueReference="{len(listed)}" causality="independent"'
