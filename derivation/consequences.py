@@ -44,14 +44,20 @@ def _numeric(equations: dict[str, sp.Expr]):
     """M, C, K, K_u, C_u of a set of equations at Table 1's values, castor 27 degrees."""
     import numpy as np
 
-    eps = sp.pi * 27 / 180
+    from .models import load
+
+    # Table 1 as the motorcycle model declares it, exactly (0.755 as 151/200).
+    table = {p.name: sp.Rational(repr(p.default)) for p in load("motorcycle").parameters}
+    eps = sp.pi * table["castor_deg"] / 180
     values = {
-        P.m_usf: 18, P.m_usr: 20, P.m_s: 192, P.m_v: 5, P.I_yg: sp.Rational(63125, 1000),
-        P.k_sf: 18000 / sp.cos(eps) ** 2, P.c_sf: 800 / sp.cos(eps) ** 2, P.k_sr: 30000,
-        P.c_sr: 1490, P.a: sp.Rational(755, 1000), P.b: sp.Rational(755, 1000), P.k_tf: 130000,
-        P.k_tr: 141000, P.c_tf: 0, P.c_tr: 0, P.k_v: 15000, P.c_v: 200, P.m_h: 70,
-        P.k_h: 390000, P.c_h: 4224, P.l: sp.Rational(1, 4),
-    }  # fmt: skip
+        symbol: table[symbol.name]
+        for symbol in (P.m_usf, P.m_usr, P.m_s, P.m_v, P.I_yg, P.k_sr, P.c_sr, P.a, P.b)
+        + (P.k_tf, P.k_tr, P.c_tf, P.c_tr, P.k_v, P.c_v, P.m_h, P.k_h, P.c_h)
+    } | {
+        P.k_sf: table["k_1"] / sp.cos(eps) ** 2,  # eq. (1)
+        P.c_sf: table["c_1"] / sp.cos(eps) ** 2,
+        P.l: -table["x_v"],  # the printed matrices' seat, l behind the centre of mass
+    }
     mats = matrices_of(equations)
     rows_u = []
     for eq in equations.values():
