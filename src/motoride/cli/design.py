@@ -8,7 +8,7 @@ from pathlib import Path
 
 from motoride import files, plots
 from motoride.cli.format import emit, emit_json, number, table
-from motoride.cli.inputs import model_from_args, road_from_args, stops_from_args
+from motoride.cli.inputs import drive_from_args, model_from_args, road_from_args
 from motoride.design.optimum import optimize as solve
 from motoride.design.sensitivities import free_parameters
 from motoride.design.sensitivities import sensitivity as compute
@@ -42,18 +42,7 @@ def sensitivity(args: argparse.Namespace) -> int:
     metrics = args.metrics or _default_metrics(model, spectral)
     free = args.free or free_parameters(model)
     with Progress("sensitivity", len(free), "parameter", quiet=args.quiet) as progress:
-        result = compute(
-            model,
-            road,
-            metrics,
-            free,
-            t_end=args.t_end,
-            dt=args.dt,
-            contact=args.contact,
-            stops=stops_from_args(args),
-            min_flight=args.min_flight,
-            progress=progress,
-        )
+        result = compute(model, road, metrics, free, progress=progress, **drive_from_args(args))
     if args.json:
         emit_json(
             {

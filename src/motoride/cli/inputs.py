@@ -13,7 +13,13 @@ import os
 from motoride.cli.parser import road_flag
 from motoride.errors import MotorideError, shown
 
-__all__ = ["checked_outputs", "model_from_args", "road_from_args", "stops_from_args"]
+__all__ = [
+    "checked_outputs",
+    "drive_from_args",
+    "model_from_args",
+    "road_from_args",
+    "stops_from_args",
+]
 
 
 def _parse_assignment(text: str) -> tuple[str, float]:
@@ -78,6 +84,18 @@ def stops_from_args(args: argparse.Namespace):
     if any(s.strip().lower() == "none" for s in stops):
         raise MotorideError("--stop none is not allowed with other stops: give one or the other")
     return stops
+
+
+def drive_from_args(args: argparse.Namespace) -> dict:
+    """The time grid and contact options (``--t-end``, ``--dt``, ``--contact``, ``--stop``,
+    ``--min-flight``) as the drive path's keyword arguments (``t_end`` and ``dt`` in s)."""
+    return {
+        "t_end": args.t_end,
+        "dt": args.dt,
+        "contact": args.contact,
+        "stops": stops_from_args(args),
+        "min_flight": args.min_flight,
+    }
 
 
 def checked_outputs(args: argparse.Namespace) -> None:

@@ -7,7 +7,7 @@ import argparse
 
 from motoride import plots
 from motoride.cli.format import emit, emit_json, fixed, number, table
-from motoride.cli.inputs import checked_outputs, model_from_args, road_from_args, stops_from_args
+from motoride.cli.inputs import checked_outputs, drive_from_args, model_from_args, road_from_args
 from motoride.comfort import (
     BASIC_METHOD_CREST_FACTOR,
     MTVV_RATIO_LIMIT,
@@ -28,15 +28,7 @@ def _simulation(args: argparse.Namespace):
     bike = model_from_args(args)
     checked_outputs(args)
     road = road_from_args(args)
-    response = simulate(
-        bike,
-        road,
-        t_end=args.t_end,
-        dt=args.dt,
-        contact=args.contact,
-        stops=stops_from_args(args),
-        min_flight=args.min_flight,
-    )
+    response = simulate(bike, road, **drive_from_args(args))
     return bike, road, response
 
 
