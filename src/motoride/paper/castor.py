@@ -88,7 +88,8 @@ class Reading:
             "x_v": SEAT_POSITIONS[self.seat],
         }
         if self.rear_reduced:
-            k_sr, c_sr = rear_equivalent(30000.0, 1490.0, GAMMA_DEG)
+            listed = make_model("motorcycle").parameters  # Table 1's k_sr and c_sr
+            k_sr, c_sr = rear_equivalent(float(listed["k_sr"]), float(listed["c_sr"]), GAMMA_DEG)
             overrides.update(k_sr=k_sr, c_sr=c_sr)
         return make_model("motorcycle", **overrides)
 
