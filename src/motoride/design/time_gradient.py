@@ -105,8 +105,8 @@ def time_gradient(run, names, parameters, progress=None):
             peaks[(j, kind)] = (float(value[0, q]), float(time[0, q]), float(signed[0, q]))
     mtvv = {order.index(m.channels[0][:2]) for m in metrics if m.kind == "mtvv"}
     stats = _channel_stats(order, y, t, weights, mtvv)
-    values, units = _metric_values(model, metrics, order, y, stats, peaks)
-    linear = _Functionals(metrics, order, y, t, weights, stats, peaks, values)
+    values, units, plain = _metric_values(model, metrics, order, y, stats, peaks)
+    linear = _Functionals(metrics, order, y, t, weights, stats, peaks, values, plain)
     derivatives = [model.derivative(parameter) for parameter in parameters]
     chunks = [base.derivative(d).chunk(0, 1) for d in derivatives]
     dA, dB, dC, dD = (np.concatenate(part) for part in zip(*chunks, strict=True))
@@ -286,7 +286,8 @@ def _channel_stats(order, y, t, weights, mtvv=()):
 
 
 def _metric_values(model, metrics, order, y, stats, peaks):
-    values, units = {}, {}
+    """Each metric's value and unit, and its value before any ratio to a static value."""
+    values, units, plain = {}, {}, {}
     for metric in metrics:
         output, weighting, reduction = metric.channels[0]
         j = order.index((output, weighting))
@@ -305,7 +306,7 @@ def _metric_values(model, metrics, order, y, stats, peaks):
                     f"metric {metric.name!r} is undefined here: the signal is 0 throughout "
                     "(a crest factor is its peak over its r.m.s.)"
                 )
-            value = abs(float(y[j][st["sample"]])) / math.sqrt(st["ms"])
+            value = st["sample_value"] / math.sqrt(st["ms"])
         elif metric.kind == "a_v":
             value = math.sqrt(sum(
                 k**2 * stats[order.index((o, w))]["ms"]
@@ -316,11 +317,12 @@ def _metric_values(model, metrics, order, y, stats, peaks):
             value = peaks[(j, "min")][0] + float(static[0])
         else:
             raise MetricError(f"metric {metric.name!r} has no derivative")
+        plain[metric.name] = float(value)
         if metric.ratio is not None:
             value = metric.ratio.apply(value, float(metric.ratio.static(model)[0]))
         values[metric.name] = float(value)
         units[metric.name] = metric.unit
-    return values, units
+    return values, units, plain
 
 
 class _Functionals:
@@ -334,10 +336,10 @@ class _Functionals:
     its derivative is the derivative of y there).
     """
 
-    def __init__(self, metrics, order, y, t, weights, stats, peaks, values):
+    def __init__(self, metrics, order, y, t, weights, stats, peaks, values, plain):
         duration = t[-1] - t[0]
-        self.metrics, self.order, self.stats, self.peaks, self.values = (
-            metrics, order, stats, peaks, values,
+        self.metrics, self.order, self.stats, self.peaks, self.values, self.plain = (
+            metrics, order, stats, peaks, values, plain,
         )  # fmt: skip
         self.keys = list(peaks)
         self.point_times = np.array([peaks[key][1] for key in self.keys], dtype=float)
@@ -395,28 +397,19 @@ class _Functionals:
                 # differentiable there: undefined, which the caller reports as such.
                 out[metric.name] = math.nan
                 continue
-            st = self.stats[j]
             g = float(np.sum(grid[lo:hi]))
+            # The metric before its ratio (its value, as _metric_values worked it out).
+            base = self.plain[metric.name]
             if metric.kind in ("peak", "max", "min"):
                 key = (j, kinds[metric.kind])
                 signed = self.peaks[key][2]
                 sign = math.copysign(1.0, signed) if metric.kind == "peak" else 1.0
                 g = sign * float(points[self.keys.index(key)])
-                base = self.peaks[key][0]
-            elif metric.kind in ("rms", "a_w"):
-                base = math.sqrt(st["ms"])
-            elif metric.kind == "vdv":
-                base = st["fourth"] ** 0.25
-            elif metric.kind == "mtvv":
-                base = st["mtvv"]
-            elif metric.kind == "crest":
-                base = st["sample_value"] / math.sqrt(st["ms"])
-            elif metric.kind == "a_v":
+            elif metric.kind in ("a_v", "min_load"):
                 base = self.values[metric.name]
-            else:  # min_load
-                g = float(points[self.keys.index((j, "min"))])
-                g += float(np.reshape(d.static_loads()[metric.wheel], -1)[0])
-                base = self.values[metric.name]
+                if metric.kind == "min_load":
+                    g = float(points[self.keys.index((j, "min"))])
+                    g += float(np.reshape(d.static_loads()[metric.wheel], -1)[0])
             if metric.ratio is not None:
                 static = float(metric.ratio.static(model)[0])
                 d_static = float(metric.ratio.d_static(d)[0])
