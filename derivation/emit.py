@@ -456,6 +456,31 @@ def _names(functions) -> list[str]:
     return [f.func.__name__ for f in functions]
 
 
+def damper_rows(model) -> list[tuple]:
+    """The rows of a generated module's ``DAMPERS`` (:class:`motoride.models.parts.
+    DamperSpec`), linear and non-linear models alike."""
+    return [
+        (
+            e.suspension,
+            e.coefficient.name,
+            e.bump.name,
+            e.rebound.name,
+            *(None if x is None else x.name for x in (e.knee, e.bump_blowoff, e.rebound_blowoff)),
+            e.meaning,
+        )
+        for e in model.dampers
+    ]
+
+
+def spring_rows(model) -> list[tuple]:
+    """The rows of a generated module's ``SPRINGS`` (:class:`motoride.models.parts.
+    SpringSpec`)."""
+    return [
+        (e.suspension, e.stiffness.name, e.preload.name, e.top_out.name, e.meaning)
+        for e in model.springs
+    ]
+
+
 def generate(model: Model, source_name: str, source: bytes) -> Generated:
     """The generated module and the two documents of ``model``.
 
@@ -530,24 +555,8 @@ def generate(model: Model, source_name: str, source: bytes) -> Generated:
         stops=[
             (s.suspension, s.side, s.gap.name, s.stiffness.name, s.meaning) for s in model.stops
         ],
-        dampers=[
-            (
-                e.suspension,
-                e.coefficient.name,
-                e.bump.name,
-                e.rebound.name,
-                *(
-                    None if x is None else x.name
-                    for x in (e.knee, e.bump_blowoff, e.rebound_blowoff)
-                ),
-                e.meaning,
-            )
-            for e in model.dampers
-        ],
-        springs=[
-            (e.suspension, e.stiffness.name, e.preload.name, e.top_out.name, e.meaning)
-            for e in model.springs
-        ],
+        dampers=damper_rows(model),
+        springs=spring_rows(model),
         occupants=[
             (o.name, o.posture, tuple((axis, name_of(f)) for axis, f in o.axes), o.meaning)
             for o in model.occupants

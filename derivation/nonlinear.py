@@ -148,6 +148,40 @@ def derive_nonlinear(model, prefix: str = "_s") -> NonlinearDerivation:
     return NonlinearDerivation(q, qd, u, ud, a, M, f, outputs)
 
 
+def element_terms(model, derivation: NonlinearDerivation, slope, offset):
+    """The signals and generalized force of a model's dampers and springs in one piece.
+
+    Element e (the dampers, then the springs) acts on its deflection ``d_e(q)``
+    (``deflection:<suspension>``) through the signal ``s_e = d_e'`` (a damper) or
+    ``s_e = d_e`` (a spring), with the force ``F_e = slope_e s_e + offset_e`` on it in
+    the piece the runtime gives (``slope``, ``offset``: symbols, one per element): the
+    generalized force ``Q = -sum_e lambda_e (dd_e/dq)^T F_e``, ``lambda_e`` the factor
+    the element's linear coefficient has in R (a damper; 1 for a spring's top-out,
+    whose stiffness is on the deflection itself).
+
+    Returns
+    -------
+    signals : sympy.Matrix, (E, 1)
+    force : sympy.Matrix, (n, 1)
+    factors : sympy.Matrix, (E, 1)
+        ``lambda_e`` (a spring's is its stiffness' factor in V: ``k_d = lambda k``).
+    """
+    mapping = derivation.plain(model)
+    deflections = {o.name: o.expression for o in model.outputs if o.quantity == "deflection"}
+    elements = [(e.suspension, True) for e in model.dampers]
+    elements += [(e.suspension, False) for e in model.springs]
+    factors = [model.expand_definitions(x) for x in model.element_factors()]
+    signals, force = [], sp.zeros(len(derivation.q), 1)
+    for (suspension, rate), lam, k, r in zip(elements, factors, slope, offset, strict=True):
+        plain = model.expand_definitions(sp.sympify(deflections[suspension])).xreplace(mapping)
+        rows = sp.Matrix([plain.diff(qi) for qi in derivation.q])
+        signal = sum((g * v for g, v in zip(rows, derivation.qd, strict=True)), sp.Integer(0))
+        signal = signal if rate else plain
+        signals.append(signal)
+        force -= (lam if rate else 1) * (k * signal + r) * rows
+    return sp.Matrix(len(signals), 1, signals), force, sp.Matrix(len(factors), 1, factors)
+
+
 # ------------------------------------------------------------------------- printing
 
 
@@ -342,6 +376,8 @@ def generate_nonlinear(model, source_name: str, source: bytes):
             ],
         ),
     ]
+    if model.dampers or model.springs:
+        functions += _element_functions(model, derivation, names, make)
     outputs = []
     for o in model.all_outputs():
         meaning = o.meaning
@@ -400,6 +436,8 @@ def generate_nonlinear(model, source_name: str, source: bytes):
         stops=[
             (s.suspension, s.side, s.gap.name, s.stiffness.name, s.meaning) for s in model.stops
         ],
+        dampers=emit.damper_rows(model),
+        springs=emit.spring_rows(model),
         occupants=[
             (o.name, o.posture, tuple((axis, name_of(f)) for axis, f in o.axes), o.meaning)
             for o in model.occupants
@@ -423,6 +461,48 @@ def generate_nonlinear(model, source_name: str, source: bytes):
     module = emit._ruff_format(text, f"{model.name}.py")
     tex, markdown = _documents(model, latex, source_name)
     return emit.Generated(model.name, module, tex, markdown)
+
+
+def _element_functions(model, derivation, names, make) -> list[StateFunction]:
+    """``element_factors``, ``elements`` and ``element_jacobians`` (:func:`element_terms`)
+    of a model with dampers or springs."""
+    count = len(model.dampers) + len(model.springs)
+    slope = tuple(sp.Symbol(f"{names.common}sk{e}", real=True) for e in range(count))
+    offset = tuple(sp.Symbol(f"{names.common}sr{e}", real=True) for e in range(count))
+    signals, force, factors = element_terms(model, derivation, slope, offset)
+    n = len(derivation.q)
+    q_, qd_ = (names.fresh("q"), derivation.q), (names.fresh("qd"), derivation.qd)
+    pieces = ((names.fresh("slope"), slope), (names.fresh("offset"), offset))
+    return [
+        make(
+            "element_factors",
+            "lambda of each damper and spring (DAMPERS, then SPRINGS): (..., E).",
+            (),
+            [("factors", (count,), _table(factors, vector=True))],
+        ),
+        make(
+            "elements",
+            "The dampers' and springs' signals s (..., E) (a damper's deflection rate, a "
+            "spring's deflection) and, with F = slope s + offset on each, their generalized "
+            "force Q (..., n).",
+            (q_, qd_, *pieces),
+            [
+                ("signals", (count,), _table(signals, vector=True)),
+                ("force", (n,), _table(force, vector=True)),
+            ],
+        ),
+        make(
+            "element_jacobians",
+            "Jacobians of elements(): ds/dq, ds/dq' (..., E, n), dQ/dq, dQ/dq' (..., n, n).",
+            (q_, qd_, *pieces),
+            [
+                ("ds_dq", (count, n), _table(_jacobian(signals, derivation.q))),
+                ("ds_dqd", (count, n), _table(_jacobian(signals, derivation.qd))),
+                ("dQ_dq", (n, n), _table(_jacobian(force, derivation.q))),
+                ("dQ_dqd", (n, n), _table(_jacobian(force, derivation.qd))),
+            ],
+        ),
+    ]
 
 
 def _documents(model, latex: dict, source_name: str) -> tuple[str, str]:

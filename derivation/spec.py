@@ -302,11 +302,6 @@ class Model:
         kinds = {p.symbol: p.kind for p in self.parameters}
         deflections = {o.name: o for o in self.outputs if o.quantity == "deflection"}
         energies = (self.T, self.V, self.R)
-        if self.nonlinear and (self.dampers or self.springs):
-            self._fail(
-                "a non-linear model takes no Damper or PreloadSpring: write a damper's "
-                "smooth force in R and a spring's preload in V"
-            )
         for group, items in (("damper", self.dampers), ("spring", self.springs)):
             names = [e.suspension for e in items]
             if len(set(names)) != len(names):
@@ -338,7 +333,7 @@ class Model:
             )
         for e in self.springs:
             label = f"spring {e.suspension}"
-            if self.gravity is None:
+            if self.gravity is None and not self.nonlinear:
                 self._fail(f"{label}: a preload tops out against the static load: give gravity")
             fields = [("preload", e.preload, "force"), ("top_out", e.top_out, "stiffness")]
             checks.append(
@@ -354,22 +349,38 @@ class Model:
         for label, suspension, linear, fields, energy, rate in checks:
             if suspension not in deflections:
                 self._fail(f"{label}: {suspension!r} is not a deflection output")
-            expression = self._displacement(label, deflections[suspension])
+            self._displacement(label, deflections[suspension])
             for what, symbol, kind in (linear, *fields):
                 if kinds.get(symbol) != kind:
                     self._fail(f"{label}: {what} {symbol} is not a declared {kind} parameter")
             for what, symbol, _ in fields:
                 if any(sp.sympify(x).has(symbol) for x in energies):
                     self._fail(f"{label}: {what} {symbol} must not appear in T, V or R")
-            signal = d(expression) if rate else expression
-            share = sp.diff(self.expand_definitions(energy), linear[1])
-            factor = sp.cancel(2 * share / self.expand_definitions(signal) ** 2)
+            factor = self._element_factor(suspension, linear[1], energy, rate)
             if factor == 0 or factor.atoms(sp.core.function.AppliedUndef, sp.Derivative):
                 self._fail(
                     f"{label}: {linear[0]} {linear[1]} must enter "
                     f"{'R' if rate else 'V'} as lambda {linear[1]} "
                     f"({'d/dt ' if rate else ''}deflection:{suspension})^2 / 2 alone"
                 )
+
+    def _element_factor(self, suspension: str, symbol, energy, rate: bool) -> sp.Expr:
+        """``lambda`` of an element whose linear coefficient ``symbol`` enters ``energy`` as
+        ``lambda symbol s^2 / 2``, s the deflection (its rate for a damper)."""
+        key = f"deflection:{suspension}"
+        expression = sp.sympify(next(o.expression for o in self.outputs if o.key == key))
+        signal = d(expression) if rate else expression
+        share = sp.diff(self.expand_definitions(energy), symbol)
+        return sp.cancel(2 * share / self.expand_definitions(signal) ** 2)
+
+    def element_factors(self) -> tuple[sp.Expr, ...]:
+        """``lambda`` of each damper, then each spring (:class:`~motoride.derivation.parts.
+        Damper`): the factor its linear coefficient has in R (V) on its deflection."""
+        return tuple(
+            self._element_factor(e.suspension, e.coefficient, self.R, True) for e in self.dampers
+        ) + tuple(
+            self._element_factor(e.suspension, e.stiffness, self.V, False) for e in self.springs
+        )
 
     # ---------------------------------------------------------------- queries
 

@@ -72,17 +72,28 @@ come from d(1/cos(eps + theta))/d(theta) alone).
 
 Damping
 -------
-R is quadratic in the rates with the exact kinematics' coefficients: the same
-coefficients in bump and rebound.  A rebound/bump asymmetry switches with the
-sign of the velocity, which no smooth R can do exactly; a smooth blend (tanh of
-the velocity over a chosen width) would put a stiff, invented time scale into
-the equations and a damping at rest that is the mean of the two, so it is not
-offered: the coefficients here are the paper's, in both directions.
+R is quadratic in the rates with the exact kinematics' coefficients ``c_1`` (along
+the fork), ``c_sr`` and ``c_v``: what the linearisation sees.  The three dampers are
+also declared as bump/rebound dampers (``c_1_bump``, ``c_1_rebound``, ...: the names
+and defaults of ``motorcycle``), so the time-domain engine switches each one's
+coefficient with the sign of its deflection's rate, at events, on the exact
+kinematics (``c_1_*`` along the fork, as ``c_1``); R then carries the linear part
+and the pieces the difference.  Unless given, bump and rebound equal the linear
+coefficient, and the model is the smooth one.
 """
 
 import sympy as sp
 
-from motoride.derivation import Model, Occupant, Output, Parameter, Wheel, d, dynamicsymbols
+from motoride.derivation import (
+    Damper,
+    Model,
+    Occupant,
+    Output,
+    Parameter,
+    Wheel,
+    d,
+    dynamicsymbols,
+)
 
 z_usf, z_usr, z_v, z_s, theta, z_h = dynamicsymbols("z_usf z_usr z_v z_s theta z_h")
 xi_f, xi_r = dynamicsymbols("xi_f xi_r")
@@ -98,6 +109,9 @@ progression_sr = sp.Symbol("progression_sr", nonnegative=True)
 x_v = sp.Symbol("x_v", real=True)
 eps = sp.Symbol("varepsilon", positive=True)
 W_v, W_h, W_f, W_r, F_1 = sp.symbols("W_v W_h W_f W_r F_1", real=True)
+c_1_bump, c_1_rebound, c_sr_bump, c_sr_rebound, c_v_bump, c_v_rebound = sp.symbols(
+    "c_1_bump c_1_rebound c_sr_bump c_sr_rebound c_v_bump c_v_rebound", positive=True
+)
 
 # Extensions from static (positive in extension) with the exact kinematics.
 fork = (z_s + a * sp.sin(theta) - z_usf) / sp.cos(eps + theta)  # along the steering axis
@@ -216,6 +230,14 @@ MODEL = Model(
             0.1,
             "rear bump travel from static over which the rate rises by progression_sr",
         ),
+        Parameter(c_1_bump, "damping", 800.0, "front fork damping in compression (Table 1's c_1)"),
+        Parameter(
+            c_1_rebound, "damping", 800.0, "front fork damping in extension (Table 1's c_1)"
+        ),
+        Parameter(c_sr_bump, "damping", 1490.0, "rear damping in compression (Table 1's c_sr)"),
+        Parameter(c_sr_rebound, "damping", 1490.0, "rear damping in extension (Table 1's c_sr)"),
+        Parameter(c_v_bump, "damping", 200.0, "seat damping in compression (Table 1's c_v)"),
+        Parameter(c_v_rebound, "damping", 200.0, "seat damping in extension (Table 1's c_v)"),
     ),
     definitions=(
         (eps, castor_deg * sp.pi / 180),
@@ -232,6 +254,11 @@ MODEL = Model(
     wheels=(
         Wheel("front", z_usf, xi_f, k_tf, c_tf, suspension="front", meaning="front wheel"),
         Wheel("rear", z_usr, xi_r, k_tr, c_tr, suspension="rear", meaning="rear wheel"),
+    ),
+    dampers=(
+        Damper("front", c_1, c_1_bump, c_1_rebound, meaning="fork damper, along the fork"),
+        Damper("rear", c_sr, c_sr_bump, c_sr_rebound, meaning="rear damper, vertical"),
+        Damper("seat", c_v, c_v_bump, c_v_rebound, meaning="seat cushion's damping"),
     ),
     outputs=(
         Output(

@@ -26,7 +26,7 @@ from motoride.models.linear import LinearModel
 from motoride.models.linearize import linearized_module
 from motoride.models.loading import generated_module
 from motoride.models.parameters import ParameterSpec, resolve, specs_of
-from motoride.models.parts import Occupant, Output, StopSpec, Wheel
+from motoride.models.parts import Occupant, Output, Wheel, declared
 
 __all__ = ["EQUILIBRIUM_TOL", "NonlinearModel", "is_nonlinear", "of_module", "remade"]
 
@@ -74,9 +74,7 @@ class NonlinearModel:
         self.rotations: tuple[str, ...] = tuple(module.ROTATIONS)
         self.wheels = tuple(Wheel(*row) for row in module.WHEELS)
         self.outputs = tuple(Output(*row) for row in module.OUTPUTS)
-        self.stops = tuple(StopSpec(*row) for row in getattr(module, "STOPS", ()))
-        self.dampers: tuple = ()  # a non-linear model's dampers are smooth: in its R
-        self.springs: tuple = ()
+        self.stops, self.dampers, self.springs = declared(module)
         self.occupants = tuple(Occupant(*row) for row in module.OCCUPANTS)
         self.comfort_point = module.COMFORT_POINT
         self.mode_names = MappingProxyType(dict(module.MODE_NAMES))
@@ -212,8 +210,9 @@ class NonlinearModel:
     def accelerations(self, x, U=None, flying=None, extra=None) -> np.ndarray:
         """q'' = M^-1 f at states ``x`` (..., 2n) and inputs ``U = (u, u')`` (..., 2m);
         ``flying`` (..., W) bool: the tyres off the road (:meth:`tyres`), none by default;
-        ``extra``: ``(force (..., n), its Jacobian d/dq (..., n, n))`` of elements outside
-        the model file (stops), added to f."""
+        ``extra``: ``(force (..., n), its Jacobians d/dq and d/dq' (..., n, n), the latter
+        or None)`` of the stops, dampers and springs in their current pieces
+        (:mod:`motoride.simulation.nonlinear_elements`), added to f."""
         q, qd, u, ud = self.split(x, U)
         inverse = self._inverse_mass()
         with np.errstate(all="ignore"):
@@ -260,6 +259,8 @@ class NonlinearModel:
             df_dq, df_dqd, df_du, df_dud = self.call("forcing_jacobians", q, qd, u, ud)
             if extra is not None:
                 df_dq = df_dq + extra[1]
+                if len(extra) > 2 and extra[2] is not None:
+                    df_dqd = df_dqd + extra[2]
             if flying is not None:
                 dy = self.call("output_jacobians", q, qd, u, ud)
                 shape = np.broadcast_shapes(df_dq.shape[:-2], dy[0].shape[:-2], flying.shape[:-1])
@@ -486,7 +487,8 @@ def of_module(
 ) -> NonlinearModel:
     """The non-linear model of a generated module with its parameters set and checked
     (:func:`motoride.models.make.model` takes the same ``params`` and overrides)."""
-    values = resolve(module.MODEL, specs_of(module.PARAMETERS), params, overrides)
+    dampers = getattr(module, "DAMPERS", ())
+    values = resolve(module.MODEL, specs_of(module.PARAMETERS), params, overrides, dampers)
     return NonlinearModel(source, values, module=module)
 
 

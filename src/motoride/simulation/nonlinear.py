@@ -159,8 +159,8 @@ def solve_nonlinear(
     wheel meets the road again (``u - z`` back through zero): each event is found by
     ``solve_ivp``'s event location on the dense output, and the integration restarts
     there, every member of a batch with its own tyres' states.  ``stops``
-    (:class:`~motoride.simulation.elements.Stop` s) act the same way
-    (:mod:`motoride.simulation.nonlinear_elements`).
+    (:class:`~motoride.simulation.elements.Stop` s) and the model file's dampers and
+    preloaded springs act the same way (:mod:`motoride.simulation.nonlinear_elements`).
 
     Raises
     ------
@@ -187,7 +187,10 @@ def solve_nonlinear(
     stats = {"nfev": 0, "njev": 0, "nlu": 0, "pieces": 0, "events": 0}
     pieces = []
     events = []  # (time, member, element, what happened)
-    modes = np.zeros((nb, elements.count), dtype=bool)
+    modes = np.zeros((nb, elements.count), dtype=bool)  # tyres on the road, stops free
+    if elements.hinges:
+        U0 = excitation.U_piece(np.asarray([0.0]), 0.0)[0]
+        modes[:, elements.count - len(elements.hinges) :] = elements.initial(x0, U0)
     y = x0.reshape(-1).copy()
     for k in range(edges.size - 1):
         start, end = float(edges[k]), float(edges[k + 1])
@@ -210,7 +213,7 @@ def solve_nonlinear(
             def rhs(s, state, mode=mode, flying=flying):
                 states = state.reshape(nb, n2)
                 U = inputs(s)
-                extra = elements.extra(states, U, mode)
+                extra = elements.extra(states, U, mode, jacobians=False)
                 qdd = flat.accelerations(states, U, flying, extra)
                 return np.concatenate([states[:, n:], qdd.reshape(nb, n)], axis=1).reshape(-1)
 

@@ -65,7 +65,7 @@ class NonlinearResponse(Response):
         )
         tyres = elements.flying(flying)
         if quantity == "acceleration":
-            extra = elements.extra(x, U, flying)
+            extra = elements.extra(x, U, flying, jacobians=False)
             return model.accelerations(x, U, tyres, extra)[..., model.index(target)]
         k = [o.key for o in model.outputs].index(name)
         return model.output_values(x, U, tyres)[..., k]

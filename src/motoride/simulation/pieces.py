@@ -37,7 +37,14 @@ import numpy as np
 
 from motoride.errors import SimulationError
 
-__all__ = ["RATE_BAND", "base_change", "has_pieces", "piecewise"]
+__all__ = [
+    "RATE_BAND",
+    "base_change",
+    "damper_hinges",
+    "has_pieces",
+    "piecewise",
+    "top_out_gap",
+]
 
 RATE_BAND = 1e-7
 """How far past a damper's threshold its rate goes before the damper changes piece,
@@ -87,6 +94,52 @@ def base_change(model) -> np.ndarray:
     return out
 
 
+def damper_hinges(model, spec) -> list[tuple]:
+    """A damper's hinges on its deflection's rate v: ``(what, low, threshold, k)``, the
+    slope changing by k (N s/m, each (nb,)) below (``low``) or above the threshold (m/s);
+    a hinge whose slope changes by nothing in every set is left out.  Below the first
+    hinge's threshold (v < 0) the damper's slope is ``bump``, above it ``rebound``."""
+    c0, c_b, c_r, knee, c_bb, c_rb = _values(
+        model,
+        (
+            spec.coefficient,
+            spec.bump,
+            spec.rebound,
+            spec.knee,
+            spec.bump_blowoff,
+            spec.rebound_blowoff,
+        ),
+    )
+    hinges = [("bump", True, 0.0 * c0, c_b - c_r)]
+    if knee is not None and c_bb is not None:
+        hinges.append(("bump blow-off", True, -knee, c_bb - c_b))
+    if knee is not None and c_rb is not None:
+        hinges.append(("rebound blow-off", False, knee, c_rb - c_r))
+    return [h for h in hinges if np.any(h[3] != 0.0)]
+
+
+def top_out_gap(spec, rest: np.ndarray, k_d: np.ndarray, preload: np.ndarray) -> np.ndarray:
+    """A preloaded spring's travel from rest to full extension, m, (nb,): its force
+    ``-k_d d`` (``d`` its deflection, zero where the spring is free, ``rest`` its value at
+    rest, ``k_d`` its stiffness on it) falls to the preload at ``d = -preload / k_d``.
+
+    Raises
+    ------
+    SimulationError
+        A preload at or above the spring's static load (topped out at rest).
+    """
+    gap = -rest - preload / k_d
+    if not np.all(gap > 0.0):
+        worst = int(np.argmin(gap))
+        raise SimulationError(
+            f"spring {spec.suspension}: preload {spec.preload} = {preload[worst]!r} N is "
+            f"not allowed: it must be below the static load the spring carries "
+            f"({-rest[worst] * k_d[worst]:.6g} N), or the suspension sits "
+            "topped out at rest"
+        )
+    return gap
+
+
 def piecewise(model) -> list[tuple]:
     """Every hinge of ``model``'s dampers and springs: ``(name, low, c, b, k, s_0, band)``
     with c and b of shape (nb, 2n), k and s_0 (nb,), band the signal's distance past
@@ -96,23 +149,7 @@ def piecewise(model) -> list[tuple]:
     minv = None
     out = []
     for spec in model.dampers:
-        c0, c_b, c_r, knee, c_bb, c_rb = _values(
-            model,
-            (
-                spec.coefficient,
-                spec.bump,
-                spec.rebound,
-                spec.knee,
-                spec.bump_blowoff,
-                spec.rebound_blowoff,
-            ),
-        )
-        hinges = [("bump", True, 0.0 * c0, c_b - c_r)]
-        if knee is not None and c_bb is not None:
-            hinges.append(("bump blow-off", True, -knee, c_bb - c_b))
-        if knee is not None and c_rb is not None:
-            hinges.append(("rebound blow-off", False, knee, c_rb - c_r))
-        hinges = [h for h in hinges if np.any(h[3] != 0.0)]
+        hinges = damper_hinges(model, spec)
         if not hinges:
             continue
         G = _row(model, spec.suspension)
@@ -131,15 +168,7 @@ def piecewise(model) -> list[tuple]:
         G = _row(model, spec.suspension)
         _, lam = _factor_direction(model, spec.stiffness, "K", G)
         rest = np.reshape(model.static_outputs(f"deflection:{spec.suspension}"), nb)
-        gap = -rest - preload / (lam * k)
-        if not np.all(gap > 0.0):
-            worst = int(np.argmin(gap))
-            raise SimulationError(
-                f"spring {spec.suspension}: preload {spec.preload} = {preload[worst]!r} N is "
-                f"not allowed: it must be below the static load the spring carries "
-                f"({-rest[worst] * lam[worst] * k[worst]:.6g} N), or the suspension sits "
-                "topped out at rest"
-            )
+        gap = top_out_gap(spec, rest, lam * k, preload)
         if minv is None:
             minv = np.linalg.inv(np.asarray(model.M, dtype=float).reshape(nb, n, n))
         b = np.zeros((nb, 2 * n))
