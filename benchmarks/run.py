@@ -7,8 +7,9 @@ section at a small size, without writing the results (CI's smoke test: the
 benchmarks keep working; the targets are checked by ``make bench``).
 
 The sections live by theme beside this file (``solvers``, ``scaling``, ``contact``,
-``elements``, ``nonlinear``, ``sensitivity``, ``studies``, ``parallel``, ``optimum``,
-``growth``, ``export``, ``export_fmu``, ``workflow``), their shared helpers in ``common``.
+``elements``, ``nonlinear``, ``nonlinear_pieces``, ``sensitivity``, ``studies``,
+``parallel``, ``optimum``, ``growth``, ``export``, ``export_fmu``, ``workflow``), their
+shared helpers in ``common``.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from export_fmu import bench_export_fmu
 from growth import bench_derive_scaling
 from nonlinear import bench_nonlinear_batch
 from nonlinear_motorcycle import bench_nonlinear_motorcycle
+from nonlinear_pieces import bench_nonlinear_pieces
 from optimum import bench_fronts, bench_optimize
 from parallel import bench_parallel_sweep
 from scaling import bench_batch, bench_long_record, bench_sampled_roads, bench_scaling
@@ -59,6 +61,7 @@ SECTIONS = [
     bench_contact,
     bench_unilateral_batches,
     bench_nonlinear_batch,
+    bench_nonlinear_pieces,
     bench_piecewise_dampers,
     bench_dampers_over_a_bump,
     bench_time_sensitivity,
