@@ -190,7 +190,11 @@ class Damper:
     give takes the value of ``coefficient``, and a ``coefficient`` the caller does not
     give, with ``bump`` or ``rebound`` given, is their mean: the linear damper that
     dissipates as much in a symmetric oscillation below the knee.  When every piece
-    has the linear coefficient the model is solved as the linear model it is.
+    has the linear coefficient the model is solved as the linear model it is.  A
+    non-linear model (``Model(..., nonlinear=True)``) declares its dampers the same way,
+    on a deflection that may be non-linear in the coordinates: R holds the linear part,
+    ``lambda`` a constant of the parameters, and its integrator switches the pieces at
+    events.
 
     Attributes
     ----------
@@ -230,7 +234,9 @@ class PreloadSpring:
     beyond its static position (``d_s`` its static deflection under gravity).  Beyond
     full extension a top-out spring of stiffness ``top_out`` (N/m, on the deflection)
     holds it, as a top-out :class:`Stop` would.  The model stays linear between
-    events; the event-driven solver runs it.
+    events; the event-driven solver runs it.  In a non-linear model the deflection is
+    likewise zero where the spring is free (V holding ``lambda k d^2 / 2``), the
+    top-out engaging at ``d = -F_p / k_d`` whatever else V holds.
 
     Attributes
     ----------

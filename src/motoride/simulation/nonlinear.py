@@ -54,7 +54,7 @@ class _Piece:
     end: float
     dense: object  # scipy OdeSolution, or None for an empty piece
     x_start: np.ndarray  # (nb * 2n,)
-    flying: np.ndarray | None  # (nb, W + S) bool: the elements' states in this piece
+    flying: np.ndarray | None  # (nb, W + S + H) bool: the elements' states in this piece
 
 
 class NonlinearSolution:
@@ -72,7 +72,7 @@ class NonlinearSolution:
     batch_shape : tuple of int
     stats : dict
         The solver's counts (``nfev``, ``njev``, ``nlu``, pieces, events).
-    flying : ndarray of bool, (..., T, W + S), or None
+    flying : ndarray of bool, (..., T, W + S + H), or None
         Each element's state at each sample (a tyre off the road, a stop engaged:
         :mod:`motoride.simulation.nonlinear_elements`), None without elements.
     events : tuple of (time, member, element index, what happened)
@@ -123,7 +123,7 @@ class NonlinearSolution:
         return value.reshape(self.batch_shape + (-1,))
 
     def flying_at(self, time: float) -> np.ndarray | None:
-        """Each element's state at one time, (..., W + S) bool (None without elements)."""
+        """Each element's state at one time, (..., W + S + H) bool (None without elements)."""
         piece = self._piece(time)
         if piece.flying is None:
             return None

@@ -1,9 +1,11 @@
-"""The unilateral elements of a non-linear run: tyres that leave the road, stops that engage.
+"""The switching elements of a non-linear run: tyres that leave the road, stops that
+engage, the pieces of dampers and preloaded springs.
 
 Each member of a batch has, for every element, a state (a tyre in the air, a stop
-engaged), kept in one boolean array ``mode`` of shape (..., W + S): the W wheels'
-tyres first (:attr:`~motoride.models.nonlinear.NonlinearModel.tyres`), then the S
-stops.  A flying tyre's load (the model's ``tyre_load:<wheel>``, its generalized force
+engaged, a hinge past its threshold), kept in one boolean array ``mode`` of shape
+(..., W + S + H): the W wheels' tyres first
+(:attr:`~motoride.models.nonlinear.NonlinearModel.tyres`), then the S stops, then the
+H hinges.  A flying tyre's load (the model's ``tyre_load:<wheel>``, its generalized force
 on the wheel's coordinate) is taken off; an engaged stop adds the force of a spring of
 its stiffness beyond its gap, ``-k e dd/dq`` with e the deflection past the gap from
 its static value (at the equilibrium) and ``dd/dq`` the generated Jacobian of the
@@ -189,7 +191,7 @@ class Elements:
         return np.stack(out, -1) if out else np.zeros(values.shape, dtype=bool)
 
     def values(self, states, U, mode) -> np.ndarray:
-        """Every event function of every member at one time: (nb, W + S)."""
+        """Every event function of every member at one time: (nb, W + S + H)."""
         model = self.model
         out = []
         if self.tyres:
