@@ -312,3 +312,15 @@ def test_motorcycle_with_asymmetric_dampers_tends_to_the_linear_event_engine():
         assert len(runs[0].solution.events) >= 6  # every damper switches, both ways
     assert errors[1] < 3e-6
     assert 3.3 < errors[0] / errors[1] < 4.3
+
+
+@pytest.mark.slow
+def test_a_preload_above_the_static_load_is_refused_in_one_line(shock):
+    # The spring carries k * 0.0767 m = 1534 N at rest: a preload of 2000 N would sit
+    # topped out.
+    from motoride.errors import SimulationError
+
+    model = motoride.model(shock, {**BASE, "F_p": 2000.0})
+    road = motoride.Bump(height=0.01, length=0.5, speed=8.0)
+    with pytest.raises(SimulationError, match=r"^spring shock: preload F_p = 2000.0 N is not"):
+        motoride.simulate(model, road, t_end=0.01, dt=0.001)

@@ -132,7 +132,7 @@ def top_out_gap(spec, rest: np.ndarray, k_d: np.ndarray, preload: np.ndarray) ->
     if not np.all(gap > 0.0):
         worst = int(np.argmin(gap))
         raise SimulationError(
-            f"spring {spec.suspension}: preload {spec.preload} = {preload[worst]!r} N is "
+            f"spring {spec.suspension}: preload {spec.preload} = {float(preload[worst])!r} N is "
             f"not allowed: it must be below the static load the spring carries "
             f"({-rest[worst] * k_d[worst]:.6g} N), or the suspension sits "
             "topped out at rest"
