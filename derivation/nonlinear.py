@@ -148,7 +148,9 @@ def derive_nonlinear(model, prefix: str = "_s") -> NonlinearDerivation:
     return NonlinearDerivation(q, qd, u, ud, a, M, f, outputs)
 
 
-def element_terms(model, derivation: NonlinearDerivation, slope, offset):
+def element_terms(
+    model, derivation: NonlinearDerivation, slope: tuple, offset: tuple
+) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
     """The signals and generalized force of a model's dampers and springs in one piece.
 
     Element e (the dampers, then the springs) acts on its deflection ``d_e(q)``

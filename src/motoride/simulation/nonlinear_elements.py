@@ -144,7 +144,7 @@ class Elements:
             out = (force, dq, dqd)
         return out
 
-    def piece(self, mode):
+    def piece(self, mode: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         """Each element's ``(slope, offset)`` (..., E) in ``mode`` (None: every hinge off)."""
         key = None if mode is None else (mode.shape, mode.tobytes())
         cached = self.__dict__.get("_cached_piece")
@@ -165,7 +165,7 @@ class Elements:
             offset = offset - add * (k * threshold)[..., None]
         return slope, offset
 
-    def signals(self, states, U):
+    def signals(self, states: np.ndarray, U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Each hinge's signal and its rate, (..., H) twice (the rate at the pieces'
         accelerations with every hinge off: a hinge's force is zero on its threshold)."""
         q, qd, _, _ = self.model.split(states, U)
@@ -179,7 +179,7 @@ class Elements:
         which = [h[0] for h in self.hinges]
         return values[..., which], rates[..., which]
 
-    def initial(self, states, U) -> np.ndarray:
+    def initial(self, states: np.ndarray, U: np.ndarray) -> np.ndarray:
         """Each hinge's state at the start (..., H): engaged when its signal is beyond
         its threshold (below it for a low hinge) or, on it, heading there."""
         values, rates = self.signals(states, U)
