@@ -181,13 +181,18 @@ class Elements:
 
     def initial(self, states: np.ndarray, U: np.ndarray) -> np.ndarray:
         """Each hinge's state at the start (..., H): engaged when its signal is beyond
-        its threshold (below it for a low hinge) or, on it, heading there."""
+        its threshold (below it for a low hinge) by more than its band or, a hinge
+        without a band exactly on it, heading there.  Within its band a hinge starts
+        free: a vehicle at rest (its rates zero, its accelerations the equilibrium's
+        rounding) keeps the piece the linear engine starts it in."""
         values, rates = self.signals(states, U)
         out = []
-        for h, (_, _, low, threshold, _, _) in enumerate(self.hinges):
+        for h, (_, _, low, threshold, _, band) in enumerate(self.hinges):
             ahead = values[..., h] - threshold
-            ahead = np.where(ahead != 0.0, ahead, rates[..., h])
-            out.append(ahead < 0.0 if low else ahead > 0.0)
+            if band == 0.0:
+                ahead = np.where(ahead != 0.0, ahead, rates[..., h])
+            beyond = ahead < 0.0 if low else ahead > 0.0
+            out.append(beyond & (np.abs(ahead) > band))
         return np.stack(out, -1) if out else np.zeros(values.shape, dtype=bool)
 
     def values(self, states, U, mode) -> np.ndarray:
