@@ -310,8 +310,8 @@ def test_motorcycle_with_asymmetric_dampers_tends_to_the_linear_event_engine():
         ]
         errors.append(np.max(np.abs(x[0] - x[1]).max(axis=0) / np.abs(x[1]).max(axis=0)))
         assert len(runs[0].solution.events) >= 6  # every damper switches, both ways
-    assert errors[1] < 3e-6
-    assert 3.3 < errors[0] / errors[1] < 4.3
+    assert errors[1] < 2.5e-6  # 1.7e-6 of the response at 0.1 mm
+    assert 3.8 < errors[0] / errors[1] < 4.2  # 4: the amplitude's ratio
 
 
 @pytest.mark.slow
