@@ -72,12 +72,14 @@ come from d(1/cos(eps + theta))/d(theta) alone).
 
 Damping
 -------
-R is quadratic in the rates with the exact kinematics' coefficients: the same
-coefficients in bump and rebound.  A rebound/bump asymmetry switches with the
-sign of the velocity, which no smooth R can do exactly; a smooth blend (tanh of
-the velocity over a chosen width) would put a stiff, invented time scale into
-the equations and a damping at rest that is the mean of the two, so it is not
-offered: the coefficients here are the paper's, in both directions.
+R is quadratic in the rates with the exact kinematics' coefficients ``c_1`` (along
+the fork), ``c_sr`` and ``c_v``: what the linearisation sees.  The three dampers are
+also declared as bump/rebound dampers (``c_1_bump``, ``c_1_rebound``, ...: the names
+and defaults of ``motorcycle``), so the time-domain engine switches each one's
+coefficient with the sign of its deflection's rate, at events, on the exact
+kinematics (``c_1_*`` along the fork, as ``c_1``); R then carries the linear part
+and the pieces the difference.  Unless given, bump and rebound equal the linear
+coefficient, and the model is the smooth one.
 """
 
 from dataclasses import replace
@@ -91,11 +93,17 @@ from motoride.derivation.models.motorcycle import (
     a,
     b,
     c_1,
+    c_1_bump,
+    c_1_rebound,
     c_h,
     c_sr,
+    c_sr_bump,
+    c_sr_rebound,
     c_tf,
     c_tr,
     c_v,
+    c_v_bump,
+    c_v_rebound,
     castor_deg,
     k_1,
     k_h,
@@ -128,6 +136,10 @@ TABLE_1 = tuple(
     + (k_tf, k_tr, c_tf, c_tr, k_v, c_v, m_h, k_h, c_h, x_v)
 )
 """The motorcycle's parameters this model shares with ``motorcycle``, in its order."""
+DAMPER_PIECES = tuple(
+    _LINEAR[s] for s in (c_1_bump, c_1_rebound, c_sr_bump, c_sr_rebound, c_v_bump, c_v_rebound)
+)
+"""The dampers' bump and rebound coefficients, as ``motorcycle`` declares them."""
 
 g, travel_sr = sp.symbols("g travel_sr", positive=True)
 progression_sr = sp.Symbol("progression_sr", nonnegative=True)
@@ -218,6 +230,7 @@ MODEL = Model(
             0.1,
             "rear bump travel from static over which the rate rises by progression_sr",
         ),
+        *DAMPER_PIECES,
     ),
     definitions=(
         (eps, castor_deg * sp.pi / 180),
@@ -235,6 +248,7 @@ MODEL = Model(
         Wheel("front", z_usf, xi_f, k_tf, c_tf, suspension="front", meaning="front wheel"),
         Wheel("rear", z_usr, xi_r, k_tr, c_tr, suspension="rear", meaning="rear wheel"),
     ),
+    dampers=motorcycle.MODEL.dampers,
     outputs=(
         Output(
             "deflection",
