@@ -41,15 +41,36 @@ class _TimeLatexPrinter(LatexPrinter):
         return f"{base}^{{{exp}}}"
 
     def _print_Derivative(self, expr):
-        expr = expr.doit()
-        if not isinstance(expr, sp.Derivative):  # it could be carried out: its result
-            return rf"\left({self.doprint(expr)}\right)"
+        if not (_of_time(expr.expr) and set(expr.variables) == {time}):
+            # Anything but a coordinate's or an input's rate (which doit leaves as it is)
+            # may be carried out: then its result prints.
+            expr = expr.doit()
+            if not isinstance(expr, sp.Derivative):
+                return rf"\left({self.doprint(expr)}\right)"
         order = len(expr.variables)
         if order not in _DOTS or set(expr.variables) != {time}:
             return super()._print_Derivative(expr)
         # The accent goes on the name, before its subscript: \dot{z}_{h}, not \dot{z_{h}}.
         name, underscore, subscript = self._print_Function(expr.expr).partition("_")
         return f"{_DOTS[order]}{{{name}}}{underscore}{subscript}"
+
+    def _print_matrix_contents(self, expr):
+        """SymPy's rows of ``a & b \\\\ c & d``, each nonzero entry printed and every zero
+        as the one printed ``0``: the same text in time linear in the nonzeros (a model's
+        state matrix is mostly zeros)."""
+        zero = self._print(sp.S.Zero)  # what a cell the matrix does not store holds
+        rows = [[zero] * expr.cols for _ in range(expr.rows)]
+        for (i, j), entry in expr.todok().items():
+            rows[i][j] = self._print(entry)
+        mat_str = self._settings["mat_str"]
+        if mat_str is None:  # SymPy's choice of environment
+            if self._settings["mode"] == "inline":
+                mat_str = "smallmatrix"
+            else:
+                mat_str = "matrix" if expr.cols <= 10 else "array"
+        columns = "{" + "c" * expr.cols + "}" if mat_str == "array" else ""
+        body = r"\\".join(" & ".join(row) for row in rows)
+        return rf"\begin{{{mat_str}}}{columns}{body}\end{{{mat_str}}}"
 
 
 def latex_of(expr, names: dict[sp.Symbol, str]) -> str:
