@@ -28,6 +28,7 @@ from sympy.core.function import AppliedUndef
 from sympy.polys.polyerrors import BasePolynomialError
 
 from .names import TIME, check_name
+from .statespace import first_order
 
 t = sp.Symbol(TIME)
 """The time symbol coordinates and inputs depend on: the same as SymPy mechanics'
@@ -81,23 +82,15 @@ class Derivation:
     C_u: sp.Matrix
 
     def state_space(self) -> tuple[sp.Matrix, sp.Matrix]:
-        """First-order form x' = A x + B U with x = (q, q') and U = (u, u').
+        """First-order form x' = A x + B U with x = (q, q') and U = (u, u'), each entry
+        in lowest terms (:func:`motoride.derivation.statespace.first_order`).
 
         Returns
         -------
         A : sympy.Matrix, shape (2n, 2n)
         B : sympy.Matrix, shape (2n, 2m)
         """
-        n, m = len(self.coordinates), len(self.inputs)
-        M_inv = self.M.inv()
-        A = sp.zeros(2 * n, 2 * n)
-        A[:n, n:] = sp.eye(n)
-        A[n:, :n] = -M_inv * self.K
-        A[n:, n:] = -M_inv * self.C
-        B = sp.zeros(2 * n, 2 * m)
-        B[n:, :m] = M_inv * self.K_u
-        B[n:, m:] = M_inv * self.C_u
-        return A.applyfunc(sp.cancel), B.applyfunc(sp.cancel)
+        return first_order(self.M, self.C, self.K, self.K_u, self.C_u)
 
 
 def lagrange_equations(

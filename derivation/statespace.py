@@ -1,0 +1,111 @@
+"""The first-order form x' = A x + B U of ``M q'' + C q' + K q = K_u u + C_u u'``.
+
+With x = (q, q') and U = (u, u')::
+
+    A = [[0, I], [-M^-1 K, -M^-1 C]]      B = [[0, 0], [M^-1 K_u, M^-1 C_u]]
+
+each entry in lowest terms, as ``sympy.cancel`` gives it.  A model of masses on
+springs has a diagonal mass matrix of monomials (``m_s``, ``I_y``) and stiffness
+and damping entries that are polynomials with integer coefficients: then each
+nonzero of A and B is one entry of K, C, K_u or C_u over one diagonal entry of M,
+and :func:`lowest_terms` reduces all of them on one polynomial ring, at a cost that
+grows with the number of nonzeros.  Any other model (a full mass matrix, an entry
+with a function, a float or a fraction) takes SymPy's inverse, products and
+``cancel`` of every nonzero, as before.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import sympy as sp
+from sympy.polys.polyerrors import BasePolynomialError
+
+
+def first_order(
+    M: sp.Matrix, C: sp.Matrix, K: sp.Matrix, K_u: sp.Matrix, C_u: sp.Matrix
+) -> tuple[sp.Matrix, sp.Matrix]:
+    """The state matrix A and input matrix B, each entry in lowest terms.
+
+    Parameters
+    ----------
+    M, C, K
+        Mass, damping and stiffness matrices, ``sympy.Matrix`` of shape (n, n).
+    K_u, C_u
+        Input stiffness and damping matrices, shape (n, m).
+
+    Returns
+    -------
+    A : sympy.Matrix, shape (2n, 2n)
+    B : sympy.Matrix, shape (2n, 2m)
+        Each nonzero entry what ``sympy.cancel`` gives of it.
+    """
+    n, m = M.rows, K_u.cols
+    A, B = sp.zeros(2 * n, 2 * n), sp.zeros(2 * n, 2 * m)
+    for i in range(n):
+        A[i, n + i] = sp.S.One
+    # (matrix, row offset, column offset, sign) of each block below the identity.
+    blocks = ((A, 0, -1, K), (A, n, -1, C), (B, 0, 1, K_u), (B, m, 1, C_u))
+    diagonal = M.todok()
+    if all(i == j for i, j in diagonal) and len(diagonal) == n:
+        cells, numerators, denominators = [], [], []
+        for target, offset, sign, matrix in blocks:
+            for (i, j), entry in matrix.todok().items():
+                cells.append((target, n + i, offset + j))
+                numerators.append(sign * entry)
+                denominators.append(diagonal[i, i])
+        reduced = lowest_terms(numerators, denominators)
+        if reduced is not None:
+            for (target, i, j), entry in zip(cells, reduced, strict=True):
+                target[i, j] = entry
+            return A, B
+    M_inv = M.inv()
+    for target, offset, sign, matrix in blocks:
+        product = (-M_inv if sign < 0 else M_inv) * matrix
+        for (i, j), entry in product.todok().items():
+            target[n + i, offset + j] = sp.cancel(entry)
+    return A, B
+
+
+def lowest_terms(
+    numerators: Sequence[sp.Expr], denominators: Sequence[sp.Expr]
+) -> list[sp.Expr] | None:
+    """``sympy.cancel(p / q)`` of each pair, for polynomials with integer coefficients.
+
+    All the pairs are polynomials of one ring over the integers (SymPy's ``sring``,
+    its generators the symbols in SymPy's order), and each fraction is reduced there
+    as ``cancel`` reduces it on a ring of its own: the quotient by the greatest common
+    divisor, the denominator's leading coefficient positive.  On a ring over the
+    integers the reduced fraction is unique up to that sign, and a symbol missing
+    from a pair does not change its leading term, so each result is ``cancel``'s.
+
+    Parameters
+    ----------
+    numerators, denominators
+        Expressions of the same length, no denominator zero.
+
+    Returns
+    -------
+    list of sympy.Expr or None
+        Each ``p / q`` in lowest terms; None unless every expression is a polynomial
+        with integer coefficients in symbols (then ``cancel`` should have them).
+    """
+    if not numerators:
+        return []
+    try:
+        ring, polynomials = sp.polys.rings.sring([*numerators, *denominators])
+    except BasePolynomialError:
+        return None
+    if ring.domain != sp.ZZ or not ring.ngens or not all(g.is_Symbol for g in ring.symbols):
+        return None
+    count = len(numerators)
+    out = []
+    for p, q in zip(polynomials[:count], polynomials[count:], strict=True):
+        if not q:
+            return None
+        if p.is_ground and q.is_ground:  # a number: cancel gives it as it is
+            out.append(sp.Rational(int(p.LC), int(q.LC)))
+            continue
+        p, q = p.cancel(q)
+        out.append(p.as_expr() / q.as_expr())
+    return out
