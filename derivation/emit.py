@@ -196,11 +196,11 @@ def common_subexpressions(model, matrix, prefix: str):
     expanded = matrix.applyfunc(model.expand_definitions)
     order = {p.symbol: i for i, p in enumerate(model.parameters)}
     used = sorted(expanded.free_symbols, key=lambda s: order[s])
-    cells = [
-        (i, j) for i, row in enumerate(expanded.tolist()) for j, x in enumerate(row) if x != 0
-    ]
+    # Row by row, from the cells the matrix stores (every other one is zero).
+    stored = expanded.todok()
+    cells = sorted(cell for cell, x in stored.items() if x != 0)
     replacements, reduced = sp.cse(
-        [expanded[i, j] for i, j in cells],
+        [stored[cell] for cell in cells],
         symbols=sp.numbered_symbols(prefix),
         order="canonical",
     )
@@ -254,20 +254,24 @@ def _derivative_functions(
     import sympy as sp
 
     # Each matrix expanded once, and differentiated only where an entry holds the
-    # parameter (what Matrix.diff gives, without differentiating every zero).
-    held = {}
+    # parameter (what Matrix.diff gives, without differentiating every zero): the
+    # entries that hold each symbol, found once, so that the work grows with the
+    # nonzeros and not with the parameters times the nonzeros.
+    shapes, holding = {}, {}
     for key, _, _ in MATRIX_FUNCTIONS:
         expanded = matrices[key].applyfunc(model.expand_definitions)
-        held[key] = (expanded.shape, [(i, j, x) for (i, j), x in expanded.todok().items()])
+        shapes[key] = expanded.shape
+        for cell, x in expanded.todok().items():
+            for symbol in x.free_symbols:
+                holding.setdefault((symbol, key), []).append((cell, x))
     out = []
     for parameter in model.parameters:
         functions = []
         for key, name, _ in MATRIX_FUNCTIONS:
-            shape, entries = held[key]
+            shape = shapes[key]
             changed = {
-                (i, j): x.diff(parameter.symbol)
-                for i, j, x in entries
-                if parameter.symbol in x.free_symbols
+                cell: x.diff(parameter.symbol)
+                for cell, x in holding.get((parameter.symbol, key), ())
             }
             if all(x.is_zero for x in changed.values()):  # Matrix.is_zero_matrix's test
                 continue
