@@ -27,6 +27,7 @@ import sympy as sp
 from sympy.core.function import AppliedUndef
 from sympy.polys.polyerrors import BasePolynomialError
 
+from .coefficients import read_matrices
 from .names import TIME, check_name
 from .statespace import first_order
 
@@ -106,6 +107,14 @@ def lagrange_equations(
     over those symbols: the same equations as differentiating SymPy's
     functions of time directly, at a fraction of the cost.
     """
+    return _equations(coordinates, T, V, R)[0]
+
+
+def _equations(coordinates, T, V, R):
+    """:func:`lagrange_equations` and, for energies over the rationals, the equations on
+    their ring: ``(ring, polynomials, index)``, ``index`` the generator of each function
+    of time and derivative, the functions of time the ring's first generators (else None).
+    """
     T, V, R = (sp.sympify(energy) for energy in (T, V, R))
     coordinates = tuple(coordinates)
     chain = _time_chain(coordinates, (T, V, R))
@@ -113,7 +122,7 @@ def lagrange_equations(
         return tuple(
             sp.expand(T.diff(q.diff(t)).diff(t) - T.diff(q) + V.diff(q) + R.diff(q.diff(t)))
             for q in coordinates
-        )
+        ), None
     to_symbols, rates, back = chain
     T, V, R = (energy.xreplace(to_symbols) for energy in (T, V, R))
     symbols = tuple(to_symbols.values())
@@ -135,7 +144,7 @@ def lagrange_equations(
         position, velocity = to_symbols[q], to_symbols[q.diff(t)]
         eq = rate(T.diff(velocity)) - T.diff(position) + V.diff(position) + R.diff(velocity)
         equations.append(sp.expand(eq.xreplace(back)))
-    return tuple(equations)
+    return tuple(equations), None
 
 
 def _polynomial_equations(coordinates, energies, to_symbols, rates, back):
@@ -170,13 +179,17 @@ def _polynomial_equations(coordinates, energies, to_symbols, rates, back):
                 total += poly.diff(ring.gens[k]) * following[k]
         return total
 
-    equations = []
+    equations, polynomials = [], []
     for q in coordinates:
         position, velocity = generator[to_symbols[q]], generator[to_symbols[q.diff(t)]]
         eq = rate(T.diff(velocity)) - T.diff(position) + V.diff(position) + R.diff(velocity)
+        polynomials.append(eq)
         eq = eq.as_expr().xreplace(back)
         equations.append(eq if expanded else sp.expand(eq))
-    return tuple(equations)
+    if not expanded:
+        return tuple(equations), None
+    index = {expr: k for k, expr in enumerate(to_symbols)}
+    return tuple(equations), (ring, polynomials, index)
 
 
 def _time_chain(coordinates, energies):
@@ -259,7 +272,14 @@ def derive(
     """
     coordinates = tuple(coordinates)
     inputs = tuple(inputs)
-    equations = lagrange_equations(coordinates, T, V, R)
+    equations, on_ring = _equations(coordinates, T, V, R)
+    if on_ring is not None:
+        matrices = _matrices_on_ring(coordinates, inputs, *on_ring)
+        if matrices is not None:  # linear, homogeneous, each entry a polynomial
+            for key in ("M", "C", "K"):
+                _check_symmetric(key, matrices[key], coordinates)
+            return Derivation(coordinates, inputs, equations, **matrices)
+    # Anything else, and every error, the terms of the equations as expressions.
 
     q_pairs = _placeholders(coordinates, (2, 1, 0))
     u_pairs = _placeholders(inputs, (1, 0))
@@ -309,6 +329,27 @@ def derive(
     for key in ("M", "C", "K"):
         _check_symmetric(key, matrices[key], coordinates)
     return Derivation(coordinates, inputs, equations, **matrices)
+
+
+def _matrices_on_ring(coordinates, inputs, ring, polynomials, index):
+    """M, C, K, K_u, C_u read off the equations' monomials (:mod:`.coefficients`), the
+    entries what the terms' derivatives sum to (polynomials, as :func:`tidy` leaves them);
+    None unless every equation is linear and homogeneous in (q, q', q'', u, u')."""
+    n, m = len(coordinates), len(inputs)
+    columns = {}
+    for j, q in enumerate(coordinates):
+        for key, expr in (("M", q.diff(t, 2)), ("C", q.diff(t)), ("K", q)):
+            columns[index[expr]] = (key, j)
+    for j, u in enumerate(inputs):
+        for key, expr in (("K_u", u), ("C_u", u.diff(t))):
+            if expr in index:  # an input in no energy has no column of its own
+                columns[index[expr]] = (key, j)
+    shapes = dict.fromkeys(("M", "C", "K"), (n, n)) | dict.fromkeys(("K_u", "C_u"), (n, m))
+    matrices = read_matrices(ring, polynomials, len(index), columns, shapes)
+    if matrices is None:
+        return None
+    # The inputs' terms are on the left, -K_u u - C_u u'.
+    return matrices | {key: -matrices[key] for key in ("K_u", "C_u")}
 
 
 def _is_polynomial(expr: sp.Expr) -> bool:
@@ -370,16 +411,19 @@ def _check_linear(expr: sp.Expr, variables, names, label: str) -> None:
 
 
 def _check_symmetric(name: str, matrix: sp.Matrix, coordinates) -> None:
-    n = matrix.shape[0]
-    for i in range(n):
-        for j in range(i + 1, n):
-            if not is_zero(matrix[i, j] - matrix[j, i]):
-                qi = coordinates[i].func.__name__
-                qj = coordinates[j].func.__name__
-                raise DerivationError(
-                    f"{name} is not symmetric: {name}[{qi}, {qj}] = {matrix[i, j]} but "
-                    f"{name}[{qj}, {qi}] = {matrix[j, i]}"
-                )
+    # Only pairs with a stored entry can differ (every other cell is zero), and equal
+    # entries cannot: the first pair that differs, row by row, is the one named.
+    stored = matrix.todok()
+    pairs = sorted({(min(i, j), max(i, j)) for i, j in stored if i != j})
+    for i, j in pairs:
+        upper, lower = stored.get((i, j), sp.S.Zero), stored.get((j, i), sp.S.Zero)
+        if upper != lower and not is_zero(upper - lower):
+            qi = coordinates[i].func.__name__
+            qj = coordinates[j].func.__name__
+            raise DerivationError(
+                f"{name} is not symmetric: {name}[{qi}, {qj}] = {upper} but "
+                f"{name}[{qj}, {qi}] = {lower}"
+            )
 
 
 def output_matrices(
