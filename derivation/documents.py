@@ -73,6 +73,21 @@ class _TimeLatexPrinter(LatexPrinter):
         return rf"\begin{{{mat_str}}}{columns}{body}\end{{{mat_str}}}"
 
 
+def _expanded(term) -> bool:
+    """True for a product of rationals and symbols, functions of time and their rates,
+    each to an integer power: what ``sympy.expand`` gives back as it is."""
+    for factor in sp.Mul.make_args(term):
+        if factor.is_Pow and factor.exp.is_Integer:
+            factor = factor.base
+        elif factor.is_Rational:
+            continue
+        if not (factor.is_Symbol or _of_time(factor) or isinstance(factor, sp.Derivative)):
+            return False
+        if isinstance(factor, sp.Derivative) and not _of_time(factor.expr):
+            return False
+    return True
+
+
 def latex_of(expr, names: dict[sp.Symbol, str]) -> str:
     """LaTeX of an expression or matrix (``bmatrix``), with the model's symbol names.
 
@@ -110,7 +125,9 @@ def model_latex(model, derivation) -> dict[str, str]:
     for q, eq in zip(derivation.coordinates, derivation.equations, strict=True):
         driven = [term for term in sp.Add.make_args(eq) if term.atoms(sp.Function) & input_terms]
         rhs = -sp.Add(*driven)
-        lhs = sp.expand(eq + rhs)
+        kept = [term for term in sp.Add.make_args(eq) if term not in driven]
+        # eq + rhs is the other terms; expand leaves a product of atoms as it is.
+        lhs = sp.Add(*kept) if all(map(_expanded, kept)) else sp.expand(eq + rhs)
         out[f"eom_{q.func.__name__}"] = f"{tex(lhs)} = {tex(rhs)}"
     out["q"] = tex(sp.Matrix(derivation.coordinates))
     out["u"] = tex(sp.Matrix(derivation.inputs))

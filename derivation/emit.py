@@ -377,14 +377,16 @@ def _check_at_defaults(model: Model, matrices: dict) -> None:
 
     def at_defaults(key):
         exact = matrices[key].applyfunc(model.expand_definitions).xreplace(values)
-        numbers = exact.evalf(30)
-        if not all(x.is_Number and x.is_finite for x in numbers):
+        # The stored entries at 30 digits; every other cell is an exact zero.
+        numbers = {cell: x.evalf(30) for cell, x in exact.todok().items()}
+        if not all(x.is_Number and x.is_finite for x in numbers.values()):
             raise DerivationError(
                 f"model {model.name}: {key} is not finite and real at the default parameters"
             )
-        return mpmath.matrix(
-            [[mpmath.mpf(sp.Float(x, 30)) for x in row] for row in numbers.tolist()]
-        )
+        out = mpmath.matrix(*exact.shape)
+        for (i, j), x in numbers.items():
+            out[i, j] = mpmath.mpf(sp.Float(x, 30))
+        return out
 
     def smallest_eigenvalue(matrix):
         """Smallest eigenvalue of a symmetric matrix, its eigenvector, largest |eigenvalue|."""

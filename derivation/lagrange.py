@@ -113,7 +113,8 @@ def lagrange_equations(
 def _equations(coordinates, T, V, R):
     """:func:`lagrange_equations` and, for energies over the rationals, the equations on
     their ring: ``(ring, polynomials, index)``, ``index`` the generator of each function
-    of time and derivative, the functions of time the ring's first generators (else None).
+    of time and derivative by ``(function, order)``, the functions of time the ring's
+    first generators (else None).
     """
     T, V, R = (sp.sympify(energy) for energy in (T, V, R))
     coordinates = tuple(coordinates)
@@ -188,7 +189,10 @@ def _polynomial_equations(coordinates, energies, to_symbols, rates, back):
         equations.append(eq if expanded else sp.expand(eq))
     if not expanded:
         return tuple(equations), None
-    index = {expr: k for k, expr in enumerate(to_symbols)}
+    index = {  # (function, order of its derivative): its generator
+        (expr.expr, expr.derivative_count) if isinstance(expr, sp.Derivative) else (expr, 0): k
+        for k, expr in enumerate(to_symbols)
+    }
     return tuple(equations), (ring, polynomials, index)
 
 
@@ -338,12 +342,12 @@ def _matrices_on_ring(coordinates, inputs, ring, polynomials, index):
     n, m = len(coordinates), len(inputs)
     columns = {}
     for j, q in enumerate(coordinates):
-        for key, expr in (("M", q.diff(t, 2)), ("C", q.diff(t)), ("K", q)):
-            columns[index[expr]] = (key, j)
+        for key, order in (("M", 2), ("C", 1), ("K", 0)):
+            columns[index[q, order]] = (key, j)
     for j, u in enumerate(inputs):
-        for key, expr in (("K_u", u), ("C_u", u.diff(t))):
-            if expr in index:  # an input in no energy has no column of its own
-                columns[index[expr]] = (key, j)
+        for key, order in (("K_u", 0), ("C_u", 1)):
+            if (u, order) in index:  # an input in no energy has no column of its own
+                columns[index[u, order]] = (key, j)
     shapes = dict.fromkeys(("M", "C", "K"), (n, n)) | dict.fromkeys(("K_u", "C_u"), (n, m))
     matrices = read_matrices(ring, polynomials, len(index), columns, shapes)
     if matrices is None:
