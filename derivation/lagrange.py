@@ -160,14 +160,18 @@ def _polynomial_equations(coordinates, energies, to_symbols, rates, back):
     """
     symbols = tuple(to_symbols.values())
     others = set().union(*(energy.free_symbols for energy in energies)) - set(symbols)
-    try:  # the parameters generators too, over the rationals: no domain to construct
-        ring, (T, V, R) = sp.polys.rings.sring(
-            list(energies), *symbols, *sorted(others, key=sp.default_sort_key), domain=sp.QQ
-        )
-        expanded = True  # each equation comes out of the ring as a sum of monomials
-    except BasePolynomialError:  # a coefficient such as cos(castor) or sqrt(2)
-        ring, (T, V, R) = sp.polys.rings.sring(list(energies), *symbols)
-        expanded = False
+    # The parameters generators too, over the rationals: no domain to construct, and
+    # each equation comes out of the ring as a sum of monomials (expanded).
+    generators = (*symbols, *sorted(others, key=sp.default_sort_key))
+    ring, expanded = sp.polys.rings.ring(generators, sp.QQ)[0], True
+    try:  # the energies' trees rebuilt in the ring's arithmetic, expanding nothing
+        T, V, R = (ring.from_expr(energy) for energy in energies)
+    except ValueError:  # a power or number the ring has not: SymPy's own conversion
+        try:
+            ring, (T, V, R) = sp.polys.rings.sring(list(energies), *generators, domain=sp.QQ)
+        except BasePolynomialError:  # a coefficient such as cos(castor) or sqrt(2)
+            ring, (T, V, R) = sp.polys.rings.sring(list(energies), *symbols)
+            expanded = False
     generator = dict(zip(symbols, ring.gens, strict=False))
     following = {k: generator[rates[s]] for k, s in enumerate(symbols) if s in rates}
 

@@ -92,13 +92,27 @@ def lowest_terms(
     """
     if not numerators:
         return []
-    try:
-        ring, polynomials = sp.polys.rings.sring([*numerators, *denominators])
-    except BasePolynomialError:
-        return None
-    if ring.domain != sp.ZZ or not ring.ngens or not all(g.is_Symbol for g in ring.symbols):
-        return None
+    expressions = [*numerators, *denominators]
+    symbols = set().union(*(expr.free_symbols for expr in expressions))
+    if not symbols or any(expr.has(sp.Float) for expr in expressions):
+        return None  # numbers alone, or a float (cancel's domain is then the reals)
     count = len(numerators)
+    # Over monomial denominators (masses, inertias) the reduced fraction does not depend
+    # on the order of the generators: any order will do, and the expressions' trees are
+    # rebuilt in the ring's arithmetic.  Else SymPy's order, as cancel's own ring has it.
+    ring = sp.polys.rings.ring(sorted(symbols, key=sp.default_sort_key), sp.ZZ)[0]
+    generators = dict(zip(ring.symbols, ring.gens, strict=True))
+    try:
+        polynomials = [_on_ring(expr, ring, generators) for expr in expressions]
+    except ValueError:  # a fraction, a function, a negative power: not on this ring
+        return None
+    if any(len(q) != 1 for q in polynomials[count:]):
+        try:
+            ring, polynomials = sp.polys.rings.sring(expressions)
+        except BasePolynomialError:
+            return None
+        if ring.domain != sp.ZZ or not all(g.is_Symbol for g in ring.symbols):
+            return None
     out = []
     for p, q in zip(polynomials[:count], polynomials[count:], strict=True):
         if not q:
@@ -109,3 +123,27 @@ def lowest_terms(
         p, q = p.cancel(q)
         out.append(p.as_expr() / q.as_expr())
     return out
+
+
+def _on_ring(expr: sp.Expr, ring, generators: dict):
+    """``ring.from_expr(expr)`` with the generators' map made once: an expression of
+    integers and the generators by sums, products and powers, as a ring element.
+
+    Raises
+    ------
+    ValueError
+        For anything else (a fraction, a function, a negative or fractional power).
+    """
+    if expr in generators:
+        return generators[expr]
+    if expr.is_Integer:
+        return ring(int(expr))
+    if expr.is_Add or expr.is_Mul:
+        parts = [_on_ring(arg, ring, generators) for arg in expr.args]
+        total = parts[0]
+        for part in parts[1:]:
+            total = total + part if expr.is_Add else total * part
+        return total
+    if expr.is_Pow and expr.exp.is_Integer and expr.exp >= 0:
+        return _on_ring(expr.base, ring, generators) ** int(expr.exp)
+    raise ValueError(f"{expr} is not a polynomial with integer coefficients")
