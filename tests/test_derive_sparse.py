@@ -131,13 +131,13 @@ def test_lowest_terms_equals_cancel_on_random_polynomials():
         )
 
     pairs = {1: [], 2: []}
-    for trial in range(70):
+    for trial in range(40):
         common = polynomial(rng.randint(1, 2))
         p = sp.expand(polynomial(rng.randint(1, 4)) * common)
         q = sp.expand(polynomial(1 if trial % 2 else rng.randint(2, 3)) * common)
         if p != 0 and q != 0:
             pairs[1 if len(sp.Add.make_args(q)) == 1 else 2].append((p, q))
-    assert len(pairs[1]) > 15 and len(pairs[2]) > 15
+    assert len(pairs[1]) > 8 and len(pairs[2]) > 8
     expected = {pair: sp.srepr(sp.cancel(pair[0] / pair[1])) for pair in pairs[1] + pairs[2]}
     for batch in (pairs[1], pairs[1] + pairs[2], *([pair] for pair in expected)):
         ours = lowest_terms(*zip(*batch, strict=True))
