@@ -172,8 +172,10 @@ def _polynomial_equations(coordinates, energies, to_symbols, rates, back):
         except BasePolynomialError:  # a coefficient such as cos(castor) or sqrt(2)
             ring, (T, V, R) = sp.polys.rings.sring(list(energies), *symbols)
             expanded = False
-    generator = dict(zip(symbols, ring.gens, strict=False))
-    following = {k: generator[rates[s]] for k, s in enumerate(symbols) if s in rates}
+    # Generators by their index: a ring differentiates by an index directly, where a
+    # generator itself is first looked up among all of them (n lookups for each of n).
+    place = {symbol: k for k, symbol in enumerate(symbols)}
+    following = {k: ring.gens[place[rates[s]]] for k, s in enumerate(symbols) if s in rates}
 
     def rate(poly):
         """d/dt of a polynomial of the ring: the chain rule over the symbols it holds."""
@@ -181,12 +183,12 @@ def _polynomial_equations(coordinates, energies, to_symbols, rates, back):
         total = ring.zero
         for k in sorted(held):
             if k in following:
-                total += poly.diff(ring.gens[k]) * following[k]
+                total += poly.diff(k) * following[k]
         return total
 
     equations, polynomials = [], []
     for q in coordinates:
-        position, velocity = generator[to_symbols[q]], generator[to_symbols[q.diff(t)]]
+        position, velocity = place[to_symbols[q]], place[to_symbols[q.diff(t)]]
         eq = rate(T.diff(velocity)) - T.diff(position) + V.diff(position) + R.diff(velocity)
         polynomials.append(eq)
         eq = eq.as_expr().xreplace(back)
