@@ -72,12 +72,14 @@ def lowest_terms(
 ) -> list[sp.Expr] | None:
     """``sympy.cancel(p / q)`` of each pair, for polynomials with integer coefficients.
 
-    All the pairs are polynomials of one ring over the integers (SymPy's ``sring``,
-    its generators the symbols in SymPy's order), and each fraction is reduced there
-    as ``cancel`` reduces it on a ring of its own: the quotient by the greatest common
-    divisor, the denominator's leading coefficient positive.  On a ring over the
-    integers the reduced fraction is unique up to that sign, and a symbol missing
-    from a pair does not change its leading term, so each result is ``cancel``'s.
+    All the pairs are polynomials of one ring over the integers, its generators the
+    symbols, and each fraction is reduced there as ``cancel`` reduces it on a ring of
+    its own: the quotient by the greatest common divisor, the denominator's leading
+    coefficient positive.  On a ring over the integers the reduced fraction is unique
+    up to that sign.  The sign of a one-term denominator is its coefficient's, in any
+    order of the generators; a denominator of several terms takes SymPy's order (its
+    ``sring``), where a symbol missing from a pair does not change its leading term:
+    either way each result is ``cancel``'s.
 
     Parameters
     ----------
