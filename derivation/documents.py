@@ -41,15 +41,51 @@ class _TimeLatexPrinter(LatexPrinter):
         return f"{base}^{{{exp}}}"
 
     def _print_Derivative(self, expr):
-        expr = expr.doit()
-        if not isinstance(expr, sp.Derivative):  # it could be carried out: its result
-            return rf"\left({self.doprint(expr)}\right)"
+        if not (_of_time(expr.expr) and set(expr.variables) == {time}):
+            # Anything but a coordinate's or an input's rate (which doit leaves as it is)
+            # may be carried out: then its result prints.
+            expr = expr.doit()
+            if not isinstance(expr, sp.Derivative):
+                return rf"\left({self.doprint(expr)}\right)"
         order = len(expr.variables)
         if order not in _DOTS or set(expr.variables) != {time}:
             return super()._print_Derivative(expr)
         # The accent goes on the name, before its subscript: \dot{z}_{h}, not \dot{z_{h}}.
         name, underscore, subscript = self._print_Function(expr.expr).partition("_")
         return f"{_DOTS[order]}{{{name}}}{underscore}{subscript}"
+
+    def _print_matrix_contents(self, expr):
+        """SymPy's rows of ``a & b \\\\ c & d``, each nonzero entry printed and every zero
+        as the one printed ``0``: the same text in time linear in the nonzeros (a model's
+        state matrix is mostly zeros)."""
+        zero = self._print(sp.S.Zero)  # what a cell the matrix does not store holds
+        rows = [[zero] * expr.cols for _ in range(expr.rows)]
+        for (i, j), entry in expr.todok().items():
+            rows[i][j] = self._print(entry)
+        mat_str = self._settings["mat_str"]
+        if mat_str is None:  # SymPy's choice of environment
+            if self._settings["mode"] == "inline":
+                mat_str = "smallmatrix"
+            else:
+                mat_str = "matrix" if expr.cols <= 10 else "array"
+        columns = "{" + "c" * expr.cols + "}" if mat_str == "array" else ""
+        body = r"\\".join(" & ".join(row) for row in rows)
+        return rf"\begin{{{mat_str}}}{columns}{body}\end{{{mat_str}}}"
+
+
+def _expanded(term) -> bool:
+    """True for a product of rationals and symbols, functions of time and their rates,
+    each to an integer power: what ``sympy.expand`` gives back as it is."""
+    for factor in sp.Mul.make_args(term):
+        if factor.is_Pow and factor.exp.is_Integer:
+            factor = factor.base
+        elif factor.is_Rational:
+            continue
+        if not (factor.is_Symbol or _of_time(factor) or isinstance(factor, sp.Derivative)):
+            return False
+        if isinstance(factor, sp.Derivative) and not _of_time(factor.expr):
+            return False
+    return True
 
 
 def latex_of(expr, names: dict[sp.Symbol, str]) -> str:
@@ -89,7 +125,9 @@ def model_latex(model, derivation) -> dict[str, str]:
     for q, eq in zip(derivation.coordinates, derivation.equations, strict=True):
         driven = [term for term in sp.Add.make_args(eq) if term.atoms(sp.Function) & input_terms]
         rhs = -sp.Add(*driven)
-        lhs = sp.expand(eq + rhs)
+        kept = [term for term in sp.Add.make_args(eq) if term not in driven]
+        # eq + rhs is the other terms; expand leaves a product of atoms as it is.
+        lhs = sp.Add(*kept) if all(map(_expanded, kept)) else sp.expand(eq + rhs)
         out[f"eom_{q.func.__name__}"] = f"{tex(lhs)} = {tex(rhs)}"
     out["q"] = tex(sp.Matrix(derivation.coordinates))
     out["u"] = tex(sp.Matrix(derivation.inputs))

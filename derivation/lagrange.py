@@ -27,7 +27,9 @@ import sympy as sp
 from sympy.core.function import AppliedUndef
 from sympy.polys.polyerrors import BasePolynomialError
 
+from .coefficients import read_matrices
 from .names import TIME, check_name
+from .statespace import first_order
 
 t = sp.Symbol(TIME)
 """The time symbol coordinates and inputs depend on: the same as SymPy mechanics'
@@ -81,23 +83,15 @@ class Derivation:
     C_u: sp.Matrix
 
     def state_space(self) -> tuple[sp.Matrix, sp.Matrix]:
-        """First-order form x' = A x + B U with x = (q, q') and U = (u, u').
+        """First-order form x' = A x + B U with x = (q, q') and U = (u, u'), each entry
+        in lowest terms (:func:`motoride.derivation.statespace.first_order`).
 
         Returns
         -------
         A : sympy.Matrix, shape (2n, 2n)
         B : sympy.Matrix, shape (2n, 2m)
         """
-        n, m = len(self.coordinates), len(self.inputs)
-        M_inv = self.M.inv()
-        A = sp.zeros(2 * n, 2 * n)
-        A[:n, n:] = sp.eye(n)
-        A[n:, :n] = -M_inv * self.K
-        A[n:, n:] = -M_inv * self.C
-        B = sp.zeros(2 * n, 2 * m)
-        B[n:, :m] = M_inv * self.K_u
-        B[n:, m:] = M_inv * self.C_u
-        return A.applyfunc(sp.cancel), B.applyfunc(sp.cancel)
+        return first_order(self.M, self.C, self.K, self.K_u, self.C_u)
 
 
 def lagrange_equations(
@@ -113,6 +107,15 @@ def lagrange_equations(
     over those symbols: the same equations as differentiating SymPy's
     functions of time directly, at a fraction of the cost.
     """
+    return _equations(coordinates, T, V, R)[0]
+
+
+def _equations(coordinates, T, V, R):
+    """:func:`lagrange_equations` and, for energies over the rationals, the equations on
+    their ring: ``(ring, polynomials, index)``, ``index`` the generator of each function
+    of time and derivative by ``(function, order)``, the functions of time the ring's
+    first generators (else None).
+    """
     T, V, R = (sp.sympify(energy) for energy in (T, V, R))
     coordinates = tuple(coordinates)
     chain = _time_chain(coordinates, (T, V, R))
@@ -120,7 +123,7 @@ def lagrange_equations(
         return tuple(
             sp.expand(T.diff(q.diff(t)).diff(t) - T.diff(q) + V.diff(q) + R.diff(q.diff(t)))
             for q in coordinates
-        )
+        ), None
     to_symbols, rates, back = chain
     T, V, R = (energy.xreplace(to_symbols) for energy in (T, V, R))
     symbols = tuple(to_symbols.values())
@@ -142,7 +145,7 @@ def lagrange_equations(
         position, velocity = to_symbols[q], to_symbols[q.diff(t)]
         eq = rate(T.diff(velocity)) - T.diff(position) + V.diff(position) + R.diff(velocity)
         equations.append(sp.expand(eq.xreplace(back)))
-    return tuple(equations)
+    return tuple(equations), None
 
 
 def _polynomial_equations(coordinates, energies, to_symbols, rates, back):
@@ -157,16 +160,22 @@ def _polynomial_equations(coordinates, energies, to_symbols, rates, back):
     """
     symbols = tuple(to_symbols.values())
     others = set().union(*(energy.free_symbols for energy in energies)) - set(symbols)
-    try:  # the parameters generators too, over the rationals: no domain to construct
-        ring, (T, V, R) = sp.polys.rings.sring(
-            list(energies), *symbols, *sorted(others, key=sp.default_sort_key), domain=sp.QQ
-        )
-        expanded = True  # each equation comes out of the ring as a sum of monomials
-    except BasePolynomialError:  # a coefficient such as cos(castor) or sqrt(2)
-        ring, (T, V, R) = sp.polys.rings.sring(list(energies), *symbols)
-        expanded = False
-    generator = dict(zip(symbols, ring.gens, strict=False))
-    following = {k: generator[rates[s]] for k, s in enumerate(symbols) if s in rates}
+    # The parameters generators too, over the rationals: no domain to construct, and
+    # each equation comes out of the ring as a sum of monomials (expanded).
+    generators = (*symbols, *sorted(others, key=sp.default_sort_key))
+    ring, expanded = sp.polys.rings.ring(generators, sp.QQ)[0], True
+    try:  # the energies' trees rebuilt in the ring's arithmetic, expanding nothing
+        T, V, R = (ring.from_expr(energy) for energy in energies)
+    except ValueError:  # a power or number the ring has not: SymPy's own conversion
+        try:
+            ring, (T, V, R) = sp.polys.rings.sring(list(energies), *generators, domain=sp.QQ)
+        except BasePolynomialError:  # a coefficient such as cos(castor) or sqrt(2)
+            ring, (T, V, R) = sp.polys.rings.sring(list(energies), *symbols)
+            expanded = False
+    # Generators by their index: a ring differentiates by an index directly, where a
+    # generator itself is first looked up among all of them (n lookups for each of n).
+    place = {symbol: k for k, symbol in enumerate(symbols)}
+    following = {k: ring.gens[place[rates[s]]] for k, s in enumerate(symbols) if s in rates}
 
     def rate(poly):
         """d/dt of a polynomial of the ring: the chain rule over the symbols it holds."""
@@ -174,16 +183,23 @@ def _polynomial_equations(coordinates, energies, to_symbols, rates, back):
         total = ring.zero
         for k in sorted(held):
             if k in following:
-                total += poly.diff(ring.gens[k]) * following[k]
+                total += poly.diff(k) * following[k]
         return total
 
-    equations = []
+    equations, polynomials = [], []
     for q in coordinates:
-        position, velocity = generator[to_symbols[q]], generator[to_symbols[q.diff(t)]]
+        position, velocity = place[to_symbols[q]], place[to_symbols[q.diff(t)]]
         eq = rate(T.diff(velocity)) - T.diff(position) + V.diff(position) + R.diff(velocity)
+        polynomials.append(eq)
         eq = eq.as_expr().xreplace(back)
         equations.append(eq if expanded else sp.expand(eq))
-    return tuple(equations)
+    if not expanded:
+        return tuple(equations), None
+    index = {  # (function, order of its derivative): its generator
+        (expr.expr, expr.derivative_count) if isinstance(expr, sp.Derivative) else (expr, 0): k
+        for k, expr in enumerate(to_symbols)
+    }
+    return tuple(equations), (ring, polynomials, index)
 
 
 def _time_chain(coordinates, energies):
@@ -266,7 +282,14 @@ def derive(
     """
     coordinates = tuple(coordinates)
     inputs = tuple(inputs)
-    equations = lagrange_equations(coordinates, T, V, R)
+    equations, on_ring = _equations(coordinates, T, V, R)
+    if on_ring is not None:
+        matrices = _matrices_on_ring(coordinates, inputs, *on_ring)
+        if matrices is not None:  # linear, homogeneous, each entry a polynomial
+            for key in ("M", "C", "K"):
+                _check_symmetric(key, matrices[key], coordinates)
+            return Derivation(coordinates, inputs, equations, **matrices)
+    # Anything else, and every error, the terms of the equations as expressions.
 
     q_pairs = _placeholders(coordinates, (2, 1, 0))
     u_pairs = _placeholders(inputs, (1, 0))
@@ -316,6 +339,27 @@ def derive(
     for key in ("M", "C", "K"):
         _check_symmetric(key, matrices[key], coordinates)
     return Derivation(coordinates, inputs, equations, **matrices)
+
+
+def _matrices_on_ring(coordinates, inputs, ring, polynomials, index):
+    """M, C, K, K_u, C_u read off the equations' monomials (:mod:`.coefficients`), the
+    entries what the terms' derivatives sum to (polynomials, as :func:`tidy` leaves them);
+    None unless every equation is linear and homogeneous in (q, q', q'', u, u')."""
+    n, m = len(coordinates), len(inputs)
+    columns = {}
+    for j, q in enumerate(coordinates):
+        for key, order in (("M", 2), ("C", 1), ("K", 0)):
+            columns[index[q, order]] = (key, j)
+    for j, u in enumerate(inputs):
+        for key, order in (("K_u", 0), ("C_u", 1)):
+            if (u, order) in index:  # an input in no energy has no column of its own
+                columns[index[u, order]] = (key, j)
+    shapes = dict.fromkeys(("M", "C", "K"), (n, n)) | dict.fromkeys(("K_u", "C_u"), (n, m))
+    matrices = read_matrices(ring, polynomials, len(index), columns, shapes)
+    if matrices is None:
+        return None
+    # The inputs' terms are on the left, -K_u u - C_u u'.
+    return matrices | {key: -matrices[key] for key in ("K_u", "C_u")}
 
 
 def _is_polynomial(expr: sp.Expr) -> bool:
@@ -377,16 +421,19 @@ def _check_linear(expr: sp.Expr, variables, names, label: str) -> None:
 
 
 def _check_symmetric(name: str, matrix: sp.Matrix, coordinates) -> None:
-    n = matrix.shape[0]
-    for i in range(n):
-        for j in range(i + 1, n):
-            if not is_zero(matrix[i, j] - matrix[j, i]):
-                qi = coordinates[i].func.__name__
-                qj = coordinates[j].func.__name__
-                raise DerivationError(
-                    f"{name} is not symmetric: {name}[{qi}, {qj}] = {matrix[i, j]} but "
-                    f"{name}[{qj}, {qi}] = {matrix[j, i]}"
-                )
+    # Only pairs with a stored entry can differ (every other cell is zero), and equal
+    # entries cannot: the first pair that differs, row by row, is the one named.
+    stored = matrix.todok()
+    pairs = sorted({(min(i, j), max(i, j)) for i, j in stored if i != j})
+    for i, j in pairs:
+        upper, lower = stored.get((i, j), sp.S.Zero), stored.get((j, i), sp.S.Zero)
+        if upper != lower and not is_zero(upper - lower):
+            qi = coordinates[i].func.__name__
+            qj = coordinates[j].func.__name__
+            raise DerivationError(
+                f"{name} is not symmetric: {name}[{qi}, {qj}] = {upper} but "
+                f"{name}[{qj}, {qi}] = {lower}"
+            )
 
 
 def output_matrices(
