@@ -244,6 +244,7 @@ def generate_nonlinear(model, source_name: str, source: bytes):
     """The generated module and documents of a non-linear model (``emit.Generated``)."""
     from . import emit
     from .documents import latex_of
+    from .nonlinear_scalar import scalar_functions
 
     model.check_symbols()
     names = emit._OwnNames(frozenset(p.name for p in model.parameters))
@@ -342,6 +343,7 @@ def generate_nonlinear(model, source_name: str, source: bytes):
             ],
         ),
     ]
+    scalar = scalar_functions(model, derivation, names, modules)
     outputs = []
     for o in model.all_outputs():
         meaning = o.meaning
@@ -412,7 +414,8 @@ def generate_nonlinear(model, source_name: str, source: bytes):
         ],
         latex=sorted(latex.items()),
         functions=functions,
-        imports=names.imports(modules),
+        scalar_functions=scalar,
+        imports=_grouped(names.imports(modules)),
         np=names.numpy,
         float=names.float,
         shape=f"{names.common}shape",
@@ -423,6 +426,14 @@ def generate_nonlinear(model, source_name: str, source: bytes):
     module = emit._ruff_format(text, f"{model.name}.py")
     tex, markdown = _documents(model, latex, source_name)
     return emit.Generated(model.name, module, tex, markdown)
+
+
+def _grouped(lines: list[str]) -> list[str]:
+    """``import`` lines with the standard library's (``math``) before numpy, a blank
+    line between, as isort orders them."""
+    stdlib = [line for line in lines if line.split()[1] != "numpy"]
+    rest = [line for line in lines if line.split()[1] == "numpy"]
+    return stdlib + [""] + rest if stdlib else rest
 
 
 def _documents(model, latex: dict, source_name: str) -> tuple[str, str]:

@@ -110,6 +110,8 @@ the equations and a damping at rest that is the mean of the two, so it is not
 offered: the coefficients here are the paper's, in both directions.
 """
 
+import math
+
 import numpy
 
 KIND = "nonlinear"
@@ -987,6 +989,435 @@ def input_positions(*, a, b):
     _xpositions[..., 0] = a
     _xpositions[..., 1] = -b
     return _xpositions
+
+
+def scalar_rhs(x, inputs, parameters):
+    """x' = (q', M^-1 f) of one design on plain floats: x (2n), inputs = (u, u') (2m), parameters in the order of PARAMETERS; a list of 2n floats."""
+    _xsq0, _xsq1, _xsq2, _xsq3, _xsq4, _xsq5, _xsqd0, _xsqd1, _xsqd2, _xsqd3, _xsqd4, _xsqd5 = x
+    _xsu0, _xsu1, _xsud0, _xsud1 = inputs
+    (
+        m_usf,
+        m_usr,
+        m_s,
+        m_v,
+        I_yg,
+        k_1,
+        c_1,
+        castor_deg,
+        k_sr,
+        c_sr,
+        a,
+        b,
+        k_tf,
+        k_tr,
+        c_tf,
+        c_tr,
+        k_v,
+        c_v,
+        m_h,
+        k_h,
+        c_h,
+        x_v,
+        g,
+        progression_sr,
+        travel_sr,
+    ) = parameters
+    _x0 = x_v**2
+    _x1 = math.sin(_xsq4)
+    _x2 = _x0 * _x1**2
+    _x3 = 1 / (a + b)
+    _x4 = g * m_s
+    _x5 = g * (m_h + m_v)
+    _x6 = _x4 * b + _x5 * (b + x_v)
+    _x7 = 2 * _xsq3
+    _x8 = _x1 * a
+    _x9 = _x7 + 2 * _x8 - 2 * _xsq0
+    _x10 = (1 / 180) * math.pi * castor_deg
+    _x11 = _x10 + _xsq4
+    _x12 = math.cos(_x11)
+    _x13 = _x12 ** (-2)
+    _x14 = (1 / 2) * _x13 * k_1
+    _x15 = 1 / _x12
+    _x16 = math.cos(_xsq4)
+    _x17 = _x16 * _xsqd4
+    _x18 = math.sin(_x11)
+    _x19 = _x8 - _xsq0 + _xsq3
+    _x20 = _x13 * _x19
+    _x21 = _x18 * _x20
+    _x22 = c_1 * (_x15 * (_x17 * a - _xsqd0 + _xsqd3) + _x21 * _xsqd4)
+    _x23 = _x15 * _x22
+    _x24 = math.cos(_x10)
+    _x25 = _x15 * _x24 * _x3 * _x6
+    _x26 = 2 * _xsqd3
+    _x27 = 2 * _xsqd1
+    _x28 = _x17 * b
+    _x29 = -_x26 + _x27 + 2 * _x28
+    _x30 = (1 / 2) * c_sr
+    _x31 = 2 * _xsq1
+    _x32 = _x1 * b
+    _x33 = _x31 + 2 * _x32 - _x7
+    _x34 = (1 / 2) * k_sr
+    _x35 = _x32 + _xsq1 - _xsq3
+    _x36 = _x34 * _x35**2 * progression_sr / travel_sr
+    _x37 = 2 * _xsqd2
+    _x38 = _x37 - 2 * _xsqd5
+    _x39 = (1 / 2) * c_h
+    _x40 = _x17 * x_v
+    _x41 = _x26 - _x37 + 2 * _x40
+    _x42 = (1 / 2) * c_v
+    _x43 = 2 * _xsq2
+    _x44 = _x43 - 2 * _xsq5
+    _x45 = (1 / 2) * k_h
+    _x46 = _x1 * x_v
+    _x47 = -_x43 + 2 * _x46 + _x7
+    _x48 = (1 / 2) * k_v
+    _x49 = _x4 * a + _x5 * (a - x_v)
+    _x50 = _x0 * _x1
+    _x51 = 2 * _x17
+    _x52 = _x16 * a
+    _x53 = _x16 * b
+    _x54 = _xsqd4**2
+    _xsM0_0 = m_usf
+    _xsM1_1 = m_usr
+    _xsM2_2 = m_v
+    _xsM3_3 = m_s
+    _xsM4_4 = I_yg + _x2 * m_h + _x2 * m_v
+    _xsM5_5 = m_h
+    _xsf0 = (
+        _x14 * _x9
+        + _x23
+        - _x25
+        + _x3 * _x6
+        - 1 / 2 * c_tf * (2 * _xsqd0 - 2 * _xsud0)
+        - 1 / 2 * k_tf * (2 * _xsq0 - 2 * _xsu0)
+    )
+    _xsf1 = (
+        -_x29 * _x30
+        - _x33 * _x34
+        - _x36
+        - 1 / 2 * c_tr * (_x27 - 2 * _xsud1)
+        - 1 / 2 * k_tr * (_x31 - 2 * _xsu1)
+    )
+    _xsf2 = -_x38 * _x39 + _x41 * _x42 - _x44 * _x45 + _x47 * _x48 + _x5 - g * m_h - g * m_v
+    _xsf3 = (
+        -_x14 * _x9
+        - _x23
+        + _x25
+        + _x29 * _x30
+        + _x3 * _x49
+        + _x33 * _x34
+        + _x36
+        - _x4
+        - _x41 * _x42
+        - _x47 * _x48
+        - _x5
+    )
+    _xsf4 = (
+        _x0 * _x1 * _x16 * _x54 * m_h
+        + _x0 * _x1 * _x16 * _x54 * m_v
+        + _x13 * _x18 * _x19 * _x24 * _x3 * _x6
+        + _x15 * _x16 * _x24 * _x3 * _x6 * a
+        - _x16 * _x5 * x_v
+        + _x16 * b * c_sr * (-_x28 - _xsqd1 + _xsqd3)
+        + _x16 * c_v * x_v * (-_x40 + _xsqd2 - _xsqd3)
+        + _x16 * k_v * x_v * (-_x46 + _xsq2 - _xsq3)
+        - _x20 * _x52 * k_1
+        - 1 / 2 * _x22 * (2 * _x15 * _x52 + 2 * _x21)
+        - _x3 * _x49 * _x53
+        - _x35 * _x53 * k_sr
+        - _x36 * _x53
+        - _xsqd4 * (_x50 * _x51 * m_h + _x50 * _x51 * m_v)
+        - _x18 * _x19**2 * k_1 / _x12**3
+    )
+    _xsf5 = _x38 * _x39 + _x44 * _x45
+    _xsqdd5 = _xsf5 / _xsM5_5
+    _xsqdd4 = _xsf4 / _xsM4_4
+    _xsqdd3 = _xsf3 / _xsM3_3
+    _xsqdd2 = _xsf2 / _xsM2_2
+    _xsqdd1 = _xsf1 / _xsM1_1
+    _xsqdd0 = _xsf0 / _xsM0_0
+    return [
+        _xsqd0,
+        _xsqd1,
+        _xsqd2,
+        _xsqd3,
+        _xsqd4,
+        _xsqd5,
+        _xsqdd0,
+        _xsqdd1,
+        _xsqdd2,
+        _xsqdd3,
+        _xsqdd4,
+        _xsqdd5,
+    ]
+
+
+def scalar_jacobian(x, inputs, a_, parameters):
+    """(M (n*n), [df/dq - d(M a)/dq, df/dq'] (n*2n)), row by row, of one design on plain floats at x (2n), inputs = (u, u') (2m) and the acceleration a (n): the lower rows of dx'/dx are M^-1 times the second."""
+    _xsq0, _xsq1, _xsq2, _xsq3, _xsq4, _xsq5, _xsqd0, _xsqd1, _xsqd2, _xsqd3, _xsqd4, _xsqd5 = x
+    _xsu0, _xsu1, _xsud0, _xsud1 = inputs
+    _xsa0, _xsa1, _xsa2, _xsa3, _xsa4, _xsa5 = a_
+    (
+        m_usf,
+        m_usr,
+        m_s,
+        m_v,
+        I_yg,
+        k_1,
+        c_1,
+        castor_deg,
+        k_sr,
+        c_sr,
+        a,
+        b,
+        k_tf,
+        k_tr,
+        c_tf,
+        c_tr,
+        k_v,
+        c_v,
+        m_h,
+        k_h,
+        c_h,
+        x_v,
+        g,
+        progression_sr,
+        travel_sr,
+    ) = parameters
+    _x0 = x_v**2
+    _x1 = math.sin(_xsq4)
+    _x2 = _x0 * _x1**2
+    _x3 = _x2 * m_h
+    _x4 = _x2 * m_v
+    _x5 = (1 / 180) * math.pi * castor_deg
+    _x6 = _x5 + _xsq4
+    _x7 = math.cos(_x6)
+    _x8 = _x7 ** (-2)
+    _x9 = _x8 * k_1
+    _x10 = math.sin(_x6)
+    _x11 = _x7 ** (-3)
+    _x12 = _x10 * _x11
+    _x13 = _x12 * _xsqd4 * c_1 + _x9
+    _x14 = 1 / _x7
+    _x15 = _x1 * a
+    _x16 = _x15 - _xsq0 + _xsq3
+    _x17 = _x14 * _x16
+    _x18 = math.cos(_xsq4)
+    _x19 = _x18 * a
+    _x20 = _x19 * _xsqd4
+    _x21 = _x20 - _xsqd0 + _xsqd3
+    _x22 = _x10 * _x8
+    _x23 = _x14 * _x15
+    _x24 = 2 * _xsqd4
+    _x25 = _x10**2
+    _x26 = _x11 * _x25
+    _x27 = _x16 * _x24 * _x26 + _x17 * _xsqd4 + _x20 * _x22 + _x21 * _x22 - _x23 * _xsqd4
+    _x28 = _x14 * c_1
+    _x29 = _x27 * _x28
+    _x30 = 2 * _xsq3
+    _x31 = 2 * _x15
+    _x32 = _x30 + _x31 - 2 * _xsq0
+    _x33 = _x12 * k_1
+    _x34 = _x16 * _x22
+    _x35 = _x14 * _x21 + _x34 * _xsqd4
+    _x36 = _x8 * c_1
+    _x37 = _x10 * _x36
+    _x38 = 1 / (a + b)
+    _x39 = g * m_s
+    _x40 = m_h + m_v
+    _x41 = _x40 * g
+    _x42 = _x39 * b + _x41 * (b + x_v)
+    _x43 = math.cos(_x5)
+    _x44 = _x38 * _x42 * _x43
+    _x45 = _x19 * _x9 - _x22 * _x44 + _x35 * _x37
+    _x46 = _x32 * _x33 + _x45
+    _x47 = _x14 * _x19
+    _x48 = _x34 + _x47
+    _x49 = _x28 * _x48
+    _x50 = _x1 * b
+    _x51 = -_x30 + 2 * _x50 + 2 * _xsq1
+    _x52 = 1 / travel_sr
+    _x53 = _x52 * progression_sr
+    _x54 = (1 / 2) * _x53
+    _x55 = _x54 * k_sr
+    _x56 = _x51 * _x55 + k_sr
+    _x57 = -_x51
+    _x58 = _x55 * _x57
+    _x59 = _x18 * b
+    _x60 = _x59 * k_sr
+    _x61 = _x50 * c_sr
+    _x62 = _x61 * _xsqd4
+    _x63 = _x50 + _xsq1 - _xsq3
+    _x64 = _x53 * _x63
+    _x65 = _x60 * _x64
+    _x66 = -_x59 * c_sr
+    _x67 = _x18 * x_v
+    _x68 = _x67 * k_v
+    _x69 = _x1 * x_v
+    _x70 = _x69 * c_v
+    _x71 = _x70 * _xsqd4
+    _x72 = _x67 * c_v
+    _x73 = _x32 * _x33 + _x45 - _x60 + _x68
+    _x74 = _x66 + _x72
+    _x75 = 2 * _x34 + 2 * _x47
+    _x76 = (1 / 2) * _x75
+    _x77 = _x37 * _x76 * _xsqd4
+    _x78 = _x54 * _x60
+    _x79 = 2 * _x0 * _x1 * _x18
+    _x80 = _x79 * m_h + _x79 * m_v
+    _x81 = _x18**2
+    _x82 = _x16**2
+    _x83 = b**2
+    _x84 = _x81 * _x83
+    _x85 = _x84 * k_sr
+    _x86 = _x0 * _x81
+    _x87 = 4 * _x16
+    _x88 = (1 / 2) * c_1
+    _x89 = _x75 * _x88
+    _x90 = _xsqd4**2
+    _x91 = _x28 * _x76
+    return [
+        m_usf,
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
+        m_usr,
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
+        m_v,
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
+        m_s,
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
+        I_yg + _x3 + _x4,
+        0,
+        0,
+        0,
+        0,
+        0,
+        0,
+        m_h,
+    ], [
+        -_x13 - k_tf,
+        0,
+        0,
+        _x13,
+        _x29 + _x46,
+        0,
+        -_x36 - c_tf,
+        0,
+        0,
+        _x36,
+        _x49,
+        0,
+        0,
+        -_x56 - k_tr,
+        0,
+        -_x58 + k_sr,
+        -_x60 + _x62 - _x65,
+        0,
+        0,
+        -c_sr - c_tr,
+        0,
+        c_sr,
+        _x66,
+        0,
+        0,
+        0,
+        -k_h - k_v,
+        k_v,
+        _x68 - _x71,
+        k_h,
+        0,
+        0,
+        -c_h - c_v,
+        c_v,
+        _x72,
+        c_h,
+        _x13,
+        _x56,
+        k_v,
+        -_x13 + _x58 - k_sr - k_v,
+        -_x29 - _x62 + _x65 + _x71 - _x73,
+        0,
+        _x36,
+        c_sr,
+        c_v,
+        -_x36 - c_sr - c_v,
+        -_x49 - _x74,
+        0,
+        _x46 + _x77,
+        -_x51 * _x78 - _x60,
+        _x68,
+        -_x57 * _x78 - _x73 - _x77,
+        _x0 * _x1 * _x18 * _xsqd4 * c_v
+        + _x0 * _x81 * _x90 * m_h
+        + _x0 * _x81 * _x90 * m_v
+        + _x1 * _x16 * _x8 * a * k_1
+        + _x1 * _x18 * _x83 * _xsqd4 * c_sr
+        + _x1 * _x38 * b * (_x39 * a + _x41 * (a - x_v))
+        + _x1 * _x40 * g * x_v
+        + (1 / 2) * _x1 * _x52 * _x63**2 * b * k_sr * progression_sr
+        + _x1 * _x63 * b * k_sr
+        + 2 * _x10 * _x18 * _x38 * _x42 * _x43 * _x8 * a
+        + 2 * _x11 * _x16 * _x25 * _x38 * _x42 * _x43
+        + _x14 * _x16 * _x38 * _x42 * _x43
+        - _x19 * _x33 * _x87
+        - _x23 * _x44
+        - 3 * _x25 * _x82 * k_1 / _x7**4
+        - _x27 * _x89
+        - _x3 * _x90
+        - _x35 * _x88 * (-_x14 * _x31 + 2 * _x17 + 4 * _x19 * _x22 + _x26 * _x87)
+        - _x4 * _x90
+        - _x61 * (-_x59 * _xsqd4 - _xsqd1 + _xsqd3)
+        - _x64 * _x85
+        - _x69 * k_v * (-_x69 + _xsq2 - _xsq3)
+        - _x70 * (-_x67 * _xsqd4 + _xsqd2 - _xsqd3)
+        - _x80 * _xsa4
+        - _x81 * _x9 * a**2
+        - _x82 * _x9
+        - _x85
+        - _x86 * k_v
+        - _xsqd4
+        * (
+            2 * _x0 * _x81 * _xsqd4 * m_h + 2 * _x0 * _x81 * _xsqd4 * m_v - _x24 * _x3 - _x24 * _x4
+        ),
+        0,
+        _x91,
+        _x66,
+        _x72,
+        -_x74 - _x91,
+        -_x48 * _x89 - _x80 * _xsqd4 - _x84 * c_sr - _x86 * c_v,
+        0,
+        0,
+        0,
+        k_h,
+        0,
+        0,
+        -k_h,
+        0,
+        0,
+        c_h,
+        0,
+        0,
+        -c_h,
+    ]
 
 
 ARGUMENTS = {

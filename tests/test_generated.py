@@ -160,4 +160,5 @@ def test_generated_code_imports_numpy_only():
     for name in motoride.MODELS:
         text = (ROOT / "generated" / f"{name}.py").read_text()
         imports = [line for line in text.splitlines() if line.startswith(("import", "from"))]
-        assert imports == ["import numpy"], name
+        # numpy, and the standard library's math for a non-linear model's functions of floats
+        assert imports in (["import numpy"], ["import math", "import numpy"]), name

@@ -1,8 +1,13 @@
-"""A non-linear model driven along a road: SciPy's implicit solver on the generated Jacobian.
+"""A non-linear model driven along a road: SciPy's stiff solvers on the generated Jacobian.
 
 ``x' = (q', M(q)^-1 f(q, q', u, u'))`` is integrated by :func:`scipy.integrate.solve_ivp`
-(Radau by default, or BDF) at ``rtol`` :data:`RTOL` with the exact Jacobian of the
-generated module (:meth:`~motoride.models.nonlinear.NonlinearModel.jacobians`).  A batch
+at ``rtol`` :data:`RTOL` with the exact Jacobian of the generated module.  One design
+without unilateral elements runs LSODA on the module's functions of plain floats
+(``scalar_rhs``, ``scalar_jacobian``: no numpy call inside x'), the road through
+the excitation's ``piece_function``; on the paper's case it needs a tenth of Radau's
+evaluations, and its steps cost less.  A batch, or a run with tyres that may leave the
+road or stops, runs Radau on the vectorised functions
+(:meth:`~motoride.models.nonlinear.NonlinearModel.jacobians`).  A batch
 of parameter sets is one block system: its state stacks every member's and its
 Jacobian is block diagonal (``scipy.sparse``), factorised once per Newton matrix by
 SuperLU, so a batch costs one integration, not a loop.  Between the road's switch
@@ -37,8 +42,11 @@ RTOL = 1e-10
 ATOL_SCALE = 1e-1
 """Absolute tolerance = rtol times this (m, rad, m/s, rad/s): 1e-11 by default."""
 
-IVP_METHODS = ("Radau", "BDF")
-"""The implicit methods of :func:`scipy.integrate.solve_ivp` the engine may use."""
+IVP_METHODS = ("auto", "Radau", "BDF", "LSODA", "DOP853")
+"""The methods of :func:`scipy.integrate.solve_ivp` the engine may use.  ``"auto"`` (the
+default) is LSODA on the exact Jacobian for one design without unilateral elements (on
+the generated functions of floats) and Radau otherwise (a batch is one block system
+whose sparse Jacobian LSODA cannot take)."""
 
 MAX_EVENTS = 10000
 """Most lift-offs and landings in one run (a wheel bouncing without end is refused)."""
@@ -148,7 +156,7 @@ def solve_nonlinear(
     x0: np.ndarray,
     *,
     rtol: float = RTOL,
-    method: str = "Radau",
+    method: str = "auto",
     contact: str = "linear",
     stops=(),
 ) -> NonlinearSolution:
@@ -184,6 +192,10 @@ def solve_nonlinear(
     if cuts.size + 1 > MAX_PIECES:
         cuts = np.zeros(0)
     edges = np.concatenate([[0.0], np.unique(cuts), [t_end]])
+    one = model.member(0) if nb == 1 and shape else model
+    scalar = None if elements or nb != 1 else one.scalar_functions()
+    if method == "auto":
+        method = "LSODA" if scalar is not None else "Radau"
     stats = {"nfev": 0, "njev": 0, "nlu": 0, "pieces": 0, "events": 0}
     pieces = []
     events = []  # (time, member, element, what happened)
@@ -218,7 +230,11 @@ def solve_nonlinear(
                 states, U = state.reshape(nb, n2), inputs(s)
                 extra = elements.extra(states, U, mode)
                 _, A, _ = flat.jacobians(states, U, flying, extra)
-                return _sparse_blocks(np.broadcast_to(A, (nb, n2, n2)))
+                blocks = _sparse_blocks(np.broadcast_to(A, (nb, n2, n2)))
+                return blocks.toarray() if method == "LSODA" else blocks
+
+            if scalar is not None:
+                rhs, jac = _scalar_system(scalar, excitation, start, n)
 
             triggers = _events(elements, mode, inputs, nb, n2) if elements else None
             with np.errstate(all="ignore"):
@@ -227,7 +243,7 @@ def solve_nonlinear(
                     (here, end),
                     y,
                     method=method,
-                    jac=jac,
+                    **({} if method == "DOP853" else {"jac": jac}),
                     rtol=rtol,
                     atol=rtol * ATOL_SCALE,
                     dense_output=True,
@@ -284,6 +300,35 @@ def solve_nonlinear(
         elements.stops,
         bool(elements.tyres),
     )
+
+
+def _scalar_system(scalar, excitation, start: float, n: int):
+    """``(rhs, jac)`` of one design on plain floats (the generated ``scalar_rhs`` and
+    ``scalar_jacobian``), the road of the piece that begins at ``start``."""
+    function, jacobian, values = scalar
+    piece = getattr(excitation, "piece_function", None)
+    if piece is not None:
+        road = piece(start)
+    else:  # pragma: no cover - every excitation has piece_function
+
+        def road(s):
+            return excitation.U_piece(np.asarray([s]), start)[0].tolist()
+
+    identity = np.eye(n)
+
+    def rhs(s, state):
+        return function(state.tolist(), road(s), values)
+
+    def jac(s, state):
+        x, U = state.tolist(), road(s)
+        a = function(x, U, values)[n:]
+        mass, lower = jacobian(x, U, a, values)
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = identity
+        A[n:] = np.linalg.solve(np.reshape(mass, (n, n)), np.reshape(lower, (n, 2 * n)))
+        return A
+
+    return rhs, jac
 
 
 def _events(elements, mode, inputs, nb, n2):

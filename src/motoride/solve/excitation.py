@@ -377,6 +377,53 @@ class AnalyticExcitation:
         """
         return self._table(t, float(start))  # type: ignore[attr-defined]
 
+    def piece_function(self, start: float):
+        """:meth:`U_piece` of the piece that begins at ``start`` as a function of one time
+        on plain floats, for integrators of one design: ``t -> [U_0, ..., U_2m-1]``.
+
+        The terms on at ``start`` are rebased to it (:meth:`SwitchedTerm.rebased`) and
+        those with one rate merged, so a call costs one complex exponential per rate.
+        """
+        import cmath
+
+        start = float(start)
+        merged: dict[complex, list[np.ndarray]] = {}
+        for g in self.groups:
+            if g.tau > start:
+                continue
+            delta = start - g.tau
+            scale = np.exp(g.rate * delta)
+            out = np.zeros_like(g.coeffs)
+            for p in range(g.coeffs.shape[0]):
+                for q in range(p + 1):
+                    out[q] += g.coeffs[p] * scale * math.comb(p, q) * delta ** (p - q)
+            merged.setdefault(g.rate, []).append(out)
+        for rate, parts in merged.items():
+            total = np.zeros((max(part.shape[0] for part in parts), self.n_inputs), dtype=complex)
+            for part in parts:
+                total[: part.shape[0]] += part
+            merged[rate] = total
+        width = self.n_inputs
+        # Per rate, each channel's nonzero polynomial, highest power first (Horner).
+        terms = [
+            (rate, [(j, rows[::-1, j].tolist()) for j in range(width) if np.any(rows[:, j])])
+            for rate, rows in merged.items()
+        ]
+
+        def U(t: float) -> list[float]:  # noqa: N802
+            sigma = t - start
+            out = [0.0] * width
+            for rate, columns in terms:
+                e = cmath.exp(rate * sigma)
+                for j, coeffs in columns:
+                    value = coeffs[0]
+                    for c in coeffs[1:]:
+                        value = value * sigma + c
+                    out[j] += (value * e).real
+            return out
+
+        return U
+
     def u(self, t: ArrayLike) -> NDArray[np.float64]:
         """Wheel heights u (m) at times ``t`` (s); shape S + (m,)."""
         return self.U(t)[..., : self.n_wheels]
@@ -510,6 +557,19 @@ class PiecewiseLinearExcitation:
         rates = self.du(start)
         u = values + rates * (times[..., None] - start)
         return np.concatenate([u, np.broadcast_to(rates, u.shape)], axis=-1)
+
+    def piece_function(self, start: float):
+        """:meth:`U_piece` of the piece that begins at ``start`` as a function of one time
+        on plain floats: ``t -> [U_0, ..., U_2m-1]``."""
+        start = float(start)
+        values = self.u(start).tolist()
+        rates = self.du(start).tolist()
+
+        def U(t: float) -> list[float]:  # noqa: N802
+            sigma = t - start
+            return [v + r * sigma for v, r in zip(values, rates, strict=True)] + rates
+
+        return U
 
     def to_analytic(self) -> AnalyticExcitation:
         """The same inputs as switched ramps (exact, one term per knot and wheel).
