@@ -2,7 +2,8 @@
 generated right-hand side (``generate_ode_function``) and ``solve_ivp``.
 
 Three figures, each beside its peer in the same run: the paper's case (10 s of the
-sinusoid) through ``motoride.simulate`` against ``solve_ivp`` on PyDy's function and
+sinusoid) through ``motoride.simulate`` against ``solve_ivp`` (LSODA and Radau, at the
+engine's rtol and atol) on PyDy's function, against the engine's other methods and
 against the linear exact engine; the right-hand side and its Jacobian for 1,000
 designs at once against a loop of PyDy's function; and deriving the non-linear
 motorcycle (``motoride.derivation.codegen motorcycle_nonlinear``) against
@@ -125,7 +126,12 @@ def bench_nonlinear_motorcycle() -> list[str]:
         response = motoride.simulate(linear, Sine(), t_end=t_end, dt=dt)
         return response.displacement["z_h"], response.velocity["z_h"]
 
-    def pydy(method, rtol):
+    from motoride.simulation.drive import drive
+    from motoride.simulation.nonlinear import ATOL_SCALE, RTOL, solve_nonlinear
+
+    rtol, atol = RTOL, RTOL * ATOL_SCALE  # the engine's defaults, for every route
+
+    def pydy(method):
         def run():
             return solve_ivp(
                 lambda s, x: rhs(x, s, road(s), values),
@@ -134,7 +140,7 @@ def bench_nonlinear_motorcycle() -> list[str]:
                 method=method,
                 t_eval=grid,
                 rtol=rtol,
-                atol=rtol * 1e-3,
+                atol=atol,
             )
 
         return run
@@ -155,7 +161,7 @@ def bench_nonlinear_motorcycle() -> list[str]:
     def error(x):
         return float((np.abs(x - reference).max(axis=0) / scale).max())
 
-    ours_time = best_of(ours, 1)
+    ours_time = best_of(ours, 3)
     linear_time = best_of(exact_linear, 5)
     response = ours()
     ours_x = np.concatenate(
@@ -166,14 +172,30 @@ def bench_nonlinear_motorcycle() -> list[str]:
         axis=-1,
     )
     ours_error = error(ours_x)
-    rtol_pydy = 1e-10
+    # The engine's other methods on the same functions of floats: how the default was picked.
+    excitation = drive(bike, Sine()).excitation
+    methods = {}
+    for method in ("Radau", "BDF"):
+        begun = time.perf_counter()
+        solved = solve_nonlinear(bike, excitation, grid, x_start, method=method)
+        methods[method] = (time.perf_counter() - begun, error(solved.x), solved.stats["nfev"])
     pydy_runs = {}
     for method in ("LSODA", "Radau"):
-        begun = time.perf_counter()
-        solved = pydy(method, rtol_pydy)()
-        pydy_runs[method] = (time.perf_counter() - begun, error(solved.y.T), solved.nfev)
+        run = pydy(method)
+        pydy_runs[method] = (best_of(run, 3 if method == "LSODA" else 1),)
+        solved = run()
+        pydy_runs[method] += (error(solved.y.T), solved.nfev)
     peer = min(pydy_runs, key=lambda m: pydy_runs[m][0])
     pydy_time = pydy_runs[peer][0]
+
+    # One evaluation of x' on each route: what a step costs before the solver's own work.
+    scalar_rhs, _ = bike.scalar_functions()
+    state, inputs = (0.01 * np.arange(2 * n)).tolist(), road(0.3).tolist()
+    calls = 200 if common.SMOKE else 20000
+    ours_call = best_of(lambda: [scalar_rhs(state, inputs) for _ in range(calls)])
+    x_call, U_call = np.asarray(state), road(0.3)
+    pydy_call = best_of(lambda: [rhs(x_call, 0.3, U_call, values) for _ in range(calls)])
+    ours_call, pydy_call = ours_call / calls, pydy_call / calls
 
     # RHS and Jacobian for many designs at once against a loop of PyDy's function.
     designs = 20 if common.SMOKE else 1000
@@ -236,33 +258,52 @@ def bench_nonlinear_motorcycle() -> list[str]:
     within = ours_time < 50 * linear_time
     faster = ours_time < pydy_time
     batched = loop_time > 20 * batch_time
+    stats = response.solution.stats
     return [
         "## The non-linear motorcycle",
         "",
         f"The paper's case ({t_end:g} s of the sinusoid, {grid.size} samples) on the non-linear "
-        "motorcycle through `motoride.simulate` (Radau on the generated Jacobian) against "
-        "`solve_ivp` (LSODA and Radau) on PyDy's generated "
-        "right-hand side of the same energies (SymPy's LagrangesMethod, "
-        f"`generate_ode_function`, lambdify; built in {pydy_build:.1f} s), and against the "
-        "linear model's exact engine. Errors: largest over the states of |x - x_ref| / "
-        "max|x_ref|, the reference LSODA at rtol 1e-13 on PyDy's function; every run starts "
-        "from rest at the reference (the paper's initial state). Targets: within "
-        f"50x the linear exact engine ({verdict(within)}), faster than the PyDy route "
-        f"({verdict(faster)}).",
+        "motorcycle through `motoride.simulate` (one design: LSODA on the exact Jacobian, "
+        "x' from the generated functions of floats) against `solve_ivp` (LSODA and Radau) "
+        "on PyDy's generated right-hand side of the same energies (SymPy's "
+        f"LagrangesMethod, `generate_ode_function`, lambdify; built in {pydy_build:.1f} s), "
+        f"and against the linear model's exact engine. Every route at rtol {rtol:g} and "
+        f"atol {atol:g} (the engine's defaults). Errors: largest over the states of "
+        "|x - x_ref| / max|x_ref|, the reference LSODA at rtol 1e-13 on PyDy's function; "
+        "every run starts from rest at the reference (the paper's initial state). Targets: "
+        f"within 50x the linear exact engine ({verdict(within)}: "
+        f"{ours_time / linear_time:.0f}x), faster than the PyDy route ({verdict(faster)}: "
+        f"{pydy_time / ours_time:.1f}x faster than its faster method, {peer}).",
         "",
-        "| route | wall time (s) | ratio to motoride | error |",
-        "|---|---|---|---|",
-        f"| motoride, non-linear | {ours_time:.3f} | 1.0 | {ours_error:.1e} |",
+        "| route | evaluations of x' | wall time (s) | ratio to motoride | error |",
+        "|---|---|---|---|---|",
+        f"| motoride, non-linear (default: LSODA) | {stats['nfev']} | {ours_time:.3f} | 1.0 "
+        f"| {ours_error:.1e} |",
         *(
-            f"| solve_ivp {m} (rtol {rtol_pydy:g}) on PyDy's function, {runs[2]} evaluations "
-            f"| {runs[0]:.3f} | {runs[0] / ours_time:.2f} | {runs[1]:.1e} |"
+            f"| motoride, non-linear, {m} on the same functions | {runs[2]} | {runs[0]:.3f} "
+            f"| {runs[0] / ours_time:.1f} | {runs[1]:.1e} |"
+            for m, runs in methods.items()
+        ),
+        *(
+            f"| solve_ivp {m} on PyDy's function | {runs[2]} | {runs[0]:.3f} "
+            f"| {runs[0] / ours_time:.1f} | {runs[1]:.1e} |"
             for m, runs in pydy_runs.items()
         ),
-        f"| motoride, linear model, exact engine | {linear_time:.4f} | "
-        f"{linear_time / ours_time:.3f} | - |",
+        f"| motoride, linear model, exact engine | - | {linear_time:.4f} | "
+        f"{linear_time / ours_time:.4f} | - |",
         "",
-        f"The peer is the faster of the two, {peer} (Radau forms its Jacobian by finite "
-        f"differences). motoride's run: {response_stats(response)}.",
+        f"motoride's run: {response_stats(response)}. One evaluation of x' costs "
+        f"{ours_call * 1e6:.1f} us on motoride's functions of floats and "
+        f"{pydy_call * 1e6:.1f} us on PyDy's function ({pydy_call / ours_call:.1f}x); the "
+        "rest of a run is `solve_ivp`'s own Python, step by step."
+        + (
+            ""
+            if within
+            else " 50x the linear engine would leave "
+            f"{50 * linear_time / max(stats['nfev'], 1) * 1e6:.1f} us per evaluation, the "
+            "solver's work included: out of reach for a right-hand side in Python under "
+            "SciPy's integrators (a compiled right-hand side and integrator would be needed)."
+        ),
         "",
         f"The right-hand side x' and its Jacobian for {designs} designs (fork, rear and castor "
         "varied) in one call of the generated module, against a loop of PyDy's function "

@@ -5,13 +5,17 @@ shape; for one design every operation there is a numpy call on a 0-d array, whic
 costs far more than the arithmetic.  An integrator of one design asks for ``x'`` tens
 of thousands of times, so the generated module also holds two functions on floats:
 
-``scalar_rhs(x, inputs, parameters)``
-    ``x' = (q', M^-1 f)`` as a list of 2n floats, from ``x = (q, q')`` (2n floats),
-    ``inputs = (u, u')`` (2m floats) and ``parameters`` (every parameter, in the
-    order of ``PARAMETERS``).  ``M^-1 f`` is an LDL^T solve written out for the
+``scalar_constants(parameters)``
+    From every parameter (in the order of ``PARAMETERS``), what the other two read:
+    the parameters they use and the parts of their expressions that depend on the
+    parameters alone (``cos(castor)``, ``g (m_h + m_v) / (a + b)``), computed once
+    per design instead of at every call.
+``scalar_rhs(constants, x, inputs)``
+    ``x' = (q', M^-1 f)`` as a list of 2n floats, from ``x = (q, q')`` (2n floats) and
+    ``inputs = (u, u')`` (2m floats).  ``M^-1 f`` is an LDL^T solve written out for the
     structure of ``M``: only the entries that are not identically zero, and the
     fill-in they make, are computed (for a diagonal M, n divisions).
-``scalar_jacobian(x, inputs, a, parameters)``
+``scalar_jacobian(constants, x, inputs, a)``
     ``(M, G)``: M (n*n floats, row by row) and ``G = [df/dq - d(M a)/dq, df/dq']``
     (n*2n floats, row by row) at the acceleration ``a = q''`` (n floats), so that
     the lower block rows of ``dx'/dx`` are ``M^-1 G``.
@@ -119,19 +123,72 @@ def _common(expressions: list, names, modules):
     return common, [printer.doprint(e) for e in reduced]
 
 
+class _Hoist:
+    """Parts of expressions that depend on the parameters alone, each named once.
+
+    A sum or product splits into the terms (factors) with a coordinate, an input or an
+    acceleration in them and one constant made of the rest; ``table`` maps each such
+    constant to its symbol ``<prefix>c<k>``, in the order first met.
+    """
+
+    def __init__(self, parameters: set, prefix: str):
+        self.parameters = parameters
+        self.prefix = prefix
+        self.table: dict = {}
+        self.seen: dict = {}
+
+    def constant(self, expr):
+        if not expr.free_symbols or expr.is_Symbol:
+            return expr
+        if expr not in self.table:
+            self.table[expr] = sp.Symbol(f"{self.prefix}c{len(self.table)}", real=True)
+        return self.table[expr]
+
+    def __call__(self, expr):
+        if expr in self.seen:
+            return self.seen[expr]
+        free = expr.free_symbols
+        if free <= self.parameters:
+            out = self.constant(expr)
+        elif expr.is_Atom:
+            out = expr
+        elif expr.is_Add or expr.is_Mul:
+            fixed = [e for e in expr.args if e.free_symbols <= self.parameters]
+            moving = [self(e) for e in expr.args if not e.free_symbols <= self.parameters]
+            if fixed:
+                moving.insert(0, self.constant(expr.func(*fixed)))
+            out = expr.func(*moving)
+        else:
+            out = expr.func(*[self(e) for e in expr.args])
+        self.seen[expr] = out
+        return out
+
+
+def _used(expressions, hoist: _Hoist, model) -> tuple:
+    """The parameters and named constants ``expressions`` read, parameters first."""
+    free = set().union(*(e.free_symbols for e in expressions)) if expressions else set()
+    used = [p.symbol for p in model.parameters if p.symbol in free]
+    return tuple(used + [c for c in hoist.table.values() if c in free])
+
+
 def scalar_functions(model, derivation, names, modules: set[str]) -> list[ScalarFunction]:
-    """``scalar_rhs`` and ``scalar_jacobian`` of a non-linear model (see the module)."""
+    """``scalar_constants``, ``scalar_rhs`` and ``scalar_jacobian`` of a non-linear model
+    (see the module)."""
     n = len(derivation.q)
-    x, inputs, a, parameters = (names.fresh(k) for k in ("x", "inputs", "a", "parameters"))
+    x, inputs, a, parameters, constants = (
+        names.fresh(k) for k in ("x", "inputs", "a", "parameters", "constants")
+    )
     state = tuple(s.name for s in derivation.q + derivation.qd)
     road = tuple(s.name for s in derivation.u + derivation.ud)
-    values = tuple(p.name for p in model.parameters)
     prefix = f"{names.common}s"  # the state symbols' own prefix: no subexpression has it
+    hoist = _Hoist({p.symbol for p in model.parameters}, prefix)
     M, f = derivation.M, derivation.f
 
     # x' = (q', M^-1 f): M's lower triangle and f, then the LDL^T solve.
     cells = [(i, j) for i in range(n) for j in range(i + 1) if M[i, j] != 0]
-    common, printed = _common([M[i, j] for i, j in cells] + list(f), names, modules)
+    expressions = [hoist(M[i, j]) for i, j in cells] + [hoist(e) for e in f]
+    rhs_constants = _used(expressions, hoist, model)
+    common, printed = _common(expressions, names, modules)
     lines = list(common)
     mass: list[list[str | None]] = [[None] * n for _ in range(n)]
     for (i, j), code in zip(cells, printed[: len(cells)], strict=True):
@@ -146,11 +203,15 @@ def scalar_functions(model, derivation, names, modules: set[str]) -> list[Scalar
     rhs = ScalarFunction(
         name="scalar_rhs",
         doc=(
-            "x' = (q', M^-1 f) of one design on plain floats: x (2n), inputs = (u, u') "
-            "(2m), parameters in the order of PARAMETERS; a list of 2n floats."
+            "x' = (q', M^-1 f) of one design on plain floats: constants the first of "
+            "scalar_constants, x (2n), inputs = (u, u') (2m); a list of 2n floats."
         ),
-        arguments=(x, inputs, parameters),
-        unpack=((state, x), (road, inputs), (values, parameters)),
+        arguments=(constants, x, inputs),
+        unpack=(
+            (tuple(c.name for c in rhs_constants), constants),
+            (state, x),
+            (road, inputs),
+        ),
         lines=tuple(lines),
         returns="[" + ", ".join([s.name for s in derivation.qd] + accelerations) + "]",
     )
@@ -160,25 +221,49 @@ def scalar_functions(model, derivation, names, modules: set[str]) -> list[Scalar
     lower = (f.jacobian(list(derivation.q)) - Ma.jacobian(list(derivation.q))).row_join(
         f.jacobian(list(derivation.qd))
     )
-    entries = [M[i, j] for i in range(n) for j in range(n)]
-    entries += [lower[i, j] for i in range(n) for j in range(2 * n)]
+    entries = [hoist(M[i, j]) for i in range(n) for j in range(n)]
+    entries += [hoist(lower[i, j]) for i in range(n) for j in range(2 * n)]
+    jacobian_constants = _used(entries, hoist, model)
     common, printed = _common(entries, names, modules)
     split = n * n
     jacobian = ScalarFunction(
         name="scalar_jacobian",
         doc=(
             "(M (n*n), [df/dq - d(M a)/dq, df/dq'] (n*2n)), row by row, of one design on "
-            "plain floats at x (2n), inputs = (u, u') (2m) and the acceleration a (n): "
-            "the lower rows of dx'/dx are M^-1 times the second."
+            "plain floats: constants the second of scalar_constants, x (2n), inputs = "
+            "(u, u') (2m), the acceleration a (n); the lower rows of dx'/dx are M^-1 "
+            "times the second."
         ),
-        arguments=(x, inputs, a, parameters),
+        arguments=(constants, x, inputs, a),
         unpack=(
+            (tuple(c.name for c in jacobian_constants), constants),
             (state, x),
             (road, inputs),
             (tuple(s.name for s in derivation.a), a),
-            (values, parameters),
         ),
         lines=tuple(common),
         returns=f"[{', '.join(printed[:split])}], [{', '.join(printed[split:])}]",
     )
-    return [rhs, jacobian]
+
+    # The constants, once per design: what the two functions read, in their order.
+    table = list(hoist.table.items())
+    common, printed = _common([expr for expr, _ in table], names, modules)
+    lines = common + [
+        (symbol.name, code) for (_, symbol), code in zip(table, printed, strict=True)
+    ]
+
+    def packed(symbols):
+        return "(" + "".join(f"{s.name}, " for s in symbols) + ")"
+
+    setup = ScalarFunction(
+        name="scalar_constants",
+        doc=(
+            "What scalar_rhs and scalar_jacobian read of one design's parameters (given "
+            "in the order of PARAMETERS): a pair of tuples, computed once per design."
+        ),
+        arguments=(parameters,),
+        unpack=((tuple(p.name for p in model.parameters), parameters),),
+        lines=tuple(lines),
+        returns=f"{packed(rhs_constants)}, {packed(jacobian_constants)}",
+    )
+    return [setup, rhs, jacobian]

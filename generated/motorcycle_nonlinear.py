@@ -991,10 +991,8 @@ def input_positions(*, a, b):
     return _xpositions
 
 
-def scalar_rhs(x, inputs, parameters):
-    """x' = (q', M^-1 f) of one design on plain floats: x (2n), inputs = (u, u') (2m), parameters in the order of PARAMETERS; a list of 2n floats."""
-    _xsq0, _xsq1, _xsq2, _xsq3, _xsq4, _xsq5, _xsqd0, _xsqd1, _xsqd2, _xsqd3, _xsqd4, _xsqd5 = x
-    _xsu0, _xsu1, _xsud0, _xsud1 = inputs
+def scalar_constants(parameters):
+    """What scalar_rhs and scalar_jacobian read of one design's parameters (given in the order of PARAMETERS): a pair of tuples, computed once per design."""
     (
         m_usf,
         m_usr,
@@ -1023,113 +1021,406 @@ def scalar_rhs(x, inputs, parameters):
         travel_sr,
     ) = parameters
     _x0 = x_v**2
-    _x1 = math.sin(_xsq4)
-    _x2 = _x0 * _x1**2
-    _x3 = 1 / (a + b)
-    _x4 = g * m_s
-    _x5 = g * (m_h + m_v)
-    _x6 = _x4 * b + _x5 * (b + x_v)
-    _x7 = 2 * _xsq3
-    _x8 = _x1 * a
-    _x9 = _x7 + 2 * _x8 - 2 * _xsq0
-    _x10 = (1 / 180) * math.pi * castor_deg
-    _x11 = _x10 + _xsq4
-    _x12 = math.cos(_x11)
-    _x13 = _x12 ** (-2)
-    _x14 = (1 / 2) * _x13 * k_1
-    _x15 = 1 / _x12
-    _x16 = math.cos(_xsq4)
-    _x17 = _x16 * _xsqd4
-    _x18 = math.sin(_x11)
-    _x19 = _x8 - _xsq0 + _xsq3
-    _x20 = _x13 * _x19
-    _x21 = _x18 * _x20
-    _x22 = c_1 * (_x15 * (_x17 * a - _xsqd0 + _xsqd3) + _x21 * _xsqd4)
-    _x23 = _x15 * _x22
-    _x24 = math.cos(_x10)
-    _x25 = _x15 * _x24 * _x3 * _x6
-    _x26 = 2 * _xsqd3
-    _x27 = 2 * _xsqd1
-    _x28 = _x17 * b
-    _x29 = -_x26 + _x27 + 2 * _x28
-    _x30 = (1 / 2) * c_sr
-    _x31 = 2 * _xsq1
-    _x32 = _x1 * b
-    _x33 = _x31 + 2 * _x32 - _x7
-    _x34 = (1 / 2) * k_sr
-    _x35 = _x32 + _xsq1 - _xsq3
-    _x36 = _x34 * _x35**2 * progression_sr / travel_sr
-    _x37 = 2 * _xsqd2
-    _x38 = _x37 - 2 * _xsqd5
-    _x39 = (1 / 2) * c_h
-    _x40 = _x17 * x_v
-    _x41 = _x26 - _x37 + 2 * _x40
-    _x42 = (1 / 2) * c_v
-    _x43 = 2 * _xsq2
-    _x44 = _x43 - 2 * _xsq5
-    _x45 = (1 / 2) * k_h
-    _x46 = _x1 * x_v
-    _x47 = -_x43 + 2 * _x46 + _x7
-    _x48 = (1 / 2) * k_v
-    _x49 = _x4 * a + _x5 * (a - x_v)
-    _x50 = _x0 * _x1
-    _x51 = 2 * _x17
-    _x52 = _x16 * a
-    _x53 = _x16 * b
-    _x54 = _xsqd4**2
+    _x1 = _x0 * m_h
+    _x2 = _x0 * m_v
+    _x3 = (1 / 180) * math.pi * castor_deg
+    _x4 = 2 * a
+    _x5 = 1 / (a + b)
+    _x6 = g * m_s
+    _x7 = g * (m_h + m_v)
+    _x8 = _x5 * (_x6 * b + _x7 * (b + x_v))
+    _x9 = _x8 * math.cos(_x3)
+    _x10 = 2 * b
+    _x11 = (1 / 2) * k_sr
+    _x12 = progression_sr / travel_sr
+    _x13 = _x11 * _x12
+    _x14 = 2 * x_v
+    _x15 = -x_v
+    _x16 = _x6 * a + _x7 * (_x15 + a)
+    _x17 = 2 * _x1
+    _x18 = 2 * _x2
+    _x19 = (1 / 2) * c_1
+    _x20 = c_v * x_v
+    _x21 = k_v * x_v
+    _x22 = b * c_sr
+    _x23 = _x7 * x_v
+    _x24 = b * k_sr
+    _x25 = _x16 * _x5 * b
+    _x26 = a * k_1
+    _x27 = _x9 * a
+    _x28 = _x13 * b
+    _x29 = _x12 * _x24
+    _x30 = b**2
+    _x31 = _x30 * k_sr
+    _x32 = _x30 * c_sr
+    _x33 = _x0 * c_v
+    _xsc0 = _x1
+    _xsc1 = _x2
+    _xsc2 = -1 / 2 * c_tf
+    _xsc3 = -1 / 2 * k_tf
+    _xsc4 = _x3
+    _xsc5 = -_x4
+    _xsc6 = -1 / 2 * k_1
+    _xsc7 = -_x9
+    _xsc8 = _x8
+    _xsc9 = _x10
+    _xsc10 = -1 / 2 * c_sr
+    _xsc11 = -1 / 2 * c_tr
+    _xsc12 = -_x11
+    _xsc13 = -1 / 2 * k_tr
+    _xsc14 = -_x13
+    _xsc15 = -1 / 2 * c_h
+    _xsc16 = -_x14
+    _xsc17 = -1 / 2 * c_v
+    _xsc18 = -1 / 2 * k_h
+    _xsc19 = -1 / 2 * k_v
+    _xsc20 = _x7 - g * m_h - g * m_v
+    _xsc21 = -_x10
+    _xsc22 = _x14
+    _xsc23 = -c_1
+    _xsc24 = _x4
+    _xsc25 = _x9
+    _xsc26 = _x13
+    _xsc27 = _x16 * _x5 - _x6 - _x7
+    _xsc28 = _x17
+    _xsc29 = _x18
+    _xsc30 = -_x19
+    _xsc31 = _x15
+    _xsc32 = _x20
+    _xsc33 = _x21
+    _xsc34 = -b
+    _xsc35 = _x22
+    _xsc36 = -_x23
+    _xsc37 = -_x24
+    _xsc38 = -_x25
+    _xsc39 = -k_1
+    _xsc40 = -_x26
+    _xsc41 = _x27
+    _xsc42 = -_x28
+    _xsc43 = -k_tf
+    _xsc44 = -a
+    _xsc45 = _x26
+    _xsc46 = -c_tf
+    _xsc47 = -k_sr - k_tr
+    _xsc48 = -_x29
+    _xsc49 = -c_sr - c_tr
+    _xsc50 = -_x22
+    _xsc51 = -k_h - k_v
+    _xsc52 = -_x20
+    _xsc53 = -c_h - c_v
+    _xsc54 = -k_sr - k_v
+    _xsc55 = _x24
+    _xsc56 = -_x21
+    _xsc57 = _x29
+    _xsc58 = -c_sr - c_v
+    _xsc59 = _x19
+    _xsc60 = -_x17
+    _xsc61 = -_x18
+    _xsc62 = -_x31
+    _xsc63 = -_x0 * k_v
+    _xsc64 = 4 * a
+    _xsc65 = _x23
+    _xsc66 = _x25
+    _xsc67 = -(a**2) * k_1
+    _xsc68 = -_x1
+    _xsc69 = -_x2
+    _xsc70 = -3 * k_1
+    _xsc71 = _x32
+    _xsc72 = _x33
+    _xsc73 = _x28
+    _xsc74 = -_x12 * _x31
+    _xsc75 = -_x27
+    _xsc76 = -4 * _x26
+    _xsc77 = 2 * _x9
+    _xsc78 = _x4 * _x9
+    _xsc79 = -_x32
+    _xsc80 = -_x33
+    _xsc81 = -k_h
+    _xsc82 = -c_h
+    return (
+        m_usf,
+        m_usr,
+        m_s,
+        m_v,
+        I_yg,
+        c_1,
+        a,
+        b,
+        m_h,
+        _xsc0,
+        _xsc1,
+        _xsc2,
+        _xsc3,
+        _xsc4,
+        _xsc5,
+        _xsc6,
+        _xsc7,
+        _xsc8,
+        _xsc9,
+        _xsc10,
+        _xsc11,
+        _xsc12,
+        _xsc13,
+        _xsc14,
+        _xsc15,
+        _xsc16,
+        _xsc17,
+        _xsc18,
+        _xsc19,
+        _xsc20,
+        _xsc21,
+        _xsc22,
+        _xsc23,
+        _xsc24,
+        _xsc25,
+        _xsc26,
+        _xsc27,
+        _xsc28,
+        _xsc29,
+        _xsc30,
+        _xsc31,
+        _xsc32,
+        _xsc33,
+        _xsc34,
+        _xsc35,
+        _xsc36,
+        _xsc37,
+        _xsc38,
+        _xsc39,
+        _xsc40,
+        _xsc41,
+        _xsc42,
+    ), (
+        m_usf,
+        m_usr,
+        m_s,
+        m_v,
+        I_yg,
+        k_1,
+        c_1,
+        k_sr,
+        c_sr,
+        a,
+        b,
+        k_v,
+        c_v,
+        m_h,
+        k_h,
+        c_h,
+        _xsc0,
+        _xsc1,
+        _xsc4,
+        _xsc5,
+        _xsc7,
+        _xsc9,
+        _xsc14,
+        _xsc21,
+        _xsc23,
+        _xsc24,
+        _xsc25,
+        _xsc26,
+        _xsc28,
+        _xsc29,
+        _xsc30,
+        _xsc31,
+        _xsc32,
+        _xsc33,
+        _xsc34,
+        _xsc35,
+        _xsc37,
+        _xsc39,
+        _xsc40,
+        _xsc42,
+        _xsc43,
+        _xsc44,
+        _xsc45,
+        _xsc46,
+        _xsc47,
+        _xsc48,
+        _xsc49,
+        _xsc50,
+        _xsc51,
+        _xsc52,
+        _xsc53,
+        _xsc54,
+        _xsc55,
+        _xsc56,
+        _xsc57,
+        _xsc58,
+        _xsc59,
+        _xsc60,
+        _xsc61,
+        _xsc62,
+        _xsc63,
+        _xsc64,
+        _xsc65,
+        _xsc66,
+        _xsc67,
+        _xsc68,
+        _xsc69,
+        _xsc70,
+        _xsc71,
+        _xsc72,
+        _xsc73,
+        _xsc74,
+        _xsc75,
+        _xsc76,
+        _xsc77,
+        _xsc78,
+        _xsc79,
+        _xsc80,
+        _xsc81,
+        _xsc82,
+    )
+
+
+def scalar_rhs(constants, x, inputs):
+    """x' = (q', M^-1 f) of one design on plain floats: constants the first of scalar_constants, x (2n), inputs = (u, u') (2m); a list of 2n floats."""
+    (
+        m_usf,
+        m_usr,
+        m_s,
+        m_v,
+        I_yg,
+        c_1,
+        a,
+        b,
+        m_h,
+        _xsc0,
+        _xsc1,
+        _xsc2,
+        _xsc3,
+        _xsc4,
+        _xsc5,
+        _xsc6,
+        _xsc7,
+        _xsc8,
+        _xsc9,
+        _xsc10,
+        _xsc11,
+        _xsc12,
+        _xsc13,
+        _xsc14,
+        _xsc15,
+        _xsc16,
+        _xsc17,
+        _xsc18,
+        _xsc19,
+        _xsc20,
+        _xsc21,
+        _xsc22,
+        _xsc23,
+        _xsc24,
+        _xsc25,
+        _xsc26,
+        _xsc27,
+        _xsc28,
+        _xsc29,
+        _xsc30,
+        _xsc31,
+        _xsc32,
+        _xsc33,
+        _xsc34,
+        _xsc35,
+        _xsc36,
+        _xsc37,
+        _xsc38,
+        _xsc39,
+        _xsc40,
+        _xsc41,
+        _xsc42,
+    ) = constants
+    _xsq0, _xsq1, _xsq2, _xsq3, _xsq4, _xsq5, _xsqd0, _xsqd1, _xsqd2, _xsqd3, _xsqd4, _xsqd5 = x
+    _xsu0, _xsu1, _xsud0, _xsud1 = inputs
+    _x0 = math.sin(_xsq4)
+    _x1 = _x0**2
+    _x2 = 2 * _xsq0
+    _x3 = _xsc4 + _xsq4
+    _x4 = math.cos(_x3)
+    _x5 = 1 / _x4
+    _x6 = 2 * _xsq3
+    _x7 = -_x6
+    _x8 = _x4 ** (-2)
+    _x9 = _x8 * _xsc6
+    _x10 = math.cos(_xsq4)
+    _x11 = _x10 * _xsqd4
+    _x12 = math.sin(_x3)
+    _x13 = _x0 * a - _xsq0 + _xsq3
+    _x14 = _x13 * _x8
+    _x15 = _x12 * _x14
+    _x16 = _x15 * _xsqd4 + _x5 * (_x11 * a - _xsqd0 + _xsqd3)
+    _x17 = _x16 * _x5
+    _x18 = 2 * _xsqd3
+    _x19 = -_x18
+    _x20 = 2 * _xsqd1
+    _x21 = 2 * _xsq1
+    _x22 = -_xsq3
+    _x23 = _x0 * b + _x22 + _xsq1
+    _x24 = _x23**2
+    _x25 = 2 * _xsqd2
+    _x26 = _x25 - 2 * _xsqd5
+    _x27 = 2 * _xsq2
+    _x28 = _x27 - 2 * _xsq5
+    _x29 = _x0 * _x11
+    _x30 = _x10 * _x5
+    _x31 = _x0 * _x10 * _xsqd4**2
     _xsM0_0 = m_usf
     _xsM1_1 = m_usr
     _xsM2_2 = m_v
     _xsM3_3 = m_s
-    _xsM4_4 = I_yg + _x2 * m_h + _x2 * m_v
+    _xsM4_4 = I_yg + _x1 * _xsc0 + _x1 * _xsc1
     _xsM5_5 = m_h
     _xsf0 = (
-        _x14 * _x9
-        + _x23
-        - _x25
-        + _x3 * _x6
-        - 1 / 2 * c_tf * (2 * _xsqd0 - 2 * _xsud0)
-        - 1 / 2 * k_tf * (2 * _xsq0 - 2 * _xsu0)
+        _x17 * c_1
+        + _x5 * _xsc7
+        + _x9 * (_x0 * _xsc5 + _x2 + _x7)
+        + _xsc2 * (2 * _xsqd0 - 2 * _xsud0)
+        + _xsc3 * (_x2 - 2 * _xsu0)
+        + _xsc8
     )
     _xsf1 = (
-        -_x29 * _x30
-        - _x33 * _x34
-        - _x36
-        - 1 / 2 * c_tr * (_x27 - 2 * _xsud1)
-        - 1 / 2 * k_tr * (_x31 - 2 * _xsu1)
+        _x24 * _xsc14
+        + _xsc10 * (_x11 * _xsc9 + _x19 + _x20)
+        + _xsc11 * (_x20 - 2 * _xsud1)
+        + _xsc12 * (_x0 * _xsc9 + _x21 + _x7)
+        + _xsc13 * (_x21 - 2 * _xsu1)
     )
-    _xsf2 = -_x38 * _x39 + _x41 * _x42 - _x44 * _x45 + _x47 * _x48 + _x5 - g * m_h - g * m_v
+    _xsf2 = (
+        _x26 * _xsc15
+        + _x28 * _xsc18
+        + _xsc17 * (_x11 * _xsc16 + _x19 + _x25)
+        + _xsc19 * (_x0 * _xsc16 + _x27 + _x7)
+        + _xsc20
+    )
     _xsf3 = (
-        -_x14 * _x9
-        - _x23
-        + _x25
-        + _x29 * _x30
-        + _x3 * _x49
-        + _x33 * _x34
-        + _x36
-        - _x4
-        - _x41 * _x42
-        - _x47 * _x48
-        - _x5
+        _x17 * _xsc23
+        + _x24 * _xsc26
+        + _x5 * _xsc25
+        + _x9 * (_x0 * _xsc24 - _x2 + _x6)
+        + _xsc10 * (_x11 * _xsc21 + _x18 - _x20)
+        + _xsc12 * (_x0 * _xsc21 - _x21 + _x6)
+        + _xsc17 * (_x11 * _xsc22 + _x18 - _x25)
+        + _xsc19 * (_x0 * _xsc22 - _x27 + _x6)
+        + _xsc27
     )
     _xsf4 = (
-        _x0 * _x1 * _x16 * _x54 * m_h
-        + _x0 * _x1 * _x16 * _x54 * m_v
-        + _x13 * _x18 * _x19 * _x24 * _x3 * _x6
-        + _x15 * _x16 * _x24 * _x3 * _x6 * a
-        - _x16 * _x5 * x_v
-        + _x16 * b * c_sr * (-_x28 - _xsqd1 + _xsqd3)
-        + _x16 * c_v * x_v * (-_x40 + _xsqd2 - _xsqd3)
-        + _x16 * k_v * x_v * (-_x46 + _xsq2 - _xsq3)
-        - _x20 * _x52 * k_1
-        - 1 / 2 * _x22 * (2 * _x15 * _x52 + 2 * _x21)
-        - _x3 * _x49 * _x53
-        - _x35 * _x53 * k_sr
-        - _x36 * _x53
-        - _xsqd4 * (_x50 * _x51 * m_h + _x50 * _x51 * m_v)
-        - _x18 * _x19**2 * k_1 / _x12**3
+        _x10 * _x14 * _xsc40
+        + _x10 * _x23 * _xsc37
+        + _x10 * _x24 * _xsc42
+        + _x10 * _xsc32 * (_x11 * _xsc31 + _xsqd2 - _xsqd3)
+        + _x10 * _xsc33 * (_x0 * _xsc31 + _x22 + _xsq2)
+        + _x10 * _xsc35 * (_x11 * _xsc34 - _xsqd1 + _xsqd3)
+        + _x10 * _xsc36
+        + _x10 * _xsc38
+        + _x12 * _x13**2 * _xsc39 / _x4**3
+        + _x15 * _xsc25
+        + _x16 * _xsc30 * (2 * _x15 + _x30 * _xsc24)
+        + _x30 * _xsc41
+        + _x31 * _xsc0
+        + _x31 * _xsc1
+        - _xsqd4 * (_x29 * _xsc28 + _x29 * _xsc29)
     )
-    _xsf5 = _x38 * _x39 + _x44 * _x45
+    _xsf5 = -_x26 * _xsc15 - _x28 * _xsc18
     _xsqdd5 = _xsf5 / _xsM5_5
     _xsqdd4 = _xsf4 / _xsM4_4
     _xsqdd3 = _xsf3 / _xsM3_3
@@ -1152,11 +1443,8 @@ def scalar_rhs(x, inputs, parameters):
     ]
 
 
-def scalar_jacobian(x, inputs, a_, parameters):
-    """(M (n*n), [df/dq - d(M a)/dq, df/dq'] (n*2n)), row by row, of one design on plain floats at x (2n), inputs = (u, u') (2m) and the acceleration a (n): the lower rows of dx'/dx are M^-1 times the second."""
-    _xsq0, _xsq1, _xsq2, _xsq3, _xsq4, _xsq5, _xsqd0, _xsqd1, _xsqd2, _xsqd3, _xsqd4, _xsqd5 = x
-    _xsu0, _xsu1, _xsud0, _xsud1 = inputs
-    _xsa0, _xsa1, _xsa2, _xsa3, _xsa4, _xsa5 = a_
+def scalar_jacobian(constants, x, inputs, a_):
+    """(M (n*n), [df/dq - d(M a)/dq, df/dq'] (n*2n)), row by row, of one design on plain floats: constants the second of scalar_constants, x (2n), inputs = (u, u') (2m), the acceleration a (n); the lower rows of dx'/dx are M^-1 times the second."""
     (
         m_usf,
         m_usr,
@@ -1165,117 +1453,159 @@ def scalar_jacobian(x, inputs, a_, parameters):
         I_yg,
         k_1,
         c_1,
-        castor_deg,
         k_sr,
         c_sr,
         a,
         b,
-        k_tf,
-        k_tr,
-        c_tf,
-        c_tr,
         k_v,
         c_v,
         m_h,
         k_h,
         c_h,
-        x_v,
-        g,
-        progression_sr,
-        travel_sr,
-    ) = parameters
-    _x0 = x_v**2
-    _x1 = math.sin(_xsq4)
-    _x2 = _x0 * _x1**2
-    _x3 = _x2 * m_h
-    _x4 = _x2 * m_v
-    _x5 = (1 / 180) * math.pi * castor_deg
-    _x6 = _x5 + _xsq4
-    _x7 = math.cos(_x6)
-    _x8 = _x7 ** (-2)
-    _x9 = _x8 * k_1
-    _x10 = math.sin(_x6)
-    _x11 = _x7 ** (-3)
-    _x12 = _x10 * _x11
-    _x13 = _x12 * _xsqd4 * c_1 + _x9
-    _x14 = 1 / _x7
-    _x15 = _x1 * a
-    _x16 = _x15 - _xsq0 + _xsq3
-    _x17 = _x14 * _x16
-    _x18 = math.cos(_xsq4)
-    _x19 = _x18 * a
-    _x20 = _x19 * _xsqd4
-    _x21 = _x20 - _xsqd0 + _xsqd3
-    _x22 = _x10 * _x8
-    _x23 = _x14 * _x15
-    _x24 = 2 * _xsqd4
-    _x25 = _x10**2
-    _x26 = _x11 * _x25
-    _x27 = _x16 * _x24 * _x26 + _x17 * _xsqd4 + _x20 * _x22 + _x21 * _x22 - _x23 * _xsqd4
-    _x28 = _x14 * c_1
-    _x29 = _x27 * _x28
-    _x30 = 2 * _xsq3
-    _x31 = 2 * _x15
-    _x32 = _x30 + _x31 - 2 * _xsq0
-    _x33 = _x12 * k_1
-    _x34 = _x16 * _x22
-    _x35 = _x14 * _x21 + _x34 * _xsqd4
-    _x36 = _x8 * c_1
-    _x37 = _x10 * _x36
-    _x38 = 1 / (a + b)
-    _x39 = g * m_s
-    _x40 = m_h + m_v
-    _x41 = _x40 * g
-    _x42 = _x39 * b + _x41 * (b + x_v)
-    _x43 = math.cos(_x5)
-    _x44 = _x38 * _x42 * _x43
-    _x45 = _x19 * _x9 - _x22 * _x44 + _x35 * _x37
-    _x46 = _x32 * _x33 + _x45
-    _x47 = _x14 * _x19
-    _x48 = _x34 + _x47
-    _x49 = _x28 * _x48
-    _x50 = _x1 * b
-    _x51 = -_x30 + 2 * _x50 + 2 * _xsq1
-    _x52 = 1 / travel_sr
-    _x53 = _x52 * progression_sr
-    _x54 = (1 / 2) * _x53
-    _x55 = _x54 * k_sr
-    _x56 = _x51 * _x55 + k_sr
-    _x57 = -_x51
-    _x58 = _x55 * _x57
-    _x59 = _x18 * b
-    _x60 = _x59 * k_sr
-    _x61 = _x50 * c_sr
-    _x62 = _x61 * _xsqd4
-    _x63 = _x50 + _xsq1 - _xsq3
-    _x64 = _x53 * _x63
-    _x65 = _x60 * _x64
-    _x66 = -_x59 * c_sr
-    _x67 = _x18 * x_v
-    _x68 = _x67 * k_v
-    _x69 = _x1 * x_v
-    _x70 = _x69 * c_v
-    _x71 = _x70 * _xsqd4
-    _x72 = _x67 * c_v
-    _x73 = _x32 * _x33 + _x45 - _x60 + _x68
-    _x74 = _x66 + _x72
-    _x75 = 2 * _x34 + 2 * _x47
-    _x76 = (1 / 2) * _x75
-    _x77 = _x37 * _x76 * _xsqd4
-    _x78 = _x54 * _x60
-    _x79 = 2 * _x0 * _x1 * _x18
-    _x80 = _x79 * m_h + _x79 * m_v
-    _x81 = _x18**2
-    _x82 = _x16**2
-    _x83 = b**2
-    _x84 = _x81 * _x83
-    _x85 = _x84 * k_sr
-    _x86 = _x0 * _x81
-    _x87 = 4 * _x16
-    _x88 = (1 / 2) * c_1
-    _x89 = _x75 * _x88
-    _x90 = _xsqd4**2
-    _x91 = _x28 * _x76
+        _xsc0,
+        _xsc1,
+        _xsc4,
+        _xsc5,
+        _xsc7,
+        _xsc9,
+        _xsc14,
+        _xsc21,
+        _xsc23,
+        _xsc24,
+        _xsc25,
+        _xsc26,
+        _xsc28,
+        _xsc29,
+        _xsc30,
+        _xsc31,
+        _xsc32,
+        _xsc33,
+        _xsc34,
+        _xsc35,
+        _xsc37,
+        _xsc39,
+        _xsc40,
+        _xsc42,
+        _xsc43,
+        _xsc44,
+        _xsc45,
+        _xsc46,
+        _xsc47,
+        _xsc48,
+        _xsc49,
+        _xsc50,
+        _xsc51,
+        _xsc52,
+        _xsc53,
+        _xsc54,
+        _xsc55,
+        _xsc56,
+        _xsc57,
+        _xsc58,
+        _xsc59,
+        _xsc60,
+        _xsc61,
+        _xsc62,
+        _xsc63,
+        _xsc64,
+        _xsc65,
+        _xsc66,
+        _xsc67,
+        _xsc68,
+        _xsc69,
+        _xsc70,
+        _xsc71,
+        _xsc72,
+        _xsc73,
+        _xsc74,
+        _xsc75,
+        _xsc76,
+        _xsc77,
+        _xsc78,
+        _xsc79,
+        _xsc80,
+        _xsc81,
+        _xsc82,
+    ) = constants
+    _xsq0, _xsq1, _xsq2, _xsq3, _xsq4, _xsq5, _xsqd0, _xsqd1, _xsqd2, _xsqd3, _xsqd4, _xsqd5 = x
+    _xsu0, _xsu1, _xsud0, _xsud1 = inputs
+    _xsa0, _xsa1, _xsa2, _xsa3, _xsa4, _xsa5 = a_
+    _x0 = math.sin(_xsq4)
+    _x1 = _x0**2
+    _x2 = _xsc4 + _xsq4
+    _x3 = math.cos(_x2)
+    _x4 = _x3 ** (-2)
+    _x5 = _x4 * _xsc39
+    _x6 = math.sin(_x2)
+    _x7 = _x3 ** (-3)
+    _x8 = _x6 * _x7
+    _x9 = _x8 * _xsqd4
+    _x10 = _x5 + _x9 * _xsc23
+    _x11 = _x4 * k_1 + _x9 * c_1
+    _x12 = 1 / _x3
+    _x13 = _x0 * a - _xsq0 + _xsq3
+    _x14 = _x12 * _x13
+    _x15 = math.cos(_xsq4)
+    _x16 = _x15 * a
+    _x17 = _x16 * _xsqd4 - _xsqd0 + _xsqd3
+    _x18 = _x4 * _x6
+    _x19 = _x0 * _xsqd4
+    _x20 = _x6**2
+    _x21 = _x13 * _x20 * _x7
+    _x22 = _x15 * _x4
+    _x23 = _x22 * _x6
+    _x24 = (
+        _x12 * _x19 * _xsc44 + _x14 * _xsqd4 + _x17 * _x18 + 2 * _x21 * _xsqd4 + _x23 * _xsqd4 * a
+    )
+    _x25 = _x12 * c_1
+    _x26 = 2 * _xsq3
+    _x27 = -_x26
+    _x28 = 2 * _xsq0
+    _x29 = _x0 * _xsc5
+    _x30 = _x8 * _xsc39
+    _x31 = _x4 * c_1
+    _x32 = _x13 * _x18
+    _x33 = _x12 * _x17 + _x32 * _xsqd4
+    _x34 = _x33 * _x6
+    _x35 = _x18 * _xsc7 + _x22 * _xsc45 + _x30 * (_x27 + _x28 + _x29) + _x31 * _x34
+    _x36 = _x4 * _xsc23
+    _x37 = _x12 * _x16 + _x32
+    _x38 = 2 * _xsq1
+    _x39 = _x0 * _xsc9 + _x27 + _x38
+    _x40 = _x0 * _xsc21 + _x26 - _x38
+    _x41 = _x15 * _xsc37
+    _x42 = -_xsq3
+    _x43 = _x0 * b + _x42 + _xsq1
+    _x44 = _x15 * _x43
+    _x45 = _x15 * _xsc50
+    _x46 = _x15 * _xsc33
+    _x47 = _x15 * _xsc32
+    _x48 = _x12 * _xsc23
+    _x49 = (
+        _x15 * _xsc55
+        + _x15 * _xsc56
+        + _x18 * _xsc25
+        + _x22 * _xsc40
+        + _x30 * (_x0 * _xsc24 + _x26 - _x28)
+        + _x34 * _x36
+    )
+    _x50 = _x15 * _xsc35 + _x15 * _xsc52
+    _x51 = _x12 * _x15 * _xsc24 + 2 * _x32
+    _x52 = _x51 * _xsc59
+    _x53 = _x18 * _xsqd4
+    _x54 = _x15 * _xsc42
+    _x55 = _x51 * _xsc30
+    _x56 = _x15**2
+    _x57 = _x0 * _x15
+    _x58 = _x57 * _xsc28 + _x57 * _xsc29
+    _x59 = _x56 * _xsqd4
+    _x60 = _x1 * _xsqd4
+    _x61 = _xsqd4**2
+    _x62 = _x56 * _x61
+    _x63 = _x13**2
+    _x64 = _x15 * _xsqd4
+    _x65 = _x1 * _x61
+    _x66 = _x15 * _x19
     return [
         m_usf,
         0,
@@ -1305,7 +1635,7 @@ def scalar_jacobian(x, inputs, a_, parameters):
         0,
         0,
         0,
-        I_yg + _x3 + _x4,
+        I_yg + _x1 * _xsc0 + _x1 * _xsc1,
         0,
         0,
         0,
@@ -1314,109 +1644,106 @@ def scalar_jacobian(x, inputs, a_, parameters):
         0,
         m_h,
     ], [
-        -_x13 - k_tf,
+        _x10 + _xsc43,
         0,
         0,
-        _x13,
-        _x29 + _x46,
+        _x11,
+        _x24 * _x25 + _x35,
         0,
-        -_x36 - c_tf,
-        0,
-        0,
-        _x36,
-        _x49,
+        _x36 + _xsc46,
         0,
         0,
-        -_x56 - k_tr,
-        0,
-        -_x58 + k_sr,
-        -_x60 + _x62 - _x65,
+        _x31,
+        _x25 * _x37,
         0,
         0,
-        -c_sr - c_tr,
+        _x39 * _xsc14 + _xsc47,
+        0,
+        _x40 * _xsc14 + k_sr,
+        _x19 * _xsc35 + _x41 + _x44 * _xsc48,
+        0,
+        0,
+        _xsc49,
         0,
         c_sr,
-        _x66,
+        _x45,
         0,
         0,
         0,
-        -k_h - k_v,
+        _xsc51,
         k_v,
-        _x68 - _x71,
+        _x19 * _xsc52 + _x46,
         k_h,
         0,
         0,
-        -c_h - c_v,
+        _xsc53,
         c_v,
-        _x72,
+        _x47,
         c_h,
-        _x13,
-        _x56,
+        _x11,
+        _x39 * _xsc26 + k_sr,
         k_v,
-        -_x13 + _x58 - k_sr - k_v,
-        -_x29 - _x62 + _x65 + _x71 - _x73,
+        _x10 + _x40 * _xsc26 + _xsc54,
+        _x19 * _xsc32 + _x19 * _xsc50 + _x24 * _x48 + _x44 * _xsc57 + _x49,
         0,
-        _x36,
+        _x31,
         c_sr,
         c_v,
-        -_x36 - c_sr - c_v,
-        -_x49 - _x74,
+        _x36 + _xsc58,
+        _x37 * _x48 + _x50,
         0,
-        _x46 + _x77,
-        -_x51 * _x78 - _x60,
-        _x68,
-        -_x57 * _x78 - _x73 - _x77,
-        _x0 * _x1 * _x18 * _xsqd4 * c_v
-        + _x0 * _x81 * _x90 * m_h
-        + _x0 * _x81 * _x90 * m_v
-        + _x1 * _x16 * _x8 * a * k_1
-        + _x1 * _x18 * _x83 * _xsqd4 * c_sr
-        + _x1 * _x38 * b * (_x39 * a + _x41 * (a - x_v))
-        + _x1 * _x40 * g * x_v
-        + (1 / 2) * _x1 * _x52 * _x63**2 * b * k_sr * progression_sr
-        + _x1 * _x63 * b * k_sr
-        + 2 * _x10 * _x18 * _x38 * _x42 * _x43 * _x8 * a
-        + 2 * _x11 * _x16 * _x25 * _x38 * _x42 * _x43
-        + _x14 * _x16 * _x38 * _x42 * _x43
-        - _x19 * _x33 * _x87
-        - _x23 * _x44
-        - 3 * _x25 * _x82 * k_1 / _x7**4
-        - _x27 * _x89
-        - _x3 * _x90
-        - _x35 * _x88 * (-_x14 * _x31 + 2 * _x17 + 4 * _x19 * _x22 + _x26 * _x87)
-        - _x4 * _x90
-        - _x61 * (-_x59 * _xsqd4 - _xsqd1 + _xsqd3)
-        - _x64 * _x85
-        - _x69 * k_v * (-_x69 + _xsq2 - _xsq3)
-        - _x70 * (-_x67 * _xsqd4 + _xsqd2 - _xsqd3)
-        - _x80 * _xsa4
-        - _x81 * _x9 * a**2
-        - _x82 * _x9
-        - _x85
-        - _x86 * k_v
-        - _xsqd4
-        * (
-            2 * _x0 * _x81 * _xsqd4 * m_h + 2 * _x0 * _x81 * _xsqd4 * m_v - _x24 * _x3 - _x24 * _x4
-        ),
+        _x35 + _x52 * _x53,
+        _x39 * _x54 + _x41,
+        _x46,
+        _x40 * _x54 + _x49 + _x53 * _x55,
+        _x0 * _x12 * _xsc75
+        + _x0 * _x13 * _x4 * _xsc45
+        + _x0 * _x43**2 * _xsc73
+        + _x0 * _x43 * _xsc55
+        + _x0 * _xsc50 * (_x64 * _xsc34 - _xsqd1 + _xsqd3)
+        + _x0 * _xsc52 * (_x64 * _xsc31 + _xsqd2 - _xsqd3)
+        + _x0 * _xsc56 * (_x0 * _xsc31 + _x42 + _xsq2)
+        + _x0 * _xsc65
+        + _x0 * _xsc66
+        + _x13 * _x15 * _x8 * _xsc76
+        + _x14 * _xsc25
+        + _x20 * _x63 * _xsc70 / _x3**4
+        + _x21 * _xsc77
+        + _x23 * _xsc78
+        + _x24 * _x55
+        + _x33 * _xsc30 * (_x12 * _x29 + 2 * _x14 + 4 * _x21 + _x23 * _xsc64)
+        + _x4 * _x56 * _xsc67
+        + _x43 * _x56 * _xsc74
+        + _x5 * _x63
+        + _x56 * _xsc62
+        + _x56 * _xsc63
+        - _x58 * _xsa4
+        + _x62 * _xsc0
+        + _x62 * _xsc1
+        + _x65 * _xsc68
+        + _x65 * _xsc69
+        + _x66 * _xsc71
+        + _x66 * _xsc72
+        - _xsqd4 * (_x59 * _xsc28 + _x59 * _xsc29 + _x60 * _xsc60 + _x60 * _xsc61),
         0,
-        _x91,
-        _x66,
-        _x72,
-        -_x74 - _x91,
-        -_x48 * _x89 - _x80 * _xsqd4 - _x84 * c_sr - _x86 * c_v,
+        _x12 * _x52,
+        _x45,
+        _x47,
+        _x12 * _x55 + _x50,
+        _x37 * _x55 + _x56 * _xsc79 + _x56 * _xsc80 - _x58 * _xsqd4,
         0,
         0,
         0,
         k_h,
         0,
         0,
-        -k_h,
+        _xsc81,
         0,
         0,
         c_h,
         0,
         0,
-        -c_h,
+        _xsc82,
     ]
 
 

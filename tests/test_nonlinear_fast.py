@@ -33,16 +33,16 @@ def _random_states(model, rng, count):
 @pytest.mark.parametrize("which", ["motorcycle_nonlinear", "cart"])
 def test_floats_equal_the_vectorised_functions(which, cart):
     model = cart if which == "cart" else motoride.model(which)
-    rhs, jacobian, values = model.scalar_functions()
+    rhs, jacobian = model.scalar_functions()
     n, m = model.n, len(model.inputs)
     rng = np.random.default_rng(3)
     x, U = _random_states(model, rng, 20)
     for xk, Uk in zip(x, U, strict=True):
         expected = model.state_derivative(xk, Uk[:m], Uk[m:])
-        got = np.array(rhs(xk.tolist(), Uk.tolist(), values))
+        got = np.array(rhs(xk.tolist(), Uk.tolist()))
         assert np.abs(got - expected).max() <= 1e-13 * np.abs(expected).max()
         _, A, _ = model.jacobians(xk, Uk)
-        mass, lower = jacobian(xk.tolist(), Uk.tolist(), got[n:].tolist(), values)
+        mass, lower = jacobian(xk.tolist(), Uk.tolist(), got[n:].tolist())
         lower_rows = np.linalg.solve(np.reshape(mass, (n, n)), np.reshape(lower, (n, 2 * n)))
         assert np.abs(lower_rows - A[n:]).max() <= 1e-13 * np.abs(A).max()
 

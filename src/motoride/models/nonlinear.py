@@ -173,18 +173,25 @@ class NonlinearModel:
     def scalar_functions(self):
         """The generated module's functions of one design on plain floats, or None.
 
-        Returns ``(rhs, jacobian, parameters)``: ``rhs(x, U, parameters)`` gives x' =
-        (q', M^-1 f) as a list of 2n floats from x (2n floats) and U = (u, u') (2m
-        floats); ``jacobian(x, U, a, parameters)`` gives ``(M, G)`` (n*n and n*2n floats,
-        row by row) at the acceleration a (n floats), the lower rows of dx'/dx being
-        ``M^-1 G``; ``parameters`` this model's values in the module's order.  None for a
-        batch, or a module derived without them.
+        Returns ``(rhs, jacobian)``, this model's parameters bound: ``rhs(x, U)`` gives
+        x' = (q', M^-1 f) as a list of 2n floats from x (2n floats) and U = (u, u') (2m
+        floats); ``jacobian(x, U, a)`` gives ``(M, G)`` (n*n and n*2n floats, row by row)
+        at the acceleration a (n floats), the lower rows of dx'/dx being ``M^-1 G``.
+        None for a batch, or a module derived without them.
         """
-        rhs = getattr(self._module, "scalar_rhs", None)
-        if self.shape or rhs is None:
+        setup = getattr(self._module, "scalar_constants", None)
+        if self.shape or setup is None:
             return None
-        values = tuple(float(self.parameters[row[0]]) for row in self._module.PARAMETERS)
-        return rhs, self._module.scalar_jacobian, values
+        if "_scalar" not in self.__dict__:
+            from functools import partial
+
+            values = [float(self.parameters[row[0]]) for row in self._module.PARAMETERS]
+            for_rhs, for_jacobian = setup(values)
+            self.__dict__["_scalar"] = (
+                partial(self._module.scalar_rhs, for_rhs),
+                partial(self._module.scalar_jacobian, for_jacobian),
+            )
+        return self.__dict__["_scalar"]
 
     def _inverse_mass(self) -> np.ndarray | None:
         """M^-1 (..., n, n) when M is a constant of the parameters, else None."""

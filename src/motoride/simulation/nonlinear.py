@@ -305,7 +305,7 @@ def solve_nonlinear(
 def _scalar_system(scalar, excitation, start: float, n: int):
     """``(rhs, jac)`` of one design on plain floats (the generated ``scalar_rhs`` and
     ``scalar_jacobian``), the road of the piece that begins at ``start``."""
-    function, jacobian, values = scalar
+    function, jacobian = scalar
     piece = getattr(excitation, "piece_function", None)
     if piece is not None:
         road = piece(start)
@@ -317,12 +317,12 @@ def _scalar_system(scalar, excitation, start: float, n: int):
     identity = np.eye(n)
 
     def rhs(s, state):
-        return function(state.tolist(), road(s), values)
+        return function(state.tolist(), road(s))
 
     def jac(s, state):
         x, U = state.tolist(), road(s)
-        a = function(x, U, values)[n:]
-        mass, lower = jacobian(x, U, a, values)
+        a = function(x, U)[n:]
+        mass, lower = jacobian(x, U, a)
         A = np.zeros((2 * n, 2 * n))
         A[:n, n:] = identity
         A[n:] = np.linalg.solve(np.reshape(mass, (n, n)), np.reshape(lower, (n, 2 * n)))
