@@ -92,7 +92,8 @@ def _reference(model, excitation, t, x0):
         solved = solve_ivp(fun, (start, end), y, method="DOP853", rtol=1e-13, atol=1e-15,
                            dense_output=True)  # fmt: skip
         inside = (t >= start) & (t <= end)
-        x[inside] = solved.sol(t[inside]).T
+        if inside.any():
+            x[inside] = solved.sol(t[inside]).T
         y = solved.y[:, -1]
     return x
 
@@ -115,11 +116,22 @@ def test_paper_case_first_fifth_of_a_second_against_a_tight_reference():
 
 
 @pytest.mark.slow
-def test_bump_restarts_against_a_tight_reference():
+def test_bump_crossed_without_restarts_against_a_tight_reference():
+    # A 1 - cos bump: u' is continuous at its edges, only u'' jumps there.
     bike = motoride.model("motorcycle_nonlinear")
     error, solution = _error(bike, Bump(), 0.6)
     assert error < 1e-7
-    assert solution.stats["pieces"] == 4  # the edges of the bump under each wheel
+    assert solution.stats["pieces"] == 1
+
+
+def test_profile_restarts_where_the_slope_jumps():
+    bike = motoride.model("motorcycle_nonlinear")
+    road = Profile(x=[0.0, 0.5, 1.2, 2.0], height=[0.0, 0.01, -0.005, 0.0])
+    excitation = drive(motoride.model("motorcycle"), road).excitation
+    error, solution = _error(bike, road, 0.15)
+    assert error < 1e-7
+    inside = excitation.switch_times[excitation.switch_times < 0.15]
+    assert solution.stats["pieces"] == inside.size + 1
 
 
 @pytest.mark.slow

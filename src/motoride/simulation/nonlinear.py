@@ -20,6 +20,7 @@ locates, the integration restarting at each.
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 
 import numpy as np
@@ -187,8 +188,9 @@ def solve_nonlinear(
     elements = Elements(flat, contact == "unilateral", stops)
     x0 = np.broadcast_to(np.asarray(x0, dtype=float), shape + (n2,)).reshape(nb, n2)
     t_end = float(t[-1])
-    cuts = np.asarray(excitation.switch_times, dtype=float)
-    cuts = cuts[(cuts > 0.0) & (cuts < t_end)]
+    switches = np.asarray(excitation.switch_times, dtype=float)
+    switches = switches[(switches > 0.0) & (switches < t_end)]
+    cuts = _rate_jumps(excitation, switches)
     if cuts.size + 1 > MAX_PIECES:
         cuts = np.zeros(0)
     edges = np.concatenate([[0.0], np.unique(cuts), [t_end]])
@@ -204,14 +206,18 @@ def solve_nonlinear(
     for k in range(edges.size - 1):
         start, end = float(edges[k]), float(edges[k + 1])
         recent: dict[float, np.ndarray] = {}
+        # The switch times inside the piece (u' continuous there): U of the last one
+        # before s, so that s = end gives the left limit.
+        inner = [start] + [float(c) for c in switches if start < c < end]
 
-        def inputs(s, start=start, recent=recent):
+        def inputs(s, inner=inner, recent=recent):
             # Radau's Newton iterations ask again and again at its collocation times.
             U = recent.get(s)
             if U is None:
                 if len(recent) > 8:
                     recent.clear()
-                U = recent[s] = excitation.U_piece(np.asarray([s]), start)[0]
+                begun = inner[max(bisect.bisect_left(inner, s) - 1, 0)]
+                U = recent[s] = excitation.U_piece(np.asarray([s]), begun)[0]
             return U
 
         here = start
@@ -234,7 +240,7 @@ def solve_nonlinear(
                 return blocks.toarray() if method == "LSODA" else blocks
 
             if scalar is not None:
-                rhs, jac = _scalar_system(scalar, excitation, start, n)
+                rhs, jac = _scalar_system(scalar, excitation, inner, n)
 
             triggers = _events(elements, mode, inputs, nb, n2) if elements else None
             with np.errstate(all="ignore"):
@@ -302,17 +308,39 @@ def solve_nonlinear(
     )
 
 
-def _scalar_system(scalar, excitation, start: float, n: int):
+def _rate_jumps(excitation, cuts: np.ndarray) -> np.ndarray:
+    """The switch times ``cuts`` (sorted, > 0) where a road rate u' jumps.
+
+    x' holds u' (a tyre's damping), so it jumps there and a restart is needed; where only
+    u'' jumps (the edges of a 1 - cos bump) x' is continuous and the step control
+    crosses the kink, which costs fewer evaluations than a restart (LSODA begins again
+    at order 1).
+    """
+    if not cuts.size:
+        return cuts
+    m = excitation.n_wheels
+    starts = np.concatenate([[0.0], cuts[:-1]])
+    left = np.stack(
+        [excitation.U_piece(np.asarray([c]), s)[0] for c, s in zip(cuts, starts, strict=True)]
+    )
+    right = excitation.U(cuts)
+    jump = np.abs(right[:, m:] - left[:, m:]).max(axis=1)
+    size = np.maximum(np.abs(left[:, m:]).max(axis=1), np.abs(right[:, m:]).max(axis=1))
+    return cuts[jump > 1e-12 * size]
+
+
+def _scalar_system(scalar, excitation, inner: list[float], n: int):
     """``(rhs, jac)`` of one design on plain floats (the generated ``scalar_rhs`` and
-    ``scalar_jacobian``), the road of the piece that begins at ``start``."""
+    ``scalar_jacobian``), the road of the piece that begins at ``inner[0]`` and holds the
+    switch times ``inner[1:]`` (where u' is continuous)."""
     function, jacobian = scalar
-    piece = getattr(excitation, "piece_function", None)
-    if piece is not None:
-        road = piece(start)
-    else:  # pragma: no cover - every excitation has piece_function
+    roads = [excitation.piece_function(begun) for begun in inner]
+    if len(roads) == 1:
+        road = roads[0]
+    else:
 
         def road(s):
-            return excitation.U_piece(np.asarray([s]), start)[0].tolist()
+            return roads[max(bisect.bisect_left(inner, s) - 1, 0)](s)
 
     identity = np.eye(n)
 
