@@ -175,7 +175,7 @@ def bench_nonlinear_motorcycle() -> list[str]:
     # The engine's other methods on the same functions of floats: how the default was picked.
     excitation = drive(bike, Sine()).excitation
     methods = {}
-    for method in ("Radau", "BDF"):
+    for method in ("LSODA", "Radau", "BDF"):
         begun = time.perf_counter()
         solved = solve_nonlinear(bike, excitation, grid, x_start, method=method)
         methods[method] = (time.perf_counter() - begun, error(solved.x), solved.stats["nfev"])
@@ -263,8 +263,9 @@ def bench_nonlinear_motorcycle() -> list[str]:
         "## The non-linear motorcycle",
         "",
         f"The paper's case ({t_end:g} s of the sinusoid, {grid.size} samples) on the non-linear "
-        "motorcycle through `motoride.simulate` (one design: LSODA on the exact Jacobian, "
-        "x' from the generated functions of floats) against `solve_ivp` (LSODA and Radau) "
+        "motorcycle through `motoride.simulate` (one design: LSODA through `odeint` on "
+        "the exact Jacobian, x' from the generated functions of floats) against "
+        "`solve_ivp` (LSODA and Radau) "
         "on PyDy's generated right-hand side of the same energies (SymPy's "
         f"LagrangesMethod, `generate_ode_function`, lambdify; built in {pydy_build:.1f} s), "
         f"and against the linear model's exact engine. Every route at rtol {rtol:g} and "
@@ -277,11 +278,11 @@ def bench_nonlinear_motorcycle() -> list[str]:
         "",
         "| route | evaluations of x' | wall time (s) | ratio to motoride | error |",
         "|---|---|---|---|---|",
-        f"| motoride, non-linear (default: LSODA) | {stats['nfev']} | {ours_time:.3f} | 1.0 "
-        f"| {ours_error:.1e} |",
+        f"| motoride, non-linear (default: odeint's LSODA) | {stats['nfev']} "
+        f"| {ours_time:.3f} | 1.0 | {ours_error:.1e} |",
         *(
-            f"| motoride, non-linear, {m} on the same functions | {runs[2]} | {runs[0]:.3f} "
-            f"| {runs[0] / ours_time:.1f} | {runs[1]:.1e} |"
+            f"| motoride, non-linear, solve_ivp {m} on the same functions | {runs[2]} "
+            f"| {runs[0]:.3f} | {runs[0] / ours_time:.1f} | {runs[1]:.1e} |"
             for m, runs in methods.items()
         ),
         *(

@@ -112,7 +112,7 @@ def test_paper_case_first_fifth_of_a_second_against_a_tight_reference():
     bike = motoride.model("motorcycle_nonlinear")
     error, solution = _error(bike, Sine(), 0.2)
     assert error < 1e-7
-    assert solution.stats["nfev"] < 1000  # LSODA: Radau took 4,375 here
+    assert solution.stats["nfev"] < 1000  # LSODA (odeint): Radau took 4,375 here
 
 
 @pytest.mark.slow
@@ -139,4 +139,25 @@ def test_paper_case_ten_seconds_against_a_tight_reference():
     bike = motoride.model("motorcycle_nonlinear")
     error, solution = _error(bike, Sine(), 10.0)
     assert error < 1e-7
-    assert solution.stats["nfev"] < 10000  # LSODA: Radau took 53,781
+    assert solution.stats["nfev"] < 10000  # LSODA (odeint): Radau took 53,781
+
+
+def test_state_between_samples_against_a_tight_reference():
+    # odeint gives the samples; between them the state is integrated again from the
+    # sample before.
+    bike = motoride.model("motorcycle_nonlinear")
+    excitation = drive(motoride.model("motorcycle"), Sine()).excitation
+    t = np.linspace(0.0, 0.2, 201)
+    solution = solve_nonlinear(bike, excitation, t, np.zeros(2 * bike.n))
+    between = np.array([0.0, 0.0503711, 0.1499999, 0.2])
+    reference = _reference(bike, excitation, between, np.zeros(2 * bike.n))
+    scale = np.abs(reference).max(axis=0)
+    for k, s in enumerate(between[1:], start=1):
+        assert np.all(np.abs(solution.state(s) - reference[k]) <= 1e-7 * scale)
+
+
+def test_odeint_refuses_a_batch():
+    batch = motoride.model("motorcycle_nonlinear", k_1=[1.0e4, 2.0e4])
+    excitation = drive(motoride.model("motorcycle"), Sine()).excitation
+    with pytest.raises(motoride.errors.SimulationError, match="odeint"):
+        solve_nonlinear(batch, excitation, np.linspace(0, 0.01, 11), np.zeros(12), method="odeint")

@@ -1,18 +1,20 @@
 """A non-linear model driven along a road: SciPy's stiff solvers on the generated Jacobian.
 
-``x' = (q', M(q)^-1 f(q, q', u, u'))`` is integrated by :func:`scipy.integrate.solve_ivp`
-at ``rtol`` :data:`RTOL` with the exact Jacobian of the generated module.  One design
-without unilateral elements runs LSODA on the module's functions of plain floats
-(``scalar_rhs``, ``scalar_jacobian``: no numpy call inside x'), the road through
-the excitation's ``piece_function``; on the paper's case it needs a tenth of Radau's
-evaluations, and its steps cost less.  A batch, or a run with tyres that may leave the
-road or stops, runs Radau on the vectorised functions
+``x' = (q', M(q)^-1 f(q, q', u, u'))`` is integrated at ``rtol`` :data:`RTOL` with the
+exact Jacobian of the generated module.  One design without unilateral elements runs
+LSODA through :func:`scipy.integrate.odeint` (its own Fortran loop: no Python between
+the calls of x') on the module's functions of plain floats (``scalar_rhs``,
+``scalar_jacobian``: no numpy call inside x'), the road through the excitation's
+``piece_function``; on the paper's case it needs a tenth of Radau's evaluations, and
+a state between two samples is integrated again from the sample before.  A batch, or
+a run with tyres that may leave the road or stops, runs
+:func:`scipy.integrate.solve_ivp`'s Radau on the vectorised functions
 (:meth:`~motoride.models.nonlinear.NonlinearModel.jacobians`).  A batch
 of parameter sets is one block system: its state stacks every member's and its
 Jacobian is block diagonal (``scipy.sparse``), factorised once per Newton matrix by
-SuperLU, so a batch costs one integration, not a loop.  Between the road's switch
-times (a bump's edges, a profile's knots) the inputs are smooth, and the integration
-restarts at each, as the linear engine's cross-check does; samples come from the
+SuperLU, so a batch costs one integration, not a loop.  The integration restarts
+where a road rate u' jumps (a profile's knots: x' jumps with it) and crosses the
+switch times where only u'' does (a 1 - cos bump's edges); samples come from the
 solver's dense output.  Tyres that may leave the road and stops
 (:mod:`motoride.simulation.nonlinear_elements`) switch at events that ``solve_ivp``
 locates, the integration restarting at each.
@@ -43,11 +45,13 @@ RTOL = 1e-10
 ATOL_SCALE = 1e-1
 """Absolute tolerance = rtol times this (m, rad, m/s, rad/s): 1e-11 by default."""
 
-IVP_METHODS = ("auto", "Radau", "BDF", "LSODA", "DOP853")
-"""The methods of :func:`scipy.integrate.solve_ivp` the engine may use.  ``"auto"`` (the
-default) is LSODA on the exact Jacobian for one design without unilateral elements (on
-the generated functions of floats) and Radau otherwise (a batch is one block system
-whose sparse Jacobian LSODA cannot take)."""
+IVP_METHODS = ("auto", "odeint", "LSODA", "Radau", "BDF", "DOP853")
+"""The methods the engine may use: :func:`scipy.integrate.odeint` (LSODA in its own
+Fortran loop: one design without unilateral elements only) and those of
+:func:`scipy.integrate.solve_ivp`.  ``"auto"`` (the default) is odeint on the exact
+Jacobian for one design without unilateral elements (on the generated functions of
+floats) and Radau otherwise (a batch is one block system whose sparse Jacobian LSODA
+cannot take; events need ``solve_ivp``)."""
 
 MAX_EVENTS = 10000
 """Most lift-offs and landings in one run (a wheel bouncing without end is refused)."""
@@ -197,7 +201,12 @@ def solve_nonlinear(
     one = model.member(0) if nb == 1 and shape else model
     scalar = None if elements or nb != 1 else one.scalar_functions()
     if method == "auto":
-        method = "LSODA" if scalar is not None else "Radau"
+        method = "odeint" if scalar is not None else "Radau"
+    if method == "odeint" and scalar is None:
+        raise SimulationError(
+            f"method odeint is not allowed for this run of model {model.name}: it takes one "
+            "design without unilateral elements (use Radau, BDF or LSODA)"
+        )
     stats = {"nfev": 0, "njev": 0, "nlu": 0, "pieces": 0, "events": 0}
     pieces = []
     events = []  # (time, member, element, what happened)
@@ -244,17 +253,20 @@ def solve_nonlinear(
 
             triggers = _events(elements, mode, inputs, nb, n2) if elements else None
             with np.errstate(all="ignore"):
-                solved = solve_ivp(
-                    rhs,
-                    (here, end),
-                    y,
-                    method=method,
-                    **({} if method == "DOP853" else {"jac": jac}),
-                    rtol=rtol,
-                    atol=rtol * ATOL_SCALE,
-                    dense_output=True,
-                    events=triggers,
-                )
+                if method == "odeint":
+                    solved = _Samples.integrate(rhs, jac, here, end, y, t, rtol)
+                else:
+                    solved = solve_ivp(
+                        rhs,
+                        (here, end),
+                        y,
+                        method=method,
+                        **({} if method == "DOP853" else {"jac": jac}),
+                        rtol=rtol,
+                        atol=rtol * ATOL_SCALE,
+                        dense_output=True,
+                        events=triggers,
+                    )
             if solved.status < 0 or not np.all(np.isfinite(solved.y[:, -1])):
                 raise SimulationError(
                     f"model {model.name}: the non-linear integration failed at t = "
@@ -306,6 +318,64 @@ def solve_nonlinear(
         elements.stops,
         bool(elements.tyres),
     )
+
+
+class _Samples:
+    """A piece integrated by :func:`scipy.integrate.odeint`, in the shape of ``solve_ivp``'s
+    result: its samples, and (its ``sol``) the state at any time of the piece, a sample's
+    own or integrated again from the sample before at the same tolerances."""
+
+    def __init__(self, rhs, jac, times, states, rtol, info):
+        self.rhs, self.jac, self.times, self.states, self.rtol = rhs, jac, times, states, rtol
+        self.t = times
+        self.y = states.T
+        success = info["message"] == "Integration successful."
+        self.status = 0 if success and np.all(np.isfinite(states)) else -1
+        self.message = info["message"]
+        self.nfev = int(info["nfe"][-1]) if len(info["nfe"]) else 0
+        self.njev = self.nlu = int(info["nje"][-1]) if len(info["nje"]) else 0
+        self.t_events = None
+        self.sol = self
+
+    @classmethod
+    def integrate(cls, rhs, jac, start, end, y, t, rtol) -> _Samples:
+        """The piece from ``start`` to ``end`` from ``y``, sampled at the times ``t`` in it."""
+        times = np.unique(np.concatenate([[start], t[(t > start) & (t < end)], [end]]))
+        states, info = cls.run(rhs, jac, y, times, rtol)
+        return cls(rhs, jac, times, states, rtol, info)
+
+    @staticmethod
+    def run(rhs, jac, y, times, rtol):
+        import warnings
+
+        from scipy.integrate import odeint
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # a failure is in info, and refused above
+            return odeint(
+                rhs,
+                y,
+                times,
+                Dfun=jac,
+                tfirst=True,
+                rtol=rtol,
+                atol=rtol * ATOL_SCALE,
+                mxstep=1_000_000,
+                full_output=True,
+            )
+
+    def __call__(self, time):
+        """The state at ``time`` (s), a number (2n,) or an array (2n, T)."""
+        times = np.atleast_1d(np.asarray(time, dtype=float))
+        k = np.clip(np.searchsorted(self.times, times, side="right") - 1, 0, self.times.size - 1)
+        out = self.states[k].copy()
+        for i in np.flatnonzero(self.times[k] != times):
+            begun = self.times[k[i]]
+            states, _ = self.run(
+                self.rhs, self.jac, self.states[k[i]], [begun, times[i]], self.rtol
+            )
+            out[i] = states[-1]
+        return out[0] if np.ndim(time) == 0 else out.T
 
 
 def _rate_jumps(excitation, cuts: np.ndarray) -> np.ndarray:
