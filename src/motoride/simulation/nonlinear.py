@@ -192,12 +192,7 @@ def solve_nonlinear(
     elements = Elements(flat, contact == "unilateral", stops)
     x0 = np.broadcast_to(np.asarray(x0, dtype=float), shape + (n2,)).reshape(nb, n2)
     t_end = float(t[-1])
-    switches = np.asarray(excitation.switch_times, dtype=float)
-    switches = switches[(switches > 0.0) & (switches < t_end)]
-    cuts = _rate_jumps(excitation, switches)
-    if cuts.size + 1 > MAX_PIECES:
-        cuts = np.zeros(0)
-    edges = np.concatenate([[0.0], np.unique(cuts), [t_end]])
+    edges, switches = _edges(excitation, t_end)
     one = model.member(0) if nb == 1 and shape else model
     scalar = None if elements or nb != 1 else one.scalar_functions()
     if method == "auto":
@@ -376,6 +371,17 @@ class _Samples:
             )
             out[i] = states[-1]
         return out[0] if np.ndim(time) == 0 else out.T
+
+
+def _edges(excitation, t_end: float) -> tuple[np.ndarray, np.ndarray]:
+    """Where the integration restarts (0, the switch times where u' jumps, t_end) and
+    every switch time of the road inside (0, t_end)."""
+    switches = np.asarray(excitation.switch_times, dtype=float)
+    switches = switches[(switches > 0.0) & (switches < t_end)]
+    cuts = _rate_jumps(excitation, switches)
+    if cuts.size + 1 > MAX_PIECES:
+        cuts = np.zeros(0)
+    return np.concatenate([[0.0], np.unique(cuts), [t_end]]), switches
 
 
 def _rate_jumps(excitation, cuts: np.ndarray) -> np.ndarray:

@@ -4,9 +4,12 @@ The same class, names and metrics as the linear engine's: displacements and velo
 are the integrated state, an acceleration is ``M^-1 f`` on it, a named output (tyre
 load, deflection) the generated expression on it, all at the sample times; peaks are
 refined between samples on the solver's dense output; r.m.s. by the trapezoidal rule as
-for a linear response; an ISO 2631-1 weighted signal is the exact response of the
-weighting to the not-a-knot cubic through the acceleration samples
-(:func:`motoride.comfort.filtering.apply_weighting`), at rest at t = 0.
+for a linear response.  An ISO 2631-1 weighted acceleration of one design (no batch, no
+unilateral elements) comes from the weighting filter integrated with the model
+(:mod:`motoride.simulation.nonlinear_weighting`): it follows the solver's tolerance, not
+``dt``.  Any other weighted signal is the exact response of the weighting to the
+not-a-knot cubic through the samples (:func:`motoride.comfort.filtering.apply_weighting`),
+at rest at t = 0.
 """
 
 from __future__ import annotations
@@ -96,8 +99,23 @@ class NonlinearResponse(Response):
         weighting_parameters(weighting)
         key = f"{full}@{weighting}"
         if key not in self._outputs:
-            dt = float(self.t[-1] - self.t[0]) / (self.t.size - 1)
-            values = apply_weighting(weighting, self.output(full), dt, "cubic")
+            quantity, _, target = full.partition(":")
+            solution = self.solution
+            if (
+                quantity == "acceleration"
+                and not self.batch_shape
+                and not solution.stops
+                and not solution.unilateral
+                and self.model.scalar_functions() is not None
+            ):
+                from motoride.simulation.nonlinear_weighting import weighted_acceleration
+
+                values = weighted_acceleration(
+                    self.model, solution.excitation, self.t, solution.x[0], target, weighting
+                )
+            else:
+                dt = float(self.t[-1] - self.t[0]) / (self.t.size - 1)
+                values = apply_weighting(weighting, self.output(full), dt, "cubic")
             values.setflags(write=False)
             self._outputs[key] = values
         return self._outputs[key]
