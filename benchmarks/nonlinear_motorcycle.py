@@ -161,8 +161,13 @@ def bench_nonlinear_motorcycle() -> list[str]:
     def error(x):
         return float((np.abs(x - reference).max(axis=0) / scale).max())
 
-    ours_time = best_of(ours, 3)
-    linear_time = best_of(exact_linear, 5)
+    # Ours, the linear engine and PyDy's LSODA in turns: a burst of the machine's other
+    # load then slows all three, not one.
+    turns = {"ours": [], "linear": [], "LSODA": []}
+    for _ in range(1 if common.SMOKE else 3):
+        for key, run in (("ours", ours), ("linear", exact_linear), ("LSODA", pydy("LSODA"))):
+            turns[key].append(best_of(run, 5 if key == "linear" else 1))
+    ours_time, linear_time = min(turns["ours"]), min(turns["linear"])
     response = ours()
     ours_x = np.concatenate(
         [
@@ -181,10 +186,10 @@ def bench_nonlinear_motorcycle() -> list[str]:
         methods[method] = (time.perf_counter() - begun, error(solved.x), solved.stats["nfev"])
     pydy_runs = {}
     for method in ("LSODA", "Radau"):
-        run = pydy(method)
-        pydy_runs[method] = (best_of(run, 3 if method == "LSODA" else 1),)
-        solved = run()
-        pydy_runs[method] += (error(solved.y.T), solved.nfev)
+        begun = time.perf_counter()
+        solved = pydy(method)()
+        spent = min(turns.get(method, [time.perf_counter() - begun]))
+        pydy_runs[method] = (spent, error(solved.y.T), solved.nfev)
     peer = min(pydy_runs, key=lambda m: pydy_runs[m][0])
     pydy_time = pydy_runs[peer][0]
 
@@ -296,7 +301,8 @@ def bench_nonlinear_motorcycle() -> list[str]:
         f"motoride's run: {response_stats(response)}. One evaluation of x' costs "
         f"{ours_call * 1e6:.1f} us on motoride's functions of floats and "
         f"{pydy_call * 1e6:.1f} us on PyDy's function ({pydy_call / ours_call:.1f}x); the "
-        "rest of a run is `solve_ivp`'s own Python, step by step."
+        "rest of a run is the road, the calls from odeint's Fortran loop and the "
+        "Jacobians."
         + (
             ""
             if within

@@ -148,10 +148,9 @@ def test_metrics_are_those_of_the_response(progressive):
     assert metrics["rms:deflection:spring"] == pytest.approx(
         response.rms("deflection:spring"), rel=1e-12
     )
-    # ISO 2631-1 a_w: the r.m.s. of the Wk-weighted vertical acceleration.
-    from motoride.comfort.filtering import apply_weighting
-
-    weighted = apply_weighting("Wk", response.output("acceleration:z_b"), 1e-3)
+    # ISO 2631-1 a_w: the r.m.s. of the Wk-weighted vertical acceleration (the filter
+    # integrated with the model: tests/test_nonlinear_weighting.py checks it).
+    weighted = response.weighted("acceleration:z_b", "Wk")
     expected = math.sqrt(np.trapezoid(weighted**2, response.t) / 0.06)
     assert metrics["a_w:body"] == pytest.approx(expected, rel=1e-12)
     assert metrics["min_load:wheel"] == pytest.approx(
