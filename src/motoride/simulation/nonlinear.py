@@ -212,7 +212,7 @@ def solve_nonlinear(
         recent: dict[float, np.ndarray] = {}
         # The switch times inside the piece (u' continuous there): U of the last one
         # before s, so that s = end gives the left limit.
-        inner = [start] + [float(c) for c in switches if start < c < end]
+        inner = [start] + switches[(switches > start) & (switches < end)].tolist()
 
         def inputs(s, inner=inner, recent=recent):
             # Radau's Newton iterations ask again and again at its collocation times.

@@ -66,7 +66,7 @@ def weighted_acceleration(
     out = np.empty(t.size)
     for start, end in zip(edges[:-1], edges[1:], strict=True):
         start, end = float(start), float(end)
-        inner = [start] + [float(c) for c in switches if start < c < end]
+        inner = [start] + switches[(switches > start) & (switches < end)].tolist()
         rhs, jac = _scalar_system(scalar, excitation, inner, n)
 
         def augmented(s, state, rhs=rhs):
