@@ -280,6 +280,7 @@ def generate_nonlinear(model, source_name: str, source: bytes):
     """The generated module and documents of a non-linear model (``emit.Generated``)."""
     from . import emit
     from .documents import latex_of
+    from .nonlinear_scalar import scalar_functions
 
     model.check_symbols()
     names = emit._OwnNames(frozenset(p.name for p in model.parameters))
@@ -380,6 +381,7 @@ def generate_nonlinear(model, source_name: str, source: bytes):
     ]
     if model.dampers or model.springs:
         functions += _element_functions(model, derivation, names, make)
+    scalar = scalar_functions(model, derivation, names, modules)
     outputs = []
     for o in model.all_outputs():
         meaning = o.meaning
@@ -452,7 +454,8 @@ def generate_nonlinear(model, source_name: str, source: bytes):
         ],
         latex=sorted(latex.items()),
         functions=functions,
-        imports=names.imports(modules),
+        scalar_functions=scalar,
+        imports=_grouped(names.imports(modules)),
         np=names.numpy,
         float=names.float,
         shape=f"{names.common}shape",
@@ -505,6 +508,14 @@ def _element_functions(model, derivation, names, make) -> list[StateFunction]:
             ],
         ),
     ]
+
+
+def _grouped(lines: list[str]) -> list[str]:
+    """``import`` lines with the standard library's (``math``) before numpy, a blank
+    line between, as isort orders them."""
+    stdlib = [line for line in lines if line.split()[1] != "numpy"]
+    rest = [line for line in lines if line.split()[1] == "numpy"]
+    return stdlib + [""] + rest if stdlib else rest
 
 
 def _documents(model, latex: dict, source_name: str) -> tuple[str, str]:

@@ -1,13 +1,20 @@
-"""A non-linear model driven along a road: SciPy's implicit solver on the generated Jacobian.
+"""A non-linear model driven along a road: SciPy's stiff solvers on the generated Jacobian.
 
-``x' = (q', M(q)^-1 f(q, q', u, u'))`` is integrated by :func:`scipy.integrate.solve_ivp`
-(Radau by default, or BDF) at ``rtol`` :data:`RTOL` with the exact Jacobian of the
-generated module (:meth:`~motoride.models.nonlinear.NonlinearModel.jacobians`).  A batch
+``x' = (q', M(q)^-1 f(q, q', u, u'))`` is integrated at ``rtol`` :data:`RTOL` with the
+exact Jacobian of the generated module.  One design without unilateral elements runs
+LSODA through :func:`scipy.integrate.odeint` (its own Fortran loop: no Python between
+the calls of x') on the module's functions of plain floats (``scalar_rhs``,
+``scalar_jacobian``: no numpy call inside x'), the road through the excitation's
+``piece_function``; on the paper's case it needs a tenth of Radau's evaluations, and
+a state between two samples is integrated again from the sample before.  A batch, or
+a run with tyres that may leave the road or stops, runs
+:func:`scipy.integrate.solve_ivp`'s Radau on the vectorised functions
+(:meth:`~motoride.models.nonlinear.NonlinearModel.jacobians`).  A batch
 of parameter sets is one block system: its state stacks every member's and its
 Jacobian is block diagonal (``scipy.sparse``), factorised once per Newton matrix by
-SuperLU, so a batch costs one integration, not a loop.  Between the road's switch
-times (a bump's edges, a profile's knots) the inputs are smooth, and the integration
-restarts at each, as the linear engine's cross-check does; samples come from the
+SuperLU, so a batch costs one integration, not a loop.  The integration restarts
+where a road rate u' jumps (a profile's knots: x' jumps with it) and crosses the
+switch times where only u'' does (a 1 - cos bump's edges); samples come from the
 solver's dense output.  Tyres that may leave the road and stops
 (:mod:`motoride.simulation.nonlinear_elements`) switch at events that ``solve_ivp``
 locates, the integration restarting at each.
@@ -15,6 +22,7 @@ locates, the integration restarting at each.
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,6 +35,7 @@ __all__ = [
     "MAX_EVENTS",
     "MAX_PIECES",
     "RTOL",
+    "float_functions",
     "NonlinearSolution",
     "solve_nonlinear",
 ]
@@ -37,8 +46,13 @@ RTOL = 1e-10
 ATOL_SCALE = 1e-1
 """Absolute tolerance = rtol times this (m, rad, m/s, rad/s): 1e-11 by default."""
 
-IVP_METHODS = ("Radau", "BDF")
-"""The implicit methods of :func:`scipy.integrate.solve_ivp` the engine may use."""
+IVP_METHODS = ("auto", "odeint", "LSODA", "Radau", "BDF", "DOP853")
+"""The methods the engine may use: :func:`scipy.integrate.odeint` (LSODA in its own
+Fortran loop: one design without unilateral elements only) and those of
+:func:`scipy.integrate.solve_ivp`.  ``"auto"`` (the default) is odeint on the exact
+Jacobian for one design without unilateral elements (on the generated functions of
+floats) and Radau otherwise (a batch is one block system whose sparse Jacobian LSODA
+cannot take; events need ``solve_ivp``)."""
 
 MAX_EVENTS = 10000
 """Most lift-offs and landings in one run (a wheel bouncing without end is refused)."""
@@ -141,6 +155,17 @@ def _sparse_blocks(blocks: np.ndarray):
     return matrix.tocsc()
 
 
+def float_functions(model, elements: Elements):
+    """One design's generated functions of floats
+    (:meth:`~motoride.models.nonlinear.NonlinearModel.scalar_functions`) when its run
+    may take them: no tyre that may leave the road, no stop, no damper or spring whose
+    pieces differ from its smooth part (the functions of floats hold the smooth equations
+    only); otherwise None."""
+    if elements or elements.pieces:
+        return None
+    return model.scalar_functions()
+
+
 def solve_nonlinear(
     model,
     excitation,
@@ -148,7 +173,7 @@ def solve_nonlinear(
     x0: np.ndarray,
     *,
     rtol: float = RTOL,
-    method: str = "Radau",
+    method: str = "auto",
     contact: str = "linear",
     stops=(),
 ) -> NonlinearSolution:
@@ -179,11 +204,16 @@ def solve_nonlinear(
     elements = Elements(flat, contact == "unilateral", stops)
     x0 = np.broadcast_to(np.asarray(x0, dtype=float), shape + (n2,)).reshape(nb, n2)
     t_end = float(t[-1])
-    cuts = np.asarray(excitation.switch_times, dtype=float)
-    cuts = cuts[(cuts > 0.0) & (cuts < t_end)]
-    if cuts.size + 1 > MAX_PIECES:
-        cuts = np.zeros(0)
-    edges = np.concatenate([[0.0], np.unique(cuts), [t_end]])
+    edges, switches = _edges(excitation, t_end)
+    one = model.member(0) if nb == 1 and shape else model
+    scalar = float_functions(one, elements) if nb == 1 else None
+    if method == "auto":
+        method = "odeint" if scalar is not None else "Radau"
+    if method == "odeint" and scalar is None:
+        raise SimulationError(
+            f"method odeint is not allowed for this run of model {model.name}: it takes one "
+            "design without unilateral elements (use Radau, BDF or LSODA)"
+        )
     stats = {"nfev": 0, "njev": 0, "nlu": 0, "pieces": 0, "events": 0}
     pieces = []
     events = []  # (time, member, element, what happened)
@@ -195,14 +225,18 @@ def solve_nonlinear(
     for k in range(edges.size - 1):
         start, end = float(edges[k]), float(edges[k + 1])
         recent: dict[float, np.ndarray] = {}
+        # The switch times inside the piece (u' continuous there): U of the last one
+        # before s, so that s = end gives the left limit.
+        inner = [start] + switches[(switches > start) & (switches < end)].tolist()
 
-        def inputs(s, start=start, recent=recent):
+        def inputs(s, inner=inner, recent=recent):
             # Radau's Newton iterations ask again and again at its collocation times.
             U = recent.get(s)
             if U is None:
                 if len(recent) > 8:
                     recent.clear()
-                U = recent[s] = excitation.U_piece(np.asarray([s]), start)[0]
+                begun = inner[max(bisect.bisect_left(inner, s) - 1, 0)]
+                U = recent[s] = excitation.U_piece(np.asarray([s]), begun)[0]
             return U
 
         here = start
@@ -221,21 +255,28 @@ def solve_nonlinear(
                 states, U = state.reshape(nb, n2), inputs(s)
                 extra = elements.extra(states, U, mode)
                 _, A, _ = flat.jacobians(states, U, flying, extra)
-                return _sparse_blocks(np.broadcast_to(A, (nb, n2, n2)))
+                blocks = _sparse_blocks(np.broadcast_to(A, (nb, n2, n2)))
+                return blocks.toarray() if method == "LSODA" else blocks
+
+            if scalar is not None:
+                rhs, jac = _scalar_system(scalar, excitation, inner, n)
 
             triggers = _events(elements, mode, inputs, nb, n2) if elements else None
             with np.errstate(all="ignore"):
-                solved = solve_ivp(
-                    rhs,
-                    (here, end),
-                    y,
-                    method=method,
-                    jac=jac,
-                    rtol=rtol,
-                    atol=rtol * ATOL_SCALE,
-                    dense_output=True,
-                    events=triggers,
-                )
+                if method == "odeint":
+                    solved = _Samples.integrate(rhs, jac, here, end, y, t, rtol)
+                else:
+                    solved = solve_ivp(
+                        rhs,
+                        (here, end),
+                        y,
+                        method=method,
+                        **({} if method == "DOP853" else {"jac": jac}),
+                        rtol=rtol,
+                        atol=rtol * ATOL_SCALE,
+                        dense_output=True,
+                        events=triggers,
+                    )
             if solved.status < 0 or not np.all(np.isfinite(solved.y[:, -1])):
                 raise SimulationError(
                     f"model {model.name}: the non-linear integration failed at t = "
@@ -287,6 +328,126 @@ def solve_nonlinear(
         elements.stops,
         bool(elements.tyres),
     )
+
+
+class _Samples:
+    """A piece integrated by :func:`scipy.integrate.odeint`, in the shape of ``solve_ivp``'s
+    result: its samples, and (its ``sol``) the state at any time of the piece, a sample's
+    own or integrated again from the sample before at the same tolerances."""
+
+    def __init__(self, rhs, jac, times, states, rtol, info):
+        self.rhs, self.jac, self.times, self.states, self.rtol = rhs, jac, times, states, rtol
+        self.t = times
+        self.y = states.T
+        success = info["message"] == "Integration successful."
+        self.status = 0 if success and np.all(np.isfinite(states)) else -1
+        self.message = info["message"]
+        self.nfev = int(info["nfe"][-1]) if len(info["nfe"]) else 0
+        self.njev = self.nlu = int(info["nje"][-1]) if len(info["nje"]) else 0
+        self.t_events = None
+        self.sol = self
+
+    @classmethod
+    def integrate(cls, rhs, jac, start, end, y, t, rtol) -> _Samples:
+        """The piece from ``start`` to ``end`` from ``y``, sampled at the times ``t`` in it."""
+        times = np.unique(np.concatenate([[start], t[(t > start) & (t < end)], [end]]))
+        states, info = cls.run(rhs, jac, y, times, rtol)
+        return cls(rhs, jac, times, states, rtol, info)
+
+    @staticmethod
+    def run(rhs, jac, y, times, rtol):
+        import warnings
+
+        from scipy.integrate import odeint
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # a failure is in info, and refused above
+            return odeint(
+                rhs,
+                y,
+                times,
+                Dfun=jac,
+                tfirst=True,
+                rtol=rtol,
+                atol=rtol * ATOL_SCALE,
+                mxstep=1_000_000,
+                full_output=True,
+            )
+
+    def __call__(self, time):
+        """The state at ``time`` (s), a number (2n,) or an array (2n, T)."""
+        times = np.atleast_1d(np.asarray(time, dtype=float))
+        k = np.clip(np.searchsorted(self.times, times, side="right") - 1, 0, self.times.size - 1)
+        out = self.states[k].copy()
+        for i in np.flatnonzero(self.times[k] != times):
+            begun = self.times[k[i]]
+            states, _ = self.run(
+                self.rhs, self.jac, self.states[k[i]], [begun, times[i]], self.rtol
+            )
+            out[i] = states[-1]
+        return out[0] if np.ndim(time) == 0 else out.T
+
+
+def _edges(excitation, t_end: float) -> tuple[np.ndarray, np.ndarray]:
+    """Where the integration restarts (0, the switch times where u' jumps, t_end) and
+    every switch time of the road inside (0, t_end)."""
+    switches = np.asarray(excitation.switch_times, dtype=float)
+    switches = switches[(switches > 0.0) & (switches < t_end)]
+    cuts = _rate_jumps(excitation, switches)
+    if cuts.size + 1 > MAX_PIECES:
+        cuts = np.zeros(0)
+    return np.concatenate([[0.0], np.unique(cuts), [t_end]]), switches
+
+
+def _rate_jumps(excitation, cuts: np.ndarray) -> np.ndarray:
+    """The switch times ``cuts`` (sorted, > 0) where a road rate u' jumps.
+
+    x' holds u' (a tyre's damping), so it jumps there and a restart is needed; where only
+    u'' jumps (the edges of a 1 - cos bump) x' is continuous and the step control
+    crosses the kink, which costs fewer evaluations than a restart (LSODA begins again
+    at order 1).
+    """
+    if not cuts.size:
+        return cuts
+    m = excitation.n_wheels
+    starts = np.concatenate([[0.0], cuts[:-1]])
+    left = np.stack(
+        [excitation.U_piece(np.asarray([c]), s)[0] for c, s in zip(cuts, starts, strict=True)]
+    )
+    right = excitation.U(cuts)
+    jump = np.abs(right[:, m:] - left[:, m:]).max(axis=1)
+    size = np.maximum(np.abs(left[:, m:]).max(axis=1), np.abs(right[:, m:]).max(axis=1))
+    return cuts[jump > 1e-12 * size]
+
+
+def _scalar_system(scalar, excitation, inner: list[float], n: int):
+    """``(rhs, jac)`` of one design on plain floats (the generated ``scalar_rhs`` and
+    ``scalar_jacobian``), the road of the piece that begins at ``inner[0]`` and holds the
+    switch times ``inner[1:]`` (where u' is continuous)."""
+    function, jacobian = scalar
+    roads = [excitation.piece_function(begun) for begun in inner]
+    if len(roads) == 1:
+        road = roads[0]
+    else:
+
+        def road(s):
+            return roads[max(bisect.bisect_left(inner, s) - 1, 0)](s)
+
+    identity = np.eye(n)
+
+    def rhs(s, state):
+        return function(state.tolist(), road(s))
+
+    def jac(s, state):
+        x, U = state.tolist(), road(s)
+        a = function(x, U)[n:]
+        mass, lower = jacobian(x, U, a)
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = identity
+        A[n:] = np.linalg.solve(np.reshape(mass, (n, n)), np.reshape(lower, (n, 2 * n)))
+        return A
+
+    return rhs, jac
 
 
 def _events(elements, mode, inputs, nb, n2):
