@@ -1,8 +1,9 @@
 """The house in layers, read from the code's own imports.
 
-Every import of ``src/motoride`` is read with :mod:`ast` (function-local ones and those
-under ``TYPE_CHECKING`` too: a cycle that only a lazy import closes is still a cycle),
-except the lazy face of the root package, whose names load on first use.
+Every import of ``src/motoride`` and of ``derivation/`` (``motoride.derivation``) is read
+with :mod:`ast` (function-local ones and those under ``TYPE_CHECKING`` too: a cycle that
+only a lazy import closes is still a cycle), except the lazy face of the root package,
+whose names load on first use.
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 SOURCE = ROOT / "src"
+FOLDERS = (("motoride", SOURCE / "motoride"), ("motoride.derivation", ROOT / "derivation"))
+"""Each package read and its folder: the runtime, and the derivation on top of it."""
 
 LAYERS = (
     (
@@ -37,21 +40,24 @@ LAYERS = (
     ("motoride.paper",),
     ("motoride.export",),
     ("motoride.cli", "motoride.__main__"),
+    ("motoride.derivation",),
 )
 """The rooms from the bottom up: a module imports its own room and the rooms below."""
 
 
 def _modules() -> dict[str, Path]:
     found = {}
-    for path in sorted((SOURCE / "motoride").rglob("*.py")):
-        parts = list(path.relative_to(SOURCE).with_suffix("").parts)
-        if parts[-1] == "__init__":
-            parts = parts[:-1]
-        found[".".join(parts)] = path
+    for package, folder in FOLDERS:
+        for path in sorted(folder.rglob("*.py")):
+            parts = [package, *path.relative_to(folder).with_suffix("").parts]
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            found[".".join(parts)] = path
     return found
 
 
 MODULES = _modules()
+RUNTIME = [m for m in MODULES if not m.startswith("motoride.derivation")]
 
 
 def _owner(name: str) -> str | None:
@@ -156,6 +162,9 @@ def test_the_graph_is_read():
         e.startswith("motoride.simulation") for e in edges["motoride.cli.ride"]
     )
     assert "motoride.models.linear" in edges["motoride.simulation.drive"]
+    # derivation/ too, its lazy (function-local) imports included.
+    assert "motoride.derivation.nonlinear_scalar" in edges["motoride.derivation.nonlinear"]
+    assert "motoride.derivation.emit" in edges["motoride.derivation.targets.base"]
     assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
 
 
@@ -203,11 +212,11 @@ def test_at_most_ten_modules_on_the_top_floor():
 def test_the_runtime_never_imports_the_derivation_or_sympy():
     offenders = [
         f"{module} imports {name}"
-        for module in MODULES
+        for module in RUNTIME
         for name, _, _ in _imports(module)
         if name.startswith("motoride.derivation")
     ]
-    for module in MODULES:
+    for module in RUNTIME:
         for node in ast.walk(_tree(module)):
             names = []
             if isinstance(node, ast.Import):
