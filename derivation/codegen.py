@@ -50,12 +50,12 @@ from motoride import files  # noqa: E402 - after the restart above
 from motoride.errors import FileError  # noqa: E402
 from motoride.models.loading import PROTOCOL  # noqa: E402
 
-from .emit import (  # noqa: E402
+from .lagrange import DerivationError  # noqa: E402
+from .module_text import (  # noqa: E402
     DOCUMENT_HEADERS,
     HEADER,
     generate_package_init,
 )
-from .lagrange import DerivationError  # noqa: E402
 from .nonlinear import generate  # noqa: E402
 from .spec import Model, ModelSpecError  # noqa: E402
 

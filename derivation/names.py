@@ -6,7 +6,7 @@ NFKC-normalized: ``"\\ufb01"``, the ligature, would be read as ``"fi"``) and tha
 not reserved: ``t`` is SymPy's time, the variable every coordinate and input is a
 function of, so a parameter ``t`` would be time itself; ``__debug__`` cannot be
 assigned to.  Every other identifier works: the generated module's own names never
-collide with a model's (:mod:`motoride.derivation.emit` picks them apart).
+collide with a model's (:mod:`motoride.derivation.module_text` picks them apart).
 """
 
 from __future__ import annotations

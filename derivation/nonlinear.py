@@ -16,19 +16,29 @@ an exact first-order Jacobian of ``x' = (q', M^-1 f)``: ``df/dq``, ``df/dq'``,
 ``df/du``, ``df/du'`` and ``d(M a)/dq`` for a given ``a`` (``dM/dq`` contracted with
 the acceleration), the model's outputs and their Jacobians.  :func:`generate_nonlinear`
 prints them as plain numpy with SymPy's common subexpressions taken out
-(``templates/nonlinear.py.j2``).  ``tests/test_nonlinear_derive.py`` checks the
-equations against SymPy's own ``LagrangesMethod``.
+(``templates/nonlinear.py.j2``, with what every generated module prints about its
+model: :mod:`motoride.derivation.module_text`).  ``tests/test_nonlinear_derive.py``
+checks the equations against SymPy's own ``LagrangesMethod``.
 """
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 
 import sympy as sp
 from sympy.core.function import AppliedUndef
 
+from .emit import generate as generate_linear
 from .lagrange import DerivationError, t
+from .module_text import (
+    Generated,
+    check_names,
+    module_context,
+    own_names,
+    printer,
+    ruff_format,
+    template,
+)
 from .parts import d
 
 STATE_ARGS = ("q", "qd", "u", "ud")
@@ -209,7 +219,7 @@ class StateFunction:
     broadcast: tuple[str, ...] = ()  # what numpy.broadcast takes for the batch shape, if it can
 
 
-def _function(model, name, doc, states, results, names, modules, emit) -> StateFunction:
+def _function(model, name, doc, states, results, names, modules) -> StateFunction:
     """Print ``results`` (``(name, shape, {index: expr})``) with shared subexpressions first."""
     order = {p.symbol: i for i, p in enumerate(model.parameters)}
     cells = [(r, index, expr) for r, (_, _, table) in enumerate(results) for index, expr in table]
@@ -217,20 +227,20 @@ def _function(model, name, doc, states, results, names, modules, emit) -> StateF
     replacements, reduced = sp.cse(
         [expr for _, _, expr in cells], symbols=sp.numbered_symbols(names.common), order="none"
     )
-    printer = emit._printer(names, modules)
+    numpy = printer(names, modules)
     seen = set()
     for expr in [rhs for _, rhs in replacements] + list(reduced):
         seen |= expr.free_symbols
     local = {s.name for _, symbols in states for s in symbols if s in seen}
     args = tuple(sorted((s for s in seen if s in order), key=lambda s: order[s]))
-    common = tuple((str(lhs), printer.doprint(rhs)) for lhs, rhs in replacements)
+    common = tuple((str(lhs), numpy.doprint(rhs)) for lhs, rhs in replacements)
     by_result = {r: [] for r in range(len(results))}
     for (r, index, _), value in zip(cells, reduced, strict=True):
         text = ", ".join(str(i) for i in index)
-        by_result[r].append((text, printer.doprint(value)))
+        by_result[r].append((text, numpy.doprint(value)))
     allowed = {s.name for s in args} | {lhs for lhs, _ in common} | local
     for code in [rhs for _, rhs in common] + [c for r in by_result.values() for _, c in r]:
-        emit._check_names(code, allowed, names, f"model {model.name}: {name}")
+        check_names(code, allowed, names, f"model {model.name}: {name}")
     # numpy.broadcast (one C call) of each state's first entry and the parameters gives the
     # batch shape; a state without entries has none, and broadcast takes at most 64 arrays.
     broadcast = tuple(f"{arg}[..., 0]" for arg, symbols in states if symbols)
@@ -269,21 +279,18 @@ def _jacobian(column: sp.Matrix, symbols) -> sp.Matrix:
 def generate(model, source_name: str, source: bytes):
     """The generated module and documents of any model: :func:`motoride.derivation.emit.
     generate` for a linear one, :func:`generate_nonlinear` for a non-linear one."""
-    from . import emit
-
     if model.nonlinear:
         return generate_nonlinear(model, source_name, source)
-    return emit.generate(model, source_name, source)
+    return generate_linear(model, source_name, source)
 
 
-def generate_nonlinear(model, source_name: str, source: bytes):
-    """The generated module and documents of a non-linear model (``emit.Generated``)."""
-    from . import emit
+def generate_nonlinear(model, source_name: str, source: bytes) -> Generated:
+    """The generated module and documents of a non-linear model."""
     from .documents import latex_of
     from .nonlinear_scalar import scalar_functions
 
     model.check_symbols()
-    names = emit._OwnNames(frozenset(p.name for p in model.parameters))
+    names = own_names(model)
     derivation = derive_nonlinear(model, prefix=f"{names.common}s")
     n, m = len(model.coordinates), len(model.inputs)
     p = derivation.outputs.rows
@@ -300,7 +307,7 @@ def generate_nonlinear(model, source_name: str, source: bytes):
     f, M, y = derivation.f, derivation.M, derivation.outputs
 
     def make(name, doc, states, results):
-        return _function(model, name, doc, states, results, names, modules, emit)
+        return _function(model, name, doc, states, results, names, modules)
 
     Ma = M * sp.Matrix(derivation.a)
     functions = [
@@ -403,69 +410,19 @@ def generate_nonlinear(model, source_name: str, source: bytes):
     for o in model.all_outputs():
         latex[f"output_{o.quantity}_{o.name}"] = latex_of(o.expression, model.latex_names)
 
-    def name_of(x):
-        return None if x is None else (x.func.__name__ if hasattr(x, "func") else str(x))
-
-    text = emit._template("nonlinear.py.j2").render(
-        header=emit.HEADER,
-        name=model.name,
-        title=model.title,
-        source=model.source,
-        source_path=source_name,
-        source_sha256=hashlib.sha256(source).hexdigest(),
-        sympy_version=sp.__version__,
-        conventions=model.conventions.strip(),
-        coordinates=list(
-            zip(emit._names(model.coordinates), model.coordinate_meanings, strict=True)
-        ),
-        coordinate_latex=[
-            (q.func.__name__, latex_of(q, model.latex_names)) for q in model.coordinates
-        ],
-        rotations=emit._names(model.rotations),
-        inputs=list(zip(emit._names(model.inputs), model.input_meanings, strict=True)),
-        parameters=model.parameters,
-        wheels=[
-            (
-                w.name,
-                name_of(w.coordinate),
-                name_of(w.input),
-                w.stiffness.name,
-                None if w.damping is None else w.damping.name,
-                w.suspension,
-                w.meaning,
-            )
-            for w in model.wheels
-        ],
-        outputs=outputs,
-        stops=[
-            (s.suspension, s.side, s.gap.name, s.stiffness.name, s.meaning) for s in model.stops
-        ],
-        dampers=emit.damper_rows(model),
-        springs=emit.spring_rows(model),
-        occupants=[
-            (o.name, o.posture, tuple((axis, name_of(f)) for axis, f in o.axes), o.meaning)
-            for o in model.occupants
-        ],
-        comfort_point=model.primary_occupant,
-        mode_names=[
-            (q.func.__name__, model.mode_names[q])
-            for q in model.coordinates
-            if q in model.mode_names
-        ],
-        latex=sorted(latex.items()),
+    text = template("nonlinear.py.j2").render(
+        **module_context(model, source_name, source, names, outputs, latex),
         functions=functions,
         scalar_functions=scalar,
         imports=_grouped(names.imports(modules)),
-        np=names.numpy,
-        float=names.float,
         shape=f"{names.common}shape",
         mass_constant=not (M.free_symbols & set(derivation.q + derivation.u)),
         n=n,
         m=m,
     )
-    module = emit._ruff_format(text, f"{model.name}.py")
+    module = ruff_format(text, f"{model.name}.py")
     tex, markdown = _documents(model, latex, source_name)
-    return emit.Generated(model.name, module, tex, markdown)
+    return Generated(model.name, module, tex, markdown)
 
 
 def _element_functions(model, derivation, names, make) -> list[StateFunction]:

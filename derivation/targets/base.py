@@ -16,7 +16,8 @@ import functools
 import hashlib
 from dataclasses import dataclass
 
-from ..emit import MATRIX_FUNCTIONS, TEMPLATES, common_subexpressions, derive_parts
+from ..emit import MATRIX_FUNCTIONS, common_subexpressions, derive_parts
+from ..module_text import TEMPLATES
 from ..parts import ModelSpecError
 from ..spec import Model
 
