@@ -1,13 +1,13 @@
-"""The derivation of one model and the texts it emits: its numpy module, LaTeX, Markdown.
+"""The derivation of one linear model and the texts it emits: numpy module, LaTeX, Markdown.
 
 :func:`generate` applies Lagrange's equations (:mod:`motoride.derivation.lagrange`)
 to a model, checks the result at the model's defaults, differentiates every
 matrix with respect to every parameter and renders the module template
 (``templates/model.py.j2``, with what every generated module prints about its model:
 :mod:`motoride.derivation.module_text`), formatted by the pinned ruff; the documents
-come from :mod:`motoride.derivation.documents`.  The output is a pure function of the model,
-this code, the templates and the pinned SymPy and ruff: the same inputs give the
-same bytes.  :mod:`motoride.derivation.codegen` reads model files and writes them.
+come from :mod:`motoride.derivation.documents`.  The output is a pure function of the
+model, this code, the templates and the pinned SymPy and ruff: the same inputs give
+the same bytes.  :mod:`motoride.derivation.codegen` reads model files and writes them.
 """
 
 from __future__ import annotations

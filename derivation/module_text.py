@@ -96,7 +96,18 @@ class OwnNames:
 
 
 def own_names(model) -> OwnNames:
-    """The generated module's own names for ``model`` (apart from its parameters')."""
+    """The generated module's own names for ``model``.
+
+    Parameters
+    ----------
+    model
+        The model (:class:`motoride.derivation.spec.Model`): its parameters' names are
+        the ones the module's own names keep apart from.
+
+    Returns
+    -------
+    OwnNames
+    """
     return OwnNames(frozenset(p.name for p in model.parameters))
 
 
@@ -163,7 +174,18 @@ def check_names(code: str, allowed: set[str], names: OwnNames, where: str) -> No
 
 @functools.cache
 def template(name: str = "model.py.j2"):
-    """A module template, compiled once per process (every model of ``make derive`` uses it)."""
+    """A module template, compiled once per process (every model of ``make derive`` uses it).
+
+    Parameters
+    ----------
+    name
+        The template's file in ``templates/`` (``model.py.j2``, ``nonlinear.py.j2``).
+
+    Returns
+    -------
+    jinja2.Template
+        Strict about undefined names, with the ``pyrepr`` filter (Python's repr).
+    """
     import jinja2
 
     env = jinja2.Environment(
