@@ -21,7 +21,7 @@ from motoride.models import outputs
 from motoride.models.linear import LinearModel
 from motoride.models.outputs import QUANTITIES
 from motoride.simulation.streaming import weighted_signal
-from motoride.solve.peaks import refined_rows
+from motoride.solve.peaks import refined_row, refined_rows
 from motoride.solve.stream import trapezoid_weights
 from motoride.threads import blas_limited
 
@@ -115,6 +115,7 @@ class Response:
         self.acceleration: Mapping[str, np.ndarray] = _Signals(self, "acceleration")
         self._outputs: dict[str, np.ndarray] = {}
         self._road: Mapping[str, np.ndarray] | None = None
+        self._coordinates: tuple[dict[str, int], object] | None = None
 
     def __repr__(self) -> str:
         batch = f", batch_shape={self.batch_shape}" if self.batch_shape else ""
@@ -213,6 +214,11 @@ class Response:
         """
         full = self._name(quantity, name)
         check_choice("kind", kind, PEAK_KINDS, ResponseError)
+        if not self.batch_shape:
+            names, projection = self._coordinate_outputs()
+            row = names.get(full)
+            if row is not None:  # summary()'s figure, for the grid cost of this output
+                return Peak(*refined_row(self.solution, projection, row, kind))
         C, D = self.model.output_matrices([full])  # checked rows: (..., 1, N), (..., 1, P)
         nb = self.solution.plan.n_members
         rows = C.reshape(nb, 1, -1), D.reshape(nb, 1, -1)
@@ -262,10 +268,9 @@ class Response:
         """
         self._single("summary")
         check_choice("kind", kind, PEAK_KINDS, ResponseError)
-        names = self.model.output_names()[: len(QUANTITIES) * len(self.coordinates)]
-        C, D = self.model.output_matrices(names)
-        rows = C[None], D[None]
-        projection = self.solution.plan.project(*rows)
+        outputs, projection = self._coordinate_outputs()
+        names = list(outputs)
+        rows = projection.C, projection.D
         y = self.solution.grid_outputs(*rows, projection)  # (1, q, T)
         kinds = [kind] * len(names)
         values, times, _ = (
@@ -281,6 +286,17 @@ class Response:
                 quantity, _, q = name.partition(":")
                 table.setdefault(quantity, {})[q] = value
         return out
+
+    def _coordinate_outputs(self) -> tuple[dict[str, int], object]:
+        """Every quantity of every coordinate (:meth:`summary`'s outputs), each name's row,
+        and the plan's projection onto them, made once: a peak of one of them is its row
+        of the summary, with the same roundings."""
+        if self._coordinates is None:
+            names = self.model.output_names()[: len(QUANTITIES) * len(self.coordinates)]
+            C, D = self.model.output_matrices(names)
+            projection = self.solution.plan.project(C[None], D[None])
+            self._coordinates = {name: j for j, name in enumerate(names)}, projection
+        return self._coordinates
 
     def _single(self, what: str) -> None:
         if self.batch_shape:

@@ -43,11 +43,14 @@ from motoride.solve.tables import (
     inner_table,
     outer_table,
     real_product,
+    significant_terms,
     table_width,
 )
 
 _KEPT_OUTER = 1 << 16
 """Largest outer table (entries) a plan keeps for its next projections."""
+_KEPT_TERMS = 64
+"""Most members whose significant terms a projection keeps for its next blocks."""
 _RESONANCE_RTOL = 1e-8
 """``s I - A`` counts as singular in mode n when ``|s - lambda_n| <= 1e-8 (|s| + |lambda_n|)``."""
 
@@ -202,21 +205,22 @@ class _ModalProjection:
         # kept on the plan, every projection of it (each peak asked for) shares them.
         self._tables: dict[int, tuple] = modal.__dict__.setdefault("tables", {})
         self._picked: dict[tuple, tuple] = {}
+        self._terms: dict[tuple, tuple] = {}
 
-    def block(self, times: FloatArray, sel: NDArray[np.intp]) -> FloatArray:
-        """y at sorted ``times`` (L,) for the modal members ``sel``: (len(sel), p, L)."""
+    def block(
+        self, times: FloatArray, sel: NDArray[np.intp], rows: NDArray[np.intp] | None = None
+    ) -> FloatArray:
+        """y at sorted ``times`` (L,) for the modal members ``sel``: (len(sel), p, L).
+
+        ``rows``: only these outputs, (len(sel), len(rows), L), with the roundings they
+        have among all p (the factored tables' products are made output by output, so
+        only these are; the others' products are made for all p, then picked).
+        """
+        if rows is not None:
+            return self._block_rows(times, sel, rows)
         modal = self.modal
         p = self.coeffs[0].shape[2]
-        # Only blocks of FEW samples or more use a uniform step (factored tables); the
-        # step of the grid asked for last is kept (every projection asks for the same).
-        step = None
-        if times.size >= FEW:
-            last = modal.__dict__.get("last_grid")
-            if last is not None and last[0] is times and last[1] == (times[0], times[-1]):
-                step = last[2]
-            else:
-                step = _uniform_step(times, modal.scale)
-                modal.__dict__["last_grid"] = (times, (times[0], times[-1]), step)
+        step = self._step(times)  # None below FEW times: no factored tables
         bounds = np.append(np.searchsorted(times, modal.taus, side="left"), times.size)
         if bounds[1] == times.size:  # one segment holds every time: no copy
             seg = modal.segments[0]
@@ -231,21 +235,75 @@ class _ModalProjection:
             if hi <= lo:
                 continue
             sigma = times[lo:hi] - seg.tau
-            exps = seg.exps[sel]
-            coeffs = self.coeffs[i][sel]
             if step is not None and hi - lo >= 256 and not seg.powers.any():
                 out[:, :, lo:hi] = self._factored(i, sel, sigma[0], hi - lo, step)
+            else:
+                self._unfactored(i, sel, sigma, step, out[:, :, lo:hi])
+        return out
+
+    def _unfactored(self, i: int, sel, sigma: FloatArray, step: float | None, out) -> None:
+        """y of segment i at ``sigma`` (L,) after its switch time into ``out`` (nb, p, L),
+        from tables of the basis functions, a chunk of times at a time."""
+        seg = self.modal.segments[i]
+        exps = seg.exps[sel]
+        coeffs = self.coeffs[i][sel]
+        width = max(1, _CHUNK // max(1, sel.size * exps.shape[1]))
+        for a in range(0, sigma.size, width):
+            part = sigma[a : a + width]
+            table = basis_table(exps, seg.powers, part, step)
+            y = real_product(table, coeffs)  # (nb, l, p)
+            out[:, :, a : a + part.size] = y.transpose(0, 2, 1)
+
+    def _step(self, times: FloatArray) -> float | None:
+        """The uniform step of ``times``, if it has one and FEW times or more; the step of
+        the grid asked for last is kept (every projection asks for the same)."""
+        if times.size < FEW:
+            return None
+        modal = self.modal
+        last = modal.__dict__.get("last_grid")
+        if last is not None and last[0] is times and last[1] == (times[0], times[-1]):
+            return last[2]
+        step = _uniform_step(times, modal.scale)
+        modal.__dict__["last_grid"] = (times, (times[0], times[-1]), step)
+        return step
+
+    def _block_rows(self, times: FloatArray, sel, rows) -> FloatArray:
+        """:meth:`block` of outputs ``rows`` only: the segments the factored tables take,
+        for these outputs alone; any other segment, for all outputs (its product's
+        roundings depend on how many there are), then picked."""
+        modal = self.modal
+        step = self._step(times)
+        T = times.size
+        bounds = [*np.searchsorted(times, modal.taus, side="left").tolist(), T]
+        first = modal.segments[0]
+        if bounds[1] == T:  # one segment holds every time
+            if T < 256:  # block's one small product
+                return self.block(times, sel)[:, rows]
+            if step is not None and not first.powers.any():
+                return self._factored(0, sel, times[0] - first.tau, T, step, rows)
+        out = np.empty((sel.size, rows.size, T))
+        p = self.coeffs[0].shape[2]
+        for i, seg in enumerate(modal.segments):
+            lo, hi = bounds[i], bounds[i + 1]
+            if hi <= lo:
                 continue
-            width = max(1, _CHUNK // max(1, sel.size * exps.shape[1]))
-            for a in range(0, hi - lo, width):
-                part = sigma[a : a + width]
-                table = basis_table(exps, seg.powers, part, step)
-                y = real_product(table, coeffs)  # (nb, l, p)
-                out[:, :, lo + a : lo + a + part.size] = y.transpose(0, 2, 1)
+            if step is not None and hi - lo >= 256 and not seg.powers.any():
+                start = times[lo] - seg.tau
+                out[:, :, lo:hi] = self._factored(i, sel, start, hi - lo, step, rows)
+            else:
+                every = np.empty((sel.size, p, hi - lo))
+                self._unfactored(i, sel, times[lo:hi] - seg.tau, step, every)
+                out[:, :, lo:hi] = every[:, rows]
         return out
 
     def _factored(
-        self, i: int, sel: NDArray[np.intp], start: float, count: int, step: float
+        self,
+        i: int,
+        sel: NDArray[np.intp],
+        start: float,
+        count: int,
+        step: float,
+        rows: NDArray[np.intp] | None = None,
     ) -> FloatArray:
         """y of segment i at ``start + step k`` after its switch time, k < count: (nb, p, count).
 
@@ -276,8 +334,19 @@ class _ModalProjection:
                 if len(outers) >= 4:
                     outers.clear()
                 outers[(start, count, step)] = outer
+        # The members' terms, kept when few (each peak asked for alone reads the same).
+        terms = self._terms.get((i, members))
+        if terms is None:
+            terms = (seg.exps[sel], significant_terms(self.coeffs[i][sel]))
+            if sel.size <= _KEPT_TERMS:
+                if len(self._terms) >= 8:
+                    self._terms.clear()
+                self._terms[i, members] = terms
+        exps, coeffs = terms
+        if rows is not None:  # each output's product is its own: the same roundings
+            coeffs = coeffs[:, :, rows]
         return factored_outputs(
-            seg.exps[sel], self.coeffs[i][sel], start, count, step, kept[2], kept[3], outer
+            exps, coeffs, start, count, step, *kept[2:4], outer, significant=True
         )
 
     def pointwise(self, times: FloatArray, sel: NDArray[np.intp], columns: NDArray[np.intp]):
@@ -498,6 +567,13 @@ class _Projection(Projection):
         if not good.all():
             out[~good] = self.by_state(times, members[~good])
         return out
+
+    def block_rows(self, times: FloatArray, rows: NDArray[np.intp]) -> FloatArray:
+        """Outputs ``rows`` of :meth:`block`, (nb, len(rows), L): of modal members in
+        closed form for these outputs alone, with the roundings they have among all."""
+        if self.all_modal:
+            return self.modal.block(times, self.plan.position, rows)
+        return super().block_rows(times, rows)
 
     def pointwise(
         self,

@@ -33,7 +33,15 @@ from motoride.solve._kernels import FloatArray
 from motoride.solve.solution import Solution, _real_array
 from motoride.threads import blas_limited
 
-__all__ = ["KINDS", "grid_extremes", "refine", "refine_peak", "refine_peaks", "refined_rows"]
+__all__ = [
+    "KINDS",
+    "grid_extremes",
+    "refine",
+    "refine_peak",
+    "refine_peaks",
+    "refined_row",
+    "refined_rows",
+]
 
 KINDS = ("abs", "max", "min")
 """``abs``: largest |y|; ``max``: largest y; ``min``: smallest (most negative) y."""
@@ -82,6 +90,14 @@ def grid_extremes(
     return index, values[..., 1], values[..., ::2]
 
 
+def _extreme_sample(y: FloatArray, kind: str) -> int:
+    """The index :func:`grid_extremes` picks in one output's samples y (T,)."""
+    if kind == "abs":
+        high, low = int(y.argmax()), int(y.argmin())
+        return low if abs(y[low]) > abs(y[high]) else high
+    return int(y.argmax()) if kind == "max" else int(y.argmin())
+
+
 def refine(
     projection,
     t: NDArray[np.float64],
@@ -128,7 +144,9 @@ def refine(
         members = np.arange(nb)
     kinds = list(kinds)
     if at.size == 1 and around is not None:  # one peak: the same steps on plain floats
-        return _refine_one(projection, t, at, kinds[0], members, index, xatol, around)
+        k, y_k, y_a, y_b = int(index[0, 0]), float(at[0, 0]), *around[0, 0].tolist()
+        out = _refine_one(projection, t, k, y_k, y_a, y_b, kinds[0], members, xatol)
+        return tuple(np.array([[v]]) for v in out)
     abs_kind = np.array([k == "abs" for k in kinds])
     sign_kind = np.array([{"abs": 1.0, "max": 1.0, "min": -1.0}[k] for k in kinds])
     sign = np.where(abs_kind & (at < 0.0), -1.0, sign_kind)
@@ -203,13 +221,13 @@ def refine(
     return np.where(abs_kind, best, signed), best_t, signed
 
 
-def _refine_one(projection, t, at, kind, members, index, xatol, around):
+def _refine_one(projection, t, k, y_k, y_a, y_b, kind, members, xatol):
     """:func:`refine` of one output of one member, started at the parabola's vertex: the
     same bracketed Newton steps on floats (a peak asked for alone costs its evaluations,
-    not a dozen array operations a step)."""
+    not a dozen array operations a step).  ``k``: the extreme sample's index, ``y_k``
+    y there, ``y_a`` and ``y_b`` y at the samples either side (clipped to the grid).
+    Returns (value, time, signed) as floats."""
     T = t.size
-    k = int(index[0, 0])
-    y_k = float(at[0, 0])
     sign = -1.0 if (kind == "abs" and y_k < 0.0) or kind == "min" else 1.0
     t_k = float(t[k])
     best_t, best = t_k, sign * y_k
@@ -218,7 +236,7 @@ def _refine_one(projection, t, at, kind, members, index, xatol, around):
     if not bracket:
         found, found_t = best, best_t
     else:
-        g_a, g_b = sign * float(around[0, 0, 0]), sign * float(around[0, 0, 1])
+        g_a, g_b = sign * y_a, sign * y_b
         x = t_k
         with np.errstate(divide="ignore", invalid="ignore"):
             if t_k > a and b > t_k:
@@ -262,8 +280,7 @@ def _refine_one(projection, t, at, kind, members, index, xatol, around):
     if bracket and found > best:
         best_t, best = found_t, found
     signed = sign * best
-    value = best if kind == "abs" else signed
-    return np.array([[value]]), np.array([[best_t]]), np.array([[signed]])
+    return (best if kind == "abs" else signed), best_t, signed
 
 
 # ------------------------------------------------------------------ peaks of a Solution
@@ -401,3 +418,48 @@ def refined_rows(
                 "a peak is not finite in double precision: the model's parameters are too extreme"
             )
         return refine(projection, solution.t, at, kinds, None, index, xatol=xatol, around=around)
+
+
+class _Row:
+    """Output ``row`` of a projection between samples, evaluated as one of all its outputs
+    (each at the same time): the roundings it has when all are refined together."""
+
+    def __init__(self, projection, row: int):
+        self.projection, self.row = projection, slice(row, row + 1)
+        self.wide = np.empty((1, projection.p))
+        self.columns = np.arange(projection.p)
+
+    def pointwise(self, times: FloatArray, members: NDArray[np.intp]):
+        self.wide[...] = times  # times (1, 1): one member's one output
+        y, dy, ddy = self.projection.pointwise(self.wide, members, self.columns)
+        return y[:, self.row], dy[:, self.row], ddy[:, self.row]
+
+
+def refined_row(
+    solution: Solution, projection, row: int, kind: str, xatol: float = 1e-12
+) -> tuple[float, float, float]:
+    """The peak of output ``row`` alone of ``projection`` (the plan's, of an unbatched
+    solution): bit for bit :func:`refined_rows` of all its outputs at that row, for
+    the grid evaluation of that one output (where the plan computes outputs one by one).
+
+    Returns
+    -------
+    value, time, signed : float
+        The peak (|y| for ``"abs"``), its time (s) and y there.
+    """
+    t = solution.t
+    with np.errstate(all="ignore"):
+        if solution.state_evaluated:  # the grid outputs are read off the state then
+            y = solution.grid_outputs(projection.C, projection.D, projection)[0, row]
+        else:
+            y = projection.block_rows(t, np.array([row]))[0, 0]
+        k = _extreme_sample(y, kind)
+        y_k = float(y[k])
+        # As refined_rows: a NaN or an infinity is the extreme of an "abs" output.
+        if not (math.isfinite(y_k) if kind == "abs" else np.isfinite(y).all()):
+            raise SolverError(
+                "a peak is not finite in double precision: the model's parameters are too extreme"
+            )
+        y_a, y_b = float(y[max(k - 1, 0)]), float(y[min(k + 1, t.size - 1)])
+        members = np.zeros(1, dtype=np.intp)
+        return _refine_one(_Row(projection, row), t, k, y_k, y_a, y_b, kind, members, xatol)

@@ -78,6 +78,12 @@ class Projection:
             members = np.arange(self.plan.n_members)
         return self.by_state(times, members)
 
+    def block_rows(self, times: FloatArray, rows: NDArray[np.intp]) -> FloatArray:
+        """Outputs ``rows`` of :meth:`block` of every member, (nb, len(rows), L), with the
+        roundings they have among all the outputs (here: all of them computed; a plan
+        whose outputs are computed one by one computes only these)."""
+        return self.block(times)[:, rows]
+
     def pointwise(
         self,
         times: FloatArray,

@@ -246,6 +246,11 @@ class Solution:
         return self._x
 
     @property
+    def state_evaluated(self) -> bool:
+        """Whether :attr:`x` is at hand (then :meth:`grid_outputs` reads the outputs off it)."""
+        return self._x is not None
+
+    @property
     def n_inputs(self) -> int:
         """P, the number of inputs ``(u, u')``."""
         return int(self.plan.B.shape[-1])

@@ -23,6 +23,7 @@ __all__ = [
     "factored_outputs",
     "inner_table",
     "real_product",
+    "significant_terms",
     "table_width",
 ]
 
@@ -168,6 +169,7 @@ def factored_outputs(
     inner: FloatArray,
     inner_rows: NDArray[np.intp] | None = None,
     outer: ComplexArray | None = None,
+    significant: bool = False,
 ) -> FloatArray:
     """``Re(sum_c e^{exps_c s} coeffs_c)`` at ``s = start + step k``, k < count, as (nb, p, count).
 
@@ -178,14 +180,14 @@ def factored_outputs(
     factor read as interleaved real and imaginary parts), and no table of all
     count x c exponentials.  ``inner_rows``: the rows of the 2c that ``inner``
     keeps, if not all (:func:`inner_table`).  ``outer``: :func:`outer_table` of the same
-    exps, start, count and step, if kept.
+    exps, start, count and step, if kept.  ``significant``: ``coeffs`` are
+    :func:`significant_terms` already.
     """
     nb, c = exps.shape
     p = coeffs.shape[2]
     width = inner.shape[2]
     blocks = -(-count // width)
-    size = np.abs(coeffs)
-    kept = np.where(size >= _TINY * np.max(size, axis=1, keepdims=True), coeffs, 0.0)
+    kept = coeffs if significant else significant_terms(coeffs)
     if outer is None:
         outer = outer_table(exps, start, count, step, width)  # (nb, blocks, c)
     # scaled[b, k, i, c] = outer[b, i, c] coeffs[b, c, k]: (nb, p, blocks, c), contiguous
@@ -198,17 +200,19 @@ def factored_outputs(
     y = np.empty((nb, p, count))
     full = count // width
     if full:
-        rows = np.lib.stride_tricks.as_strided(
-            y,
-            (nb, p, full, width),
-            y.strides[:2] + (width * y.itemsize, y.itemsize),
-            writeable=True,
-        )
+        rows = y[..., : full * width].reshape(nb, p, full, width)  # a view: the last axis split
         np.matmul(left[:, :, :full], inner[:, None], out=rows)
     rest = count - full * width
     if rest:
         np.matmul(left[:, :, full:], inner[:, None, :, :rest], out=y[:, :, None, full * width :])
     return y
+
+
+def significant_terms(coeffs: ComplexArray) -> ComplexArray:
+    """``coeffs`` (nb, c, p) with each output's terms below :data:`_TINY` times its largest
+    set to zero (each output's own: the same whatever outputs are beside it)."""
+    size = np.abs(coeffs)
+    return np.where(size >= _TINY * size.max(axis=1, keepdims=True), coeffs, 0.0)
 
 
 def real_product(table: ComplexArray, coeffs: ComplexArray) -> FloatArray:
