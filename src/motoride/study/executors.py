@@ -16,6 +16,7 @@ scheduler or a host that does not answer is one line, not a hang.
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import queue
 import signal
@@ -30,12 +31,13 @@ from motoride.budget import THREADS
 from motoride.errors import MotorideError, StudyError, optional_import
 from motoride.models.make import model as make_model
 from motoride.study.definition import Study
-from motoride.study.work import Unit, evaluate
+from motoride.study.work import Unit, evaluate, joined, parts
 from motoride.threads import BLAS_THREADS
 
 __all__ = [
     "BEAT",
     "CONNECT_TIMEOUT",
+    "PARTS_PER_WORKER",
     "awaited",
     "check_address",
     "cluster_threads",
@@ -43,6 +45,7 @@ __all__ = [
     "in_processes",
     "in_threads",
     "on_dask",
+    "split",
     "start_processes",
     "stop_processes",
 ]
@@ -51,6 +54,10 @@ CONNECT_TIMEOUT = 10.0
 """Seconds a Dask scheduler has to answer before ``--scheduler`` gives up."""
 
 _SCHEMES = ("tcp", "tls")
+
+PARTS_PER_WORKER = 4
+"""Units are cut into parts (:func:`motoride.study.work.parts`) until each worker has
+about this many to compute: a few large units would leave workers idle at the end."""
 
 
 # -------------------------------------------------------------------- threads
@@ -89,21 +96,66 @@ BEAT = 0.2
 """Seconds between the ``None`` heartbeats an executor yields while no unit ends."""
 
 
-def _bounded(submit, study: Study, pending: list[Unit], width: int) -> Iterator:
-    """Submit units keeping about ``width`` in flight; yield (unit, results) as they end,
-    and None every :data:`BEAT` s while none does."""
-    queued = list(reversed(pending))
-    flying: dict[Future, Unit] = {}
+def split(study: Study, pending: list[Unit], workers: int) -> list[tuple[Unit, list[Unit]]]:
+    """Each unit of ``pending`` and its parts: about :data:`PARTS_PER_WORKER` parts for
+    each of ``workers`` in all (a unit is cut only as far as its results keep their bits)."""
+    count = math.ceil(PARTS_PER_WORKER * workers / max(1, len(pending)))
+    return [(unit, parts(study, unit, count)) for unit in pending]
+
+
+class _Parts:
+    """The parts of units as they end: a unit's results once its last part is in."""
+
+    def __init__(self, cut: list[tuple[Unit, list[Unit]]]):
+        self.cut = {unit.index: (unit, pieces) for unit, pieces in cut}
+        self.ended: dict[int, dict[int, dict]] = {}
+
+    def add(self, index: int, part: int, results: dict):
+        """(unit, results) when this was the unit's last part, else None."""
+        unit, pieces = self.cut[index]
+        ended = self.ended.setdefault(index, {})
+        ended[part] = results
+        if len(ended) < len(pieces):
+            return None
+        del self.ended[index]
+        return unit, joined(unit, pieces, [ended[j] for j in range(len(pieces))])
+
+
+def _timed(study: Study, unit: Unit) -> tuple[dict, float]:
+    """:func:`~motoride.study.work.evaluate` of ``unit`` and the seconds it took."""
+    began = time.perf_counter()
+    return evaluate(study, unit), time.perf_counter() - began
+
+
+def _bounded(
+    submit, study: Study, pending: list[Unit], workers: int, seconds: dict | None = None
+) -> Iterator:
+    """Submit the parts of units keeping two for each of ``workers`` in flight; yield
+    (unit, results) as units end, and None every :data:`BEAT` s while none does.
+    ``seconds``, if given, receives each unit's time where it ran, by its index."""
+    width = 2 * workers
+    cut = split(study, pending, workers)
+    collected = _Parts(cut)
+    queued = [(unit.index, j, piece) for unit, pieces in cut for j, piece in enumerate(pieces)]
+    queued.reverse()
+    flying: dict[Future, tuple[int, int]] = {}
+    took: dict[int, float] = {}
     while queued or flying:
         while queued and len(flying) < width:
-            unit = queued.pop()
-            flying[submit(evaluate, study, unit)] = unit
+            index, j, piece = queued.pop()
+            flying[submit(_timed, study, piece)] = (index, j)
         finished, _ = wait(list(flying), timeout=BEAT, return_when=FIRST_COMPLETED)
         if not finished:
             yield None
         for future in finished:
-            unit = flying.pop(future)
-            yield unit, future.result()
+            task = flying.pop(future)
+            results, part_seconds = future.result()
+            took[task[0]] = took.get(task[0], 0.0) + part_seconds
+            done = collected.add(*task, results)
+            if done is not None:
+                if seconds is not None:
+                    seconds[task[0]] = took[task[0]]
+                yield done
 
 
 def in_threads(study: Study, pending: list[Unit], threads: int) -> Iterator:
@@ -111,7 +163,7 @@ def in_threads(study: Study, pending: list[Unit], threads: int) -> Iterator:
     waits, so that it can stop at once)."""
     pool = _DaemonPool(max(1, threads))
     try:
-        yield from _bounded(pool.submit, study, pending, 2 * max(1, threads))
+        yield from _bounded(pool.submit, study, pending, max(1, threads))
     finally:
         pool.shutdown()
 
@@ -180,13 +232,16 @@ def stop_processes(pool) -> None:
     pool.shutdown(wait=False, cancel_futures=True)
 
 
-def in_processes(study: Study, pending: list[Unit], workers: int, pool=None) -> Iterator:
+def in_processes(
+    study: Study, pending: list[Unit], workers: int, pool=None, seconds: dict | None = None
+) -> Iterator:
     """The units on ``workers`` local processes, each on one thread (``pool``, from
-    :func:`start_processes`, or one started here)."""
+    :func:`start_processes`, or one started here); ``seconds``, if given, receives each
+    unit's time on its workers, by the unit's index."""
     if pool is None:
         pool = start_processes(workers, study.model)
     try:
-        yield from _bounded(pool.submit, study, pending, 2 * workers)
+        yield from _bounded(pool.submit, study, pending, workers, seconds)
     except BaseException:
         # Interrupted or failed: stop the workers now, not after their units.
         stop_processes(pool)
@@ -338,17 +393,21 @@ def on_dask(study: Study, pending: list[Unit], client, seconds: dict | None = No
     """
     shared = client.scatter(study, broadcast=True, hash=False)
     stamp = f"{os.getpid()}-{time.monotonic_ns()}"
+    cut = split(study, pending, cluster_threads(client))
+    collected = _Parts(cut)
+    tasks = [(unit.index, j, piece) for unit, pieces in cut for j, piece in enumerate(pieces)]
     futures = {
         client.submit(
             _on_worker,
             shared,
-            unit,
+            piece,
             pure=False,
             priority=-place,
-            key=f"motoride-unit-{unit.index}-{stamp}",
-        ): unit
-        for place, unit in enumerate(pending)
+            key=f"motoride-unit-{index}-{j}-{stamp}",
+        ): (index, j)
+        for place, (index, j, piece) in enumerate(tasks)
     }
+    took_parts: dict[int, float] = {}
     ended: queue.SimpleQueue = queue.SimpleQueue()
     for future in futures:
         future.add_done_callback(ended.put)  # called on the client's own thread
@@ -360,12 +419,16 @@ def on_dask(study: Study, pending: list[Unit], client, seconds: dict | None = No
             except queue.Empty:
                 yield None
                 continue
-            unit = flying.pop(future, None)
-            if unit is None:  # pragma: no cover - a future reported twice
+            task = flying.pop(future, None)
+            if task is None:  # pragma: no cover - a future reported twice
                 continue
             results, took = future.result()
-            if seconds is not None:
-                seconds[unit.index] = took
-            yield unit, results
+            took_parts[task[0]] = took_parts.get(task[0], 0.0) + took
+            done = collected.add(*task, results)
+            if done is None:
+                continue
+            if seconds is not None:  # the unit's time: its parts' on their workers
+                seconds[task[0]] = took_parts[task[0]]
+            yield done
     finally:
         client.cancel([*futures, shared])

@@ -43,8 +43,6 @@ from motoride.study.executors import (
     in_processes,
     in_threads,
     on_dask,
-    start_processes,
-    stop_processes,
 )
 from motoride.study.store import MARK, Store, replaceable, target_of
 from motoride.study.work import evaluate, first_unit, unit_count, units
@@ -287,18 +285,21 @@ def _run(study, target, workers, client, scheduler, quiet, restart) -> Summary:
         done = study.size - (sum(u.size for u in missing) if missing is not None else study.size)
         progress = _Progress(study.size, done, quiet, ticking=True)
         held = _Held()
-        stream = pool = None
+        stream = None
         try:
             held.__enter__()
-            if client is None and workers is not None and left > 1:
-                # The processes start while the first unit is computed here.
-                pool = start_processes(_process_count(parallel, left - 1), study.model)
             began = time.monotonic()
-            if client is not None:
-                # On a cluster the first unit is computed there too, beside the others:
-                # the first to end checks the study, and is timed on its worker.
-                seconds_on = {}
-                stream = on_dask(study, missing or units(study), client, seconds_on)
+            if client is not None or (workers is not None and left > 1):
+                # On a cluster or local processes the first unit is computed there too,
+                # beside the others: the first to end checks the study, and is timed where
+                # it ran (nothing is written before, and a refused run stops them).
+                seconds_on: dict[int, float] = {}
+                every = missing or units(study)
+                if client is not None:
+                    stream = on_dask(study, every, client, seconds_on)
+                    where = f"dask scheduler {scheduler}"
+                else:
+                    stream, where = _executor(study, every, workers, parallel, quiet, seconds_on)
                 probe, first = _first(stream, held)
                 seconds = seconds_on[probe.index]
             else:
@@ -327,10 +328,7 @@ def _run(study, target, workers, client, scheduler, quiet, restart) -> Summary:
                 progress.add(probe.size)
             rest = [u for u in missing if u.index != probe.index]
             if stream is None:
-                stream, where = _executor(study, rest, workers, parallel, quiet, pool)
-                pool = None  # the stream's now, stopped when it is closed
-            else:
-                where = f"dask scheduler {scheduler}"
+                stream, where = _executor(study, rest, workers, parallel, quiet)
             with contextlib.closing(stream):  # closed, its workers stopped, however it ends
                 for item in stream:
                     held.check()
@@ -344,8 +342,6 @@ def _run(study, target, workers, client, scheduler, quiet, restart) -> Summary:
         finally:
             if stream is not None:
                 stream.close()  # a run refused after its first unit: the cluster's stopped
-            if pool is not None:
-                stop_processes(pool)
             _release(held)
             progress.close()
         opened.consolidate()
@@ -383,9 +379,9 @@ def _process_count(parallel: int, rest: int) -> int:
     return max(1, min(parallel, rest))
 
 
-def _executor(study, rest, workers, parallel, quiet, pool=None):
+def _executor(study, rest, workers, parallel, quiet, seconds=None):
     """The stream of (unit, results) of the units ``rest`` in this process or on local
-    processes (``pool``, if started already), and where it runs."""
+    processes (``seconds`` receives each unit's time on them), and where it runs."""
     if workers is None:
         where = f"this process, {parallel} thread{'s' if parallel > 1 else ''}"
         return in_threads(study, rest, parallel), where
@@ -398,10 +394,8 @@ def _executor(study, rest, workers, parallel, quiet, pool=None):
         print(f"sweep: --workers {workers} capped to {count}: {why}", file=sys.stderr, flush=True)
     where = f"{count} local process{'es' if count > 1 else ''}"
     if not rest:
-        if pool is not None:
-            pool.shutdown(wait=False, cancel_futures=True)
         return _nothing(), where
-    return in_processes(study, rest, count, pool), where
+    return in_processes(study, rest, count, None, seconds), where
 
 
 def _tidy(target) -> None:

@@ -32,6 +32,8 @@ __all__ = [
     "drawn",
     "evaluate",
     "first_unit",
+    "joined",
+    "parts",
     "regions",
     "unit_count",
     "units",
@@ -114,6 +116,60 @@ def unit_count(study: Study) -> int:
 def first_unit(study: Study) -> Unit:
     """Unit 0 (without listing the others)."""
     return Unit(0, tuple(slice(0, c) for c in chunk_shape(study)))
+
+
+def parts(study: Study, unit: Unit, count: int) -> list[Unit]:
+    """``unit`` cut into at most ``count`` parts whose results, put together (:func:`joined`),
+    are the unit's bit for bit: units of the same index, each a block of its region.
+
+    A grid unit is cut along its first parameter axis that holds more than one value.
+    Each of its roads then keeps its designs in the same order, a run of them in each
+    part; with time-domain metrics a part holds a whole number of :data:`MEMBERS`
+    sets per road, so that it runs exactly the solver chunks the whole unit runs (they
+    set the bits).  A random or Latin unit, whose roads are drawn per design, is kept
+    whole.  Parts let a few large units spread over many workers.
+    """
+    if count <= 1 or study.design != "grid":
+        return [unit]
+    shape = unit.shape
+    axes = study.axes
+    axis = next(
+        (j for j, a in enumerate(axes) if a.section == "parameters" and shape[j] > 1), None
+    )
+    if axis is None:
+        return [unit]
+    inner = math.prod(
+        shape[j] for j in range(axis + 1, len(axes)) if axes[j].section == "parameters"
+    )
+    step = MEMBERS // math.gcd(inner, MEMBERS) if study.time_metrics else 1
+    n = shape[axis]
+    size = step * math.ceil(n / (count * step))  # values of the axis per part
+    if size >= n:
+        return [unit]
+    begin = unit.region[axis].start
+    out = []
+    for lo in range(0, n, size):
+        region = list(unit.region)
+        region[axis] = slice(begin + lo, begin + min(lo + size, n))
+        out.append(Unit(unit.index, tuple(region)))
+    return out
+
+
+def joined(
+    unit: Unit, pieces: list[Unit], results: list[dict[str, np.ndarray]]
+) -> dict[str, np.ndarray]:
+    """The results of ``unit`` from those of its :func:`parts` ``pieces``, in any order."""
+    if len(pieces) == 1:
+        return results[0]
+    out = {name: np.empty(unit.shape, dtype=v.dtype) for name, v in results[0].items()}
+    for piece, values in zip(pieces, results, strict=True):
+        where = tuple(
+            slice(p.start - u.start, p.stop - u.start)
+            for p, u in zip(piece.region, unit.region, strict=True)
+        )
+        for name, v in values.items():
+            out[name][where] = v
+    return out
 
 
 def design_values(study: Study, unit: Unit, samples: dict | None = None) -> dict[str, np.ndarray]:
