@@ -442,6 +442,18 @@ def refined_row(
     solution): bit for bit :func:`refined_rows` of all its outputs at that row, for
     the grid evaluation of that one output (where the plan computes outputs one by one).
 
+    Parameters
+    ----------
+    solution : Solution
+        Unbatched (one member).
+    projection
+        ``solution.plan.project(C, D)`` of q outputs, C (1, q, N), D (1, q, P).
+    row : int
+        The output, 0 <= row < q.
+    kind : {"abs", "max", "min"}
+    xatol : float
+        Tolerance on the peak time, s.
+
     Returns
     -------
     value, time, signed : float

@@ -98,7 +98,20 @@ BEAT = 0.2
 
 def split(study: Study, pending: list[Unit], workers: int) -> list[tuple[Unit, list[Unit]]]:
     """Each unit of ``pending`` and its parts: about :data:`PARTS_PER_WORKER` parts for
-    each of ``workers`` in all (a unit is cut only as far as its results keep their bits)."""
+    each of ``workers`` in all (a unit is cut only as far as its results keep their bits).
+
+    Parameters
+    ----------
+    study : Study
+    pending : list of Unit
+    workers : int
+        How many compute at once.
+
+    Returns
+    -------
+    list of (Unit, list of Unit)
+        Each unit with its parts (:func:`motoride.study.work.parts`).
+    """
     count = math.ceil(PARTS_PER_WORKER * workers / max(1, len(pending)))
     return [(unit, parts(study, unit, count)) for unit in pending]
 

@@ -128,6 +128,19 @@ def parts(study: Study, unit: Unit, count: int) -> list[Unit]:
     sets per road, so that it runs exactly the solver chunks the whole unit runs (they
     set the bits).  A random or Latin unit, whose roads are drawn per design, is kept
     whole.  Parts let a few large units spread over many workers.
+
+    Parameters
+    ----------
+    study : Study
+    unit : Unit
+        One of :func:`units`.
+    count : int
+        The most parts wanted (1: the unit itself).
+
+    Returns
+    -------
+    list of Unit
+        The parts, in order along the axis cut, together the unit's region.
     """
     if count <= 1 or study.design != "grid":
         return [unit]
@@ -158,7 +171,21 @@ def parts(study: Study, unit: Unit, count: int) -> list[Unit]:
 def joined(
     unit: Unit, pieces: list[Unit], results: list[dict[str, np.ndarray]]
 ) -> dict[str, np.ndarray]:
-    """The results of ``unit`` from those of its :func:`parts` ``pieces``, in any order."""
+    """The results of ``unit`` from those of its :func:`parts` ``pieces``, in any order.
+
+    Parameters
+    ----------
+    unit : Unit
+    pieces : list of Unit
+        Its parts (:func:`parts`).
+    results : list of dict of str to ndarray
+        :func:`evaluate` of each part, ``{metric: array of piece.shape}``.
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``{metric: array of unit.shape}``.
+    """
     if len(pieces) == 1:
         return results[0]
     out = {name: np.empty(unit.shape, dtype=v.dtype) for name, v in results[0].items()}
