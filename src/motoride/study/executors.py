@@ -144,8 +144,9 @@ def _bounded(
     submit, study: Study, pending: list[Unit], workers: int, seconds: dict | None = None
 ) -> Iterator:
     """Submit the parts of units keeping two for each of ``workers`` in flight; yield
-    (unit, results) as units end, and None every :data:`BEAT` s while none does.
-    ``seconds``, if given, receives each unit's time where it ran, by its index."""
+    None once they are submitted, then (unit, results) as units end, and None every
+    :data:`BEAT` s while none does.  ``seconds``, if given, receives each unit's time
+    where it ran, by its index."""
     width = 2 * workers
     cut = split(study, pending, workers)
     collected = _Parts(cut)
@@ -153,10 +154,14 @@ def _bounded(
     queued.reverse()
     flying: dict[Future, tuple[int, int]] = {}
     took: dict[int, float] = {}
+    started = False
     while queued or flying:
         while queued and len(flying) < width:
             index, j, piece = queued.pop()
             flying[submit(_timed, study, piece)] = (index, j)
+        if not started:  # the caller may compute something else meanwhile
+            started = True
+            yield None
         finished, _ = wait(list(flying), timeout=BEAT, return_when=FIRST_COMPLETED)
         if not finished:
             yield None

@@ -289,20 +289,22 @@ def _run(study, target, workers, client, scheduler, quiet, restart) -> Summary:
         try:
             held.__enter__()
             began = time.monotonic()
-            if client is not None or (workers is not None and left > 1):
-                # On a cluster or local processes the first unit is computed there too,
-                # beside the others: the first to end checks the study, and is timed where
-                # it ran (nothing is written before, and a refused run stops them).
+            if client is not None:
+                # On a cluster the first unit is computed there too, beside the others:
+                # the first to end checks the study, and is timed on its worker.
                 seconds_on: dict[int, float] = {}
-                every = missing or units(study)
-                if client is not None:
-                    stream = on_dask(study, every, client, seconds_on)
-                    where = f"dask scheduler {scheduler}"
-                else:
-                    stream, where = _executor(study, every, workers, parallel, quiet, seconds_on)
+                stream = on_dask(study, missing or units(study), client, seconds_on)
+                where = f"dask scheduler {scheduler}"
                 probe, first = _first(stream, held)
                 seconds = seconds_on[probe.index]
             else:
+                if workers is not None and left > 1:
+                    # Local processes start, and compute the other units, while the first
+                    # is computed here: their start-up is hidden behind it, and none waits
+                    # for it (nothing is written before it passes; a refused run stops them).
+                    others = [u for u in (missing or units(study)) if u.index != probe.index]
+                    stream, where = _executor(study, others, workers, parallel, quiet)
+                    next(stream, None)  # started: the first parts are submitted
                 first = awaited(evaluate, study, probe, beat=held.check)
                 seconds = time.monotonic() - began
             budget.check_time(
@@ -379,9 +381,9 @@ def _process_count(parallel: int, rest: int) -> int:
     return max(1, min(parallel, rest))
 
 
-def _executor(study, rest, workers, parallel, quiet, seconds=None):
+def _executor(study, rest, workers, parallel, quiet):
     """The stream of (unit, results) of the units ``rest`` in this process or on local
-    processes (``seconds`` receives each unit's time on them), and where it runs."""
+    processes (which start when it is first asked for a unit), and where it runs."""
     if workers is None:
         where = f"this process, {parallel} thread{'s' if parallel > 1 else ''}"
         return in_threads(study, rest, parallel), where
@@ -395,7 +397,7 @@ def _executor(study, rest, workers, parallel, quiet, seconds=None):
     where = f"{count} local process{'es' if count > 1 else ''}"
     if not rest:
         return _nothing(), where
-    return in_processes(study, rest, count, None, seconds), where
+    return in_processes(study, rest, count), where
 
 
 def _tidy(target) -> None:
