@@ -55,9 +55,10 @@ CONNECT_TIMEOUT = 10.0
 
 _SCHEMES = ("tcp", "tls")
 
-PARTS_PER_WORKER = 4
+PARTS_PER_WORKER = 1
 """Units are cut into parts (:func:`motoride.study.work.parts`) until each worker has
-about this many to compute: a few large units would leave workers idle at the end."""
+about this many to compute: only a study of fewer units than workers is cut (parts of
+the ride study's units cost local processes about a fifth more CPU than whole units)."""
 
 
 # -------------------------------------------------------------------- threads
