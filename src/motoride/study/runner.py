@@ -43,8 +43,6 @@ from motoride.study.executors import (
     in_processes,
     in_threads,
     on_dask,
-    start_processes,
-    stop_processes,
 )
 from motoride.study.store import MARK, Store, replaceable, target_of
 from motoride.study.work import evaluate, first_unit, unit_count, units
@@ -287,21 +285,26 @@ def _run(study, target, workers, client, scheduler, quiet, restart) -> Summary:
         done = study.size - (sum(u.size for u in missing) if missing is not None else study.size)
         progress = _Progress(study.size, done, quiet, ticking=True)
         held = _Held()
-        stream = pool = None
+        stream = None
         try:
             held.__enter__()
-            if client is None and workers is not None and left > 1:
-                # The processes start while the first unit is computed here.
-                pool = start_processes(_process_count(parallel, left - 1), study.model)
             began = time.monotonic()
             if client is not None:
                 # On a cluster the first unit is computed there too, beside the others:
                 # the first to end checks the study, and is timed on its worker.
-                seconds_on = {}
+                seconds_on: dict[int, float] = {}
                 stream = on_dask(study, missing or units(study), client, seconds_on)
+                where = f"dask scheduler {scheduler}"
                 probe, first = _first(stream, held)
                 seconds = seconds_on[probe.index]
             else:
+                if workers is not None and left > 1:
+                    # Local processes start, and compute the other units, while the first
+                    # is computed here: their start-up is hidden behind it, and none waits
+                    # for it (nothing is written before it passes; a refused run stops them).
+                    others = [u for u in (missing or units(study)) if u.index != probe.index]
+                    stream, where = _executor(study, others, workers, parallel, quiet)
+                    next(stream, None)  # started: the first parts are submitted
                 first = awaited(evaluate, study, probe, beat=held.check)
                 seconds = time.monotonic() - began
             budget.check_time(
@@ -327,10 +330,7 @@ def _run(study, target, workers, client, scheduler, quiet, restart) -> Summary:
                 progress.add(probe.size)
             rest = [u for u in missing if u.index != probe.index]
             if stream is None:
-                stream, where = _executor(study, rest, workers, parallel, quiet, pool)
-                pool = None  # the stream's now, stopped when it is closed
-            else:
-                where = f"dask scheduler {scheduler}"
+                stream, where = _executor(study, rest, workers, parallel, quiet)
             with contextlib.closing(stream):  # closed, its workers stopped, however it ends
                 for item in stream:
                     held.check()
@@ -344,8 +344,6 @@ def _run(study, target, workers, client, scheduler, quiet, restart) -> Summary:
         finally:
             if stream is not None:
                 stream.close()  # a run refused after its first unit: the cluster's stopped
-            if pool is not None:
-                stop_processes(pool)
             _release(held)
             progress.close()
         opened.consolidate()
@@ -383,9 +381,9 @@ def _process_count(parallel: int, rest: int) -> int:
     return max(1, min(parallel, rest))
 
 
-def _executor(study, rest, workers, parallel, quiet, pool=None):
+def _executor(study, rest, workers, parallel, quiet):
     """The stream of (unit, results) of the units ``rest`` in this process or on local
-    processes (``pool``, if started already), and where it runs."""
+    processes (which start when it is first asked for a unit), and where it runs."""
     if workers is None:
         where = f"this process, {parallel} thread{'s' if parallel > 1 else ''}"
         return in_threads(study, rest, parallel), where
@@ -398,10 +396,8 @@ def _executor(study, rest, workers, parallel, quiet, pool=None):
         print(f"sweep: --workers {workers} capped to {count}: {why}", file=sys.stderr, flush=True)
     where = f"{count} local process{'es' if count > 1 else ''}"
     if not rest:
-        if pool is not None:
-            pool.shutdown(wait=False, cancel_futures=True)
         return _nothing(), where
-    return in_processes(study, rest, count, pool), where
+    return in_processes(study, rest, count), where
 
 
 def _tidy(target) -> None:
