@@ -32,13 +32,19 @@ check-derive: derive
 		(git status --short -- generated derivation/out; \
 		 echo "make derive wrote files that are not committed" >&2; exit 1)
 
+# The tests run on one worker per core, at most TEST_WORKERS (pytest-xdist; each worker
+# one BLAS thread).  A file's tests stay on one worker, so that its module fixtures are
+# built once.  `make test TEST_WORKERS=1` runs them on one worker.
+TEST_WORKERS ?= 4
+XDIST := -n auto --maxprocesses=$(TEST_WORKERS) --dist loadfile
+
 ## Run the test suite (includes the notebooks and a fresh non-editable install).
 test: $(STAMP)
-	$(PY) -m pytest
+	$(PY) -m pytest $(XDIST)
 
 ## The quick loop: everything but the tests marked slow.
 test-fast: $(STAMP)
-	$(PY) -m pytest -m "not slow"
+	$(PY) -m pytest $(XDIST) -m "not slow"
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
