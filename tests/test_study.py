@@ -22,7 +22,7 @@ import pytest
 import motoride
 from motoride import study
 from motoride.errors import StudyError
-from tests.conftest import ROOT, assert_user_error, run_cli
+from tests.conftest import ROOT, assert_user_error, main_error, run_cli
 
 pytest.importorskip("zarr")
 pytest.importorskip("xarray")
@@ -179,7 +179,10 @@ def test_a_unit_holds_its_designs_on_every_road():
         ('colour = "red"\n', "unknown key 'colour'"),
     ],
 )
-def test_bad_study_files_are_one_line_before_any_work(tmp_path, edit, fragment):
+def test_bad_study_files_are_one_line_before_any_work(
+    tmp_path, capsys, monkeypatch, edit, fragment
+):
+    monkeypatch.chdir(tmp_path)
     base = 'model = "motorcycle"\n'
     sections = {"[parameters]": "castor_deg = [27, 30]\n", "[run]": 'metrics = ["a_w:rider"]\n'}
     head, _, body = edit.partition("\n")
@@ -191,8 +194,10 @@ def test_bad_study_files_are_one_line_before_any_work(tmp_path, edit, fragment):
     if head.startswith("[") and head not in sections:
         text = base + edit + "[run]\n" + sections["[run]"]
     path = write(tmp_path, text)
-    result = run_cli("sweep", path, "--out", tmp_path / "out.zarr", cwd=tmp_path)
-    assert_user_error(result, fragment)
+    if fragment == "unknown parameter 'k_q'":  # one through a fresh interpreter, the rest here
+        assert_user_error(run_cli("sweep", path, "--out", tmp_path / "out.zarr"), fragment)
+    else:
+        assert fragment in main_error(capsys, "sweep", path, "--out", tmp_path / "out.zarr")
     assert not (tmp_path / "out.zarr").exists()
 
 
@@ -356,7 +361,9 @@ def test_cli_sweep_json_and_plot_study(tmp_path):
 
     summary = json.loads(result.stdout)
     assert summary["designs"] == 10500 and summary["units_run"] == summary["units"]
-    assert result.stderr == ""  # not a terminal, and short: no progress lines
+    # Off a terminal a progress line comes every LINE_EVERY seconds of wall clock, so a
+    # loaded machine may print some; nothing else may be on stderr.
+    assert all(line.startswith("sweep: ") for line in result.stderr.splitlines()), result.stderr
     figure = tmp_path / "ride.png"
     result = run_cli(
         "plot-study",
