@@ -19,7 +19,7 @@ from motoride.models.statics import riding_state
 from motoride.roads import Bump, Profile, Sine, begins_in_equilibrium
 from motoride.simulation import MIN_FLIGHT, Stop
 from motoride.simulation.criteria import suspension_criteria
-from tests.conftest import assert_user_error, run_cli
+from tests.conftest import assert_user_error, main_error, run_cli
 
 HARD_BUMP = {"height": 0.08, "length": 0.3, "speed": 13.88, "start": 1.0}
 
@@ -307,7 +307,7 @@ def test_criteria_use_the_recorded_flights():
         assert c.minimum_load == pytest.approx(0.0, abs=1e-6)  # never pulls
 
 
-def test_bad_contact_input_is_one_line():
+def test_bad_contact_input_is_one_line(capsys):
     with pytest.raises(motoride.SimulationError, match="contact = 'sticky' is not allowed"):
         motoride.simulate(contact="sticky")
     with pytest.raises(motoride.SimulationError, match="one parameter set at a time"):
@@ -326,11 +326,12 @@ def test_bad_contact_input_is_one_line():
     assert_user_error(
         run_cli("simulate", "--stop", "rear:bump:0.02"), "write SUSPENSION:SIDE:GAP:STIFFNESS"
     )
-    assert_user_error(run_cli("simulate", "--min-flight", "nan"), "min_flight = nan")
-    assert_user_error(
-        run_cli("comfort", "--contact", "unilateral", "--stop", "rear:sideways:0.02:1e5"),
-        "side = 'sideways' is not allowed",
+    # The rest in this process (one line, status 2, as main_error checks).
+    assert "min_flight = nan" in main_error(capsys, "simulate", "--min-flight", "nan")
+    line = main_error(
+        capsys, "comfort", "--contact", "unilateral", "--stop", "rear:sideways:0.02:1e5"
     )
+    assert "side = 'sideways' is not allowed" in line
 
 
 @pytest.mark.slow

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT, assert_user_error, run_cli
+from conftest import ROOT, assert_user_error, main_error, run_cli
 
 import motoride
 
@@ -280,10 +280,11 @@ QUICK_BAD_FILES = ("sys.exit(3)", "NUL byte")
     "case",
     [pytest.param(c, marks=() if c in QUICK_BAD_FILES else pytest.mark.slow) for c in BAD_FILES],
 )
-def test_a_model_file_that_misbehaves_is_one_line(tmp_path, case):
+def test_a_model_file_that_misbehaves_is_one_line(tmp_path, capsys, case):
+    """``motoride derive`` in this process; the model file runs in its child as always."""
     text, message = BAD_FILES[case]
     path = _write_bad(tmp_path, text)
-    assert_user_error(run_cli("derive", path), message)
+    assert message in main_error(capsys, "derive", path)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.py"]
 
 

@@ -10,7 +10,7 @@ import pytest
 from motoride import study
 from motoride.design.optimum import optimize, problem
 from motoride.errors import StudyError
-from tests.conftest import assert_user_error, run_cli
+from tests.conftest import assert_user_error, main_error, run_cli
 
 pytest.importorskip("zarr")
 
@@ -125,10 +125,11 @@ def test_infeasible_constraints_say_which(tmp_path):
         (("starts = 3", "starts = 0"), "starts = 0 is not allowed"),
     ],
 )
-def test_bad_problems_are_one_line(tmp_path, edit, fragment):
+def test_bad_problems_are_one_line(tmp_path, capsys, edit, fragment):
+    """In this process (the fresh interpreter's one line: the unreachable constraint)."""
     path = tmp_path / "bad.toml"
     path.write_text(SEAT.replace(*edit))
-    assert_user_error(run_cli("optimize", path), fragment)
+    assert fragment in main_error(capsys, "optimize", path)
 
 
 def test_a_parameter_cannot_be_both_an_axis_and_free(tmp_path):

@@ -77,30 +77,34 @@ def test_the_share_left_out_is_what_a_wider_band_adds():
     assert share[2] == np.inf
 
 
-def test_random_road_reports_the_band_and_what_it_leaves_out():
+def _printed(capsys, *args: str) -> str:
+    """``motoride ARGS`` in this process: what it printed (it succeeds)."""
+    from motoride.cli import main
+
+    capsys.readouterr()
+    assert main(list(args)) == 0
+    return capsys.readouterr().out
+
+
+def test_random_road_reports_the_band_and_what_it_leaves_out(capsys):
     import json
 
     from motoride.spectral.mean_square import band_left_out
-    from tests.conftest import run_cli
 
-    run = run_cli("random-road", "--class", "C", "--speed", "10", "--json")
-    assert run.returncode == 0, run.stderr
-    out = json.loads(run.stdout)
+    out = json.loads(_printed(capsys, "random-road", "--class", "C", "--speed", "10", "--json"))
     assert out["road"]["band_cycles_per_m"] == [0.011, 2.83]
     bike = motoride.model("motorcycle")
     expected = band_left_out(bike, iso8608("C"), 10.0, ["tyre_load:front"])[0]
     assert out["left_out_by_band"]["tyre_load:front"] == pytest.approx(expected, rel=1e-12)
-    text = run_cli("random-road", "--class", "C", "--speed", "10").stdout
+    text = _printed(capsys, "random-road", "--class", "C", "--speed", "10")
     assert "0.011-2.83 cycles/m" in text and "variance outside the band" in text
 
 
-def test_sensitivity_states_the_band_of_its_spectral_metrics():
+def test_sensitivity_states_the_band_of_its_spectral_metrics(capsys):
     import json
 
-    from tests.conftest import run_cli
-
     args = ["sensitivity", "--road", "iso8608", "--band", "0.02", "5", "--quiet"]
-    text = run_cli(*args).stdout
+    text = _printed(capsys, *args)
     assert "ISO 8608 class C (0.02-5 cycles/m)" in text.splitlines()[0]
-    out = json.loads(run_cli(*args, "--json").stdout)
+    out = json.loads(_printed(capsys, *args, "--json"))
     assert out["band_cycles_per_m"] == [0.02, 5.0]
