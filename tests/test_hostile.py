@@ -228,7 +228,9 @@ def test_no_warning_leaks_from_the_api(recwarn):
 
 
 def test_closed_pipes_end_quietly(tmp_path):
-    for args in (["matrices"], ["params"], ["transmissibility", "--points", "20000"]):
+    # Output far over a pipe's buffer (64 KiB): a short one (params, matrices) is written
+    # whole at exit, before the first line can be read, and would never meet the closed end.
+    for args in (["transmissibility", "--points", "20000"],):
         process = subprocess.Popen(
             [sys.executable, "-m", "motoride", *args],
             stdout=subprocess.PIPE,
