@@ -1,5 +1,7 @@
 """The derivation engine against an independent construction and its own checks."""
 
+import functools
+
 import pytest
 import sympy as sp
 from sympy.physics.mechanics import (
@@ -118,9 +120,16 @@ def _motorcycle_by_lagranges_method():
     }
 
 
+@functools.cache
+def _derived(name):
+    """``name``'s model file and its derivation, made once for the tests below."""
+    model = load(name)
+    return model, (None if model.nonlinear else model.derive())
+
+
 @pytest.fixture(scope="module")
 def motorcycle():
-    return load("motorcycle").derive()
+    return _derived("motorcycle")[1]
 
 
 @pytest.mark.slow
@@ -150,10 +159,9 @@ def test_motorcycle_equals_lagranges_method_with_damper_forces(motorcycle):
 
 @pytest.mark.parametrize("name", available())
 def test_matrices_are_hessians_of_the_energies(name):
-    model = load(name)
+    model, d = _derived(name)
     if model.nonlinear:
         pytest.skip(f"{name} is non-linear: tests/test_motorcycle_nonlinear.py checks it")
-    d = model.derive()
     qd = [q.diff(t) for q in d.coordinates]
     T_plain, subs = _plain(model.T, d.coordinates)
     R_plain, _ = _plain(model.R, d.coordinates + d.inputs)
@@ -167,10 +175,9 @@ def test_matrices_are_hessians_of_the_energies(name):
 
 @pytest.mark.parametrize("name", available())
 def test_every_model_is_symmetric(name):
-    model = load(name)
+    model, d = _derived(name)
     if model.nonlinear:
         pytest.skip(f"{name} is non-linear: tests/test_motorcycle_nonlinear.py checks it")
-    d = model.derive()
     for key in ("M", "C", "K"):
         matrix = getattr(d, key)
         assert (matrix - matrix.T).applyfunc(sp.simplify) == sp.zeros(*matrix.shape)
