@@ -255,7 +255,9 @@ def test_transfer_function_polynomials(name):
 SINE_CASES = [
     (name, f0)
     for name in WEIGHTING_NAMES
-    for f0 in ((0.05, 0.1, 0.2, 0.5, 1.0) if name == "Wf" else (0.5, 2.0, 5.0, 20.0, 62.5))
+    # the band's low end, its middle and its high end (the magnitudes at every band
+    # centre are the tables' tests above; this is the time-domain filter realising them)
+    for f0 in ((0.05, 0.2, 1.0) if name == "Wf" else (0.5, 5.0, 62.5))
 ]
 
 
