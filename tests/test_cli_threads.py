@@ -16,8 +16,16 @@ PROBE = (
     "from motoride.cli import main\n"
     "main(['params', '--json'])\n"
     "import numpy, scipy.linalg\n"
-    "print(json.dumps({k: os.environ.get(k) for k in %r}), file=sys.stderr)\n"
+    "seen = {k: os.environ.get(k) for k in %r}\n"
+    "try:\n"
+    "    import threadpoolctl\n"
+    "    seen['blas'] = max(i['num_threads'] for i in threadpoolctl.threadpool_info())\n"
+    "except ImportError:\n"
+    "    pass\n"
+    "print(json.dumps(seen), file=sys.stderr)\n"
 )
+"""A command in a fresh interpreter, then numpy: the variables it sees and, where
+threadpoolctl is installed, the most threads a loaded BLAS library runs."""
 
 
 def _run(env):
@@ -34,8 +42,11 @@ def _clean():
 
 
 def test_a_command_sets_one_blas_thread_before_numpy_loads():
+    """The variables, and what the library reports (threadpoolctl), in one interpreter."""
     seen = _run(_clean())
-    assert seen == {name: "1" for name in BLAS_THREADS}
+    assert {name: seen[name] for name in BLAS_THREADS} == {name: "1" for name in BLAS_THREADS}
+    pytest.importorskip("threadpoolctl")
+    assert seen["blas"] == 1
 
 
 @pytest.mark.parametrize("name", BLAS_THREADS)
@@ -43,20 +54,3 @@ def test_the_user_s_own_setting_wins(name):
     seen = _run({**_clean(), name: "2"})
     assert seen[name] == "2"
     assert all(seen[other] == "1" for other in BLAS_THREADS if other != name)
-
-
-def test_openblas_runs_one_thread_in_a_command():
-    """What the library reports, read by threadpoolctl when it is installed."""
-    threadpoolctl = pytest.importorskip("threadpoolctl")
-    del threadpoolctl
-    code = (
-        "from motoride.cli import main\n"
-        "main(['params', '--json'])\n"
-        "import numpy, threadpoolctl\n"
-        "import sys\n"
-        "print(max(i['num_threads'] for i in threadpoolctl.threadpool_info()), file=sys.stderr)\n"
-    )
-    result = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=_clean(), check=False
-    )
-    assert result.stderr.strip().splitlines()[-1] == "1"
