@@ -36,6 +36,30 @@ settings.load_profile(os.environ.get("MOTORIDE_HYPOTHESIS", "reproducible"))
 ROOT = Path(__file__).resolve().parent.parent
 """The checkout's root."""
 
+LONGEST_FIRST = (
+    "test_install.py",
+    "test_contact.py",
+    "test_simulation.py",
+    "test_events.py",
+    "test_study.py",
+    "test_derive.py",
+    "test_hostile_models.py",
+    "test_hostile.py",
+    "test_fingerprint.py",
+    "test_comfort_weighting.py",
+    "test_nonlinear_sim.py",
+)
+"""The files that take longest, started first: ``make test`` gives each file to one
+worker (pytest-xdist ``--dist loadfile``) in collection order, and a long file
+handed out last would leave the other worker idle while it runs."""
+
+
+def pytest_collection_modifyitems(items):
+    """The files of :data:`LONGEST_FIRST` first, in that order; the rest as collected."""
+    rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+
+
 PAPER = ROOT.parent / "shared" / "paper" / "castor-angle-paper.md"
 """The paper's text, beside the checkout (``../shared/paper/``) when it is there."""
 

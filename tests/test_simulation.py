@@ -29,7 +29,9 @@ def _max_rel(a, b):
 @pytest.mark.slow
 def test_exact_agrees_with_solve_ivp(road):
     bike = motoride.model(c_tf=150.0, c_tr=150.0)
-    t_end = 1.5 if isinstance(road, Profile) else 3.0  # Radau restarts at every knot
+    # 1.5 s (Radau is what costs): both wheels' start-up transients, the bump under both
+    # wheels, the profile's knots and two periods of the paper's 1.39 Hz sine
+    t_end = 1.5
     exact = simulate(bike, road, t_end=t_end, dt=1e-3)
     reference = simulate(bike, road, t_end=t_end, dt=1e-3, method="ivp")
     assert _max_rel(exact, reference) < 1e-7
