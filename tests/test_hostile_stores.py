@@ -328,12 +328,14 @@ def test_workers_are_capped_at_the_cores_and_the_units(tmp_path, reference, caps
         "127.0.0.1:8786",
     ],  # fmt: skip
 )
-def test_a_malformed_scheduler_address_is_one_line_at_once(tmp_path, address, capsys):
+def test_a_malformed_scheduler_address_is_one_line_at_once(tmp_path, address, capsys, monkeypatch):
+    from motoride.study import runner
+
     path = write(tmp_path)
-    start = time.monotonic()
+    # At once: refused before any connection is tried (a clock would measure the machine).
+    monkeypatch.setattr(runner, "connect", lambda *a, **k: pytest.fail("connected first"))
     line = main_error(capsys, "sweep", path, "--out", tmp_path / "s.zarr", "--scheduler", address)
     assert "--scheduler" in line and "tcp://HOST:PORT" in line, line
-    assert time.monotonic() - start < 2
     assert sorted(p.name for p in tmp_path.iterdir()) == ["study.toml"]
 
 

@@ -307,17 +307,18 @@ starts = 2
 """
 
 
-def test_optimize_out_is_checked_first_and_replaced_only_with_force(tmp_path, capsys):
+def test_optimize_out_is_checked_first_and_replaced_only_with_force(tmp_path, capsys, monkeypatch):
+    from motoride.cli import design
     from motoride.cli import main as cli
 
     path = write(tmp_path, OPTIMUM)
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "notes.txt").write_text("mine")
-    start = time.monotonic()
-    line = main_error(capsys, "optimize", path, "--out", mine)
+    with monkeypatch.context() as patched:  # before the optimisation, not after it
+        patched.setattr(design, "solve", lambda *a, **k: pytest.fail("optimised first"))
+        line = main_error(capsys, "optimize", path, "--out", mine)
     assert "holds files motoride did not write" in line, line
-    assert time.monotonic() - start < 1.0  # before the optimisation, not after it
     out = tmp_path / "opt"
     assert cli(["optimize", str(path), "--out", str(out)]) == 0
     first = (out / "optimum.json").read_text()
