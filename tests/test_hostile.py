@@ -204,9 +204,10 @@ def test_the_readme_random_profile_is_quick():
     from motoride import spectral
 
     road = spectral.iso8608("C")
-    started = time.perf_counter()
+    # This process's CPU time, not the wall clock: other work on the machine does not count.
+    started = time.process_time()
     response = motoride.simulate(motoride.model(), spectral.random_profile(road, 200.0, seed=1))
-    assert time.perf_counter() - started < 5.0  # over 11 minutes before; < 0.5 s in make bench
+    assert time.process_time() - started < 5.0  # over 11 minutes before; < 0.5 s in make bench
     assert np.isfinite(response.peak("acceleration", "z_h").value)
 
 
