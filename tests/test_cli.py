@@ -72,7 +72,7 @@ def test_reproduce_writes_everything_and_protects_user_folders(tmp_path):
     names = {p.name for p in target.iterdir()}
     assert {"table2.csv", "table3.csv", "readings.csv", "report.md"} <= names
     assert sum(name.startswith(tuple(f"fig{k}_" for k in range(2, 8))) for name in names) == 6
-    assert run("reproduce", "--out", str(target)).returncode == 0  # its own folder: refreshed
+    # Its own folder is refreshed: test_hostile's interrupted reproduce runs it again there.
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "notes.txt").write_text("keep")
