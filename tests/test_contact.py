@@ -335,18 +335,19 @@ def test_bad_contact_input_is_one_line(capsys):
 
 
 @pytest.mark.slow
-def test_cli_prints_the_flights_and_draws_them(tmp_path):
-    result = run_cli(
-        "simulate", "--road", "bump", "--t-end", "1", "--contact", "unilateral", "--json"
-    )
-    assert result.returncode == 0, result.stderr
+def test_cli_prints_the_flights_and_draws_them(tmp_path, capsys):
+    """The JSON and the text in this process, the figure from a fresh interpreter."""
     import json
 
-    contact = json.loads(result.stdout)["contact"]
+    from motoride.cli import main
+
+    args = ["--road", "bump", "--t-end", "1", "--contact", "unilateral"]
+    assert main(["simulate", *args, "--json"]) == 0
+    contact = json.loads(capsys.readouterr().out)["contact"]
     assert len(contact["flights"]["front"]) == 1
-    result = run_cli("comfort", "--road", "bump", "--t-end", "1", "--contact", "unilateral")
-    assert result.returncode == 0, result.stderr
-    assert "front wheel: 1 flight(s)" in result.stdout and "lift-off" in result.stdout
+    assert main(["comfort", *args]) == 0
+    text = capsys.readouterr().out
+    assert "front wheel: 1 flight(s)" in text and "lift-off" in text
     pytest.importorskip("matplotlib")
     figure = tmp_path / "flight.png"
     result = run_cli(
