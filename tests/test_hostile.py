@@ -244,8 +244,24 @@ def test_closed_pipes_end_quietly(tmp_path):
         assert err == b"", err.decode()
 
 
+def _cpu_seconds(pid: int) -> float | None:
+    """The CPU time a process has used so far, s (Linux's /proc; else None)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime + stime
+
+
+def _working(seconds: float):
+    """A ``wait_for`` of :func:`_interrupted`: the command has used ``seconds`` of CPU, so
+    it is as far into its work whatever else the machine runs."""
+    return lambda process: (_cpu_seconds(process.pid) or 0.0) >= seconds
+
+
 def _interrupted(args, cwd, sig, wait_for, settle=1.5):
-    """Start ``motoride ARGS``, wait until ``wait_for()`` (or ``settle`` s), send ``sig``."""
+    """Start ``motoride ARGS``, wait until ``wait_for(process)`` (or ``settle`` s), send
+    ``sig``."""
     process = subprocess.Popen(
         [sys.executable, "-m", "motoride", *args],
         stdout=subprocess.PIPE,
@@ -254,7 +270,7 @@ def _interrupted(args, cwd, sig, wait_for, settle=1.5):
         cwd=cwd,
     )
     started = time.monotonic()
-    while process.poll() is None and not wait_for() and time.monotonic() - started < settle:
+    while process.poll() is None and not wait_for(process) and time.monotonic() - started < settle:
         time.sleep(0.005)
     process.send_signal(sig)
     out, err = process.communicate(timeout=120)
@@ -270,7 +286,7 @@ def test_an_interrupted_simulation_leaves_the_old_file(tmp_path, sig, status):
         ["simulate", "--t-end", "300", "--out", "big.csv", "--force"],
         tmp_path,
         sig,
-        lambda: any(tmp_path.glob(".big.csv.*.part")),  # while the new file is written
+        lambda _: any(tmp_path.glob(".big.csv.*.part")),  # while the new file is written
         settle=30.0,
     )
     if code == 0:
@@ -290,7 +306,12 @@ def test_an_interrupted_reproduce_leaves_the_old_folder(tmp_path):
     (tmp_path / "r1" / "table3.csv").unlink()
     (tmp_path / "r1" / "table3.csv").symlink_to(tmp_path / "precious.txt")
     before = snapshot(tmp_path)
-    code, _, err = _interrupted(["reproduce", "--out", "r1"], tmp_path, signal.SIGINT, bool)
+    # The signal comes after 1.5 s of the command's CPU time (its parser is up after about
+    # 0.4 s, the study ends after about 2.6 s), not after 1.5 s of wall clock, which on a
+    # loaded machine fell inside its imports.
+    code, _, err = _interrupted(
+        ["reproduce", "--out", "r1"], tmp_path, signal.SIGINT, _working(1.5), settle=120.0
+    )
     assert code == 130, err
     assert len(err.strip().splitlines()) == 1
     assert snapshot(tmp_path) == before
