@@ -38,6 +38,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 LONGEST_FIRST = (
     "test_install.py",
+    "test_notebooks.py",
     "test_contact.py",
     "test_simulation.py",
     "test_events.py",
