@@ -19,7 +19,7 @@ from motoride.models.statics import riding_state
 from motoride.roads import Bump, Profile, Sine, begins_in_equilibrium
 from motoride.simulation import MIN_FLIGHT, Stop
 from motoride.simulation.criteria import suspension_criteria
-from tests.conftest import assert_user_error, run_cli
+from tests.conftest import assert_user_error, main_error, run_cli
 
 HARD_BUMP = {"height": 0.08, "length": 0.3, "speed": 13.88, "start": 1.0}
 
@@ -307,7 +307,7 @@ def test_criteria_use_the_recorded_flights():
         assert c.minimum_load == pytest.approx(0.0, abs=1e-6)  # never pulls
 
 
-def test_bad_contact_input_is_one_line():
+def test_bad_contact_input_is_one_line(capsys):
     with pytest.raises(motoride.SimulationError, match="contact = 'sticky' is not allowed"):
         motoride.simulate(contact="sticky")
     with pytest.raises(motoride.SimulationError, match="one parameter set at a time"):
@@ -326,26 +326,28 @@ def test_bad_contact_input_is_one_line():
     assert_user_error(
         run_cli("simulate", "--stop", "rear:bump:0.02"), "write SUSPENSION:SIDE:GAP:STIFFNESS"
     )
-    assert_user_error(run_cli("simulate", "--min-flight", "nan"), "min_flight = nan")
-    assert_user_error(
-        run_cli("comfort", "--contact", "unilateral", "--stop", "rear:sideways:0.02:1e5"),
-        "side = 'sideways' is not allowed",
+    # The rest in this process (one line, status 2, as main_error checks).
+    assert "min_flight = nan" in main_error(capsys, "simulate", "--min-flight", "nan")
+    line = main_error(
+        capsys, "comfort", "--contact", "unilateral", "--stop", "rear:sideways:0.02:1e5"
     )
+    assert "side = 'sideways' is not allowed" in line
 
 
 @pytest.mark.slow
-def test_cli_prints_the_flights_and_draws_them(tmp_path):
-    result = run_cli(
-        "simulate", "--road", "bump", "--t-end", "1", "--contact", "unilateral", "--json"
-    )
-    assert result.returncode == 0, result.stderr
+def test_cli_prints_the_flights_and_draws_them(tmp_path, capsys):
+    """The JSON and the text in this process, the figure from a fresh interpreter."""
     import json
 
-    contact = json.loads(result.stdout)["contact"]
+    from motoride.cli import main
+
+    args = ["--road", "bump", "--t-end", "1", "--contact", "unilateral"]
+    assert main(["simulate", *args, "--json"]) == 0
+    contact = json.loads(capsys.readouterr().out)["contact"]
     assert len(contact["flights"]["front"]) == 1
-    result = run_cli("comfort", "--road", "bump", "--t-end", "1", "--contact", "unilateral")
-    assert result.returncode == 0, result.stderr
-    assert "front wheel: 1 flight(s)" in result.stdout and "lift-off" in result.stdout
+    assert main(["comfort", *args]) == 0
+    text = capsys.readouterr().out
+    assert "front wheel: 1 flight(s)" in text and "lift-off" in text
     pytest.importorskip("matplotlib")
     figure = tmp_path / "flight.png"
     result = run_cli(
