@@ -55,10 +55,13 @@ from motoride.simulation.switched import switched_metrics
 from motoride.solve import solve
 from motoride.threads import blas_limited
 
-__all__ = ["METHODS", "Drive", "drive", "simulate", "simulate_random_road", "start_of"]
+__all__ = ["IVP_RTOL", "METHODS", "Drive", "drive", "simulate", "simulate_random_road", "start_of"]
 
 METHODS = ("exact", "ivp")
 """``"exact"``: closed form / exact discretisation; ``"ivp"``: ``solve_ivp`` cross-check."""
+
+IVP_RTOL = 1e-12
+"""Relative tolerance of the ``"ivp"`` cross-check of a non-linear model (Radau)."""
 
 PAPER_ROAD = Sine()
 """The paper's sinusoid, eq. (18): the road when none is given (a road never changes)."""
@@ -256,6 +259,8 @@ class Drive:
             SimulationError,
         )
         excitation = self.excitation
+        # "ivp", the cross-check: solve_ivp's Radau at rtol 1e-12, not the default route.
+        check = {"method": "Radau", "rtol": IVP_RTOL} if self.method == "ivp" else {}
         solution = solve_nonlinear(
             model,
             excitation,
@@ -263,6 +268,7 @@ class Drive:
             self.start(model, excitation),
             contact=self.contact,
             stops=stops,
+            **check,
         )
         return NonlinearResponse(solution, model)
 
@@ -458,7 +464,8 @@ def simulate(
         Duration and sample step, s (see :func:`~motoride.simulation.grid.time_grid`).
     method
         ``"exact"`` (closed form / exact discretisation) or ``"ivp"``
-        (:func:`scipy.integrate.solve_ivp` at rtol 1e-12, the cross-check).
+        (:func:`scipy.integrate.solve_ivp` at rtol 1e-12, the cross-check; for a
+        non-linear model its Radau at :data:`IVP_RTOL` instead of the default route).
     x0
         Initial state ``(q, q')``, shape (..., 2n).  By default zero (the paper's
         assumption) on a sine or a bump, and on a sampled road (a
