@@ -349,14 +349,17 @@ def write_fmu(
     if chosen.shape:
         variables(chosen)  # which refuses a batch in one line
     folder = Path(os.fspath(out_dir))
+    name = f"{chosen.name}.fmu"
+    if folder.is_dir():  # an FMU there is refused before any work
+        target(folder / name, option="--out", overwrite=force)
+    # The C code first: a model it refuses (a non-linear one) leaves no folder behind.
+    with tempfile.TemporaryDirectory(prefix="motoride-c-") as scratch:
+        write_code(chosen.source, "c", scratch, timeout=timeout)
+        c_files = {f.name: f.read_text(encoding="utf-8") for f in sorted(Path(scratch).iterdir())}
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise ExportError(f"--out {folder}: cannot make the folder ({error.strerror})") from None
-    name = f"{chosen.name}.fmu"
     path = target(folder / name, option="--out", overwrite=force)
-    with tempfile.TemporaryDirectory(prefix="motoride-c-") as scratch:
-        write_code(chosen.source, "c", scratch, timeout=timeout)
-        c_files = {f.name: f.read_text(encoding="utf-8") for f in sorted(Path(scratch).iterdir())}
     written = build_fmu(chosen, path, c_files, overwrite=force, fmi_version=fmi_version)
     return {"model": chosen.name, "target": "fmu", "written": {name: str(written)}}
