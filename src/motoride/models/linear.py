@@ -28,7 +28,7 @@ from motoride.errors import ModelError, ParameterError, check_positive
 from motoride.models import outputs, statics
 from motoride.models.derivatives import Derivative, derivative
 from motoride.models.loading import generated_module
-from motoride.models.parameters import ParameterSpec, followers, resolve, specs_of
+from motoride.models.parameters import ParameterSpec, changed, resolve, specs_of
 from motoride.models.parts import Occupant, Output, StateSpace, Wheel, declared
 
 __all__ = [
@@ -282,9 +282,9 @@ class LinearModel:
     def with_parameters(self, /, **overrides: object) -> LinearModel:
         """A copy with some parameters changed (checked like :func:`motoride.model`);
         any parameter name may be given, ``self`` or ``params`` too."""
-        keep = followers(self.parameters, overrides, getattr(self._module, "DAMPERS", ()))
-        base = {k: v for k, v in self.parameters.items() if k not in keep}
-        return of_module(self._module, self.source, {**base, **overrides})
+        dampers = getattr(self._module, "DAMPERS", ())
+        values = changed(self.name, self.parameter_specs, self.parameters, overrides, dampers)
+        return of_module(self._module, self.source, values)
 
     def member(self, index: int | tuple[int, ...]) -> LinearModel:
         """One parameter set of a batch, by its (flat or multi-) index."""

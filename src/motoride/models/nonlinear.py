@@ -25,7 +25,7 @@ from motoride.models import outputs
 from motoride.models.linear import LinearModel
 from motoride.models.linearize import linearized_module
 from motoride.models.loading import generated_module
-from motoride.models.parameters import ParameterSpec, followers, resolve, specs_of
+from motoride.models.parameters import ParameterSpec, changed, resolve, specs_of
 from motoride.models.parts import Occupant, Output, Wheel, declared
 
 __all__ = ["EQUILIBRIUM_TOL", "NonlinearModel", "is_nonlinear", "of_module", "remade"]
@@ -137,10 +137,10 @@ class NonlinearModel:
     def with_parameters(self, /, **overrides: object) -> NonlinearModel:
         """A copy with some parameters changed (checked like :func:`motoride.model`); a
         damper's coefficients that followed another follow it again
-        (:func:`~motoride.models.parameters.followers`)."""
-        keep = followers(self.parameters, overrides, getattr(self._module, "DAMPERS", ()))
-        base = {k: v for k, v in self.parameters.items() if k not in keep}
-        return of_module(self._module, self.source, {**base, **overrides})
+        (:func:`~motoride.models.parameters.changed`)."""
+        dampers = getattr(self._module, "DAMPERS", ())
+        values = changed(self.name, self.parameter_specs, self.parameters, overrides, dampers)
+        return of_module(self._module, self.source, values)
 
     def subset(self, members) -> NonlinearModel:
         """The parameter sets at flat indices ``members``, as a 1-D batch."""

@@ -243,24 +243,51 @@ def follow(
             values[coefficient] = 0.5 * (values[bump] + values[rebound])
 
 
-def followers(parameters: Mapping[str, object], overrides: Mapping[str, object], dampers):
-    """The names of ``parameters`` that follow another under ``overrides`` (see
-    :func:`follow`): one equal to its leader when the leader changes, a linear
-    coefficient equal to the mean of bump and rebound when one of them changes."""
-    out = set()
+def followers(
+    parameters: Mapping[str, object], overrides: Mapping[str, object], dampers
+) -> dict[str, np.ndarray]:
+    """Which members of each of ``parameters`` follow another under ``overrides`` (see
+    :func:`follow`): name -> boolean array (the batch's members, or one value) where it
+    equals its leader that changes, or is a linear coefficient equal to the mean of the
+    bump and rebound of which one changes; names that follow in no member are left out."""
+    out: dict[str, np.ndarray] = {}
     for row in dampers:
         coefficient, bump, rebound = row[1], row[2], row[3]
-        moved = set(overrides)
+        moved = {name: np.asarray(True) for name in overrides}
         b, r = np.asarray(parameters[bump]), np.asarray(parameters[rebound])
         if coefficient not in moved and (bump in moved or rebound in moved):
-            if np.all(np.asarray(parameters[coefficient]) == 0.5 * (b + r)):
-                out.add(coefficient)
+            mean = np.asarray(parameters[coefficient]) == 0.5 * (b + r)
+            if np.any(mean):
+                out[coefficient] = mean
         for leader, follower in _chains(row):
-            same = np.all(np.asarray(parameters[follower]) == np.asarray(parameters[leader]))
-            if leader in moved and follower not in moved and same:
-                out.add(follower)
-                moved.add(follower)  # and what follows it
+            if leader not in moved or follower in overrides:
+                continue
+            same = np.asarray(parameters[follower]) == np.asarray(parameters[leader])
+            mask = moved[leader] & same
+            if np.any(mask):
+                out[follower] = mask
+                moved[follower] = mask  # and what follows it
     return out
+
+
+def changed(
+    model_name: str,
+    specs: Mapping[str, ParameterSpec],
+    parameters: Mapping[str, object],
+    overrides: Mapping[str, object],
+    dampers: Sequence[Sequence] = (),
+) -> dict[str, object]:
+    """The parameters of ``with_parameters(**overrides)`` before their checks: the
+    damper coefficients that follow (:func:`followers`) follow member by member, as each
+    member of a batch alone would."""
+    masks = followers(parameters, overrides, dampers)
+    base = {k: v for k, v in parameters.items() if k not in masks}
+    partial = {k: m for k, m in masks.items() if not np.all(m)}
+    if partial:
+        following = resolve(model_name, specs, {**base, **overrides}, None, dampers)
+        for name, mask in partial.items():
+            base[name] = np.where(mask, following[name], np.asarray(parameters[name]))
+    return {**base, **overrides}
 
 
 def _check_broadcast(values: Mapping[str, float | np.ndarray]) -> None:
