@@ -425,9 +425,12 @@ def drive(
         model, road, time_grid(t_end, dt), contact, _stops(stops), min_flight, x0, method
     )
     if chosen.switched and method != "exact":
+        why = "contact = 'unilateral'" if contact == "unilateral" else "stops"
+        if contact != "unilateral" and has_pieces(model):
+            why = "a damper's bump/rebound pieces or a preloaded spring"
         raise SimulationError(
-            "contact = 'unilateral' and stops are solved by the exact event-driven solver: "
-            "use method 'exact'"
+            f"method {method!r} is not allowed with {why}: they are solved by the exact "
+            "event-driven solver; use method 'exact'"
         )
     check_step(model, road, float(dt))
     return chosen
