@@ -28,7 +28,8 @@ def _default_metrics(model, spectral: bool) -> list[str]:
     for wheel in model.wheels:
         if wheel.deflection is not None:
             names.append(("spectral_rms:" if spectral else "rms:") + wheel.deflection)
-        if model.has_gravity:
+        # A non-linear model's tyre_load is the whole load: no ratio to a static load.
+        if model.has_gravity and getattr(model, "kind", "linear") != "nonlinear":
             names.append(
                 ("spectral_rms:" if spectral else "rms:") + f"tyre_load_ratio:{wheel.name}"
             )

@@ -219,8 +219,11 @@ def sensitivity(
                     f"metric {metric.name!r} is 0 or 1: it has no derivative (ask for min_load)"
                 )
         run = drive(model, road, t_end, dt, contact=contact, stops=stops, min_flight=min_flight)
-        pieces = [] if run.switched else [n for n in names if n in piece_parameters(model)]
-        if run.switched:
+        # The exact gradient is of the linear engine's state space; a non-linear model's
+        # runs (and the event engine's) take central differences.
+        differenced = run.switched or getattr(model, "kind", "linear") == "nonlinear"
+        pieces = [] if differenced else [n for n in names if n in piece_parameters(model)]
+        if differenced:
             v, g, u = central_differences(run, timed, names)
             how = "central differences"
             if progress is not None:
