@@ -55,10 +55,13 @@ from motoride.simulation.switched import switched_metrics
 from motoride.solve import solve
 from motoride.threads import blas_limited
 
-__all__ = ["METHODS", "Drive", "drive", "simulate", "simulate_random_road", "start_of"]
+__all__ = ["IVP_RTOL", "METHODS", "Drive", "drive", "simulate", "simulate_random_road", "start_of"]
 
 METHODS = ("exact", "ivp")
 """``"exact"``: closed form / exact discretisation; ``"ivp"``: ``solve_ivp`` cross-check."""
+
+IVP_RTOL = 1e-12
+"""Relative tolerance of the ``"ivp"`` cross-check of a non-linear model (Radau)."""
 
 PAPER_ROAD = Sine()
 """The paper's sinusoid, eq. (18): the road when none is given (a road never changes)."""
@@ -256,6 +259,8 @@ class Drive:
             SimulationError,
         )
         excitation = self.excitation
+        # "ivp", the cross-check: solve_ivp's Radau at rtol 1e-12, not the default route.
+        check = {"method": "Radau", "rtol": IVP_RTOL} if self.method == "ivp" else {}
         solution = solve_nonlinear(
             model,
             excitation,
@@ -263,6 +268,7 @@ class Drive:
             self.start(model, excitation),
             contact=self.contact,
             stops=stops,
+            **check,
         )
         return NonlinearResponse(solution, model)
 
@@ -419,9 +425,12 @@ def drive(
         model, road, time_grid(t_end, dt), contact, _stops(stops), min_flight, x0, method
     )
     if chosen.switched and method != "exact":
+        why = "contact = 'unilateral'" if contact == "unilateral" else "stops"
+        if contact != "unilateral" and has_pieces(model):
+            why = "a damper's bump/rebound pieces or a preloaded spring"
         raise SimulationError(
-            "contact = 'unilateral' and stops are solved by the exact event-driven solver: "
-            "use method 'exact'"
+            f"method {method!r} is not allowed with {why}: they are solved by the exact "
+            "event-driven solver; use method 'exact'"
         )
     check_step(model, road, float(dt))
     return chosen
@@ -458,7 +467,8 @@ def simulate(
         Duration and sample step, s (see :func:`~motoride.simulation.grid.time_grid`).
     method
         ``"exact"`` (closed form / exact discretisation) or ``"ivp"``
-        (:func:`scipy.integrate.solve_ivp` at rtol 1e-12, the cross-check).
+        (:func:`scipy.integrate.solve_ivp` at rtol 1e-12, the cross-check; for a
+        non-linear model its Radau at :data:`IVP_RTOL` instead of the default route).
     x0
         Initial state ``(q, q')``, shape (..., 2n).  By default zero (the paper's
         assumption) on a sine or a bump, and on a sampled road (a
