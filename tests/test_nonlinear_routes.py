@@ -74,9 +74,9 @@ def test_equal_pieces_off_the_linear_coefficient_are_that_coefficient(car):
         y, y_ref = ours.output(name), expected.output(name)
         assert np.abs(y - y_ref).max() <= 1e-7 * np.abs(y_ref).max(), name
     a_w, a_w_ref = (r.weighted("acceleration:z_b", "Wk") for r in (ours, expected))
-    # With pieces the weighting takes the cubic through the samples (the filter is in
-    # the loop only on the route of floats): its error at dt = 2 ms is a few 1e-6.
-    assert np.abs(a_w - a_w_ref).max() <= 1e-5 * np.abs(a_w_ref).max()
+    # The filter in the loop on both routes (a cubic through the samples would be a
+    # few 1e-6 off at dt = 2 ms).
+    assert np.abs(a_w - a_w_ref).max() <= 1e-8 * np.abs(a_w_ref).max()
     # The linear coefficient alone would be another motion: the check can fail.
     plain = motoride.simulate(motoride.model(car), road, t_end=0.6, dt=2e-3)
     gap = np.abs(plain.output("acceleration:z_b") - expected.output("acceleration:z_b"))

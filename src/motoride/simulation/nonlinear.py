@@ -17,7 +17,9 @@ where a road rate u' jumps (a profile's knots: x' jumps with it) and crosses the
 switch times where only u'' does (a 1 - cos bump's edges); samples come from the
 solver's dense output.  Tyres that may leave the road and stops
 (:mod:`motoride.simulation.nonlinear_elements`) switch at events that ``solve_ivp``
-locates, the integration restarting at each.
+locates, the integration restarting at each.  Weighting filters
+(:mod:`motoride.simulation.nonlinear_weighting`) ride along on every route: each
+member's state is then (q, q', z), z its filters' states driven by its q''.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ import numpy as np
 
 from motoride.errors import SimulationError, check_choice, check_positive
 from motoride.simulation.nonlinear_elements import Elements
+from motoride.simulation.nonlinear_weighting import Filters
 
 __all__ = [
     "IVP_METHODS",
@@ -86,6 +89,10 @@ class NonlinearSolution:
     batch_shape : tuple of int
     stats : dict
         The solver's counts (``nfev``, ``njev``, ``nlu``, pieces, events).
+    filtered : ndarray, (..., T, K), or None
+        The weighting filters' states at ``t`` of a run with ``filters``
+        (:class:`~motoride.simulation.nonlinear_weighting.Filters`), None without.
+    filters : Filters or None
     flying : ndarray of bool, (..., T, W + S + H), or None
         Each element's state at each sample (a tyre off the road, a stop engaged:
         :mod:`motoride.simulation.nonlinear_elements`), None without elements.
@@ -108,8 +115,13 @@ class NonlinearSolution:
         events=(),
         stops=(),
         unilateral=False,
+        filtered=None,
+        filters=None,
+        options=None,
     ):
         self.t, self.x, self.U = t, x, U
+        self.filtered, self.filters = filtered, filters
+        self.options = dict(options or {})
         self.excitation = excitation
         self.batch_shape = batch_shape
         self._pieces = pieces
@@ -134,7 +146,7 @@ class NonlinearSolution:
         solver's dense output."""
         piece = self._piece(time)
         value = piece.x_start if piece.dense is None else piece.dense(float(time))
-        return value.reshape(self.batch_shape + (-1,))
+        return value.reshape(self.batch_shape + (-1,))[..., : self.x.shape[-1]]
 
     def flying_at(self, time: float) -> np.ndarray | None:
         """Each element's state at one time, (..., W + S + H) bool (None without elements)."""
@@ -176,6 +188,7 @@ def solve_nonlinear(
     method: str = "auto",
     contact: str = "linear",
     stops=(),
+    filters: Filters | None = None,
 ) -> NonlinearSolution:
     """Integrate ``model`` (a NonlinearModel, any batch) from ``x0`` (..., 2n) on ``t``.
 
@@ -186,6 +199,10 @@ def solve_nonlinear(
     there, every member of a batch with its own tyres' states.  ``stops``
     (:class:`~motoride.simulation.elements.Stop` s) and the model file's dampers and
     preloaded springs act the same way (:mod:`motoride.simulation.nonlinear_elements`).
+
+    ``filters`` (:class:`~motoride.simulation.nonlinear_weighting.Filters`): weighting
+    filters integrated with every member, driven by its accelerations, through the same
+    pieces and events; their states come back as the solution's ``filtered``.
 
     Raises
     ------
@@ -202,9 +219,10 @@ def solve_nonlinear(
     nb, n2 = model.size, 2 * model.n
     n = n2 // 2
     elements = Elements(flat, contact == "unilateral", stops)
+    filters = filters if filters else None
+    width = n2 + (filters.size if filters else 0)  # one member's state: (x, z)
     x0 = np.broadcast_to(np.asarray(x0, dtype=float), shape + (n2,)).reshape(nb, n2)
     t_end = float(t[-1])
-    edges, switches = _edges(excitation, t_end)
     one = model.member(0) if nb == 1 and shape else model
     scalar = float_functions(one, elements) if nb == 1 else None
     if method == "auto":
@@ -214,6 +232,10 @@ def solve_nonlinear(
             f"method odeint is not allowed for this run of model {model.name}: it takes one "
             "design without unilateral elements (use Radau, BDF or LSODA)"
         )
+    edges, switches = _edges(excitation, t_end, every=method != "odeint")
+    # solve_ivp's first step of a piece: at most a sample spacing (its own choice at rest
+    # is the equilibrium's rounding in x', which may step over a bump: see _edges).
+    spacing = float(np.min(np.diff(t))) if t.size > 1 else t_end
     stats = {"nfev": 0, "njev": 0, "nlu": 0, "pieces": 0, "events": 0}
     pieces = []
     events = []  # (time, member, element, what happened)
@@ -221,7 +243,7 @@ def solve_nonlinear(
     if elements.hinges:
         U0 = excitation.U_piece(np.asarray([0.0]), 0.0)[0]
         modes[:, elements.count - len(elements.hinges) :] = elements.initial(x0, U0)
-    y = x0.reshape(-1).copy()
+    y = np.concatenate([x0, np.zeros((nb, width - n2))], axis=1).reshape(-1)
     for k in range(edges.size - 1):
         start, end = float(edges[k]), float(edges[k + 1])
         recent: dict[float, np.ndarray] = {}
@@ -245,26 +267,32 @@ def solve_nonlinear(
             flying = elements.flying(mode)
 
             def rhs(s, state, mode=mode, flying=flying):
-                states = state.reshape(nb, n2)
-                U = inputs(s)
+                full = state.reshape(nb, width)
+                states, U = full[:, :n2], inputs(s)
                 extra = elements.extra(states, U, mode, jacobians=False)
-                qdd = flat.accelerations(states, U, flying, extra)
-                return np.concatenate([states[:, n:], qdd.reshape(nb, n)], axis=1).reshape(-1)
+                qdd = flat.accelerations(states, U, flying, extra).reshape(nb, n)
+                parts = [states[:, n:], qdd]
+                if filters:
+                    parts.append(filters.rates(full[:, n2:], qdd))
+                return np.concatenate(parts, axis=1).reshape(-1)
 
             def jac(s, state, mode=mode, flying=flying):
-                states, U = state.reshape(nb, n2), inputs(s)
+                states, U = state.reshape(nb, width)[:, :n2], inputs(s)
                 extra = elements.extra(states, U, mode)
-                _, A, _ = flat.jacobians(states, U, flying, extra)
-                blocks = _sparse_blocks(np.broadcast_to(A, (nb, n2, n2)))
+                _, A = flat.jacobians(states, U, flying, extra)[:2]
+                A = np.broadcast_to(A, (nb, n2, n2))
+                blocks = _sparse_blocks(filters.jacobian(A, width) if filters else A)
                 return blocks.toarray() if method == "LSODA" else blocks
 
             if scalar is not None:
                 rhs, jac = _scalar_system(scalar, excitation, inner, n)
+                if filters:
+                    rhs, jac = filters.scalar(rhs, jac, n2)
 
-            triggers = _events(elements, mode, inputs, nb, n2) if elements else None
+            triggers = _events(elements, mode, inputs, nb, width, n2) if elements else None
             with np.errstate(all="ignore"):
                 if method == "odeint":
-                    solved = _Samples.integrate(rhs, jac, here, end, y, t, rtol)
+                    solved = _Samples.integrate(rhs, jac, here, end, y, t, rtol, inner[1:])
                 else:
                     solved = solve_ivp(
                         rhs,
@@ -276,6 +304,7 @@ def solve_nonlinear(
                         atol=rtol * ATOL_SCALE,
                         dense_output=True,
                         events=triggers,
+                        first_step=min(end - here, spacing),
                     )
             if solved.status < 0 or not np.all(np.isfinite(solved.y[:, -1])):
                 raise SimulationError(
@@ -303,17 +332,18 @@ def solve_nonlinear(
                         "landings, stops): an element chatters without end; raise its damping"
                     )
             here = reached
-    x = np.empty((nb, t.size, n2))
+    x = np.empty((nb, t.size, width))
     flights = np.zeros((nb, t.size, elements.count), dtype=bool)
     for piece in pieces:
         lo, hi = np.searchsorted(t, [piece.start, piece.end], side="left")
         hi = t.size if piece.end >= t_end else int(np.searchsorted(t, piece.end, side="right"))
         if hi > lo:
-            x[:, lo:hi] = piece.dense(t[lo:hi]).T.reshape(hi - lo, nb, n2).transpose(1, 0, 2)
+            x[:, lo:hi] = piece.dense(t[lo:hi]).T.reshape(hi - lo, nb, width).transpose(1, 0, 2)
             if elements:
                 flights[:, lo:hi] = piece.flying[:, None, :]
     U = excitation.U(t)
-    states = x.reshape(shape + (t.size, n2))
+    states = x[..., :n2].reshape(shape + (t.size, n2))
+    filtered = x[..., n2:].reshape(shape + (t.size, width - n2)) if filters else None
     flights = flights.reshape(shape + (t.size, elements.count)) if elements else None
     return NonlinearSolution(
         t,
@@ -327,6 +357,9 @@ def solve_nonlinear(
         events,
         elements.stops,
         bool(elements.tyres),
+        filtered,
+        filters,
+        {"rtol": rtol, "method": method, "contact": contact},
     )
 
 
@@ -335,8 +368,9 @@ class _Samples:
     result: its samples, and (its ``sol``) the state at any time of the piece, a sample's
     own or integrated again from the sample before at the same tolerances."""
 
-    def __init__(self, rhs, jac, times, states, rtol, info):
+    def __init__(self, rhs, jac, times, states, rtol, info, critical=()):
         self.rhs, self.jac, self.times, self.states, self.rtol = rhs, jac, times, states, rtol
+        self.critical = critical
         self.t = times
         self.y = states.T
         success = info["message"] == "Integration successful."
@@ -348,14 +382,16 @@ class _Samples:
         self.sol = self
 
     @classmethod
-    def integrate(cls, rhs, jac, start, end, y, t, rtol) -> _Samples:
-        """The piece from ``start`` to ``end`` from ``y``, sampled at the times ``t`` in it."""
+    def integrate(cls, rhs, jac, start, end, y, t, rtol, critical=()) -> _Samples:
+        """The piece from ``start`` to ``end`` from ``y``, sampled at the times ``t`` in it;
+        LSODA does not step past a ``critical`` time (a road's switch inside the piece,
+        where u'' jumps), so that it cannot step over a bump at rest."""
         times = np.unique(np.concatenate([[start], t[(t > start) & (t < end)], [end]]))
-        states, info = cls.run(rhs, jac, y, times, rtol)
-        return cls(rhs, jac, times, states, rtol, info)
+        states, info = cls.run(rhs, jac, y, times, rtol, critical)
+        return cls(rhs, jac, times, states, rtol, info, critical)
 
     @staticmethod
-    def run(rhs, jac, y, times, rtol):
+    def run(rhs, jac, y, times, rtol, critical=()):
         import warnings
 
         from scipy.integrate import odeint
@@ -372,6 +408,7 @@ class _Samples:
                 atol=rtol * ATOL_SCALE,
                 mxstep=1_000_000,
                 full_output=True,
+                tcrit=np.asarray(critical, dtype=float) if len(critical) else None,
             )
 
     def __call__(self, time):
@@ -382,18 +419,24 @@ class _Samples:
         for i in np.flatnonzero(self.times[k] != times):
             begun = self.times[k[i]]
             states, _ = self.run(
-                self.rhs, self.jac, self.states[k[i]], [begun, times[i]], self.rtol
+                self.rhs, self.jac, self.states[k[i]], [begun, times[i]], self.rtol, self.critical
             )
             out[i] = states[-1]
         return out[0] if np.ndim(time) == 0 else out.T
 
 
-def _edges(excitation, t_end: float) -> tuple[np.ndarray, np.ndarray]:
-    """Where the integration restarts (0, the switch times where u' jumps, t_end) and
-    every switch time of the road inside (0, t_end)."""
+def _edges(excitation, t_end: float, every: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Where the integration restarts (0, the switch times where u' jumps, or with
+    ``every`` all of them, t_end) and every switch time of the road inside (0, t_end).
+
+    ``solve_ivp``'s solvers restart at every switch (and begin each piece with a step
+    of at most a sample spacing): nothing else keeps them from stepping over a whole
+    bump (for a vehicle at rest, the equilibrium's rounding in x', their own first
+    step is of a second); odeint is told not to step past them instead.
+    """
     switches = np.asarray(excitation.switch_times, dtype=float)
     switches = switches[(switches > 0.0) & (switches < t_end)]
-    cuts = _rate_jumps(excitation, switches)
+    cuts = switches if every else _rate_jumps(excitation, switches)
     if cuts.size + 1 > MAX_PIECES:
         cuts = np.zeros(0)
     return np.concatenate([[0.0], np.unique(cuts), [t_end]]), switches
@@ -450,9 +493,10 @@ def _scalar_system(scalar, excitation, inner: list[float], n: int):
     return rhs, jac
 
 
-def _events(elements, mode, inputs, nb, n2):
-    """One terminal event per member and element (:class:`Elements`); the values of
-    every event at one (t, y) are computed once."""
+def _events(elements, mode, inputs, nb, width, n2):
+    """One terminal event per member and element (:class:`Elements`), on each member's
+    first ``n2`` of its ``width`` states; the values of every event at one (t, y) are
+    computed once."""
     cache: dict = {}
     directions = elements.directions(mode).reshape(-1)
 
@@ -460,7 +504,8 @@ def _events(elements, mode, inputs, nb, n2):
         key = (s, state.tobytes())
         if key not in cache:
             cache.clear()
-            cache[key] = elements.values(state.reshape(nb, n2), inputs(s), mode).reshape(-1)
+            states = state.reshape(nb, width)[:, :n2]
+            cache[key] = elements.values(states, inputs(s), mode).reshape(-1)
         return cache[key]
 
     events = []

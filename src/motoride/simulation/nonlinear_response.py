@@ -4,12 +4,14 @@ The same class, names and metrics as the linear engine's: displacements and velo
 are the integrated state, an acceleration is ``M^-1 f`` on it, a named output (tyre
 load, deflection) the generated expression on it, all at the sample times; peaks are
 refined between samples on the solver's dense output; r.m.s. by the trapezoidal rule as
-for a linear response.  An ISO 2631-1 weighted acceleration of one design (no batch, no
-unilateral elements) comes from the weighting filter integrated with the model
-(:mod:`motoride.simulation.nonlinear_weighting`): it follows the solver's tolerance, not
-``dt``.  Any other weighted signal is the exact response of the weighting to the
-not-a-knot cubic through the samples (:func:`motoride.comfort.filtering.apply_weighting`),
-at rest at t = 0.
+for a linear response.  An ISO 2631-1 weighted acceleration comes from the weighting
+filter integrated with the model (:mod:`motoride.simulation.nonlinear_weighting`), on
+every route (one design or a batch, tyres that leave the road, stops, dampers' pieces):
+the run is integrated again with the filters' states, every weighted acceleration a
+metric asks for in one run, and follows the solver's tolerance, not ``dt``.  A weighted
+displacement or output is the exact response of the weighting to the not-a-knot cubic
+through the samples (:func:`motoride.comfort.filtering.apply_weighting`), at rest at
+t = 0.
 """
 
 from __future__ import annotations
@@ -20,9 +22,9 @@ from motoride.comfort.filtering import apply_weighting
 from motoride.comfort.weighting import weighting_parameters
 from motoride.errors import ResponseError, check_choice
 from motoride.models.outputs import QUANTITIES
-from motoride.simulation.nonlinear import float_functions
+from motoride.simulation.nonlinear import RTOL, solve_nonlinear
 from motoride.simulation.nonlinear_elements import Elements
-from motoride.simulation.nonlinear_weighting import weighted_acceleration
+from motoride.simulation.nonlinear_weighting import Filters
 from motoride.simulation.response import PEAK_KINDS, Peak, Response, _scalar, _Signals
 
 __all__ = ["NonlinearResponse"]
@@ -101,22 +103,49 @@ class NonlinearResponse(Response):
         weighting_parameters(weighting)
         key = f"{full}@{weighting}"
         if key not in self._outputs:
-            quantity, _, target = full.partition(":")
-            solution = self.solution
-            if (
-                quantity == "acceleration"
-                and not self.batch_shape
-                and float_functions(self.model, self._elements) is not None
-            ):
-                values = weighted_acceleration(
-                    self.model, solution.excitation, self.t, solution.x[0], target, weighting
-                )
+            quantity = full.partition(":")[0]
+            if quantity == "acceleration":
+                self._filter([(full, weighting)])
             else:
                 dt = float(self.t[-1] - self.t[0]) / (self.t.size - 1)
                 values = apply_weighting(weighting, self.output(full), dt, "cubic")
-            values.setflags(write=False)
-            self._outputs[key] = values
+                values.setflags(write=False)
+                self._outputs[key] = values
         return self._outputs[key]
+
+    def _filter(self, channels) -> None:
+        """The weighted accelerations ``channels`` ((output, weighting) pairs), the
+        filters integrated with the model in one run again (through its pieces and
+        events), kept with the outputs."""
+        channels = [
+            (full, w)
+            for full, w in dict.fromkeys((self._name(o, None), w) for o, w in channels)
+            if full.startswith("acceleration:") and f"{full}@{w}" not in self._outputs
+        ]
+        if not channels:
+            return
+        solution = self.solution
+        filters = Filters(self.model, [(full.partition(":")[2], w) for full, w in channels])
+        options = solution.options
+        again = solve_nonlinear(
+            self.model,
+            solution.excitation,
+            self.t,
+            solution.x[..., 0, :],
+            rtol=options.get("rtol", RTOL),
+            method=options.get("method", "auto"),
+            contact=options.get("contact", "linear"),
+            stops=solution.stops,
+            filters=filters,
+        )
+        qdd = None
+        if np.any(filters.D):
+            qdd = np.stack([self.output("acceleration", q) for q in self.coordinates], -1)
+        signals = filters.signals(again.filtered, qdd)  # (..., T, channels)
+        for c, (full, w) in enumerate(channels):
+            values = np.ascontiguousarray(signals[..., c])
+            values.setflags(write=False)
+            self._outputs[f"{full}@{w}"] = values
 
     def peak(self, quantity: str, name: str | None = None, kind: str = "abs") -> Peak:
         """Peak of an output, refined between samples on the solver's dense output."""
@@ -194,6 +223,7 @@ def response_metrics(response: NonlinearResponse, names):
     t = response.t
     dt = float(t[-1] - t[0]) / (t.size - 1)
     weights = trapezoid_weights(t, 0, t.size)
+    response._filter([c for c in channels if c[1] is not None])  # one run for them all
     merged = {}
     for output, weighting in channels:
         y = response.output(output) if weighting is None else response.weighted(output, weighting)
