@@ -6,18 +6,19 @@ LSODA through :func:`scipy.integrate.odeint` (its own Fortran loop: no Python be
 the calls of x') on the module's functions of plain floats (``scalar_rhs``,
 ``scalar_jacobian``: no numpy call inside x'), the road through the excitation's
 ``piece_function``; on the paper's case it needs a tenth of Radau's evaluations, and
-a state between two samples is integrated again from the sample before.  A batch, or
-a run with tyres that may leave the road or stops, runs
-:func:`scipy.integrate.solve_ivp`'s Radau on the vectorised functions
-(:meth:`~motoride.models.nonlinear.NonlinearModel.jacobians`).  A batch
+a state between two samples is integrated again from the sample before.  One design
+with tyres that may leave the road, stops or dampers' pieces runs
+:func:`scipy.integrate.solve_ivp`'s LSODA on the vectorised functions
+(:meth:`~motoride.models.nonlinear.NonlinearModel.jacobians`; a ninth of Radau's
+evaluations on a bump), a batch its Radau: a batch
 of parameter sets is one block system: its state stacks every member's and its
 Jacobian is block diagonal (``scipy.sparse``), factorised once per Newton matrix by
 SuperLU, so a batch costs one integration, not a loop.  The integration restarts
-where a road rate u' jumps (a profile's knots: x' jumps with it) and crosses the
-switch times where only u'' does (a 1 - cos bump's edges); samples come from the
-solver's dense output.  Tyres that may leave the road and stops
-(:mod:`motoride.simulation.nonlinear_elements`) switch at events that ``solve_ivp``
-locates, the integration restarting at each.  Weighting filters
+where a road rate u' jumps (a profile's knots: x' jumps with it); odeint crosses the
+switch times where only u'' does (a 1 - cos bump's edges) without stepping past
+them, ``solve_ivp`` restarts there too; samples come from the solver's dense output.
+Tyres that may leave the road and stops (:mod:`motoride.simulation.nonlinear_elements`)
+switch at events that ``solve_ivp`` locates, the integration restarting at each.  Weighting filters
 (:mod:`motoride.simulation.nonlinear_weighting`) ride along on every route: each
 member's state is then (q, q', z), z its filters' states driven by its q''.
 """
@@ -54,8 +55,8 @@ IVP_METHODS = ("auto", "odeint", "LSODA", "Radau", "BDF", "DOP853")
 Fortran loop: one design without unilateral elements only) and those of
 :func:`scipy.integrate.solve_ivp`.  ``"auto"`` (the default) is odeint on the exact
 Jacobian for one design without unilateral elements (on the generated functions of
-floats) and Radau otherwise (a batch is one block system whose sparse Jacobian LSODA
-cannot take; events need ``solve_ivp``)."""
+floats), ``solve_ivp``'s LSODA for one design with them (events need ``solve_ivp``)
+and Radau for a batch (one block system whose sparse Jacobian LSODA cannot take)."""
 
 MAX_EVENTS = 10000
 """Most lift-offs and landings in one run (a wheel bouncing without end is refused)."""
@@ -226,7 +227,7 @@ def solve_nonlinear(
     one = model.member(0) if nb == 1 and shape else model
     scalar = float_functions(one, elements) if nb == 1 else None
     if method == "auto":
-        method = "odeint" if scalar is not None else "Radau"
+        method = "odeint" if scalar is not None else "LSODA" if nb == 1 else "Radau"
     if method == "odeint" and scalar is None:
         raise SimulationError(
             f"method odeint is not allowed for this run of model {model.name}: it takes one "
