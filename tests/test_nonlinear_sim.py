@@ -144,15 +144,19 @@ def test_metrics_are_those_of_the_response(progressive):
     names = ["peak:acceleration:z_b", "rms:deflection:spring", "a_w:body", "min_load:wheel"]
     metrics = motoride.simulate(car, bump, t_end=0.06, dt=1e-3, metrics=names)
     response = motoride.simulate(car, bump, t_end=0.06, dt=1e-3)
-    assert metrics["peak:acceleration:z_b"] == response.peak("acceleration:z_b").value
+    # The metrics' run carries the weighting filter's states (one integration for all),
+    # the response's does not: the two agree to the solver's tolerance.
+    assert metrics["peak:acceleration:z_b"] == pytest.approx(
+        response.peak("acceleration:z_b").value, rel=1e-8
+    )
     assert metrics["rms:deflection:spring"] == pytest.approx(
-        response.rms("deflection:spring"), rel=1e-12
+        response.rms("deflection:spring"), rel=1e-8
     )
     # ISO 2631-1 a_w: the r.m.s. of the Wk-weighted vertical acceleration (the filter
     # integrated with the model: tests/test_nonlinear_weighting.py checks it).
     weighted = response.weighted("acceleration:z_b", "Wk")
     expected = math.sqrt(np.trapezoid(weighted**2, response.t) / 0.06)
-    assert metrics["a_w:body"] == pytest.approx(expected, rel=1e-12)
+    assert metrics["a_w:body"] == pytest.approx(expected, rel=1e-8)
     assert metrics["min_load:wheel"] == pytest.approx(
         response.output("tyre_load:wheel").min(), rel=1e-6
     )

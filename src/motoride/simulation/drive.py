@@ -234,11 +234,13 @@ class Drive:
             raise self._named(error) from None
         return Response(solution, model)
 
-    def _nonlinear_response(self) -> Response:
-        """A non-linear model's history: SciPy's Radau on its exact Jacobian, a batch as one
-        block system (:mod:`motoride.simulation.nonlinear`)."""
+    def _nonlinear_response(self, weighted: Sequence[tuple[str, str]] = ()) -> Response:
+        """A non-linear model's history: SciPy's stiff solvers on its exact Jacobian, a
+        batch as one block system (:mod:`motoride.simulation.nonlinear`), the weighting
+        filters of ``weighted`` ((coordinate, weighting) pairs) integrated with it."""
         from motoride.simulation.nonlinear import solve_nonlinear
         from motoride.simulation.nonlinear_response import NonlinearResponse
+        from motoride.simulation.nonlinear_weighting import Filters
 
         model = self.model
         stops = self.stops
@@ -263,6 +265,7 @@ class Drive:
             self.start(model, excitation),
             contact=self.contact,
             stops=stops,
+            filters=Filters(model, weighted) if weighted else None,
         )
         return NonlinearResponse(solution, model)
 
@@ -287,9 +290,10 @@ class Drive:
         if _only_static(names):  # values at rest: nothing to simulate
             return combine(model, parse(model, names), {})
         if isinstance(model, NonlinearModel):
-            from motoride.simulation.nonlinear_response import response_metrics
+            from motoride.simulation.nonlinear_response import response_metrics, weighted_of
 
-            return response_metrics(self.response(), names)
+            # The weighting filters in the run itself: one integration for everything.
+            return response_metrics(self._nonlinear_response(weighted_of(model, names)), names)
         parts = []
         groups = self.groups()
         whole = len(groups) == 1

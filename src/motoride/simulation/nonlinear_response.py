@@ -125,7 +125,26 @@ class NonlinearResponse(Response):
         if not channels:
             return
         solution = self.solution
-        filters = Filters(self.model, [(full.partition(":")[2], w) for full, w in channels])
+        pairs = [(full.partition(":")[2], w) for full, w in channels]
+        if solution.filters is not None and set(pairs) <= set(solution.filters.channels):
+            # Integrated with the run itself (the metrics ask for them up front).
+            filters, filtered = solution.filters, solution.filtered
+            channels = [(f"acceleration:{c}", w) for c, w in filters.channels]
+        else:
+            filters = Filters(self.model, pairs)
+            filtered = self._filtered(filters)
+        qdd = None
+        if np.any(filters.D):
+            qdd = np.stack([self.output("acceleration", q) for q in self.coordinates], -1)
+        signals = filters.signals(filtered, qdd)  # (..., T, channels)
+        for c, (full, w) in enumerate(channels):
+            values = np.ascontiguousarray(signals[..., c])
+            values.setflags(write=False)
+            self._outputs.setdefault(f"{full}@{w}", values)
+
+    def _filtered(self, filters: Filters) -> np.ndarray:
+        """The states of ``filters`` (..., T, K), the run integrated again with them."""
+        solution = self.solution
         options = solution.options
         again = solve_nonlinear(
             self.model,
@@ -138,14 +157,7 @@ class NonlinearResponse(Response):
             stops=solution.stops,
             filters=filters,
         )
-        qdd = None
-        if np.any(filters.D):
-            qdd = np.stack([self.output("acceleration", q) for q in self.coordinates], -1)
-        signals = filters.signals(again.filtered, qdd)  # (..., T, channels)
-        for c, (full, w) in enumerate(channels):
-            values = np.ascontiguousarray(signals[..., c])
-            values.setflags(write=False)
-            self._outputs[f"{full}@{w}"] = values
+        return again.filtered
 
     def peak(self, quantity: str, name: str | None = None, kind: str = "abs") -> Peak:
         """Peak of an output, refined between samples on the solver's dense output."""
@@ -207,6 +219,19 @@ class NonlinearResponse(Response):
                 out["t_peak"].setdefault(quantity, {})[q] = float(peak.time)
                 out["rms"].setdefault(quantity, {})[q] = float(self.rms(quantity, q))
         return out
+
+
+def weighted_of(model, names) -> list[tuple[str, str]]:
+    """The (coordinate, weighting) pairs of the weighted accelerations the metrics
+    ``names`` of ``model`` reduce, in order (what their run integrates filters for)."""
+    from motoride.simulation.metrics import channels_of, parse
+
+    channels, _ = channels_of(parse(model, names))
+    return [
+        (output.partition(":")[2], weighting)
+        for output, weighting in channels
+        if weighting is not None and output.startswith("acceleration:")
+    ]
 
 
 def response_metrics(response: NonlinearResponse, names):
