@@ -478,17 +478,18 @@ def _scalar_system(scalar, excitation, inner: list[float], n: int):
             return roads[max(bisect.bisect_left(inner, s) - 1, 0)](s)
 
     identity = np.eye(n)
+    solve = np.linalg.solve
 
     def rhs(s, state):
         return function(state.tolist(), road(s))
 
     def jac(s, state):
         x, U = state.tolist(), road(s)
-        a = function(x, U)[n:]
-        mass, lower = jacobian(x, U, a)
+        mass, lower = jacobian(x, U, function(x, U)[n:])
         A = np.zeros((2 * n, 2 * n))
         A[:n, n:] = identity
-        A[n:] = np.linalg.solve(np.reshape(mass, (n, n)), np.reshape(lower, (n, 2 * n)))
+        # np.array(list).reshape, not np.reshape(list): a tenth of the cost on 6 x 12.
+        A[n:] = solve(np.array(mass).reshape(n, n), np.array(lower).reshape(n, 2 * n))
         return A
 
     return rhs, jac

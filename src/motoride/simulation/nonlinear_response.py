@@ -47,7 +47,16 @@ class NonlinearResponse(Response):
         self.acceleration = _Signals(self, "acceleration")
         self._outputs = {}
         self._road = None
-        self._elements = Elements(model, solution.unilateral, solution.stops)
+
+    @property
+    def _elements(self) -> Elements:
+        """The run's switching elements, made when an output first needs them."""
+        if "_made_elements" not in self.__dict__:
+            solution = self.solution
+            self.__dict__["_made_elements"] = Elements(
+                self.model, solution.unilateral, solution.stops
+            )
+        return self.__dict__["_made_elements"]
 
     def __repr__(self) -> str:
         batch = f", batch_shape={self.batch_shape}" if self.batch_shape else ""
