@@ -45,6 +45,7 @@ class ScalarFunction:
 
 def _printer(names, modules: set[str]):
     """SymPy's Python printer, naming ``math`` by ``names`` (and noting it in ``modules``)."""
+    from sympy.printing.precedence import PRECEDENCE
     from sympy.printing.pycode import PythonCodePrinter
 
     class Printer(PythonCodePrinter):
@@ -57,6 +58,15 @@ def _printer(names, modules: set[str]):
 
         def _print_Abs(self, expr):  # math's, not Python's abs (a parameter may be abs)
             return f"{self._module_format('math.fabs')}({self._print(expr.args[0])})"
+
+        def _print_Pow(self, expr, rational=False):
+            # A square or cube of floats as products: a third of the cost of ``**``.
+            base, exponent = expr.args
+            if exponent.is_Integer and 2 <= abs(int(exponent)) <= 3:
+                factor = self.parenthesize(base, PRECEDENCE["Mul"], strict=False)
+                product = "*".join([factor] * abs(int(exponent)))
+                return f"({product})" if exponent > 0 else f"(1/({product}))"
+            return super()._print_Pow(expr, rational)
 
     return Printer({"fully_qualified_modules": True})
 

@@ -1259,7 +1259,7 @@ def scalar_constants(parameters):
         c_v_bump,
         c_v_rebound,
     ) = parameters
-    _x0 = x_v**2
+    _x0 = x_v * x_v
     _x1 = _x0 * m_h
     _x2 = _x0 * m_v
     _x3 = (1 / 180) * math.pi * castor_deg
@@ -1289,7 +1289,7 @@ def scalar_constants(parameters):
     _x27 = _x9 * a
     _x28 = _x13 * b
     _x29 = _x12 * _x24
-    _x30 = b**2
+    _x30 = b * b
     _x31 = _x30 * k_sr
     _x32 = _x30 * c_sr
     _x33 = _x0 * c_v
@@ -1360,7 +1360,7 @@ def scalar_constants(parameters):
     _xsc64 = 4 * a
     _xsc65 = _x23
     _xsc66 = _x25
-    _xsc67 = -(a**2) * k_1
+    _xsc67 = -(a * a) * k_1
     _xsc68 = -_x1
     _xsc69 = -_x2
     _xsc70 = -3 * k_1
@@ -1572,14 +1572,14 @@ def scalar_rhs(constants, x, inputs):
     _xsq0, _xsq1, _xsq2, _xsq3, _xsq4, _xsq5, _xsqd0, _xsqd1, _xsqd2, _xsqd3, _xsqd4, _xsqd5 = x
     _xsu0, _xsu1, _xsud0, _xsud1 = inputs
     _x0 = math.sin(_xsq4)
-    _x1 = _x0**2
+    _x1 = _x0 * _x0
     _x2 = 2 * _xsq0
     _x3 = _xsc4 + _xsq4
     _x4 = math.cos(_x3)
     _x5 = 1 / _x4
     _x6 = 2 * _xsq3
     _x7 = -_x6
-    _x8 = _x4 ** (-2)
+    _x8 = 1 / (_x4 * _x4)
     _x9 = _x8 * _xsc6
     _x10 = math.cos(_xsq4)
     _x11 = _x10 * _xsqd4
@@ -1595,14 +1595,14 @@ def scalar_rhs(constants, x, inputs):
     _x21 = 2 * _xsq1
     _x22 = -_xsq3
     _x23 = _x0 * b + _x22 + _xsq1
-    _x24 = _x23**2
+    _x24 = _x23 * _x23
     _x25 = 2 * _xsqd2
     _x26 = _x25 - 2 * _xsqd5
     _x27 = 2 * _xsq2
     _x28 = _x27 - 2 * _xsq5
     _x29 = _x0 * _x11
     _x30 = _x10 * _x5
-    _x31 = _x0 * _x10 * _xsqd4**2
+    _x31 = _x0 * _x10 * (_xsqd4 * _xsqd4)
     _xsM0_0 = m_usf
     _xsM1_1 = m_usr
     _xsM2_2 = m_v
@@ -1651,7 +1651,7 @@ def scalar_rhs(constants, x, inputs):
         + _x10 * _xsc35 * (_x11 * _xsc34 - _xsqd1 + _xsqd3)
         + _x10 * _xsc36
         + _x10 * _xsc38
-        + _x12 * _x13**2 * _xsc39 / _x4**3
+        + _x12 * (_x13 * _x13) * _xsc39 / (_x4 * _x4 * _x4)
         + _x15 * _xsc25
         + _x16 * _xsc30 * (2 * _x15 + _x30 * _xsc24)
         + _x30 * _xsc41
@@ -1770,13 +1770,13 @@ def scalar_jacobian(constants, x, inputs, a_):
     _xsu0, _xsu1, _xsud0, _xsud1 = inputs
     _xsa0, _xsa1, _xsa2, _xsa3, _xsa4, _xsa5 = a_
     _x0 = math.sin(_xsq4)
-    _x1 = _x0**2
+    _x1 = _x0 * _x0
     _x2 = _xsc4 + _xsq4
     _x3 = math.cos(_x2)
-    _x4 = _x3 ** (-2)
+    _x4 = 1 / (_x3 * _x3)
     _x5 = _x4 * _xsc39
     _x6 = math.sin(_x2)
-    _x7 = _x3 ** (-3)
+    _x7 = 1 / (_x3 * _x3 * _x3)
     _x8 = _x6 * _x7
     _x9 = _x8 * _xsqd4
     _x10 = _x5 + _x9 * _xsc23
@@ -1789,7 +1789,7 @@ def scalar_jacobian(constants, x, inputs, a_):
     _x17 = _x16 * _xsqd4 - _xsqd0 + _xsqd3
     _x18 = _x4 * _x6
     _x19 = _x0 * _xsqd4
-    _x20 = _x6**2
+    _x20 = _x6 * _x6
     _x21 = _x13 * _x20 * _x7
     _x22 = _x15 * _x4
     _x23 = _x22 * _x6
@@ -1834,14 +1834,14 @@ def scalar_jacobian(constants, x, inputs, a_):
     _x53 = _x18 * _xsqd4
     _x54 = _x15 * _xsc42
     _x55 = _x51 * _xsc30
-    _x56 = _x15**2
+    _x56 = _x15 * _x15
     _x57 = _x0 * _x15
     _x58 = _x57 * _xsc28 + _x57 * _xsc29
     _x59 = _x56 * _xsqd4
     _x60 = _x1 * _xsqd4
-    _x61 = _xsqd4**2
+    _x61 = _xsqd4 * _xsqd4
     _x62 = _x56 * _x61
-    _x63 = _x13**2
+    _x63 = _x13 * _x13
     _x64 = _x15 * _xsqd4
     _x65 = _x1 * _x61
     _x66 = _x15 * _x19
@@ -1937,7 +1937,7 @@ def scalar_jacobian(constants, x, inputs, a_):
         _x40 * _x54 + _x49 + _x53 * _x55,
         _x0 * _x12 * _xsc75
         + _x0 * _x13 * _x4 * _xsc45
-        + _x0 * _x43**2 * _xsc73
+        + _x0 * (_x43 * _x43) * _xsc73
         + _x0 * _x43 * _xsc55
         + _x0 * _xsc50 * (_x64 * _xsc34 - _xsqd1 + _xsqd3)
         + _x0 * _xsc52 * (_x64 * _xsc31 + _xsqd2 - _xsqd3)
