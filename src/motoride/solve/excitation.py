@@ -218,6 +218,16 @@ class AnalyticExcitation:
                 total[: part.shape[0]] += part
             merged[rate] = total
         width = self.n_inputs
+        if len(merged) == 1 and all(rows.shape[0] == 1 for rows in merged.values()):
+            # One rate, constant coefficients (a sinusoid): U = Re(c exp(s sigma)).
+            ((rate, rows),) = merged.items()
+            constants = rows[0].tolist()
+
+            def sinusoid(t: float) -> list[float]:
+                e = cmath.exp(rate * (t - start))
+                return [(c * e).real for c in constants]
+
+            return sinusoid
         # Per rate, each channel's nonzero polynomial, highest power first (Horner).
         terms = [
             (rate, [(j, rows[::-1, j].tolist()) for j in range(width) if np.any(rows[:, j])])
