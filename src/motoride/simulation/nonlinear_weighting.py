@@ -92,16 +92,13 @@ class Filters:
         functions of floats): the state is ``(x (2n), z (K))``."""
         n = n2 // 2
         n_A, n_B, width = self.A, self.B, n2 + self.size
-        # Each filter state's rate on (q'', z), its non-zero terms only.
-        rows = [
-            [(j, c) for j, c in enumerate(row) if c != 0.0]
-            for row in np.concatenate([self.B, self.A], axis=1).tolist()
-        ]
+        # Each filter state's rate on (q'', z): one small product (Python sums of the
+        # non-zero terms cost twice as much).
+        weights = np.concatenate([self.B, self.A], axis=1)
 
         def augmented(s, state):
             rates = rhs(s, state[:n2])
-            values = rates[n:] + state[n2:].tolist()
-            return rates + [sum(c * values[j] for j, c in row) for row in rows]
+            return rates + (weights @ np.array(rates[n:] + state[n2:].tolist())).tolist()
 
         def augmented_jacobian(s, state):
             J = np.zeros((width, width))
