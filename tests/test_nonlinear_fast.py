@@ -116,12 +116,14 @@ def test_paper_case_first_fifth_of_a_second_against_a_tight_reference():
 
 
 @pytest.mark.slow
-def test_bump_crossed_without_restarts_against_a_tight_reference():
-    # A 1 - cos bump: u' is continuous at its edges, only u'' jumps there.
+def test_bump_restarts_at_its_edges_against_a_tight_reference():
+    # A 1 - cos bump: u' is continuous at its edges, only u'' jumps there; a restart at
+    # each keeps a solver at rest from stepping over it.
     bike = motoride.model("motorcycle_nonlinear")
     error, solution = _error(bike, Bump(), 0.6)
     assert error < 1e-7
-    assert solution.stats["pieces"] == 1
+    switches = drive(motoride.model("motorcycle"), Bump()).excitation.switch_times
+    assert solution.stats["pieces"] == np.count_nonzero((switches > 0) & (switches < 0.6)) + 1
 
 
 def test_profile_restarts_where_the_slope_jumps():

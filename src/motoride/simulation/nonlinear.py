@@ -14,9 +14,9 @@ evaluations on a bump), a batch its Radau: a batch
 of parameter sets is one block system: its state stacks every member's and its
 Jacobian is block diagonal (``scipy.sparse``), factorised once per Newton matrix by
 SuperLU, so a batch costs one integration, not a loop.  The integration restarts
-where a road rate u' jumps (a profile's knots: x' jumps with it); odeint crosses the
-switch times where only u'' does (a 1 - cos bump's edges) without stepping past
-them, ``solve_ivp`` restarts there too; samples come from the solver's dense output.
+at every switch time of the road (a profile's knots, where x' jumps with u', and a
+1 - cos bump's edges, where only u'' does: a solver at rest would step over the bump);
+samples come from the solver's dense output.
 Tyres that may leave the road and stops (:mod:`motoride.simulation.nonlinear_elements`)
 switch at events that ``solve_ivp`` locates, the integration restarting at each.  Weighting filters
 (:mod:`motoride.simulation.nonlinear_weighting`) ride along on every route: each
@@ -233,7 +233,7 @@ def solve_nonlinear(
             f"method odeint is not allowed for this run of model {model.name}: it takes one "
             "design without unilateral elements (use Radau, BDF or LSODA)"
         )
-    edges, switches = _edges(excitation, t_end, every=method != "odeint")
+    edges, switches = _edges(excitation, t_end)
     # solve_ivp's first step of a piece: at most a sample spacing (its own choice at rest
     # is the equilibrium's rounding in x', which may step over a bump: see _edges).
     spacing = float(np.min(np.diff(t))) if t.size > 1 else t_end
@@ -426,42 +426,23 @@ class _Samples:
         return out[0] if np.ndim(time) == 0 else out.T
 
 
-def _edges(excitation, t_end: float, every: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """Where the integration restarts (0, the switch times where u' jumps, or with
-    ``every`` all of them, t_end) and every switch time of the road inside (0, t_end).
+def _edges(excitation, t_end: float) -> tuple[np.ndarray, np.ndarray]:
+    """Where the integration restarts (0, every switch time of the road, t_end) and
+    every switch time of the road inside (0, t_end).
 
-    ``solve_ivp``'s solvers restart at every switch (and begin each piece with a step
-    of at most a sample spacing): nothing else keeps them from stepping over a whole
-    bump (for a vehicle at rest, the equilibrium's rounding in x', their own first
-    step is of a second); odeint is told not to step past them instead.
+    A restart at every switch, the edges of a 1 - cos bump too where only u'' jumps
+    (and ``solve_ivp``'s first step of a piece at most a sample spacing): a solver at
+    rest grows its step without bound (and ``solve_ivp``'s own first step, from the
+    equilibrium's rounding in x', is of a second), and its error estimate does not
+    look inside a step, so it would step over a whole bump; odeint told only not to
+    step past a switch (``tcrit``) still steps over the bump after it.  A road with
+    more than :data:`MAX_PIECES` switches is integrated across them in one piece
+    (odeint not stepping past them).
     """
     switches = np.asarray(excitation.switch_times, dtype=float)
     switches = switches[(switches > 0.0) & (switches < t_end)]
-    cuts = switches if every else _rate_jumps(excitation, switches)
-    if cuts.size + 1 > MAX_PIECES:
-        cuts = np.zeros(0)
+    cuts = switches if switches.size + 1 <= MAX_PIECES else np.zeros(0)
     return np.concatenate([[0.0], np.unique(cuts), [t_end]]), switches
-
-
-def _rate_jumps(excitation, cuts: np.ndarray) -> np.ndarray:
-    """The switch times ``cuts`` (sorted, > 0) where a road rate u' jumps.
-
-    x' holds u' (a tyre's damping), so it jumps there and a restart is needed; where only
-    u'' jumps (the edges of a 1 - cos bump) x' is continuous and the step control
-    crosses the kink, which costs fewer evaluations than a restart (LSODA begins again
-    at order 1).
-    """
-    if not cuts.size:
-        return cuts
-    m = excitation.n_wheels
-    starts = np.concatenate([[0.0], cuts[:-1]])
-    left = np.stack(
-        [excitation.U_piece(np.asarray([c]), s)[0] for c, s in zip(cuts, starts, strict=True)]
-    )
-    right = excitation.U(cuts)
-    jump = np.abs(right[:, m:] - left[:, m:]).max(axis=1)
-    size = np.maximum(np.abs(left[:, m:]).max(axis=1), np.abs(right[:, m:]).max(axis=1))
-    return cuts[jump > 1e-12 * size]
 
 
 def _scalar_system(scalar, excitation, inner: list[float], n: int):
