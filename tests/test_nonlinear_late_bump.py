@@ -34,14 +34,12 @@ def linear_peak() -> float:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=REASON)
 def test_one_design_smooth_meets_a_late_bump(linear_peak):
     peak = _peak(motoride.model("motorcycle_nonlinear"), 20.0, 2.5)
     assert peak == pytest.approx(linear_peak, rel=0.05)
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=REASON)
 def test_damper_pieces_meet_a_bump_a_metre_ahead(linear_peak):
     # A bump 1 m ahead (0.07 s): the smooth one-design route sees it, the route of the
     # dampers' pieces (Radau) does not.

@@ -6,18 +6,21 @@ LSODA through :func:`scipy.integrate.odeint` (its own Fortran loop: no Python be
 the calls of x') on the module's functions of plain floats (``scalar_rhs``,
 ``scalar_jacobian``: no numpy call inside x'), the road through the excitation's
 ``piece_function``; on the paper's case it needs a tenth of Radau's evaluations, and
-a state between two samples is integrated again from the sample before.  A batch, or
-a run with tyres that may leave the road or stops, runs
-:func:`scipy.integrate.solve_ivp`'s Radau on the vectorised functions
-(:meth:`~motoride.models.nonlinear.NonlinearModel.jacobians`).  A batch
+a state between two samples is integrated again from the sample before.  One design
+with tyres that may leave the road, stops or dampers' pieces runs
+:func:`scipy.integrate.solve_ivp`'s LSODA on the vectorised functions
+(:meth:`~motoride.models.nonlinear.NonlinearModel.jacobians`; a ninth of Radau's
+evaluations on a bump), a batch its Radau: a batch
 of parameter sets is one block system: its state stacks every member's and its
 Jacobian is block diagonal (``scipy.sparse``), factorised once per Newton matrix by
 SuperLU, so a batch costs one integration, not a loop.  The integration restarts
-where a road rate u' jumps (a profile's knots: x' jumps with it) and crosses the
-switch times where only u'' does (a 1 - cos bump's edges); samples come from the
-solver's dense output.  Tyres that may leave the road and stops
-(:mod:`motoride.simulation.nonlinear_elements`) switch at events that ``solve_ivp``
-locates, the integration restarting at each.
+at every switch time of the road (a profile's knots, where x' jumps with u', and a
+1 - cos bump's edges, where only u'' does: a solver at rest would step over the bump);
+samples come from the solver's dense output.
+Tyres that may leave the road and stops (:mod:`motoride.simulation.nonlinear_elements`)
+switch at events that ``solve_ivp`` locates, the integration restarting at each.  Weighting filters
+(:mod:`motoride.simulation.nonlinear_weighting`) ride along on every route: each
+member's state is then (q, q', z), z its filters' states driven by its q''.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import numpy as np
 
 from motoride.errors import SimulationError, check_choice, check_positive
 from motoride.simulation.nonlinear_elements import Elements
+from motoride.simulation.nonlinear_weighting import Filters
 
 __all__ = [
     "IVP_METHODS",
@@ -51,8 +55,8 @@ IVP_METHODS = ("auto", "odeint", "LSODA", "Radau", "BDF", "DOP853")
 Fortran loop: one design without unilateral elements only) and those of
 :func:`scipy.integrate.solve_ivp`.  ``"auto"`` (the default) is odeint on the exact
 Jacobian for one design without unilateral elements (on the generated functions of
-floats) and Radau otherwise (a batch is one block system whose sparse Jacobian LSODA
-cannot take; events need ``solve_ivp``)."""
+floats), ``solve_ivp``'s LSODA for one design with them (events need ``solve_ivp``)
+and Radau for a batch (one block system whose sparse Jacobian LSODA cannot take)."""
 
 MAX_EVENTS = 10000
 """Most lift-offs and landings in one run (a wheel bouncing without end is refused)."""
@@ -86,6 +90,10 @@ class NonlinearSolution:
     batch_shape : tuple of int
     stats : dict
         The solver's counts (``nfev``, ``njev``, ``nlu``, pieces, events).
+    filtered : ndarray, (..., T, K), or None
+        The weighting filters' states at ``t`` of a run with ``filters``
+        (:class:`~motoride.simulation.nonlinear_weighting.Filters`), None without.
+    filters : Filters or None
     flying : ndarray of bool, (..., T, W + S + H), or None
         Each element's state at each sample (a tyre off the road, a stop engaged:
         :mod:`motoride.simulation.nonlinear_elements`), None without elements.
@@ -108,8 +116,13 @@ class NonlinearSolution:
         events=(),
         stops=(),
         unilateral=False,
+        filtered=None,
+        filters=None,
+        options=None,
     ):
         self.t, self.x, self.U = t, x, U
+        self.filtered, self.filters = filtered, filters
+        self.options = dict(options or {})
         self.excitation = excitation
         self.batch_shape = batch_shape
         self._pieces = pieces
@@ -134,7 +147,7 @@ class NonlinearSolution:
         solver's dense output."""
         piece = self._piece(time)
         value = piece.x_start if piece.dense is None else piece.dense(float(time))
-        return value.reshape(self.batch_shape + (-1,))
+        return value.reshape(self.batch_shape + (-1,))[..., : self.x.shape[-1]]
 
     def flying_at(self, time: float) -> np.ndarray | None:
         """Each element's state at one time, (..., W + S + H) bool (None without elements)."""
@@ -176,6 +189,7 @@ def solve_nonlinear(
     method: str = "auto",
     contact: str = "linear",
     stops=(),
+    filters: Filters | None = None,
 ) -> NonlinearSolution:
     """Integrate ``model`` (a NonlinearModel, any batch) from ``x0`` (..., 2n) on ``t``.
 
@@ -186,6 +200,10 @@ def solve_nonlinear(
     there, every member of a batch with its own tyres' states.  ``stops``
     (:class:`~motoride.simulation.elements.Stop` s) and the model file's dampers and
     preloaded springs act the same way (:mod:`motoride.simulation.nonlinear_elements`).
+
+    ``filters`` (:class:`~motoride.simulation.nonlinear_weighting.Filters`): weighting
+    filters integrated with every member, driven by its accelerations, through the same
+    pieces and events; their states come back as the solution's ``filtered``.
 
     Raises
     ------
@@ -202,18 +220,23 @@ def solve_nonlinear(
     nb, n2 = model.size, 2 * model.n
     n = n2 // 2
     elements = Elements(flat, contact == "unilateral", stops)
+    filters = filters if filters else None
+    width = n2 + (filters.size if filters else 0)  # one member's state: (x, z)
     x0 = np.broadcast_to(np.asarray(x0, dtype=float), shape + (n2,)).reshape(nb, n2)
     t_end = float(t[-1])
-    edges, switches = _edges(excitation, t_end)
     one = model.member(0) if nb == 1 and shape else model
     scalar = float_functions(one, elements) if nb == 1 else None
     if method == "auto":
-        method = "odeint" if scalar is not None else "Radau"
+        method = "odeint" if scalar is not None else "LSODA" if nb == 1 else "Radau"
     if method == "odeint" and scalar is None:
         raise SimulationError(
             f"method odeint is not allowed for this run of model {model.name}: it takes one "
             "design without unilateral elements (use Radau, BDF or LSODA)"
         )
+    edges, switches = _edges(excitation, t_end)
+    # solve_ivp's first step of a piece: at most a sample spacing (its own choice at rest
+    # is the equilibrium's rounding in x', which may step over a bump: see _edges).
+    spacing = float(np.min(np.diff(t))) if t.size > 1 else t_end
     stats = {"nfev": 0, "njev": 0, "nlu": 0, "pieces": 0, "events": 0}
     pieces = []
     events = []  # (time, member, element, what happened)
@@ -221,7 +244,7 @@ def solve_nonlinear(
     if elements.hinges:
         U0 = excitation.U_piece(np.asarray([0.0]), 0.0)[0]
         modes[:, elements.count - len(elements.hinges) :] = elements.initial(x0, U0)
-    y = x0.reshape(-1).copy()
+    y = np.concatenate([x0, np.zeros((nb, width - n2))], axis=1).reshape(-1)
     for k in range(edges.size - 1):
         start, end = float(edges[k]), float(edges[k + 1])
         recent: dict[float, np.ndarray] = {}
@@ -245,26 +268,32 @@ def solve_nonlinear(
             flying = elements.flying(mode)
 
             def rhs(s, state, mode=mode, flying=flying):
-                states = state.reshape(nb, n2)
-                U = inputs(s)
+                full = state.reshape(nb, width)
+                states, U = full[:, :n2], inputs(s)
                 extra = elements.extra(states, U, mode, jacobians=False)
-                qdd = flat.accelerations(states, U, flying, extra)
-                return np.concatenate([states[:, n:], qdd.reshape(nb, n)], axis=1).reshape(-1)
+                qdd = flat.accelerations(states, U, flying, extra).reshape(nb, n)
+                parts = [states[:, n:], qdd]
+                if filters:
+                    parts.append(filters.rates(full[:, n2:], qdd))
+                return np.concatenate(parts, axis=1).reshape(-1)
 
             def jac(s, state, mode=mode, flying=flying):
-                states, U = state.reshape(nb, n2), inputs(s)
+                states, U = state.reshape(nb, width)[:, :n2], inputs(s)
                 extra = elements.extra(states, U, mode)
-                _, A, _ = flat.jacobians(states, U, flying, extra)
-                blocks = _sparse_blocks(np.broadcast_to(A, (nb, n2, n2)))
+                _, A = flat.jacobians(states, U, flying, extra)[:2]
+                A = np.broadcast_to(A, (nb, n2, n2))
+                blocks = _sparse_blocks(filters.jacobian(A, width) if filters else A)
                 return blocks.toarray() if method == "LSODA" else blocks
 
             if scalar is not None:
                 rhs, jac = _scalar_system(scalar, excitation, inner, n)
+                if filters:
+                    rhs, jac = filters.scalar(rhs, jac, n2)
 
-            triggers = _events(elements, mode, inputs, nb, n2) if elements else None
+            triggers = _events(elements, mode, inputs, nb, width, n2) if elements else None
             with np.errstate(all="ignore"):
                 if method == "odeint":
-                    solved = _Samples.integrate(rhs, jac, here, end, y, t, rtol)
+                    solved = _Samples.integrate(rhs, jac, here, end, y, t, rtol, inner[1:])
                 else:
                     solved = solve_ivp(
                         rhs,
@@ -276,6 +305,7 @@ def solve_nonlinear(
                         atol=rtol * ATOL_SCALE,
                         dense_output=True,
                         events=triggers,
+                        first_step=min(end - here, spacing),
                     )
             if solved.status < 0 or not np.all(np.isfinite(solved.y[:, -1])):
                 raise SimulationError(
@@ -303,17 +333,18 @@ def solve_nonlinear(
                         "landings, stops): an element chatters without end; raise its damping"
                     )
             here = reached
-    x = np.empty((nb, t.size, n2))
+    x = np.empty((nb, t.size, width))
     flights = np.zeros((nb, t.size, elements.count), dtype=bool)
     for piece in pieces:
         lo, hi = np.searchsorted(t, [piece.start, piece.end], side="left")
         hi = t.size if piece.end >= t_end else int(np.searchsorted(t, piece.end, side="right"))
         if hi > lo:
-            x[:, lo:hi] = piece.dense(t[lo:hi]).T.reshape(hi - lo, nb, n2).transpose(1, 0, 2)
+            x[:, lo:hi] = piece.dense(t[lo:hi]).T.reshape(hi - lo, nb, width).transpose(1, 0, 2)
             if elements:
                 flights[:, lo:hi] = piece.flying[:, None, :]
     U = excitation.U(t)
-    states = x.reshape(shape + (t.size, n2))
+    states = x[..., :n2].reshape(shape + (t.size, n2))
+    filtered = x[..., n2:].reshape(shape + (t.size, width - n2)) if filters else None
     flights = flights.reshape(shape + (t.size, elements.count)) if elements else None
     return NonlinearSolution(
         t,
@@ -327,6 +358,9 @@ def solve_nonlinear(
         events,
         elements.stops,
         bool(elements.tyres),
+        filtered,
+        filters,
+        {"rtol": rtol, "method": method, "contact": contact},
     )
 
 
@@ -335,8 +369,9 @@ class _Samples:
     result: its samples, and (its ``sol``) the state at any time of the piece, a sample's
     own or integrated again from the sample before at the same tolerances."""
 
-    def __init__(self, rhs, jac, times, states, rtol, info):
+    def __init__(self, rhs, jac, times, states, rtol, info, critical=()):
         self.rhs, self.jac, self.times, self.states, self.rtol = rhs, jac, times, states, rtol
+        self.critical = critical
         self.t = times
         self.y = states.T
         success = info["message"] == "Integration successful."
@@ -348,14 +383,16 @@ class _Samples:
         self.sol = self
 
     @classmethod
-    def integrate(cls, rhs, jac, start, end, y, t, rtol) -> _Samples:
-        """The piece from ``start`` to ``end`` from ``y``, sampled at the times ``t`` in it."""
+    def integrate(cls, rhs, jac, start, end, y, t, rtol, critical=()) -> _Samples:
+        """The piece from ``start`` to ``end`` from ``y``, sampled at the times ``t`` in it;
+        LSODA does not step past a ``critical`` time (a road's switch inside the piece,
+        where u'' jumps), so that it cannot step over a bump at rest."""
         times = np.unique(np.concatenate([[start], t[(t > start) & (t < end)], [end]]))
-        states, info = cls.run(rhs, jac, y, times, rtol)
-        return cls(rhs, jac, times, states, rtol, info)
+        states, info = cls.run(rhs, jac, y, times, rtol, critical)
+        return cls(rhs, jac, times, states, rtol, info, critical)
 
     @staticmethod
-    def run(rhs, jac, y, times, rtol):
+    def run(rhs, jac, y, times, rtol, critical=()):
         import warnings
 
         from scipy.integrate import odeint
@@ -372,6 +409,7 @@ class _Samples:
                 atol=rtol * ATOL_SCALE,
                 mxstep=1_000_000,
                 full_output=True,
+                tcrit=np.asarray(critical, dtype=float) if len(critical) else None,
             )
 
     def __call__(self, time):
@@ -382,42 +420,29 @@ class _Samples:
         for i in np.flatnonzero(self.times[k] != times):
             begun = self.times[k[i]]
             states, _ = self.run(
-                self.rhs, self.jac, self.states[k[i]], [begun, times[i]], self.rtol
+                self.rhs, self.jac, self.states[k[i]], [begun, times[i]], self.rtol, self.critical
             )
             out[i] = states[-1]
         return out[0] if np.ndim(time) == 0 else out.T
 
 
 def _edges(excitation, t_end: float) -> tuple[np.ndarray, np.ndarray]:
-    """Where the integration restarts (0, the switch times where u' jumps, t_end) and
-    every switch time of the road inside (0, t_end)."""
+    """Where the integration restarts (0, every switch time of the road, t_end) and
+    every switch time of the road inside (0, t_end).
+
+    A restart at every switch, the edges of a 1 - cos bump too where only u'' jumps
+    (and ``solve_ivp``'s first step of a piece at most a sample spacing): a solver at
+    rest grows its step without bound (and ``solve_ivp``'s own first step, from the
+    equilibrium's rounding in x', is of a second), and its error estimate does not
+    look inside a step, so it would step over a whole bump; odeint told only not to
+    step past a switch (``tcrit``) still steps over the bump after it.  A road with
+    more than :data:`MAX_PIECES` switches is integrated across them in one piece
+    (odeint not stepping past them).
+    """
     switches = np.asarray(excitation.switch_times, dtype=float)
     switches = switches[(switches > 0.0) & (switches < t_end)]
-    cuts = _rate_jumps(excitation, switches)
-    if cuts.size + 1 > MAX_PIECES:
-        cuts = np.zeros(0)
+    cuts = switches if switches.size + 1 <= MAX_PIECES else np.zeros(0)
     return np.concatenate([[0.0], np.unique(cuts), [t_end]]), switches
-
-
-def _rate_jumps(excitation, cuts: np.ndarray) -> np.ndarray:
-    """The switch times ``cuts`` (sorted, > 0) where a road rate u' jumps.
-
-    x' holds u' (a tyre's damping), so it jumps there and a restart is needed; where only
-    u'' jumps (the edges of a 1 - cos bump) x' is continuous and the step control
-    crosses the kink, which costs fewer evaluations than a restart (LSODA begins again
-    at order 1).
-    """
-    if not cuts.size:
-        return cuts
-    m = excitation.n_wheels
-    starts = np.concatenate([[0.0], cuts[:-1]])
-    left = np.stack(
-        [excitation.U_piece(np.asarray([c]), s)[0] for c, s in zip(cuts, starts, strict=True)]
-    )
-    right = excitation.U(cuts)
-    jump = np.abs(right[:, m:] - left[:, m:]).max(axis=1)
-    size = np.maximum(np.abs(left[:, m:]).max(axis=1), np.abs(right[:, m:]).max(axis=1))
-    return cuts[jump > 1e-12 * size]
 
 
 def _scalar_system(scalar, excitation, inner: list[float], n: int):
@@ -434,25 +459,27 @@ def _scalar_system(scalar, excitation, inner: list[float], n: int):
             return roads[max(bisect.bisect_left(inner, s) - 1, 0)](s)
 
     identity = np.eye(n)
+    solve = np.linalg.solve
 
     def rhs(s, state):
         return function(state.tolist(), road(s))
 
     def jac(s, state):
         x, U = state.tolist(), road(s)
-        a = function(x, U)[n:]
-        mass, lower = jacobian(x, U, a)
+        mass, lower = jacobian(x, U, function(x, U)[n:])
         A = np.zeros((2 * n, 2 * n))
         A[:n, n:] = identity
-        A[n:] = np.linalg.solve(np.reshape(mass, (n, n)), np.reshape(lower, (n, 2 * n)))
+        # np.array(list).reshape, not np.reshape(list): a tenth of the cost on 6 x 12.
+        A[n:] = solve(np.array(mass).reshape(n, n), np.array(lower).reshape(n, 2 * n))
         return A
 
     return rhs, jac
 
 
-def _events(elements, mode, inputs, nb, n2):
-    """One terminal event per member and element (:class:`Elements`); the values of
-    every event at one (t, y) are computed once."""
+def _events(elements, mode, inputs, nb, width, n2):
+    """One terminal event per member and element (:class:`Elements`), on each member's
+    first ``n2`` of its ``width`` states; the values of every event at one (t, y) are
+    computed once."""
     cache: dict = {}
     directions = elements.directions(mode).reshape(-1)
 
@@ -460,7 +487,8 @@ def _events(elements, mode, inputs, nb, n2):
         key = (s, state.tobytes())
         if key not in cache:
             cache.clear()
-            cache[key] = elements.values(state.reshape(nb, n2), inputs(s), mode).reshape(-1)
+            states = state.reshape(nb, width)[:, :n2]
+            cache[key] = elements.values(states, inputs(s), mode).reshape(-1)
         return cache[key]
 
     events = []
