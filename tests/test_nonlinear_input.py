@@ -27,10 +27,6 @@ def case():
     return model, run.excitation, run.t, np.zeros(2 * model.n)
 
 
-OWNER = "simulation/nonlinear.py solve_nonlinear: "
-
-
-@pytest.mark.xfail(strict=True, reason=OWNER + "rtol checked only for > 0 and finite")
 @pytest.mark.parametrize("rtol", [2.0, 1.0, 1e-20])
 def test_rtol_outside_what_the_solver_can_do(case, rtol):
     model, excitation, t, x0 = case
@@ -39,17 +35,12 @@ def test_rtol_outside_what_the_solver_can_do(case, rtol):
     assert "\n" not in str(error.value)
 
 
-@pytest.mark.xfail(strict=True, reason=OWNER + "contact is not checked: 'glued' runs as linear")
 def test_unknown_contact(case):
     model, excitation, t, x0 = case
     with pytest.raises(MotorideError, match="contact.*linear.*unilateral"):
         solve_nonlinear(model, excitation, t, x0, contact="glued")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=OWNER + "odeint's refusal blames unilateral elements for a damper's pieces",
-)
 def test_odeint_refused_for_damper_pieces_names_the_pieces(case):
     _, excitation, t, x0 = case
     pieces = motoride.model("motorcycle_nonlinear", c_sr_bump=1400.0)

@@ -27,7 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from motoride.errors import SimulationError, check_choice, check_positive
+from motoride.errors import SimulationError, check_choice, check_real
+from motoride.simulation.elements import CONTACTS
 from motoride.simulation.nonlinear_elements import Elements
 
 __all__ = [
@@ -35,6 +36,7 @@ __all__ = [
     "MAX_EVENTS",
     "MAX_PIECES",
     "RTOL",
+    "RTOL_RANGE",
     "float_functions",
     "NonlinearSolution",
     "solve_nonlinear",
@@ -42,6 +44,11 @@ __all__ = [
 
 RTOL = 1e-10
 """Relative tolerance of the non-linear engine's integration, by default."""
+
+RTOL_RANGE = (1e-14, 1e-3)
+"""The tolerances the engine takes: below 1e-14 the solvers cannot reach the accuracy
+asked in double precision (odeint's "excess accuracy"), above 1e-3 a bump's response is
+wrong by per cent."""
 
 ATOL_SCALE = 1e-1
 """Absolute tolerance = rtol times this (m, rad, m/s, rad/s): 1e-11 by default."""
@@ -196,7 +203,12 @@ def solve_nonlinear(
     from scipy.integrate import solve_ivp
 
     check_choice("method", method, IVP_METHODS, SimulationError)
-    rtol = check_positive("rtol", rtol, "", SimulationError)
+    check_choice("contact", contact, CONTACTS, SimulationError)
+    rtol = check_real("rtol", rtol, "", SimulationError)
+    if not RTOL_RANGE[0] <= rtol <= RTOL_RANGE[1]:
+        raise SimulationError(
+            f"rtol = {rtol!r} is not allowed: must be from {RTOL_RANGE[0]:g} to {RTOL_RANGE[1]:g}"
+        )
     shape = model.shape
     flat = model if len(shape) <= 1 else model.subset(np.arange(model.size))
     nb, n2 = model.size, 2 * model.n
@@ -210,9 +222,12 @@ def solve_nonlinear(
     if method == "auto":
         method = "odeint" if scalar is not None else "Radau"
     if method == "odeint" and scalar is None:
+        why = "one design without unilateral elements"
+        if nb == 1 and elements.pieces and not (elements.tyres or elements.stops):
+            why = "one design without a damper's bump/rebound pieces or a preloaded spring"
         raise SimulationError(
-            f"method odeint is not allowed for this run of model {model.name}: it takes one "
-            "design without unilateral elements (use Radau, BDF or LSODA)"
+            f"method odeint is not allowed for this run of model {model.name}: it takes "
+            f"{why} (use Radau, BDF or LSODA)"
         )
     stats = {"nfev": 0, "njev": 0, "nlu": 0, "pieces": 0, "events": 0}
     pieces = []
