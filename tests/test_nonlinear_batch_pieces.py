@@ -19,11 +19,6 @@ from motoride.roads.options import make_road
 
 pytestmark = pytest.mark.slow
 
-REASON = (
-    "simulation/nonlinear.py solve_nonlinear: after a terminal event only the first "
-    "event of solved.t_events is toggled; another member's (or element's) crossing at "
-    "the same instant is lost"
-)
 ROAD = make_road("bump", {"height": 0.01, "length": 0.5})
 
 
@@ -31,13 +26,11 @@ def _z_s(model):
     return motoride.simulate(model, ROAD, t_end=0.3, dt=0.002).displacement["z_s"]
 
 
-@pytest.mark.xfail(strict=True, reason=REASON)
 def test_two_identical_members_move_alike():
     z = _z_s(motoride.model("motorcycle_nonlinear", c_sr_bump=np.array([1400.0, 1400.0])))
     np.testing.assert_allclose(z[1], z[0], rtol=0, atol=1e-9 * np.abs(z).max())
 
 
-@pytest.mark.xfail(strict=True, reason=REASON)
 def test_a_member_of_a_batch_is_the_design_alone():
     batch = motoride.model(
         "motorcycle_nonlinear", c_sr_bump=np.array([1000.0, 1400.0]), c_1_rebound=1200.0

@@ -306,12 +306,16 @@ def solve_nonlinear(
             y = solved.y[:, -1].copy()
             if solved.status == 1:  # an event: that element changes state
                 which = next(i for i, times in enumerate(solved.t_events) if times.size)
-                member, element = divmod(which, elements.count)
-                modes[member, element] = not modes[member, element]
-                events.append(
-                    (reached, member, element, elements.describe(element, modes[member, element]))
-                )
-                stats["events"] += 1
+                # So does every other (member, element) already past its zero here.
+                states, U = y.reshape(nb, n2), inputs(reached)
+                past = elements.values(states, U, mode) * elements.directions(mode) > 0.0
+                past.reshape(-1)[which] = True
+                for member, element in zip(*np.nonzero(past), strict=True):
+                    member, element = int(member), int(element)
+                    modes[member, element] = not modes[member, element]
+                    state = modes[member, element]
+                    events.append((reached, member, element, elements.describe(element, state)))
+                    stats["events"] += 1
                 if stats["events"] > MAX_EVENTS:
                     raise SimulationError(
                         f"model {model.name}: more than {MAX_EVENTS} events (lift-offs, "
