@@ -116,12 +116,17 @@ def test_paper_case_first_fifth_of_a_second_against_a_tight_reference():
 
 
 @pytest.mark.slow
-def test_bump_crossed_without_restarts_against_a_tight_reference():
-    # A 1 - cos bump: u' is continuous at its edges, only u'' jumps there.
+def test_bump_restarts_at_its_edges_against_a_tight_reference():
+    # A 1 - cos bump: u' is continuous at its edges, only u'' jumps there; the run
+    # restarts there all the same (a solver at rest before a bump must stop at it).
     bike = motoride.model("motorcycle_nonlinear")
     error, solution = _error(bike, Bump(), 0.6)
     assert error < 1e-7
-    assert solution.stats["pieces"] == 1
+    excitation = drive(motoride.model("motorcycle"), Bump()).excitation
+    inside = excitation.switch_times[
+        (excitation.switch_times > 0.0) & (excitation.switch_times < 0.6)
+    ]
+    assert solution.stats["pieces"] == inside.size + 1
 
 
 def test_profile_restarts_where_the_slope_jumps():

@@ -16,9 +16,9 @@ import motoride
 from motoride.roads.options import make_road
 
 REASON = (
-    "simulation/nonlinear.py _edges/_rate_jumps: the integration no longer restarts at a "
-    "switch time where only u'' jumps (a 1 - cos bump's edges), so a solver at rest on the "
-    "flat road before the bump steps over it: the vehicle never moves"
+    "simulation/nonlinear_elements.py Elements.values: lift-off is the tyre_load output "
+    "crossing zero, but motorcycle_nonlinear's tyre_load is the change from the static "
+    "load, so the front tyre leaves the road as soon as the bump unloads it"
 )
 
 
@@ -34,14 +34,12 @@ def linear_peak() -> float:
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=REASON)
 def test_one_design_smooth_meets_a_late_bump(linear_peak):
     peak = _peak(motoride.model("motorcycle_nonlinear"), 20.0, 2.5)
     assert peak == pytest.approx(linear_peak, rel=0.05)
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=REASON)
 def test_damper_pieces_meet_a_bump_a_metre_ahead(linear_peak):
     # A bump 1 m ahead (0.07 s): the smooth one-design route sees it, the route of the
     # dampers' pieces (Radau) does not.

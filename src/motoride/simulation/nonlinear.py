@@ -13,8 +13,9 @@ a run with tyres that may leave the road or stops, runs
 of parameter sets is one block system: its state stacks every member's and its
 Jacobian is block diagonal (``scipy.sparse``), factorised once per Newton matrix by
 SuperLU, so a batch costs one integration, not a loop.  The integration restarts
-where a road rate u' jumps (a profile's knots: x' jumps with it) and crosses the
-switch times where only u'' does (a 1 - cos bump's edges); samples come from the
+at every switch time of the road (a profile's knots, where x' jumps with u'; a 1 - cos
+bump's edges, where only u'' does: a solver at rest on the flat road before a bump
+grows its step across it unless stopped at its first edge); samples come from the
 solver's dense output.  Tyres that may leave the road and stops
 (:mod:`motoride.simulation.nonlinear_elements`) switch at events that ``solve_ivp``
 locates, the integration restarting at each.
@@ -408,35 +409,17 @@ class _Samples:
 
 
 def _edges(excitation, t_end: float) -> tuple[np.ndarray, np.ndarray]:
-    """Where the integration restarts (0, the switch times where u' jumps, t_end) and
-    every switch time of the road inside (0, t_end)."""
+    """Where the integration restarts (0, every switch time of the road, t_end) and
+    every switch time of the road inside (0, t_end).
+
+    A restart at each switch time, also where only u'' jumps: a solver at rest before
+    a bump (x' zero on the flat road) grows its step without bound and steps over a
+    bump it is not stopped at.
+    """
     switches = np.asarray(excitation.switch_times, dtype=float)
     switches = switches[(switches > 0.0) & (switches < t_end)]
-    cuts = _rate_jumps(excitation, switches)
-    if cuts.size + 1 > MAX_PIECES:
-        cuts = np.zeros(0)
+    cuts = switches if switches.size + 1 <= MAX_PIECES else np.zeros(0)
     return np.concatenate([[0.0], np.unique(cuts), [t_end]]), switches
-
-
-def _rate_jumps(excitation, cuts: np.ndarray) -> np.ndarray:
-    """The switch times ``cuts`` (sorted, > 0) where a road rate u' jumps.
-
-    x' holds u' (a tyre's damping), so it jumps there and a restart is needed; where only
-    u'' jumps (the edges of a 1 - cos bump) x' is continuous and the step control
-    crosses the kink, which costs fewer evaluations than a restart (LSODA begins again
-    at order 1).
-    """
-    if not cuts.size:
-        return cuts
-    m = excitation.n_wheels
-    starts = np.concatenate([[0.0], cuts[:-1]])
-    left = np.stack(
-        [excitation.U_piece(np.asarray([c]), s)[0] for c, s in zip(cuts, starts, strict=True)]
-    )
-    right = excitation.U(cuts)
-    jump = np.abs(right[:, m:] - left[:, m:]).max(axis=1)
-    size = np.maximum(np.abs(left[:, m:]).max(axis=1), np.abs(right[:, m:]).max(axis=1))
-    return cuts[jump > 1e-12 * size]
 
 
 def _scalar_system(scalar, excitation, inner: list[float], n: int):
