@@ -394,8 +394,9 @@ def generate_nonlinear(model, source_name: str, source: bytes) -> Generated:
         meaning = o.meaning
         if o.quantity == "tyre_load":
             meaning = (
-                f"load of the {o.name} tyre, N, positive in compression (measured from the "
-                "coordinates' zero: the whole load when they start unloaded)"
+                f"load of the {o.name} tyre, N, positive in compression: the whole load "
+                "(with the static load the model file gives when its coordinates start at "
+                "the static equilibrium)"
             )
         outputs.append((o.quantity, o.name, o.unit, meaning))
     latex = {

@@ -116,7 +116,9 @@ class Wheel:
     The tyre is a spring of stiffness ``stiffness`` (and a damper of damping
     ``damping``) between ``coordinate`` (the wheel centre, positive up) and the
     road input ``input``: its load, positive in compression, is
-    ``k (u - z) + c (u' - z')`` beyond its static load.  The energies must
+    ``k (u - z) + c (u' - z')`` beyond its static load, plus ``static_load`` when the
+    model file gives it (coordinates measured from the static equilibrium, the
+    tyre's preload in V: the output is then the whole load).  The energies must
     hold exactly this element, ``k (z - u)^2 / 2`` in V and ``c (z' - u')^2 / 2``
     in R, and the road input must enter through it alone; the generator checks.
 
@@ -132,6 +134,9 @@ class Wheel:
         Name of the ``deflection`` output of the wheel's suspension, if any.
     meaning
         One line for people.
+    static_load
+        The tyre's load at the coordinates' zero (N), for a model whose coordinates
+        start at the static equilibrium; None (the default) when they start unloaded.
     """
 
     name: str
@@ -141,6 +146,7 @@ class Wheel:
     damping: sp.Symbol | None = None
     suspension: str | None = None
     meaning: str = ""
+    static_load: sp.Expr | None = None
 
 
 @dataclass(frozen=True)

@@ -391,6 +391,8 @@ class Model:
             load = w.stiffness * (w.input - w.coordinate)
             if w.damping is not None:
                 load += w.damping * (d(w.input) - d(w.coordinate))
+            if w.static_load is not None:
+                load += w.static_load
             tyres.append(
                 Output(
                     "tyre_load",

@@ -15,12 +15,6 @@ import pytest
 import motoride
 from motoride.roads.options import make_road
 
-REASON = (
-    "simulation/nonlinear_elements.py Elements.values: lift-off is the tyre_load output "
-    "crossing zero, but motorcycle_nonlinear's tyre_load is the change from the static "
-    "load, so the front tyre leaves the road as soon as the bump unloads it"
-)
-
 
 def _peak(model, start: float, t_end: float, **drive) -> float:
     road = make_road("bump", {"height": 0.01, "length": 0.5, "start": start})
@@ -49,7 +43,6 @@ def test_damper_pieces_meet_a_bump_a_metre_ahead(linear_peak):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=REASON)
 def test_unilateral_contact_meets_a_bump_a_metre_ahead(linear_peak):
     peak = _peak(motoride.model("motorcycle_nonlinear"), 1.0, 1.5, contact="unilateral")
     assert peak == pytest.approx(linear_peak, rel=0.05)

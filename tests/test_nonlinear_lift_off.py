@@ -1,11 +1,12 @@
 """Unilateral tyres of the non-linear motorcycle leave the road when their whole load
 falls to zero, not when its change from static does.
 
-The motorcycle's tyre-load outputs are the changes beyond the static loads (its model
-file says so, as the linear motorcycle's).  The static loads are written out here by
-hand from Table 1 (``W_f + m_usf g``, ``W_r + m_usr g``); a 1 cm cosine bump unloads
-the front tyre by about 1.1 kN of its 1.36 kN, so neither tyre may leave the road and
-the unilateral run must be the run with the tyres glued to it.
+The motorcycle's tyre-load outputs are the whole loads, as every non-linear model's
+(its model file adds each wheel's static load to the change beyond it, which is the
+linear motorcycle's output).  The static loads are written out here by hand from
+Table 1 (``W_f + m_usf g``, ``W_r + m_usr g``); a 1 cm cosine bump unloads the front
+tyre by about 1.1 kN of its 1.36 kN, so neither tyre may leave the road and the
+unilateral run must be the run with the tyres glued to it.
 """
 
 from __future__ import annotations
@@ -37,23 +38,21 @@ def runs():
 
 
 def test_the_glued_run_never_unloads_a_tyre(runs):
-    # The premise, against the hand-written static loads: the change of each tyre's
-    # load stays above minus its static load.
+    # The premise, against the hand-written static loads: each tyre's whole load stays
+    # above 5 % of its static load (its change above minus 95 % of it).
     model, glued, _ = runs
     front, rear = _hand_static_loads(model.parameters)
-    assert glued.output("tyre_load:front").min() > -0.95 * front
-    assert glued.output("tyre_load:rear").min() > -0.95 * rear
+    assert glued.output("tyre_load:front").min() > 0.05 * front
+    assert glued.output("tyre_load:rear").min() > 0.05 * rear
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "simulation/nonlinear_elements.py Elements.values: lift-off is the tyre_load "
-        "output crossing zero, but motorcycle_nonlinear's tyre_load is the change from "
-        "the static load (its static_loads read 0), so a tyre leaves the road as soon "
-        "as it unloads at all"
-    ),
-)
+def test_static_loads_are_the_hand_written_ones(runs):
+    model, _, _ = runs
+    front, rear = _hand_static_loads(model.parameters)
+    assert model.static_loads["front"] == pytest.approx(front, rel=1e-12)
+    assert model.static_loads["rear"] == pytest.approx(rear, rel=1e-12)
+
+
 def test_unilateral_tyres_stay_on_the_road(runs):
     _, glued, free = runs
     assert free.solution.events == ()

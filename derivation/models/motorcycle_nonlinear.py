@@ -28,11 +28,12 @@ nose up, the seat at ``x_v`` (default -0.25 m, behind the centre of mass).  Ever
 coordinate is measured from the static equilibrium: the preloads are the
 static loads, given by the definitions below, so that the reference
 configuration (all coordinates zero, zero pitch) is the equilibrium for every
-parameter set.  Deflections are positive in extension and zero at static, and the
-tyre loads are the changes beyond the static loads, as in ``motorcycle``: so the
-model's ``static:deflection:*`` and static tyre loads read 0.  The sags themselves are
-``W_f/k_sf`` (front, vertical) and ``W_r/k_sr`` (rear), the tyres' static loads
-``W_f + m_usf*g`` and ``W_r + m_usr*g``.
+parameter set.  Deflections are positive in extension and zero at static: the
+model's ``static:deflection:*`` read 0, the sags themselves being ``W_f/k_sf`` (front,
+vertical) and ``W_r/k_sr`` (rear).  The tyre loads are the whole loads, as for every
+non-linear model (a tyre leaves the road when its load reaches zero): the static loads
+``W_f + m_usf*g`` and ``W_r + m_usr*g`` (each wheel's ``static_load``) plus the changes
+beyond them, which are ``motorcycle``'s tyre loads.
 
 When the linearisation is the paper's
 -------------------------------------
@@ -245,8 +246,26 @@ MODEL = Model(
     R=R,
     rotations=(theta,),
     wheels=(
-        Wheel("front", z_usf, xi_f, k_tf, c_tf, suspension="front", meaning="front wheel"),
-        Wheel("rear", z_usr, xi_r, k_tr, c_tr, suspension="rear", meaning="rear wheel"),
+        Wheel(
+            "front",
+            z_usf,
+            xi_f,
+            k_tf,
+            c_tf,
+            suspension="front",
+            meaning="front wheel",
+            static_load=W_f + m_usf * g,
+        ),
+        Wheel(
+            "rear",
+            z_usr,
+            xi_r,
+            k_tr,
+            c_tr,
+            suspension="rear",
+            meaning="rear wheel",
+            static_load=W_r + m_usr * g,
+        ),
     ),
     dampers=motorcycle.MODEL.dampers,
     outputs=(

@@ -82,18 +82,29 @@ def bumps(heights_mm=BUMP_HEIGHTS_MM) -> dict:
             for q in names:
                 sweep[f"{q}_{kind}"].append(_peak(response, "acceleration", q, "abs"))
             if height == 50:
-                detail[kind] = _rows(response)
+                detail[kind] = _rows(response, None if kind == "linear" else bike.static_loads)
     if "linear" not in detail:
         raise ValueError("the bump heights must include 50 mm")
-    response = simulate(_model(**PROGRESSIVE), Bump(height=0.05), t_end=BUMP_T_END, dt=paper.DT)
-    detail["progressive"] = _rows(response)
+    progressive = _model(**PROGRESSIVE)
+    response = simulate(progressive, Bump(height=0.05), t_end=BUMP_T_END, dt=paper.DT)
+    detail["progressive"] = _rows(response, progressive.static_loads)
     result = {key: np.array(values) for key, values in sweep.items()}
     result["height_mm"] = np.array(heights_mm, dtype=float)
     return {"sweep": result, "detail": detail}
 
 
-def _rows(response) -> list[float]:
-    return [_peak(response, q, name, kind) for _, q, name, kind, _ in BUMP_ROWS]
+def _rows(response, static_loads=None) -> list[float]:
+    """The peaks of :data:`BUMP_ROWS`; a tyre's load change beyond ``static_loads`` (the
+    non-linear model's tyre loads are whole, the linear one's the changes)."""
+    rows = []
+    for _, q, name, kind, _ in BUMP_ROWS:
+        if q == "tyre_load" and static_loads is not None:
+            static = static_loads[name]
+            high, low = (_peak(response, q, name, side) for side in ("max", "min"))
+            rows.append(max(abs(high - static), abs(low - static)))
+        else:
+            rows.append(_peak(response, q, name, kind))
+    return rows
 
 
 def tables(castor_deg=TABLE_CASTOR_DEG, t_end: float = paper.T_END) -> dict[str, np.ndarray]:
