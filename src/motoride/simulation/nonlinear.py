@@ -337,7 +337,7 @@ def solve_nonlinear(
             if solved.status == 1:  # an event: that element changes state
                 which = next(i for i, times in enumerate(solved.t_events) if times.size)
                 # So does every other (member, element) already past its zero here.
-                states, U = y.reshape(nb, n2), inputs(reached)
+                states, U = y.reshape(nb, width)[:, :n2], inputs(reached)  # no filters
                 past = elements.values(states, U, mode) * elements.directions(mode) > 0.0
                 past.reshape(-1)[which] = True
                 for member, element in zip(*np.nonzero(past), strict=True):
