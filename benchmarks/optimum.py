@@ -271,6 +271,12 @@ def bench_fronts() -> list[str]:
     )
     run = child(code)
     ours, peers = run["ours"], run["peers"]
+    best = max(peers)
+
+    def share(value: float) -> str:
+        # NSGA-II's whole front may fall outside the reference box (a short, loaded run).
+        return f"{value / best:.3f}" if best > 0.0 else "- (NSGA-II's hypervolume is 0)"
+
     return [
         "## Pareto fronts of two objectives",
         "",
@@ -289,12 +295,12 @@ def bench_fronts() -> list[str]:
         "| method | hypervolume | ratio to the best NSGA-II seed |",
         "|---|---|---|",
         *[
-            f"| NSGA-II, seed {seed} | {hv:.4f} | {hv / max(peers):.3f} |"
+            f"| NSGA-II, seed {seed} | {hv:.4f} | {share(hv)} |"
             for seed, hv in zip(seeds, peers, strict=True)
         ],
         f"| `optimize`, {run['few_points']} points ({run['few_seconds']:.1f} s) | "
-        f"{run['few']:.4f} | {run['few'] / max(peers):.3f} |",
+        f"{run['few']:.4f} | {share(run['few'])} |",
         f"| `optimize`, {run['points']} points ({run['seconds']:.1f} s) | {ours:.4f} | "
-        f"{ours / max(peers):.3f} |",
+        f"{share(ours)} |",
         "",
     ]
