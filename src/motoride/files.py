@@ -173,11 +173,14 @@ def write(
         As :func:`target`, or when the disk refuses the write (full, read only).
     """
     file = target(path, option=option, overwrite=overwrite)
-    handle, temporary = tempfile.mkstemp(
-        dir=file.parent, prefix=f".{file.name[:200]}.", suffix=".part"
-    )
-    temp = Path(temporary)
+    temp = None
     try:
+        # An interrupt waits until the temporary's name is known to the clean-up below.
+        with _signals_blocked():
+            handle, temporary = tempfile.mkstemp(
+                dir=file.parent, prefix=f".{file.name[:200]}.", suffix=".part"
+            )
+            temp = Path(temporary)
         with os.fdopen(handle, "wb") as stream:
             if callable(content):
                 stream.close()
@@ -206,11 +209,13 @@ def write(
                     os.replace(temp, file)
                 temp.unlink(missing_ok=True)
     except OSError as error:
-        temp.unlink(missing_ok=True)
+        if temp is not None:
+            temp.unlink(missing_ok=True)
         reason = error.strerror or str(error)
         raise FileError(f"{option} {file}: could not be written ({reason})") from None
     except BaseException:
-        temp.unlink(missing_ok=True)
+        if temp is not None:
+            temp.unlink(missing_ok=True)
         raise
     return file
 
@@ -289,9 +294,11 @@ def build_folder(
     """
     folder, exists = folder_target(path, option=option, replace_if=replace_if)
     parent = folder.parent
-    fresh = Path(tempfile.mkdtemp(dir=parent, prefix=_aside(folder), suffix=".part"))
-    old = None
+    fresh = old = None
     try:
+        # An interrupt waits until the fresh folder's name is known to the clean-up below.
+        with _signals_blocked():
+            fresh = Path(tempfile.mkdtemp(dir=parent, prefix=_aside(folder), suffix=".part"))
         build(fresh)
         os.chmod(fresh, _mode_dir())
         with _signals_blocked():
@@ -301,13 +308,15 @@ def build_folder(
                 os.rename(folder, old)
             os.rename(fresh, folder)
     except OSError as error:
-        shutil.rmtree(fresh, ignore_errors=True)
+        if fresh is not None:
+            shutil.rmtree(fresh, ignore_errors=True)
         if old is not None and old.exists() and not folder.exists():
             os.rename(old, folder)
         reason = error.strerror or str(error)
         raise FileError(f"{option} {folder}: could not be written ({reason})") from None
     except BaseException:
-        shutil.rmtree(fresh, ignore_errors=True)
+        if fresh is not None:
+            shutil.rmtree(fresh, ignore_errors=True)
         if old is not None and old.exists() and not folder.exists():
             os.rename(old, folder)
         raise
